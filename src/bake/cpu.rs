@@ -1,0 +1,165 @@
+//! The CPU reference bake: f64 throughout, multithreaded with rayon over shells, and
+//! independent of the thread count (each voxel is computed alone, in a fixed order).
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::transmittance::{transmittance, MarchDesc};
+use crate::error::{Error, Result};
+use crate::fur::DensityVolume;
+use crate::scene::Scene;
+use crate::sh::{self, Basis};
+
+/// Largest transfer the CPU bake will allocate (bytes of f64 coefficients).
+pub const MAX_TRANSFER_BYTES: u64 = 8 << 30;
+
+/// Creation parameters of a bake.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakeDesc {
+    pub bands: usize,
+    pub directions: Vec<DVec3>,
+    pub march: MarchDesc,
+}
+
+impl BakeDesc {
+    /// The bake a (validated) scene asks for.
+    pub fn from_scene(scene: &Scene) -> Result<Self> {
+        let n = scene.bake.directions as usize;
+        let directions =
+            sh::directions::fibonacci_quad_symmetric(n).ok_or_else(|| Error::Argument {
+                field: "bake.directions",
+                value: n.to_string(),
+                allowed: "a positive multiple of 4".into(),
+            })?;
+        Ok(BakeDesc {
+            bands: scene.bake.bands as usize,
+            directions,
+            march: MarchDesc {
+                absorption: scene.bake.absorption,
+                skin: scene.bake.skin,
+                max_ray_length: scene.bake.max_ray_length,
+            },
+        })
+    }
+}
+
+/// SH transfer coefficients, `K = bands²` per voxel, voxel-major:
+/// `data[voxel · K + i]` with `voxel` indexed like [`DensityVolume::index`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transfer {
+    pub width: usize,
+    pub height: usize,
+    pub shells: usize,
+    pub bands: usize,
+    pub data: Vec<f64>,
+}
+
+impl Transfer {
+    pub fn num_coeffs(&self) -> usize {
+        self.bands * self.bands
+    }
+
+    /// The `K` coefficients of one voxel.
+    pub fn voxel(&self, index: usize) -> &[f64] {
+        let k = self.num_coeffs();
+        &self.data[index * k..(index + 1) * k]
+    }
+
+    /// `Σ e_i t_i` for every voxel: the reconstructed light.
+    pub fn light(&self, env_coeffs: &[f64]) -> Vec<f64> {
+        let k = self.num_coeffs();
+        self.data
+            .chunks_exact(k)
+            .map(|t| sh::dot(env_coeffs, t))
+            .collect()
+    }
+}
+
+/// Bakes the transfer of every voxel. `progress` is called with the number of voxels done
+/// so far (from worker threads, in no particular order of calls).
+pub fn bake_cpu(
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Transfer> {
+    let k = sh::num_coeffs(desc.bands);
+    let bytes = vol.voxels() as u64 * k as u64 * 8;
+    if bytes > MAX_TRANSFER_BYTES {
+        return Err(Error::TooLarge {
+            what: "the CPU transfer",
+            field: "volume size × bake.bands²".into(),
+            needed: bytes,
+            limit: MAX_TRANSFER_BYTES,
+            unit: "bytes",
+        });
+    }
+    if desc.directions.is_empty() {
+        return Err(Error::Argument {
+            field: "directions",
+            value: "0".into(),
+            allowed: "at least 1 direction".into(),
+        });
+    }
+    let basis = Basis::new(desc.bands);
+    let w = sh::directions::weight(desc.directions.len());
+    // Y table, one row of K per direction, pre-multiplied by the quadrature weight.
+    let mut ytab = vec![0.0; desc.directions.len() * k];
+    for (d, row) in desc.directions.iter().zip(ytab.chunks_exact_mut(k)) {
+        basis.eval(*d, row);
+        row.iter_mut().for_each(|v| *v *= w);
+    }
+
+    let plane = vol.width * vol.height;
+    let mut data = vec![0.0f64; vol.voxels() * k];
+    let done = AtomicU64::new(0);
+    data.par_chunks_mut(plane * k)
+        .enumerate()
+        .for_each(|(s, shell)| {
+            for (p, t) in shell.chunks_exact_mut(k).enumerate() {
+                let voxel = [p % vol.width, p / vol.width, s];
+                for (dir, y) in desc.directions.iter().zip(ytab.chunks_exact(k)) {
+                    let tr = transmittance(vol, &desc.march, voxel, *dir);
+                    if tr != 0.0 {
+                        for (ti, yi) in t.iter_mut().zip(y) {
+                            *ti += tr * yi;
+                        }
+                    }
+                }
+            }
+            let n = done.fetch_add(plane as u64, Ordering::Relaxed) + plane as u64;
+            progress(n);
+        });
+    Ok(Transfer {
+        width: vol.width,
+        height: vol.height,
+        shells: vol.shells,
+        bands: desc.bands,
+        data,
+    })
+}
+
+/// Ground truth of the light reaching every voxel, `∫ env(ω) T(x, ω) dω`, integrated
+/// directly (no SH) over `rule`: `(direction, weight)` pairs whose weights sum to 4π, e.g.
+/// [`crate::sh::quadrature::sphere_product_rule`] or a dense direction set.
+pub fn light_ground_truth(
+    vol: &DensityVolume,
+    march: &MarchDesc,
+    env: &(dyn Fn(DVec3) -> f64 + Sync),
+    rule: &[(DVec3, f64)],
+) -> Vec<f64> {
+    let radiance: Vec<f64> = rule.iter().map(|(d, w)| env(*d) * w).collect();
+    (0..vol.voxels())
+        .into_par_iter()
+        .map(|i| {
+            let plane = vol.width * vol.height;
+            let voxel = [i % vol.width, (i % plane) / vol.width, i / plane];
+            rule.iter()
+                .zip(&radiance)
+                .filter(|(_, l)| **l != 0.0)
+                .map(|((d, _), l)| l * transmittance(vol, march, voxel, *d))
+                .sum()
+        })
+        .collect()
+}

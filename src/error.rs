@@ -1,0 +1,76 @@
+//! The crate's one error type.
+//!
+//! Every failure the library can hit on user input is a variant here, and each names what
+//! was wrong: the file, the field, the value and the allowed range. The library never
+//! panics on user input; the CLI adds context with `anyhow` on top of these.
+
+use std::path::PathBuf;
+
+/// Result alias used throughout furprt.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scene text is not valid TOML, has an unknown key or a value of the wrong type.
+    #[error("{origin}:{line}:{column}: {field}: {message}")]
+    SceneParse {
+        origin: String,
+        line: usize,
+        column: usize,
+        /// Dotted path of the offending key, as far as it could be located (`volume.width`).
+        field: String,
+        message: String,
+    },
+
+    /// A scene value is outside its allowed range.
+    #[error("{origin}: {field} = {value} is out of range; allowed: {allowed}")]
+    SceneField {
+        origin: String,
+        field: String,
+        value: String,
+        allowed: String,
+    },
+
+    /// Work whose size would exceed a fixed limit of this machine or of furprt.
+    #[error("{what} needs {needed} {unit}, above the limit of {limit} {unit} (set by {field})")]
+    TooLarge {
+        what: &'static str,
+        field: String,
+        needed: u64,
+        limit: u64,
+        unit: &'static str,
+    },
+
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// OpenEXR encoding or decoding failed.
+    #[error("{path}: OpenEXR: {message}")]
+    Exr { path: PathBuf, message: String },
+
+    /// PNG (or other raster) encoding failed.
+    #[error("{path}: image: {message}")]
+    Image { path: PathBuf, message: String },
+
+    /// An argument given through the API is out of its allowed range.
+    #[error("{field} = {value} is out of range; allowed: {allowed}")]
+    Argument {
+        field: &'static str,
+        value: String,
+        allowed: String,
+    },
+}
+
+impl Error {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,401 @@
+//! Scene files: TOML, with an embedded, commented default (`default.toml`) that reproduces the
+//! paper's test volume.
+//!
+//! # Design
+//! * The Rust `Default` impls are the single source of the default values; `default.toml` is
+//!   the same values with a comment on every field, and a test proves the two agree.
+//! * Every struct is `#[serde(default, deny_unknown_fields)]`: a scene file gives only the
+//!   fields it changes, and a misspelt key is an error listing the allowed keys.
+//! * Parsing and range checks are separate: [`Scene::from_toml`] parses, then
+//!   [`Scene::validate`] checks every range and names the field, the value and the range.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The commented default scene, as printed by `furprt scene --print-default`.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("default.toml");
+
+/// How a hair's circular cross-section is turned into texel coverage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CoverageMode {
+    /// Analytic circle–square intersection, any width.
+    Exact,
+    /// The paper's four cases with the Harris–Stocker chord (eq. 1) and the quarter-circle
+    /// wedge (eq. 2). Limited to diameters ≤ 1 texel, as in the paper.
+    Approximate,
+}
+
+/// What a ray that reaches the skin sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Skin {
+    /// The skin blocks the ray: T = 0.
+    Opaque,
+    /// The paper's behaviour: the ray leaves through the bottom unoccluded.
+    Transparent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EnvironmentKind {
+    Constant,
+    Green,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scene {
+    pub seed: u64,
+    pub volume: VolumeDesc,
+    pub bake: BakeSettings,
+    pub environment: EnvironmentDesc,
+    pub layers: Vec<LayerDesc>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VolumeDesc {
+    pub width: u32,
+    pub height: u32,
+    pub shells: u32,
+    pub texel_size: f64,
+    pub shell_spacing: f64,
+    pub coverage: CoverageMode,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BakeSettings {
+    pub bands: u32,
+    pub directions: u32,
+    pub absorption: f64,
+    pub skin: Skin,
+    pub max_ray_length: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    pub kind: EnvironmentKind,
+    pub intensity: f64,
+    pub rotation_deg: [f64; 3],
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LayerDesc {
+    pub name: String,
+    pub count: u32,
+    pub base_width: [f64; 2],
+    pub length: [f64; 2],
+    pub tip_width: f64,
+    pub curvature: [f64; 2],
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            seed: 1,
+            volume: VolumeDesc::default(),
+            bake: BakeSettings::default(),
+            environment: EnvironmentDesc::default(),
+            layers: vec![LayerDesc::undercoat(), LayerDesc::overcoat()],
+        }
+    }
+}
+
+impl Default for VolumeDesc {
+    fn default() -> Self {
+        VolumeDesc {
+            width: 64,
+            height: 64,
+            shells: 32,
+            texel_size: 1.0,
+            shell_spacing: 1.0,
+            coverage: CoverageMode::Exact,
+        }
+    }
+}
+
+impl Default for BakeSettings {
+    fn default() -> Self {
+        BakeSettings {
+            bands: 5,
+            directions: 1024,
+            absorption: 0.5,
+            skin: Skin::Opaque,
+            max_ray_length: 256.0,
+        }
+    }
+}
+
+impl Default for EnvironmentDesc {
+    fn default() -> Self {
+        EnvironmentDesc {
+            kind: EnvironmentKind::Green,
+            intensity: 1.0,
+            rotation_deg: [0.0; 3],
+        }
+    }
+}
+
+impl Default for LayerDesc {
+    /// A layer given in a scene file without some fields takes them from the undercoat.
+    fn default() -> Self {
+        LayerDesc::undercoat()
+    }
+}
+
+impl LayerDesc {
+    pub fn undercoat() -> Self {
+        LayerDesc {
+            name: "undercoat".into(),
+            count: 6000,
+            base_width: [0.2, 0.4],
+            length: [0.15, 0.4],
+            tip_width: 0.1,
+            curvature: [0.0, 0.05],
+        }
+    }
+
+    pub fn overcoat() -> Self {
+        LayerDesc {
+            name: "overcoat".into(),
+            count: 2500,
+            base_width: [0.6, 1.0],
+            length: [0.6, 1.0],
+            tip_width: 0.2,
+            curvature: [0.0, 0.02],
+        }
+    }
+}
+
+/// Hard limits of scene values (also quoted in `default.toml`).
+pub mod limits {
+    pub const MAX_TILE: u32 = 4096;
+    pub const MAX_SHELLS: u32 = 1024;
+    /// Voxels in one volume (W·H·S).
+    pub const MAX_VOXELS: u64 = 1 << 26;
+    pub const MAX_BANDS: u32 = 16;
+    pub const MAX_DIRECTIONS: u32 = 1 << 20;
+    pub const MAX_LAYERS: usize = 64;
+    pub const MAX_HAIRS_PER_LAYER: u32 = 10_000_000;
+    pub const MAX_WIDTH_EXACT: f64 = 1000.0;
+    /// The paper's limit for the four-case approximation.
+    pub const MAX_WIDTH_APPROX: f64 = 1.0;
+    pub const MAX_SIZE: f64 = 1e6;
+    pub const MAX_ABSORPTION: f64 = 1e6;
+    pub const MAX_RAY_LENGTH: f64 = 1e9;
+    pub const MAX_CURVATURE: f64 = 1000.0;
+    pub const MAX_INTENSITY: f64 = 1e9;
+}
+
+impl Scene {
+    /// Parses a scene from TOML text and validates it. `origin` names the source in errors
+    /// (a path, or `<default>`).
+    pub fn from_toml(text: &str, origin: &str) -> Result<Scene> {
+        let scene: Scene = toml::from_str(text).map_err(|e| parse_error(text, origin, &e))?;
+        scene.validate(origin)?;
+        Ok(scene)
+    }
+
+    /// Reads and validates a scene file.
+    pub fn load(path: &std::path::Path) -> Result<Scene> {
+        if path.is_dir() {
+            return Err(Error::io(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    "is a directory, expected a scene file",
+                ),
+            ));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Fur height in world units.
+    pub fn fur_height(&self) -> f64 {
+        self.volume.shells as f64 * self.volume.shell_spacing
+    }
+
+    /// Number of SH functions, `bands²`.
+    pub fn num_coeffs(&self) -> usize {
+        (self.bake.bands as usize).pow(2)
+    }
+
+    /// A stable text form (TOML) of the full, resolved scene.
+    pub fn to_toml(&self) -> String {
+        // Serialising plain structs of numbers, strings and enums cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Checks every range. Errors name the field, the value and the allowed range.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        use limits::*;
+        let c = Checker { origin };
+        let v = &self.volume;
+        c.int("volume.width", v.width as u64, 1, MAX_TILE as u64)?;
+        c.int("volume.height", v.height as u64, 1, MAX_TILE as u64)?;
+        c.int("volume.shells", v.shells as u64, 1, MAX_SHELLS as u64)?;
+        let voxels = v.width as u64 * v.height as u64 * v.shells as u64;
+        if voxels > MAX_VOXELS {
+            return Err(Error::SceneField {
+                origin: origin.into(),
+                field: "volume.width * volume.height * volume.shells".into(),
+                value: voxels.to_string(),
+                allowed: format!("1 ..= {MAX_VOXELS} voxels"),
+            });
+        }
+        c.positive("volume.texel_size", v.texel_size, MAX_SIZE)?;
+        c.positive("volume.shell_spacing", v.shell_spacing, MAX_SIZE)?;
+
+        let b = &self.bake;
+        c.int("bake.bands", b.bands as u64, 1, MAX_BANDS as u64)?;
+        c.int("bake.directions", b.directions as u64, 4, MAX_DIRECTIONS as u64)?;
+        if b.directions % 4 != 0 {
+            return Err(c.field(
+                "bake.directions",
+                b.directions,
+                format!("a multiple of 4 in 4 ..= {MAX_DIRECTIONS}"),
+            ));
+        }
+        c.real("bake.absorption", b.absorption, 0.0, MAX_ABSORPTION)?;
+        c.positive("bake.max_ray_length", b.max_ray_length, MAX_RAY_LENGTH)?;
+
+        let e = &self.environment;
+        c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;
+        for (i, a) in e.rotation_deg.iter().enumerate() {
+            c.real(
+                &format!("environment.rotation_deg[{i}]"),
+                *a,
+                -1e6,
+                1e6,
+            )?;
+        }
+
+        if self.layers.len() > MAX_LAYERS {
+            return Err(c.field("layers", self.layers.len(), format!("0 ..= {MAX_LAYERS} layers")));
+        }
+        let max_width = match v.coverage {
+            CoverageMode::Exact => MAX_WIDTH_EXACT,
+            CoverageMode::Approximate => MAX_WIDTH_APPROX,
+        };
+        for (i, l) in self.layers.iter().enumerate() {
+            let p = format!("layers[{i}]");
+            c.int(&format!("{p}.count"), l.count as u64, 0, MAX_HAIRS_PER_LAYER as u64)?;
+            let width_note = match v.coverage {
+                CoverageMode::Exact => "",
+                CoverageMode::Approximate => {
+                    " (volume.coverage = \"approximate\" is limited to 1 texel, as in the paper; use \"exact\" for wider hairs)"
+                }
+            };
+            c.range(&format!("{p}.base_width"), l.base_width, 0.0, max_width, width_note)?;
+            c.range(&format!("{p}.length"), l.length, 0.0, 1.0, "")?;
+            c.real(&format!("{p}.tip_width"), l.tip_width, 0.0, 1.0)?;
+            c.range(&format!("{p}.curvature"), l.curvature, 0.0, MAX_CURVATURE, "")?;
+        }
+        Ok(())
+    }
+}
+
+struct Checker<'a> {
+    origin: &'a str,
+}
+
+impl Checker<'_> {
+    fn field(&self, field: &str, value: impl std::fmt::Display, allowed: String) -> Error {
+        Error::SceneField {
+            origin: self.origin.into(),
+            field: field.into(),
+            value: value.to_string(),
+            allowed,
+        }
+    }
+
+    fn int(&self, field: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
+        if value < lo || value > hi {
+            return Err(self.field(field, value, format!("{lo} ..= {hi}")));
+        }
+        Ok(())
+    }
+
+    fn real(&self, field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+        if !value.is_finite() || value < lo || value > hi {
+            return Err(self.field(field, value, format!("finite, {lo} ..= {hi}")));
+        }
+        Ok(())
+    }
+
+    fn positive(&self, field: &str, value: f64, hi: f64) -> Result<()> {
+        if !value.is_finite() || value <= 0.0 || value > hi {
+            return Err(self.field(field, value, format!("finite, > 0 and <= {hi}")));
+        }
+        Ok(())
+    }
+
+    fn range(&self, field: &str, value: [f64; 2], lo: f64, hi: f64, note: &str) -> Result<()> {
+        let ok = value.iter().all(|x| x.is_finite() && *x >= lo && *x <= hi);
+        if !ok || value[0] > value[1] {
+            return Err(self.field(
+                field,
+                format!("[{}, {}]", value[0], value[1]),
+                format!("[min, max] with {lo} <= min <= max <= {hi}{note}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Turns a toml/serde error into a one-line error with line, column and the dotted key path.
+fn parse_error(text: &str, origin: &str, e: &toml::de::Error) -> Error {
+    let (line, column, field) = match e.span() {
+        Some(span) => locate(text, span.start),
+        None => (0, 0, String::from("<document>")),
+    };
+    Error::SceneParse {
+        origin: origin.into(),
+        line,
+        column,
+        field,
+        message: e.message().replace('\n', " "),
+    }
+}
+
+/// 1-based line and column of byte `offset`, and the dotted path `table.key` of the key on
+/// that line (or the table header itself).
+fn locate(text: &str, offset: usize) -> (usize, usize, String) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line_no = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let line = text[line_start..line_end].trim();
+
+    let header = |l: &str| -> Option<String> {
+        let l = l.trim();
+        if l.starts_with('[') {
+            Some(l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+        } else {
+            None
+        }
+    };
+    if let Some(h) = header(line) {
+        return (line_no, column, h);
+    }
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .find_map(header)
+        .unwrap_or_default();
+    let key = line.split('=').next().unwrap_or("").trim().to_string();
+    let field = match (table.is_empty(), key.is_empty()) {
+        (true, _) => key,
+        (false, true) => table,
+        (false, false) => format!("{table}.{key}"),
+    };
+    (line_no, column, field)
+}
