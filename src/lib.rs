@@ -14,6 +14,29 @@
 //!
 //! [`scene`] describes a whole run (TOML), [`output`] writes the EXR bake and the PNG contact
 //! sheet. All library errors are [`Error`]; nothing here panics on user input.
+//!
+//! ```
+//! use furprt::bake::{bake_cpu, BakeDesc};
+//! use furprt::fur::DensityVolume;
+//! use furprt::light::Environment;
+//! use furprt::sh::Basis;
+//!
+//! // A small tile of the default fur, 16 directions, 3 bands (9 functions).
+//! let scene = furprt::Scene::from_toml(
+//!     "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 3\ndirections = 16\n",
+//!     "example",
+//! )?;
+//! let volume = DensityVolume::from_scene(&scene);
+//! let desc = BakeDesc::from_scene(&scene)?;
+//! let transfer = bake_cpu(&volume, &desc, &|_voxels_done| {})?;
+//! assert_eq!(transfer.num_coeffs(), 9);
+//!
+//! // Light reaching every voxel under the scene's environment: Σ e_i t_i.
+//! let env = Environment::from_desc(&scene.environment);
+//! let light = transfer.light(&env.project(&Basis::new(desc.bands), &desc.directions));
+//! assert_eq!(light.len(), volume.voxels());
+//! # Ok::<(), furprt::Error>(())
+//! ```
 
 pub mod bake;
 pub mod error;

@@ -95,6 +95,13 @@ pub fn bake_cpu(
             unit: "bytes",
         });
     }
+    if vol.data.len() != vol.voxels() {
+        return Err(Error::Argument {
+            field: "volume data length",
+            value: vol.data.len().to_string(),
+            allowed: format!("width · height · shells = {}", vol.voxels()),
+        });
+    }
     if desc.directions.is_empty() {
         return Err(Error::Argument {
             field: "directions",

@@ -50,6 +50,8 @@ pub enum RayEnd {
 
 /// `Σ ρ_v ℓ_v` from the centre of voxel `(x, y, s)` along unit direction `dir`, and how the
 /// ray ended. With an opaque skin and `dir.z < 0` the sum is not marched (the ray is blocked).
+/// `x` and `y` wrap (the tile is periodic); a shell index at or above the top is above the
+/// fur and sees nothing. Voxels missing from a short `vol.data` count as empty.
 pub fn optical_path(
     vol: &DensityVolume,
     desc: &MarchDesc,
@@ -59,54 +61,84 @@ pub fn optical_path(
     if desc.skin == Skin::Opaque && dir.z < 0.0 {
         return (0.0, RayEnd::Blocked);
     }
-    let (w, h, n_shells) = (vol.width as i64, vol.height as i64, vol.shells as i64);
+    let (w, h, n_shells) = (vol.width, vol.height, vol.shells);
     let size = [vol.texel_size, vol.texel_size, vol.shell_spacing];
     let d = [dir.x, dir.y, dir.z];
-    let mut cell = [voxel[0] as i64, voxel[1] as i64, voxel[2] as i64];
-    // Per axis: the step, the world length per voxel, and the crossings taken so far.
-    let mut step = [0i64; 3];
+    // Per axis: the world length per voxel and the crossings taken so far. x and y are kept
+    // wrapped into the tile as they step (no division in the loop); z is checked instead.
     let mut delta = [f64::INFINITY; 3];
     for a in 0..3 {
         if d[a] != 0.0 {
-            step[a] = if d[a] > 0.0 { 1 } else { -1 };
             delta[a] = size[a] / d[a].abs();
         }
     }
+    if w == 0 || h == 0 || voxel[2] >= n_shells {
+        // Nothing to cross: above the fur (or an empty volume) the ray is unoccluded.
+        return (0.0, RayEnd::Escaped);
+    }
+    // The tile is periodic, so any x, y names a voxel.
+    let (mut x, mut y, mut z) = (voxel[0] % w, voxel[1] % h, voxel[2]);
     let mut crossings = [0u64; 3];
     let next = |a: usize, n: u64| (n as f64 + 0.5) * delta[a];
+    let mut t_next = [next(0, 0), next(1, 0), next(2, 0)];
 
     let limit = desc.max_ray_length;
+    let plane = w * h;
     let mut t = 0.0f64;
     let mut sum = 0.0f64;
     loop {
-        let tx = next(0, crossings[0]);
-        let ty = next(1, crossings[1]);
-        let tz = next(2, crossings[2]);
+        let [tx, ty, tz] = t_next;
         let t_exit = tx.min(ty).min(tz).min(limit);
-        let x = cell[0].rem_euclid(w) as usize;
-        let y = cell[1].rem_euclid(h) as usize;
-        let rho = vol.get(x, y, cell[2] as usize) as f64;
+        let rho = vol.data.get(z * plane + y * w + x).copied().unwrap_or(0.0) as f64;
         sum += rho * (t_exit - t);
         t = t_exit;
         if t >= limit {
             return (sum, RayEnd::Truncated);
         }
-        let axis = if tz <= tx && tz <= ty {
-            2
+        if tz <= tx && tz <= ty {
+            crossings[2] += 1;
+            t_next[2] = next(2, crossings[2]);
+            if d[2] > 0.0 {
+                z += 1;
+                if z >= n_shells {
+                    return (sum, RayEnd::Escaped);
+                }
+            } else {
+                if z == 0 {
+                    return match desc.skin {
+                        Skin::Opaque => (sum, RayEnd::Blocked),
+                        Skin::Transparent => (sum, RayEnd::Escaped),
+                    };
+                }
+                z -= 1;
+            }
         } else if tx <= ty {
-            0
+            crossings[0] += 1;
+            t_next[0] = next(0, crossings[0]);
+            x = if d[0] > 0.0 {
+                if x + 1 == w {
+                    0
+                } else {
+                    x + 1
+                }
+            } else if x == 0 {
+                w - 1
+            } else {
+                x - 1
+            };
         } else {
-            1
-        };
-        cell[axis] += step[axis];
-        crossings[axis] += 1;
-        if cell[2] >= n_shells {
-            return (sum, RayEnd::Escaped);
-        }
-        if cell[2] < 0 {
-            return match desc.skin {
-                Skin::Opaque => (sum, RayEnd::Blocked),
-                Skin::Transparent => (sum, RayEnd::Escaped),
+            crossings[1] += 1;
+            t_next[1] = next(1, crossings[1]);
+            y = if d[1] > 0.0 {
+                if y + 1 == h {
+                    0
+                } else {
+                    y + 1
+                }
+            } else if y == 0 {
+                h - 1
+            } else {
+                y - 1
             };
         }
     }
@@ -117,7 +149,7 @@ pub fn optical_path(
 pub fn transmittance(vol: &DensityVolume, desc: &MarchDesc, voxel: [usize; 3], dir: DVec3) -> f64 {
     match optical_path(vol, desc, voxel, dir) {
         (_, RayEnd::Blocked) => 0.0,
-        (sum, _) if sum == 0.0 => 1.0,
+        (0.0, _) => 1.0,
         (sum, _) => (-desc.absorption * sum).exp(),
     }
 }

@@ -15,7 +15,11 @@ use furprt::scene::{Scene, DEFAULT_SCENE_TOML};
 use furprt::sh::Basis;
 
 #[derive(Parser)]
-#[command(name = "furprt", version, about = "Real-time fur with precomputed radiance transfer")]
+#[command(
+    name = "furprt",
+    version,
+    about = "Real-time fur with precomputed radiance transfer"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -85,6 +89,23 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
     })
 }
 
+/// Refuses an output path that cannot be written before any work is done.
+fn check_output(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        bail!("{}: is a directory, expected a file path", path.display());
+    }
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            bail!(
+                "{}: the folder {} does not exist",
+                path.display(),
+                parent.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -108,7 +129,10 @@ fn progress_bar(len: u64, what: &str) -> ProgressBar {
 }
 
 /// Builds the volume and bakes it on the CPU, with a progress bar; returns the bake seconds.
-fn bake_scene(scene: &Scene, pool: &rayon::ThreadPool) -> Result<(DensityVolume, BakeDesc, Transfer, f64)> {
+fn bake_scene(
+    scene: &Scene,
+    pool: &rayon::ThreadPool,
+) -> Result<(DensityVolume, BakeDesc, Transfer, f64)> {
     let t0 = Instant::now();
     let vol = pool.install(|| DensityVolume::from_scene(scene));
     eprintln!(
@@ -156,6 +180,7 @@ fn run(cli: Cli) -> Result<()> {
             threads,
         } => {
             let scene = load_scene(scene.as_deref())?;
+            check_output(&output)?;
             let pool = thread_pool(threads)?;
             match device {
                 Device::Cpu => {
@@ -172,6 +197,7 @@ fn run(cli: Cli) -> Result<()> {
             scale,
         } => {
             let scene = load_scene(scene.as_deref())?;
+            check_output(&output)?;
             let pool = thread_pool(threads)?;
             let (vol, desc, transfer, _) = bake_scene(&scene, &pool)?;
             let env = Environment::from_desc(&scene.environment);
@@ -241,7 +267,15 @@ fn coverage_error(steps: usize) {
                 });
                 for y in -1..=1 {
                     for x in -1..=1 {
-                        let e = exact_rect_area(cx, cy, r, x as f64, y as f64, x as f64 + 1.0, y as f64 + 1.0);
+                        let e = exact_rect_area(
+                            cx,
+                            cy,
+                            r,
+                            x as f64,
+                            y as f64,
+                            x as f64 + 1.0,
+                            y as f64 + 1.0,
+                        );
                         let a = approx.get(&(x, y)).copied().unwrap_or(0.0);
                         if (a - e).abs() > texel_abs {
                             texel_abs = (a - e).abs();
@@ -253,8 +287,14 @@ fn coverage_error(steps: usize) {
         }
     }
     println!("eq. 1 chord (Harris-Stocker), d/r in (0, 2], {steps} steps:");
-    println!("  max relative error {:.4} % (at d/r = {chord_at:.3}), max abs error {:.5} r^2", 100.0 * chord_rel, chord_abs);
-    println!("eq. 2 wedge (quarter circle of mean side), corners inside the circle, {steps}x{steps}:");
+    println!(
+        "  max relative error {:.4} % (at d/r = {chord_at:.3}), max abs error {:.5} r^2",
+        100.0 * chord_rel,
+        chord_abs
+    );
+    println!(
+        "eq. 2 wedge (quarter circle of mean side), corners inside the circle, {steps}x{steps}:"
+    );
     println!(
         "  max abs error {:.5} r^2 ({:.2} % of the circle), max relative error {:.1} % (at corner offset {:.3}, {:.3} r)",
         wedge_abs,

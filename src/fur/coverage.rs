@@ -17,7 +17,9 @@
 //! moves to the neighbour), crossing both gives case 3 (two chords, and the wedge beyond the
 //! corner moves to the diagonal texel). When the circle crosses both lines but does not
 //! contain the corner, the two chords do not overlap and the diagonal texel gets nothing;
-//! the paper's figure does not show that sub-case, and furprt handles it so.
+//! the paper's figure does not show that sub-case, and furprt handles it so. Eq. 2 can
+//! overshoot the smaller chord (neither formula is exact), so the wedge is clamped to the
+//! smaller chord that contains it; every piece is then ≥ 0 and the four pieces sum to πr².
 //!
 //! # Singular limits
 //! Eq. 1 as printed, `A = 4/3·d·m + d³/(4m)` with `m = √(d(2r−d))`, divides by zero at
@@ -84,7 +86,9 @@ pub fn exact_rect_area(cx: f64, cy: f64, r: f64, x0: f64, y0: f64, x1: f64, y1: 
     a.clamp(0.0, PI * r * r)
 }
 
-/// Exact area of the circular segment of height (sagitta) `d` in a circle of radius `r`.
+/// Exact area of the circular segment of height (sagitta) `d` in a circle of radius `r`:
+/// `r²(θ − sin θ)/2` with the central angle `θ = 2·atan2(√(d(2r−d)), r−d)`, and a series
+/// for `θ − sin θ` at small angles so thin slivers keep their relative precision.
 pub fn exact_chord(r: f64, d: f64) -> f64 {
     if r <= 0.0 || d <= 0.0 {
         return 0.0;
@@ -92,8 +96,18 @@ pub fn exact_chord(r: f64, d: f64) -> f64 {
     if d >= 2.0 * r {
         return PI * r * r;
     }
-    let c = ((r - d) / r).clamp(-1.0, 1.0);
-    r * r * c.acos() - (r - d) * (d * (2.0 * r - d)).max(0.0).sqrt()
+    if d > r {
+        return PI * r * r - exact_chord(r, 2.0 * r - d);
+    }
+    let m = (d * (2.0 * r - d)).sqrt();
+    let th = 2.0 * m.atan2(r - d);
+    let t2 = th * th;
+    let th_minus_sin = if th < 1e-2 {
+        th * t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0))
+    } else {
+        th - th.sin()
+    };
+    0.5 * r * r * th_minus_sin
 }
 
 /// Eq. 1 (Harris & Stocker): segment area `4/3·d·m + d³/(4m)`, `m = √(d(2r−d))`, in its
@@ -128,7 +142,7 @@ pub fn exact_wedge(r: f64, dx: f64, dy: f64) -> f64 {
 /// Calls `f(ix, iy, area)` for every (unwrapped) texel the disc covers with a non-zero area.
 /// Indices may be negative or beyond the tile; callers wrap them.
 pub fn splat(mode: CoverageMode, cx: f64, cy: f64, r: f64, mut f: impl FnMut(i64, i64, f64)) {
-    if !(r > 0.0) || !cx.is_finite() || !cy.is_finite() || !r.is_finite() {
+    if r.is_nan() || r <= 0.0 || !cx.is_finite() || !cy.is_finite() || !r.is_finite() {
         return;
     }
     match mode {
@@ -155,25 +169,37 @@ fn splat_paper(cx: f64, cy: f64, r: f64, mut f: impl FnMut(i64, i64, f64)) {
     let (fx, fy) = (cx - ix, cy - iy);
     let (ix, iy) = (ix as i64, iy as i64);
     // The nearest vertical and horizontal texel lines, their distance and the neighbour.
-    let (dx, nx) = if fx < 0.5 { (fx, ix - 1) } else { (1.0 - fx, ix + 1) };
-    let (dy, ny) = if fy < 0.5 { (fy, iy - 1) } else { (1.0 - fy, iy + 1) };
+    let (dx, nx) = if fx < 0.5 {
+        (fx, ix - 1)
+    } else {
+        (1.0 - fx, ix + 1)
+    };
+    let (dy, ny) = if fy < 0.5 {
+        (fy, iy - 1)
+    } else {
+        (1.0 - fy, iy + 1)
+    };
     let circle = PI * r * r;
     let chord_x = if dx < r { chord_approx(r, r - dx) } else { 0.0 };
     let chord_y = if dy < r { chord_approx(r, r - dy) } else { 0.0 };
+    // The wedge lies inside both chords; eq. 2 can overshoot the smaller one (eq. 1 is not
+    // exact either), so it is clamped to it. That keeps every piece ≥ 0 and the pieces
+    // summing to πr² exactly.
     let wedge = if dx * dx + dy * dy < r * r {
         let s1 = (r * r - dx * dx).sqrt() - dy;
         let s2 = (r * r - dy * dy).sqrt() - dx;
-        wedge_approx(s1, s2)
+        wedge_approx(s1, s2).min(chord_x).min(chord_y)
     } else {
         0.0
     };
-    let p1 = (circle - (chord_x + chord_y - wedge)).max(0.0);
-    f(ix, iy, p1);
+    // Each chord is at most half the circle (d ≤ r) and the wedge is subtracted back, so
+    // pixel 1 stays ≥ 0; the guard only catches rounding.
+    f(ix, iy, (circle - (chord_x + chord_y - wedge)).max(0.0));
     if chord_x > 0.0 {
-        f(nx, iy, (chord_x - wedge).max(0.0));
+        f(nx, iy, chord_x - wedge);
     }
     if chord_y > 0.0 {
-        f(ix, ny, (chord_y - wedge).max(0.0));
+        f(ix, ny, chord_y - wedge);
     }
     if wedge > 0.0 {
         f(nx, ny, wedge);

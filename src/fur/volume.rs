@@ -63,8 +63,9 @@ impl DensityVolume {
         self.data[self.index(x, y, s)]
     }
 
+    /// `width · height · shells`.
     pub fn voxels(&self) -> usize {
-        self.data.len()
+        self.width * self.height * self.shells
     }
 
     /// One shell as a `height × width` slice.

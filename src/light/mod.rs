@@ -24,7 +24,8 @@ pub enum Environment {
 impl Environment {
     pub fn from_desc(desc: &EnvironmentDesc) -> Self {
         let [rx, ry, rz] = desc.rotation_deg.map(f64::to_radians);
-        let rotation = DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
+        let rotation =
+            DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
         match desc.kind {
             EnvironmentKind::Constant => Environment::Constant(desc.intensity),
             EnvironmentKind::Green => Environment::Green {
@@ -38,7 +39,10 @@ impl Environment {
     pub fn rotated(&self, r: DMat3) -> Self {
         match self {
             Environment::Constant(c) => Environment::Constant(*c),
-            Environment::Green { intensity, rotation } => Environment::Green {
+            Environment::Green {
+                intensity,
+                rotation,
+            } => Environment::Green {
                 intensity: *intensity,
                 rotation: r * *rotation,
             },
@@ -49,7 +53,10 @@ impl Environment {
     pub fn radiance(&self, dir: DVec3) -> f64 {
         match self {
             Environment::Constant(c) => *c,
-            Environment::Green { intensity, rotation } => intensity * green(rotation.transpose() * dir),
+            Environment::Green {
+                intensity,
+                rotation,
+            } => intensity * green(rotation.transpose() * dir),
         }
     }
 

@@ -46,12 +46,18 @@ pub fn write_bake(path: &Path, vol: &DensityVolume, transfer: &Transfer) -> Resu
     let layers: Vec<Layer<AnyChannels<FlatSamples>>> = (0..vol.shells)
         .map(|s| {
             let mut channels = SmallVec::<[AnyChannel<FlatSamples>; 4]>::new();
-            channels.push(AnyChannel::new("density", FlatSamples::F32(vol.shell(s).to_vec())));
+            channels.push(AnyChannel::new(
+                "density",
+                FlatSamples::F32(vol.shell(s).to_vec()),
+            ));
             for i in 0..k {
                 let vals = (0..plane)
                     .map(|p| transfer.data[(s * plane + p) * k + i] as f32)
                     .collect();
-                channels.push(AnyChannel::new(coeff_channel(i, k).as_str(), FlatSamples::F32(vals)));
+                channels.push(AnyChannel::new(
+                    coeff_channel(i, k).as_str(),
+                    FlatSamples::F32(vals),
+                ));
             }
             Layer::new(
                 size,
@@ -61,7 +67,10 @@ pub fn write_bake(path: &Path, vol: &DensityVolume, transfer: &Transfer) -> Resu
             )
         })
         .collect();
-    let image = Image::from_layers(ImageAttributes::new(IntegerBounds::from_dimensions(size)), layers);
+    let image = Image::from_layers(
+        ImageAttributes::new(IntegerBounds::from_dimensions(size)),
+        layers,
+    );
     super::write_atomic(path, |tmp| {
         image.write().to_file(tmp).map_err(|e| Error::Exr {
             path: path.to_path_buf(),
@@ -112,7 +121,8 @@ pub fn read_bake(path: &Path) -> Result<BakeFile> {
                 .find(|c| c.name.to_string() == n)
                 .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
         };
-        let density = find("density").ok_or_else(|| err(format!("layer {name} has no `density` channel")))?;
+        let density =
+            find("density").ok_or_else(|| err(format!("layer {name} has no `density` channel")))?;
         let k = layer.channel_data.list.len() - 1;
         let mut coeffs = Vec::with_capacity(k);
         for i in 0..k {
@@ -121,5 +131,9 @@ pub fn read_bake(path: &Path) -> Result<BakeFile> {
         }
         shells.push((name, density, coeffs));
     }
-    Ok(BakeFile { width, height, shells })
+    Ok(BakeFile {
+        width,
+        height,
+        shells,
+    })
 }

@@ -15,7 +15,10 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
     if path.is_dir() {
         return Err(Error::io(
             path,
-            std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a directory, expected a file path"),
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "is a directory, expected a file path",
+            ),
         ));
     }
     let tmp = temp_path(path);

@@ -254,7 +254,12 @@ impl Scene {
 
         let b = &self.bake;
         c.int("bake.bands", b.bands as u64, 1, MAX_BANDS as u64)?;
-        c.int("bake.directions", b.directions as u64, 4, MAX_DIRECTIONS as u64)?;
+        c.int(
+            "bake.directions",
+            b.directions as u64,
+            4,
+            MAX_DIRECTIONS as u64,
+        )?;
         if b.directions % 4 != 0 {
             return Err(c.field(
                 "bake.directions",
@@ -268,16 +273,15 @@ impl Scene {
         let e = &self.environment;
         c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;
         for (i, a) in e.rotation_deg.iter().enumerate() {
-            c.real(
-                &format!("environment.rotation_deg[{i}]"),
-                *a,
-                -1e6,
-                1e6,
-            )?;
+            c.real(&format!("environment.rotation_deg[{i}]"), *a, -1e6, 1e6)?;
         }
 
         if self.layers.len() > MAX_LAYERS {
-            return Err(c.field("layers", self.layers.len(), format!("0 ..= {MAX_LAYERS} layers")));
+            return Err(c.field(
+                "layers",
+                self.layers.len(),
+                format!("0 ..= {MAX_LAYERS} layers"),
+            ));
         }
         let max_width = match v.coverage {
             CoverageMode::Exact => MAX_WIDTH_EXACT,
@@ -285,17 +289,34 @@ impl Scene {
         };
         for (i, l) in self.layers.iter().enumerate() {
             let p = format!("layers[{i}]");
-            c.int(&format!("{p}.count"), l.count as u64, 0, MAX_HAIRS_PER_LAYER as u64)?;
+            c.int(
+                &format!("{p}.count"),
+                l.count as u64,
+                0,
+                MAX_HAIRS_PER_LAYER as u64,
+            )?;
             let width_note = match v.coverage {
                 CoverageMode::Exact => "",
                 CoverageMode::Approximate => {
                     " (volume.coverage = \"approximate\" is limited to 1 texel, as in the paper; use \"exact\" for wider hairs)"
                 }
             };
-            c.range(&format!("{p}.base_width"), l.base_width, 0.0, max_width, width_note)?;
+            c.range(
+                &format!("{p}.base_width"),
+                l.base_width,
+                0.0,
+                max_width,
+                width_note,
+            )?;
             c.range(&format!("{p}.length"), l.length, 0.0, 1.0, "")?;
             c.real(&format!("{p}.tip_width"), l.tip_width, 0.0, 1.0)?;
-            c.range(&format!("{p}.curvature"), l.curvature, 0.0, MAX_CURVATURE, "")?;
+            c.range(
+                &format!("{p}.curvature"),
+                l.curvature,
+                0.0,
+                MAX_CURVATURE,
+                "",
+            )?;
         }
         Ok(())
     }

@@ -42,6 +42,12 @@ pub const fn num_coeffs(bands: usize) -> usize {
 }
 
 /// The index `i = l(l+1) + m`.
+///
+/// ```
+/// assert_eq!(furprt::sh::index(0, 0), 0);
+/// assert_eq!(furprt::sh::index(1, -1), 1);
+/// assert_eq!(furprt::sh::index(4, 4), 24);
+/// ```
 #[inline]
 pub const fn index(l: usize, m: i64) -> usize {
     ((l * (l + 1)) as i64 + m) as usize

@@ -1,0 +1,248 @@
+//! The CPU bake: white furnace, isolated voxel, 90° symmetry (the paper's one-sided bias),
+//! SH reconstruction against direct integration, and determinism.
+
+use std::f64::consts::PI;
+
+use furprt::bake::{self, bake_cpu, light_ground_truth, BakeDesc, MarchDesc, Transfer};
+use furprt::fur::DensityVolume;
+use furprt::light::Environment;
+use furprt::rng::Rng;
+use furprt::scene::{Scene, Skin};
+use furprt::sh::{self, Basis};
+use glam::DMat3;
+
+fn desc(bands: usize, n: usize, skin: Skin, r: f64) -> BakeDesc {
+    BakeDesc {
+        bands,
+        directions: sh::directions::fibonacci_quad_symmetric(n).unwrap(),
+        march: MarchDesc {
+            absorption: r,
+            skin,
+            max_ray_length: 256.0,
+        },
+    }
+}
+
+fn bake(vol: &DensityVolume, d: &BakeDesc) -> Transfer {
+    bake_cpu(vol, d, &|_| {}).unwrap()
+}
+
+/// Constant environment 1 over an empty volume: 4π with a transparent skin, 2π with an opaque
+/// one, at every voxel, to the direction set's quadrature accuracy.
+#[test]
+fn white_furnace() {
+    let vol = DensityVolume::filled(4, 3, 5, 1.0, 0.5, 0.0);
+    for (skin, want) in [(Skin::Transparent, 4.0 * PI), (Skin::Opaque, 2.0 * PI)] {
+        let d = desc(5, 1024, skin, 1.0);
+        let t = bake(&vol, &d);
+        let e = Environment::Constant(1.0).project(&Basis::new(5), &d.directions);
+        // e_0 = ∫ Y_0 = √(4π) exactly (equal weights summing to 4π).
+        assert!((e[0] - (4.0 * PI).sqrt()).abs() < 1e-12);
+        // The quadrature error: the cross terms Σ_{i≥1} e_i t_i that an exact rule would zero.
+        for (v, light) in t.light(&e).iter().enumerate() {
+            let tv = t.voxel(v);
+            let bound: f64 = (1..25).map(|i| (e[i] * tv[i]).abs()).sum::<f64>() + 1e-12;
+            assert!(
+                (light - want).abs() <= bound,
+                "{skin:?} voxel {v}: {light} vs {want}"
+            );
+            assert!(bound < 1e-3 * want, "quadrature error {bound}");
+        }
+        // Direct integration has no SH truncation: exact to rounding.
+        let gt = light_ground_truth(&vol, &d.march, &|_| 1.0, &rule(&d));
+        for g in gt {
+            assert!(
+                (g - want).abs() < 1e-11,
+                "{skin:?}: ground truth {g} vs {want}"
+            );
+        }
+    }
+}
+
+fn rule(d: &BakeDesc) -> Vec<(glam::DVec3, f64)> {
+    let w = sh::directions::weight(d.directions.len());
+    d.directions.iter().map(|x| (*x, w)).collect()
+}
+
+/// A voxel with nothing around it and a transparent skin: t_0 = √(4π), every other t_i is the
+/// direction set's quadrature error for ∫Y_i (≤ 3e-4 at 1024 directions), not bias.
+#[test]
+fn isolated_voxel_has_only_the_constant_term() {
+    let vol = DensityVolume::filled(3, 3, 3, 1.0, 1.0, 0.0);
+    let d = desc(5, 1024, Skin::Transparent, 1.0);
+    let t = bake(&vol, &d);
+    for v in 0..vol.voxels() {
+        let tv = t.voxel(v);
+        assert!((tv[0] - (4.0 * PI).sqrt()).abs() < 1e-12);
+        for (i, x) in tv.iter().enumerate().skip(1) {
+            assert!(x.abs() < 3e-4, "t_{:?} = {x}", sh::lm(i));
+        }
+    }
+}
+
+/// Rotation by 90° about the tile centre: (x, y) → (W−1−y, x).
+fn rot(w: usize, x: usize, y: usize) -> (usize, usize) {
+    (w - 1 - y, x)
+}
+
+/// A random volume made exactly symmetric under the quarter turn (max over each orbit).
+fn symmetric_volume(w: usize, shells: usize, seed: u64) -> DensityVolume {
+    let mut rng = Rng::new(seed, 0);
+    let mut a = DensityVolume::filled(w, w, shells, 1.0, 1.0, 0.0);
+    for v in a.data.iter_mut() {
+        *v = (rng.unit() * 0.9) as f32;
+    }
+    let mut out = a.clone();
+    for s in 0..shells {
+        for y in 0..w {
+            for x in 0..w {
+                let mut m = 0.0f32;
+                let (mut px, mut py) = (x, y);
+                for _ in 0..4 {
+                    m = m.max(a.get(px, py, s));
+                    (px, py) = rot(w, px, py);
+                }
+                let i = out.index(x, y, s);
+                out.data[i] = m;
+            }
+        }
+    }
+    out
+}
+
+/// The paper: "the light appear[s] slightly brighter from one side". furprt: a 90°-symmetric
+/// volume lit by a light turned by 90° gives the turned result, to rounding, both through SH
+/// and by direct integration.
+#[test]
+fn quarter_turn_symmetry_has_no_one_sided_bias() {
+    let w = 8;
+    let vol = symmetric_volume(w, 6, 42);
+    for skin in [Skin::Opaque, Skin::Transparent] {
+        let d = desc(5, 256, skin, 0.9);
+        let t = bake(&vol, &d);
+        let basis = Basis::new(5);
+        let env = Environment::from_desc(&furprt::scene::EnvironmentDesc {
+            kind: furprt::scene::EnvironmentKind::Green,
+            intensity: 1.0,
+            rotation_deg: [35.0, -20.0, 10.0],
+        });
+        let env_r = env.rotated(DMat3::from_rotation_z(PI / 2.0));
+        let (l, lr) = (
+            t.light(&env.project(&basis, &d.directions)),
+            t.light(&env_r.project(&basis, &d.directions)),
+        );
+        let gt = light_ground_truth(&vol, &d.march, &|x| env.radiance(x), &rule(&d));
+        let gtr = light_ground_truth(&vol, &d.march, &|x| env_r.radiance(x), &rule(&d));
+        let scale = l.iter().cloned().fold(0.0, f64::max);
+        assert!(scale > 0.1);
+        let mut asym = 0.0f64;
+        for s in 0..vol.shells {
+            for y in 0..w {
+                for x in 0..w {
+                    let (rx, ry) = rot(w, x, y);
+                    let (a, b) = (vol.index(x, y, s), vol.index(rx, ry, s));
+                    assert!(
+                        (l[a] - lr[b]).abs() < 1e-9 * scale,
+                        "{skin:?} SH: {} vs {}",
+                        l[a],
+                        lr[b]
+                    );
+                    assert!(
+                        (gt[a] - gtr[b]).abs() < 1e-9 * scale,
+                        "{skin:?} direct: {} vs {}",
+                        gt[a],
+                        gtr[b]
+                    );
+                    asym = asym.max((l[a] - l[b]).abs());
+                }
+            }
+        }
+        // The test has teeth: without turning the light, the lit volume is not symmetric.
+        assert!(asym > 1e-2 * scale, "{asym}");
+    }
+}
+
+/// The SH reconstruction Σ e_i t_i approaches the direct integral ∫ env·T as bands grow,
+/// on a real fur volume under Green's light.
+#[test]
+fn sh_reconstruction_converges_to_direct_integration() {
+    let mut scene = Scene::default();
+    scene.volume.width = 12;
+    scene.volume.height = 12;
+    scene.volume.shells = 8;
+    for l in scene.layers.iter_mut() {
+        l.count /= 28;
+    }
+    let vol = DensityVolume::from_scene(&scene);
+    let env = Environment::from_desc(&scene.environment);
+    let mut errors = vec![];
+    for bands in [2usize, 4, 8] {
+        let d = desc(bands, 1024, Skin::Opaque, 0.5);
+        let t = bake(&vol, &d);
+        let light = t.light(&env.project(&Basis::new(bands), &d.directions));
+        let gt = light_ground_truth(&vol, &d.march, &|x| env.radiance(x), &rule(&d));
+        let num: f64 = light.iter().zip(&gt).map(|(a, b)| (a - b).powi(2)).sum();
+        let den: f64 = gt.iter().map(|b| b * b).sum();
+        errors.push((num / den).sqrt());
+    }
+    eprintln!("relative RMSE for 2, 4, 8 bands: {errors:?}");
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+    assert!(errors[2] < 0.05, "{errors:?}");
+}
+
+/// Same scene → same bytes; 1 thread and 2 threads give identical transfers.
+#[test]
+fn bake_is_deterministic_across_runs_and_thread_counts() {
+    let mut scene = Scene::default();
+    scene.volume.width = 10;
+    scene.volume.height = 7;
+    scene.volume.shells = 5;
+    scene.bake.directions = 64;
+    for l in scene.layers.iter_mut() {
+        l.count /= 40;
+    }
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let vol = DensityVolume::from_scene(&scene);
+            let d = BakeDesc::from_scene(&scene).unwrap();
+            (vol.clone(), bake(&vol, &d))
+        })
+    };
+    let (v1, t1) = run(1);
+    let (v2, t2) = run(2);
+    let (v3, t3) = run(2);
+    assert_eq!(v1, v2);
+    assert_eq!(v2, v3);
+    assert!(t1
+        .data
+        .iter()
+        .zip(&t2.data)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(t2
+        .data
+        .iter()
+        .zip(&t3.data)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(v1.data.iter().any(|x| *x > 0.0));
+}
+
+#[test]
+fn oversized_bakes_are_refused_before_allocating() {
+    let vol = DensityVolume {
+        width: 1,
+        height: 1,
+        shells: 1 << 26,
+        texel_size: 1.0,
+        shell_spacing: 1.0,
+        data: vec![],
+    };
+    let d = desc(16, 4, Skin::Opaque, 1.0);
+    match bake::bake_cpu(&vol, &d, &|_| {}) {
+        Err(furprt::Error::TooLarge { limit, needed, .. }) => assert!(needed > limit),
+        other => panic!("expected TooLarge, got {other:?}"),
+    }
+}

@@ -1,0 +1,139 @@
+//! The `furprt` binary end to end: scene printing, the EXR bake and the contact sheet.
+
+use std::path::Path;
+use std::process::Command;
+
+use furprt::bake::{bake_cpu, BakeDesc};
+use furprt::fur::DensityVolume;
+use furprt::output::exr::read_bake;
+use furprt::scene::{Scene, DEFAULT_SCENE_TOML};
+
+fn furprt(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_furprt"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const SMALL: &str = "[volume]\nwidth = 12\nheight = 9\nshells = 5\nshell_spacing = 0.5\n\
+[bake]\nbands = 3\ndirections = 64\n\
+[[layers]]\ncount = 60\nbase_width = [0.5, 1.5]\nlength = [0.5, 1.0]\n";
+
+fn write_small(dir: &Path) -> std::path::PathBuf {
+    let p = dir.join("small.toml");
+    std::fs::write(&p, SMALL).unwrap();
+    p
+}
+
+#[test]
+fn scene_print_default_is_the_commented_default() {
+    let out = furprt(&["scene", "--print-default"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text, DEFAULT_SCENE_TOML);
+    assert_eq!(Scene::from_toml(&text, "stdout").unwrap(), Scene::default());
+}
+
+#[test]
+fn bake_writes_one_exr_layer_per_shell_matching_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = write_small(dir.path());
+    let exr = dir.path().join("bake.exr");
+    let out = furprt(&[
+        "bake",
+        scene_path.to_str().unwrap(),
+        "--device",
+        "cpu",
+        "-o",
+        exr.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = read_bake(&exr).unwrap();
+    assert_eq!((file.width, file.height), (12, 9));
+    assert_eq!(file.shells.len(), 5);
+    let scene = Scene::from_toml(SMALL, "small").unwrap();
+    let vol = DensityVolume::from_scene(&scene);
+    let t = bake_cpu(&vol, &BakeDesc::from_scene(&scene).unwrap(), &|_| {}).unwrap();
+    for (s, (name, density, coeffs)) in file.shells.iter().enumerate() {
+        assert_eq!(name, &format!("shell{s:02}"));
+        assert_eq!(density.as_slice(), vol.shell(s));
+        assert_eq!(coeffs.len(), 9);
+        for (i, c) in coeffs.iter().enumerate() {
+            for (p, v) in c.iter().enumerate() {
+                assert_eq!(*v, t.data[(s * 108 + p) * 9 + i] as f32);
+            }
+        }
+    }
+    // No temporary files are left beside the output.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn sheet_writes_a_png_contact_sheet() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = write_small(dir.path());
+    let png = dir.path().join("sheet.png");
+    let out = furprt(&[
+        "sheet",
+        scene_path.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--scale",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = image::open(&png).unwrap().to_rgb8();
+    // 4 pairs per row, 2 rows for 5 shells; tiles of 12×9 with 4-pixel gaps.
+    assert_eq!(img.height(), 2 * (9 + 4) + 4);
+    assert!(img.width() > 4 * 24);
+}
+
+#[test]
+fn errors_are_one_line_and_leave_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[volume]\nshells = 0\n").unwrap();
+    let exr = dir.path().join("x.exr");
+    let out = furprt(&["bake", bad.to_str().unwrap(), "-o", exr.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("volume.shells = 0") && err.contains("1 ..= 1024"),
+        "{err}"
+    );
+    assert!(!exr.exists());
+    // Output path that is a directory.
+    let scene_path = write_small(dir.path());
+    let out = furprt(&[
+        "bake",
+        scene_path.to_str().unwrap(),
+        "-o",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is a directory"));
+}
+
+#[test]
+fn coverage_error_reports_the_approximations() {
+    let out = furprt(&["coverage-error", "--steps", "100"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("eq. 1 chord") && text.contains("eq. 2 wedge"),
+        "{text}"
+    );
+}

@@ -1,0 +1,53 @@
+//! The README's Quick start and CI stay in step, and the pictures it shows exist.
+
+fn quick_start_commands() -> Vec<String> {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme
+        .find("## Quick start")
+        .expect("README has a Quick start");
+    let rest = &readme[start..];
+    let end = rest[3..].find("\n## ").map_or(rest.len(), |i| i + 3);
+    let section = &rest[..end];
+    let mut cmds = vec![];
+    let mut in_block = false;
+    for line in section.lines() {
+        if line.starts_with("```") {
+            in_block = !in_block;
+            continue;
+        }
+        if in_block && !line.trim().is_empty() {
+            cmds.push(line.trim().to_string());
+        }
+    }
+    cmds
+}
+
+#[test]
+fn quick_start_has_two_commands_and_ci_runs_the_second() {
+    let cmds = quick_start_commands();
+    assert_eq!(cmds.len(), 2, "{cmds:?}");
+    assert!(
+        cmds.iter()
+            .all(|c| c.starts_with("bash tools/setup.sh && ")),
+        "{cmds:?}"
+    );
+    let ci = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/.ci/run")).unwrap();
+    let last = ci.lines().rfind(|l| !l.trim().is_empty()).unwrap().trim();
+    assert_eq!(last, cmds[1]);
+}
+
+#[test]
+fn pictures_in_the_readme_exist() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
+    for part in readme.split("](").skip(1) {
+        let target = part.split(')').next().unwrap();
+        if target.ends_with(".png") {
+            assert!(
+                std::path::Path::new(&format!("{root}/{target}")).exists(),
+                "{target}"
+            );
+        }
+    }
+}

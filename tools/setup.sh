@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# furprt's set-up on Debian 12, as root. Idempotent: it installs only what is missing and
+# does nothing on a machine that already has everything.
+#
+#   bash tools/setup.sh
+#
+# System packages: a C toolchain for crates with C parts, curl and certificates for rustup.
+# (The Vulkan bake adds lavapipe, the loader, the validation layers, cmake and ninja here.)
+set -euo pipefail
+
+packages=(ca-certificates curl build-essential pkg-config git)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "setup: run as root to install system packages" >&2
+    exit 1
+  fi
+  apt-get update -q
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# Rust: Debian 12's cargo is too old for the crates furprt uses, so use rustup. Installed
+# under /usr/local with links in /usr/local/bin, so the next command in the same shell
+# finds cargo without sourcing anything.
+if ! command -v cargo >/dev/null 2>&1; then
+  echo "setup: installing the Rust toolchain with rustup" >&2
+  export RUSTUP_HOME=/usr/local/rustup CARGO_HOME=/usr/local/cargo
+  curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs |
+    sh -s -- -y --profile minimal --default-toolchain stable --no-modify-path
+  for tool in cargo rustc rustup; do
+    ln -sf "$CARGO_HOME/bin/$tool" /usr/local/bin/$tool
+  done
+fi
