@@ -57,6 +57,45 @@ pub enum Error {
     #[error("{path}: image: {message}")]
     Image { path: PathBuf, message: String },
 
+    /// A Vulkan call failed.
+    #[error("Vulkan: {call} failed: {result}")]
+    Vulkan {
+        call: &'static str,
+        result: ash::vk::Result,
+    },
+
+    /// The Vulkan loader could not be found or opened.
+    #[error("Vulkan: cannot load the Vulkan library: {0}")]
+    LoadVulkan(String),
+
+    /// GPU memory could not be allocated or freed.
+    #[error("GPU memory for `{name}`: {message}")]
+    Allocation { name: String, message: String },
+
+    /// No Vulkan device fits; `available` lists what was seen, with the reasons it was passed over.
+    #[error("no suitable Vulkan device{}: {}", .wanted.as_ref().map(|w| format!(" named like `{w}`")).unwrap_or_default(), .available.join("; "))]
+    NoDevice {
+        wanted: Option<String>,
+        available: Vec<String>,
+    },
+
+    /// The device (or instance) lacks what furprt needs; every missing item is listed at once.
+    #[error("the Vulkan device `{device}` lacks what furprt needs: {}", .missing.join(", "))]
+    Unsupported {
+        device: String,
+        missing: Vec<String>,
+    },
+
+    /// A scene needs more than a device limit allows.
+    #[error("{field} needs {needed} ({what}), above the device limit {limit} = {max}")]
+    DeviceLimit {
+        field: String,
+        what: String,
+        needed: u64,
+        limit: &'static str,
+        max: u64,
+    },
+
     /// An argument given through the API is out of its allowed range.
     #[error("{field} = {value} is out of range; allowed: {allowed}")]
     Argument {
@@ -67,6 +106,11 @@ pub enum Error {
 }
 
 impl Error {
+    /// Maps a failed Vulkan call.
+    pub(crate) fn vk(call: &'static str) -> impl FnOnce(ash::vk::Result) -> Error {
+        move |result| Error::Vulkan { call, result }
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),

@@ -41,6 +41,7 @@
 pub mod bake;
 pub mod error;
 pub mod fur;
+pub mod gpu;
 pub mod light;
 pub mod output;
 pub mod rng;

@@ -4,11 +4,16 @@
 #
 #   bash tools/setup.sh
 #
-# System packages: a C toolchain for crates with C parts, curl and certificates for rustup.
-# (The Vulkan bake adds lavapipe, the loader, the validation layers, cmake and ninja here.)
+# System packages:
+# * a C/C++ toolchain, cmake, ninja, git and python3: the shaderc crate builds the shader
+#   compiler from source (Debian 12's libshaderc is underlinked and cannot be linked);
+# * the Vulkan loader, Mesa's lavapipe (a CPU Vulkan 1.3 device) and the Khronos validation
+#   layers, which every GPU test runs under;
+# * curl and certificates for rustup.
 set -euo pipefail
 
-packages=(ca-certificates curl build-essential pkg-config git)
+packages=(ca-certificates curl build-essential pkg-config git cmake ninja-build python3
+  libvulkan1 mesa-vulkan-drivers vulkan-validationlayers)
 
 missing=()
 for p in "${packages[@]}"; do

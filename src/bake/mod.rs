@@ -8,6 +8,7 @@
 //! [`cpu`] is the reference implementation; every GPU path is tested against it.
 
 pub mod cpu;
+pub mod gpu;
 pub mod transmittance;
 
 pub use cpu::{bake_cpu, light_ground_truth, BakeDesc, Transfer};

@@ -28,6 +28,17 @@ struct Cli {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Device {
     Cpu,
+    Gpu,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct GpuArgs {
+    /// Vulkan device to use: a case-insensitive part of its name (also `FURPRT_DEVICE`).
+    #[arg(long = "gpu", value_name = "NAME")]
+    name: Option<String>,
+    /// Enable the Khronos validation layer and synchronization validation.
+    #[arg(long)]
+    validate: bool,
 }
 
 #[derive(Subcommand)]
@@ -47,13 +58,20 @@ enum Command {
         /// Where the bake runs.
         #[arg(long, value_enum, default_value = "cpu")]
         device: Device,
-        /// Output .exr path.
-        #[arg(short, long)]
-        output: PathBuf,
-        /// Worker threads (default: all cores).
+        /// Output .exr path (optional with --check).
+        #[arg(short, long, required_unless_present = "check")]
+        output: Option<PathBuf>,
+        /// Worker threads for the CPU bake (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Bake on both the CPU and the GPU and print the largest difference.
+        #[arg(long)]
+        check: bool,
+        #[command(flatten)]
+        gpu: GpuArgs,
     },
+    /// List the Vulkan devices and what each lacks for furprt.
+    Devices,
     /// Bake on the CPU and write a PNG contact sheet: each shell's density beside the light
     /// reaching it under the scene's environment.
     Sheet {
@@ -161,6 +179,39 @@ fn bake_scene(
     Ok((vol, desc, transfer, secs))
 }
 
+/// The GPU bake with a progress bar; returns the transfer, the bake seconds and the device.
+fn gpu_bake(scene: &Scene, vol: &DensityVolume, args: &GpuArgs) -> Result<(Transfer, f64, String)> {
+    let ctx = furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
+        validation: args.validate,
+        device_name: args.name.clone(),
+    })?;
+    let desc = BakeDesc::from_scene(scene)?;
+    let bar = progress_bar(vol.voxels() as u64, "baking (gpu)");
+    let t0 = Instant::now();
+    let t = bake::gpu::bake_gpu(&ctx, vol, &desc, scene.bake.storage, &|n| {
+        bar.set_position(n)
+    })?;
+    let secs = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    eprintln!(
+        "gpu bake: {} voxels × {} directions × {} coefficients in {secs:.2} s on {} ({:?} storage)",
+        vol.voxels(),
+        desc.directions.len(),
+        t.num_coeffs(),
+        ctx.device_name,
+        scene.bake.storage
+    );
+    let messages = ctx.take_validation_messages();
+    if !messages.is_empty() {
+        bail!(
+            "validation reported {} message(s):\n{}",
+            messages.len(),
+            messages.join("\n")
+        );
+    }
+    Ok((t, secs, ctx.device_name.clone()))
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Scene {
@@ -178,16 +229,61 @@ fn run(cli: Cli) -> Result<()> {
             device,
             output,
             threads,
+            check,
+            gpu,
         } => {
             let scene = load_scene(scene.as_deref())?;
-            check_output(&output)?;
+            if let Some(o) = &output {
+                check_output(o)?;
+            }
             let pool = thread_pool(threads)?;
-            match device {
-                Device::Cpu => {
-                    let (vol, _, transfer, _) = bake_scene(&scene, &pool)?;
-                    output::exr::write_bake(&output, &vol, &transfer)?;
-                    eprintln!("wrote {}", output.display());
+            let (vol, transfer) = if check {
+                let (vol, _, cpu, cpu_s) = bake_scene(&scene, &pool)?;
+                let (gpu_t, gpu_s, name) = gpu_bake(&scene, &vol, &gpu)?;
+                let max_t = cpu.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let max_d = cpu
+                    .data
+                    .iter()
+                    .zip(&gpu_t.data)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                println!(
+                    "check: max |gpu - cpu| = {max_d:.3e} ({:.3e} of max |t| = {max_t:.4}); storage {:?}; cpu {cpu_s:.2} s, gpu {gpu_s:.2} s on {name}",
+                    max_d / max_t.max(1e-300),
+                    scene.bake.storage,
+                );
+                match device {
+                    Device::Cpu => (vol, cpu),
+                    Device::Gpu => (vol, gpu_t),
                 }
+            } else {
+                match device {
+                    Device::Cpu => {
+                        let (vol, _, t, _) = bake_scene(&scene, &pool)?;
+                        (vol, t)
+                    }
+                    Device::Gpu => {
+                        let vol = pool.install(|| DensityVolume::from_scene(&scene));
+                        let (t, _, _) = gpu_bake(&scene, &vol, &gpu)?;
+                        (vol, t)
+                    }
+                }
+            };
+            if let Some(o) = &output {
+                output::exr::write_bake(o, &vol, &transfer)?;
+                eprintln!("wrote {}", o.display());
+            }
+        }
+        Command::Devices => {
+            for d in furprt::gpu::list_devices()? {
+                let status = if d.missing.is_empty() {
+                    "usable".to_string()
+                } else {
+                    format!("lacks {}", d.missing.join(", "))
+                };
+                println!(
+                    "{} ({}, Vulkan {}, {}): {status}",
+                    d.name, d.kind, d.api_version, d.driver
+                );
             }
         }
         Command::Sheet {

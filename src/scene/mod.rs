@@ -37,6 +37,16 @@ pub enum Skin {
     Transparent,
 }
 
+/// Precision of the transfer texture array the GPU bake writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Storage {
+    /// RGBA16F: half the memory and bandwidth; about 3 significant digits.
+    F16,
+    /// RGBA32F.
+    F32,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EnvironmentKind {
@@ -73,6 +83,7 @@ pub struct BakeSettings {
     pub absorption: f64,
     pub skin: Skin,
     pub max_ray_length: f64,
+    pub storage: Storage,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -127,6 +138,7 @@ impl Default for BakeSettings {
             absorption: 0.5,
             skin: Skin::Opaque,
             max_ray_length: 256.0,
+            storage: Storage::F16,
         }
     }
 }

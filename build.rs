@@ -1,0 +1,81 @@
+//! Compiles the GLSL in `shaders/` to SPIR-V with shaderc (built from source: Debian 12's
+//! libshaderc cannot be linked). Warnings are errors. The SPIR-V goes to `OUT_DIR` and is
+//! embedded by `src/gpu/shaders.rs`; nothing compiled is committed, so it cannot drift.
+
+use std::path::{Path, PathBuf};
+
+/// A compiled variant: (output name, source file, macro definitions).
+type Variant = (&'static str, &'static str, &'static [(&'static str, &'static str)]);
+
+const SHADERS: &[Variant] = &[
+    ("sh_table", "sh_table.comp", &[]),
+    ("bake_rgba32f", "bake.comp", &[("OUT_FORMAT", "rgba32f")]),
+    ("bake_rgba16f", "bake.comp", &[("OUT_FORMAT", "rgba16f")]),
+];
+
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
+    let shader_dir = root.join("shaders");
+    let include_dir = shader_dir.join("include");
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
+    println!("cargo:rerun-if-changed=build.rs");
+    for dir in [&shader_dir, &include_dir] {
+        println!("cargo:rerun-if-changed={}", dir.display());
+        for entry in std::fs::read_dir(dir)
+            .expect("shaders/ is readable")
+            .flatten()
+        {
+            if entry.path().is_file() {
+                println!("cargo:rerun-if-changed={}", entry.path().display());
+            }
+        }
+    }
+
+    let compiler = shaderc::Compiler::new().expect("shaderc compiler");
+    let mut failures = vec![];
+    for (name, file, defines) in SHADERS {
+        let path = shader_dir.join(file);
+        let source = std::fs::read_to_string(&path).expect("shader source is readable");
+        let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+        options.set_target_env(
+            shaderc::TargetEnv::Vulkan,
+            shaderc::EnvVersion::Vulkan1_2 as u32,
+        );
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_warnings_as_errors();
+        options.set_generate_debug_info();
+        for (k, v) in *defines {
+            options.add_macro_definition(k, Some(v));
+        }
+        let inc = include_dir.clone();
+        options.set_include_callback(move |requested, _kind, _from, _depth| {
+            let p = inc.join(requested);
+            std::fs::read_to_string(&p)
+                .map(|content| shaderc::ResolvedInclude {
+                    resolved_name: p.display().to_string(),
+                    content,
+                })
+                .map_err(|e| format!("{}: {e}", p.display()))
+        });
+        match compiler.compile_into_spirv(
+            &source,
+            shaderc::ShaderKind::Compute,
+            &path.display().to_string(),
+            "main",
+            Some(&options),
+        ) {
+            Ok(artifact) => write(
+                &out_dir.join(format!("{name}.spv")),
+                artifact.as_binary_u8(),
+            ),
+            Err(e) => failures.push(format!("{name} ({file}): {e}")),
+        }
+    }
+    if !failures.is_empty() {
+        panic!("shader compilation failed:\n{}", failures.join("\n"));
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) {
+    std::fs::write(path, bytes).expect("OUT_DIR is writable");
+}

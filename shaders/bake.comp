@@ -1,0 +1,93 @@
+#version 450
+// Pass 2 of the GPU bake (the paper's §2.2-2.3): one invocation per voxel marches toward
+// directions [first_dir, first_dir + dir_count) (eq. 4) and accumulates
+// t_i = sum_d T(x, d) * w_d * Y_i(d) in registers.
+// * Each dispatch covers voxels [first_voxel, first_voxel + voxel_count), so a long bake is
+//   split across submissions.
+// * Directions come in batches only where the driver caps loop iterations per invocation
+//   (llvmpipe stops every loop of a shader after 65535 iterations in total): a batch that is
+//   not the first reads the f32 accumulator back, one that is not the last writes it. With one
+//   batch (real GPUs) nothing reads or rewrites an accumulator.
+// * The last batch stores ceil(K/4) RGBA texels: layer = shell * ceil(K/4) + i/4, channel i % 4.
+// OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
+#extension GL_GOOGLE_include_directive : require
+#include "sh.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Directions { vec4 dirs[]; };
+layout(std430, set = 0, binding = 1) readonly buffer Table { float ytab[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Density { float density[]; };
+layout(set = 0, binding = 3, OUT_FORMAT) uniform writeonly image2DArray transfer_out;
+layout(std430, set = 0, binding = 4) buffer Accumulator { float acc_buf[]; };
+
+#include "march.glsl"
+
+#define FLAG_FIRST_BATCH 1u
+#define FLAG_LAST_BATCH 2u
+
+layout(push_constant) uniform Push {
+    uvec3 dims;        // width, height, shells
+    uint num_dirs;
+    vec3 size;         // texel, texel, shell spacing (world units)
+    float absorption;  // the paper's r
+    float max_len;
+    uint skin;
+    uint first_voxel;
+    uint voxel_count;
+    int num_coeffs;
+    uint layers_per_shell;
+    uint first_dir;
+    uint dir_count;
+    uint flags;
+} pc;
+
+void main() {
+    uint local = gl_GlobalInvocationID.x;
+    if (local >= pc.voxel_count) {
+        return;
+    }
+    uint v = pc.first_voxel + local;
+    uint plane = pc.dims.x * pc.dims.y;
+    uvec3 voxel = uvec3(v % pc.dims.x, (v % plane) / pc.dims.x, v / plane);
+    int k = pc.num_coeffs;
+    uint base = v * uint(k);
+
+    float acc[SH_MAX_COEFFS];
+    for (int i = 0; i < SH_MAX_COEFFS; ++i) {
+        acc[i] = 0.0;
+    }
+    if ((pc.flags & FLAG_FIRST_BATCH) == 0u) {
+        for (int i = 0; i < k; ++i) {
+            acc[i] = acc_buf[base + uint(i)];
+        }
+    }
+    for (uint d = pc.first_dir; d < pc.first_dir + pc.dir_count; ++d) {
+        float path = march_optical_path(voxel, dirs[d].xyz, pc.dims, pc.size, pc.max_len, pc.skin);
+        if (path < 0.0) {
+            continue; // blocked by the skin: T = 0
+        }
+        float tr = path == 0.0 ? 1.0 : exp(-pc.absorption * path);
+        if (tr == 0.0) {
+            continue;
+        }
+        uint row = d * uint(k);
+        for (int i = 0; i < k; ++i) {
+            acc[i] += tr * ytab[row + uint(i)];
+        }
+    }
+    if ((pc.flags & FLAG_LAST_BATCH) == 0u) {
+        for (int i = 0; i < k; ++i) {
+            acc_buf[base + uint(i)] = acc[i];
+        }
+        return;
+    }
+    for (uint j = 0u; j < pc.layers_per_shell; ++j) {
+        int i = int(4u * j);
+        vec4 texel = vec4(acc[i],
+                          i + 1 < k ? acc[i + 1] : 0.0,
+                          i + 2 < k ? acc[i + 2] : 0.0,
+                          i + 3 < k ? acc[i + 3] : 0.0);
+        imageStore(transfer_out, ivec3(voxel.x, voxel.y, voxel.z * pc.layers_per_shell + j), texel);
+    }
+}

@@ -1,0 +1,1144 @@
+//! The PRT bake as compute shaders, into one 2D-array image.
+//!
+//! # Output layout
+//! One `width × height` 2D-array image, RGBA16F or RGBA32F (`bake.storage`), with
+//! `L = ceil(K/4)` layers per shell (`K = bands²`): coefficient `i` of shell `s` is in
+//! **layer `s·L + i/4`, channel `i mod 4`**. Unused channels of the last layer are 0. The
+//! default scene gives 32 × 7 = 224 layers of 64×64. This image is what the renderer samples.
+//!
+//! # Passes
+//! 1. Upload: the directions (xyz + weight) and the density volume are copied from one staging
+//!    buffer to device-local storage buffers.
+//! 2. `sh_table.comp`: `ytab[d·K + i] = w_d·Y_i(d)`, the GLSL SH basis evaluated once per
+//!    direction.
+//! 3. `bake.comp`, one invocation per voxel: march toward every direction (eq. 4), accumulate
+//!    `Σ_d T·ytab[d]` in registers, store `L` texels. Nothing reads and rewrites an
+//!    accumulator per direction.
+//!
+//! # Splitting long bakes
+//! Pass 3 is recorded in chunks of whole voxels, each at most [`MARCHES_PER_SUBMIT`] ray
+//! marches (voxels × directions). The standalone wrapper submits each chunk on its own and
+//! waits, so no submission runs long enough to trip a GPU watchdog (Windows' TDR fires at 2 s):
+//! 2²³ marches of a few dozen voxel steps each take milliseconds on a discrete GPU, and
+//! progress is reported per chunk.
+//!
+//! # Recording contract (for embedding)
+//! [`GpuBake`] records into command buffers it is given and submits nothing:
+//! * [`GpuBake::record_upload`] expects nothing of the image (its contents are discarded) and
+//!   leaves it in `GENERAL`, last written by nothing, ready for compute writes.
+//! * [`GpuBake::record_chunk`] expects the image in `GENERAL` (after `record_upload` or an
+//!   earlier chunk, in this or an earlier submission on the same queue) and leaves it in
+//!   `GENERAL` with compute-shader writes outstanding.
+//! * [`GpuBake::record_finish`] makes those writes visible to `next` (sampling in a fragment
+//!   shader, or a copy) and moves the image to that access's layout.
+//!
+//! [`bake_gpu`] is the thin standalone wrapper around these.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::cpu::{BakeDesc, Transfer};
+use crate::error::{Error, Result};
+use crate::fur::DensityVolume;
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
+use crate::gpu::{conv, shaders, Context};
+use crate::scene::{Skin, Storage};
+use crate::sh;
+
+/// Ray marches (voxels × directions) in one submission of the standalone bake.
+pub const MARCHES_PER_SUBMIT: u64 = 1 << 23;
+/// Invocations per workgroup (`local_size_x` in the shaders).
+const WORKGROUP: u32 = 64;
+
+/// `bake.comp`'s push constants (std430 offsets match `#[repr(C)]` here: 68 bytes, no padding).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+struct BakePush {
+    dims: [u32; 3],
+    num_dirs: u32,
+    size: [f32; 3],
+    absorption: f32,
+    max_len: f32,
+    skin: u32,
+    first_voxel: u32,
+    voxel_count: u32,
+    num_coeffs: i32,
+    layers_per_shell: u32,
+    first_dir: u32,
+    dir_count: u32,
+    flags: u32,
+}
+
+const FLAG_FIRST_BATCH: u32 = 1;
+const FLAG_LAST_BATCH: u32 = 2;
+
+/// `sh_table.comp`'s push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+struct ShPush {
+    num_dirs: u32,
+    bands: i32,
+}
+
+/// The bytes of a `#[repr(C)]` push-constant struct.
+fn push_bytes<T: Copy>(v: &T) -> &[u8] {
+    // SAFETY: only called with the padding-free `#[repr(C)]` structs of 4-byte fields above.
+    unsafe { std::slice::from_raw_parts(v as *const T as *const u8, std::mem::size_of::<T>()) }
+}
+
+/// Texture-array layers per shell for `k` coefficients.
+pub fn layers_per_shell(k: usize) -> usize {
+    k.div_ceil(4)
+}
+
+/// Where coefficient `i` of shell `s` lives: `(layer, channel)`.
+pub fn texel_location(s: usize, i: usize, k: usize) -> (usize, usize) {
+    (s * layers_per_shell(k) + i / 4, i % 4)
+}
+
+/// GPU resources of one bake. Create with [`GpuBake::new`], record, then
+/// [`GpuBake::destroy`] once the GPU is done with it.
+pub struct GpuBake {
+    sh_pipeline: Option<ComputePipeline>,
+    bake_pipeline: Option<ComputePipeline>,
+    pool: vk::DescriptorPool,
+    sh_set: vk::DescriptorSet,
+    bake_set: vk::DescriptorSet,
+    staging: Option<Buffer>,
+    dirs: Option<Buffer>,
+    ytab: Option<Buffer>,
+    density: Option<Buffer>,
+    accumulator: Option<Buffer>,
+    image: Option<Image>,
+    push: BakePush,
+    /// Directions per dispatch (all of them unless the driver caps loop iterations).
+    dir_batch: u32,
+    bands: usize,
+    voxels: u64,
+    chunk_voxels: u64,
+}
+
+/// An upper bound on the voxel steps of one ray of `desc` in `vol` (the march loop's count).
+fn max_steps_per_ray(vol: &DensityVolume, desc: &BakeDesc) -> u64 {
+    let (tx, tz) = (vol.texel_size, vol.shell_spacing);
+    let height = vol.shells as f64 * tz;
+    desc.directions
+        .iter()
+        .map(|d| {
+            let len = if d.z == 0.0 {
+                desc.march.max_ray_length
+            } else {
+                desc.march.max_ray_length.min(height / d.z.abs())
+            };
+            let steps = len * (d.x.abs() / tx + d.y.abs() / tx + d.z.abs() / tz);
+            steps.min(u32::MAX as f64) as u64 + 3
+        })
+        .max()
+        .unwrap_or(3)
+}
+
+/// Directions per dispatch so that, where the driver caps loop iterations per invocation,
+/// one invocation stays under the cap: the march loop and the K-term loop for each direction,
+/// plus the accumulator load, clear and store loops. `None` when even one direction is over.
+fn direction_batch(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Option<u32> {
+    let n = desc.directions.len() as u64;
+    let Some(cap) = ctx.max_loop_iterations() else {
+        return Some(n as u32);
+    };
+    let k = sh::num_coeffs(desc.bands) as u64;
+    let fixed = 64 + 2 * k + 16 + 64; // clear, load, store, and a margin
+    let per_dir = 1 + max_steps_per_ray(vol, desc) + k;
+    let d = cap.saturating_sub(fixed) / per_dir;
+    (d >= 1).then_some(d.min(n) as u32)
+}
+
+/// Checks every device limit the bake touches, all before any allocation.
+fn check_limits(
+    ctx: &Context,
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+    storage: Storage,
+) -> Result<()> {
+    let lim = ctx.limits();
+    let k = sh::num_coeffs(desc.bands);
+    let n = desc.directions.len() as u64;
+    let voxels = vol.voxels() as u64;
+    let layers = (vol.shells * layers_per_shell(k)) as u64;
+    let over =
+        |field: &str, what: &str, needed: u64, limit: &'static str, max: u64| -> Result<()> {
+            if needed > max {
+                return Err(Error::DeviceLimit {
+                    field: field.into(),
+                    what: what.into(),
+                    needed,
+                    limit,
+                    max,
+                });
+            }
+            Ok(())
+        };
+    if desc.bands == 0 || desc.bands > shaders::MAX_BANDS {
+        return Err(Error::SceneField {
+            origin: "GPU bake".into(),
+            field: "bake.bands".into(),
+            value: desc.bands.to_string(),
+            allowed: format!("1 ..= {} (the shaders' SH_MAX_BANDS)", shaders::MAX_BANDS),
+        });
+    }
+    if voxels == 0 || n == 0 {
+        return Err(Error::Argument {
+            field: "volume / directions",
+            value: format!("{voxels} voxels, {n} directions"),
+            allowed: "at least one of each".into(),
+        });
+    }
+    over(
+        "volume.width",
+        "image width",
+        vol.width as u64,
+        "maxImageDimension2D",
+        lim.max_image_dimension2_d as u64,
+    )?;
+    over(
+        "volume.height",
+        "image height",
+        vol.height as u64,
+        "maxImageDimension2D",
+        lim.max_image_dimension2_d as u64,
+    )?;
+    over(
+        "volume.shells × ceil(bake.bands² / 4)",
+        "texture-array layers",
+        layers,
+        "maxImageArrayLayers",
+        lim.max_image_array_layers as u64,
+    )?;
+    let range = lim.max_storage_buffer_range as u64;
+    over(
+        "volume.width × height × shells",
+        "density buffer bytes",
+        voxels * 4,
+        "maxStorageBufferRange",
+        range,
+    )?;
+    over(
+        "bake.directions",
+        "direction buffer bytes",
+        n * 16,
+        "maxStorageBufferRange",
+        range,
+    )?;
+    over(
+        "bake.directions × bake.bands²",
+        "SH table bytes",
+        n * k as u64 * 4,
+        "maxStorageBufferRange",
+        range,
+    )?;
+    over(
+        "volume.width × height × shells",
+        "voxel index",
+        voxels,
+        "u32 voxel indices",
+        u32::MAX as u64,
+    )?;
+    let groups_max = lim.max_compute_work_group_count[0] as u64;
+    over(
+        "bake.directions",
+        "SH-table workgroups",
+        n.div_ceil(WORKGROUP as u64),
+        "maxComputeWorkGroupCount[0]",
+        groups_max,
+    )?;
+    let chunk = chunk_voxels(voxels, n);
+    over(
+        "volume size",
+        "workgroups per bake chunk",
+        chunk.div_ceil(WORKGROUP as u64),
+        "maxComputeWorkGroupCount[0]",
+        groups_max,
+    )?;
+    let Some(batch) = direction_batch(ctx, vol, desc) else {
+        return Err(Error::DeviceLimit {
+            field: "bake.max_ray_length / volume.texel_size, volume.shell_spacing".into(),
+            what: "loop iterations for one direction's march".into(),
+            needed: 1 + max_steps_per_ray(vol, desc) + k as u64,
+            limit: "the driver's loop-iteration cap (llvmpipe)",
+            max: ctx.max_loop_iterations().unwrap_or(u64::MAX),
+        });
+    };
+    if (batch as u64) < n {
+        over(
+            "volume size × bake.bands²",
+            "accumulator bytes",
+            voxels * k as u64 * 4,
+            "maxStorageBufferRange",
+            range,
+        )?;
+    }
+
+    // Memory: every buffer and the image must fit the largest device-local heap.
+    let texel = conv::transfer_texel_bytes(storage);
+    let image_bytes = vol.width as u64 * vol.height as u64 * layers * texel;
+    let total = image_bytes + voxels * 4 * 2 + n * 16 * 2 + n * k as u64 * 4;
+    // SAFETY: the physical device belongs to this context's instance.
+    let mem = unsafe {
+        ctx.instance
+            .get_physical_device_memory_properties(ctx.physical_device)
+    };
+    let heap = mem
+        .memory_heaps_as_slice()
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0);
+    over(
+        "volume size × bake.bands² × bake.storage",
+        "bake memory bytes",
+        total,
+        "largest device-local heap",
+        heap,
+    )?;
+
+    let format = conv::transfer_format(storage);
+    // SAFETY: as above.
+    let fp = unsafe {
+        ctx.instance
+            .get_physical_device_format_properties(ctx.physical_device, format)
+    };
+    let need = vk::FormatFeatureFlags::STORAGE_IMAGE | vk::FormatFeatureFlags::TRANSFER_SRC;
+    if !fp.optimal_tiling_features.contains(need) {
+        return Err(Error::Unsupported {
+            device: ctx.device_name.clone(),
+            missing: vec![format!(
+                "{format:?} storage images with optimal tiling (bake.storage)"
+            )],
+        });
+    }
+    Ok(())
+}
+
+/// Voxels per chunk: as many as fit [`MARCHES_PER_SUBMIT`], in whole workgroups, at least one.
+fn chunk_voxels(voxels: u64, dirs: u64) -> u64 {
+    let per = (MARCHES_PER_SUBMIT / dirs.max(1)).max(1);
+    let per = per.div_ceil(WORKGROUP as u64) * WORKGROUP as u64;
+    per.min(voxels.div_ceil(WORKGROUP as u64) * WORKGROUP as u64)
+}
+
+impl GpuBake {
+    /// Checks the device limits, creates every resource and fills the staging buffer.
+    /// Nothing is recorded or submitted.
+    pub fn new(
+        ctx: &Context,
+        vol: &DensityVolume,
+        desc: &BakeDesc,
+        storage: Storage,
+    ) -> Result<GpuBake> {
+        check_limits(ctx, vol, desc, storage)?;
+        let k = sh::num_coeffs(desc.bands);
+        let lps = layers_per_shell(k);
+        let voxels = vol.voxels() as u64;
+        let n = desc.directions.len();
+        let mut g = GpuBake {
+            sh_pipeline: None,
+            bake_pipeline: None,
+            pool: vk::DescriptorPool::null(),
+            sh_set: vk::DescriptorSet::null(),
+            bake_set: vk::DescriptorSet::null(),
+            staging: None,
+            dirs: None,
+            ytab: None,
+            density: None,
+            accumulator: None,
+            image: None,
+            dir_batch: direction_batch(ctx, vol, desc).unwrap_or(1),
+            push: BakePush {
+                dims: [vol.width as u32, vol.height as u32, vol.shells as u32],
+                num_dirs: n as u32,
+                size: [
+                    vol.texel_size as f32,
+                    vol.texel_size as f32,
+                    vol.shell_spacing as f32,
+                ],
+                absorption: desc.march.absorption as f32,
+                max_len: desc.march.max_ray_length as f32,
+                skin: match desc.march.skin {
+                    Skin::Opaque => 0,
+                    Skin::Transparent => 1,
+                },
+                first_voxel: 0,
+                voxel_count: 0,
+                num_coeffs: k as i32,
+                layers_per_shell: lps as u32,
+                first_dir: 0,
+                dir_count: 0,
+                flags: 0,
+            },
+            bands: desc.bands,
+            voxels,
+            chunk_voxels: chunk_voxels(voxels, n as u64),
+        };
+        match g.create(ctx, vol, desc, storage) {
+            Ok(()) => Ok(g),
+            Err(e) => {
+                let _ = g.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn create(
+        &mut self,
+        ctx: &Context,
+        vol: &DensityVolume,
+        desc: &BakeDesc,
+        storage: Storage,
+    ) -> Result<()> {
+        let k = sh::num_coeffs(desc.bands);
+        let n = desc.directions.len() as u64;
+        let dir_bytes = n * 16;
+        let density_bytes = vol.voxels() as u64 * 4;
+        let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+
+        let mut staging = ctx.create_buffer(&BufferDesc {
+            name: "furprt bake staging",
+            size: dir_bytes + density_bytes,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        })?;
+        let w = sh::directions::weight(desc.directions.len());
+        let mut bytes = Vec::with_capacity((dir_bytes + density_bytes) as usize);
+        for d in &desc.directions {
+            for v in [d.x as f32, d.y as f32, d.z as f32, w as f32] {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        for v in &vol.data {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let written = staging.write(0, &bytes);
+        self.staging = Some(staging);
+        written?;
+        self.dirs = Some(ctx.create_buffer(&BufferDesc {
+            name: "furprt bake directions",
+            size: dir_bytes,
+            usage: storage_dst,
+            location: MemoryLocation::GpuOnly,
+        })?);
+        self.density = Some(ctx.create_buffer(&BufferDesc {
+            name: "furprt bake density",
+            size: density_bytes,
+            usage: storage_dst,
+            location: MemoryLocation::GpuOnly,
+        })?);
+        self.ytab = Some(ctx.create_buffer(&BufferDesc {
+            name: "furprt bake SH table",
+            size: n * k as u64 * 4,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            location: MemoryLocation::GpuOnly,
+        })?);
+        // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
+        // descriptor valid.
+        let batched = (self.dir_batch as u64) < n;
+        self.accumulator = Some(ctx.create_buffer(&BufferDesc {
+            name: "furprt bake accumulator",
+            size: if batched {
+                vol.voxels() as u64 * k as u64 * 4
+            } else {
+                4
+            },
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            location: MemoryLocation::GpuOnly,
+        })?);
+        let layers = (vol.shells * layers_per_shell(k)) as u32;
+        self.image = Some(ctx.create_image(&ImageDesc {
+            name: "furprt transfer array",
+            width: vol.width as u32,
+            height: vol.height as u32,
+            layers,
+            format: conv::transfer_format(storage),
+            usage: vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+        })?);
+
+        use vk::DescriptorType as T;
+        self.sh_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "furprt sh_table",
+            spirv: shaders::SH_TABLE,
+            bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
+            push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
+        })?);
+        self.bake_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "furprt bake",
+            spirv: match storage {
+                Storage::F16 => shaders::BAKE_RGBA16F,
+                Storage::F32 => shaders::BAKE_RGBA32F,
+            },
+            bindings: &[
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_IMAGE,
+                T::STORAGE_BUFFER,
+            ],
+            push_constant_bytes: std::mem::size_of::<BakePush>() as u32,
+        })?);
+
+        let sizes = [
+            vk::DescriptorPoolSize::default()
+                .ty(T::STORAGE_BUFFER)
+                .descriptor_count(6),
+            vk::DescriptorPoolSize::default()
+                .ty(T::STORAGE_IMAGE)
+                .descriptor_count(1),
+        ];
+        let d = &ctx.device;
+        // SAFETY: valid create info for this device; destroyed in `destroy`.
+        self.pool = unsafe {
+            d.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(2)
+                    .pool_sizes(&sizes),
+                None,
+            )
+        }
+        .map_err(Error::vk("vkCreateDescriptorPool"))?;
+        ctx.name(self.pool, "furprt bake descriptors");
+        let (Some(shp), Some(bp)) = (&self.sh_pipeline, &self.bake_pipeline) else {
+            return Ok(());
+        };
+        let set_layouts = [shp.set_layout, bp.set_layout];
+        let sets = unsafe {
+            d.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(self.pool)
+                    .set_layouts(&set_layouts),
+            )
+        }
+        .map_err(Error::vk("vkAllocateDescriptorSets"))?;
+        self.sh_set = sets[0];
+        self.bake_set = sets[1];
+        ctx.name(self.sh_set, "furprt sh_table set");
+        ctx.name(self.bake_set, "furprt bake set");
+
+        let (Some(dirs), Some(ytab), Some(density), Some(image), Some(acc)) = (
+            &self.dirs,
+            &self.ytab,
+            &self.density,
+            &self.image,
+            &self.accumulator,
+        ) else {
+            return Ok(());
+        };
+        let info = |b: &Buffer| {
+            [vk::DescriptorBufferInfo::default()
+                .buffer(b.raw)
+                .offset(0)
+                .range(vk::WHOLE_SIZE)]
+        };
+        let (i_dirs, i_ytab, i_density, i_acc) = (info(dirs), info(ytab), info(density), info(acc));
+        let i_image = [vk::DescriptorImageInfo::default()
+            .image_view(image.view)
+            .image_layout(vk::ImageLayout::GENERAL)];
+        fn buf<'a>(
+            set: vk::DescriptorSet,
+            binding: u32,
+            i: &'a [vk::DescriptorBufferInfo],
+        ) -> vk::WriteDescriptorSet<'a> {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(binding)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(i)
+        }
+        let writes = [
+            buf(self.sh_set, 0, &i_dirs),
+            buf(self.sh_set, 1, &i_ytab),
+            buf(self.bake_set, 0, &i_dirs),
+            buf(self.bake_set, 1, &i_ytab),
+            buf(self.bake_set, 2, &i_density),
+            vk::WriteDescriptorSet::default()
+                .dst_set(self.bake_set)
+                .dst_binding(3)
+                .descriptor_type(T::STORAGE_IMAGE)
+                .image_info(&i_image),
+            buf(self.bake_set, 4, &i_acc),
+        ];
+        // SAFETY: every handle written is alive and owned by this bake.
+        unsafe { d.update_descriptor_sets(&writes, &[]) };
+        Ok(())
+    }
+
+    /// The transfer texture array (see the module note for its layout).
+    pub fn image(&self) -> Option<&Image> {
+        self.image.as_ref()
+    }
+
+    /// Number of chunks [`GpuBake::record_chunk`] accepts.
+    pub fn num_chunks(&self) -> u64 {
+        self.voxels.div_ceil(self.chunk_voxels)
+    }
+
+    /// Voxels done once chunks `0..=i` have run.
+    pub fn voxels_after_chunk(&self, i: u64) -> u64 {
+        ((i + 1) * self.chunk_voxels).min(self.voxels)
+    }
+
+    fn parts(
+        &self,
+    ) -> Result<(
+        &ComputePipeline,
+        &ComputePipeline,
+        &Buffer,
+        &Buffer,
+        &Buffer,
+        &Buffer,
+        &Image,
+    )> {
+        match (
+            &self.sh_pipeline,
+            &self.bake_pipeline,
+            &self.staging,
+            &self.dirs,
+            &self.density,
+            &self.ytab,
+            &self.image,
+        ) {
+            (Some(a), Some(b), Some(c), Some(d), Some(e), Some(f), Some(g)) => {
+                Ok((a, b, c, d, e, f, g))
+            }
+            _ => Err(Error::Argument {
+                field: "GpuBake",
+                value: "destroyed".into(),
+                allowed: "a bake whose resources are alive".into(),
+            }),
+        }
+    }
+
+    /// Records the upload and the SH-table pass (see the recording contract).
+    ///
+    /// # Safety
+    /// * `cmd` must be a command buffer of `ctx.device` in the recording state, on a queue of
+    ///   `ctx.queue_family`.
+    /// * The staging buffer must not be in use by an earlier, unfinished submission that
+    ///   writes it (nothing in furprt does).
+    pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
+        let (shp, _, staging, dirs, density, ytab, image) = self.parts()?;
+        let d = &ctx.device;
+        let dir_bytes = dirs.size;
+        unsafe {
+            d.cmd_copy_buffer(
+                cmd,
+                staging.raw,
+                dirs.raw,
+                &[vk::BufferCopy::default().size(dir_bytes)],
+            );
+            d.cmd_copy_buffer(
+                cmd,
+                staging.raw,
+                density.raw,
+                &[vk::BufferCopy::default()
+                    .src_offset(dir_bytes)
+                    .size(density.size)],
+            );
+            barrier::record(
+                d,
+                cmd,
+                &[
+                    barrier::buffer(dirs.raw, Access::TransferWrite, Access::ComputeRead),
+                    barrier::buffer(density.raw, Access::TransferWrite, Access::ComputeRead),
+                ],
+                &[barrier::image(
+                    image.raw,
+                    Access::Nothing,
+                    Access::ComputeWrite,
+                )],
+            );
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, shp.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                shp.layout,
+                0,
+                &[self.sh_set],
+                &[],
+            );
+            let push = ShPush {
+                num_dirs: self.push.num_dirs,
+                bands: self.bands as i32,
+            };
+            d.cmd_push_constants(
+                cmd,
+                shp.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                push_bytes(&push),
+            );
+            d.cmd_dispatch(cmd, self.push.num_dirs.div_ceil(WORKGROUP), 1, 1);
+            barrier::record(
+                d,
+                cmd,
+                &[barrier::buffer(
+                    ytab.raw,
+                    Access::ComputeWrite,
+                    Access::ComputeRead,
+                )],
+                &[],
+            );
+        }
+        Ok(())
+    }
+
+    /// Records chunk `i` of the voxel pass (see the recording contract).
+    ///
+    /// # Safety
+    /// * As for [`GpuBake::record_upload`]; `record_upload` must have been recorded earlier on
+    ///   the same queue (in this or an earlier submission).
+    pub unsafe fn record_chunk(&self, ctx: &Context, cmd: vk::CommandBuffer, i: u64) -> Result<()> {
+        let (_, bp, _, _, _, _, image) = self.parts()?;
+        let acc = self.accumulator.as_ref().ok_or_else(|| Error::Argument {
+            field: "GpuBake",
+            value: "destroyed".into(),
+            allowed: "a bake whose resources are alive".into(),
+        })?;
+        if i >= self.num_chunks() {
+            return Err(Error::Argument {
+                field: "chunk",
+                value: i.to_string(),
+                allowed: format!("0 ..< {}", self.num_chunks()),
+            });
+        }
+        let first = i * self.chunk_voxels;
+        let count = self.chunk_voxels.min(self.voxels - first);
+        let d = &ctx.device;
+        let n = self.push.num_dirs;
+        unsafe {
+            // Chunks write disjoint texels, but the image is one resource to the GPU: order
+            // the writes (write → write) so no two dispatches race on it.
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[barrier::image(
+                    image.raw,
+                    Access::ComputeWrite,
+                    Access::ComputeWrite,
+                )],
+            );
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, bp.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                bp.layout,
+                0,
+                &[self.bake_set],
+                &[],
+            );
+        }
+        let mut first_dir = 0u32;
+        while first_dir < n {
+            let dir_count = self.dir_batch.min(n - first_dir);
+            let mut flags = 0;
+            if first_dir == 0 {
+                flags |= FLAG_FIRST_BATCH;
+            }
+            if first_dir + dir_count == n {
+                flags |= FLAG_LAST_BATCH;
+            }
+            let push = BakePush {
+                first_voxel: first as u32,
+                voxel_count: count as u32,
+                first_dir,
+                dir_count,
+                flags,
+                ..self.push
+            };
+            unsafe {
+                if flags != FLAG_FIRST_BATCH | FLAG_LAST_BATCH {
+                    // Partial sums carry from batch to batch through the accumulator.
+                    barrier::record(
+                        d,
+                        cmd,
+                        &[barrier::buffer(
+                            acc.raw,
+                            Access::ComputeReadWrite,
+                            Access::ComputeReadWrite,
+                        )],
+                        &[],
+                    );
+                }
+                d.cmd_push_constants(
+                    cmd,
+                    bp.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push_bytes(&push),
+                );
+                d.cmd_dispatch(cmd, (count as u32).div_ceil(WORKGROUP), 1, 1);
+            }
+            first_dir += dir_count;
+        }
+        Ok(())
+    }
+
+    /// Makes the bake's writes visible to `next` and moves the image to its layout.
+    ///
+    /// # Safety
+    /// * As for [`GpuBake::record_chunk`], after the last chunk.
+    pub unsafe fn record_finish(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        next: Access,
+    ) -> Result<()> {
+        let (.., image) = self.parts()?;
+        unsafe {
+            barrier::record(
+                &ctx.device,
+                cmd,
+                &[],
+                &[barrier::image(image.raw, Access::ComputeWrite, next)],
+            )
+        };
+        Ok(())
+    }
+
+    /// Records the whole bake into one command buffer, leaving the image ready for `next`.
+    ///
+    /// # Safety
+    /// * As for [`GpuBake::record_upload`].
+    pub unsafe fn record_bake(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        next: Access,
+    ) -> Result<()> {
+        unsafe {
+            self.record_upload(ctx, cmd)?;
+            for i in 0..self.num_chunks() {
+                self.record_chunk(ctx, cmd, i)?;
+            }
+            self.record_finish(ctx, cmd, next)
+        }
+    }
+
+    /// Copies the texture array back (own submission) into a [`Transfer`]. The image must be
+    /// in `TRANSFER_SRC_OPTIMAL` after `record_finish(…, Access::TransferRead)`.
+    pub fn read_back(&self, ctx: &Context) -> Result<Transfer> {
+        let (.., image) = self.parts()?;
+        let (w, h) = (image.width as usize, image.height as usize);
+        let layers = image.layers as usize;
+        let f16 = image.format == conv::transfer_format(Storage::F16);
+        let texel = if f16 { 8 } else { 16 };
+        let bytes = (w * h * layers * texel) as u64;
+        let readback = ctx.create_buffer(&BufferDesc {
+            name: "furprt bake readback",
+            size: bytes,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })?;
+        let copied = ctx.submit_and_wait("furprt bake readback", |cmd| {
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(
+                    vk::ImageSubresourceLayers::default()
+                        .aspect_mask(vk::ImageAspectFlags::COLOR)
+                        .layer_count(image.layers),
+                )
+                .image_extent(vk::Extent3D {
+                    width: image.width,
+                    height: image.height,
+                    depth: 1,
+                });
+            // SAFETY: both objects are alive; the image is in TRANSFER_SRC_OPTIMAL by contract.
+            unsafe {
+                ctx.device.cmd_copy_image_to_buffer(
+                    cmd,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    readback.raw,
+                    &[region],
+                );
+                barrier::record(
+                    &ctx.device,
+                    cmd,
+                    &[barrier::buffer(
+                        readback.raw,
+                        Access::TransferWrite,
+                        Access::HostRead,
+                    )],
+                    &[],
+                );
+            }
+            Ok(())
+        });
+        let result = copied.and_then(|()| {
+            let raw = readback.read()?;
+            Ok(self.unpack(raw, w, h, layers, f16))
+        });
+        let freed = ctx.destroy_buffer(readback);
+        let t = result?;
+        freed?;
+        Ok(t)
+    }
+
+    fn unpack(&self, raw: &[u8], w: usize, h: usize, layers: usize, f16: bool) -> Transfer {
+        let k = sh::num_coeffs(self.bands);
+        let lps = layers_per_shell(k);
+        let shells = layers / lps;
+        let plane = w * h;
+        let mut data = vec![0.0f64; plane * shells * k];
+        let channel = |layer: usize, p: usize, c: usize| -> f64 {
+            let idx = (layer * plane + p) * 4 + c;
+            if f16 {
+                let b = [raw[idx * 2], raw[idx * 2 + 1]];
+                half::f16::from_le_bytes(b).to_f64()
+            } else {
+                let b = [
+                    raw[idx * 4],
+                    raw[idx * 4 + 1],
+                    raw[idx * 4 + 2],
+                    raw[idx * 4 + 3],
+                ];
+                f32::from_le_bytes(b) as f64
+            }
+        };
+        for s in 0..shells {
+            for p in 0..plane {
+                for i in 0..k {
+                    let (layer, c) = texel_location(s, i, k);
+                    data[(s * plane + p) * k + i] = channel(layer, p, c);
+                }
+            }
+        }
+        Transfer {
+            width: w,
+            height: h,
+            shells,
+            bands: self.bands,
+            data,
+        }
+    }
+
+    /// Destroys every resource this bake created (once the GPU is done with them).
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let mut first_err = Ok(());
+        let mut keep = |r: Result<()>| {
+            if first_err.is_ok() {
+                first_err = r;
+            }
+        };
+        for b in [
+            self.staging.take(),
+            self.dirs.take(),
+            self.density.take(),
+            self.ytab.take(),
+            self.accumulator.take(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            keep(ctx.destroy_buffer(b));
+        }
+        if let Some(i) = self.image.take() {
+            keep(ctx.destroy_image(i));
+        }
+        for p in [self.sh_pipeline.take(), self.bake_pipeline.take()]
+            .into_iter()
+            .flatten()
+        {
+            ctx.destroy_compute_pipeline(p);
+        }
+        if self.pool != vk::DescriptorPool::null() {
+            // SAFETY: created by this bake; destroying the pool frees its sets.
+            unsafe { ctx.device.destroy_descriptor_pool(self.pool, None) };
+            self.pool = vk::DescriptorPool::null();
+        }
+        first_err
+    }
+}
+
+/// The standalone GPU bake: uploads, runs the chunks one submission each (calling `progress`
+/// with the voxels done after each), reads the texture array back and frees everything.
+pub fn bake_gpu(
+    ctx: &Context,
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+    storage: Storage,
+    progress: &dyn Fn(u64),
+) -> Result<Transfer> {
+    let mut bake = GpuBake::new(ctx, vol, desc, storage)?;
+    let result = (|| {
+        // SAFETY (all three): command buffers come fresh from `submit_and_wait` on ctx's queue.
+        ctx.submit_and_wait("furprt bake upload", |cmd| unsafe {
+            bake.record_upload(ctx, cmd)
+        })?;
+        for i in 0..bake.num_chunks() {
+            ctx.submit_and_wait("furprt bake chunk", |cmd| unsafe {
+                bake.record_chunk(ctx, cmd, i)
+            })?;
+            progress(bake.voxels_after_chunk(i));
+        }
+        ctx.submit_and_wait("furprt bake finish", |cmd| unsafe {
+            bake.record_finish(ctx, cmd, Access::TransferRead)
+        })?;
+        bake.read_back(ctx)
+    })();
+    let destroyed = bake.destroy(ctx);
+    let t = result?;
+    destroyed?;
+    Ok(t)
+}
+
+/// Runs `sh_table.comp` alone: `w·Y_i(d)` for each `(d, w)`, as the GPU computes it (row `j`
+/// holds direction `j`'s `bands²` values). This is how the tests hold the GLSL basis against
+/// the Rust one.
+pub fn eval_sh_table(ctx: &Context, dirs: &[(glam::DVec3, f64)], bands: usize) -> Result<Vec<f32>> {
+    if bands == 0 || bands > shaders::MAX_BANDS || dirs.is_empty() {
+        return Err(Error::Argument {
+            field: "bands / directions",
+            value: format!("{bands} bands, {} directions", dirs.len()),
+            allowed: format!(
+                "1 ..= {} bands and at least one direction",
+                shaders::MAX_BANDS
+            ),
+        });
+    }
+    let k = sh::num_coeffs(bands);
+    let mut input = ctx.create_buffer(&BufferDesc {
+        name: "furprt sh test directions",
+        size: dirs.len() as u64 * 16,
+        usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+        location: MemoryLocation::CpuToGpu,
+    })?;
+    let mut bytes = Vec::with_capacity(dirs.len() * 16);
+    for (d, w) in dirs {
+        for v in [d.x as f32, d.y as f32, d.z as f32, *w as f32] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let mut created: Vec<Buffer> = vec![];
+    let result = (|| {
+        input.write(0, &bytes)?;
+        let output = ctx.create_buffer(&BufferDesc {
+            name: "furprt sh test table",
+            size: (dirs.len() * k * 4) as u64,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            location: MemoryLocation::GpuToCpu,
+        })?;
+        created.push(output);
+        let output = &created[0];
+        use vk::DescriptorType as T;
+        let p = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "furprt sh_table (test)",
+            spirv: shaders::SH_TABLE,
+            bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
+            push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
+        })?;
+        let d = &ctx.device;
+        let sizes = [vk::DescriptorPoolSize::default()
+            .ty(T::STORAGE_BUFFER)
+            .descriptor_count(2)];
+        // SAFETY: valid create infos; everything is destroyed before returning.
+        let pool = match unsafe {
+            d.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(1)
+                    .pool_sizes(&sizes),
+                None,
+            )
+        } {
+            Ok(pool) => pool,
+            Err(e) => {
+                ctx.destroy_compute_pipeline(p);
+                return Err(Error::vk("vkCreateDescriptorPool")(e));
+            }
+        };
+        ctx.name(pool, "furprt sh test descriptors");
+        let run = (|| {
+            let layouts = [p.set_layout];
+            let set = unsafe {
+                d.allocate_descriptor_sets(
+                    &vk::DescriptorSetAllocateInfo::default()
+                        .descriptor_pool(pool)
+                        .set_layouts(&layouts),
+                )
+            }
+            .map_err(Error::vk("vkAllocateDescriptorSets"))?[0];
+            let bi = |b: &Buffer| {
+                [vk::DescriptorBufferInfo::default()
+                    .buffer(b.raw)
+                    .range(vk::WHOLE_SIZE)]
+            };
+            let (i0, i1) = (bi(&input), bi(output));
+            let writes = [
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(0)
+                    .descriptor_type(T::STORAGE_BUFFER)
+                    .buffer_info(&i0),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(1)
+                    .descriptor_type(T::STORAGE_BUFFER)
+                    .buffer_info(&i1),
+            ];
+            unsafe { d.update_descriptor_sets(&writes, &[]) };
+            ctx.submit_and_wait("furprt sh test", |cmd| {
+                let push = ShPush {
+                    num_dirs: dirs.len() as u32,
+                    bands: bands as i32,
+                };
+                // SAFETY: fresh command buffer; all bound objects are alive until the wait ends.
+                unsafe {
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, p.raw);
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        p.layout,
+                        0,
+                        &[set],
+                        &[],
+                    );
+                    d.cmd_push_constants(
+                        cmd,
+                        p.layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        push_bytes(&push),
+                    );
+                    d.cmd_dispatch(cmd, (dirs.len() as u32).div_ceil(WORKGROUP), 1, 1);
+                    barrier::record(
+                        d,
+                        cmd,
+                        &[barrier::buffer(
+                            output.raw,
+                            Access::ComputeWrite,
+                            Access::HostRead,
+                        )],
+                        &[],
+                    );
+                }
+                Ok(())
+            })?;
+            let raw = output.read()?;
+            Ok(raw
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect())
+        })();
+        unsafe { d.destroy_descriptor_pool(pool, None) };
+        ctx.destroy_compute_pipeline(p);
+        run
+    })();
+    let mut freed = ctx.destroy_buffer(input);
+    for b in created {
+        freed = freed.and(ctx.destroy_buffer(b));
+    }
+    let v = result?;
+    freed?;
+    Ok(v)
+}

@@ -1,0 +1,118 @@
+//! Barriers as (previous access → next access) pairs, behind one helper (after kajiya's
+//! `vk_sync`). An [`Access`] names how a resource was or will be used; [`Access::info`] maps
+//! it to the synchronization2 stage, access mask and image layout in one place.
+
+use ash::vk;
+
+/// How a resource is used on one side of a barrier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    /// Not used before (contents may be discarded; images start `UNDEFINED`).
+    Nothing,
+    /// Written by a copy or fill (`ALL_TRANSFER`: validation counts fills as COPY).
+    TransferWrite,
+    /// Read by a copy.
+    TransferRead,
+    /// Read by a compute shader as a storage buffer or storage image.
+    ComputeRead,
+    /// Written by a compute shader as a storage buffer or storage image (`GENERAL`).
+    ComputeWrite,
+    /// Read and written by a compute shader (an accumulator).
+    ComputeReadWrite,
+    /// Sampled in a fragment shader (`SHADER_READ_ONLY_OPTIMAL`).
+    FragmentSampled,
+    /// Read by the host after the GPU is done.
+    HostRead,
+}
+
+/// Stage, access mask and image layout of an [`Access`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AccessInfo {
+    pub stage: vk::PipelineStageFlags2,
+    pub access: vk::AccessFlags2,
+    pub layout: vk::ImageLayout,
+}
+
+impl Access {
+    pub fn info(self) -> AccessInfo {
+        use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as S};
+        let (stage, access, layout) = match self {
+            Access::Nothing => (S::NONE, A::NONE, L::UNDEFINED),
+            Access::TransferWrite => (S::ALL_TRANSFER, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
+            Access::TransferRead => (S::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
+            Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ, L::GENERAL),
+            Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL),
+            Access::ComputeReadWrite => (
+                S::COMPUTE_SHADER,
+                A::from_raw(A::SHADER_STORAGE_READ.as_raw() | A::SHADER_STORAGE_WRITE.as_raw()),
+                L::GENERAL,
+            ),
+            Access::FragmentSampled => (
+                S::FRAGMENT_SHADER,
+                A::SHADER_SAMPLED_READ,
+                L::SHADER_READ_ONLY_OPTIMAL,
+            ),
+            Access::HostRead => (S::HOST, A::HOST_READ, L::GENERAL),
+        };
+        AccessInfo {
+            stage,
+            access,
+            layout,
+        }
+    }
+}
+
+/// A buffer barrier from `prev` to `next` over the whole buffer.
+pub fn buffer(raw: vk::Buffer, prev: Access, next: Access) -> vk::BufferMemoryBarrier2<'static> {
+    let (p, n) = (prev.info(), next.info());
+    vk::BufferMemoryBarrier2::default()
+        .src_stage_mask(p.stage)
+        .src_access_mask(p.access)
+        .dst_stage_mask(n.stage)
+        .dst_access_mask(n.access)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .buffer(raw)
+        .offset(0)
+        .size(vk::WHOLE_SIZE)
+}
+
+/// An image barrier (with the layout transition the accesses imply) over all colour layers.
+pub fn image(raw: vk::Image, prev: Access, next: Access) -> vk::ImageMemoryBarrier2<'static> {
+    let (p, n) = (prev.info(), next.info());
+    vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(p.stage)
+        .src_access_mask(p.access)
+        .dst_stage_mask(n.stage)
+        .dst_access_mask(n.access)
+        .old_layout(p.layout)
+        .new_layout(n.layout)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(raw)
+        .subresource_range(
+            vk::ImageSubresourceRange::default()
+                .aspect_mask(vk::ImageAspectFlags::COLOR)
+                .base_mip_level(0)
+                .level_count(1)
+                .base_array_layer(0)
+                .layer_count(vk::REMAINING_ARRAY_LAYERS),
+        )
+}
+
+/// Records one `vkCmdPipelineBarrier2` with the given barriers.
+///
+/// # Safety
+/// * `cmd` must be a command buffer of `device` in the recording state.
+/// * Every handle in the barriers must be a live object of `device`.
+pub unsafe fn record(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    buffers: &[vk::BufferMemoryBarrier2<'_>],
+    images: &[vk::ImageMemoryBarrier2<'_>],
+) {
+    let dep = vk::DependencyInfo::default()
+        .buffer_memory_barriers(buffers)
+        .image_memory_barriers(images);
+    unsafe { device.cmd_pipeline_barrier2(cmd, &dep) };
+}

@@ -1,0 +1,631 @@
+//! The Vulkan context: instance, physical device, device, one queue, the allocator, and the
+//! validation messenger.
+//!
+//! # Design
+//! * **Headless.** No window, surface or swapchain extension is touched; everything renders
+//!   to images furprt (or a host engine) owns.
+//! * **Device choice.** A discrete GPU first, then integrated, virtual, and CPU devices
+//!   (lavapipe) last. `ContextDesc::device_name` or the `FURPRT_DEVICE` environment variable
+//!   picks a device by case-insensitive substring of its name instead.
+//! * **Requirements.** Vulkan 1.3 with `synchronization2` and `dynamicRendering`, and a
+//!   queue family with compute and graphics. [`check_device`] reports everything missing at
+//!   once, before any device is created.
+//! * **Validation.** With `ContextDesc::validation`, the Khronos validation layer runs with
+//!   synchronization validation, and a debug-utils messenger collects every message of
+//!   warning level or above into a canary that tests drain with
+//!   [`Context::take_validation_messages`] and fail on. Messages are silenced only by VUID,
+//!   in [`SUPPRESSED_VUIDS`], each with its reason.
+//! * **Ownership.** The context destroys exactly what it created, once, in reverse order, after
+//!   `vkDeviceWaitIdle`. The allocator's leak report stays on; [`Context::live_allocations`]
+//!   lets tests assert zero at teardown.
+
+use std::ffi::{c_void, CStr, CString};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use crate::error::{Error, Result};
+
+/// The validation layer furprt enables in tests.
+pub const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Validation messages silenced by VUID: `(VUID, why)`. Empty: nothing is silenced.
+pub const SUPPRESSED_VUIDS: &[(&str, &str)] = &[];
+
+/// Creation parameters of a [`Context`].
+#[derive(Clone, Debug, Default)]
+pub struct ContextDesc {
+    /// Enable the validation layer, synchronization validation and the message canary.
+    pub validation: bool,
+    /// Pick the device whose name contains this (case-insensitive). `None`: `FURPRT_DEVICE`,
+    /// else the best device by type.
+    pub device_name: Option<String>,
+}
+
+/// What furprt saw of one physical device.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub name: String,
+    pub kind: &'static str,
+    pub api_version: String,
+    pub driver: String,
+    /// Everything it lacks for furprt; empty when usable.
+    pub missing: Vec<String>,
+}
+
+/// The messenger's canary: messages of warning level or above. Shared, so a test can keep
+/// reading it after the context (and the instance) are destroyed.
+pub type Canary = Mutex<Vec<String>>;
+
+pub struct Context {
+    pub entry: ash::Entry,
+    pub instance: ash::Instance,
+    pub physical_device: vk::PhysicalDevice,
+    pub device: ash::Device,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub properties: vk::PhysicalDeviceProperties,
+    pub device_name: String,
+    /// `VkPhysicalDeviceDriverProperties::driverID`.
+    pub driver_id: vk::DriverId,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    debug_device: Option<ash::ext::debug_utils::Device>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    canary: Arc<Canary>,
+    command_pool: vk::CommandPool,
+    /// The pool and the queue are externally synchronised objects: one submission at a time.
+    submit_lock: Mutex<()>,
+}
+
+unsafe extern "system" fn messenger_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    kind: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user: *mut c_void,
+) -> vk::Bool32 {
+    if severity < vk::DebugUtilsMessageSeverityFlagsEXT::WARNING || data.is_null() || user.is_null()
+    {
+        return vk::FALSE;
+    }
+    // SAFETY: the layer passes a valid callback-data pointer for the duration of the call;
+    // `user` is the Context's `Arc<Canary>`, alive until the messenger and instance are gone.
+    let (data, canary) = unsafe { (&*data, &*(user as *const Canary)) };
+    let id = if data.p_message_id_name.is_null() {
+        String::new()
+    } else {
+        unsafe { CStr::from_ptr(data.p_message_id_name) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    if SUPPRESSED_VUIDS.iter().any(|(v, _)| *v == id) {
+        return vk::FALSE;
+    }
+    let text = if data.p_message.is_null() {
+        String::new()
+    } else {
+        unsafe { CStr::from_ptr(data.p_message) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    if let Ok(mut list) = canary.lock() {
+        list.push(format!("[{severity:?} {kind:?}] {id}: {text}"));
+    }
+    vk::FALSE
+}
+
+fn device_kind(t: vk::PhysicalDeviceType) -> (&'static str, u32) {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => ("discrete", 0),
+        vk::PhysicalDeviceType::INTEGRATED_GPU => ("integrated", 1),
+        vk::PhysicalDeviceType::VIRTUAL_GPU => ("virtual", 2),
+        vk::PhysicalDeviceType::CPU => ("cpu", 3),
+        _ => ("other", 4),
+    }
+}
+
+fn version_string(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+/// The device extensions furprt enables (none beyond Vulkan 1.3 core).
+pub fn required_device_extensions() -> Vec<&'static CStr> {
+    Vec::new()
+}
+
+/// The queue family furprt uses: graphics and compute.
+fn pick_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u32> {
+    // SAFETY: `pd` came from this instance's enumerate_physical_devices.
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    families
+        .iter()
+        .position(|f| {
+            f.queue_flags
+                .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+        })
+        .map(|i| i as u32)
+}
+
+/// Everything `pd` lacks for furprt, all at once (empty when usable).
+///
+/// # Safety
+/// * `pd` must be a physical device enumerated from `instance`.
+pub unsafe fn check_device(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Vec<String> {
+    let mut missing = vec![];
+    let props = unsafe { instance.get_physical_device_properties(pd) };
+    if props.api_version < vk::API_VERSION_1_3 {
+        missing.push(format!(
+            "Vulkan 1.3 (device has {})",
+            version_string(props.api_version)
+        ));
+    }
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+    if props.api_version >= vk::API_VERSION_1_1 {
+        unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    }
+    if f13.synchronization2 == vk::FALSE {
+        missing.push("feature synchronization2".into());
+    }
+    if f13.dynamic_rendering == vk::FALSE {
+        missing.push("feature dynamicRendering".into());
+    }
+    if pick_queue_family(instance, pd).is_none() {
+        missing.push("a queue family with graphics and compute".into());
+    }
+    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    for req in required_device_extensions() {
+        let present = exts
+            .iter()
+            .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == req));
+        if !present {
+            missing.push(format!("extension {}", req.to_string_lossy()));
+        }
+    }
+    missing
+}
+
+/// Lists the Vulkan devices the loader sees, with what each lacks.
+pub fn list_devices() -> Result<Vec<DeviceInfo>> {
+    // SAFETY: loading the system Vulkan loader; failures are reported, not assumed away.
+    let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::LoadVulkan(e.to_string()))?;
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+    let info = vk::InstanceCreateInfo::default().application_info(&app);
+    // SAFETY: a minimal instance with no layers or extensions, destroyed below.
+    let instance =
+        unsafe { entry.create_instance(&info, None) }.map_err(Error::vk("vkCreateInstance"))?;
+    let out = unsafe { describe_devices(&instance) };
+    unsafe { instance.destroy_instance(None) };
+    out
+}
+
+/// # Safety
+/// * `instance` must be a live instance.
+unsafe fn describe_devices(instance: &ash::Instance) -> Result<Vec<DeviceInfo>> {
+    let pds = unsafe { instance.enumerate_physical_devices() }
+        .map_err(Error::vk("vkEnumeratePhysicalDevices"))?;
+    Ok(pds
+        .into_iter()
+        .map(|pd| {
+            let props = unsafe { instance.get_physical_device_properties(pd) };
+            let mut driver = vk::PhysicalDeviceDriverProperties::default();
+            if props.api_version >= vk::API_VERSION_1_2 {
+                let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+                unsafe { instance.get_physical_device_properties2(pd, &mut p2) };
+            }
+            DeviceInfo {
+                name: props
+                    .device_name_as_c_str()
+                    .map(|c| c.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                kind: device_kind(props.device_type).0,
+                api_version: version_string(props.api_version),
+                driver: format!(
+                    "{} {}",
+                    driver
+                        .driver_name_as_c_str()
+                        .map(|c| c.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                    driver
+                        .driver_info_as_c_str()
+                        .map(|c| c.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                )
+                .trim()
+                .to_string(),
+                missing: unsafe { check_device(instance, pd) },
+            }
+        })
+        .collect())
+}
+
+impl Context {
+    /// Creates a standalone, headless context.
+    pub fn new(desc: &ContextDesc) -> Result<Context> {
+        // SAFETY: loading the system Vulkan loader.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::LoadVulkan(e.to_string()))?;
+
+        let layers = unsafe { entry.enumerate_instance_layer_properties() }
+            .map_err(Error::vk("vkEnumerateInstanceLayerProperties"))?;
+        let has_layer = layers
+            .iter()
+            .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+        if desc.validation && !has_layer {
+            return Err(Error::Unsupported {
+                device: "instance".into(),
+                missing: vec![format!(
+                    "layer {} (install vulkan-validationlayers)",
+                    VALIDATION_LAYER.to_string_lossy()
+                )],
+            });
+        }
+        let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .map_err(Error::vk("vkEnumerateInstanceExtensionProperties"))?;
+        let has_ext = |name: &CStr| {
+            exts.iter()
+                .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name))
+        };
+        let debug_utils = has_ext(ash::ext::debug_utils::NAME) || desc.validation;
+        let mut ext_names = vec![];
+        if debug_utils {
+            ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let layer_names = if desc.validation {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            vec![]
+        };
+        if desc.validation {
+            ext_names.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+
+        let canary: Arc<Canary> = Arc::new(Mutex::new(Vec::new()));
+        let messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            )
+            .message_type(
+                vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                    | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+            )
+            .pfn_user_callback(Some(messenger_callback))
+            .user_data(Arc::as_ptr(&canary) as *mut c_void);
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+
+        let app_name = c"furprt";
+        let app = vk::ApplicationInfo::default()
+            .application_name(app_name)
+            .engine_name(app_name)
+            .api_version(vk::API_VERSION_1_3);
+        let mut info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layer_names)
+            .enabled_extension_names(&ext_names);
+        // A copy chained into the instance info, so instance creation and destruction are
+        // reported too (the original stays unchained for vkCreateDebugUtilsMessengerEXT).
+        let mut chained_messenger = messenger_info;
+        if desc.validation {
+            info = info
+                .push_next(&mut features)
+                .push_next(&mut chained_messenger);
+        }
+        // SAFETY: every pointer in `info` outlives this call.
+        let instance =
+            unsafe { entry.create_instance(&info, None) }.map_err(Error::vk("vkCreateInstance"))?;
+        // From here on, a failure must destroy what was made: `Partial` does that on drop.
+        let mut partial = Partial {
+            instance: Some(instance.clone()),
+            debug: None,
+            messenger: vk::DebugUtilsMessengerEXT::null(),
+            device: None,
+        };
+        let (debug_instance, messenger) = if debug_utils {
+            let di = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let m = if desc.validation {
+                unsafe { di.create_debug_utils_messenger(&messenger_info, None) }
+                    .map_err(Error::vk("vkCreateDebugUtilsMessengerEXT"))?
+            } else {
+                vk::DebugUtilsMessengerEXT::null()
+            };
+            partial.debug = Some(di.clone());
+            partial.messenger = m;
+            (Some(di), m)
+        } else {
+            (None, vk::DebugUtilsMessengerEXT::null())
+        };
+
+        let wanted = desc.device_name.clone().or_else(|| {
+            std::env::var("FURPRT_DEVICE")
+                .ok()
+                .filter(|s| !s.is_empty())
+        });
+        let pds = unsafe { instance.enumerate_physical_devices() }
+            .map_err(Error::vk("vkEnumeratePhysicalDevices"))?;
+        let mut seen = vec![];
+        let mut best: Option<(u32, vk::PhysicalDevice)> = None;
+        for pd in pds {
+            let props = unsafe { instance.get_physical_device_properties(pd) };
+            let name = props
+                .device_name_as_c_str()
+                .map(|c| c.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let (kind, rank) = device_kind(props.device_type);
+            let missing = unsafe { check_device(&instance, pd) };
+            let name_ok = wanted
+                .as_ref()
+                .is_none_or(|w| name.to_lowercase().contains(&w.to_lowercase()));
+            if !missing.is_empty() {
+                seen.push(format!("{name} ({kind}): lacks {}", missing.join(", ")));
+            } else if !name_ok {
+                seen.push(format!("{name} ({kind}): name does not match"));
+            } else if best.is_none_or(|(r, _)| rank < r) {
+                best = Some((rank, pd));
+            }
+            if missing.is_empty() && name_ok {
+                seen.push(format!("{name} ({kind}): usable"));
+            }
+        }
+        let Some((_, physical_device)) = best else {
+            return Err(Error::NoDevice {
+                wanted,
+                available: if seen.is_empty() {
+                    vec!["the loader reports no Vulkan device".into()]
+                } else {
+                    seen
+                },
+            });
+        };
+        let properties = unsafe { instance.get_physical_device_properties(physical_device) };
+        let device_name = properties
+            .device_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: Vulkan 1.3 device (checked), so properties2 is core.
+        unsafe { instance.get_physical_device_properties2(physical_device, &mut p2) };
+        let driver_id = driver.driver_id;
+        let queue_family =
+            pick_queue_family(&instance, physical_device).ok_or_else(|| Error::Unsupported {
+                device: device_name.clone(),
+                missing: vec!["a queue family with graphics and compute".into()],
+            })?;
+
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+            .synchronization2(true)
+            .dynamic_rendering(true);
+        let dev_exts: Vec<*const i8> = required_device_extensions()
+            .iter()
+            .map(|c| c.as_ptr())
+            .collect();
+        let dinfo = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_extension_names(&dev_exts)
+            .push_next(&mut f13);
+        // SAFETY: `physical_device` is from this instance and supports every feature enabled.
+        let device = unsafe { instance.create_device(physical_device, &dinfo, None) }
+            .map_err(Error::vk("vkCreateDevice"))?;
+        partial.device = Some(device.clone());
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|e| Error::Allocation {
+            name: "allocator".into(),
+            message: e.to_string(),
+        })?;
+
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .map_err(Error::vk("vkCreateCommandPool"))?;
+
+        let debug_device = debug_instance
+            .as_ref()
+            .map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
+        std::mem::forget(partial);
+        let ctx = Context {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue,
+            queue_family,
+            properties,
+            device_name,
+            driver_id,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            debug_instance,
+            debug_device,
+            messenger,
+            canary,
+            command_pool,
+            submit_lock: Mutex::new(()),
+        };
+        ctx.name(ctx.device.handle(), "furprt device");
+        ctx.name(ctx.queue, "furprt queue");
+        ctx.name(ctx.command_pool, "furprt command pool");
+        Ok(ctx)
+    }
+
+    pub fn limits(&self) -> &vk::PhysicalDeviceLimits {
+        &self.properties.limits
+    }
+
+    /// Loop iterations one shader invocation may run in total, where the driver caps them.
+    /// llvmpipe (lavapipe) ends every loop of a shader once 65535 iterations have run in all
+    /// of them together (`LP_MAX_TGSI_LOOP_ITERATIONS`, shared by every loop of a shader), and
+    /// silently goes on with wrong results; other drivers have no such cap.
+    pub fn max_loop_iterations(&self) -> Option<u64> {
+        (self.driver_id == vk::DriverId::MESA_LLVMPIPE).then_some(65535)
+    }
+
+    /// Gives an object a debug name (best effort: a failure to name is not an error).
+    pub fn name<H: vk::Handle>(&self, handle: H, name: &str) {
+        if let (Some(d), Ok(cname)) = (&self.debug_device, CString::new(name)) {
+            let info = vk::DebugUtilsObjectNameInfoEXT::default()
+                .object_handle(handle)
+                .object_name(&cname);
+            // SAFETY: `handle` is an object of this device.
+            let _ = unsafe { d.set_debug_utils_object_name(&info) };
+        }
+    }
+
+    /// The canary itself: hold a clone to read messages sent while the context is destroyed.
+    pub fn canary(&self) -> Arc<Canary> {
+        Arc::clone(&self.canary)
+    }
+
+    /// Drains the validation canary: every message of warning level or above so far.
+    pub fn take_validation_messages(&self) -> Vec<String> {
+        self.canary
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default()
+    }
+
+    /// Runs `f` with the allocator locked.
+    pub fn with_allocator<T>(&self, f: impl FnOnce(&mut Allocator) -> T) -> Result<T> {
+        let mut guard = self.allocator.lock().map_err(|_| Error::Allocation {
+            name: "allocator".into(),
+            message: "the allocator lock is poisoned".into(),
+        })?;
+        Ok(f(&mut guard))
+    }
+
+    /// Allocations still alive (for leak checks at teardown).
+    pub fn live_allocations(&self) -> Vec<String> {
+        self.with_allocator(|a| {
+            a.generate_report()
+                .allocations
+                .into_iter()
+                .map(|r| r.name)
+                .collect()
+        })
+        .unwrap_or_default()
+    }
+
+    /// Records with `record` into a fresh primary command buffer, submits it and waits.
+    pub fn submit_and_wait(
+        &self,
+        name: &str,
+        record: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+    ) -> Result<()> {
+        let d = &self.device;
+        let _serial = self.submit_lock.lock().map_err(|_| Error::Argument {
+            field: "submission lock",
+            value: "poisoned".into(),
+            allowed: "a context whose earlier submission did not panic".into(),
+        })?;
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool belongs to this device; `submit_lock` serialises its use.
+        let cmds = unsafe { d.allocate_command_buffers(&alloc) }
+            .map_err(Error::vk("vkAllocateCommandBuffers"))?;
+        let cmd = cmds[0];
+        self.name(cmd, name);
+        let fence = match unsafe { d.create_fence(&vk::FenceCreateInfo::default(), None) } {
+            Ok(f) => f,
+            Err(e) => {
+                unsafe { d.free_command_buffers(self.command_pool, &cmds) };
+                return Err(Error::vk("vkCreateFence")(e));
+            }
+        };
+        self.name(fence, name);
+        let result = (|| {
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            unsafe { d.begin_command_buffer(cmd, &begin) }
+                .map_err(Error::vk("vkBeginCommandBuffer"))?;
+            record(cmd)?;
+            unsafe { d.end_command_buffer(cmd) }.map_err(Error::vk("vkEndCommandBuffer"))?;
+            let cmd_info = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_info)];
+            unsafe { d.queue_submit2(self.queue, &submit, fence) }
+                .map_err(Error::vk("vkQueueSubmit2"))?;
+            unsafe { d.wait_for_fences(&[fence], true, u64::MAX) }
+                .map_err(Error::vk("vkWaitForFences"))
+        })();
+        if result.is_err() {
+            // The submission may or may not be in flight: wait before freeing.
+            let _ = unsafe { d.device_wait_idle() };
+        }
+        unsafe {
+            d.destroy_fence(fence, None);
+            d.free_command_buffers(self.command_pool, &cmds);
+        }
+        result
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: everything below was created by this context and is destroyed once, in
+        // reverse order, after the device is idle.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_command_pool(self.command_pool, None);
+            // The allocator frees its blocks (and reports leaks) before the device goes.
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some(di) = &self.debug_instance {
+                if self.messenger != vk::DebugUtilsMessengerEXT::null() {
+                    di.destroy_debug_utils_messenger(self.messenger, None);
+                }
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+/// Destroys a half-built context when [`Context::new`] fails part-way.
+struct Partial {
+    instance: Option<ash::Instance>,
+    debug: Option<ash::ext::debug_utils::Instance>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    device: Option<ash::Device>,
+}
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        // SAFETY: only handles created by `Context::new` before it failed are here.
+        unsafe {
+            if let Some(d) = &self.device {
+                d.destroy_device(None);
+            }
+            if let (Some(di), false) = (
+                &self.debug,
+                self.messenger == vk::DebugUtilsMessengerEXT::null(),
+            ) {
+                di.destroy_debug_utils_messenger(self.messenger, None);
+            }
+            if let Some(i) = &self.instance {
+                i.destroy_instance(None);
+            }
+        }
+    }
+}

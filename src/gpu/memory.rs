@@ -1,0 +1,255 @@
+//! Buffers and images with their allocations. Every allocation carries a name (the same
+//! name is the object's debug name), and every object is destroyed explicitly by the owner
+//! that created it ([`Context::destroy_buffer`], [`Context::destroy_image`]).
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::context::Context;
+use crate::error::{Error, Result};
+
+/// Creation parameters of a [`Buffer`].
+#[derive(Clone, Debug)]
+pub struct BufferDesc<'a> {
+    pub name: &'a str,
+    pub size: u64,
+    pub usage: vk::BufferUsageFlags,
+    pub location: MemoryLocation,
+}
+
+pub struct Buffer {
+    pub raw: vk::Buffer,
+    pub allocation: Option<Allocation>,
+    pub size: u64,
+    pub name: String,
+}
+
+/// Creation parameters of a 2D-array [`Image`] (one mip level, one sample).
+#[derive(Clone, Debug)]
+pub struct ImageDesc<'a> {
+    pub name: &'a str,
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+}
+
+pub struct Image {
+    pub raw: vk::Image,
+    /// A `TYPE_2D_ARRAY` view over every layer.
+    pub view: vk::ImageView,
+    pub allocation: Option<Allocation>,
+    pub width: u32,
+    pub height: u32,
+    pub layers: u32,
+    pub format: vk::Format,
+    pub name: String,
+}
+
+fn alloc_error(name: &str, e: impl std::fmt::Display) -> Error {
+    Error::Allocation {
+        name: name.into(),
+        message: e.to_string(),
+    }
+}
+
+impl Context {
+    fn allocate(
+        &self,
+        name: &str,
+        requirements: vk::MemoryRequirements,
+        location: MemoryLocation,
+        linear: bool,
+        scheme: AllocationScheme,
+    ) -> Result<Allocation> {
+        self.with_allocator(|a| {
+            a.allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear,
+                allocation_scheme: scheme,
+            })
+        })?
+        .map_err(|e| alloc_error(name, e))
+    }
+
+    pub fn create_buffer(&self, desc: &BufferDesc<'_>) -> Result<Buffer> {
+        let d = &self.device;
+        let info = vk::BufferCreateInfo::default()
+            .size(desc.size.max(4))
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: a valid create info for this device.
+        let raw = unsafe { d.create_buffer(&info, None) }.map_err(Error::vk("vkCreateBuffer"))?;
+        let req = unsafe { d.get_buffer_memory_requirements(raw) };
+        let allocation = match self.allocate(
+            desc.name,
+            req,
+            desc.location,
+            true,
+            AllocationScheme::GpuAllocatorManaged,
+        ) {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { d.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: the allocation was made for this buffer's requirements.
+        if let Err(e) =
+            unsafe { d.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }
+        {
+            let _ = self.with_allocator(|a| a.free(allocation));
+            unsafe { d.destroy_buffer(raw, None) };
+            return Err(Error::vk("vkBindBufferMemory")(e));
+        }
+        self.name(raw, desc.name);
+        Ok(Buffer {
+            raw,
+            allocation: Some(allocation),
+            size: desc.size,
+            name: desc.name.into(),
+        })
+    }
+
+    pub fn destroy_buffer(&self, mut buffer: Buffer) -> Result<()> {
+        let freed = match buffer.allocation.take() {
+            Some(a) => self
+                .with_allocator(|al| al.free(a))?
+                .map_err(|e| alloc_error(&buffer.name, e)),
+            None => Ok(()),
+        };
+        // SAFETY: the buffer was created by this context and is no longer in use.
+        unsafe { self.device.destroy_buffer(buffer.raw, None) };
+        freed
+    }
+
+    pub fn create_image(&self, desc: &ImageDesc<'_>) -> Result<Image> {
+        let d = &self.device;
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(desc.layers)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: a valid create info; sizes were checked against the device limits by callers.
+        let raw = unsafe { d.create_image(&info, None) }.map_err(Error::vk("vkCreateImage"))?;
+        let req = unsafe { d.get_image_memory_requirements(raw) };
+        // Images get their own VkDeviceMemory. Sub-allocated, a 16-bit texture array placed
+        // where a freed 32-bit one had been read back stale texels on lavapipe (Mesa 22.3.6);
+        // dedicated memory is also what drivers prefer for large images.
+        let allocation = match self.allocate(
+            desc.name,
+            req,
+            MemoryLocation::GpuOnly,
+            false,
+            AllocationScheme::DedicatedImage(raw),
+        ) {
+            Ok(a) => a,
+            Err(e) => {
+                unsafe { d.destroy_image(raw, None) };
+                return Err(e);
+            }
+        };
+        let cleanup = |allocation: Allocation| {
+            let _ = self.with_allocator(|a| a.free(allocation));
+            unsafe { d.destroy_image(raw, None) };
+        };
+        if let Err(e) =
+            unsafe { d.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
+        {
+            cleanup(allocation);
+            return Err(Error::vk("vkBindImageMemory")(e));
+        }
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D_ARRAY)
+            .format(desc.format)
+            .subresource_range(
+                vk::ImageSubresourceRange::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .level_count(1)
+                    .layer_count(desc.layers),
+            );
+        let view = match unsafe { d.create_image_view(&view_info, None) } {
+            Ok(v) => v,
+            Err(e) => {
+                cleanup(allocation);
+                return Err(Error::vk("vkCreateImageView")(e));
+            }
+        };
+        self.name(raw, desc.name);
+        self.name(view, desc.name);
+        Ok(Image {
+            raw,
+            view,
+            allocation: Some(allocation),
+            width: desc.width,
+            height: desc.height,
+            layers: desc.layers,
+            format: desc.format,
+            name: desc.name.into(),
+        })
+    }
+
+    pub fn destroy_image(&self, mut image: Image) -> Result<()> {
+        // SAFETY: created by this context and no longer in use.
+        unsafe { self.device.destroy_image_view(image.view, None) };
+        let freed = match image.allocation.take() {
+            Some(a) => self
+                .with_allocator(|al| al.free(a))?
+                .map_err(|e| alloc_error(&image.name, e)),
+            None => Ok(()),
+        };
+        unsafe { self.device.destroy_image(image.raw, None) };
+        freed
+    }
+}
+
+impl Buffer {
+    /// Copies `bytes` into a host-visible buffer at `offset`.
+    pub fn write(&mut self, offset: usize, bytes: &[u8]) -> Result<()> {
+        let name = self.name.clone();
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or_else(|| alloc_error(&name, "the buffer is not host-visible"))?;
+        let end = offset
+            .checked_add(bytes.len())
+            .filter(|e| *e <= slice.len());
+        match end {
+            Some(end) => {
+                slice[offset..end].copy_from_slice(bytes);
+                Ok(())
+            }
+            None => Err(alloc_error(
+                &name,
+                format!(
+                    "write of {} bytes at {offset} overruns the buffer",
+                    bytes.len()
+                ),
+            )),
+        }
+    }
+
+    /// The mapped contents of a host-visible buffer.
+    pub fn read(&self) -> Result<&[u8]> {
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .ok_or_else(|| alloc_error(&self.name, "the buffer is not host-visible"))
+    }
+}

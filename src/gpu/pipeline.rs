@@ -1,0 +1,136 @@
+//! Compute pipelines from embedded SPIR-V: one descriptor set of sequential bindings and
+//! one push-constant range, each pipeline owning its layouts.
+
+use ash::vk;
+
+use super::context::Context;
+use crate::error::{Error, Result};
+
+/// Creation parameters of a [`ComputePipeline`].
+#[derive(Clone, Debug)]
+pub struct ComputePipelineDesc<'a> {
+    pub name: &'a str,
+    /// SPIR-V bytes (any alignment: read with `ash::util::read_spv`).
+    pub spirv: &'a [u8],
+    /// Descriptor type of binding 0, 1, … of set 0.
+    pub bindings: &'a [vk::DescriptorType],
+    pub push_constant_bytes: u32,
+}
+
+pub struct ComputePipeline {
+    pub raw: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    pub set_layout: vk::DescriptorSetLayout,
+}
+
+impl Context {
+    pub fn create_compute_pipeline(
+        &self,
+        desc: &ComputePipelineDesc<'_>,
+    ) -> Result<ComputePipeline> {
+        let d = &self.device;
+        let limit = self.limits().max_push_constants_size;
+        if desc.push_constant_bytes > limit {
+            return Err(Error::DeviceLimit {
+                field: format!("pipeline {}", desc.name),
+                what: "push-constant bytes".into(),
+                needed: desc.push_constant_bytes as u64,
+                limit: "maxPushConstantsSize",
+                max: limit as u64,
+            });
+        }
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(desc.spirv)).map_err(|e| {
+            Error::Argument {
+                field: "SPIR-V",
+                value: desc.name.to_string(),
+                allowed: format!("a valid SPIR-V module ({e})"),
+            }
+        })?;
+        let bindings: Vec<_> = desc
+            .bindings
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i as u32)
+                    .descriptor_type(*t)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        // Each step's handle is destroyed again if a later step fails.
+        let set_layout = unsafe {
+            d.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )
+        }
+        .map_err(Error::vk("vkCreateDescriptorSetLayout"))?;
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            .offset(0)
+            .size(desc.push_constant_bytes)];
+        let set_layouts = [set_layout];
+        let mut layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        if desc.push_constant_bytes > 0 {
+            layout_info = layout_info.push_constant_ranges(&ranges);
+        }
+        let layout = match unsafe { d.create_pipeline_layout(&layout_info, None) } {
+            Ok(l) => l,
+            Err(e) => {
+                unsafe { d.destroy_descriptor_set_layout(set_layout, None) };
+                return Err(Error::vk("vkCreatePipelineLayout")(e));
+            }
+        };
+        let module = match unsafe {
+            d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+        } {
+            Ok(m) => m,
+            Err(e) => {
+                unsafe {
+                    d.destroy_pipeline_layout(layout, None);
+                    d.destroy_descriptor_set_layout(set_layout, None);
+                }
+                return Err(Error::vk("vkCreateShaderModule")(e));
+            }
+        };
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main");
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout)];
+        let created = unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        // SAFETY: the module is only needed during pipeline creation.
+        unsafe { d.destroy_shader_module(module, None) };
+        let raw = match created {
+            Ok(p) => p[0],
+            Err((_, e)) => {
+                unsafe {
+                    d.destroy_pipeline_layout(layout, None);
+                    d.destroy_descriptor_set_layout(set_layout, None);
+                }
+                return Err(Error::vk("vkCreateComputePipelines")(e));
+            }
+        };
+        self.name(raw, desc.name);
+        self.name(layout, desc.name);
+        self.name(set_layout, desc.name);
+        Ok(ComputePipeline {
+            raw,
+            layout,
+            set_layout,
+        })
+    }
+
+    pub fn destroy_compute_pipeline(&self, p: ComputePipeline) {
+        // SAFETY: created by this context; callers ensure the GPU is done with it.
+        unsafe {
+            self.device.destroy_pipeline(p.raw, None);
+            self.device.destroy_pipeline_layout(p.layout, None);
+            self.device
+                .destroy_descriptor_set_layout(p.set_layout, None);
+        }
+    }
+}

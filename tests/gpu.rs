@@ -1,0 +1,283 @@
+//! The Vulkan bake on the machine's device (lavapipe in CI), with the validation layer and
+//! synchronization validation on: any message of warning level or above fails the test, and
+//! every test ends with zero live allocations.
+
+use std::f64::consts::PI;
+
+use ash::vk;
+use furprt::bake::gpu::{bake_gpu, eval_sh_table, texel_location, GpuBake};
+use furprt::bake::{bake_cpu, BakeDesc, Transfer};
+use furprt::fur::DensityVolume;
+use furprt::gpu::barrier::Access;
+use furprt::gpu::{Context, ContextDesc};
+use furprt::rng::Rng;
+use furprt::scene::{Scene, Storage};
+use furprt::sh::{self, Basis};
+use glam::DVec3;
+
+/// Runs `f` on a validated context; fails on any validation message (including those sent
+/// while the context is destroyed) and on live allocations at teardown.
+fn with_gpu<T>(f: impl FnOnce(&Context) -> T) -> T {
+    let ctx = Context::new(&ContextDesc {
+        validation: true,
+        device_name: None,
+    })
+    .unwrap_or_else(|e| panic!("a Vulkan device with validation (run tools/setup.sh): {e}"));
+    let canary = ctx.canary();
+    let out = f(&ctx);
+    let live = ctx.live_allocations();
+    assert!(live.is_empty(), "live allocations at teardown: {live:?}");
+    drop(ctx);
+    let messages = std::mem::take(&mut *canary.lock().unwrap());
+    assert!(
+        messages.is_empty(),
+        "validation messages:\n{}",
+        messages.join("\n")
+    );
+    out
+}
+
+/// The canary has teeth: an invalid call is caught (and drained so the harness stays green).
+#[test]
+fn validation_canary_catches_an_invalid_call() {
+    with_gpu(|ctx| {
+        // VUID-VkBufferCreateInfo-usage-requiredbitmask: usage must not be 0.
+        let info = vk::BufferCreateInfo::default()
+            .size(16)
+            .usage(vk::BufferUsageFlags::empty());
+        let buf = unsafe { ctx.device.create_buffer(&info, None) };
+        if let Ok(b) = buf {
+            unsafe { ctx.device.destroy_buffer(b, None) };
+        }
+        let msgs = ctx.take_validation_messages();
+        assert!(
+            msgs.iter()
+                .any(|m| m.contains("VUID-VkBufferCreateInfo-usage-requiredbitmask")),
+            "{msgs:?}"
+        );
+    });
+}
+
+/// The GLSL basis (shaders/include/sh.glsl) against the Rust one, to f32 accuracy, for all
+/// 8 bands the shaders support, at random directions, the poles and the axes.
+#[test]
+fn glsl_sh_matches_rust() {
+    let mut rng = Rng::new(4, 4);
+    let mut dirs: Vec<(DVec3, f64)> = (0..500)
+        .map(|_| {
+            let z = rng.range(-1.0, 1.0);
+            let phi = rng.range(0.0, 2.0 * PI);
+            let s = (1.0 - z * z).sqrt();
+            (DVec3::new(s * phi.cos(), s * phi.sin(), z), 1.0)
+        })
+        .collect();
+    for a in [
+        DVec3::X,
+        DVec3::Y,
+        DVec3::Z,
+        -DVec3::X,
+        -DVec3::Y,
+        -DVec3::Z,
+    ] {
+        dirs.push((a, 1.0));
+    }
+    dirs.push((DVec3::new(0.6, 0.8, 0.0), 0.5)); // a weight other than 1
+    let bands = 8;
+    let k = sh::num_coeffs(bands);
+    let got = with_gpu(|ctx| eval_sh_table(ctx, &dirs, bands).unwrap());
+    let basis = Basis::new(bands);
+    let mut worst = 0.0f64;
+    for (j, (d, w)) in dirs.iter().enumerate() {
+        let want = basis.eval_vec(*d);
+        for i in 0..k {
+            let g = got[j * k + i] as f64;
+            let err = (g - w * want[i]).abs();
+            worst = worst.max(err);
+            assert!(
+                err < 2e-6,
+                "Y_{:?}({d:?}): glsl {g}, rust {}",
+                sh::lm(i),
+                w * want[i]
+            );
+        }
+    }
+    eprintln!("worst |GLSL − Rust| over 8 bands: {worst:e}");
+}
+
+fn max_abs(t: &Transfer) -> f64 {
+    t.data.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+fn max_diff(a: &Transfer, b: &Transfer) -> f64 {
+    assert_eq!(
+        (a.width, a.height, a.shells, a.bands),
+        (b.width, b.height, b.shells, b.bands)
+    );
+    a.data
+        .iter()
+        .zip(&b.data)
+        .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+fn gpu_vs_cpu(scene: &Scene) -> (f64, f64, f64) {
+    let vol = DensityVolume::from_scene(scene);
+    let desc = BakeDesc::from_scene(scene).unwrap();
+    let cpu = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+    let (g32, g16) = with_gpu(|ctx| {
+        (
+            bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap(),
+            bake_gpu(ctx, &vol, &desc, Storage::F16, &|_| {}).unwrap(),
+        )
+    });
+    assert!(g32.data.iter().chain(&g16.data).all(|v| v.is_finite()));
+    (max_abs(&cpu), max_diff(&cpu, &g32), max_diff(&cpu, &g16))
+}
+
+/// The paper's default scene: 64×64×32, 1024 directions, 25 coefficients.
+#[test]
+fn default_scene_gpu_matches_cpu() {
+    let (scale, d32, d16) = gpu_vs_cpu(&Scene::default());
+    eprintln!(
+        "default scene: max|t| = {scale}, f32 diff {d32:e} ({:e} rel), f16 diff {d16:e} ({:e} rel)",
+        d32 / scale,
+        d16 / scale
+    );
+    assert!(d32 <= 1e-4 * scale, "f32: {d32} > 1e-4 × {scale}");
+    // f16 keeps 11 significant bits; Vulkan lets the f32 → f16 store round to nearest or
+    // toward zero (lavapipe truncates), so one ulp, 2^-10 relative, bounds it.
+    assert!(d16 <= 2f64.powi(-10) * scale * 1.01, "f16: {d16}");
+}
+
+/// Non-square, non-cubic voxels, a transparent skin, 4 bands (16 functions: 4 full layers)
+/// and 3 bands (9: a partly used last layer).
+#[test]
+fn non_square_non_cubic_scene_gpu_matches_cpu() {
+    for bands in [4, 3] {
+        let text = format!(
+            "[volume]\nwidth = 24\nheight = 10\nshells = 7\ntexel_size = 0.6\nshell_spacing = 1.7\n\
+             [bake]\nbands = {bands}\ndirections = 256\nskin = \"transparent\"\nabsorption = 0.8\n\
+             [[layers]]\ncount = 150\nbase_width = [0.4, 1.8]\nlength = [0.3, 1.0]\ncurvature = [0.0, 0.1]\n"
+        );
+        let scene = Scene::from_toml(&text, "non-square").unwrap();
+        let (scale, d32, d16) = gpu_vs_cpu(&scene);
+        eprintln!(
+            "24×10×7, {bands} bands: f32 diff {:e} rel, f16 diff {:e} rel",
+            d32 / scale,
+            d16 / scale
+        );
+        assert!(d32 <= 1e-4 * scale, "{bands} bands f32: {d32} vs {scale}");
+        assert!(
+            d16 <= 2f64.powi(-10) * scale * 1.01,
+            "{bands} bands f16: {d16} vs {scale}"
+        );
+    }
+}
+
+/// Embedding path: the whole bake recorded into one command buffer gives the same bits as
+/// the chunked standalone bake, and two bakes are identical.
+#[test]
+fn one_command_buffer_bake_equals_chunked_bake() {
+    let mut scene = Scene::default();
+    scene.volume.width = 16;
+    scene.volume.height = 16;
+    scene.volume.shells = 8;
+    scene.bake.directions = 64;
+    scene.bake.storage = Storage::F32;
+    for l in &mut scene.layers {
+        l.count /= 16;
+    }
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene).unwrap();
+    with_gpu(|ctx| {
+        let a = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+        let b = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+        assert!(a
+            .data
+            .iter()
+            .zip(&b.data)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
+        let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
+        ctx.submit_and_wait("one-shot bake", |cmd| unsafe {
+            bake.record_bake(ctx, cmd, Access::TransferRead)
+        })
+        .unwrap();
+        let c = bake.read_back(ctx).unwrap();
+        bake.destroy(ctx).unwrap();
+        assert!(a
+            .data
+            .iter()
+            .zip(&c.data)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
+    });
+}
+
+/// Layout: coefficient i of shell s is at layer s·ceil(K/4) + i/4, channel i mod 4.
+#[test]
+fn texture_array_layout() {
+    assert_eq!(texel_location(0, 0, 25), (0, 0));
+    assert_eq!(texel_location(0, 24, 25), (6, 0));
+    assert_eq!(texel_location(31, 24, 25), (31 * 7 + 6, 0));
+    assert_eq!(texel_location(2, 5, 9), (2 * 3 + 1, 1));
+    assert_eq!(furprt::bake::gpu::layers_per_shell(25) * 32, 224);
+}
+
+/// Scenes beyond a device limit are refused before any allocation, naming the limit and field.
+#[test]
+fn device_limits_are_checked_before_allocating() {
+    with_gpu(|ctx| {
+        let vol = DensityVolume::filled(4, 4, 1024, 1.0, 1.0, 0.1);
+        let mut desc = BakeDesc {
+            bands: 8,
+            directions: sh::directions::fibonacci_quad_symmetric(16).unwrap(),
+            march: furprt::bake::MarchDesc {
+                absorption: 1.0,
+                skin: furprt::scene::Skin::Opaque,
+                max_ray_length: 10.0,
+            },
+        };
+        let layers_limit = ctx.limits().max_image_array_layers as usize;
+        match GpuBake::new(ctx, &vol, &desc, Storage::F16) {
+            Err(furprt::Error::DeviceLimit {
+                limit,
+                field,
+                needed,
+                ..
+            }) if 1024 * 16 > layers_limit => {
+                assert_eq!(limit, "maxImageArrayLayers");
+                assert!(field.contains("volume.shells"), "{field}");
+                assert_eq!(needed, 1024 * 16);
+            }
+            Err(e) => panic!("unexpected error {e}"),
+            Ok(mut b) => {
+                assert!(1024 * 16 <= layers_limit, "accepted {layers_limit}");
+                b.destroy(ctx).unwrap();
+            }
+        }
+        desc.bands = 9;
+        let e = GpuBake::new(
+            ctx,
+            &DensityVolume::filled(2, 2, 2, 1.0, 1.0, 0.0),
+            &desc,
+            Storage::F32,
+        )
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+        assert!(e.contains("bake.bands") && e.contains("1 ..= 8"), "{e}");
+        // Where the driver caps loop iterations (llvmpipe: 65535 per invocation), a single
+        // ray longer than the cap is refused rather than silently cut short.
+        if let Some(cap) = ctx.max_loop_iterations() {
+            desc.bands = 2;
+            desc.march.max_ray_length = 1e5;
+            let thin = DensityVolume::filled(8, 8, 64, 0.001, 1.0, 0.1);
+            match GpuBake::new(ctx, &thin, &desc, Storage::F32) {
+                Err(furprt::Error::DeviceLimit { needed, max, .. }) => {
+                    assert!(needed > cap && max == cap)
+                }
+                Err(e) => panic!("unexpected {e}"),
+                Ok(_) => panic!("a {cap}-iteration cap cannot march rays of ~10^5 steps"),
+            }
+        }
+        assert!(ctx.live_allocations().is_empty());
+    });
+}
