@@ -5,12 +5,21 @@
 use std::path::{Path, PathBuf};
 
 /// A compiled variant: (output name, source file, macro definitions).
-type Variant = (&'static str, &'static str, &'static [(&'static str, &'static str)]);
+type Variant = (
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str)],
+);
 
 const SHADERS: &[Variant] = &[
     ("sh_table", "sh_table.comp", &[]),
     ("bake_rgba32f", "bake.comp", &[("OUT_FORMAT", "rgba32f")]),
     ("bake_rgba16f", "bake.comp", &[("OUT_FORMAT", "rgba16f")]),
+    ("lit", "lit.comp", &[]),
+    ("shell_vert", "shell.vert", &[]),
+    ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),
+    ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),
+    ("shell_floor", "shell.frag", &[("MODE", "MODE_FLOOR")]),
 ];
 
 fn main() {
@@ -57,9 +66,14 @@ fn main() {
                 })
                 .map_err(|e| format!("{}: {e}", p.display()))
         });
+        let kind = match path.extension().and_then(|e| e.to_str()) {
+            Some("vert") => shaderc::ShaderKind::Vertex,
+            Some("frag") => shaderc::ShaderKind::Fragment,
+            _ => shaderc::ShaderKind::Compute,
+        };
         match compiler.compile_into_spirv(
             &source,
-            shaderc::ShaderKind::Compute,
+            kind,
             &path.display().to_string(),
             "main",
             Some(&options),

@@ -111,7 +111,7 @@ impl Error {
         move |result| Error::Vulkan { call, result }
     }
 
-    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
+    pub fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
             error,

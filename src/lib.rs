@@ -32,18 +32,20 @@
 //! assert_eq!(transfer.num_coeffs(), 9);
 //!
 //! // Light reaching every voxel under the scene's environment: Σ e_i t_i.
-//! let env = Environment::from_desc(&scene.environment);
+//! let env = Environment::from_desc(&scene.environment, None)?;
 //! let light = transfer.light(&env.project(&Basis::new(desc.bands), &desc.directions));
 //! assert_eq!(light.len(), volume.voxels());
 //! # Ok::<(), furprt::Error>(())
 //! ```
 
 pub mod bake;
+pub mod cache;
 pub mod error;
 pub mod fur;
 pub mod gpu;
 pub mod light;
 pub mod output;
+pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod sh;

@@ -121,11 +121,15 @@ fn quarter_turn_symmetry_has_no_one_sided_bias() {
         let d = desc(5, 256, skin, 0.9);
         let t = bake(&vol, &d);
         let basis = Basis::new(5);
-        let env = Environment::from_desc(&furprt::scene::EnvironmentDesc {
-            kind: furprt::scene::EnvironmentKind::Green,
-            intensity: 1.0,
-            rotation_deg: [35.0, -20.0, 10.0],
-        });
+        let env = Environment::from_desc(
+            &furprt::scene::EnvironmentDesc {
+                kind: furprt::scene::EnvironmentKind::Green,
+                rotation_deg: [35.0, -20.0, 10.0],
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap();
         let env_r = env.rotated(DMat3::from_rotation_z(PI / 2.0));
         let (l, lr) = (
             t.light(&env.project(&basis, &d.directions)),
@@ -174,7 +178,7 @@ fn sh_reconstruction_converges_to_direct_integration() {
         l.count /= 28;
     }
     let vol = DensityVolume::from_scene(&scene);
-    let env = Environment::from_desc(&scene.environment);
+    let env = Environment::from_desc(&scene.environment, None).unwrap();
     let mut errors = vec![];
     for bands in [2usize, 4, 8] {
         let d = desc(bands, 1024, Skin::Opaque, 0.5);

@@ -9,33 +9,13 @@ use furprt::bake::gpu::{bake_gpu, eval_sh_table, texel_location, GpuBake};
 use furprt::bake::{bake_cpu, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::gpu::barrier::Access;
-use furprt::gpu::{Context, ContextDesc};
 use furprt::rng::Rng;
 use furprt::scene::{Scene, Storage};
 use furprt::sh::{self, Basis};
 use glam::DVec3;
 
-/// Runs `f` on a validated context; fails on any validation message (including those sent
-/// while the context is destroyed) and on live allocations at teardown.
-fn with_gpu<T>(f: impl FnOnce(&Context) -> T) -> T {
-    let ctx = Context::new(&ContextDesc {
-        validation: true,
-        device_name: None,
-    })
-    .unwrap_or_else(|e| panic!("a Vulkan device with validation (run tools/setup.sh): {e}"));
-    let canary = ctx.canary();
-    let out = f(&ctx);
-    let live = ctx.live_allocations();
-    assert!(live.is_empty(), "live allocations at teardown: {live:?}");
-    drop(ctx);
-    let messages = std::mem::take(&mut *canary.lock().unwrap());
-    assert!(
-        messages.is_empty(),
-        "validation messages:\n{}",
-        messages.join("\n")
-    );
-    out
-}
+mod common;
+use common::with_gpu;
 
 /// The canary has teeth: an invalid call is caught (and drained so the harness stays green).
 #[test]

@@ -463,6 +463,7 @@ impl GpuBake {
             usage: vk::ImageUsageFlags::STORAGE
                 | vk::ImageUsageFlags::SAMPLED
                 | vk::ImageUsageFlags::TRANSFER_SRC,
+            aspect: vk::ImageAspectFlags::COLOR,
         })?);
 
         use vk::DescriptorType as T;

@@ -11,6 +11,7 @@ use furprt::bake::{self, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
 use furprt::output;
+use furprt::render::{self, Mode, Offscreen, SceneView};
 use furprt::scene::{Scene, DEFAULT_SCENE_TOML};
 use furprt::sh::Basis;
 
@@ -39,6 +40,39 @@ struct GpuArgs {
     /// Enable the Khronos validation layer and synchronization validation.
     #[arg(long)]
     validate: bool,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct ViewArgs {
+    /// Image width (default: the scene's render.width).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height (default: the scene's render.height).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Reconstruction mode (default: the scene's render.mode).
+    #[arg(long, value_enum)]
+    mode: Option<ModeArg>,
+    /// Bake again instead of reading or writing the bake cache.
+    #[arg(long)]
+    no_cache: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ModeArg {
+    Fragment,
+    Texture,
+    Floor,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Mode {
+        match m {
+            ModeArg::Fragment => Mode::Fragment,
+            ModeArg::Texture => Mode::Texture,
+            ModeArg::Floor => Mode::Floor,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -72,6 +106,57 @@ enum Command {
     },
     /// List the Vulkan devices and what each lacks for furprt.
     Devices,
+    /// Render the fur patch to a PNG (tone-mapped) or EXR (linear) image.
+    Render {
+        scene: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        view: ViewArgs,
+        /// Light rotation about the x axis in degrees (0: as in the scene).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        light_angle: f64,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+    /// Render the light rotating around the fur (the paper's Figure 5) to a GIF or a folder.
+    Animate {
+        scene: Option<PathBuf>,
+        /// Output .gif, or a folder for numbered PNG frames.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value_t = 24)]
+        frames: u32,
+        #[command(flatten)]
+        view: ViewArgs,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+    /// Measure the bake and the frame time of every render mode in one run.
+    Bench {
+        scene: Option<PathBuf>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Timed frames per mode (after 2 warm-up frames); the median is reported.
+        #[arg(long, default_value_t = 10)]
+        frames: u32,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+    /// Write furprt's generated, licence-clean sky probe (lat-long) as .hdr or .exr.
+    Probe {
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value_t = 128)]
+        width: usize,
+        #[arg(long, default_value_t = 64)]
+        height: usize,
+    },
     /// Bake on the CPU and write a PNG contact sheet: each shell's density beside the light
     /// reaching it under the scene's environment.
     Sheet {
@@ -122,6 +207,11 @@ fn check_output(path: &Path) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The folder a scene file's relative paths (probes) are taken from.
+fn scene_dir(path: Option<&Path>) -> Option<PathBuf> {
+    path.and_then(|p| p.parent()).map(Path::to_path_buf)
 }
 
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
@@ -212,6 +302,87 @@ fn gpu_bake(scene: &Scene, vol: &DensityVolume, args: &GpuArgs) -> Result<(Trans
     Ok((t, secs, ctx.device_name.clone()))
 }
 
+/// A context, the scene's volume and its transfer (from the cache or a GPU bake).
+fn prepared(
+    scene: &Scene,
+    gpu: &GpuArgs,
+    no_cache: bool,
+) -> Result<(furprt::gpu::Context, DensityVolume, Transfer)> {
+    let ctx = furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
+        validation: gpu.validate,
+        device_name: gpu.name.clone(),
+    })?;
+    let vol = DensityVolume::from_scene(scene);
+    if !no_cache {
+        if let Some(t) = furprt::cache::load(scene, &vol) {
+            eprintln!(
+                "bake: from the cache ({})",
+                furprt::cache::path(scene)
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            );
+            return Ok((ctx, vol, t));
+        }
+    }
+    let desc = BakeDesc::from_scene(scene)?;
+    let bar = progress_bar(vol.voxels() as u64, "baking (gpu)");
+    let t0 = Instant::now();
+    let t = bake::gpu::bake_gpu(&ctx, &vol, &desc, scene.bake.storage, &|n| {
+        bar.set_position(n)
+    })?;
+    bar.finish_and_clear();
+    eprintln!(
+        "gpu bake: {:.2} s on {}",
+        t0.elapsed().as_secs_f64(),
+        ctx.device_name
+    );
+    if !no_cache {
+        if let Err(e) = furprt::cache::store(scene, &vol, &t) {
+            eprintln!("furprt: warning: the bake cache was not written: {e}");
+        }
+    }
+    Ok((ctx, vol, t))
+}
+
+fn fail_on_validation(ctx: &furprt::gpu::Context) -> Result<()> {
+    let messages = ctx.take_validation_messages();
+    if !messages.is_empty() {
+        bail!(
+            "validation reported {} message(s):\n{}",
+            messages.len(),
+            messages.join("\n")
+        );
+    }
+    Ok(())
+}
+
+/// Writes a frame as EXR (linear) or PNG (exposure, tone map, sRGB) by the extension.
+fn write_frame(path: &Path, frame: &render::Frame, exposure: f32) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    match ext.as_str() {
+        "exr" => {
+            let rgb: Vec<f32> = frame
+                .rgba
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            furprt::light::probe::write_rgb(
+                path,
+                frame.width as usize,
+                frame.height as usize,
+                &rgb,
+            )?;
+        }
+        "png" => furprt::output::sheet::write_sheet(path, &render::tonemap(frame, exposure))?,
+        _ => bail!("{}: the output must end in .png or .exr", path.display()),
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Scene {
@@ -273,6 +444,145 @@ fn run(cli: Cli) -> Result<()> {
                 eprintln!("wrote {}", o.display());
             }
         }
+        Command::Render {
+            scene,
+            output,
+            view,
+            light_angle,
+            gpu,
+        } => {
+            let dir = scene_dir(scene.as_deref());
+            let scene = load_scene(scene.as_deref())?;
+            check_output(&output)?;
+            let (w, h) = (
+                view.width.unwrap_or(scene.render.width),
+                view.height.unwrap_or(scene.render.height),
+            );
+            let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
+            let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+            let env = Environment::from_desc(&scene.environment, dir.as_deref())?
+                .rotated(render::light_rotation(light_angle));
+            let desc = BakeDesc::from_scene(&scene)?;
+            let e = env.project(&Basis::new(desc.bands), &desc.directions);
+            let mut off = Offscreen::new(&ctx, &vol, &t, scene.bake.storage, w, h)?;
+            let sv = SceneView::from_scene(&scene);
+            let result = off.render(&ctx, &sv.frame(&e, mode, w, h), true);
+            let destroyed = off.destroy(&ctx);
+            let (ms, frame) = result?;
+            destroyed?;
+            fail_on_validation(&ctx)?;
+            let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
+            write_frame(&output, &frame, scene.render.exposure as f32)?;
+            eprintln!(
+                "render: {w}×{h}, {mode:?} mode, {ms:.1} ms on {}; wrote {}",
+                ctx.device_name,
+                output.display()
+            );
+        }
+        Command::Animate {
+            scene,
+            output,
+            frames,
+            view,
+            gpu,
+        } => {
+            let dir = scene_dir(scene.as_deref());
+            let scene = load_scene(scene.as_deref())?;
+            let is_gif = output
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+            if is_gif {
+                check_output(&output)?;
+            } else {
+                std::fs::create_dir_all(&output)
+                    .with_context(|| format!("creating {}", output.display()))?;
+            }
+            if frames == 0 || frames > 10_000 {
+                bail!("--frames = {frames} is out of range; allowed: 1 ..= 10000");
+            }
+            let (w, h) = (view.width.unwrap_or(480), view.height.unwrap_or(384));
+            let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
+            let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+            let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+            let desc = BakeDesc::from_scene(&scene)?;
+            let basis = Basis::new(desc.bands);
+            let sv = SceneView::from_scene(&scene);
+            let mut off = Offscreen::new(&ctx, &vol, &t, scene.bake.storage, w, h)?;
+            let mut images = vec![];
+            let result = (|| -> Result<()> {
+                for i in 0..frames {
+                    // The light swings from behind the patch over the top to the camera's side.
+                    let angle = -90.0 + 180.0 * i as f64 / (frames.max(2) - 1) as f64;
+                    let e = env
+                        .rotated(render::light_rotation(angle))
+                        .project(&basis, &desc.directions);
+                    let (_, frame) = off.render(&ctx, &sv.frame(&e, mode, w, h), true)?;
+                    let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
+                    let img = render::tonemap(&frame, scene.render.exposure as f32);
+                    if is_gif {
+                        images.push(img);
+                    } else {
+                        let p = output.join(format!("frame{i:04}.png"));
+                        furprt::output::sheet::write_sheet(&p, &img)?;
+                    }
+                }
+                Ok(())
+            })();
+            let destroyed = off.destroy(&ctx);
+            result?;
+            destroyed?;
+            fail_on_validation(&ctx)?;
+            if is_gif {
+                furprt::output::write_atomic(&output, |tmp| {
+                    let file = std::fs::File::create(tmp).map_err(|e| furprt::Error::io(tmp, e))?;
+                    let mut enc = image::codecs::gif::GifEncoder::new_with_speed(file, 10);
+                    let _ = enc.set_repeat(image::codecs::gif::Repeat::Infinite);
+                    for img in images {
+                        let rgba = image::DynamicImage::ImageRgb8(img).to_rgba8();
+                        let frame = image::Frame::from_parts(
+                            rgba,
+                            0,
+                            0,
+                            image::Delay::from_numer_denom_ms(80, 1),
+                        );
+                        enc.encode_frame(frame).map_err(|e| furprt::Error::Image {
+                            path: output.clone(),
+                            message: e.to_string(),
+                        })?;
+                    }
+                    Ok(())
+                })?;
+            }
+            eprintln!(
+                "animate: {frames} frames of {w}×{h}; wrote {}",
+                output.display()
+            );
+        }
+        Command::Bench {
+            scene,
+            json,
+            frames,
+            width,
+            height,
+            gpu,
+        } => bench(scene.as_deref(), json, frames.max(1), width, height, &gpu)?,
+        Command::Probe {
+            output,
+            width,
+            height,
+        } => {
+            check_output(&output)?;
+            let rgb =
+                furprt::light::probe::generated_sky(width.clamp(2, 16384), height.clamp(1, 16384));
+            furprt::light::probe::write_rgb(
+                &output,
+                width.clamp(2, 16384),
+                height.clamp(1, 16384),
+                &rgb,
+            )?;
+            eprintln!("wrote {}", output.display());
+        }
         Command::Devices => {
             for d in furprt::gpu::list_devices()? {
                 let status = if d.missing.is_empty() {
@@ -292,11 +602,12 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             scale,
         } => {
+            let scene_dir = scene_dir(scene.as_deref());
             let scene = load_scene(scene.as_deref())?;
             check_output(&output)?;
             let pool = thread_pool(threads)?;
             let (vol, desc, transfer, _) = bake_scene(&scene, &pool)?;
-            let env = Environment::from_desc(&scene.environment);
+            let env = Environment::from_desc(&scene.environment, scene_dir.as_deref())?;
             let e = env.project(&Basis::new(desc.bands), &desc.directions);
             let light = transfer.light(&e);
             let sheet_desc = output::sheet::SheetDesc {
@@ -404,4 +715,132 @@ fn coverage_error(steps: usize) {
         "  max abs error {:.5} of a texel (at centre ({:.3}, {:.3}), diameter {:.2})",
         texel_abs, worst.0, worst.1, worst.2
     );
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v[v.len() / 2]
+}
+
+/// `furprt bench`: the GPU bake and the CPU bake of one scene, the environment projection,
+/// and the frame time of every mode, all in one run on one device.
+fn bench(
+    scene_path: Option<&Path>,
+    json: bool,
+    frames: u32,
+    width: Option<u32>,
+    height: Option<u32>,
+    gpu: &GpuArgs,
+) -> Result<()> {
+    let dir = scene_dir(scene_path);
+    let scene = load_scene(scene_path)?;
+    let (w, h) = (width.unwrap_or(1280), height.unwrap_or(1024));
+    let ctx = furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
+        validation: gpu.validate,
+        device_name: gpu.name.clone(),
+    })?;
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene)?;
+    eprintln!("bench: gpu bake on {} ...", ctx.device_name);
+    let t0 = Instant::now();
+    let transfer = bake::gpu::bake_gpu(&ctx, &vol, &desc, scene.bake.storage, &|_| {})?;
+    let gpu_ms = t0.elapsed().as_secs_f64() * 1e3;
+    eprintln!("bench: cpu bake ...");
+    let t1 = Instant::now();
+    let _cpu = bake::bake_cpu(&vol, &desc, &|_| {})?;
+    let cpu_ms = t1.elapsed().as_secs_f64() * 1e3;
+
+    let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+    let basis = Basis::new(desc.bands);
+    let mut project = vec![];
+    for i in 0..21 {
+        let t = Instant::now();
+        let e = env
+            .rotated(render::light_rotation(i as f64))
+            .project(&basis, &desc.directions);
+        project.push(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(e);
+    }
+    let project_ms = median(project);
+    let e = env.project(&basis, &desc.directions);
+    let sv = SceneView::from_scene(&scene);
+    let mut off = Offscreen::new(&ctx, &vol, &transfer, scene.bake.storage, w, h)?;
+    let mut times = std::collections::BTreeMap::new();
+    let result = (|| -> Result<()> {
+        for mode in Mode::ALL {
+            eprintln!("bench: {mode:?} mode, {frames} frames at {w}×{h} ...");
+            let mut ms = vec![];
+            for i in 0..frames + 2 {
+                let (t, _) = off.render(&ctx, &sv.frame(&e, mode, w, h), false)?;
+                if i >= 2 {
+                    ms.push(t);
+                }
+            }
+            times.insert(format!("{mode:?}").to_lowercase(), median(ms));
+        }
+        Ok(())
+    })();
+    let destroyed = off.destroy(&ctx);
+    result?;
+    destroyed?;
+    fail_on_validation(&ctx)?;
+    let scene_name = scene_path
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "<default>".into());
+    let out = serde_json::json!({
+        "device": ctx.device_name,
+        "scene": scene_name,
+        "bake": {
+            "ms": gpu_ms,
+            "cpu_ms": cpu_ms,
+            "voxels": vol.voxels(),
+            "directions": desc.directions.len(),
+            "coefficients": transfer.num_coeffs(),
+            "storage": format!("{:?}", scene.bake.storage).to_lowercase(),
+        },
+        "light": { "project_ms": project_ms },
+        "render": {
+            "width": w,
+            "height": h,
+            "shells": vol.shells,
+            "frames": frames,
+            "frame_ms": {
+                "texture": times.get("texture"),
+                "fragment": times.get("fragment"),
+                "floor": times.get("floor"),
+            },
+        },
+    });
+    if json {
+        println!("{out}");
+    } else {
+        let f = |k: &str| times.get(k).copied().unwrap_or(f64::NAN);
+        println!("device                {}", ctx.device_name);
+        println!("scene                 {scene_name}");
+        println!("bake (gpu)            {gpu_ms:10.1} ms   ({} voxels × {} directions × {} coefficients)", vol.voxels(), desc.directions.len(), transfer.num_coeffs());
+        println!(
+            "bake (cpu, 1 run)     {cpu_ms:10.1} ms   (cpu / gpu = {:.2})",
+            cpu_ms / gpu_ms
+        );
+        println!("env → SH (cpu)        {project_ms:10.3} ms per frame");
+        println!(
+            "frame, texture        {:10.1} ms   (median of {frames}, {w}×{h}, {} shells)",
+            f("texture"),
+            vol.shells
+        );
+        println!(
+            "frame, fragment       {:10.1} ms   (fragment / texture = {:.2})",
+            f("fragment"),
+            f("fragment") / f("texture")
+        );
+        println!(
+            "frame, floor          {:10.1} ms   (texture / floor = {:.2})",
+            f("floor"),
+            f("texture") / f("floor")
+        );
+    }
+    Ok(())
 }

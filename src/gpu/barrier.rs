@@ -21,6 +21,12 @@ pub enum Access {
     ComputeReadWrite,
     /// Sampled in a fragment shader (`SHADER_READ_ONLY_OPTIMAL`).
     FragmentSampled,
+    /// Sampled in compute and fragment shaders (`SHADER_READ_ONLY_OPTIMAL`).
+    ShaderSampled,
+    /// Written as a colour attachment.
+    ColourAttachment,
+    /// Read and written as a depth attachment (tests and writes).
+    DepthAttachment,
     /// Read by the host after the GPU is done.
     HostRead,
 }
@@ -52,6 +58,24 @@ impl Access {
                 A::SHADER_SAMPLED_READ,
                 L::SHADER_READ_ONLY_OPTIMAL,
             ),
+            Access::ShaderSampled => (
+                S::from_raw(S::COMPUTE_SHADER.as_raw() | S::FRAGMENT_SHADER.as_raw()),
+                A::SHADER_SAMPLED_READ,
+                L::SHADER_READ_ONLY_OPTIMAL,
+            ),
+            Access::ColourAttachment => (
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::from_raw(A::COLOR_ATTACHMENT_WRITE.as_raw() | A::COLOR_ATTACHMENT_READ.as_raw()),
+                L::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+            Access::DepthAttachment => (
+                S::from_raw(S::EARLY_FRAGMENT_TESTS.as_raw() | S::LATE_FRAGMENT_TESTS.as_raw()),
+                A::from_raw(
+                    A::DEPTH_STENCIL_ATTACHMENT_READ.as_raw()
+                        | A::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw(),
+                ),
+                L::DEPTH_ATTACHMENT_OPTIMAL,
+            ),
             Access::HostRead => (S::HOST, A::HOST_READ, L::GENERAL),
         };
         AccessInfo {
@@ -79,6 +103,16 @@ pub fn buffer(raw: vk::Buffer, prev: Access, next: Access) -> vk::BufferMemoryBa
 
 /// An image barrier (with the layout transition the accesses imply) over all colour layers.
 pub fn image(raw: vk::Image, prev: Access, next: Access) -> vk::ImageMemoryBarrier2<'static> {
+    image_aspect(raw, prev, next, vk::ImageAspectFlags::COLOR)
+}
+
+/// [`image`] for a given aspect (depth images).
+pub fn image_aspect(
+    raw: vk::Image,
+    prev: Access,
+    next: Access,
+    aspect: vk::ImageAspectFlags,
+) -> vk::ImageMemoryBarrier2<'static> {
     let (p, n) = (prev.info(), next.info());
     vk::ImageMemoryBarrier2::default()
         .src_stage_mask(p.stage)
@@ -92,7 +126,7 @@ pub fn image(raw: vk::Image, prev: Access, next: Access) -> vk::ImageMemoryBarri
         .image(raw)
         .subresource_range(
             vk::ImageSubresourceRange::default()
-                .aspect_mask(vk::ImageAspectFlags::COLOR)
+                .aspect_mask(aspect)
                 .base_mip_level(0)
                 .level_count(1)
                 .base_array_layer(0)

@@ -34,6 +34,8 @@ pub struct ImageDesc<'a> {
     pub layers: u32,
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
+    /// `COLOR`, or `DEPTH` for depth formats.
+    pub aspect: vk::ImageAspectFlags,
 }
 
 pub struct Image {
@@ -175,11 +177,17 @@ impl Context {
         }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
-            .view_type(vk::ImageViewType::TYPE_2D_ARRAY)
+            .view_type(
+                if desc.layers == 1 && desc.aspect != vk::ImageAspectFlags::COLOR {
+                    vk::ImageViewType::TYPE_2D
+                } else {
+                    vk::ImageViewType::TYPE_2D_ARRAY
+                },
+            )
             .format(desc.format)
             .subresource_range(
                 vk::ImageSubresourceRange::default()
-                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .aspect_mask(desc.aspect)
                     .level_count(1)
                     .layer_count(desc.layers),
             );

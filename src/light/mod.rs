@@ -7,10 +7,17 @@
 //! `e_i / 4π`; furprt keeps the factor so that the light reaching a voxel is exactly
 //! `Σ e_i t_i = ∫ env·T dω` with the transfer of `bake` (which carries the same weight).
 
+pub mod probe;
+
+use std::path::Path;
+use std::sync::Arc;
+
 use glam::{DMat3, DVec3};
 
+use crate::error::Result;
 use crate::scene::{EnvironmentDesc, EnvironmentKind};
 use crate::sh::Basis;
+pub use probe::Probe;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Environment {
@@ -19,34 +26,63 @@ pub enum Environment {
     /// Green 2003's test light, `max(0, 5cosθ − 4) + max(0, −4·sin(θ−π)·cos(φ−2.5) − 3)`,
     /// scaled by `intensity` and seen through `rotation` (`env(ω) = green(Rᵀω)`).
     Green { intensity: f64, rotation: DMat3 },
+    /// A directional lobe `intensity · max(0, ω·a)^sharpness` around `a = R·ẑ`.
+    Lobe {
+        intensity: f64,
+        sharpness: f64,
+        rotation: DMat3,
+    },
+    /// A lat-long probe (luminance), `env(ω) = intensity · probe(Rᵀω)`.
+    Probe {
+        intensity: f64,
+        rotation: DMat3,
+        probe: Arc<Probe>,
+    },
 }
 
 impl Environment {
-    pub fn from_desc(desc: &EnvironmentDesc) -> Self {
+    /// The environment a scene describes; a probe path is taken relative to `base_dir`.
+    pub fn from_desc(desc: &EnvironmentDesc, base_dir: Option<&Path>) -> Result<Self> {
         let [rx, ry, rz] = desc.rotation_deg.map(f64::to_radians);
         let rotation =
             DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
-        match desc.kind {
-            EnvironmentKind::Constant => Environment::Constant(desc.intensity),
+        let intensity = desc.intensity;
+        Ok(match desc.kind {
+            EnvironmentKind::Constant => Environment::Constant(intensity),
             EnvironmentKind::Green => Environment::Green {
-                intensity: desc.intensity,
+                intensity,
                 rotation,
             },
-        }
+            EnvironmentKind::Lobe => Environment::Lobe {
+                intensity,
+                sharpness: desc.sharpness,
+                rotation,
+            },
+            EnvironmentKind::Probe => {
+                let p = Path::new(&desc.probe);
+                let path = match base_dir {
+                    Some(b) if p.is_relative() => b.join(p),
+                    _ => p.to_path_buf(),
+                };
+                Environment::Probe {
+                    intensity,
+                    rotation,
+                    probe: Arc::new(Probe::load(&path)?),
+                }
+            }
+        })
     }
 
     /// The same environment turned by `r` (applied after its own rotation).
     pub fn rotated(&self, r: DMat3) -> Self {
-        match self {
-            Environment::Constant(c) => Environment::Constant(*c),
-            Environment::Green {
-                intensity,
-                rotation,
-            } => Environment::Green {
-                intensity: *intensity,
-                rotation: r * *rotation,
-            },
+        let mut e = self.clone();
+        match &mut e {
+            Environment::Constant(_) => {}
+            Environment::Green { rotation, .. }
+            | Environment::Lobe { rotation, .. }
+            | Environment::Probe { rotation, .. } => *rotation = r * *rotation,
         }
+        e
     }
 
     /// Radiance arriving from direction `dir` (unit vector).
@@ -57,23 +93,64 @@ impl Environment {
                 intensity,
                 rotation,
             } => intensity * green(rotation.transpose() * dir),
+            Environment::Lobe {
+                intensity,
+                sharpness,
+                rotation,
+            } => {
+                let c = (rotation.transpose() * dir).z;
+                if c <= 0.0 {
+                    0.0
+                } else {
+                    intensity * c.powf(*sharpness)
+                }
+            }
+            Environment::Probe {
+                intensity,
+                rotation,
+                probe,
+            } => intensity * probe.lookup(rotation.transpose() * dir),
         }
     }
 
-    /// `e_i = Σ_d env(d) Y_i(d) · 4π/N` over `dirs` (eq. 7 with the solid-angle weight).
+    /// `e_i = ∫ env Y_i dω`. Analytic environments use eq. 7 over `dirs` with weight `4π/N`;
+    /// a probe sums its pixels weighted by their exact solid angles (independent of `dirs`).
     pub fn project(&self, basis: &Basis, dirs: &[DVec3]) -> Vec<f64> {
         let k = basis.num_coeffs();
-        let w = crate::sh::directions::weight(dirs.len());
         let mut e = vec![0.0; k];
         let mut y = vec![0.0; k];
-        for d in dirs {
-            let l = self.radiance(*d);
-            if l == 0.0 {
-                continue;
+        let mut add = |d: DVec3, weight: f64, e: &mut Vec<f64>| {
+            if weight == 0.0 {
+                return;
             }
-            basis.eval(*d, &mut y);
+            basis.eval(d, &mut y);
             for (ei, yi) in e.iter_mut().zip(&y) {
-                *ei += w * l * yi;
+                *ei += weight * yi;
+            }
+        };
+        match self {
+            Environment::Probe {
+                intensity,
+                rotation,
+                probe,
+            } => {
+                for j in 0..probe.height {
+                    let dw = probe.pixel_solid_angle(j);
+                    for i in 0..probe.width {
+                        let l = probe.data[j * probe.width + i] as f64;
+                        add(
+                            *rotation * probe.pixel_direction(i, j),
+                            intensity * l * dw,
+                            &mut e,
+                        );
+                    }
+                }
+            }
+            _ => {
+                let w = crate::sh::directions::weight(dirs.len());
+                for d in dirs {
+                    add(*d, w * self.radiance(*d), &mut e);
+                }
             }
         }
         e

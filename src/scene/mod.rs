@@ -52,6 +52,8 @@ pub enum Storage {
 pub enum EnvironmentKind {
     Constant,
     Green,
+    Lobe,
+    Probe,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,7 +63,54 @@ pub struct Scene {
     pub volume: VolumeDesc,
     pub bake: BakeSettings,
     pub environment: EnvironmentDesc,
+    pub render: RenderSettings,
+    pub camera: CameraDesc,
     pub layers: Vec<LayerDesc>,
+}
+
+/// How shells are drawn.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RenderSettings {
+    pub mode: crate::render::Mode,
+    pub width: u32,
+    pub height: u32,
+    pub fur_colour: [f64; 3],
+    pub skin_colour: [f64; 3],
+    pub exposure: f64,
+    pub repeat: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraDesc {
+    pub position: [f64; 3],
+    pub target: [f64; 3],
+    pub fov_deg: f64,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            mode: crate::render::Mode::Texture,
+            width: 1280,
+            height: 1024,
+            fur_colour: [0.85, 0.6, 0.36],
+            skin_colour: [0.16, 0.1, 0.07],
+            exposure: 6.0,
+            repeat: 3.0,
+        }
+    }
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            position: [0.0, -110.0, 85.0],
+            target: [0.0, -20.0, 0.0],
+            fov_deg: 45.0,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,6 +141,8 @@ pub struct EnvironmentDesc {
     pub kind: EnvironmentKind,
     pub intensity: f64,
     pub rotation_deg: [f64; 3],
+    pub sharpness: f64,
+    pub probe: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -112,6 +163,8 @@ impl Default for Scene {
             volume: VolumeDesc::default(),
             bake: BakeSettings::default(),
             environment: EnvironmentDesc::default(),
+            render: RenderSettings::default(),
+            camera: CameraDesc::default(),
             layers: vec![LayerDesc::undercoat(), LayerDesc::overcoat()],
         }
     }
@@ -149,6 +202,8 @@ impl Default for EnvironmentDesc {
             kind: EnvironmentKind::Green,
             intensity: 1.0,
             rotation_deg: [0.0; 3],
+            sharpness: 8.0,
+            probe: String::new(),
         }
     }
 }
@@ -202,6 +257,7 @@ pub mod limits {
     pub const MAX_RAY_LENGTH: f64 = 1e9;
     pub const MAX_CURVATURE: f64 = 1000.0;
     pub const MAX_INTENSITY: f64 = 1e9;
+    pub const MAX_SHARPNESS: f64 = 1e4;
 }
 
 impl Scene {
@@ -284,10 +340,48 @@ impl Scene {
 
         let e = &self.environment;
         c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;
+        c.real("environment.sharpness", e.sharpness, 0.0, MAX_SHARPNESS)?;
+        if e.kind == EnvironmentKind::Probe && e.probe.is_empty() {
+            return Err(c.field(
+                "environment.probe",
+                "\"\"",
+                "a path to a lat-long .exr or .hdr file".into(),
+            ));
+        }
         for (i, a) in e.rotation_deg.iter().enumerate() {
             c.real(&format!("environment.rotation_deg[{i}]"), *a, -1e6, 1e6)?;
         }
 
+        let r = &self.render;
+        c.int("render.width", r.width as u64, 1, 16384)?;
+        c.int("render.height", r.height as u64, 1, 16384)?;
+        for (name, col) in [
+            ("render.fur_colour", r.fur_colour),
+            ("render.skin_colour", r.skin_colour),
+        ] {
+            for (i, v) in col.iter().enumerate() {
+                c.real(&format!("{name}[{i}]"), *v, 0.0, 1e3)?;
+            }
+        }
+        c.real("render.exposure", r.exposure, 0.0, 1e9)?;
+        c.positive("render.repeat", r.repeat, 1e4)?;
+        let cam = &self.camera;
+        for (i, v) in cam.position.iter().chain(&cam.target).enumerate() {
+            let field = if i < 3 {
+                format!("camera.position[{i}]")
+            } else {
+                format!("camera.target[{}]", i - 3)
+            };
+            c.real(&field, *v, -1e9, 1e9)?;
+        }
+        c.real("camera.fov_deg", cam.fov_deg, 1.0, 170.0)?;
+        if cam.position == cam.target {
+            return Err(c.field(
+                "camera.position",
+                format!("{:?}", cam.position),
+                "a point other than camera.target".into(),
+            ));
+        }
         if self.layers.len() > MAX_LAYERS {
             return Err(c.field(
                 "layers",

@@ -1,0 +1,33 @@
+// Shared interface of the shell pipelines: push constants, the per-frame uniform block, and
+// the lighting convention.
+#ifndef FURPRT_SHELL_IO_GLSL
+#define FURPRT_SHELL_IO_GLSL
+
+#define MODE_FRAGMENT 0
+#define MODE_TEXTURE 1
+#define MODE_FLOOR 2
+
+// Shaded colour = albedo * light / (4 pi): the mean radiance reaching the voxel, linear.
+const float INV_4PI = 0.07957747154594767;
+
+#ifndef SHELL_IO_NO_PUSH
+layout(push_constant) uniform Push {
+    mat4 mvp;            // patch space -> clip (Vulkan: depth 0..1)
+    vec2 tile_size;      // patch-space size of one tile (texel_size * width, texel_size * height)
+    float half_extent;   // the patch spans [-half_extent, half_extent]^2
+    float shell_spacing; // distance between shells
+    uint layers_per_shell;
+    uint is_skin;        // 1: draw the skin quad at z = 0 instead of shells
+    uint pad0;
+    uint pad1;
+} pc;
+#endif
+
+// Per frame: SH coefficients of the environment, packed by 4 (K <= 64), and the colours.
+layout(set = 0, binding = 3) uniform Frame {
+    vec4 e[16];
+    vec4 fur_colour;
+    vec4 skin_colour;
+} frame;
+
+#endif

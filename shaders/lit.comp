@@ -1,0 +1,34 @@
+#version 450
+// Texture-space relighting: once per voxel per frame, light = sum_i e_i t_i from the transfer
+// texture array, stored as (light / 4pi, density) in the lit texture array.
+// 64 x 64 x 32 texels are shaded instead of pixels x shells, and the fragment cost no longer
+// depends on the SH order.
+#extension GL_GOOGLE_include_directive : require
+#define SHELL_IO_NO_PUSH
+#include "shell_io.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
+layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
+layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
+
+layout(push_constant) uniform LitPush {
+    uint layers_per_shell;
+} pc;
+
+void main() {
+    uvec3 v = gl_GlobalInvocationID;
+    uvec3 dims = uvec3(imageSize(lit_out));
+    if (v.x >= dims.x || v.y >= dims.y || v.z >= dims.z) {
+        return;
+    }
+    ivec2 p = ivec2(v.xy);
+    float light = 0.0;
+    uint base = v.z * pc.layers_per_shell;
+    for (uint j = 0u; j < pc.layers_per_shell; ++j) {
+        light += dot(frame.e[j], texelFetch(transfer_tex, ivec3(p, int(base + j)), 0));
+    }
+    float density = texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
+    imageStore(lit_out, ivec3(p, int(v.z)), vec4(light * INV_4PI, density, 0.0, 0.0));
+}

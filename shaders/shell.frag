@@ -1,0 +1,43 @@
+#version 450
+// Shell fragments in one of three modes (MODE, set by build.rs):
+// * MODE_FRAGMENT: the paper's reconstruction, light = sum_i e_i t_i over the shell's
+//   ceil(K/4) transfer layers (K-term dot product per fragment), alpha from the density.
+// * MODE_TEXTURE: one fetch of the lit texture (light, density) that lit.comp shaded per voxel
+//   this frame.
+// * MODE_FLOOR: the raster floor: one density fetch and a constant colour.
+// Output colour = fur albedo * light / (4 pi) (see shell_io.glsl), alpha = density.
+#extension GL_GOOGLE_include_directive : require
+#include "shell_io.glsl"
+
+layout(location = 0) in vec2 tile_uv;
+layout(location = 1) flat in uint shell;
+layout(location = 0) out vec4 colour;
+
+layout(set = 0, binding = 0) uniform sampler2DArray density_tex;   // r: density per shell
+layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;  // the bake's texture array
+layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density
+void main() {
+    if (pc.is_skin == 1u) {
+        colour = vec4(frame.skin_colour.rgb, 1.0);
+        return;
+    }
+#if MODE == MODE_FRAGMENT
+    float alpha = texture(density_tex, vec3(tile_uv, float(shell))).r;
+    float light = 0.0;
+    uint base = shell * pc.layers_per_shell;
+    for (uint j = 0u; j < pc.layers_per_shell; ++j) {
+        light += dot(frame.e[j], texture(transfer_tex, vec3(tile_uv, float(base + j))));
+    }
+#elif MODE == MODE_TEXTURE
+    vec2 lit = texture(lit_tex, vec3(tile_uv, float(shell))).rg;
+    float radiance = lit.r;
+    float alpha = lit.g;
+#else
+    float alpha = texture(density_tex, vec3(tile_uv, float(shell))).r;
+    float radiance = 1.0;
+#endif
+#if MODE == MODE_FRAGMENT
+    float radiance = light * INV_4PI;
+#endif
+    colour = vec4(frame.fur_colour.rgb * max(radiance, 0.0), alpha);
+}

@@ -1,0 +1,503 @@
+//! Step 4 of the paper: real-time reconstruction.
+//!
+//! * [`shells`]: the shell renderer that records into command buffers it is given (the part an
+//!   engine embeds).
+//! * [`camera`]: view and projection.
+//! * [`Offscreen`]: the standalone, headless wrapper used by `furprt render`, `animate` and
+//!   `bench`: it uploads a baked transfer, owns a colour (`RGBA16F`, linear) and depth
+//!   (`D32`) target, renders frames, times them with GPU timestamps and reads pixels back.
+//! * [`tonemap`]: exposure and tone map for PNG output.
+
+pub mod camera;
+pub mod shells;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+pub use camera::Camera;
+pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
+
+use crate::bake::gpu::{layers_per_shell, texel_location};
+use crate::bake::Transfer;
+use crate::error::{Error, Result};
+use crate::fur::DensityVolume;
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::{conv, Context};
+use crate::scene::Storage;
+
+pub const COLOUR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// A rendered frame: linear RGBA, row-major from the top row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<f32>,
+}
+
+/// The standalone renderer: transfer array, shell renderer and its own render target.
+pub struct Offscreen {
+    transfer: Option<Image>,
+    transfer_staging: Option<Buffer>,
+    shells: Option<ShellRenderer>,
+    colour: Option<Image>,
+    depth: Option<Image>,
+    readback: Option<Buffer>,
+    queries: vk::QueryPool,
+    width: u32,
+    height: u32,
+    frame_index: usize,
+}
+
+/// Packs a CPU-side transfer into the texture-array layout (layer `s·L + i/4`, channel `i%4`).
+fn pack_transfer(t: &Transfer, storage: Storage) -> Vec<u8> {
+    let k = t.num_coeffs();
+    let lps = layers_per_shell(k);
+    let plane = t.width * t.height;
+    let texel = conv::transfer_texel_bytes(storage) as usize;
+    let mut out = vec![0u8; plane * t.shells * lps * texel];
+    for s in 0..t.shells {
+        for p in 0..plane {
+            for i in 0..k {
+                let (layer, c) = texel_location(s, i, k);
+                let v = t.data[(s * plane + p) * k + i] as f32;
+                let idx = (layer * plane + p) * 4 + c;
+                match storage {
+                    Storage::F16 => out[idx * 2..idx * 2 + 2]
+                        .copy_from_slice(&half::f16::from_f32(v).to_le_bytes()),
+                    Storage::F32 => out[idx * 4..idx * 4 + 4].copy_from_slice(&v.to_le_bytes()),
+                }
+            }
+        }
+    }
+    out
+}
+
+impl Offscreen {
+    /// Uploads `transfer` (stored as `storage`) and `vol`, and creates a `width × height` target.
+    pub fn new(
+        ctx: &Context,
+        vol: &DensityVolume,
+        transfer: &Transfer,
+        storage: Storage,
+        width: u32,
+        height: u32,
+    ) -> Result<Offscreen> {
+        let lim = ctx.limits();
+        let max = lim.max_image_dimension2_d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(Error::DeviceLimit {
+                field: "--width / --height".into(),
+                what: format!("a {width}×{height} render target"),
+                needed: width.max(height) as u64,
+                limit: "maxImageDimension2D",
+                max: max as u64,
+            });
+        }
+        let mut o = Offscreen {
+            transfer: None,
+            transfer_staging: None,
+            shells: None,
+            colour: None,
+            depth: None,
+            readback: None,
+            queries: vk::QueryPool::null(),
+            width,
+            height,
+            frame_index: 0,
+        };
+        match o.create(ctx, vol, transfer, storage) {
+            Ok(()) => Ok(o),
+            Err(e) => {
+                let _ = o.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn create(
+        &mut self,
+        ctx: &Context,
+        vol: &DensityVolume,
+        t: &Transfer,
+        storage: Storage,
+    ) -> Result<()> {
+        let k = t.num_coeffs();
+        let layers = (t.shells * layers_per_shell(k)) as u32;
+        if layers > ctx.limits().max_image_array_layers {
+            return Err(Error::DeviceLimit {
+                field: "volume.shells × ceil(bake.bands² / 4)".into(),
+                what: "texture-array layers".into(),
+                needed: layers as u64,
+                limit: "maxImageArrayLayers",
+                max: ctx.limits().max_image_array_layers as u64,
+            });
+        }
+        let bytes = pack_transfer(t, storage);
+        let mut staging = ctx.create_buffer(&BufferDesc {
+            name: "furprt transfer staging",
+            size: bytes.len() as u64,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        })?;
+        let written = staging.write(0, &bytes);
+        self.transfer_staging = Some(staging);
+        written?;
+        let transfer = ctx.create_image(&ImageDesc {
+            name: "furprt transfer array",
+            width: t.width as u32,
+            height: t.height as u32,
+            layers,
+            format: conv::transfer_format(storage),
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            aspect: vk::ImageAspectFlags::COLOR,
+        })?;
+        let view = transfer.view;
+        self.transfer = Some(transfer);
+        self.colour = Some(ctx.create_image(&ImageDesc {
+            name: "furprt colour target",
+            width: self.width,
+            height: self.height,
+            layers: 1,
+            format: COLOUR_FORMAT,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            aspect: vk::ImageAspectFlags::COLOR,
+        })?);
+        self.depth = Some(ctx.create_image(&ImageDesc {
+            name: "furprt depth target",
+            width: self.width,
+            height: self.height,
+            layers: 1,
+            format: DEPTH_FORMAT,
+            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            aspect: vk::ImageAspectFlags::DEPTH,
+        })?);
+        self.readback = Some(ctx.create_buffer(&BufferDesc {
+            name: "furprt colour readback",
+            size: self.width as u64 * self.height as u64 * 8,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })?);
+        // SAFETY: a valid create info; destroyed in `destroy`.
+        self.queries = unsafe {
+            ctx.device.create_query_pool(
+                &vk::QueryPoolCreateInfo::default()
+                    .query_type(vk::QueryType::TIMESTAMP)
+                    .query_count(2),
+                None,
+            )
+        }
+        .map_err(Error::vk("vkCreateQueryPool"))?;
+        ctx.name(self.queries, "furprt frame timestamps");
+        self.shells = Some(ShellRenderer::new(
+            ctx,
+            &ShellRendererDesc {
+                volume: vol,
+                transfer_view: view,
+                bands: t.bands,
+                colour_format: COLOUR_FORMAT,
+                depth_format: DEPTH_FORMAT,
+            },
+        )?);
+        let (Some(transfer), Some(staging), Some(shells)) =
+            (&self.transfer, &self.transfer_staging, &self.shells)
+        else {
+            return Ok(());
+        };
+        ctx.submit_and_wait("furprt render upload", |cmd| {
+            let d = &ctx.device;
+            // SAFETY: a fresh command buffer; every object is alive until the wait ends.
+            unsafe {
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[barrier::image(
+                        transfer.raw,
+                        Access::Nothing,
+                        Access::TransferWrite,
+                    )],
+                );
+                let region = vk::BufferImageCopy::default()
+                    .image_subresource(
+                        vk::ImageSubresourceLayers::default()
+                            .aspect_mask(vk::ImageAspectFlags::COLOR)
+                            .layer_count(transfer.layers),
+                    )
+                    .image_extent(vk::Extent3D {
+                        width: transfer.width,
+                        height: transfer.height,
+                        depth: 1,
+                    });
+                d.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    transfer.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[region],
+                );
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[barrier::image(
+                        transfer.raw,
+                        Access::TransferWrite,
+                        Access::ShaderSampled,
+                    )],
+                );
+                shells.record_upload(ctx, cmd)
+            }
+        })
+    }
+
+    /// Renders one frame; returns the GPU time in milliseconds (timestamps around the frame's
+    /// commands) and, with `read`, the pixels.
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        frame: &FrameDesc<'_>,
+        read: bool,
+    ) -> Result<(f64, Option<Frame>)> {
+        let (w, h) = (self.width, self.height);
+        let slot = self.frame_index % FRAMES_IN_FLIGHT;
+        self.frame_index += 1;
+        let frame = FrameDesc {
+            frame_slot: slot,
+            ..frame.clone()
+        };
+        let queries = self.queries;
+        let (Some(colour), Some(depth), Some(readback), Some(shells)) =
+            (&self.colour, &self.depth, &self.readback, &mut self.shells)
+        else {
+            return Err(Error::Argument {
+                field: "Offscreen",
+                value: "destroyed".into(),
+                allowed: "a renderer whose resources are alive".into(),
+            });
+        };
+        let extent = vk::Extent2D {
+            width: w,
+            height: h,
+        };
+        ctx.submit_and_wait("furprt frame", |cmd| {
+            let d = &ctx.device;
+            // SAFETY: a fresh command buffer; every object is alive until the wait ends.
+            unsafe {
+                d.cmd_reset_query_pool(cmd, queries, 0, 2);
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
+                shells.record_prepare(ctx, cmd, &frame)?;
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[
+                        barrier::image(colour.raw, Access::Nothing, Access::ColourAttachment),
+                        barrier::image_aspect(
+                            depth.raw,
+                            Access::Nothing,
+                            Access::DepthAttachment,
+                            vk::ImageAspectFlags::DEPTH,
+                        ),
+                    ],
+                );
+                let colour_att = [vk::RenderingAttachmentInfo::default()
+                    .image_view(colour.view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue {
+                            float32: [0.0, 0.0, 0.0, 1.0],
+                        },
+                    })];
+                let depth_att = vk::RenderingAttachmentInfo::default()
+                    .image_view(depth.view)
+                    .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                    .clear_value(vk::ClearValue {
+                        depth_stencil: vk::ClearDepthStencilValue {
+                            depth: 1.0,
+                            stencil: 0,
+                        },
+                    });
+                let info = vk::RenderingInfo::default()
+                    .render_area(vk::Rect2D {
+                        offset: vk::Offset2D::default(),
+                        extent,
+                    })
+                    .layer_count(1)
+                    .color_attachments(&colour_att)
+                    .depth_attachment(&depth_att);
+                d.cmd_begin_rendering(cmd, &info);
+                let drawn = shells.record_draw(ctx, cmd, extent, &frame);
+                d.cmd_end_rendering(cmd);
+                drawn?;
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
+                if read {
+                    barrier::record(
+                        d,
+                        cmd,
+                        &[],
+                        &[barrier::image(
+                            colour.raw,
+                            Access::ColourAttachment,
+                            Access::TransferRead,
+                        )],
+                    );
+                    let region = vk::BufferImageCopy::default()
+                        .image_subresource(
+                            vk::ImageSubresourceLayers::default()
+                                .aspect_mask(vk::ImageAspectFlags::COLOR)
+                                .layer_count(1),
+                        )
+                        .image_extent(vk::Extent3D {
+                            width: w,
+                            height: h,
+                            depth: 1,
+                        });
+                    d.cmd_copy_image_to_buffer(
+                        cmd,
+                        colour.raw,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        readback.raw,
+                        &[region],
+                    );
+                    barrier::record(
+                        d,
+                        cmd,
+                        &[barrier::buffer(
+                            readback.raw,
+                            Access::TransferWrite,
+                            Access::HostRead,
+                        )],
+                        &[],
+                    );
+                }
+            }
+            Ok(())
+        })?;
+        let mut stamps = [0u64; 2];
+        // SAFETY: both queries were written by the submission that just completed.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                queries,
+                0,
+                &mut stamps,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .map_err(Error::vk("vkGetQueryPoolResults"))?;
+        let ms =
+            stamps[1].wrapping_sub(stamps[0]) as f64 * ctx.limits().timestamp_period as f64 * 1e-6;
+        let pixels = if read {
+            let raw = readback.read()?;
+            let rgba = raw
+                .chunks_exact(2)
+                .map(|c| half::f16::from_le_bytes([c[0], c[1]]).to_f32())
+                .collect();
+            Some(Frame {
+                width: w,
+                height: h,
+                rgba,
+            })
+        } else {
+            None
+        };
+        Ok((ms, pixels))
+    }
+
+    /// Destroys everything this renderer created.
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let mut result = Ok(());
+        if let Some(mut s) = self.shells.take() {
+            result = result.and(s.destroy(ctx));
+        }
+        for i in [self.transfer.take(), self.colour.take(), self.depth.take()]
+            .into_iter()
+            .flatten()
+        {
+            result = result.and(ctx.destroy_image(i));
+        }
+        for b in [self.transfer_staging.take(), self.readback.take()]
+            .into_iter()
+            .flatten()
+        {
+            result = result.and(ctx.destroy_buffer(b));
+        }
+        // SAFETY: created by this renderer (or null).
+        unsafe { ctx.device.destroy_query_pool(self.queries, None) };
+        self.queries = vk::QueryPool::null();
+        result
+    }
+}
+
+/// Exposure, then the tone map `1 − exp(−x)` per channel, then sRGB encoding, to 8 bits.
+pub fn tonemap(frame: &Frame, exposure: f32) -> image::RgbImage {
+    let enc = |v: f32| -> u8 {
+        let x = 1.0 - (-(v.max(0.0) * exposure)).exp();
+        let s = if x <= 0.003_130_8 {
+            12.92 * x
+        } else {
+            1.055 * x.powf(1.0 / 2.4) - 0.055
+        };
+        (s.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+    };
+    image::RgbImage::from_fn(frame.width, frame.height, |x, y| {
+        let i = ((y * frame.width + x) * 4) as usize;
+        image::Rgb([
+            enc(frame.rgba[i]),
+            enc(frame.rgba[i + 1]),
+            enc(frame.rgba[i + 2]),
+        ])
+    })
+}
+
+/// The camera, patch and colours of a scene, and the light angle convention.
+#[derive(Clone, Debug)]
+pub struct SceneView {
+    pub camera: Camera,
+    pub half_extent: f32,
+    pub fur_colour: [f32; 3],
+    pub skin_colour: [f32; 3],
+}
+
+impl SceneView {
+    pub fn from_scene(scene: &crate::Scene) -> SceneView {
+        let v = |a: [f64; 3]| glam::Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        let c = |a: [f64; 3]| a.map(|x| x as f32);
+        let tile = scene.volume.texel_size * scene.volume.width.max(scene.volume.height) as f64;
+        SceneView {
+            camera: Camera {
+                position: v(scene.camera.position),
+                target: v(scene.camera.target),
+                fov_deg: scene.camera.fov_deg as f32,
+            },
+            half_extent: (0.5 * scene.render.repeat * tile) as f32,
+            fur_colour: c(scene.render.fur_colour),
+            skin_colour: c(scene.render.skin_colour),
+        }
+    }
+
+    /// A frame of this view: `env` are the environment's SH coefficients.
+    pub fn frame<'a>(&self, env: &'a [f64], mode: Mode, width: u32, height: u32) -> FrameDesc<'a> {
+        FrameDesc {
+            mvp: self.camera.view_proj(width as f32 / height.max(1) as f32),
+            half_extent: self.half_extent,
+            env,
+            fur_colour: self.fur_colour,
+            skin_colour: self.skin_colour,
+            mode,
+            frame_slot: 0,
+        }
+    }
+}
+
+/// `--light-angle`: the environment turned by `degrees` about the world x axis, so positive
+/// angles swing light from overhead toward the camera's side of the patch (−y) and down.
+pub fn light_rotation(degrees: f64) -> glam::DMat3 {
+    glam::DMat3::from_rotation_x(degrees.to_radians())
+}

@@ -1,0 +1,744 @@
+//! The shell renderer (paper §2.4): a flat patch of skin, and over it the concentric shells,
+//! drawn skin to tip with alpha blending and a depth test against the skin.
+//!
+//! # Draws
+//! Two draws per frame: the skin quad (opaque, depth write), then every shell in one
+//! instanced draw (instance `s` is the plane through shell `s`'s voxel centres), blended
+//! `src·α + dst·(1 − α)` with the depth test on and depth writes off. Instances rasterise in
+//! order, so the shells blend back to front for a camera above the skin.
+//!
+//! # Modes
+//! * [`Mode::Fragment`]: the paper's method, a K-term dot product per fragment over the
+//!   shell's `ceil(K/4)` transfer layers (plus the density fetch).
+//! * [`Mode::Texture`]: `lit.comp` evaluates `Σ e_i t_i` once per voxel per frame into a lit
+//!   texture array (`RG16F`: light/4π, density), so each fragment does one fetch and the frame
+//!   cost no longer depends on the SH order.
+//! * [`Mode::Floor`]: the same draws with a one-fetch, constant-colour shader: the raster limit.
+//!
+//! # Recording contract (for embedding)
+//! * [`ShellRenderer::record_upload`] once: the density array goes up; afterwards density and
+//!   lit arrays are in `SHADER_READ_ONLY_OPTIMAL`. The transfer array must be in
+//!   `SHADER_READ_ONLY_OPTIMAL` with its writes visible to compute and fragment shaders
+//!   (`GpuBake::record_finish(…, Access::ShaderSampled)`).
+//! * [`ShellRenderer::record_prepare`] per frame, outside any render pass: in texture mode it
+//!   relights the lit array (it leaves it `SHADER_READ_ONLY_OPTIMAL`). It writes the frame's
+//!   uniform slot from the host first, so the slot must not be in use by a frame in flight:
+//!   use `frame_slot` = frame index modulo [`FRAMES_IN_FLIGHT`].
+//! * [`ShellRenderer::record_draw`] inside the host's dynamic rendering (colour and depth
+//!   attachments of the formats given at creation), viewport and scissor set by furprt.
+
+use ash::vk;
+use glam::Mat4;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::{Error, Result};
+use crate::fur::DensityVolume;
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
+use crate::gpu::{shaders, Context};
+
+/// Uniform slots, one per frame in flight.
+pub const FRAMES_IN_FLIGHT: usize = 3;
+
+/// How shell fragments reconstruct the light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    Fragment,
+    Texture,
+    Floor,
+}
+
+impl Mode {
+    pub const ALL: [Mode; 3] = [Mode::Fragment, Mode::Texture, Mode::Floor];
+
+    fn index(self) -> usize {
+        match self {
+            Mode::Fragment => 0,
+            Mode::Texture => 1,
+            Mode::Floor => 2,
+        }
+    }
+}
+
+/// Creation parameters of a [`ShellRenderer`].
+#[derive(Clone, Debug)]
+pub struct ShellRendererDesc<'a> {
+    pub volume: &'a DensityVolume,
+    /// The bake's transfer texture array (view over all layers).
+    pub transfer_view: vk::ImageView,
+    pub bands: usize,
+    pub colour_format: vk::Format,
+    pub depth_format: vk::Format,
+}
+
+/// Per-frame parameters.
+#[derive(Clone, Debug)]
+pub struct FrameDesc<'a> {
+    /// Patch space → clip. Patch space: the skin is the plane z = 0, the patch spans
+    /// `[-half_extent, half_extent]²`, and lengths are in the scene's world units.
+    pub mvp: Mat4,
+    pub half_extent: f32,
+    /// Environment SH coefficients (`bands²` of them).
+    pub env: &'a [f64],
+    pub fur_colour: [f32; 3],
+    pub skin_colour: [f32; 3],
+    pub mode: Mode,
+    /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
+    pub frame_slot: usize,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct ShellPush {
+    mvp: [f32; 16],
+    tile_size: [f32; 2],
+    half_extent: f32,
+    shell_spacing: f32,
+    layers_per_shell: u32,
+    is_skin: u32,
+    pad: [u32; 2],
+}
+
+/// Bytes of the `Frame` uniform block: `vec4 e[16]`, `vec4 fur`, `vec4 skin`.
+const FRAME_BYTES: u64 = 16 * 16 + 32;
+
+fn push_bytes<T: Copy>(v: &T) -> &[u8] {
+    // SAFETY: only used with the padding-free `#[repr(C)]` struct above.
+    unsafe { std::slice::from_raw_parts(v as *const T as *const u8, std::mem::size_of::<T>()) }
+}
+
+pub struct ShellRenderer {
+    density: Option<Image>,
+    lit: Option<Image>,
+    staging: Option<Buffer>,
+    frames: Vec<Buffer>,
+    sampler: vk::Sampler,
+    graphics_set_layout: vk::DescriptorSetLayout,
+    graphics_layout: vk::PipelineLayout,
+    skin_pipeline: vk::Pipeline,
+    shell_pipelines: [vk::Pipeline; 3],
+    lit_pipeline: Option<ComputePipeline>,
+    pool: vk::DescriptorPool,
+    graphics_sets: Vec<vk::DescriptorSet>,
+    lit_sets: Vec<vk::DescriptorSet>,
+    dims: [u32; 3],
+    tile_size: [f32; 2],
+    shell_spacing: f32,
+    bands: usize,
+}
+
+impl ShellRenderer {
+    pub fn new(ctx: &Context, desc: &ShellRendererDesc<'_>) -> Result<ShellRenderer> {
+        let vol = desc.volume;
+        if desc.bands == 0 || desc.bands > shaders::MAX_BANDS {
+            return Err(Error::Argument {
+                field: "bands",
+                value: desc.bands.to_string(),
+                allowed: format!("1 ..= {}", shaders::MAX_BANDS),
+            });
+        }
+        if vol.shells as u64 > ctx.limits().max_image_array_layers as u64 {
+            return Err(Error::DeviceLimit {
+                field: "volume.shells".into(),
+                what: "density array layers".into(),
+                needed: vol.shells as u64,
+                limit: "maxImageArrayLayers",
+                max: ctx.limits().max_image_array_layers as u64,
+            });
+        }
+        let mut r = ShellRenderer {
+            density: None,
+            lit: None,
+            staging: None,
+            frames: vec![],
+            sampler: vk::Sampler::null(),
+            graphics_set_layout: vk::DescriptorSetLayout::null(),
+            graphics_layout: vk::PipelineLayout::null(),
+            skin_pipeline: vk::Pipeline::null(),
+            shell_pipelines: [vk::Pipeline::null(); 3],
+            lit_pipeline: None,
+            pool: vk::DescriptorPool::null(),
+            graphics_sets: vec![],
+            lit_sets: vec![],
+            dims: [vol.width as u32, vol.height as u32, vol.shells as u32],
+            tile_size: [
+                (vol.texel_size * vol.width as f64) as f32,
+                (vol.texel_size * vol.height as f64) as f32,
+            ],
+            shell_spacing: vol.shell_spacing as f32,
+            bands: desc.bands,
+        };
+        match r.create(ctx, desc) {
+            Ok(()) => Ok(r),
+            Err(e) => {
+                let _ = r.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn create(&mut self, ctx: &Context, desc: &ShellRendererDesc<'_>) -> Result<()> {
+        let d = &ctx.device;
+        let vol = desc.volume;
+        let [w, h, shells] = self.dims;
+        let mut staging = ctx.create_buffer(&BufferDesc {
+            name: "furprt density staging",
+            size: vol.voxels() as u64 * 2,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::CpuToGpu,
+        })?;
+        let bytes: Vec<u8> = vol
+            .data
+            .iter()
+            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+            .collect();
+        let written = staging.write(0, &bytes);
+        self.staging = Some(staging);
+        written?;
+        self.density = Some(ctx.create_image(&ImageDesc {
+            name: "furprt density array",
+            width: w,
+            height: h,
+            layers: shells,
+            format: vk::Format::R16_SFLOAT,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            aspect: vk::ImageAspectFlags::COLOR,
+        })?);
+        self.lit = Some(ctx.create_image(&ImageDesc {
+            name: "furprt lit array",
+            width: w,
+            height: h,
+            layers: shells,
+            format: vk::Format::R16G16_SFLOAT,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
+            aspect: vk::ImageAspectFlags::COLOR,
+        })?);
+        for i in 0..FRAMES_IN_FLIGHT {
+            self.frames.push(ctx.create_buffer(&BufferDesc {
+                name: &format!("furprt frame uniforms {i}"),
+                size: FRAME_BYTES,
+                usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            })?);
+        }
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::REPEAT)
+            .address_mode_v(vk::SamplerAddressMode::REPEAT)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY (this function): valid create infos for this device; every handle is kept in
+        // `self` as soon as it exists, so `destroy` frees it if a later step fails.
+        self.sampler = unsafe { d.create_sampler(&sampler_info, None) }
+            .map_err(Error::vk("vkCreateSampler"))?;
+        ctx.name(self.sampler, "furprt tile sampler (linear, repeat)");
+
+        use vk::DescriptorType as T;
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let gbind = [
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::UNIFORM_BUFFER, all),
+        ];
+        let bindings: Vec<_> = gbind
+            .iter()
+            .enumerate()
+            .map(|(i, (t, s))| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i as u32)
+                    .descriptor_type(*t)
+                    .descriptor_count(1)
+                    .stage_flags(*s)
+            })
+            .collect();
+        self.graphics_set_layout = unsafe {
+            d.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )
+        }
+        .map_err(Error::vk("vkCreateDescriptorSetLayout"))?;
+        ctx.name(self.graphics_set_layout, "furprt shells set layout");
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(all)
+            .size(std::mem::size_of::<ShellPush>() as u32)];
+        let set_layouts = [self.graphics_set_layout];
+        self.graphics_layout = unsafe {
+            d.create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default()
+                    .set_layouts(&set_layouts)
+                    .push_constant_ranges(&ranges),
+                None,
+            )
+        }
+        .map_err(Error::vk("vkCreatePipelineLayout"))?;
+        ctx.name(self.graphics_layout, "furprt shells layout");
+
+        self.skin_pipeline =
+            self.graphics_pipeline(ctx, desc, shaders::SHELL_TEXTURE, false, "furprt skin")?;
+        for (i, (spv, name)) in [
+            (shaders::SHELL_FRAGMENT, "furprt shells (fragment mode)"),
+            (shaders::SHELL_TEXTURE, "furprt shells (texture mode)"),
+            (shaders::SHELL_FLOOR, "furprt shells (floor)"),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            self.shell_pipelines[i] = self.graphics_pipeline(ctx, desc, spv, true, name)?;
+        }
+        self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "furprt lit",
+            spirv: shaders::LIT,
+            bindings: &[
+                T::COMBINED_IMAGE_SAMPLER,
+                T::COMBINED_IMAGE_SAMPLER,
+                T::STORAGE_IMAGE,
+                T::UNIFORM_BUFFER,
+            ],
+            push_constant_bytes: 4,
+        })?);
+
+        let n = FRAMES_IN_FLIGHT as u32;
+        let sizes = [
+            vk::DescriptorPoolSize::default()
+                .ty(T::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(5 * n),
+            vk::DescriptorPoolSize::default()
+                .ty(T::UNIFORM_BUFFER)
+                .descriptor_count(2 * n),
+            vk::DescriptorPoolSize::default()
+                .ty(T::STORAGE_IMAGE)
+                .descriptor_count(n),
+        ];
+        self.pool = unsafe {
+            d.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(2 * n)
+                    .pool_sizes(&sizes),
+                None,
+            )
+        }
+        .map_err(Error::vk("vkCreateDescriptorPool"))?;
+        ctx.name(self.pool, "furprt shells descriptors");
+        let (Some(density), Some(lit), Some(lp)) = (&self.density, &self.lit, &self.lit_pipeline)
+        else {
+            return Ok(());
+        };
+        let layouts: Vec<_> = (0..n)
+            .map(|_| self.graphics_set_layout)
+            .chain((0..n).map(|_| lp.set_layout))
+            .collect();
+        let sets = unsafe {
+            d.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(self.pool)
+                    .set_layouts(&layouts),
+            )
+        }
+        .map_err(Error::vk("vkAllocateDescriptorSets"))?;
+        self.graphics_sets = sets[..FRAMES_IN_FLIGHT].to_vec();
+        self.lit_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
+        let sampled = |view| {
+            [vk::DescriptorImageInfo::default()
+                .sampler(self.sampler)
+                .image_view(view)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+        };
+        let (i_density, i_transfer, i_lit) = (
+            sampled(density.view),
+            sampled(desc.transfer_view),
+            sampled(lit.view),
+        );
+        let i_storage = [vk::DescriptorImageInfo::default()
+            .image_view(lit.view)
+            .image_layout(vk::ImageLayout::GENERAL)];
+        for slot in 0..FRAMES_IN_FLIGHT {
+            let i_frame = [vk::DescriptorBufferInfo::default()
+                .buffer(self.frames[slot].raw)
+                .range(vk::WHOLE_SIZE)];
+            let (g, l) = (self.graphics_sets[slot], self.lit_sets[slot]);
+            ctx.name(g, "furprt shells set");
+            ctx.name(l, "furprt lit set");
+            fn img<'a>(
+                set: vk::DescriptorSet,
+                binding: u32,
+                ty: vk::DescriptorType,
+                info: &'a [vk::DescriptorImageInfo],
+            ) -> vk::WriteDescriptorSet<'a> {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(binding)
+                    .descriptor_type(ty)
+                    .image_info(info)
+            }
+            let writes = [
+                img(g, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
+                img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
+                img(g, 2, T::COMBINED_IMAGE_SAMPLER, &i_lit),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(g)
+                    .dst_binding(3)
+                    .descriptor_type(T::UNIFORM_BUFFER)
+                    .buffer_info(&i_frame),
+                img(l, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
+                img(l, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
+                img(l, 2, T::STORAGE_IMAGE, &i_storage),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(l)
+                    .dst_binding(3)
+                    .descriptor_type(T::UNIFORM_BUFFER)
+                    .buffer_info(&i_frame),
+            ];
+            unsafe { d.update_descriptor_sets(&writes, &[]) };
+        }
+        Ok(())
+    }
+
+    fn graphics_pipeline(
+        &self,
+        ctx: &Context,
+        desc: &ShellRendererDesc<'_>,
+        frag_spv: &[u8],
+        blended: bool,
+        name: &str,
+    ) -> Result<vk::Pipeline> {
+        let d = &ctx.device;
+        let module = |spv: &[u8]| -> Result<vk::ShaderModule> {
+            let words = ash::util::read_spv(&mut std::io::Cursor::new(spv)).map_err(|e| {
+                Error::Argument {
+                    field: "SPIR-V",
+                    value: name.to_string(),
+                    allowed: format!("a valid SPIR-V module ({e})"),
+                }
+            })?;
+            // SAFETY: valid SPIR-V compiled by build.rs.
+            unsafe {
+                d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+            }
+            .map_err(Error::vk("vkCreateShaderModule"))
+        };
+        let vert = module(shaders::SHELL_VERT)?;
+        let frag = match module(frag_spv) {
+            Ok(f) => f,
+            Err(e) => {
+                unsafe { d.destroy_shader_module(vert, None) };
+                return Err(e);
+            }
+        };
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vert)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(frag)
+                .name(c"main"),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .line_width(1.0);
+        let msaa = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(true)
+            .depth_write_enable(!blended)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let attachment = [vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(blended)
+            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .alpha_blend_op(vk::BlendOp::ADD)
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachment);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let formats = [desc.colour_format];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&formats)
+            .depth_attachment_format(desc.depth_format);
+        let info = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&msaa)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(self.graphics_layout)
+            .push_next(&mut rendering)];
+        let created =
+            unsafe { d.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
+        unsafe {
+            d.destroy_shader_module(vert, None);
+            d.destroy_shader_module(frag, None);
+        }
+        let p = created.map_err(|(_, e)| Error::vk("vkCreateGraphicsPipelines")(e))?[0];
+        ctx.name(p, name);
+        Ok(p)
+    }
+
+    fn images(&self) -> Result<(&Image, &Image, &Buffer, &ComputePipeline)> {
+        match (&self.density, &self.lit, &self.staging, &self.lit_pipeline) {
+            (Some(a), Some(b), Some(c), Some(d)) => Ok((a, b, c, d)),
+            _ => Err(Error::Argument {
+                field: "ShellRenderer",
+                value: "destroyed".into(),
+                allowed: "a renderer whose resources are alive".into(),
+            }),
+        }
+    }
+
+    /// Records the density upload (see the recording contract).
+    ///
+    /// # Safety
+    /// * `cmd` is a command buffer of `ctx.device` in the recording state, outside a render pass.
+    pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
+        let (density, lit, staging, _) = self.images()?;
+        let d = &ctx.device;
+        let [w, h, shells] = self.dims;
+        unsafe {
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[barrier::image(
+                    density.raw,
+                    Access::Nothing,
+                    Access::TransferWrite,
+                )],
+            );
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(
+                    vk::ImageSubresourceLayers::default()
+                        .aspect_mask(vk::ImageAspectFlags::COLOR)
+                        .layer_count(shells),
+                )
+                .image_extent(vk::Extent3D {
+                    width: w,
+                    height: h,
+                    depth: 1,
+                });
+            d.cmd_copy_buffer_to_image(
+                cmd,
+                staging.raw,
+                density.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            );
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[
+                    barrier::image(density.raw, Access::TransferWrite, Access::ShaderSampled),
+                    barrier::image(lit.raw, Access::Nothing, Access::ShaderSampled),
+                ],
+            );
+        }
+        Ok(())
+    }
+
+    /// Writes the frame's uniforms and, in texture mode, records the relighting pass.
+    ///
+    /// # Safety
+    /// * As for [`ShellRenderer::record_upload`], after it; `frame.frame_slot`'s uniforms must
+    ///   not be read by a frame still in flight.
+    pub unsafe fn record_prepare(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: &FrameDesc<'_>,
+    ) -> Result<()> {
+        let k = self.bands * self.bands;
+        if frame.env.len() != k || frame.frame_slot >= FRAMES_IN_FLIGHT {
+            return Err(Error::Argument {
+                field: "frame",
+                value: format!(
+                    "{} coefficients, slot {}",
+                    frame.env.len(),
+                    frame.frame_slot
+                ),
+                allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
+            });
+        }
+        let mut bytes = vec![0u8; FRAME_BYTES as usize];
+        for (i, e) in frame.env.iter().enumerate() {
+            bytes[i * 4..i * 4 + 4].copy_from_slice(&(*e as f32).to_le_bytes());
+        }
+        for (c, v) in frame
+            .fur_colour
+            .iter()
+            .chain(&frame.skin_colour)
+            .enumerate()
+        {
+            let off = 256 + (c / 3) * 16 + (c % 3) * 4;
+            bytes[off..off + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        self.frames[frame.frame_slot].write(0, &bytes)?;
+        if frame.mode != Mode::Texture {
+            return Ok(());
+        }
+        let (_, lit, _, lp) = self.images()?;
+        let d = &ctx.device;
+        let [w, h, shells] = self.dims;
+        unsafe {
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[barrier::image(
+                    lit.raw,
+                    Access::ShaderSampled,
+                    Access::ComputeWrite,
+                )],
+            );
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, lp.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                lp.layout,
+                0,
+                &[self.lit_sets[frame.frame_slot]],
+                &[],
+            );
+            let lps = crate::bake::gpu::layers_per_shell(k) as u32;
+            d.cmd_push_constants(
+                cmd,
+                lp.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                &lps.to_le_bytes(),
+            );
+            d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), shells);
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[barrier::image(
+                    lit.raw,
+                    Access::ComputeWrite,
+                    Access::ShaderSampled,
+                )],
+            );
+        }
+        Ok(())
+    }
+
+    /// Records the skin and shell draws into the host's active dynamic rendering.
+    ///
+    /// # Safety
+    /// * `cmd` is inside `vkCmdBeginRendering` with attachments of the formats given at
+    ///   creation; [`ShellRenderer::record_prepare`] was recorded for this frame before it.
+    pub unsafe fn record_draw(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+        frame: &FrameDesc<'_>,
+    ) -> Result<()> {
+        let d = &ctx.device;
+        let lps = crate::bake::gpu::layers_per_shell(self.bands * self.bands) as u32;
+        let mut push = ShellPush {
+            mvp: frame.mvp.to_cols_array(),
+            tile_size: self.tile_size,
+            half_extent: frame.half_extent,
+            shell_spacing: self.shell_spacing,
+            layers_per_shell: lps,
+            is_skin: 1,
+            pad: [0; 2],
+        };
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        unsafe {
+            d.cmd_set_viewport(
+                cmd,
+                0,
+                &[vk::Viewport {
+                    x: 0.0,
+                    y: 0.0,
+                    width: extent.width as f32,
+                    height: extent.height as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                }],
+            );
+            d.cmd_set_scissor(
+                cmd,
+                0,
+                &[vk::Rect2D {
+                    offset: vk::Offset2D::default(),
+                    extent,
+                }],
+            );
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.graphics_layout,
+                0,
+                &[self.graphics_sets[frame.frame_slot]],
+                &[],
+            );
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.skin_pipeline);
+            d.cmd_push_constants(cmd, self.graphics_layout, stages, 0, push_bytes(&push));
+            d.cmd_draw(cmd, 6, 1, 0, 0);
+            push.is_skin = 0;
+            d.cmd_bind_pipeline(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.shell_pipelines[frame.mode.index()],
+            );
+            d.cmd_push_constants(cmd, self.graphics_layout, stages, 0, push_bytes(&push));
+            d.cmd_draw(cmd, 6, self.dims[2], 0, 0);
+        }
+        Ok(())
+    }
+
+    /// Destroys everything this renderer created (once the GPU is done with it).
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let d = &ctx.device;
+        let mut result = Ok(());
+        for b in self.staging.take().into_iter().chain(self.frames.drain(..)) {
+            result = result.and(ctx.destroy_buffer(b));
+        }
+        for i in [self.density.take(), self.lit.take()].into_iter().flatten() {
+            result = result.and(ctx.destroy_image(i));
+        }
+        if let Some(p) = self.lit_pipeline.take() {
+            ctx.destroy_compute_pipeline(p);
+        }
+        // SAFETY: created by this renderer; null handles are ignored by Vulkan.
+        unsafe {
+            for p in std::iter::once(self.skin_pipeline).chain(self.shell_pipelines) {
+                d.destroy_pipeline(p, None);
+            }
+            d.destroy_pipeline_layout(self.graphics_layout, None);
+            d.destroy_descriptor_set_layout(self.graphics_set_layout, None);
+            d.destroy_descriptor_pool(self.pool, None);
+            d.destroy_sampler(self.sampler, None);
+        }
+        self.skin_pipeline = vk::Pipeline::null();
+        self.shell_pipelines = [vk::Pipeline::null(); 3];
+        self.graphics_layout = vk::PipelineLayout::null();
+        self.graphics_set_layout = vk::DescriptorSetLayout::null();
+        self.pool = vk::DescriptorPool::null();
+        self.sampler = vk::Sampler::null();
+        result
+    }
+}

@@ -1,0 +1,25 @@
+//! The GPU test harness shared by the Vulkan tests: a validated context, failing on any
+//! validation message (also those sent while the context is destroyed) and on live
+//! allocations at teardown.
+
+use furprt::gpu::{Context, ContextDesc};
+
+pub fn with_gpu<T>(f: impl FnOnce(&Context) -> T) -> T {
+    let ctx = Context::new(&ContextDesc {
+        validation: true,
+        device_name: None,
+    })
+    .unwrap_or_else(|e| panic!("a Vulkan device with validation (run tools/setup.sh): {e}"));
+    let canary = ctx.canary();
+    let out = f(&ctx);
+    let live = ctx.live_allocations();
+    assert!(live.is_empty(), "live allocations at teardown: {live:?}");
+    drop(ctx);
+    let messages = std::mem::take(&mut *canary.lock().unwrap());
+    assert!(
+        messages.is_empty(),
+        "validation messages:\n{}",
+        messages.join("\n")
+    );
+    out
+}

@@ -1,0 +1,290 @@
+//! Shell rendering on the machine's Vulkan device (lavapipe in CI), validation on: golden
+//! images, agreement of the two reconstruction modes, light direction and energy.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::with_gpu;
+use furprt::bake::{bake_cpu, BakeDesc, Transfer};
+use furprt::fur::DensityVolume;
+use furprt::light::Environment;
+use furprt::render::{Frame, Mode, Offscreen, SceneView};
+use furprt::scene::{Scene, Storage};
+use furprt::sh::Basis;
+
+const W: u32 = 160;
+const H: u32 = 128;
+
+/// A small scene (32×32×12, 4 bands, 128 directions), changed by `edit`.
+fn small_scene(edit: impl FnOnce(&mut Scene)) -> Scene {
+    let text = "[volume]\nwidth = 32\nheight = 32\nshells = 12\n[bake]\nbands = 4\ndirections = 128\n\
+         [render]\nrepeat = 2.0\n[camera]\nposition = [0.0, -60.0, 45.0]\ntarget = [0.0, -8.0, 0.0]\n\
+         [[layers]]\ncount = 1200\nbase_width = [0.3, 0.5]\nlength = [0.2, 0.5]\n\
+         [[layers]]\ncount = 500\nbase_width = [0.7, 1.2]\nlength = [0.6, 1.0]\ntip_width = 0.2\n";
+    let mut scene = Scene::from_toml(text, "small").unwrap();
+    edit(&mut scene);
+    scene.validate("small").unwrap();
+    scene
+}
+
+/// Looks straight down at the patch (image x = world x, image up = world +y).
+fn top_view(s: &mut Scene) {
+    s.camera.position = [0.0, -0.01, 70.0];
+    s.camera.target = [0.0, 0.0, 0.0];
+}
+
+fn cpu_transfer(scene: &Scene, vol: &DensityVolume) -> Transfer {
+    bake_cpu(vol, &BakeDesc::from_scene(scene).unwrap(), &|_| {}).unwrap()
+}
+
+/// Renders `scene` (with `vol`, `t`) in each of `modes` under `env`.
+fn render(
+    scene: &Scene,
+    vol: &DensityVolume,
+    t: &Transfer,
+    env: &Environment,
+    modes: &[Mode],
+) -> Vec<Frame> {
+    let desc = BakeDesc::from_scene(scene).unwrap();
+    let e = env.project(&Basis::new(desc.bands), &desc.directions);
+    let sv = SceneView::from_scene(scene);
+    with_gpu(|ctx| {
+        let mut off = Offscreen::new(ctx, vol, t, scene.bake.storage, W, H).unwrap();
+        let frames = modes
+            .iter()
+            .map(|m| {
+                off.render(ctx, &sv.frame(&e, *m, W, H), true)
+                    .unwrap()
+                    .1
+                    .unwrap()
+            })
+            .collect();
+        off.destroy(ctx).unwrap();
+        frames
+    })
+}
+
+fn max_rgb(f: &Frame) -> f32 {
+    f.rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .fold(0.0, f32::max)
+}
+
+/// The paper's per-fragment dot product and texture-space relighting agree within f16 noise:
+/// the lit array stores light/4π in f16 (10-bit mantissa), so 2^-9 of the brightest pixel.
+#[test]
+fn fragment_and_texture_modes_agree() {
+    for storage in [Storage::F16, Storage::F32] {
+        let scene = small_scene(|s| s.bake.storage = storage);
+        let vol = DensityVolume::from_scene(&scene);
+        let t = cpu_transfer(&scene, &vol);
+        let env = Environment::from_desc(&scene.environment, None).unwrap();
+        let frames = render(&scene, &vol, &t, &env, &[Mode::Fragment, Mode::Texture]);
+        let (a, b) = (&frames[0], &frames[1]);
+        let scale = max_rgb(a);
+        assert!(scale > 0.01, "the image is lit: {scale}");
+        let diff = a
+            .rgba
+            .iter()
+            .zip(&b.rgba)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max);
+        eprintln!("{storage:?}: max |fragment − texture| = {diff:e} of max {scale}");
+        assert!(
+            diff <= 2f32.powi(-9) * scale + 1e-4,
+            "{storage:?}: {diff} vs {scale}"
+        );
+    }
+}
+
+/// A wall of fur along y through the patch's centre, lit by a lobe from +x and from −x, seen from
+/// straight above: the brightness-weighted centroid moves toward the light.
+#[test]
+fn rotating_the_light_moves_the_brightness_toward_it() {
+    let scene = small_scene(|s| {
+        top_view(s);
+        s.render.repeat = 1.0;
+        s.environment.kind = furprt::scene::EnvironmentKind::Lobe;
+        s.environment.sharpness = 4.0;
+        s.render.skin_colour = [0.0; 3]; // only the fur's brightness counts
+    });
+    // Texels 29..32 and 0..3 lie at world x ∈ [−3, 3): the wall stands in the patch's middle.
+    let mut vol = DensityVolume::filled(32, 32, 12, 1.0, 1.0, 0.0);
+    for s in 0..12 {
+        for y in 0..32 {
+            for x in [29, 30, 31, 0, 1, 2] {
+                let i = vol.index(x, y, s);
+                vol.data[i] = 0.6;
+            }
+        }
+    }
+    let t = cpu_transfer(&scene, &vol);
+    let centroid = |deg: f64| {
+        let mut desc = scene.environment.clone();
+        desc.rotation_deg = [0.0, deg, 0.0]; // R_y turns +z toward +x for positive angles
+        let env = Environment::from_desc(&desc, None).unwrap();
+        let f = &render(&scene, &vol, &t, &env, &[Mode::Texture])[0];
+        let (mut sx, mut sl) = (0.0f64, 0.0f64);
+        for y in 0..f.height {
+            for x in 0..f.width {
+                let i = ((y * f.width + x) * 4) as usize;
+                let l = (f.rgba[i] + f.rgba[i + 1] + f.rgba[i + 2]) as f64;
+                sx += l * x as f64;
+                sl += l;
+            }
+        }
+        sx / sl - f.width as f64 / 2.0
+    };
+    let (from_plus_x, from_minus_x) = (centroid(60.0), centroid(-60.0));
+    eprintln!("centroid offset: light from +x {from_plus_x:.2} px, from −x {from_minus_x:.2} px");
+    assert!(
+        from_plus_x > from_minus_x + 1.0,
+        "{from_plus_x} vs {from_minus_x}"
+    );
+    assert!(from_plus_x > 0.0 && from_minus_x < 0.0);
+}
+
+/// Constant light 1, no absorption: every voxel sees 4π, so an opaque top shell shows the fur
+/// albedo exactly (colour = albedo · light/4π), in both modes.
+#[test]
+fn constant_light_reconstructs_the_white_furnace_value() {
+    let scene = small_scene(|s| {
+        top_view(s);
+        s.environment.kind = furprt::scene::EnvironmentKind::Constant;
+        s.bake.absorption = 0.0;
+        s.bake.skin = furprt::scene::Skin::Transparent;
+        s.bake.storage = Storage::F32;
+    });
+    let mut vol = DensityVolume::filled(32, 32, 12, 1.0, 1.0, 0.0);
+    for v in &mut vol.data[11 * 32 * 32..] {
+        *v = 1.0;
+    }
+    let t = cpu_transfer(&scene, &vol);
+    let env = Environment::from_desc(&scene.environment, None).unwrap();
+    let frames = render(&scene, &vol, &t, &env, &[Mode::Fragment, Mode::Texture]);
+    let albedo = scene.render.fur_colour;
+    for f in &frames {
+        let i = (((H / 2) * W + W / 2) * 4) as usize;
+        for c in 0..3 {
+            let got = f.rgba[i + c] as f64;
+            // SH quadrature (Σ_{i>0} e_i t_i, ~1e-4) and f16 target rounding (2^-11).
+            assert!(
+                (got - albedo[c]).abs() < 2e-3,
+                "channel {c}: {got} vs albedo {}",
+                albedo[c]
+            );
+        }
+    }
+}
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+/// Golden image of a small scene in texture mode. Metric: per-channel 8-bit difference after
+/// the tone map; passes when the mean is ≤ 1.0 and at most 0.5 % of channels differ by > 8.
+/// On failure `target/golden/<name>-actual.png` and `-difference.png` are written. Blessing
+/// is explicit: `FURPRT_BLESS=1 cargo test --release --test render golden` (tools/bless.sh).
+#[test]
+fn golden_small_scene_texture_mode() {
+    let scene = small_scene(|_| {});
+    let vol = DensityVolume::from_scene(&scene);
+    let t = cpu_transfer(&scene, &vol);
+    let env = Environment::from_desc(&scene.environment, None).unwrap();
+    let frame = &render(&scene, &vol, &t, &env, &[Mode::Texture])[0];
+    let actual = furprt::render::tonemap(frame, scene.render.exposure as f32);
+    let name = "small_texture";
+    let golden = golden_dir().join(format!("{name}.png"));
+    if std::env::var_os("FURPRT_BLESS").is_some() {
+        actual.save(&golden).unwrap();
+        eprintln!("blessed {}", golden.display());
+        return;
+    }
+    let out_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/golden");
+    let fail = |why: String, diff: Option<image::RgbImage>| -> ! {
+        std::fs::create_dir_all(&out_dir).unwrap();
+        actual
+            .save(out_dir.join(format!("{name}-actual.png")))
+            .unwrap();
+        if let Some(d) = diff {
+            d.save(out_dir.join(format!("{name}-difference.png")))
+                .unwrap();
+        }
+        panic!(
+            "{why}; wrote {}/{name}-actual.png (bless with tools/bless.sh)",
+            out_dir.display()
+        );
+    };
+    let Ok(expected) = image::open(&golden) else {
+        fail(format!("no golden image at {}", golden.display()), None);
+    };
+    let expected = expected.to_rgb8();
+    if expected.dimensions() != actual.dimensions() {
+        fail(
+            format!(
+                "size {:?} vs golden {:?}",
+                actual.dimensions(),
+                expected.dimensions()
+            ),
+            None,
+        );
+    }
+    let mut diff = image::RgbImage::new(W, H);
+    let (mut sum, mut big, mut n) = (0u64, 0u64, 0u64);
+    for (x, y, p) in actual.enumerate_pixels() {
+        let q = expected.get_pixel(x, y);
+        let mut dp = [0u8; 3];
+        for c in 0..3 {
+            let d = (p[c] as i32 - q[c] as i32).unsigned_abs();
+            sum += d as u64;
+            big += (d > 8) as u64;
+            n += 1;
+            dp[c] = (d * 8).min(255) as u8;
+        }
+        diff.put_pixel(x, y, image::Rgb(dp));
+    }
+    let mean = sum as f64 / n as f64;
+    let frac = big as f64 / n as f64;
+    eprintln!(
+        "golden {name}: mean diff {mean:.3}, {:.3} % over 8",
+        100.0 * frac
+    );
+    if mean > 1.0 || frac > 0.005 {
+        fail(
+            format!(
+                "differs from {}: mean {mean:.3}, {:.3} % of channels over 8",
+                golden.display(),
+                100.0 * frac
+            ),
+            Some(diff),
+        );
+    }
+}
+
+/// A probe, written by furprt as .hdr and .exr, loads back and lights the fur.
+#[test]
+fn generated_probe_round_trips_and_lights_the_fur() {
+    let dir = tempfile::tempdir().unwrap();
+    let rgb = furprt::light::probe::generated_sky(64, 32);
+    for ext in ["hdr", "exr"] {
+        let p = dir.path().join(format!("sky.{ext}"));
+        furprt::light::probe::write_rgb(&p, 64, 32, &rgb).unwrap();
+        let probe = furprt::light::Probe::load(&p).unwrap();
+        assert_eq!((probe.width, probe.height), (64, 32));
+        let want = furprt::light::Probe::from_rgb(64, 32, &rgb, "mem").unwrap();
+        for (a, b) in probe.data.iter().zip(&want.data) {
+            assert!((a - b).abs() <= 0.01 * b.max(0.01), "{ext}: {a} vs {b}");
+        }
+    }
+    let scene = small_scene(|s| {
+        s.environment.kind = furprt::scene::EnvironmentKind::Probe;
+        s.environment.probe = dir.path().join("sky.exr").display().to_string();
+    });
+    let vol = DensityVolume::from_scene(&scene);
+    let t = cpu_transfer(&scene, &vol);
+    let env = Environment::from_desc(&scene.environment, None).unwrap();
+    let f = &render(&scene, &vol, &t, &env, &[Mode::Texture])[0];
+    assert!(max_rgb(f) > 0.05);
+}
