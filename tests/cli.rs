@@ -137,3 +137,149 @@ fn coverage_error_reports_the_approximations() {
         "{text}"
     );
 }
+
+fn furprt_env(args: &[&str], cache: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_furprt"))
+        .args(args)
+        .env("FURPRT_CACHE", cache)
+        .output()
+        .unwrap()
+}
+
+/// `render` writes PNG and EXR, validation-clean, and the second render reads the bake cache.
+#[test]
+fn render_writes_png_and_exr_and_uses_the_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let png = dir.path().join("r.png");
+    let args = |out: &Path| {
+        vec![
+            "render".to_string(),
+            scene.display().to_string(),
+            "-o".into(),
+            out.display().to_string(),
+            "--width".into(),
+            "64".into(),
+            "--height".into(),
+            "48".into(),
+            "--validate".into(),
+        ]
+    };
+    let a: Vec<String> = args(&png);
+    let out = furprt_env(&a.iter().map(String::as_str).collect::<Vec<_>>(), &cache);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("gpu bake"));
+    assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (64, 48));
+    let exr = dir.path().join("r.exr");
+    let a: Vec<String> = args(&exr);
+    let out = furprt_env(&a.iter().map(String::as_str).collect::<Vec<_>>(), &cache);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("from the cache"));
+    let img = furprt::light::Probe::load(&exr).unwrap();
+    assert_eq!((img.width, img.height), (64, 48));
+}
+
+/// `bench --json` prints one object with the documented fields.
+#[test]
+fn bench_json_has_the_documented_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let out = furprt_env(
+        &[
+            "bench",
+            scene.to_str().unwrap(),
+            "--json",
+            "--frames",
+            "3",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--validate",
+        ],
+        &dir.path().join("cache"),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["device"].is_string() && v["scene"].is_string());
+    for k in ["ms", "cpu_ms"] {
+        assert!(v["bake"][k].as_f64().unwrap() > 0.0, "bake.{k}");
+    }
+    assert_eq!(v["bake"]["voxels"], 12 * 9 * 5);
+    assert_eq!(v["bake"]["directions"], 64);
+    assert_eq!(v["bake"]["coefficients"], 9);
+    assert_eq!(v["render"]["width"], 64);
+    assert_eq!(v["render"]["height"], 48);
+    assert_eq!(v["render"]["shells"], 5);
+    for k in ["texture", "fragment", "floor"] {
+        assert!(
+            v["render"]["frame_ms"][k].as_f64().unwrap() > 0.0,
+            "frame_ms.{k}"
+        );
+    }
+}
+
+/// `animate` writes a GIF with one frame per step, or numbered PNGs into a folder.
+#[test]
+fn animate_writes_a_gif_or_a_folder_of_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let gif = dir.path().join("a.gif");
+    let common = [
+        "--frames",
+        "3",
+        "--width",
+        "40",
+        "--height",
+        "32",
+        "--validate",
+    ];
+    let mut args = vec![
+        "animate",
+        scene.to_str().unwrap(),
+        "-o",
+        gif.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let out = furprt_env(&args, &cache);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    use image::AnimationDecoder;
+    assert_eq!(decoder.into_frames().count(), 3);
+    let folder = dir.path().join("frames");
+    let mut args = vec![
+        "animate",
+        scene.to_str().unwrap(),
+        "-o",
+        folder.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let out = furprt_env(&args, &cache);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(folder.join("frame0002.png").exists());
+}

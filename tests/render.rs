@@ -170,7 +170,10 @@ fn constant_light_reconstructs_the_white_furnace_value() {
         for (c, want) in albedo.iter().enumerate() {
             let got = f.rgba[i + c] as f64;
             // SH quadrature (Σ_{i>0} e_i t_i, ~1e-4) and f16 target rounding (2^-11).
-            assert!((got - want).abs() < 2e-3, "channel {c}: {got} vs albedo {want}");
+            assert!(
+                (got - want).abs() < 2e-3,
+                "channel {c}: {got} vs albedo {want}"
+            );
         }
     }
 }

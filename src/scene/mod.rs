@@ -106,9 +106,9 @@ impl Default for RenderSettings {
 impl Default for CameraDesc {
     fn default() -> Self {
         CameraDesc {
-            position: [0.0, -110.0, 85.0],
-            target: [0.0, -20.0, 0.0],
-            fov_deg: 45.0,
+            position: [0.0, -120.0, 150.0],
+            target: [0.0, -10.0, 0.0],
+            fov_deg: 40.0,
         }
     }
 }
@@ -188,7 +188,7 @@ impl Default for BakeSettings {
         BakeSettings {
             bands: 5,
             directions: 1024,
-            absorption: 0.5,
+            absorption: 1.0,
             skin: Skin::Opaque,
             max_ray_length: 256.0,
             storage: Storage::F16,
