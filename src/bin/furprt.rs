@@ -56,6 +56,44 @@ struct ViewArgs {
     /// Bake again instead of reading or writing the bake cache.
     #[arg(long)]
     no_cache: bool,
+    /// Camera position `x,y,z` in world units (default: the scene's camera.position).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    camera_position: Option<[f64; 3]>,
+    /// Camera target `x,y,z` (default: the scene's camera.target).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    camera_target: Option<[f64; 3]>,
+    /// Vertical field of view in degrees (default: the scene's camera.fov_deg).
+    #[arg(long)]
+    fov: Option<f64>,
+}
+
+/// `x,y,z` → three finite numbers.
+fn parse_vec3(s: &str) -> std::result::Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|e| format!("`{p}`: {e}")))
+        .collect::<std::result::Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("`{s}`: expected three finite numbers x,y,z")),
+    }
+}
+
+impl ViewArgs {
+    /// Applies the camera flags to the scene and checks the result like a scene file.
+    fn apply(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(p) = self.camera_position {
+            scene.camera.position = p;
+        }
+        if let Some(t) = self.camera_target {
+            scene.camera.target = t;
+        }
+        if let Some(f) = self.fov {
+            scene.camera.fov_deg = f;
+        }
+        scene.validate("command line")?;
+        Ok(())
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -452,7 +490,8 @@ fn run(cli: Cli) -> Result<()> {
             gpu,
         } => {
             let dir = scene_dir(scene.as_deref());
-            let scene = load_scene(scene.as_deref())?;
+            let mut scene = load_scene(scene.as_deref())?;
+            view.apply(&mut scene)?;
             check_output(&output)?;
             let (w, h) = (
                 view.width.unwrap_or(scene.render.width),
@@ -487,7 +526,8 @@ fn run(cli: Cli) -> Result<()> {
             gpu,
         } => {
             let dir = scene_dir(scene.as_deref());
-            let scene = load_scene(scene.as_deref())?;
+            let mut scene = load_scene(scene.as_deref())?;
+            view.apply(&mut scene)?;
             let is_gif = output
                 .extension()
                 .and_then(|e| e.to_str())
