@@ -77,13 +77,8 @@ impl Transfer {
     }
 }
 
-/// Bakes the transfer of every voxel. `progress` is called with the number of voxels done
-/// so far (from worker threads, in no particular order of calls).
-pub fn bake_cpu(
-    vol: &DensityVolume,
-    desc: &BakeDesc,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Transfer> {
+/// The checks every CPU bake makes before allocating: volume data, directions, memory.
+pub(crate) fn check_bake(vol: &DensityVolume, desc: &BakeDesc) -> Result<()> {
     let k = sh::num_coeffs(desc.bands);
     let bytes = vol.voxels() as u64 * k as u64 * 8;
     if bytes > MAX_TRANSFER_BYTES {
@@ -109,6 +104,18 @@ pub fn bake_cpu(
             allowed: "at least 1 direction".into(),
         });
     }
+    Ok(())
+}
+
+/// Bakes the transfer of every voxel. `progress` is called with the number of voxels done
+/// so far (from worker threads, in no particular order of calls).
+pub fn bake_cpu(
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Transfer> {
+    check_bake(vol, desc)?;
+    let k = sh::num_coeffs(desc.bands);
     let basis = Basis::new(desc.bands);
     let w = sh::directions::weight(desc.directions.len());
     // Y table, one row of K per direction, pre-multiplied by the quadrature weight.

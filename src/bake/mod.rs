@@ -9,6 +9,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod slab;
 pub mod transmittance;
 
 pub use cpu::{bake_cpu, light_ground_truth, BakeDesc, Transfer};
