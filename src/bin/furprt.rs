@@ -755,6 +755,39 @@ fn coverage_error(steps: usize) {
         "  max abs error {:.5} of a texel (at centre ({:.3}, {:.3}), diameter {:.2})",
         texel_abs, worst.0, worst.1, worst.2
     );
+    // Cost: the same random hairs splatted by each mode, timed over all the texels they touch.
+    let mut rng = furprt::rng::Rng::new(9, 9);
+    let hairs: Vec<(f64, f64, f64)> = (0..200_000)
+        .map(|_| {
+            (
+                rng.range(0.0, 64.0),
+                rng.range(0.0, 64.0),
+                rng.range(0.05, 0.5),
+            )
+        })
+        .collect();
+    let cost = |mode: CoverageMode| {
+        let mut best = f64::INFINITY;
+        let mut texels = 0u64;
+        for _ in 0..5 {
+            let mut sum = 0.0;
+            texels = 0;
+            let t = std::time::Instant::now();
+            for &(cx, cy, r) in &hairs {
+                splat(mode, cx, cy, r, |_, _, a| {
+                    sum += a;
+                    texels += 1;
+                });
+            }
+            std::hint::black_box(sum);
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        (best * 1e9 / texels as f64, texels)
+    };
+    let (approx_ns, approx_n) = cost(CoverageMode::Approximate);
+    let (exact_ns, exact_n) = cost(CoverageMode::Exact);
+    println!("cost per hair-texel (200000 hairs, diameters 0.1..1, best of 5):");
+    println!("  approximate {approx_ns:.1} ns ({approx_n} texels), exact {exact_ns:.1} ns ({exact_n} texels), exact / approximate = {:.2}", exact_ns / approx_ns);
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
