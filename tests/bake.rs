@@ -250,3 +250,44 @@ fn oversized_bakes_are_refused_before_allocating() {
         other => panic!("expected TooLarge, got {other:?}"),
     }
 }
+
+/// Shells above the tallest hair are dropped, and dropping them changes no bit of the
+/// remaining shells' transfer (rays through empty voxels add exactly 0).
+#[test]
+fn empty_top_shells_are_dropped_without_changing_the_bake() {
+    let mut scene = Scene::default();
+    scene.volume.width = 12;
+    scene.volume.height = 12;
+    scene.volume.shells = 16;
+    scene.bake.directions = 64;
+    for l in &mut scene.layers {
+        l.count /= 28;
+        l.length = [0.1, 0.4]; // no hair above 40 % of the height
+    }
+    let hairs = furprt::fur::hairs::generate(&scene);
+    let full = DensityVolume::from_hairs(&scene, &hairs);
+    let trimmed = DensityVolume::from_scene(&scene);
+    assert!(
+        trimmed.shells <= 7 && trimmed.shells >= 2,
+        "{} shells kept",
+        trimmed.shells
+    );
+    assert_eq!(&full.data[..trimmed.voxels()], trimmed.data.as_slice());
+    assert!(full.data[trimmed.voxels()..].iter().all(|v| *v == 0.0));
+    for skin in [Skin::Opaque, Skin::Transparent] {
+        let mut d = BakeDesc::from_scene(&scene).unwrap();
+        d.march.skin = skin;
+        let (a, b) = (bake(&full, &d), bake(&trimmed, &d));
+        assert!(
+            b.data
+                .iter()
+                .zip(&a.data)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{skin:?}"
+        );
+    }
+    // A volume with no hair at all keeps one shell.
+    let mut empty = DensityVolume::filled(4, 4, 5, 1.0, 1.0, 0.0);
+    assert_eq!(empty.trim_empty_top(), 4);
+    assert_eq!(empty.shells, 1);
+}

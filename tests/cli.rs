@@ -283,3 +283,34 @@ fn animate_writes_a_gif_or_a_folder_of_frames() {
     );
     assert!(folder.join("frame0002.png").exists());
 }
+
+/// `bake --explain` names the dropped empty shells.
+#[test]
+fn bake_explain_names_dropped_shells() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("short.toml");
+    std::fs::write(
+        &p,
+        SMALL.replace("length = [0.5, 1.0]", "length = [0.1, 0.3]"),
+    )
+    .unwrap();
+    let out = furprt(&[
+        "bake",
+        p.to_str().unwrap(),
+        "--explain",
+        "-o",
+        dir.path().join("s.exr").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("hold no hair") && text.contains("not baked, stored or drawn"),
+        "{text}"
+    );
+    let file = read_bake(&dir.path().join("s.exr")).unwrap();
+    assert!(file.shells.len() < 5, "{} shells stored", file.shells.len());
+}

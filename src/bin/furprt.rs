@@ -139,6 +139,9 @@ enum Command {
         /// Bake on both the CPU and the GPU and print the largest difference.
         #[arg(long)]
         check: bool,
+        /// Print what the bake leaves out for this scene, and why.
+        #[arg(long)]
+        explain: bool,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -439,9 +442,13 @@ fn run(cli: Cli) -> Result<()> {
             output,
             threads,
             check,
+            explain,
             gpu,
         } => {
             let scene = load_scene(scene.as_deref())?;
+            if explain {
+                explain_bake(&scene);
+            }
             if let Some(o) = &output {
                 check_output(o)?;
             }
@@ -788,6 +795,34 @@ fn coverage_error(steps: usize) {
     let (exact_ns, exact_n) = cost(CoverageMode::Exact);
     println!("cost per hair-texel (200000 hairs, diameters 0.1..1, best of 5):");
     println!("  approximate {approx_ns:.1} ns ({approx_n} texels), exact {exact_ns:.1} ns ({exact_n} texels), exact / approximate = {:.2}", exact_ns / approx_ns);
+}
+
+/// `bake --explain`: what this scene's bake leaves out, and why.
+fn explain_bake(scene: &Scene) {
+    let vol = DensityVolume::from_scene(scene);
+    let asked = scene.volume.shells as usize;
+    if vol.shells < asked {
+        println!(
+            "explain: shells {}..{} hold no hair (the tallest hair ends in shell {}): not baked, stored or drawn",
+            vol.shells,
+            asked - 1,
+            vol.shells - 1
+        );
+    } else {
+        println!("explain: every shell holds hair; all {asked} are baked");
+    }
+    let k = scene.num_coeffs();
+    println!(
+        "explain: {} bands ({k} coefficients) in {} texture layers per shell, as the scene sets",
+        scene.bake.bands,
+        k.div_ceil(4)
+    );
+    if scene.bake.skin == furprt::scene::Skin::Opaque {
+        println!(
+            "explain: opaque skin: the {} directions below the horizon are not marched (T = 0)",
+            scene.bake.directions / 2
+        );
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -76,10 +76,29 @@ impl DensityVolume {
 
     /// Builds the volume of a (validated) scene: hairs from [`hairs::generate`], coverage by
     /// the scene's mode, combined by the rule in the module note. Shells are independent and
-    /// built in parallel; the result does not depend on the thread count.
+    /// built in parallel; the result does not depend on the thread count. Shells above the
+    /// tallest hair are dropped ([`DensityVolume::trim_empty_top`]): they are neither baked,
+    /// stored nor drawn.
     pub fn from_scene(scene: &Scene) -> Self {
         let hairs = hairs::generate(scene);
-        Self::from_hairs(scene, &hairs)
+        let mut v = Self::from_hairs(scene, &hairs);
+        v.trim_empty_top();
+        v
+    }
+
+    /// Drops the shells above the last one that holds any hair (keeping at least one), and
+    /// returns how many were dropped. Exact for the bake: a ray that leaves the top of the
+    /// trimmed volume would only have crossed empty voxels, which add nothing.
+    pub fn trim_empty_top(&mut self) -> usize {
+        let plane = self.width * self.height;
+        let keep = (0..self.shells)
+            .rev()
+            .find(|&s| self.shell(s).iter().any(|v| *v != 0.0))
+            .map_or(1, |s| s + 1);
+        let dropped = self.shells - keep;
+        self.shells = keep;
+        self.data.truncate(keep * plane);
+        dropped
     }
 
     /// Builds the volume from explicit hairs (roots in texels, lengths in world units).
