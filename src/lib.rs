@@ -38,6 +38,7 @@
 //! # Ok::<(), furprt::Error>(())
 //! ```
 
+pub mod accuracy;
 pub mod bake;
 pub mod cache;
 pub mod error;

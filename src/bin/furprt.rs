@@ -189,6 +189,26 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Measure every approximation's error against ground truth with its cost, and write
+    /// results.csv, results.md and a plot per environment into DIR.
+    Accuracy {
+        scene: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// SH band counts to sweep.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8")]
+        bands: Vec<usize>,
+        /// Direction counts to sweep.
+        #[arg(long, value_delimiter = ',', default_value = "64,256,1024,4096")]
+        directions: Vec<usize>,
+        /// Render size for frame times and image errors.
+        #[arg(long, default_value_t = 320)]
+        width: u32,
+        #[arg(long, default_value_t = 256)]
+        height: u32,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
     /// Write furprt's generated, licence-clean sky probe (lat-long) as .hdr or .exr.
     Probe {
         #[arg(short, long)]
@@ -629,6 +649,53 @@ fn run(cli: Cli) -> Result<()> {
                 &rgb,
             )?;
             eprintln!("wrote {}", output.display());
+        }
+        Command::Accuracy {
+            scene,
+            output,
+            bands,
+            directions,
+            width,
+            height,
+            gpu,
+        } => {
+            let scene = load_scene(scene.as_deref())?;
+            std::fs::create_dir_all(&output)
+                .with_context(|| format!("creating {}", output.display()))?;
+            let ctx = furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
+                validation: gpu.validate,
+                device_name: gpu.name.clone(),
+            })?;
+            let desc = furprt::accuracy::SweepDesc {
+                bands,
+                directions,
+                width,
+                height,
+                ..Default::default()
+            };
+            let t0 = Instant::now();
+            let rows =
+                furprt::accuracy::sweep(&ctx, &scene, &desc, &|m| eprintln!("accuracy: {m}"))?;
+            fail_on_validation(&ctx)?;
+            let write = |name: &str, text: &str| -> Result<()> {
+                let p = output.join(name);
+                furprt::output::write_atomic(&p, |tmp| {
+                    std::fs::write(tmp, text).map_err(|e| furprt::Error::io(tmp, e))
+                })?;
+                Ok(())
+            };
+            write("results.csv", &furprt::accuracy::csv(&rows))?;
+            write("results.md", &furprt::accuracy::markdown(&rows))?;
+            for env in furprt::accuracy::env_names(&rows) {
+                let img = furprt::accuracy::plot(&rows, env, 640, 400);
+                furprt::output::sheet::write_sheet(&output.join(format!("plot-{env}.png")), &img)?;
+            }
+            eprintln!(
+                "accuracy: {} rows in {:.0} s; wrote {}",
+                rows.len(),
+                t0.elapsed().as_secs_f64(),
+                output.display()
+            );
         }
         Command::Devices => {
             for d in furprt::gpu::list_devices()? {

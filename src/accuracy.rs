@@ -1,0 +1,461 @@
+//! Error against run time: every approximation of the pipeline measured against ground truth,
+//! with its cost (`furprt accuracy`).
+//!
+//! # Ground truth
+//! Per voxel, `∫ env(ω) T(x, ω) dω` by direct integration over 16384 directions of the
+//! 90°-symmetric Fibonacci set, with the exact march and no SH ([`crate::bake::light_ground_truth`]),
+//! for each coverage mode's own volume (the coverage approximation is part of what is measured,
+//! so the reference volume is always the exact-coverage one).
+//!
+//! # Sweep
+//! The product of bands × directions × storage × coverage. For each setting: the GPU bake's wall
+//! time, the frame time of both render modes (GPU timestamps, median), and for each environment
+//! the voxel light's relative RMSE and max abs error against ground truth, and the rendered
+//! image's relative RMSE against a render of the ground-truth light (texture mode, f32, the
+//! skin drawn black so that only the fur is compared).
+
+use glam::DVec3;
+
+use crate::bake::{self, BakeDesc, Transfer};
+use crate::error::Result;
+use crate::fur::DensityVolume;
+use crate::gpu::Context;
+use crate::light::Environment;
+use crate::render::{Mode, Offscreen, SceneView};
+use crate::scene::{CoverageMode, Scene, Storage};
+use crate::sh::{self, Basis};
+
+/// Directions of the ground truth.
+pub const GROUND_TRUTH_DIRECTIONS: usize = 16384;
+
+/// One measured setting under one environment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub env: String,
+    pub bands: usize,
+    pub directions: usize,
+    pub storage: Storage,
+    pub coverage: CoverageMode,
+    pub bake_ms: f64,
+    /// Texture mode (the default).
+    pub frame_ms: f64,
+    pub frame_fragment_ms: f64,
+    pub rel_rmse: f64,
+    pub max_abs: f64,
+    pub image_rel_rmse: f64,
+}
+
+/// What to sweep.
+#[derive(Clone, Debug)]
+pub struct SweepDesc {
+    pub bands: Vec<usize>,
+    pub directions: Vec<usize>,
+    pub storages: Vec<Storage>,
+    pub coverages: Vec<CoverageMode>,
+    /// Render size for frame times and image errors.
+    pub width: u32,
+    pub height: u32,
+    /// Timed frames per mode (median).
+    pub frames: u32,
+}
+
+impl Default for SweepDesc {
+    fn default() -> Self {
+        SweepDesc {
+            bands: (1..=8).collect(),
+            directions: vec![64, 256, 1024, 4096],
+            storages: vec![Storage::F16, Storage::F32],
+            coverages: vec![CoverageMode::Approximate, CoverageMode::Exact],
+            width: 320,
+            height: 256,
+            frames: 3,
+        }
+    }
+}
+
+/// The environments measured: constant, Green's light at three rotations, a sharp lobe, and
+/// furprt's generated sky probe.
+pub fn environments() -> Result<Vec<(String, Environment)>> {
+    let green = Environment::Green {
+        intensity: 1.0,
+        rotation: glam::DMat3::IDENTITY,
+    };
+    let rgb = crate::light::probe::generated_sky(128, 64);
+    let probe = crate::light::Probe::from_rgb(128, 64, &rgb, "generated sky")?;
+    let tilt = |deg: f64| glam::DMat3::from_rotation_x(deg.to_radians());
+    Ok(vec![
+        ("constant".into(), Environment::Constant(1.0)),
+        ("green".into(), green.clone()),
+        ("green-60".into(), green.rotated(tilt(60.0))),
+        ("green-120".into(), green.rotated(tilt(120.0))),
+        (
+            "lobe-64".into(),
+            Environment::Lobe {
+                intensity: 1.0,
+                sharpness: 64.0,
+                rotation: tilt(30.0),
+            },
+        ),
+        (
+            "probe".into(),
+            Environment::Probe {
+                intensity: 1.0,
+                rotation: glam::DMat3::IDENTITY,
+                probe: std::sync::Arc::new(probe),
+            },
+        ),
+    ])
+}
+
+fn rel_rmse(a: &[f64], truth: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(truth).map(|(x, y)| (x - y).powi(2)).sum();
+    let den: f64 = truth.iter().map(|y| y * y).sum();
+    if den == 0.0 {
+        num.sqrt()
+    } else {
+        (num / den).sqrt()
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// Renders one frame of `e` (read back) and then `frames` timed frames; returns the linear
+/// RGBA pixels and the median GPU frame time.
+fn frames(
+    ctx: &Context,
+    off: &mut Offscreen,
+    sv: &SceneView,
+    e: &[f64],
+    mode: Mode,
+    desc: &SweepDesc,
+    timed: u32,
+) -> Result<(Vec<f32>, f64)> {
+    let frame = sv.frame(e, mode, desc.width, desc.height);
+    let (_, first) = off.render(ctx, &frame, true)?;
+    let mut times = vec![];
+    for _ in 0..timed {
+        times.push(off.render(ctx, &frame, false)?.0);
+    }
+    Ok((first.map(|f| f.rgba).unwrap_or_default(), median(times)))
+}
+
+/// Runs `f` with an offscreen renderer of `t`, destroying it afterwards.
+fn with_offscreen<T>(
+    ctx: &Context,
+    vol: &DensityVolume,
+    t: &Transfer,
+    storage: Storage,
+    desc: &SweepDesc,
+    f: impl FnOnce(&mut Offscreen) -> Result<T>,
+) -> Result<T> {
+    let mut off = Offscreen::new(ctx, vol, t, storage, desc.width, desc.height)?;
+    let result = f(&mut off);
+    let destroyed = off.destroy(ctx);
+    let r = result?;
+    destroyed?;
+    Ok(r)
+}
+
+/// A transfer whose single coefficient carries a given light (so `e = [1]` renders it).
+fn light_as_transfer(vol: &DensityVolume, light: &[f64]) -> Transfer {
+    Transfer {
+        width: vol.width,
+        height: vol.height,
+        shells: vol.shells,
+        bands: 1,
+        data: light.to_vec(),
+    }
+}
+
+/// Runs the sweep on `scene` (its volume per coverage mode). `progress` gets a line per step.
+pub fn sweep(
+    ctx: &Context,
+    scene: &Scene,
+    desc: &SweepDesc,
+    progress: &dyn Fn(&str),
+) -> Result<Vec<Row>> {
+    let envs = environments()?;
+    let gt_dirs =
+        sh::directions::fibonacci_quad_symmetric(GROUND_TRUTH_DIRECTIONS).unwrap_or_default();
+    let w = sh::directions::weight(gt_dirs.len());
+    let rule: Vec<(DVec3, f64)> = gt_dirs.iter().map(|d| (*d, w)).collect();
+
+    // The skin is drawn black in every render here, so the image error measures the fur alone.
+    let mut scene = scene.clone();
+    scene.render.skin_colour = [0.0; 3];
+    let scene = &scene;
+    // Ground truth on the exact-coverage volume, shared by every coverage mode's rows.
+    let mut reference = scene.clone();
+    reference.volume.coverage = CoverageMode::Exact;
+    let ref_vol = DensityVolume::from_scene(&reference);
+    let march = BakeDesc::from_scene(scene)?.march;
+    let mut truths = vec![];
+    for (name, env) in &envs {
+        progress(&format!(
+            "ground truth: {name} ({GROUND_TRUTH_DIRECTIONS} directions)"
+        ));
+        let light = bake::light_ground_truth(&ref_vol, &march, &|d| env.radiance(d), &rule);
+        let t = light_as_transfer(&ref_vol, &light);
+        let sv = SceneView::from_scene(&reference);
+        let (img, _) = with_offscreen(ctx, &ref_vol, &t, Storage::F32, desc, |off| {
+            frames(ctx, off, &sv, &[1.0], Mode::Texture, desc, 0)
+        })?;
+        truths.push((light, img));
+    }
+
+    let mut rows = vec![];
+    for &coverage in &desc.coverages {
+        let mut s = scene.clone();
+        s.volume.coverage = coverage;
+        let vol = DensityVolume::from_scene(&s);
+        if vol.shells != ref_vol.shells {
+            // Coverage changed which shells hold hair: compare over the common shells only.
+            progress(
+                "note: the coverage modes keep different shell counts; comparing common shells",
+            );
+        }
+        for &n in &desc.directions {
+            for &bands in &desc.bands {
+                for &storage in &desc.storages {
+                    s.bake.bands = bands as u32;
+                    s.bake.directions = n as u32;
+                    s.bake.storage = storage;
+                    s.validate("accuracy sweep")?;
+                    let bd = BakeDesc::from_scene(&s)?;
+                    progress(&format!(
+                        "bake: {coverage:?} coverage, {n} directions, {bands} bands, {storage:?}"
+                    ));
+                    let t0 = std::time::Instant::now();
+                    let t = bake::gpu::bake_gpu(ctx, &vol, &bd, storage, &|_| {})?;
+                    let bake_ms = t0.elapsed().as_secs_f64() * 1e3;
+                    let basis = Basis::new(bands);
+                    let sv = SceneView::from_scene(&s);
+                    let coeffs: Vec<Vec<f64>> = envs
+                        .iter()
+                        .map(|(_, env)| env.project(&basis, &bd.directions))
+                        .collect();
+                    let (images, frame_ms, frame_fragment_ms) =
+                        with_offscreen(ctx, &vol, &t, storage, desc, |off| {
+                            // Frame times under Green's light; one read-back image per environment.
+                            let (_, tex) = frames(
+                                ctx,
+                                off,
+                                &sv,
+                                &coeffs[1],
+                                Mode::Texture,
+                                desc,
+                                desc.frames,
+                            )?;
+                            let (_, frag) = frames(
+                                ctx,
+                                off,
+                                &sv,
+                                &coeffs[1],
+                                Mode::Fragment,
+                                desc,
+                                desc.frames,
+                            )?;
+                            let mut images = vec![];
+                            for e in &coeffs {
+                                images.push(frames(ctx, off, &sv, e, Mode::Texture, desc, 0)?.0);
+                            }
+                            Ok((images, tex, frag))
+                        })?;
+                    for (((name, _), (truth, truth_img)), (e, img)) in
+                        envs.iter().zip(&truths).zip(coeffs.iter().zip(&images))
+                    {
+                        let light = t.light(e);
+                        let common = light.len().min(truth.len());
+                        let max_abs = light[..common]
+                            .iter()
+                            .zip(&truth[..common])
+                            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                        // RGB only: alpha is 1 everywhere and would swamp the comparison.
+                        let rgb = |px: &[f32]| -> Vec<f64> {
+                            px.chunks_exact(4)
+                                .flat_map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+                                .collect()
+                        };
+                        let (img64, truth64) = (rgb(img), rgb(truth_img));
+                        rows.push(Row {
+                            env: name.clone(),
+                            bands,
+                            directions: n,
+                            storage,
+                            coverage,
+                            bake_ms,
+                            frame_ms,
+                            frame_fragment_ms,
+                            rel_rmse: rel_rmse(&light[..common], &truth[..common]),
+                            max_abs,
+                            image_rel_rmse: rel_rmse(&img64, &truth64),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// Indices of the rows on the Pareto frontier of (cost, error): no other row is at most as
+/// costly and at most as wrong, and strictly better in one.
+pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
+    (0..points.len())
+        .filter(|&i| {
+            let (c, e) = points[i];
+            !points
+                .iter()
+                .any(|&(c2, e2)| c2 <= c && e2 <= e && (c2 < c || e2 < e))
+        })
+        .collect()
+}
+
+/// The CSV of a sweep (header plus one line per row).
+pub fn csv(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "env,bands,directions,storage,coverage,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
+            r.env,
+            r.bands,
+            r.directions,
+            format!("{:?}", r.storage).to_lowercase(),
+            format!("{:?}", r.coverage).to_lowercase(),
+            r.bake_ms,
+            r.frame_ms,
+            r.frame_fragment_ms,
+            r.rel_rmse,
+            r.max_abs,
+            r.image_rel_rmse
+        ));
+    }
+    out
+}
+
+/// The environments of `rows`, each once, in first-seen order.
+pub fn env_names(rows: &[Row]) -> Vec<&str> {
+    let mut out: Vec<&str> = vec![];
+    for r in rows {
+        if !out.contains(&r.env.as_str()) {
+            out.push(&r.env);
+        }
+    }
+    out
+}
+
+/// A Markdown table per environment of its Pareto-optimal settings (bake time vs error).
+pub fn markdown(rows: &[Row]) -> String {
+    let mut out = String::new();
+    for env in env_names(rows) {
+        let sub: Vec<&Row> = rows.iter().filter(|r| r.env == env).collect();
+        let pts: Vec<(f64, f64)> = sub.iter().map(|r| (r.bake_ms, r.rel_rmse)).collect();
+        let mut front = pareto(&pts);
+        front.sort_by(|a, b| pts[*a].0.total_cmp(&pts[*b].0));
+        out.push_str(&format!(
+            "\n**{env}** (Pareto frontier of bake time vs voxel-light error, {} settings)\n\n",
+            sub.len()
+        ));
+        out.push_str("| bands | directions | storage | coverage | bake ms | frame ms (texture / fragment) | light rel. RMSE | max abs | image rel. RMSE |\n|---|---|---|---|---|---|---|---|---|\n");
+        for i in front {
+            let r = sub[i];
+            out.push_str(&format!(
+                "| {} | {} | {:?} | {:?} | {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
+                r.bands,
+                r.directions,
+                r.storage,
+                r.coverage,
+                r.bake_ms,
+                r.frame_ms,
+                r.frame_fragment_ms,
+                r.rel_rmse,
+                r.max_abs,
+                r.image_rel_rmse
+            ));
+        }
+    }
+    out
+}
+
+/// A log-log scatter of (bake ms, relative RMSE) for one environment, frontier points in red
+/// joined by a line, others grey; axes span the data's decades (gridlines at powers of 10).
+pub fn plot(rows: &[Row], env: &str, width: u32, height: u32) -> image::RgbImage {
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.env == env && r.bake_ms > 0.0 && r.rel_rmse > 0.0)
+        .map(|r| (r.bake_ms.log10(), r.rel_rmse.log10()))
+        .collect();
+    let mut img = image::RgbImage::from_pixel(width, height, image::Rgb([255, 255, 255]));
+    if pts.is_empty() {
+        return img;
+    }
+    let (x0, x1) = pts
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = pts
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (x0, x1, y0, y1) = (
+        x0.floor(),
+        x1.ceil().max(x0.floor() + 1.0),
+        y0.floor(),
+        y1.ceil().max(y0.floor() + 1.0),
+    );
+    let m = 30.0;
+    let to_px = |p: (f64, f64)| {
+        let u = m + (p.0 - x0) / (x1 - x0) * (width as f64 - 2.0 * m);
+        let v = height as f64 - m - (p.1 - y0) / (y1 - y0) * (height as f64 - 2.0 * m);
+        (u, v)
+    };
+    let put = |img: &mut image::RgbImage, x: f64, y: f64, c: [u8; 3]| {
+        if x >= 0.0 && y >= 0.0 && (x as u32) < width && (y as u32) < height {
+            img.put_pixel(x as u32, y as u32, image::Rgb(c));
+        }
+    };
+    for d in (x0 as i64)..=(x1 as i64) {
+        let (u, _) = to_px((d as f64, y0));
+        for v in (m as u32)..(height - m as u32) {
+            put(&mut img, u, v as f64, [220, 220, 220]);
+        }
+    }
+    for d in (y0 as i64)..=(y1 as i64) {
+        let (_, v) = to_px((x0, d as f64));
+        for u in (m as u32)..(width - m as u32) {
+            put(&mut img, u as f64, v, [220, 220, 220]);
+        }
+    }
+    let front = pareto(&pts);
+    let mut fpts: Vec<(f64, f64)> = front.iter().map(|i| to_px(pts[*i])).collect();
+    fpts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for w in fpts.windows(2) {
+        let steps = ((w[1].0 - w[0].0).abs().max((w[1].1 - w[0].1).abs()) as usize).max(1);
+        for s in 0..=steps {
+            let t = s as f64 / steps as f64;
+            put(
+                &mut img,
+                w[0].0 + t * (w[1].0 - w[0].0),
+                w[0].1 + t * (w[1].1 - w[0].1),
+                [220, 60, 40],
+            );
+        }
+    }
+    for (i, p) in pts.iter().enumerate() {
+        let (u, v) = to_px(*p);
+        let c = if front.contains(&i) {
+            [200, 30, 20]
+        } else {
+            [110, 110, 110]
+        };
+        for dy in -2i32..=2 {
+            for dx in -2i32..=2 {
+                put(&mut img, u + dx as f64, v + dy as f64, c);
+            }
+        }
+    }
+    img
+}
