@@ -49,6 +49,7 @@ pub mod output;
 pub mod render;
 pub mod rng;
 pub mod scene;
+pub mod select;
 pub mod sh;
 
 pub use error::{Error, Result};

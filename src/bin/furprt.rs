@@ -246,11 +246,29 @@ fn main() {
     }
 }
 
+/// Loads a scene (or the default) and, when it states `bake.tolerance`, replaces its bands,
+/// directions and storage by the cheapest setting that meets it (see `furprt::select`).
 fn load_scene(path: Option<&Path>) -> Result<Scene> {
-    Ok(match path {
+    let mut scene = match path {
         Some(p) => Scene::load(p)?,
         None => Scene::from_toml(DEFAULT_SCENE_TOML, "<default scene>")?,
-    })
+    };
+    if scene.bake.tolerance > 0.0 {
+        let vol = DensityVolume::from_scene(&scene);
+        let env = Environment::from_desc(&scene.environment, scene_dir(path).as_deref())?;
+        if let Some(s) = furprt::select::apply(&mut scene, &vol, &env)? {
+            eprintln!(
+                "select: tolerance {} → {} bands, {} directions, {:?} storage (predicted relative RMSE {:.4}{})",
+                scene.bake.tolerance,
+                s.bands,
+                s.directions,
+                s.storage,
+                s.predicted_rel_rmse,
+                if s.meets_tolerance { "" } else { "; no candidate meets the tolerance, the most accurate is used" }
+            );
+        }
+    }
+    Ok(scene)
 }
 
 /// Refuses an output path that cannot be written before any work is done.
@@ -866,6 +884,12 @@ fn coverage_error(steps: usize) {
 
 /// `bake --explain`: what this scene's bake leaves out, and why.
 fn explain_bake(scene: &Scene) {
+    if scene.bake.tolerance > 0.0 {
+        println!(
+            "explain: bake.tolerance = {}: bands, directions and storage were chosen as the cheapest that meet it on a pilot (see the select line above)",
+            scene.bake.tolerance
+        );
+    }
     let vol = DensityVolume::from_scene(scene);
     let asked = scene.volume.shells as usize;
     if vol.shells < asked {
@@ -880,7 +904,7 @@ fn explain_bake(scene: &Scene) {
     }
     let k = scene.num_coeffs();
     println!(
-        "explain: {} bands ({k} coefficients) in {} texture layers per shell, as the scene sets",
+        "explain: {} bands ({k} coefficients) in {} texture layers per shell",
         scene.bake.bands,
         k.div_ceil(4)
     );

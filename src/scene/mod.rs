@@ -133,6 +133,7 @@ pub struct BakeSettings {
     pub skin: Skin,
     pub max_ray_length: f64,
     pub storage: Storage,
+    pub tolerance: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -192,6 +193,7 @@ impl Default for BakeSettings {
             skin: Skin::Opaque,
             max_ray_length: 256.0,
             storage: Storage::F16,
+            tolerance: 0.0,
         }
     }
 }
@@ -337,6 +339,7 @@ impl Scene {
         }
         c.real("bake.absorption", b.absorption, 0.0, MAX_ABSORPTION)?;
         c.positive("bake.max_ray_length", b.max_ray_length, MAX_RAY_LENGTH)?;
+        c.real("bake.tolerance", b.tolerance, 0.0, 1.0)?;
 
         let e = &self.environment;
         c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;
