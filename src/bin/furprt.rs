@@ -186,6 +186,11 @@ enum Command {
         width: Option<u32>,
         #[arg(long)]
         height: Option<u32>,
+        /// Also bake the scene at half and double its size in every dimension (hair counts
+        /// scaled with the area) and report the log-log slope of bake time against
+        /// voxels × directions.
+        #[arg(long)]
+        scaling: bool,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -650,8 +655,9 @@ fn run(cli: Cli) -> Result<()> {
             frames,
             width,
             height,
+            scaling,
             gpu,
-        } => bench(scene.as_deref(), json, frames.max(1), width, height, &gpu)?,
+        } => bench(scene.as_deref(), json, frames.max(1), width, height, scaling, &gpu)?,
         Command::Probe {
             output,
             width,
@@ -916,6 +922,18 @@ fn explain_bake(scene: &Scene) {
     }
 }
 
+/// A `/proc/self/status` field in KiB (Linux), e.g. `VmRSS` or `VmHWM`.
+fn rss_kib(field: &str) -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with(field))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Resets the peak-RSS counter (`VmHWM`) where Linux allows it.
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     if v.is_empty() {
@@ -932,6 +950,7 @@ fn bench(
     frames: u32,
     width: Option<u32>,
     height: Option<u32>,
+    scaling: bool,
     gpu: &GpuArgs,
 ) -> Result<()> {
     let dir = scene_dir(scene_path);
@@ -944,9 +963,45 @@ fn bench(
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene)?;
     eprintln!("bench: gpu bake on {} ...", ctx.device_name);
+    let rss_before = rss_kib("VmRSS");
+    reset_peak_rss();
     let t0 = Instant::now();
     let transfer = bake::gpu::bake_gpu(&ctx, &vol, &desc, scene.bake.storage, &|_| {})?;
     let gpu_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let peak_rss_mib = rss_kib("VmHWM").zip(rss_before).map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
+    // The bake's own data: density, the texture array (on lavapipe device memory is host
+    // memory), and the f64 transfer returned to the caller.
+    let k = transfer.num_coeffs() as u64;
+    let texel = furprt::gpu::conv::transfer_texel_bytes(scene.bake.storage);
+    let data_mib = (vol.voxels() as u64 * (4 + k.div_ceil(4) * texel + k * 8)) as f64 / (1024.0 * 1024.0);
+    let mut scale_rows = vec![];
+    if scaling {
+        for f in [0.5f64, 1.0, 2.0] {
+            let mut s = scene.clone();
+            s.volume.width = ((scene.volume.width as f64 * f).round() as u32).max(1);
+            s.volume.height = ((scene.volume.height as f64 * f).round() as u32).max(1);
+            s.volume.shells = ((scene.volume.shells as f64 * f).round() as u32).max(1);
+            s.volume.shell_spacing = scene.volume.shell_spacing / f; // same fur height
+            for l in &mut s.layers {
+                l.count = ((l.count as f64) * f * f).round() as u32;
+            }
+            s.validate("bench --scaling")?;
+            let v = DensityVolume::from_scene(&s);
+            let d = BakeDesc::from_scene(&s)?;
+            eprintln!("bench: scaling bake {}×{}×{} ...", v.width, v.height, v.shells);
+            let t = Instant::now();
+            bake::gpu::bake_gpu(&ctx, &v, &d, s.bake.storage, &|_| {})?;
+            scale_rows.push(([v.width, v.height, v.shells], (v.voxels() * d.directions.len()) as f64, t.elapsed().as_secs_f64() * 1e3));
+        }
+    }
+    let slope = (scale_rows.len() >= 2).then(|| {
+        let pts: Vec<(f64, f64)> = scale_rows.iter().map(|r| (r.1.ln(), r.2.ln())).collect();
+        let n = pts.len() as f64;
+        let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        sxy / sxx
+    });
     eprintln!("bench: cpu bake ...");
     let t1 = Instant::now();
     let _cpu = bake::bake_cpu(&vol, &desc, &|_| {})?;
@@ -999,6 +1054,10 @@ fn bench(
             "directions": desc.directions.len(),
             "coefficients": transfer.num_coeffs(),
             "storage": format!("{:?}", scene.bake.storage).to_lowercase(),
+            "peak_rss_mib": peak_rss_mib,
+            "data_mib": data_mib,
+            "scaling": scale_rows.iter().map(|r| serde_json::json!({"size": r.0, "marches": r.1, "ms": r.2})).collect::<Vec<_>>(),
+            "scaling_slope": slope,
         },
         "light": { "project_ms": project_ms },
         "render": {
@@ -1025,6 +1084,15 @@ fn bench(
             cpu_ms / gpu_ms
         );
         println!("env → SH (cpu)        {project_ms:10.3} ms per frame");
+        if let Some(p) = peak_rss_mib {
+            println!("bake peak RSS         {p:10.1} MiB  (bake data {data_mib:.1} MiB, ratio {:.2})", p / data_mib);
+        }
+        for r in &scale_rows {
+            println!("scaling bake {:>4}×{:<4}×{:<3} {:10.1} ms", r.0[0], r.0[1], r.0[2], r.2);
+        }
+        if let Some(s) = slope {
+            println!("scaling slope         {s:10.3}   (log bake time vs log voxels × directions)");
+        }
         println!(
             "frame, texture        {:10.1} ms   (median of {frames}, {w}×{h}, {} shells)",
             f("texture"),
