@@ -88,6 +88,13 @@ fn push_bytes<T: Copy>(v: &T) -> &[u8] {
     unsafe { std::slice::from_raw_parts(v as *const T as *const u8, std::mem::size_of::<T>()) }
 }
 
+/// Directions and weights as the shaders read them: `vec4(x, y, z, w)`, little-endian f32.
+fn pack_directions(dirs: impl Iterator<Item = (glam::DVec3, f64)>) -> Vec<u8> {
+    dirs.flat_map(|(d, w)| [d.x as f32, d.y as f32, d.z as f32, w as f32])
+        .flat_map(f32::to_le_bytes)
+        .collect()
+}
+
 /// Texture-array layers per shell for `k` coefficients.
 pub fn layers_per_shell(k: usize) -> usize {
     k.div_ceil(4)
@@ -403,25 +410,17 @@ impl GpuBake {
         let density_bytes = vol.voxels() as u64 * 4;
         let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
 
-        let mut staging = ctx.create_buffer(&BufferDesc {
-            name: "furprt bake staging",
-            size: dir_bytes + density_bytes,
-            usage: vk::BufferUsageFlags::TRANSFER_SRC,
-            location: MemoryLocation::CpuToGpu,
-        })?;
         let w = sh::directions::weight(desc.directions.len());
-        let mut bytes = Vec::with_capacity((dir_bytes + density_bytes) as usize);
-        for d in &desc.directions {
-            for v in [d.x as f32, d.y as f32, d.z as f32, w as f32] {
-                bytes.extend_from_slice(&v.to_le_bytes());
-            }
-        }
+        let mut bytes = pack_directions(desc.directions.iter().map(|d| (*d, w)));
+        bytes.reserve(density_bytes as usize);
         for v in &vol.data {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
-        let written = staging.write(0, &bytes);
-        self.staging = Some(staging);
-        written?;
+        self.staging = Some(ctx.create_upload(
+            "furprt bake staging",
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            &bytes,
+        )?);
         self.dirs = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake directions",
             size: dir_bytes,
@@ -1009,21 +1008,13 @@ pub fn eval_sh_table(ctx: &Context, dirs: &[(glam::DVec3, f64)], bands: usize) -
         });
     }
     let k = sh::num_coeffs(bands);
-    let mut input = ctx.create_buffer(&BufferDesc {
-        name: "furprt sh test directions",
-        size: dirs.len() as u64 * 16,
-        usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-        location: MemoryLocation::CpuToGpu,
-    })?;
-    let mut bytes = Vec::with_capacity(dirs.len() * 16);
-    for (d, w) in dirs {
-        for v in [d.x as f32, d.y as f32, d.z as f32, *w as f32] {
-            bytes.extend_from_slice(&v.to_le_bytes());
-        }
-    }
+    let input = ctx.create_upload(
+        "furprt sh test directions",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &pack_directions(dirs.iter().copied()),
+    )?;
     let mut created: Vec<Buffer> = vec![];
     let result = (|| {
-        input.write(0, &bytes)?;
         let output = ctx.create_buffer(&BufferDesc {
             name: "furprt sh test table",
             size: (dirs.len() * k * 4) as u64,

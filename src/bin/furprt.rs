@@ -657,7 +657,15 @@ fn run(cli: Cli) -> Result<()> {
             height,
             scaling,
             gpu,
-        } => bench(scene.as_deref(), json, frames.max(1), width, height, scaling, &gpu)?,
+        } => bench(
+            scene.as_deref(),
+            json,
+            frames.max(1),
+            width,
+            height,
+            scaling,
+            &gpu,
+        )?,
         Command::Probe {
             output,
             width,
@@ -968,12 +976,15 @@ fn bench(
     let t0 = Instant::now();
     let transfer = bake::gpu::bake_gpu(&ctx, &vol, &desc, scene.bake.storage, &|_| {})?;
     let gpu_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let peak_rss_mib = rss_kib("VmHWM").zip(rss_before).map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
+    let peak_rss_mib = rss_kib("VmHWM")
+        .zip(rss_before)
+        .map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
     // The bake's own data: density, the texture array (on lavapipe device memory is host
     // memory), and the f64 transfer returned to the caller.
     let k = transfer.num_coeffs() as u64;
     let texel = furprt::gpu::conv::transfer_texel_bytes(scene.bake.storage);
-    let data_mib = (vol.voxels() as u64 * (4 + k.div_ceil(4) * texel + k * 8)) as f64 / (1024.0 * 1024.0);
+    let data_mib =
+        (vol.voxels() as u64 * (4 + k.div_ceil(4) * texel + k * 8)) as f64 / (1024.0 * 1024.0);
     let mut scale_rows = vec![];
     if scaling {
         for f in [0.5f64, 1.0, 2.0] {
@@ -988,16 +999,26 @@ fn bench(
             s.validate("bench --scaling")?;
             let v = DensityVolume::from_scene(&s);
             let d = BakeDesc::from_scene(&s)?;
-            eprintln!("bench: scaling bake {}×{}×{} ...", v.width, v.height, v.shells);
+            eprintln!(
+                "bench: scaling bake {}×{}×{} ...",
+                v.width, v.height, v.shells
+            );
             let t = Instant::now();
             bake::gpu::bake_gpu(&ctx, &v, &d, s.bake.storage, &|_| {})?;
-            scale_rows.push(([v.width, v.height, v.shells], (v.voxels() * d.directions.len()) as f64, t.elapsed().as_secs_f64() * 1e3));
+            scale_rows.push((
+                [v.width, v.height, v.shells],
+                (v.voxels() * d.directions.len()) as f64,
+                t.elapsed().as_secs_f64() * 1e3,
+            ));
         }
     }
     let slope = (scale_rows.len() >= 2).then(|| {
         let pts: Vec<(f64, f64)> = scale_rows.iter().map(|r| (r.1.ln(), r.2.ln())).collect();
         let n = pts.len() as f64;
-        let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
         let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
         let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
         sxy / sxx
@@ -1085,10 +1106,16 @@ fn bench(
         );
         println!("env → SH (cpu)        {project_ms:10.3} ms per frame");
         if let Some(p) = peak_rss_mib {
-            println!("bake peak RSS         {p:10.1} MiB  (bake data {data_mib:.1} MiB, ratio {:.2})", p / data_mib);
+            println!(
+                "bake peak RSS         {p:10.1} MiB  (bake data {data_mib:.1} MiB, ratio {:.2})",
+                p / data_mib
+            );
         }
         for r in &scale_rows {
-            println!("scaling bake {:>4}×{:<4}×{:<3} {:10.1} ms", r.0[0], r.0[1], r.0[2], r.2);
+            println!(
+                "scaling bake {:>4}×{:<4}×{:<3} {:10.1} ms",
+                r.0[0], r.0[1], r.0[2], r.2
+            );
         }
         if let Some(s) = slope {
             println!("scaling slope         {s:10.3}   (log bake time vs log voxels × directions)");

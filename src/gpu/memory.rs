@@ -117,6 +117,28 @@ impl Context {
         })
     }
 
+    /// A host-visible buffer of `usage` holding exactly `bytes` (staging and small inputs).
+    pub fn create_upload(
+        &self,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        bytes: &[u8],
+    ) -> Result<Buffer> {
+        let mut buffer = self.create_buffer(&BufferDesc {
+            name,
+            size: bytes.len() as u64,
+            usage,
+            location: MemoryLocation::CpuToGpu,
+        })?;
+        match buffer.write(0, bytes) {
+            Ok(()) => Ok(buffer),
+            Err(e) => {
+                let _ = self.destroy_buffer(buffer);
+                Err(e)
+            }
+        }
+    }
+
     pub fn destroy_buffer(&self, mut buffer: Buffer) -> Result<()> {
         let freed = match buffer.allocation.take() {
             Some(a) => self

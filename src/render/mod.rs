@@ -136,15 +136,11 @@ impl Offscreen {
             });
         }
         let bytes = pack_transfer(t, storage);
-        let mut staging = ctx.create_buffer(&BufferDesc {
-            name: "furprt transfer staging",
-            size: bytes.len() as u64,
-            usage: vk::BufferUsageFlags::TRANSFER_SRC,
-            location: MemoryLocation::CpuToGpu,
-        })?;
-        let written = staging.write(0, &bytes);
-        self.transfer_staging = Some(staging);
-        written?;
+        self.transfer_staging = Some(ctx.create_upload(
+            "furprt transfer staging",
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            &bytes,
+        )?);
         let transfer = ctx.create_image(&ImageDesc {
             name: "furprt transfer array",
             width: t.width as u32,

@@ -183,20 +183,16 @@ impl ShellRenderer {
         let d = &ctx.device;
         let vol = desc.volume;
         let [w, h, shells] = self.dims;
-        let mut staging = ctx.create_buffer(&BufferDesc {
-            name: "furprt density staging",
-            size: vol.voxels() as u64 * 2,
-            usage: vk::BufferUsageFlags::TRANSFER_SRC,
-            location: MemoryLocation::CpuToGpu,
-        })?;
         let bytes: Vec<u8> = vol
             .data
             .iter()
             .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
             .collect();
-        let written = staging.write(0, &bytes);
-        self.staging = Some(staging);
-        written?;
+        self.staging = Some(ctx.create_upload(
+            "furprt density staging",
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            &bytes,
+        )?);
         self.density = Some(ctx.create_image(&ImageDesc {
             name: "furprt density array",
             width: w,
