@@ -38,6 +38,9 @@
 //! # Ok::<(), furprt::Error>(())
 //! ```
 
+// Library code has no panic paths on input or on Vulkan results (tests may unwrap).
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+
 pub mod accuracy;
 pub mod bake;
 pub mod cache;
