@@ -39,7 +39,10 @@
 //! ```
 
 // Library code has no panic paths on input or on Vulkan results (tests may unwrap).
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 pub mod accuracy;
 pub mod bake;

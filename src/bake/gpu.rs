@@ -1060,6 +1060,7 @@ pub fn eval_sh_table(ctx: &Context, dirs: &[(glam::DVec3, f64)], bands: usize) -
                 )
             }
             .map_err(Error::vk("vkAllocateDescriptorSets"))?[0];
+            ctx.name(set, "furprt sh test set");
             let bi = |b: &Buffer| {
                 [vk::DescriptorBufferInfo::default()
                     .buffer(b.raw)
