@@ -23,6 +23,11 @@ layout(std430, set = 0, binding = 4) buffer Accumulator { float acc_buf[]; };
 
 #include "march.glsl"
 
+// The coefficient count is a specialization constant: the accumulator holds exactly the
+// scene's K values (padded to whole texels) and every K loop has a constant trip count.
+layout(constant_id = 0) const int NUM_COEFFS = 25;
+const int LAYERS = (NUM_COEFFS + 3) / 4;
+
 #define FLAG_FIRST_BATCH 1u
 #define FLAG_LAST_BATCH 2u
 
@@ -50,11 +55,11 @@ void main() {
     uint v = pc.first_voxel + local;
     uint plane = pc.dims.x * pc.dims.y;
     uvec3 voxel = uvec3(v % pc.dims.x, (v % plane) / pc.dims.x, v / plane);
-    int k = pc.num_coeffs;
+    const int k = NUM_COEFFS;
     uint base = v * uint(k);
 
-    float acc[SH_MAX_COEFFS];
-    for (int i = 0; i < SH_MAX_COEFFS; ++i) {
+    float acc[LAYERS * 4];
+    for (int i = 0; i < LAYERS * 4; ++i) {
         acc[i] = 0.0;
     }
     if ((pc.flags & FLAG_FIRST_BATCH) == 0u) {
@@ -82,12 +87,9 @@ void main() {
         }
         return;
     }
-    for (uint j = 0u; j < pc.layers_per_shell; ++j) {
-        int i = int(4u * j);
-        vec4 texel = vec4(acc[i],
-                          i + 1 < k ? acc[i + 1] : 0.0,
-                          i + 2 < k ? acc[i + 2] : 0.0,
-                          i + 3 < k ? acc[i + 3] : 0.0);
-        imageStore(transfer_out, ivec3(voxel.x, voxel.y, voxel.z * pc.layers_per_shell + j), texel);
+    // Padding entries stay 0, so unused channels of the last layer store 0.
+    for (int j = 0; j < LAYERS; ++j) {
+        vec4 texel = vec4(acc[4 * j], acc[4 * j + 1], acc[4 * j + 2], acc[4 * j + 3]);
+        imageStore(transfer_out, ivec3(voxel.x, voxel.y, voxel.z * uint(LAYERS) + uint(j)), texel);
     }
 }

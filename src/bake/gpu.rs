@@ -13,7 +13,9 @@
 //!    direction.
 //! 3. `bake.comp`, one invocation per voxel: march toward every direction (eq. 4), accumulate
 //!    `Σ_d T·ytab[d]` in registers, store `L` texels. Nothing reads and rewrites an
-//!    accumulator per direction.
+//!    accumulator per direction. The coefficient count K is a specialization constant, so the
+//!    register accumulator holds exactly the scene's K values and its loops have constant trip
+//!    counts (one pipeline per K, compiled only for the K a scene uses).
 //!
 //! # Splitting long bakes
 //! Pass 3 is recorded in chunks of whole voxels, each at most [`MARCHES_PER_SUBMIT`] ray
@@ -471,6 +473,7 @@ impl GpuBake {
             spirv: shaders::SH_TABLE,
             bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
             push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
+            specialization: &[],
         })?);
         self.bake_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "furprt bake",
@@ -486,6 +489,7 @@ impl GpuBake {
                 T::STORAGE_BUFFER,
             ],
             push_constant_bytes: std::mem::size_of::<BakePush>() as u32,
+            specialization: &[k as u32],
         })?);
 
         let sizes = [
@@ -1029,6 +1033,7 @@ pub fn eval_sh_table(ctx: &Context, dirs: &[(glam::DVec3, f64)], bands: usize) -
             spirv: shaders::SH_TABLE,
             bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
             push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
+            specialization: &[],
         })?;
         let d = &ctx.device;
         let sizes = [vk::DescriptorPoolSize::default()

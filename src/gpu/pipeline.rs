@@ -15,6 +15,8 @@ pub struct ComputePipelineDesc<'a> {
     /// Descriptor type of binding 0, 1, … of set 0.
     pub bindings: &'a [vk::DescriptorType],
     pub push_constant_bytes: u32,
+    /// Values of specialization constants `constant_id = 0, 1, …` (32-bit each).
+    pub specialization: &'a [u32],
 }
 
 pub struct ComputePipeline {
@@ -94,10 +96,29 @@ impl Context {
                 return Err(Error::vk("vkCreateShaderModule")(e));
             }
         };
-        let stage = vk::PipelineShaderStageCreateInfo::default()
+        let entries: Vec<vk::SpecializationMapEntry> = (0..desc.specialization.len() as u32)
+            .map(|i| {
+                vk::SpecializationMapEntry::default()
+                    .constant_id(i)
+                    .offset(i * 4)
+                    .size(4)
+            })
+            .collect();
+        let data: Vec<u8> = desc
+            .specialization
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
+        let mut stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
+        if !desc.specialization.is_empty() {
+            stage = stage.specialization_info(&spec);
+        }
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout)];

@@ -297,6 +297,7 @@ impl ShellRenderer {
                 T::UNIFORM_BUFFER,
             ],
             push_constant_bytes: 4,
+            specialization: &[],
         })?);
 
         let n = FRAMES_IN_FLIGHT as u32;
