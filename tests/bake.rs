@@ -291,3 +291,18 @@ fn empty_top_shells_are_dropped_without_changing_the_bake() {
     assert_eq!(empty.trim_empty_top(), 4);
     assert_eq!(empty.shells, 1);
 }
+
+/// Band energy: a constant environment lives in band 0; Green's light needs many bands, and
+/// the kept fraction only grows with the band count.
+#[test]
+fn band_energy_of_constant_and_green_light() {
+    let c = furprt::light::band_energy(&Environment::Constant(2.0), 4, 40);
+    assert!(c.iter().all(|f| (f - 1.0).abs() < 1e-12), "{c:?}");
+    let g = furprt::light::band_energy(
+        &Environment::from_desc(&Default::default(), None).unwrap(),
+        8,
+        120,
+    );
+    assert!(g.windows(2).all(|w| w[1] >= w[0] - 1e-12), "{g:?}");
+    assert!(g[4] < 0.95 && g[7] > 0.95, "{g:?}");
+}

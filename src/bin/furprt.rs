@@ -214,6 +214,13 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Print how much of the scene's environment each SH band count keeps (energy fraction and
+    /// the relative L2 error of the projected environment).
+    EnvBands {
+        scene: Option<PathBuf>,
+        #[arg(long, default_value_t = 16)]
+        max_bands: usize,
+    },
     /// Write furprt's generated, licence-clean sky probe (lat-long) as .hdr or .exr.
     Probe {
         #[arg(short, long)]
@@ -728,6 +735,22 @@ fn run(cli: Cli) -> Result<()> {
                 t0.elapsed().as_secs_f64(),
                 output.display()
             );
+        }
+        Command::EnvBands { scene, max_bands } => {
+            let dir = scene_dir(scene.as_deref());
+            let scene = load_scene(scene.as_deref())?;
+            let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+            let max_bands = max_bands.clamp(1, 64);
+            println!(
+                "environment {:?} (Gauss-Legendre 200 x 400 product rule)",
+                scene.environment.kind
+            );
+            for (i, f) in furprt::light::band_energy(&env, max_bands, 200)
+                .iter()
+                .enumerate()
+            {
+                println!("  {:2} bands: {:.4} of the energy, projected environment off by {:.4} (relative L2)", i + 1, f, (1.0 - f).max(0.0).sqrt());
+            }
         }
         Command::Devices => {
             for d in furprt::gpu::list_devices()? {

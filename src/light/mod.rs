@@ -157,6 +157,36 @@ impl Environment {
     }
 }
 
+/// How much of an environment SH truncation keeps: for `b = 1..=max_bands`, the fraction of
+/// `∫ env²` held by the first `b²` coefficients (Parseval), integrated with a Gauss–Legendre ×
+/// azimuth product rule of `n × 2n` points (exact for band-limited functions of degree < 2n).
+pub fn band_energy(env: &Environment, max_bands: usize, n: usize) -> Vec<f64> {
+    let rule = crate::sh::quadrature::sphere_product_rule(n.max(1));
+    let basis = Basis::new(max_bands.max(1));
+    let k = basis.num_coeffs();
+    let (mut e, mut y, mut total) = (vec![0.0; k], vec![0.0; k], 0.0);
+    for (d, w) in &rule {
+        let l = env.radiance(*d);
+        total += w * l * l;
+        if l != 0.0 {
+            basis.eval(*d, &mut y);
+            for (ei, yi) in e.iter_mut().zip(&y) {
+                *ei += w * l * yi;
+            }
+        }
+    }
+    (1..=max_bands.max(1))
+        .map(|b| {
+            let kept: f64 = e[..b * b].iter().map(|c| c * c).sum();
+            if total > 0.0 {
+                (kept / total).min(1.0)
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
 /// Green's test light at unit direction `d` (θ from +z, φ = atan2(y, x)).
 pub fn green(d: DVec3) -> f64 {
     let cos_t = d.z.clamp(-1.0, 1.0);
