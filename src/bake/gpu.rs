@@ -846,17 +846,7 @@ impl GpuBake {
             location: MemoryLocation::GpuToCpu,
         })?;
         let copied = ctx.submit_and_wait("furprt bake readback", |cmd| {
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(
-                    vk::ImageSubresourceLayers::default()
-                        .aspect_mask(vk::ImageAspectFlags::COLOR)
-                        .layer_count(image.layers),
-                )
-                .image_extent(vk::Extent3D {
-                    width: image.width,
-                    height: image.height,
-                    depth: 1,
-                });
+            let region = image.whole_copy();
             // SAFETY: both objects are alive; the image is in TRANSFER_SRC_OPTIMAL by contract.
             unsafe {
                 ctx.device.cmd_copy_image_to_buffer(

@@ -248,6 +248,23 @@ impl Context {
     }
 }
 
+impl Image {
+    /// A buffer ↔ image copy of every layer, tightly packed (layer-major, then rows).
+    pub fn whole_copy(&self) -> vk::BufferImageCopy {
+        vk::BufferImageCopy::default()
+            .image_subresource(
+                vk::ImageSubresourceLayers::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .layer_count(self.layers),
+            )
+            .image_extent(vk::Extent3D {
+                width: self.width,
+                height: self.height,
+                depth: 1,
+            })
+    }
+}
+
 impl Buffer {
     /// Copies `bytes` into a host-visible buffer at `offset`.
     pub fn write(&mut self, offset: usize, bytes: &[u8]) -> Result<()> {

@@ -216,17 +216,7 @@ impl Offscreen {
                         Access::TransferWrite,
                     )],
                 );
-                let region = vk::BufferImageCopy::default()
-                    .image_subresource(
-                        vk::ImageSubresourceLayers::default()
-                            .aspect_mask(vk::ImageAspectFlags::COLOR)
-                            .layer_count(transfer.layers),
-                    )
-                    .image_extent(vk::Extent3D {
-                        width: transfer.width,
-                        height: transfer.height,
-                        depth: 1,
-                    });
+                let region = transfer.whole_copy();
                 d.cmd_copy_buffer_to_image(
                     cmd,
                     staging.raw,
@@ -344,17 +334,7 @@ impl Offscreen {
                             Access::TransferRead,
                         )],
                     );
-                    let region = vk::BufferImageCopy::default()
-                        .image_subresource(
-                            vk::ImageSubresourceLayers::default()
-                                .aspect_mask(vk::ImageAspectFlags::COLOR)
-                                .layer_count(1),
-                        )
-                        .image_extent(vk::Extent3D {
-                            width: w,
-                            height: h,
-                            depth: 1,
-                        });
+                    let region = colour.whole_copy();
                     d.cmd_copy_image_to_buffer(
                         cmd,
                         colour.raw,

@@ -510,7 +510,6 @@ impl ShellRenderer {
     pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
         let (density, lit, staging, _) = self.images()?;
         let d = &ctx.device;
-        let [w, h, shells] = self.dims;
         unsafe {
             barrier::record(
                 d,
@@ -522,17 +521,7 @@ impl ShellRenderer {
                     Access::TransferWrite,
                 )],
             );
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(
-                    vk::ImageSubresourceLayers::default()
-                        .aspect_mask(vk::ImageAspectFlags::COLOR)
-                        .layer_count(shells),
-                )
-                .image_extent(vk::Extent3D {
-                    width: w,
-                    height: h,
-                    depth: 1,
-                });
+            let region = density.whole_copy();
             d.cmd_copy_buffer_to_image(
                 cmd,
                 staging.raw,
