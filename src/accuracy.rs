@@ -117,7 +117,8 @@ fn rel_rmse(a: &[f64], truth: &[f64]) -> f64 {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median (upper middle for even counts) of timings; NaN when there are none.
+pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }

@@ -965,13 +965,7 @@ fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v[v.len() / 2]
-}
+use furprt::accuracy::median;
 
 /// `furprt bench`: the GPU bake and the CPU bake of one scene, the environment projection,
 /// and the frame time of every mode, all in one run on one device.

@@ -265,6 +265,41 @@ impl Image {
     }
 }
 
+/// Records the upload of `src` into every layer of `dst`: `dst` goes from nothing (contents
+/// discarded) to `TRANSFER_DST_OPTIMAL` and is written by the copy. The caller records the
+/// barrier from `Access::TransferWrite` to the image's next use.
+///
+/// # Safety
+/// * `cmd` is a command buffer of `device` in the recording state, outside a render pass.
+/// * `src` holds at least `dst`'s tightly packed size and both are alive until `cmd` completes.
+pub unsafe fn record_buffer_to_image(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: &Buffer,
+    dst: &Image,
+) {
+    use super::barrier::{self, Access};
+    unsafe {
+        barrier::record(
+            device,
+            cmd,
+            &[],
+            &[barrier::image(
+                dst.raw,
+                Access::Nothing,
+                Access::TransferWrite,
+            )],
+        );
+        device.cmd_copy_buffer_to_image(
+            cmd,
+            src.raw,
+            dst.raw,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[dst.whole_copy()],
+        );
+    }
+}
+
 impl Buffer {
     /// Copies `bytes` into a host-visible buffer at `offset`.
     pub fn write(&mut self, offset: usize, bytes: &[u8]) -> Result<()> {

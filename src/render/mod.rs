@@ -206,24 +206,7 @@ impl Offscreen {
             let d = &ctx.device;
             // SAFETY: a fresh command buffer; every object is alive until the wait ends.
             unsafe {
-                barrier::record(
-                    d,
-                    cmd,
-                    &[],
-                    &[barrier::image(
-                        transfer.raw,
-                        Access::Nothing,
-                        Access::TransferWrite,
-                    )],
-                );
-                let region = transfer.whole_copy();
-                d.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    transfer.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                );
+                crate::gpu::memory::record_buffer_to_image(d, cmd, staging, transfer);
                 barrier::record(
                     d,
                     cmd,

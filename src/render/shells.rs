@@ -511,24 +511,7 @@ impl ShellRenderer {
         let (density, lit, staging, _) = self.images()?;
         let d = &ctx.device;
         unsafe {
-            barrier::record(
-                d,
-                cmd,
-                &[],
-                &[barrier::image(
-                    density.raw,
-                    Access::Nothing,
-                    Access::TransferWrite,
-                )],
-            );
-            let region = density.whole_copy();
-            d.cmd_copy_buffer_to_image(
-                cmd,
-                staging.raw,
-                density.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            );
+            crate::gpu::memory::record_buffer_to_image(d, cmd, staging, density);
             barrier::record(
                 d,
                 cmd,
