@@ -15,6 +15,16 @@ const SHADERS: &[Variant] = &[
     ("sh_table", "sh_table.comp", &[]),
     ("bake_rgba32f", "bake.comp", &[("OUT_FORMAT", "rgba32f")]),
     ("bake_rgba16f", "bake.comp", &[("OUT_FORMAT", "rgba16f")]),
+    (
+        "sweep_rgba32f",
+        "bake_sweep.comp",
+        &[("OUT_FORMAT", "rgba32f")],
+    ),
+    (
+        "sweep_rgba16f",
+        "bake_sweep.comp",
+        &[("OUT_FORMAT", "rgba16f")],
+    ),
     ("lit", "lit.comp", &[]),
     ("shell_vert", "shell.vert", &[]),
     ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),

@@ -22,7 +22,7 @@ use crate::fur::DensityVolume;
 use crate::gpu::Context;
 use crate::light::Environment;
 use crate::render::{Mode, Offscreen, SceneView};
-use crate::scene::{CoverageMode, Scene, Storage};
+use crate::scene::{BakeMethod, CoverageMode, Scene, Storage};
 use crate::sh::{self, Basis};
 
 /// Directions of the ground truth.
@@ -36,6 +36,7 @@ pub struct Row {
     pub directions: usize,
     pub storage: Storage,
     pub coverage: CoverageMode,
+    pub method: BakeMethod,
     pub bake_ms: f64,
     /// Texture mode (the default).
     pub frame_ms: f64,
@@ -52,6 +53,10 @@ pub struct SweepDesc {
     pub directions: Vec<usize>,
     pub storages: Vec<Storage>,
     pub coverages: Vec<CoverageMode>,
+    /// Optical-path methods: the sweep (default) and the paper's march.
+    pub methods: Vec<BakeMethod>,
+    /// Environments to measure, by name (see [`environments`]); empty: all of them.
+    pub envs: Vec<String>,
     /// Render size for frame times and image errors.
     pub width: u32,
     pub height: u32,
@@ -66,6 +71,8 @@ impl Default for SweepDesc {
             directions: vec![64, 256, 1024, 4096],
             storages: vec![Storage::F16, Storage::F32],
             coverages: vec![CoverageMode::Approximate, CoverageMode::Exact],
+            methods: vec![BakeMethod::Sweep, BakeMethod::March],
+            envs: vec![],
             width: 320,
             height: 256,
             frames: 3,
@@ -178,7 +185,20 @@ pub fn sweep(
     desc: &SweepDesc,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Row>> {
-    let envs = environments()?;
+    let mut envs = environments()?;
+    if !desc.envs.is_empty() {
+        let known: Vec<String> = envs.iter().map(|(n, _)| n.clone()).collect();
+        if let Some(bad) = desc.envs.iter().find(|e| !known.contains(e)) {
+            return Err(crate::Error::Argument {
+                field: "environments",
+                value: bad.clone(),
+                allowed: known.join(", "),
+            });
+        }
+        envs.retain(|(n, _)| desc.envs.contains(n));
+    }
+    // Frame times are measured under Green's light where it is swept, else the first.
+    let timing_env = envs.iter().position(|(n, _)| n == "green").unwrap_or(0);
     let gt_dirs =
         sh::directions::fibonacci_quad_symmetric(GROUND_TRUTH_DIRECTIONS).unwrap_or_default();
     let w = sh::directions::weight(gt_dirs.len());
@@ -220,14 +240,19 @@ pub fn sweep(
         }
         for &n in &desc.directions {
             for &bands in &desc.bands {
-                for &storage in &desc.storages {
+                for (&storage, &method) in desc
+                    .storages
+                    .iter()
+                    .flat_map(|st| desc.methods.iter().map(move |m| (st, m)))
+                {
                     s.bake.bands = bands as u32;
                     s.bake.directions = n as u32;
                     s.bake.storage = storage;
+                    s.bake.method = method;
                     s.validate("accuracy sweep")?;
                     let bd = BakeDesc::from_scene(&s)?;
                     progress(&format!(
-                        "bake: {coverage:?} coverage, {n} directions, {bands} bands, {storage:?}"
+                        "bake: {coverage:?} coverage, {n} directions, {bands} bands, {storage:?}, {method:?}"
                     ));
                     let t0 = std::time::Instant::now();
                     let t = bake::gpu::bake_gpu(ctx, &vol, &bd, storage, &|_| {})?;
@@ -245,7 +270,7 @@ pub fn sweep(
                                 ctx,
                                 off,
                                 &sv,
-                                &coeffs[1],
+                                &coeffs[timing_env],
                                 Mode::Texture,
                                 desc,
                                 desc.frames,
@@ -254,7 +279,7 @@ pub fn sweep(
                                 ctx,
                                 off,
                                 &sv,
-                                &coeffs[1],
+                                &coeffs[timing_env],
                                 Mode::Fragment,
                                 desc,
                                 desc.frames,
@@ -287,6 +312,7 @@ pub fn sweep(
                             directions: n,
                             storage,
                             coverage,
+                            method,
                             bake_ms,
                             frame_ms,
                             frame_fragment_ms,
@@ -318,16 +344,17 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
 /// The CSV of a sweep (header plus one line per row).
 pub fn csv(rows: &[Row]) -> String {
     let mut out = String::from(
-        "env,bands,directions,storage,coverage,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
+        "env,bands,directions,storage,coverage,method,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
     );
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
+            "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
             r.env,
             r.bands,
             r.directions,
             format!("{:?}", r.storage).to_lowercase(),
             format!("{:?}", r.coverage).to_lowercase(),
+            format!("{:?}", r.method).to_lowercase(),
             r.bake_ms,
             r.frame_ms,
             r.frame_fragment_ms,
@@ -362,15 +389,16 @@ pub fn markdown(rows: &[Row]) -> String {
             "\n**{env}** (Pareto frontier of bake time vs voxel-light error, {} settings)\n\n",
             sub.len()
         ));
-        out.push_str("| bands | directions | storage | coverage | bake ms | frame ms (texture / fragment) | light rel. RMSE | max abs | image rel. RMSE |\n|---|---|---|---|---|---|---|---|---|\n");
+        out.push_str("| bands | directions | storage | coverage | method | bake ms | frame ms (texture / fragment) | light rel. RMSE | max abs | image rel. RMSE |\n|---|---|---|---|---|---|---|---|---|---|\n");
         for i in front {
             let r = sub[i];
             out.push_str(&format!(
-                "| {} | {} | {:?} | {:?} | {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
+                "| {} | {} | {:?} | {:?} | {:?} | {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
                 r.bands,
                 r.directions,
                 r.storage,
                 r.coverage,
+                r.method,
                 r.bake_ms,
                 r.frame_ms,
                 r.frame_fragment_ms,

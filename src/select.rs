@@ -72,6 +72,7 @@ pub fn select(
             bands: MAX_BANDS,
             directions: sh::directions::fibonacci_quad_symmetric(n).unwrap_or_default(),
             march,
+            method: scene.bake.method,
         };
         let t = bake::bake_cpu(&pilot, &desc, &|_| {})?;
         let e = env.project(&basis, &desc.directions);

@@ -4,7 +4,7 @@ mod common;
 
 use common::with_gpu;
 use furprt::accuracy::{csv, markdown, pareto, sweep, SweepDesc};
-use furprt::scene::{CoverageMode, Scene, Storage};
+use furprt::scene::{BakeMethod, CoverageMode, Scene, Storage};
 
 #[test]
 fn pareto_frontier_keeps_only_undominated_points() {
@@ -27,29 +27,33 @@ fn tiny_sweep_measures_every_environment_and_more_bands_help() {
         directions: vec![64],
         storages: vec![Storage::F32],
         coverages: vec![CoverageMode::Exact],
+        methods: vec![BakeMethod::Sweep, BakeMethod::March],
+        envs: vec![],
         width: 64,
         height: 48,
         frames: 1,
     };
     let rows = with_gpu(|ctx| sweep(ctx, &scene, &desc, &|_| {}).unwrap());
     let envs = furprt::accuracy::environments().unwrap();
-    assert_eq!(rows.len(), envs.len() * 2);
+    assert_eq!(rows.len(), envs.len() * 2 * 2);
     for r in &rows {
         assert!(r.rel_rmse.is_finite() && r.max_abs.is_finite() && r.image_rel_rmse.is_finite());
         assert!(r.bake_ms > 0.0 && r.frame_ms > 0.0 && r.frame_fragment_ms > 0.0);
     }
-    let green = |bands| {
-        rows.iter()
-            .find(|r| r.env == "green" && r.bands == bands)
-            .unwrap()
-    };
-    assert!(
-        green(4).rel_rmse < 0.5 * green(1).rel_rmse,
-        "{} vs {}",
-        green(4).rel_rmse,
-        green(1).rel_rmse
-    );
-    assert!(green(4).image_rel_rmse < green(1).image_rel_rmse);
+    for method in [BakeMethod::Sweep, BakeMethod::March] {
+        let green = |bands| {
+            rows.iter()
+                .find(|r| r.env == "green" && r.bands == bands && r.method == method)
+                .unwrap()
+        };
+        assert!(
+            green(4).rel_rmse < 0.5 * green(1).rel_rmse,
+            "{method:?}: {} vs {}",
+            green(4).rel_rmse,
+            green(1).rel_rmse
+        );
+        assert!(green(4).image_rel_rmse < green(1).image_rel_rmse);
+    }
     let text = csv(&rows);
     let header = text.lines().next().unwrap();
     for col in [
@@ -58,6 +62,7 @@ fn tiny_sweep_measures_every_environment_and_more_bands_help() {
         "directions",
         "storage",
         "coverage",
+        "method",
         "bake_ms",
         "frame_ms",
         "rel_rmse",

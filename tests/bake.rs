@@ -7,7 +7,7 @@ use furprt::bake::{self, bake_cpu, light_ground_truth, BakeDesc, MarchDesc, Tran
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
 use furprt::rng::Rng;
-use furprt::scene::{Scene, Skin};
+use furprt::scene::{BakeMethod, Scene, Skin};
 use furprt::sh::{self, Basis};
 use glam::DMat3;
 
@@ -20,6 +20,7 @@ fn desc(bands: usize, n: usize, skin: Skin, r: f64) -> BakeDesc {
             skin,
             max_ray_length: 256.0,
         },
+        method: BakeMethod::March,
     }
 }
 
@@ -28,12 +29,20 @@ fn bake(vol: &DensityVolume, d: &BakeDesc) -> Transfer {
 }
 
 /// Constant environment 1 over an empty volume: 4π with a transparent skin, 2π with an opaque
-/// one, at every voxel, to the direction set's quadrature accuracy.
+/// one, at every voxel, to the direction set's quadrature accuracy; by march and by sweep.
 #[test]
 fn white_furnace() {
     let vol = DensityVolume::filled(4, 3, 5, 1.0, 0.5, 0.0);
-    for (skin, want) in [(Skin::Transparent, 4.0 * PI), (Skin::Opaque, 2.0 * PI)] {
-        let d = desc(5, 1024, skin, 1.0);
+    for (skin, want, method) in [
+        (Skin::Transparent, 4.0 * PI, BakeMethod::March),
+        (Skin::Opaque, 2.0 * PI, BakeMethod::March),
+        (Skin::Transparent, 4.0 * PI, BakeMethod::Sweep),
+        (Skin::Opaque, 2.0 * PI, BakeMethod::Sweep),
+    ] {
+        let d = BakeDesc {
+            method,
+            ..desc(5, 1024, skin, 1.0)
+        };
         let t = bake(&vol, &d);
         let e = Environment::Constant(1.0).project(&Basis::new(5), &d.directions);
         // e_0 = ∫ Y_0 = √(4π) exactly (equal weights summing to 4π).
@@ -112,13 +121,21 @@ fn symmetric_volume(w: usize, shells: usize, seed: u64) -> DensityVolume {
 
 /// The paper: "the light appear[s] slightly brighter from one side". furprt: a 90°-symmetric
 /// volume lit by a light turned by 90° gives the turned result, to rounding, both through SH
-/// and by direct integration.
+/// and by direct integration; with either bake method.
 #[test]
 fn quarter_turn_symmetry_has_no_one_sided_bias() {
     let w = 8;
     let vol = symmetric_volume(w, 6, 42);
-    for skin in [Skin::Opaque, Skin::Transparent] {
-        let d = desc(5, 256, skin, 0.9);
+    for (skin, method) in [
+        (Skin::Opaque, BakeMethod::March),
+        (Skin::Transparent, BakeMethod::March),
+        (Skin::Opaque, BakeMethod::Sweep),
+        (Skin::Transparent, BakeMethod::Sweep),
+    ] {
+        let d = BakeDesc {
+            method,
+            ..desc(5, 256, skin, 0.9)
+        };
         let t = bake(&vol, &d);
         let basis = Basis::new(5);
         let env = Environment::from_desc(

@@ -215,7 +215,7 @@ fn bench_json_has_the_documented_fields() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["device"].is_string() && v["scene"].is_string());
-    for k in ["ms", "cpu_ms"] {
+    for k in ["ms", "cpu_ms", "naive_ms", "sweep_ms", "sweep_speedup"] {
         assert!(v["bake"][k].as_f64().unwrap() > 0.0, "bake.{k}");
     }
     assert_eq!(v["bake"]["voxels"], 12 * 9 * 5);

@@ -10,11 +10,12 @@ use furprt::bake::{bake_cpu, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::gpu::barrier::Access;
 use furprt::rng::Rng;
-use furprt::scene::{Scene, Storage};
+use furprt::scene::{BakeMethod, Scene, Storage};
 use furprt::sh::{self, Basis};
 use glam::DVec3;
 
 mod common;
+
 use common::with_gpu;
 
 /// The canary has teeth: an invalid call is caught (and drained so the harness stays green).
@@ -113,35 +114,48 @@ fn gpu_vs_cpu(scene: &Scene) -> (f64, f64, f64) {
     (max_abs(&cpu), max_diff(&cpu, &g32), max_diff(&cpu, &g16))
 }
 
-/// The paper's default scene: 64×64×32, 1024 directions, 25 coefficients.
+/// The paper's default scene: 64×64×32, 1024 directions, 25 coefficients, by march (the
+/// default) and by sweep.
 #[test]
 fn default_scene_gpu_matches_cpu() {
-    let (scale, d32, d16) = gpu_vs_cpu(&Scene::default());
-    eprintln!(
-        "default scene: max|t| = {scale}, f32 diff {d32:e} ({:e} rel), f16 diff {d16:e} ({:e} rel)",
-        d32 / scale,
-        d16 / scale
-    );
-    assert!(d32 <= 1e-4 * scale, "f32: {d32} > 1e-4 × {scale}");
-    // f16 keeps 11 significant bits; Vulkan lets the f32 → f16 store round to nearest or
-    // toward zero (lavapipe truncates), so one ulp, 2^-10 relative, bounds it.
-    assert!(d16 <= 2f64.powi(-10) * scale * 1.01, "f16: {d16}");
+    for method in [BakeMethod::March, BakeMethod::Sweep] {
+        let mut scene = Scene::default();
+        scene.bake.method = method;
+        let (scale, d32, d16) = gpu_vs_cpu(&scene);
+        eprintln!(
+            "default scene, {method:?}: max|t| = {scale}, f32 diff {d32:e} ({:e} rel), f16 diff {d16:e} ({:e} rel)",
+            d32 / scale,
+            d16 / scale
+        );
+        assert!(
+            d32 <= 1e-4 * scale,
+            "{method:?} f32: {d32} > 1e-4 × {scale}"
+        );
+        // f16 keeps 11 significant bits; Vulkan lets the f32 → f16 store round to nearest or
+        // toward zero (lavapipe truncates), so one ulp, 2^-10 relative, bounds it.
+        assert!(
+            d16 <= 2f64.powi(-10) * scale * 1.01,
+            "{method:?} f16: {d16}"
+        );
+    }
 }
 
-/// Non-square, non-cubic voxels, a transparent skin, 4 bands (16 functions: 4 full layers)
-/// and 3 bands (9: a partly used last layer).
+/// Non-square, non-cubic voxels, a transparent skin (the sweep runs both ways: two batches
+/// through the accumulator), 4 bands (16 functions: 4 full layers) and 3 bands (9: a partly
+/// used last layer); by sweep and by march.
 #[test]
 fn non_square_non_cubic_scene_gpu_matches_cpu() {
-    for bands in [4, 3] {
+    for (bands, method) in [(4, "sweep"), (3, "sweep"), (4, "march"), (3, "march")] {
         let text = format!(
             "[volume]\nwidth = 24\nheight = 10\nshells = 7\ntexel_size = 0.6\nshell_spacing = 1.7\n\
              [bake]\nbands = {bands}\ndirections = 256\nskin = \"transparent\"\nabsorption = 0.8\n\
+             method = \"{method}\"\n\
              [[layers]]\ncount = 150\nbase_width = [0.4, 1.8]\nlength = [0.3, 1.0]\ncurvature = [0.0, 0.1]\n"
         );
         let scene = Scene::from_toml(&text, "non-square").unwrap();
         let (scale, d32, d16) = gpu_vs_cpu(&scene);
         eprintln!(
-            "24×10×7, {bands} bands: f32 diff {:e} rel, f16 diff {:e} rel",
+            "24×10×7, {bands} bands, {method}: f32 diff {:e} rel, f16 diff {:e} rel",
             d32 / scale,
             d16 / scale
         );
@@ -214,6 +228,7 @@ fn device_limits_are_checked_before_allocating() {
                 skin: furprt::scene::Skin::Opaque,
                 max_ray_length: 10.0,
             },
+            method: furprt::scene::BakeMethod::March,
         };
         let layers_limit = ctx.limits().max_image_array_layers as usize;
         match GpuBake::new(ctx, &vol, &desc, Storage::F16) {

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::transmittance::{transmittance, MarchDesc};
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
-use crate::scene::Scene;
+use crate::scene::{BakeMethod, Scene};
 use crate::sh::{self, Basis};
 
 /// Largest transfer the CPU bake will allocate (bytes of f64 coefficients).
@@ -21,6 +21,8 @@ pub struct BakeDesc {
     pub bands: usize,
     pub directions: Vec<DVec3>,
     pub march: MarchDesc,
+    /// Exact march per voxel, or the shell sweep (`bake::sweep`).
+    pub method: BakeMethod,
 }
 
 impl BakeDesc {
@@ -41,6 +43,7 @@ impl BakeDesc {
                 skin: scene.bake.skin,
                 max_ray_length: scene.bake.max_ray_length,
             },
+            method: scene.bake.method,
         })
     }
 }
@@ -107,13 +110,16 @@ pub(crate) fn check_bake(vol: &DensityVolume, desc: &BakeDesc) -> Result<()> {
     Ok(())
 }
 
-/// Bakes the transfer of every voxel. `progress` is called with the number of voxels done
-/// so far (from worker threads, in no particular order of calls).
+/// Bakes the transfer of every voxel with `desc.method`. `progress` is called with the number
+/// of voxels done so far (from worker threads, in no particular order of calls).
 pub fn bake_cpu(
     vol: &DensityVolume,
     desc: &BakeDesc,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Transfer> {
+    if desc.method == BakeMethod::Sweep {
+        return super::sweep::bake_cpu_sweep(vol, desc, progress);
+    }
     check_bake(vol, desc)?;
     let k = sh::num_coeffs(desc.bands);
     let basis = Basis::new(desc.bands);

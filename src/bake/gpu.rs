@@ -46,7 +46,7 @@ use crate::gpu::barrier::{self, Access};
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{conv, shaders, Context};
-use crate::scene::{Skin, Storage};
+use crate::scene::{BakeMethod, Skin, Storage};
 use crate::sh;
 
 /// Ray marches (voxels × directions) in one submission of the standalone bake.
@@ -75,6 +75,214 @@ struct BakePush {
 
 const FLAG_FIRST_BATCH: u32 = 1;
 const FLAG_LAST_BATCH: u32 = 2;
+
+/// `bake_sweep.comp`'s push constants (44 bytes, no padding).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+struct SweepPush {
+    dims: [u32; 3],
+    shell: u32,
+    neighbour: i32,
+    first_meta: u32,
+    dir_count: u32,
+    read_base: u32,
+    write_base: u32,
+    absorption: f32,
+    flags: u32,
+}
+
+/// Bytes of one `DirMeta` in `bake_sweep.comp` (12 four-byte fields).
+const META_BYTES: u64 = 48;
+/// Bytes of one pattern piece (`uvec2`: offset into the tiled shell, length bits).
+const PIECE_BYTES: u64 = 8;
+/// Texels one sweep invocation owns (`TEXELS` in `bake_sweep.comp`).
+const SWEEP_TEXELS: u64 = 4;
+/// The most bytes the sweep's two halves of neighbour paths may take.
+const MAX_PATH_BYTES: u64 = 64 << 20;
+
+/// One run of the sweep over every shell for a subset of the directions.
+#[derive(Clone, Copy, Debug)]
+struct SweepBatch {
+    first_meta: u32,
+    count: u32,
+    /// Shells top down (directions going up) or bottom up (toward a transparent skin).
+    up: bool,
+}
+
+/// The host-side plan of a sweep bake: what is uploaded and how it is dispatched.
+struct SweepPlan {
+    meta: Vec<u8>,
+    pieces: Vec<u8>,
+    batches: Vec<SweepBatch>,
+    /// Directions in the largest batch (sizes the two halves of `paths`).
+    max_batch: u64,
+}
+
+/// Builds the sweep's patterns and batches, checking every limit they touch first.
+/// Directions blocked by an opaque skin get no pattern and no work. On a driver that caps loop
+/// iterations, a batch stays under the cap (its pattern pieces plus K terms per direction).
+fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<SweepPlan> {
+    use super::sweep::{check_patterns, Pattern};
+    check_patterns(vol, desc)?;
+    let (w, h) = (vol.width as i64, vol.height as i64);
+    let plane = (vol.width * vol.height) as u64;
+    let k = sh::num_coeffs(desc.bands) as u64;
+    let range = ctx.limits().max_storage_buffer_range as u64;
+    let path_budget = MAX_PATH_BYTES.min(range);
+    let per_dir_paths = 2 * plane * 4;
+    if per_dir_paths > path_budget {
+        return Err(Error::DeviceLimit {
+            field: "volume.width × height".into(),
+            what: "sweep path bytes for one direction".into(),
+            needed: per_dir_paths,
+            limit: "maxStorageBufferRange (or furprt's 64 MiB path budget)",
+            max: path_budget,
+        });
+    }
+    let max_dirs = path_budget / per_dir_paths;
+    let cap = ctx.max_loop_iterations();
+    // Loop iterations of one invocation: set-up and the accumulator's clear, load and store,
+    // then per direction the pattern pieces, the K terms and the per-texel loops around them.
+    // The loops over an invocation's TEXELS texels inside the piece and K loops have a constant
+    // trip count and are unrolled by the compiler, so they count once (measured on llvmpipe:
+    // the default scene then fits one batch, and `tests/gpu.rs` compares every coefficient with
+    // the CPU, which a loop stopped by the cap would fail).
+    let t = SWEEP_TEXELS;
+    let fixed = t * (2 * k + 4 * 4 + 4) + 64;
+    let mut sides: [Vec<(usize, Pattern)>; 2] = [vec![], vec![]];
+    for (i, d) in desc.directions.iter().enumerate() {
+        if let Some(p) = Pattern::new(vol.texel_size, vol.shell_spacing, &desc.march, *d) {
+            sides[usize::from(!p.up)].push((i, p));
+        }
+    }
+    let mut plan = SweepPlan {
+        meta: vec![],
+        pieces: vec![],
+        batches: vec![],
+        max_batch: 1,
+    };
+    let mut n_meta = 0u32;
+    let mut n_pieces = 0u32;
+    for (side, up) in sides.iter().zip([true, false]) {
+        let mut batch = SweepBatch {
+            first_meta: n_meta,
+            count: 0,
+            up,
+        };
+        let mut iterations = fixed;
+        for (i, p) in side {
+            let cost = p.pieces.len() as u64 + k + 4 * t + 4;
+            if let Some(cap) = cap {
+                if fixed + cost > cap {
+                    return Err(Error::DeviceLimit {
+                        field: "bake.max_ray_length / volume.texel_size, volume.shell_spacing"
+                            .into(),
+                        what: "loop iterations for one direction's pattern".into(),
+                        needed: fixed + cost,
+                        limit: "the driver's loop-iteration cap (llvmpipe)",
+                        max: cap,
+                    });
+                }
+            }
+            let full = batch.count as u64 >= max_dirs || cap.is_some_and(|c| iterations + cost > c);
+            if full {
+                plan.batches.push(batch);
+                batch = SweepBatch {
+                    first_meta: n_meta,
+                    count: 0,
+                    up,
+                };
+                iterations = fixed;
+            }
+            iterations += cost;
+            batch.count += 1;
+            let wrap = |v: f64, n: i64| (v.floor() as i64).rem_euclid(n) as u32;
+            let fields: [u32; 12] = [
+                n_pieces,
+                p.own as u32,
+                p.pieces.len() as u32,
+                u32::from(p.recurse),
+                wrap(p.offset[0], w),
+                wrap(p.offset[1], h),
+                ((p.offset[0] - p.offset[0].floor()) as f32).to_bits(),
+                ((p.offset[1] - p.offset[1].floor()) as f32).to_bits(),
+                *i as u32,
+                0,
+                0,
+                0,
+            ];
+            plan.meta
+                .extend(fields.iter().flat_map(|f| f.to_le_bytes()));
+            for q in &p.pieces {
+                let offset = q.dy.rem_euclid(h) * 2 * w + q.dx.rem_euclid(w);
+                let piece = [offset as u32, (q.len as f32).to_bits()];
+                plan.pieces
+                    .extend(piece.iter().flat_map(|f| f.to_le_bytes()));
+            }
+            n_pieces += p.pieces.len() as u32;
+            n_meta += 1;
+        }
+        if batch.count > 0 {
+            plan.batches.push(batch);
+        }
+    }
+    if plan.batches.is_empty() {
+        // Every direction is blocked: one empty batch still writes the (zero) transfer.
+        plan.batches.push(SweepBatch {
+            first_meta: 0,
+            count: 0,
+            up: true,
+        });
+    }
+    plan.max_batch = plan
+        .batches
+        .iter()
+        .map(|b| b.count as u64)
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    // Keep the buffers non-empty (a zero-sized buffer is invalid).
+    plan.meta
+        .resize(plan.meta.len().max(META_BYTES as usize), 0);
+    plan.pieces
+        .resize(plan.pieces.len().max(PIECE_BYTES as usize), 0);
+    let groups = plane.div_ceil(SWEEP_TEXELS).div_ceil(WORKGROUP as u64);
+    let groups_max = ctx.limits().max_compute_work_group_count[0] as u64;
+    if groups > groups_max {
+        return Err(Error::DeviceLimit {
+            field: "volume.width × height".into(),
+            what: "workgroups per sweep dispatch".into(),
+            needed: groups,
+            limit: "maxComputeWorkGroupCount[0]",
+            max: groups_max,
+        });
+    }
+    for (bytes, what) in [
+        (16 * plane * vol.shells as u64, "sweep tiled density bytes"),
+        (plan.pieces.len() as u64, "sweep pattern bytes"),
+        (plan.meta.len() as u64, "sweep direction bytes"),
+    ] {
+        if bytes > range {
+            return Err(Error::DeviceLimit {
+                field: "bake.directions × bake.max_ray_length".into(),
+                what: what.into(),
+                needed: bytes,
+                limit: "maxStorageBufferRange",
+                max: range,
+            });
+        }
+    }
+    if plan.batches.len() > 1 && plane * vol.shells as u64 * k * 4 > range {
+        return Err(Error::DeviceLimit {
+            field: "volume size × bake.bands²".into(),
+            what: "accumulator bytes".into(),
+            needed: plane * vol.shells as u64 * k * 4,
+            limit: "maxStorageBufferRange",
+            max: range,
+        });
+    }
+    Ok(plan)
+}
 
 /// `sh_table.comp`'s push constants.
 #[repr(C)]
@@ -107,6 +315,15 @@ pub fn texel_location(s: usize, i: usize, k: usize) -> (usize, usize) {
     (s * layers_per_shell(k) + i / 4, i % 4)
 }
 
+/// The error for a bake used after [`GpuBake::destroy`] (or its staging after release).
+fn destroyed() -> Error {
+    Error::Argument {
+        field: "GpuBake",
+        value: "destroyed".into(),
+        allowed: "a bake whose resources are alive".into(),
+    }
+}
+
 /// GPU resources of one bake. Create with [`GpuBake::new`], record, then
 /// [`GpuBake::destroy`] once the GPU is done with it.
 pub struct GpuBake {
@@ -120,7 +337,16 @@ pub struct GpuBake {
     ytab: Option<Buffer>,
     density: Option<Buffer>,
     accumulator: Option<Buffer>,
+    /// Sweep only: per-direction pattern headers, pattern pieces, and the two halves of
+    /// neighbour-shell paths.
+    meta: Option<Buffer>,
+    pieces: Option<Buffer>,
+    paths: Option<Buffer>,
     image: Option<Image>,
+    method: BakeMethod,
+    batches: Vec<SweepBatch>,
+    /// Floats in one half of `paths` (largest batch × texels per shell).
+    path_half: u64,
     push: BakePush,
     /// Directions per dispatch (all of them unless the driver caps loop iterations).
     dir_batch: u32,
@@ -261,31 +487,33 @@ fn check_limits(
         "maxComputeWorkGroupCount[0]",
         groups_max,
     )?;
-    let chunk = chunk_voxels(voxels, n);
-    over(
-        "volume size",
-        "workgroups per bake chunk",
-        chunk.div_ceil(WORKGROUP as u64),
-        "maxComputeWorkGroupCount[0]",
-        groups_max,
-    )?;
-    let Some(batch) = direction_batch(ctx, vol, desc) else {
-        return Err(Error::DeviceLimit {
-            field: "bake.max_ray_length / volume.texel_size, volume.shell_spacing".into(),
-            what: "loop iterations for one direction's march".into(),
-            needed: 1 + max_steps_per_ray(vol, desc) + k as u64,
-            limit: "the driver's loop-iteration cap (llvmpipe)",
-            max: ctx.max_loop_iterations().unwrap_or(u64::MAX),
-        });
-    };
-    if (batch as u64) < n {
+    if desc.method == BakeMethod::March {
+        let chunk = chunk_voxels(voxels, n);
         over(
-            "volume size × bake.bands²",
-            "accumulator bytes",
-            voxels * k as u64 * 4,
-            "maxStorageBufferRange",
-            range,
+            "volume size",
+            "workgroups per bake chunk",
+            chunk.div_ceil(WORKGROUP as u64),
+            "maxComputeWorkGroupCount[0]",
+            groups_max,
         )?;
+        let Some(batch) = direction_batch(ctx, vol, desc) else {
+            return Err(Error::DeviceLimit {
+                field: "bake.max_ray_length / volume.texel_size, volume.shell_spacing".into(),
+                what: "loop iterations for one direction's march".into(),
+                needed: 1 + max_steps_per_ray(vol, desc) + k as u64,
+                limit: "the driver's loop-iteration cap (llvmpipe)",
+                max: ctx.max_loop_iterations().unwrap_or(u64::MAX),
+            });
+        };
+        if (batch as u64) < n {
+            over(
+                "volume size × bake.bands²",
+                "accumulator bytes",
+                voxels * k as u64 * 4,
+                "maxStorageBufferRange",
+                range,
+            )?;
+        }
     }
 
     // Memory: every buffer and the image must fit the largest device-local heap.
@@ -347,6 +575,10 @@ impl GpuBake {
         storage: Storage,
     ) -> Result<GpuBake> {
         check_limits(ctx, vol, desc, storage)?;
+        let plan = match desc.method {
+            BakeMethod::Sweep => Some(plan_sweep(ctx, vol, desc)?),
+            BakeMethod::March => None,
+        };
         let k = sh::num_coeffs(desc.bands);
         let lps = layers_per_shell(k);
         let voxels = vol.voxels() as u64;
@@ -362,7 +594,13 @@ impl GpuBake {
             ytab: None,
             density: None,
             accumulator: None,
+            meta: None,
+            pieces: None,
+            paths: None,
             image: None,
+            method: desc.method,
+            batches: vec![],
+            path_half: 0,
             dir_batch: direction_batch(ctx, vol, desc).unwrap_or(1),
             push: BakePush {
                 dims: [vol.width as u32, vol.height as u32, vol.shells as u32],
@@ -390,7 +628,7 @@ impl GpuBake {
             voxels,
             chunk_voxels: chunk_voxels(voxels, n as u64),
         };
-        match g.create(ctx, vol, desc, storage) {
+        match g.create(ctx, vol, desc, storage, plan) {
             Ok(()) => Ok(g),
             Err(e) => {
                 let _ = g.destroy(ctx);
@@ -405,18 +643,64 @@ impl GpuBake {
         vol: &DensityVolume,
         desc: &BakeDesc,
         storage: Storage,
+        plan: Option<SweepPlan>,
     ) -> Result<()> {
         let k = sh::num_coeffs(desc.bands);
         let n = desc.directions.len() as u64;
         let dir_bytes = n * 16;
-        let density_bytes = vol.voxels() as u64 * 4;
+        // The sweep reads each shell from a 2W × 2H tiled copy (see `bake_sweep.comp`).
+        let density_bytes = match self.method {
+            BakeMethod::March => vol.voxels() as u64 * 4,
+            BakeMethod::Sweep => vol.voxels() as u64 * 16,
+        };
         let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
 
         let w = sh::directions::weight(desc.directions.len());
         let mut bytes = pack_directions(desc.directions.iter().map(|d| (*d, w)));
         bytes.reserve(density_bytes as usize);
-        for v in &vol.data {
-            bytes.extend_from_slice(&v.to_le_bytes());
+        match self.method {
+            BakeMethod::March => {
+                for v in &vol.data {
+                    bytes.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+            BakeMethod::Sweep => {
+                let w = vol.width;
+                for shell in vol.data.chunks_exact(w * vol.height) {
+                    for _ in 0..2 {
+                        for row in shell.chunks_exact(w) {
+                            for v in row.iter().chain(row) {
+                                bytes.extend_from_slice(&v.to_le_bytes());
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let plane = (vol.width * vol.height) as u64;
+        if let Some(plan) = &plan {
+            bytes.extend_from_slice(&plan.meta);
+            bytes.extend_from_slice(&plan.pieces);
+            self.batches = plan.batches.clone();
+            self.path_half = plan.max_batch * plane;
+            self.meta = Some(ctx.create_buffer(&BufferDesc {
+                name: "furprt sweep directions",
+                size: plan.meta.len() as u64,
+                usage: storage_dst,
+                location: MemoryLocation::GpuOnly,
+            })?);
+            self.pieces = Some(ctx.create_buffer(&BufferDesc {
+                name: "furprt sweep patterns",
+                size: plan.pieces.len() as u64,
+                usage: storage_dst,
+                location: MemoryLocation::GpuOnly,
+            })?);
+            self.paths = Some(ctx.create_buffer(&BufferDesc {
+                name: "furprt sweep neighbour paths",
+                size: 2 * self.path_half * 4,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: MemoryLocation::GpuOnly,
+            })?);
         }
         self.staging = Some(ctx.create_upload(
             "furprt bake staging",
@@ -443,7 +727,10 @@ impl GpuBake {
         })?);
         // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
         // descriptor valid.
-        let batched = (self.dir_batch as u64) < n;
+        let batched = match self.method {
+            BakeMethod::March => (self.dir_batch as u64) < n,
+            BakeMethod::Sweep => self.batches.len() > 1,
+        };
         self.accumulator = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake accumulator",
             size: if batched {
@@ -475,27 +762,51 @@ impl GpuBake {
             push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
             specialization: &[],
         })?);
-        self.bake_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "furprt bake",
-            spirv: match storage {
-                Storage::F16 => shaders::BAKE_RGBA16F,
-                Storage::F32 => shaders::BAKE_RGBA32F,
+        const MARCH_BINDINGS: &[vk::DescriptorType] = &[
+            T::STORAGE_BUFFER,
+            T::STORAGE_BUFFER,
+            T::STORAGE_BUFFER,
+            T::STORAGE_IMAGE,
+            T::STORAGE_BUFFER,
+        ];
+        const SWEEP_BINDINGS: &[vk::DescriptorType] = &[
+            T::STORAGE_BUFFER,
+            T::STORAGE_BUFFER,
+            T::STORAGE_BUFFER,
+            T::STORAGE_BUFFER,
+            T::STORAGE_BUFFER,
+            T::STORAGE_IMAGE,
+            T::STORAGE_BUFFER,
+        ];
+        // Only the method in use is compiled.
+        let spec = [k as u32];
+        self.bake_pipeline = Some(ctx.create_compute_pipeline(&match self.method {
+            BakeMethod::March => ComputePipelineDesc {
+                name: "furprt bake (march)",
+                spirv: match storage {
+                    Storage::F16 => shaders::BAKE_RGBA16F,
+                    Storage::F32 => shaders::BAKE_RGBA32F,
+                },
+                bindings: MARCH_BINDINGS,
+                push_constant_bytes: std::mem::size_of::<BakePush>() as u32,
+                specialization: &spec,
             },
-            bindings: &[
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_IMAGE,
-                T::STORAGE_BUFFER,
-            ],
-            push_constant_bytes: std::mem::size_of::<BakePush>() as u32,
-            specialization: &[k as u32],
+            BakeMethod::Sweep => ComputePipelineDesc {
+                name: "furprt bake (sweep)",
+                spirv: match storage {
+                    Storage::F16 => shaders::SWEEP_RGBA16F,
+                    Storage::F32 => shaders::SWEEP_RGBA32F,
+                },
+                bindings: SWEEP_BINDINGS,
+                push_constant_bytes: std::mem::size_of::<SweepPush>() as u32,
+                specialization: &spec,
+            },
         })?);
 
         let sizes = [
             vk::DescriptorPoolSize::default()
                 .ty(T::STORAGE_BUFFER)
-                .descriptor_count(6),
+                .descriptor_count(8),
             vk::DescriptorPoolSize::default()
                 .ty(T::STORAGE_IMAGE)
                 .descriptor_count(1),
@@ -559,22 +870,50 @@ impl GpuBake {
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(i)
         }
-        let writes = [
-            buf(self.sh_set, 0, &i_dirs),
-            buf(self.sh_set, 1, &i_ytab),
-            buf(self.bake_set, 0, &i_dirs),
-            buf(self.bake_set, 1, &i_ytab),
-            buf(self.bake_set, 2, &i_density),
+        let image_write = |binding| {
             vk::WriteDescriptorSet::default()
                 .dst_set(self.bake_set)
-                .dst_binding(3)
+                .dst_binding(binding)
                 .descriptor_type(T::STORAGE_IMAGE)
-                .image_info(&i_image),
-            buf(self.bake_set, 4, &i_acc),
-        ];
+                .image_info(&i_image)
+        };
+        let mut writes = vec![buf(self.sh_set, 0, &i_dirs), buf(self.sh_set, 1, &i_ytab)];
+        let sweep_infos = match (&self.meta, &self.pieces, &self.paths) {
+            (Some(m), Some(p), Some(q)) => Some((info(m), info(p), info(q))),
+            _ => None,
+        };
+        match (self.method, &sweep_infos) {
+            (BakeMethod::Sweep, Some((i_meta, i_pieces, i_paths))) => writes.extend([
+                buf(self.bake_set, 0, i_meta),
+                buf(self.bake_set, 1, i_pieces),
+                buf(self.bake_set, 2, &i_ytab),
+                buf(self.bake_set, 3, &i_density),
+                buf(self.bake_set, 4, i_paths),
+                image_write(5),
+                buf(self.bake_set, 6, &i_acc),
+            ]),
+            (BakeMethod::Sweep, None) => return Ok(()),
+            (BakeMethod::March, _) => writes.extend([
+                buf(self.bake_set, 0, &i_dirs),
+                buf(self.bake_set, 1, &i_ytab),
+                buf(self.bake_set, 2, &i_density),
+                image_write(3),
+                buf(self.bake_set, 4, &i_acc),
+            ]),
+        }
         // SAFETY: every handle written is alive and owned by this bake.
         unsafe { d.update_descriptor_sets(&writes, &[]) };
         Ok(())
+    }
+
+    /// Frees the staging buffer once the upload recorded by [`GpuBake::record_upload`] has
+    /// finished on the GPU (the standalone bake calls it after the upload's submission, so the
+    /// staging copy does not stay resident through the bake). Later `record_upload` calls fail.
+    pub fn release_staging(&mut self, ctx: &Context) -> Result<()> {
+        match self.staging.take() {
+            Some(b) => ctx.destroy_buffer(b),
+            None => Ok(()),
+        }
     }
 
     /// The transfer texture array (see the module note for its layout).
@@ -582,14 +921,24 @@ impl GpuBake {
         self.image.as_ref()
     }
 
-    /// Number of chunks [`GpuBake::record_chunk`] accepts.
+    /// Number of chunks [`GpuBake::record_chunk`] accepts: groups of whole voxels for the
+    /// march, one (direction batch, shell) step for the sweep.
     pub fn num_chunks(&self) -> u64 {
-        self.voxels.div_ceil(self.chunk_voxels)
+        match self.method {
+            BakeMethod::March => self.voxels.div_ceil(self.chunk_voxels),
+            BakeMethod::Sweep => self.batches.len() as u64 * self.push.dims[2] as u64,
+        }
     }
 
-    /// Voxels done once chunks `0..=i` have run.
+    /// Voxels done once chunks `0..=i` have run (for the sweep, the share of its work done,
+    /// in voxels).
     pub fn voxels_after_chunk(&self, i: u64) -> u64 {
-        ((i + 1) * self.chunk_voxels).min(self.voxels)
+        match self.method {
+            BakeMethod::March => ((i + 1) * self.chunk_voxels).min(self.voxels),
+            BakeMethod::Sweep => {
+                (i + 1).min(self.num_chunks()) * self.voxels / self.num_chunks().max(1)
+            }
+        }
     }
 
     fn parts(
@@ -600,26 +949,18 @@ impl GpuBake {
         &Buffer,
         &Buffer,
         &Buffer,
-        &Buffer,
         &Image,
     )> {
         match (
             &self.sh_pipeline,
             &self.bake_pipeline,
-            &self.staging,
             &self.dirs,
             &self.density,
             &self.ytab,
             &self.image,
         ) {
-            (Some(a), Some(b), Some(c), Some(d), Some(e), Some(f), Some(g)) => {
-                Ok((a, b, c, d, e, f, g))
-            }
-            _ => Err(Error::Argument {
-                field: "GpuBake",
-                value: "destroyed".into(),
-                allowed: "a bake whose resources are alive".into(),
-            }),
+            (Some(a), Some(b), Some(d), Some(e), Some(f), Some(g)) => Ok((a, b, d, e, f, g)),
+            _ => Err(destroyed()),
         }
     }
 
@@ -631,7 +972,8 @@ impl GpuBake {
     /// * The staging buffer must not be in use by an earlier, unfinished submission that
     ///   writes it (nothing in furprt does).
     pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
-        let (shp, _, staging, dirs, density, ytab, image) = self.parts()?;
+        let (shp, _, dirs, density, ytab, image) = self.parts()?;
+        let staging = self.staging.as_ref().ok_or_else(destroyed)?;
         let d = &ctx.device;
         let dir_bytes = dirs.size;
         unsafe {
@@ -649,13 +991,41 @@ impl GpuBake {
                     .src_offset(dir_bytes)
                     .size(density.size)],
             );
+            let mut uploaded = vec![
+                barrier::buffer(dirs.raw, Access::TransferWrite, Access::ComputeRead),
+                barrier::buffer(density.raw, Access::TransferWrite, Access::ComputeRead),
+            ];
+            if let (Some(meta), Some(pieces)) = (&self.meta, &self.pieces) {
+                let at = dir_bytes + density.size;
+                d.cmd_copy_buffer(
+                    cmd,
+                    staging.raw,
+                    meta.raw,
+                    &[vk::BufferCopy::default().src_offset(at).size(meta.size)],
+                );
+                d.cmd_copy_buffer(
+                    cmd,
+                    staging.raw,
+                    pieces.raw,
+                    &[vk::BufferCopy::default()
+                        .src_offset(at + meta.size)
+                        .size(pieces.size)],
+                );
+                uploaded.push(barrier::buffer(
+                    meta.raw,
+                    Access::TransferWrite,
+                    Access::ComputeRead,
+                ));
+                uploaded.push(barrier::buffer(
+                    pieces.raw,
+                    Access::TransferWrite,
+                    Access::ComputeRead,
+                ));
+            }
             barrier::record(
                 d,
                 cmd,
-                &[
-                    barrier::buffer(dirs.raw, Access::TransferWrite, Access::ComputeRead),
-                    barrier::buffer(density.raw, Access::TransferWrite, Access::ComputeRead),
-                ],
+                &uploaded,
                 &[barrier::image(
                     image.raw,
                     Access::Nothing,
@@ -703,18 +1073,18 @@ impl GpuBake {
     /// * As for [`GpuBake::record_upload`]; `record_upload` must have been recorded earlier on
     ///   the same queue (in this or an earlier submission).
     pub unsafe fn record_chunk(&self, ctx: &Context, cmd: vk::CommandBuffer, i: u64) -> Result<()> {
-        let (_, bp, _, _, _, _, image) = self.parts()?;
-        let acc = self.accumulator.as_ref().ok_or_else(|| Error::Argument {
-            field: "GpuBake",
-            value: "destroyed".into(),
-            allowed: "a bake whose resources are alive".into(),
-        })?;
+        let (_, bp, _, _, _, image) = self.parts()?;
+        let acc = self.accumulator.as_ref().ok_or_else(destroyed)?;
         if i >= self.num_chunks() {
             return Err(Error::Argument {
                 field: "chunk",
                 value: i.to_string(),
                 allowed: format!("0 ..< {}", self.num_chunks()),
             });
+        }
+        if self.method == BakeMethod::Sweep {
+            // SAFETY: forwarded from the caller.
+            return unsafe { self.record_sweep_step(ctx, cmd, i, bp, acc, image) };
         }
         let first = i * self.chunk_voxels;
         let count = self.chunk_voxels.min(self.voxels - first);
@@ -785,6 +1155,97 @@ impl GpuBake {
                 d.cmd_dispatch(cmd, (count as u32).div_ceil(WORKGROUP), 1, 1);
             }
             first_dir += dir_count;
+        }
+        Ok(())
+    }
+
+    /// One sweep dispatch: batch `i / shells`, step `i % shells` of its shell order.
+    ///
+    /// # Safety
+    /// * As for [`GpuBake::record_chunk`], with `i` in range and the parts of this bake.
+    unsafe fn record_sweep_step(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        i: u64,
+        bp: &ComputePipeline,
+        acc: &Buffer,
+        image: &Image,
+    ) -> Result<()> {
+        let paths = self.paths.as_ref().ok_or_else(destroyed)?;
+        let shells = self.push.dims[2];
+        let (b, step) = ((i / shells as u64) as usize, (i % shells as u64) as u32);
+        let batch = self.batches[b];
+        let shell = if batch.up { shells - 1 - step } else { step };
+        let neighbour = match (batch.up, step) {
+            (_, 0) => -1,
+            (true, _) => shell as i32 + 1,
+            (false, _) => shell as i32 - 1,
+        };
+        let mut flags = 0;
+        if b == 0 {
+            flags |= FLAG_FIRST_BATCH;
+        }
+        if b + 1 == self.batches.len() {
+            flags |= FLAG_LAST_BATCH;
+        }
+        let half = self.path_half as u32;
+        let push = SweepPush {
+            dims: self.push.dims,
+            shell,
+            neighbour,
+            first_meta: batch.first_meta,
+            dir_count: batch.count,
+            read_base: if step % 2 == 0 { half } else { 0 },
+            write_base: if step % 2 == 0 { 0 } else { half },
+            absorption: self.push.absorption,
+            flags,
+        };
+        let plane = self.push.dims[0] * self.push.dims[1];
+        let d = &ctx.device;
+        unsafe {
+            // Each step reads the half the step before wrote and overwrites the half read two
+            // steps ago; batches revisit the accumulator; the image is written shell by shell.
+            let mut buffers = vec![barrier::buffer(
+                paths.raw,
+                Access::ComputeReadWrite,
+                Access::ComputeReadWrite,
+            )];
+            if self.batches.len() > 1 {
+                buffers.push(barrier::buffer(
+                    acc.raw,
+                    Access::ComputeReadWrite,
+                    Access::ComputeReadWrite,
+                ));
+            }
+            barrier::record(
+                d,
+                cmd,
+                &buffers,
+                &[barrier::image(
+                    image.raw,
+                    Access::ComputeWrite,
+                    Access::ComputeWrite,
+                )],
+            );
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, bp.raw);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                bp.layout,
+                0,
+                &[self.bake_set],
+                &[],
+            );
+            d.cmd_push_constants(
+                cmd,
+                bp.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                push_bytes(&push),
+            );
+            let invocations = (plane as u64).div_ceil(SWEEP_TEXELS) as u32;
+            d.cmd_dispatch(cmd, invocations.div_ceil(WORKGROUP), 1, 1);
         }
         Ok(())
     }
@@ -931,6 +1392,9 @@ impl GpuBake {
             self.density.take(),
             self.ytab.take(),
             self.accumulator.take(),
+            self.meta.take(),
+            self.pieces.take(),
+            self.paths.take(),
         ]
         .into_iter()
         .flatten()
@@ -970,6 +1434,7 @@ pub fn bake_gpu(
         ctx.submit_and_wait("furprt bake upload", |cmd| unsafe {
             bake.record_upload(ctx, cmd)
         })?;
+        bake.release_staging(ctx)?;
         for i in 0..bake.num_chunks() {
             ctx.submit_and_wait("furprt bake chunk", |cmd| unsafe {
                 bake.record_chunk(ctx, cmd, i)

@@ -206,6 +206,12 @@ enum Command {
         /// Direction counts to sweep.
         #[arg(long, value_delimiter = ',', default_value = "64,256,1024,4096")]
         directions: Vec<usize>,
+        /// Optical-path methods to sweep: sweep (the fast default), march (the paper's).
+        #[arg(long, value_delimiter = ',', default_value = "sweep,march")]
+        methods: Vec<String>,
+        /// Environments to measure (default: all six), e.g. `green`.
+        #[arg(long, value_delimiter = ',')]
+        envs: Vec<String>,
         /// Render size for frame times and image errors.
         #[arg(long, default_value_t = 320)]
         width: u32,
@@ -694,6 +700,8 @@ fn run(cli: Cli) -> Result<()> {
             output,
             bands,
             directions,
+            methods,
+            envs,
             width,
             height,
             gpu,
@@ -705,9 +713,21 @@ fn run(cli: Cli) -> Result<()> {
                 validation: gpu.validate,
                 device_name: gpu.name.clone(),
             })?;
+            let methods = methods
+                .iter()
+                .map(|m| match m.as_str() {
+                    "sweep" => Ok(furprt::scene::BakeMethod::Sweep),
+                    "march" => Ok(furprt::scene::BakeMethod::March),
+                    other => Err(anyhow::anyhow!(
+                        "--methods: {other:?} is not a method (allowed: sweep, march)"
+                    )),
+                })
+                .collect::<Result<Vec<_>>>()?;
             let desc = furprt::accuracy::SweepDesc {
                 bands,
                 directions,
+                methods,
+                envs,
                 width,
                 height,
                 ..Default::default()
@@ -1002,6 +1022,25 @@ fn bench(
     let texel = furprt::gpu::conv::transfer_texel_bytes(scene.bake.storage);
     let data_mib =
         (vol.voxels() as u64 * (4 + k.div_ceil(4) * texel + k * 8)) as f64 / (1024.0 * 1024.0);
+    // The other method in the same run: the paper's per-voxel march (the naive baseline) and
+    // the sweep, whichever the scene does not use.
+    use furprt::scene::BakeMethod;
+    let other = match desc.method {
+        BakeMethod::March => BakeMethod::Sweep,
+        BakeMethod::Sweep => BakeMethod::March,
+    };
+    eprintln!("bench: {other:?} gpu bake ...");
+    let t = Instant::now();
+    let other_desc = BakeDesc {
+        method: other,
+        ..desc.clone()
+    };
+    bake::gpu::bake_gpu(&ctx, &vol, &other_desc, scene.bake.storage, &|_| {})?;
+    let other_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (naive_ms, sweep_ms) = match desc.method {
+        BakeMethod::March => (gpu_ms, other_ms),
+        BakeMethod::Sweep => (other_ms, gpu_ms),
+    };
     let mut scale_rows = vec![];
     if scaling {
         for f in [0.5f64, 1.0, 2.0] {
@@ -1087,6 +1126,10 @@ fn bench(
         "scene": scene_name,
         "bake": {
             "ms": gpu_ms,
+            "method": format!("{:?}", desc.method).to_lowercase(),
+            "naive_ms": naive_ms,
+            "sweep_ms": sweep_ms,
+            "sweep_speedup": naive_ms / sweep_ms,
             "cpu_ms": cpu_ms,
             "voxels": vol.voxels(),
             "directions": desc.directions.len(),
@@ -1117,6 +1160,13 @@ fn bench(
         println!("device                {}", ctx.device_name);
         println!("scene                 {scene_name}");
         println!("bake (gpu)            {gpu_ms:10.1} ms   ({} voxels × {} directions × {} coefficients)", vol.voxels(), desc.directions.len(), transfer.num_coeffs());
+        println!(
+            "bake (gpu, march)     {naive_ms:10.1} ms   (the paper's per-voxel march: the naive baseline)"
+        );
+        println!(
+            "bake (gpu, sweep)     {sweep_ms:10.1} ms   (march / sweep = {:.2})",
+            naive_ms / sweep_ms
+        );
         println!(
             "bake (cpu, 1 run)     {cpu_ms:10.1} ms   (cpu / gpu = {:.2})",
             cpu_ms / gpu_ms

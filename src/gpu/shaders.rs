@@ -8,6 +8,10 @@ pub const SH_TABLE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sh_table.s
 pub const BAKE_RGBA32F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/bake_rgba32f.spv"));
 /// `shaders/bake.comp` writing an `rgba16f` texture array.
 pub const BAKE_RGBA16F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/bake_rgba16f.spv"));
+/// `shaders/bake_sweep.comp` (the shell sweep) writing an `rgba32f` texture array.
+pub const SWEEP_RGBA32F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sweep_rgba32f.spv"));
+/// `shaders/bake_sweep.comp` writing an `rgba16f` texture array.
+pub const SWEEP_RGBA16F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sweep_rgba16f.spv"));
 
 /// `shaders/lit.comp`: texture-space relighting, one voxel per invocation.
 pub const LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.spv"));

@@ -17,6 +17,17 @@ use crate::Error as FurError;
 
 /// Largest probe accepted (pixels per side).
 pub const MAX_PROBE_SIDE: usize = 16384;
+/// Largest probe file read (bytes): a 16384 × 8192 RGBA f32 image, uncompressed, with room.
+pub const MAX_PROBE_FILE_BYTES: u64 = 3 << 30;
+
+/// The two probe file formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProbeFormat {
+    /// OpenEXR (any compression the `exr` crate reads); the first RGBA layer.
+    Exr,
+    /// Radiance RGBE (`.hdr`).
+    Hdr,
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Probe {
@@ -72,7 +83,8 @@ impl Probe {
         })
     }
 
-    /// Loads a lat-long probe from `.exr` or `.hdr`.
+    /// Loads a lat-long probe from `.exr` or `.hdr` (by extension). The file is read whole
+    /// (at most [`MAX_PROBE_FILE_BYTES`]) and decoded by [`Probe::decode`].
     pub fn load(path: &Path) -> Result<Probe> {
         let origin = path.display().to_string();
         if path.is_dir() {
@@ -88,43 +100,100 @@ impl Probe {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        match ext.as_deref() {
-            Some("exr") => {
-                use exr::prelude::*;
-                let image = read_first_rgba_layer_from_file(
-                    path,
-                    |res, _| {
-                        (
-                            res.width(),
-                            res.height(),
-                            vec![0.0f32; res.width() * res.height() * 3],
-                        )
-                    },
-                    |(w, _, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-                        let i = (pos.y() * *w + pos.x()) * 3;
-                        px[i] = r;
-                        px[i + 1] = g;
-                        px[i + 2] = b;
-                    },
-                )
-                .map_err(|e| FurError::Exr {
-                    path: path.to_path_buf(),
-                    message: e.to_string(),
-                })?;
-                let (w, h, px) = image.layer_data.channel_data.pixels;
-                Probe::from_rgb(w, h, &px, &origin)
+        let format = match ext.as_deref() {
+            Some("exr") => ProbeFormat::Exr,
+            Some("hdr") => ProbeFormat::Hdr,
+            _ => {
+                return Err(Error::SceneField {
+                    origin,
+                    field: "environment.probe".into(),
+                    value: path.display().to_string(),
+                    allowed: "a .exr or .hdr file".into(),
+                })
             }
-            Some("hdr") => {
-                let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
-                let mut reader = reader
-                    .with_guessed_format()
-                    .map_err(|e| Error::io(path, e))?;
+        };
+        let size = std::fs::metadata(path)
+            .map_err(|e| Error::io(path, e))?
+            .len();
+        if size > MAX_PROBE_FILE_BYTES {
+            return Err(Error::TooLarge {
+                what: "a light probe file",
+                field: format!("environment.probe ({origin})"),
+                needed: size,
+                limit: MAX_PROBE_FILE_BYTES,
+                unit: "bytes",
+            });
+        }
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Probe::decode(&bytes, format, &origin)
+    }
+
+    /// Decodes a lat-long probe from the bytes of an `.exr` or `.hdr` file. `origin` names the
+    /// file in errors. Every failure is an error (never a panic): a corrupt or truncated file,
+    /// a side over [`MAX_PROBE_SIDE`] (checked from the header, before any pixel is
+    /// allocated), or a value that is not finite and ≥ 0.
+    pub fn decode(bytes: &[u8], format: ProbeFormat, origin: &str) -> Result<Probe> {
+        let path = std::path::PathBuf::from(origin);
+        let too_big = |w: usize, h: usize| Error::SceneField {
+            origin: origin.into(),
+            field: "environment.probe".into(),
+            value: format!("{w}×{h} pixels"),
+            allowed: format!("1 ..= {MAX_PROBE_SIDE} pixels per side"),
+        };
+        match format {
+            ProbeFormat::Exr => {
+                use exr::prelude::*;
+                let exr_err = |e: exr::error::Error| FurError::Exr {
+                    path: path.clone(),
+                    message: e.to_string(),
+                };
+                let meta =
+                    exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+                        .map_err(exr_err)?;
+                for h in &meta.headers {
+                    let (w, hh) = (h.layer_size.width(), h.layer_size.height());
+                    if w == 0 || hh == 0 || w > MAX_PROBE_SIDE || hh > MAX_PROBE_SIDE {
+                        return Err(too_big(w, hh));
+                    }
+                }
+                let image = read()
+                    .no_deep_data()
+                    .largest_resolution_level()
+                    .rgba_channels(
+                        |res, _| {
+                            (
+                                res.width(),
+                                res.height(),
+                                vec![0.0f32; res.width() * res.height() * 3],
+                            )
+                        },
+                        |(w, _, px): &mut (usize, usize, Vec<f32>),
+                         pos: Vec2<usize>,
+                         (r, g, b, _a): (f32, f32, f32, f32)| {
+                            let i = (pos.y() * *w + pos.x()) * 3;
+                            if let Some(p) = px.get_mut(i..i + 3) {
+                                p.copy_from_slice(&[r, g, b]);
+                            }
+                        },
+                    )
+                    .first_valid_layer()
+                    .all_attributes()
+                    .from_buffered(std::io::Cursor::new(bytes))
+                    .map_err(exr_err)?;
+                let (w, h, px) = image.layer_data.channel_data.pixels;
+                Probe::from_rgb(w, h, &px, origin)
+            }
+            ProbeFormat::Hdr => {
+                let mut reader = image::ImageReader::with_format(
+                    std::io::Cursor::new(bytes),
+                    image::ImageFormat::Hdr,
+                );
                 let mut limits = image::Limits::default();
                 limits.max_image_width = Some(MAX_PROBE_SIDE as u32);
                 limits.max_image_height = Some(MAX_PROBE_SIDE as u32);
                 reader.limits(limits);
                 let img = reader.decode().map_err(|e| Error::Image {
-                    path: path.to_path_buf(),
+                    path: path.clone(),
                     message: e.to_string(),
                 })?;
                 let rgb = img.to_rgb32f();
@@ -132,19 +201,12 @@ impl Probe {
                     rgb.width() as usize,
                     rgb.height() as usize,
                     rgb.as_raw(),
-                    &origin,
+                    origin,
                 )
             }
-            _ => Err(Error::SceneField {
-                origin,
-                field: "environment.probe".into(),
-                value: path.display().to_string(),
-                allowed: "a .exr or .hdr file".into(),
-            }),
         }
     }
 
-    /// Direction at the centre of pixel `(i, j)`.
     pub fn pixel_direction(&self, i: usize, j: usize) -> DVec3 {
         let phi = (i as f64 + 0.5) / self.width as f64 * std::f64::consts::TAU;
         let theta = (j as f64 + 0.5) / self.height as f64 * std::f64::consts::PI;

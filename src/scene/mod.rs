@@ -37,6 +37,19 @@ pub enum Skin {
     Transparent,
 }
 
+/// How the bake computes eq. 4's optical paths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BakeMethod {
+    /// One shell at a time, top down: each voxel adds the path to the next shell's centre
+    /// (one traversal pattern per direction, shared by every voxel) to the next shell's path
+    /// read bilinearly (`bake::sweep`). About 5× faster on lavapipe, less accurate.
+    Sweep,
+    /// The paper's method: every voxel marches to the top on its own (`bake::transmittance`).
+    /// Exact; the default, and the baseline `furprt bench` compares against.
+    March,
+}
+
 /// Precision of the transfer texture array the GPU bake writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -134,6 +147,7 @@ pub struct BakeSettings {
     pub max_ray_length: f64,
     pub storage: Storage,
     pub tolerance: f64,
+    pub method: BakeMethod,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -194,6 +208,7 @@ impl Default for BakeSettings {
             max_ray_length: 256.0,
             storage: Storage::F16,
             tolerance: 0.0,
+            method: BakeMethod::March,
         }
     }
 }

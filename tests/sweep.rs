@@ -1,7 +1,8 @@
-//! Slab propagation against the exact march: exact where its one approximation (bilinear
-//! reads of the plane below) is exact, close elsewhere.
+//! The shell sweep against the exact march: exact where its one approximation (bilinear
+//! reads of the neighbour shell) is exact, close elsewhere, never seeing less fur where the
+//! march stops a long ray.
 
-use furprt::bake::slab::transmittance_all;
+use furprt::bake::sweep::{transmittance_all, Pattern};
 use furprt::bake::{transmittance, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::rng::Rng;
@@ -32,7 +33,7 @@ fn exact(vol: &DensityVolume, m: &MarchDesc, d: DVec3) -> Vec<f64> {
 }
 
 /// With a whole-texel offset per shell (here (1, −2) texels per shell), every bilinear read
-/// lands on a texel centre, so the recursion is the exact march, up to rounding.
+/// lands on a voxel centre, so the sweep is the exact march, up to rounding.
 #[test]
 fn whole_texel_offsets_are_exact() {
     let vol = random_volume(1);
@@ -95,16 +96,80 @@ fn fractional_offsets_are_close_and_truncated_rays_exact() {
     }
 }
 
-/// The slab bake of a small fur scene: close to the exact bake (the light under Green's
+/// Where the march stops a ray at `max_ray_length` after more than one shell step, the sweep
+/// follows it to the top: the same path where the march was not truncated, a longer one
+/// (T never larger) where it was.
+#[test]
+fn long_rays_see_more_fur_never_less() {
+    let vol = random_volume(3);
+    let m = MarchDesc {
+        absorption: 0.2,
+        skin: Skin::Opaque,
+        max_ray_length: 5.0,
+    };
+    let d = DVec3::new(1.0, -2.0, 1.0).normalize(); // one shell step is sqrt(6) < 5
+    assert!(Pattern::new(1.0, 1.0, &m, d).is_some_and(|p| p.recurse));
+    let mut fast = vec![0.0; vol.voxels()];
+    transmittance_all(&vol, &m, d, &mut fast);
+    let ex = exact(&vol, &m, d);
+    let plane = vol.width * vol.height;
+    let mut longer = 0;
+    for (i, (a, b)) in fast.iter().zip(&ex).enumerate() {
+        let s = i / plane;
+        // Path to the top from shell s: (shells − s − ½)·sqrt(6).
+        let to_top = (vol.shells - s) as f64 * 6f64.sqrt() - 0.5 * 6f64.sqrt();
+        if to_top <= m.max_ray_length {
+            assert!((a - b).abs() < 1e-12, "shell {s}: {a} vs {b}");
+        } else {
+            assert!(*a <= b + 1e-12, "shell {s}: sweep {a} > march {b}");
+            longer += (*a < b - 1e-9) as usize;
+        }
+    }
+    assert!(longer > 0, "no truncated ray saw more fur");
+}
+
+/// Every pattern piece is the march's own step: the pieces of any direction sum to the walk's
+/// length, the own-shell part ends at the shell's boundary, and the offset is where the walk
+/// ends.
+#[test]
+fn patterns_conserve_length() {
+    let m = MarchDesc {
+        absorption: 1.0,
+        skin: Skin::Transparent,
+        max_ray_length: 256.0,
+    };
+    let dirs = furprt::sh::directions::fibonacci_quad_symmetric(256).unwrap();
+    for d in dirs {
+        let (tx, sp) = (0.7, 1.3);
+        let p = Pattern::new(tx, sp, &m, d).unwrap();
+        let total: f64 = p.pieces.iter().map(|q| q.len).sum();
+        let own: f64 = p.pieces[..p.own].iter().map(|q| q.len).sum();
+        let end = (sp / d.z.abs()).min(m.max_ray_length);
+        assert!((total - end).abs() < 1e-9 * end, "{d:?}: {total} vs {end}");
+        assert!((own - (0.5 * sp / d.z.abs()).min(end)).abs() < 1e-9 * end);
+        if p.recurse {
+            let last = p.pieces.last().unwrap();
+            // The end point lies in the last piece's texel.
+            for (a, o) in [(last.dx, p.offset[0]), (last.dy, p.offset[1])] {
+                let e = 0.5 + o; // texel coordinates of the end, relative to the start texel
+                assert!(e >= a as f64 - 1e-9 && e <= a as f64 + 1.0 + 1e-9, "{d:?}");
+            }
+        }
+    }
+}
+
+/// The sweep bake of a small fur scene: close to the exact bake (the light under Green's
 /// environment within 3 % relative RMSE), and the same bits on 1 and 2 threads.
 #[test]
-fn slab_bake_is_close_to_the_exact_bake_and_deterministic() {
-    use furprt::bake::{bake_cpu, slab::bake_cpu_slab, BakeDesc};
+fn sweep_bake_is_close_to_the_exact_bake_and_deterministic() {
+    use furprt::bake::{bake_cpu, BakeDesc};
+    use furprt::scene::BakeMethod;
     let mut scene = furprt::Scene::default();
     scene.volume.width = 16;
     scene.volume.height = 16;
     scene.volume.shells = 12;
     scene.bake.directions = 256;
+    scene.bake.method = BakeMethod::Sweep;
     for l in &mut scene.layers {
         l.count /= 16;
     }
@@ -115,7 +180,7 @@ fn slab_bake_is_close_to_the_exact_bake_and_deterministic() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| bake_cpu_slab(&vol, &desc, &|_| {}).unwrap())
+        pool.install(|| bake_cpu(&vol, &desc, &|_| {}).unwrap())
     };
     let (a, b) = (run(1), run(2));
     assert!(a
@@ -123,13 +188,17 @@ fn slab_bake_is_close_to_the_exact_bake_and_deterministic() {
         .iter()
         .zip(&b.data)
         .all(|(x, y)| x.to_bits() == y.to_bits()));
-    let exact = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+    let march = BakeDesc {
+        method: BakeMethod::March,
+        ..desc.clone()
+    };
+    let exact = bake_cpu(&vol, &march, &|_| {}).unwrap();
     let env = furprt::light::Environment::from_desc(&scene.environment, None).unwrap();
     let e = env.project(&furprt::sh::Basis::new(desc.bands), &desc.directions);
     let (la, le) = (a.light(&e), exact.light(&e));
     let num: f64 = la.iter().zip(&le).map(|(x, y)| (x - y).powi(2)).sum();
     let den: f64 = le.iter().map(|y| y * y).sum();
     let rel = (num / den).sqrt();
-    eprintln!("slab vs exact light: relative RMSE {rel:.4}");
+    eprintln!("sweep vs exact light: relative RMSE {rel:.4}");
     assert!(rel < 0.03, "{rel}");
 }

@@ -1,0 +1,168 @@
+#version 450
+// The fast bake (`bake.method = "sweep"`, src/bake/sweep.rs is its CPU twin): one dispatch per
+// shell, in sweep order (top down for directions going up, bottom up toward a transparent
+// skin). For each direction of the batch and each voxel of the shell:
+//   Q = sum over the direction's pattern of len * rho   (own shell, then the neighbour shell)
+//     + bilinear(Q of the neighbour shell, texel + o)    (when the pattern reached its centre)
+// Q is stored for the next dispatch (two halves of `paths`, alternating), T = exp(-r Q), and
+// t_i += T * w_d * Y_i(d) accumulates in registers.
+// * The pattern is the same for every voxel of the lattice, so it is built once per direction
+//   on the CPU. Density is read from a 2W x 2H tiled copy of each shell, so a piece is one
+//   offset into it (dy * 2W + dx, with 0 <= dx < W, 0 <= dy < H) and needs no wrapping.
+// * One invocation owns TEXELS texels (g, g + G, g + 2G, ...): every load that is the same for
+//   all texels (pattern pieces, direction headers, the SH table) is made once for all of them.
+// * Batches: where one batch holds every direction the shell's texels are stored directly.
+//   Otherwise a batch that is not the first reads the f32 accumulator back and one that is not
+//   the last writes it.
+// OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
+#extension GL_GOOGLE_include_directive : require
+
+layout(local_size_x = 64) in;
+
+#define TEXELS 4
+
+struct DirMeta {
+    uint first;    // first piece in `pieces`
+    uint own;      // pieces in the voxel's own shell
+    uint count;    // all pieces
+    uint recurse;  // 1: add the neighbour shell's Q at texel + o
+    uint ox;       // floor(o.x) wrapped into [0, W)
+    uint oy;       // floor(o.y) wrapped into [0, H)
+    float fx;      // o.x - floor(o.x)
+    float fy;
+    uint dir;      // row of the SH table
+    uint pad0;
+    uint pad1;
+    uint pad2;
+};
+
+layout(std430, set = 0, binding = 0) readonly buffer Meta { DirMeta meta[]; };
+layout(std430, set = 0, binding = 1) readonly buffer Pieces { uvec2 pieces[]; }; // offset, bits(len)
+layout(std430, set = 0, binding = 2) readonly buffer Table { float ytab[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Density { float tiled[]; }; // 4 W H per shell
+layout(std430, set = 0, binding = 4) buffer Paths { float paths[]; };
+layout(set = 0, binding = 5, OUT_FORMAT) uniform writeonly image2DArray transfer_out;
+layout(std430, set = 0, binding = 6) buffer Accumulator { float acc_buf[]; };
+
+layout(constant_id = 0) const int NUM_COEFFS = 25;
+const int LAYERS = (NUM_COEFFS + 3) / 4;
+
+#define FLAG_FIRST_BATCH 1u
+#define FLAG_LAST_BATCH 2u
+
+layout(push_constant) uniform Push {
+    uvec3 dims;         // width, height, shells
+    uint shell;
+    int neighbour;      // shell whose Q this one adds, or -1 at the exit face
+    uint first_meta;
+    uint dir_count;
+    uint read_base;     // offset of the neighbour's Q half in `paths`
+    uint write_base;    // offset of this shell's Q half
+    float absorption;   // the paper's r
+    uint flags;
+} pc;
+
+void main() {
+    uint w = pc.dims.x, h = pc.dims.y;
+    uint plane = w * h;
+    uint groups = (plane + TEXELS - 1) / TEXELS;
+    uint g = gl_GlobalInvocationID.x;
+    if (g >= groups) {
+        return;
+    }
+    const int k = NUM_COEFFS;
+    uint px[TEXELS], py[TEXELS], tile[TEXELS];
+    bool live[TEXELS];
+    for (int t = 0; t < TEXELS; ++t) {
+        uint p = g + uint(t) * groups;
+        live[t] = p < plane;
+        p = min(p, plane - 1u);
+        px[t] = p % w;
+        py[t] = p / w;
+        tile[t] = py[t] * 2u * w + px[t];
+    }
+    uint own_base = pc.shell * 4u * plane;
+    uint next_base = uint(max(pc.neighbour, 0)) * 4u * plane;
+
+    float acc[TEXELS][LAYERS * 4];
+    for (int t = 0; t < TEXELS; ++t) {
+        for (int i = 0; i < LAYERS * 4; ++i) {
+            acc[t][i] = 0.0;
+        }
+    }
+    if ((pc.flags & FLAG_FIRST_BATCH) == 0u) {
+        for (int t = 0; t < TEXELS; ++t) {
+            uint base = (pc.shell * plane + py[t] * w + px[t]) * uint(k);
+            for (int i = 0; i < k; ++i) {
+                acc[t][i] = acc_buf[base + uint(i)];
+            }
+        }
+    }
+    for (uint j = 0; j < pc.dir_count; ++j) {
+        DirMeta m = meta[pc.first_meta + j];
+        float q[TEXELS];
+        for (int t = 0; t < TEXELS; ++t) {
+            q[t] = 0.0;
+        }
+        for (uint e = m.first; e < m.first + m.own; ++e) {
+            uvec2 piece = pieces[e];
+            float len = uintBitsToFloat(piece.y);
+            for (int t = 0; t < TEXELS; ++t) {
+                q[t] += len * tiled[own_base + tile[t] + piece.x];
+            }
+        }
+        if (pc.neighbour >= 0) {
+            for (uint e = m.first + m.own; e < m.first + m.count; ++e) {
+                uvec2 piece = pieces[e];
+                float len = uintBitsToFloat(piece.y);
+                for (int t = 0; t < TEXELS; ++t) {
+                    q[t] += len * tiled[next_base + tile[t] + piece.x];
+                }
+            }
+            if (m.recurse != 0u) {
+                uint q0 = pc.read_base + j * plane;
+                for (int t = 0; t < TEXELS; ++t) {
+                    uint x0 = px[t] + m.ox;
+                    x0 = x0 >= w ? x0 - w : x0;
+                    uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
+                    uint y0 = py[t] + m.oy;
+                    y0 = y0 >= h ? y0 - h : y0;
+                    uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
+                    float a = mix(paths[q0 + y0 * w + x0], paths[q0 + y0 * w + x1], m.fx);
+                    float b = mix(paths[q0 + y1 * w + x0], paths[q0 + y1 * w + x1], m.fx);
+                    q[t] += mix(a, b, m.fy);
+                }
+            }
+        }
+        float tr[TEXELS];
+        for (int t = 0; t < TEXELS; ++t) {
+            if (live[t]) {
+                paths[pc.write_base + j * plane + py[t] * w + px[t]] = q[t];
+            }
+            tr[t] = q[t] == 0.0 ? 1.0 : exp(-pc.absorption * q[t]);
+        }
+        uint row = m.dir * uint(k);
+        for (int i = 0; i < k; ++i) {
+            float y = ytab[row + uint(i)];
+            for (int t = 0; t < TEXELS; ++t) {
+                acc[t][i] += tr[t] * y;
+            }
+        }
+    }
+    for (int t = 0; t < TEXELS; ++t) {
+        if (!live[t]) {
+            continue;
+        }
+        if ((pc.flags & FLAG_LAST_BATCH) == 0u) {
+            uint base = (pc.shell * plane + py[t] * w + px[t]) * uint(k);
+            for (int i = 0; i < k; ++i) {
+                acc_buf[base + uint(i)] = acc[t][i];
+            }
+        } else {
+            for (int j = 0; j < LAYERS; ++j) {
+                vec4 texel = vec4(acc[t][4 * j], acc[t][4 * j + 1], acc[t][4 * j + 2], acc[t][4 * j + 3]);
+                imageStore(transfer_out, ivec3(px[t], py[t], pc.shell * uint(LAYERS) + uint(j)), texel);
+            }
+        }
+    }
+}
