@@ -30,6 +30,9 @@ const SHADERS: &[Variant] = &[
     ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),
     ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),
     ("shell_floor", "shell.frag", &[("MODE", "MODE_FLOOR")]),
+    // The host engine's own geometry in examples/embed.rs (not used by the library).
+    ("host_plane_vert", "host/plane.vert", &[]),
+    ("host_plane_frag", "host/plane.frag", &[]),
 ];
 
 fn main() {
@@ -38,7 +41,7 @@ fn main() {
     let include_dir = shader_dir.join("include");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     println!("cargo:rerun-if-changed=build.rs");
-    for dir in [&shader_dir, &include_dir] {
+    for dir in [&shader_dir, &include_dir, &shader_dir.join("host")] {
         println!("cargo:rerun-if-changed={}", dir.display());
         for entry in std::fs::read_dir(dir)
             .expect("shaders/ is readable")

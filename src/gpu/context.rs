@@ -15,11 +15,19 @@
 //!   warning level or above into a canary that tests drain with
 //!   [`Context::take_validation_messages`] and fail on. Messages are silenced only by VUID,
 //!   in [`SUPPRESSED_VUIDS`], each with its reason.
-//! * **Ownership.** The context destroys exactly what it created, once, in reverse order, after
-//!   `vkDeviceWaitIdle`. The allocator's leak report stays on; [`Context::live_allocations`]
-//!   lets tests assert zero at teardown.
+//! * **Ownership (DropGuard semantics).** A context either creates its instance and device
+//!   ([`Context::new`], behind the default `loaded` feature) or adopts a host engine's
+//!   ([`Context::from_host`]): then the host's instance, device, queue and (optionally)
+//!   gpu-allocator `Allocator` are borrowed, never destroyed. Either way the context destroys
+//!   exactly what it created (its command pool, its own allocator, and in the standalone case
+//!   the device, messenger and instance), once, in reverse order, after waiting for the device.
+//!   Both paths end in the same constructor, so the standalone CLI runs the embedding code.
+//!   The allocator's leak report stays on; [`Context::live_allocations`] lists furprt's live
+//!   allocations (by their `furprt` name prefix) so tests assert zero at teardown.
 
-use std::ffi::{c_void, CStr, CString};
+#[cfg(feature = "loaded")]
+use std::ffi::c_void;
+use std::ffi::{CStr, CString};
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex};
 
@@ -59,6 +67,42 @@ pub struct DeviceInfo {
 /// reading it after the context (and the instance) are destroyed.
 pub type Canary = Mutex<Vec<String>>;
 
+/// The allocator a context uses: its own, or the host's (shared, never dropped by furprt).
+enum AllocatorSlot {
+    Own(Box<ManuallyDrop<Mutex<Allocator>>>),
+    Host(Arc<Mutex<Allocator>>),
+}
+
+impl AllocatorSlot {
+    fn get(&self) -> &Mutex<Allocator> {
+        match self {
+            AllocatorSlot::Own(a) => a,
+            AllocatorSlot::Host(a) => a,
+        }
+    }
+}
+
+/// A host engine's Vulkan objects for [`Context::from_host`]. furprt borrows all of them and
+/// destroys none; they must outlive the context.
+pub struct HostDesc {
+    pub entry: ash::Entry,
+    pub instance: ash::Instance,
+    pub physical_device: vk::PhysicalDevice,
+    pub device: ash::Device,
+    /// A family with graphics and compute ([`required_queue_flags`]).
+    pub queue_family: u32,
+    pub queue_index: u32,
+    /// The host's allocator, shared; `None`: furprt makes (and frees) its own.
+    pub allocator: Option<Arc<Mutex<Allocator>>>,
+    /// The instance has `VK_EXT_debug_utils` enabled (furprt then names its objects).
+    pub debug_utils: bool,
+    /// The Vulkan 1.3 features the host enabled on the device (Vulkan cannot be asked), checked
+    /// against [`required_device_features`].
+    pub enabled_features: vk::PhysicalDeviceVulkan13Features<'static>,
+    /// The device extensions the host enabled, checked against [`required_device_extensions`].
+    pub enabled_extensions: Vec<CString>,
+}
+
 pub struct Context {
     pub entry: ash::Entry,
     pub instance: ash::Instance,
@@ -70,7 +114,10 @@ pub struct Context {
     pub device_name: String,
     /// `VkPhysicalDeviceDriverProperties::driverID`.
     pub driver_id: vk::DriverId,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    allocator: AllocatorSlot,
+    /// Whether this context created (and so destroys) the instance and the device.
+    owns_instance: bool,
+    owns_device: bool,
     debug_instance: Option<ash::ext::debug_utils::Instance>,
     debug_device: Option<ash::ext::debug_utils::Device>,
     messenger: vk::DebugUtilsMessengerEXT,
@@ -80,6 +127,7 @@ pub struct Context {
     submit_lock: Mutex<()>,
 }
 
+#[cfg(feature = "loaded")]
 unsafe extern "system" fn messenger_callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
     kind: vk::DebugUtilsMessageTypeFlagsEXT,
@@ -116,6 +164,7 @@ unsafe extern "system" fn messenger_callback(
     vk::FALSE
 }
 
+#[cfg(feature = "loaded")]
 fn device_kind(t: vk::PhysicalDeviceType) -> (&'static str, u32) {
     match t {
         vk::PhysicalDeviceType::DISCRETE_GPU => ("discrete", 0),
@@ -135,9 +184,78 @@ fn version_string(v: u32) -> String {
     )
 }
 
-/// The device extensions furprt enables (none beyond Vulkan 1.3 core).
+/// The device extensions furprt needs (none beyond Vulkan 1.3 core).
 pub fn required_device_extensions() -> Vec<&'static CStr> {
     Vec::new()
+}
+
+/// The Vulkan 1.3 features furprt needs enabled: `synchronization2` and `dynamicRendering`.
+pub fn required_device_features() -> vk::PhysicalDeviceVulkan13Features<'static> {
+    vk::PhysicalDeviceVulkan13Features::default()
+        .synchronization2(true)
+        .dynamic_rendering(true)
+}
+
+/// The capabilities furprt's queue needs: graphics (the shells) and compute (bake, relight).
+pub fn required_queue_flags() -> vk::QueueFlags {
+    vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE
+}
+
+/// Everything a host's objects lack for furprt, all at once (empty when usable): the device's
+/// API version, the enabled features and extensions, and the queue family's capabilities.
+///
+/// # Safety
+/// * `desc.physical_device` must be enumerated from `desc.instance`.
+pub unsafe fn check_host(desc: &HostDesc) -> Vec<String> {
+    let mut missing = vec![];
+    let props = unsafe {
+        desc.instance
+            .get_physical_device_properties(desc.physical_device)
+    };
+    if props.api_version < vk::API_VERSION_1_3 {
+        missing.push(format!(
+            "Vulkan 1.3 (device has {})",
+            version_string(props.api_version)
+        ));
+    }
+    let need = required_device_features();
+    if need.synchronization2 == vk::TRUE && desc.enabled_features.synchronization2 == vk::FALSE {
+        missing.push("feature synchronization2 (enable it on the device)".into());
+    }
+    if need.dynamic_rendering == vk::TRUE && desc.enabled_features.dynamic_rendering == vk::FALSE {
+        missing.push("feature dynamicRendering (enable it on the device)".into());
+    }
+    for req in required_device_extensions() {
+        if !desc.enabled_extensions.iter().any(|e| e.as_c_str() == req) {
+            missing.push(format!("extension {}", req.to_string_lossy()));
+        }
+    }
+    let families = unsafe {
+        desc.instance
+            .get_physical_device_queue_family_properties(desc.physical_device)
+    };
+    match families.get(desc.queue_family as usize) {
+        None => missing.push(format!(
+            "queue family {} (the device has {})",
+            desc.queue_family,
+            families.len()
+        )),
+        Some(f) => {
+            if !f.queue_flags.contains(required_queue_flags()) {
+                missing.push(format!(
+                    "graphics and compute on queue family {} (it has {:?})",
+                    desc.queue_family, f.queue_flags
+                ));
+            }
+            if desc.queue_index >= f.queue_count {
+                missing.push(format!(
+                    "queue {} of family {} (it has {})",
+                    desc.queue_index, desc.queue_family, f.queue_count
+                ));
+            }
+        }
+    }
+    missing
 }
 
 /// The queue family furprt uses: graphics and compute.
@@ -193,6 +311,7 @@ pub unsafe fn check_device(instance: &ash::Instance, pd: vk::PhysicalDevice) -> 
 }
 
 /// Lists the Vulkan devices the loader sees, with what each lacks.
+#[cfg(feature = "loaded")]
 pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     // SAFETY: loading the system Vulkan loader; failures are reported, not assumed away.
     let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::LoadVulkan(e.to_string()))?;
@@ -208,6 +327,7 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
 
 /// # Safety
 /// * `instance` must be a live instance.
+#[cfg(feature = "loaded")]
 unsafe fn describe_devices(instance: &ash::Instance) -> Result<Vec<DeviceInfo>> {
     let pds = unsafe { instance.enumerate_physical_devices() }
         .map_err(Error::vk("vkEnumeratePhysicalDevices"))?;
@@ -248,6 +368,7 @@ unsafe fn describe_devices(instance: &ash::Instance) -> Result<Vec<DeviceInfo>> 
 
 impl Context {
     /// Creates a standalone, headless context.
+    #[cfg(feature = "loaded")]
     pub fn new(desc: &ContextDesc) -> Result<Context> {
         // SAFETY: loading the system Vulkan loader.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::LoadVulkan(e.to_string()))?;
@@ -386,19 +507,9 @@ impl Context {
                 },
             });
         };
-        let properties = unsafe { instance.get_physical_device_properties(physical_device) };
-        let device_name = properties
-            .device_name_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-        // SAFETY: Vulkan 1.3 device (checked), so properties2 is core.
-        unsafe { instance.get_physical_device_properties2(physical_device, &mut p2) };
-        let driver_id = driver.driver_id;
         let queue_family =
             pick_queue_family(&instance, physical_device).ok_or_else(|| Error::Unsupported {
-                device: device_name.clone(),
+                device: "the chosen device".into(),
                 missing: vec!["a queue family with graphics and compute".into()],
             })?;
 
@@ -406,9 +517,7 @@ impl Context {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
-            .synchronization2(true)
-            .dynamic_rendering(true);
+        let mut f13 = required_device_features();
         let dev_exts: Vec<*const i8> = required_device_extensions()
             .iter()
             .map(|c| c.as_ptr())
@@ -420,32 +529,155 @@ impl Context {
         // SAFETY: `physical_device` is from this instance and supports every feature enabled.
         let device = unsafe { instance.create_device(physical_device, &dinfo, None) }
             .map_err(Error::vk("vkCreateDevice"))?;
-        partial.device = Some(device.clone());
-        let queue = unsafe { device.get_device_queue(queue_family, 0) };
-
-        let allocator = Allocator::new(&AllocatorCreateDesc {
-            instance: instance.clone(),
-            device: device.clone(),
+        // From here `assemble` owns the cleanup of what this function made.
+        std::mem::forget(partial);
+        let host = HostDesc {
+            entry,
+            instance,
             physical_device,
-            debug_settings: Default::default(),
-            buffer_device_address: false,
-            allocation_sizes: Default::default(),
-        })
-        .map_err(|e| Error::Allocation {
-            name: "allocator".into(),
-            message: e.to_string(),
-        })?;
+            device,
+            queue_family,
+            queue_index: 0,
+            allocator: None,
+            debug_utils,
+            enabled_features: required_device_features(),
+            enabled_extensions: required_device_extensions()
+                .iter()
+                .map(|c| CString::from(*c))
+                .collect(),
+        };
+        Context::assemble(
+            host,
+            Owned {
+                instance_and_device: true,
+                debug_instance,
+                messenger,
+                canary,
+            },
+        )
+    }
 
+    /// Adopts a host engine's instance, device and queue (and optionally its allocator): the
+    /// embedding entry point. Everything the host's objects lack is reported at once
+    /// ([`check_host`]) before anything is created. furprt creates only a command pool (for
+    /// its own standalone submissions) and, without a host allocator, an allocator; it destroys
+    /// those and nothing of the host's. No validation messenger is made: the host owns its
+    /// instance's messages.
+    ///
+    /// # Safety
+    /// * Every handle in `desc` is valid, and `desc.device` was created from
+    ///   `desc.physical_device` with the features and extensions `desc` says are enabled.
+    /// * They outlive the context (drop it, or let it go, before destroying them).
+    /// * The queue is externally synchronised: furprt submits on it only inside
+    ///   [`Context::submit_and_wait`] (the standalone wrappers); `record_*` calls never submit.
+    pub unsafe fn from_host(desc: HostDesc) -> Result<Context> {
+        let missing = unsafe { check_host(&desc) };
+        if !missing.is_empty() {
+            let props = unsafe {
+                desc.instance
+                    .get_physical_device_properties(desc.physical_device)
+            };
+            return Err(Error::Unsupported {
+                device: props
+                    .device_name_as_c_str()
+                    .map(|c| c.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                missing,
+            });
+        }
+        let debug_instance = desc
+            .debug_utils
+            .then(|| ash::ext::debug_utils::Instance::new(&desc.entry, &desc.instance));
+        Context::assemble(
+            desc,
+            Owned {
+                instance_and_device: false,
+                debug_instance,
+                messenger: vk::DebugUtilsMessengerEXT::null(),
+                canary: Arc::new(Mutex::new(Vec::new())),
+            },
+        )
+    }
+
+    /// The one constructor both paths end in. On failure it destroys what it made and, when
+    /// `owned.instance_and_device`, the device, messenger and instance.
+    fn assemble(host: HostDesc, owned: Owned) -> Result<Context> {
+        let HostDesc {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue_family,
+            queue_index,
+            allocator,
+            ..
+        } = host;
+        let fail = |e: Error, own: &Owned| {
+            if own.instance_and_device {
+                // SAFETY: created by `Context::new`, not yet shared, nothing in flight.
+                unsafe {
+                    device.destroy_device(None);
+                    if let (Some(di), false) = (
+                        &own.debug_instance,
+                        own.messenger == vk::DebugUtilsMessengerEXT::null(),
+                    ) {
+                        di.destroy_debug_utils_messenger(own.messenger, None);
+                    }
+                    instance.destroy_instance(None);
+                }
+            }
+            e
+        };
+        // SAFETY (queries below): the physical device is the instance's.
+        let properties = unsafe { instance.get_physical_device_properties(physical_device) };
+        let device_name = properties
+            .device_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: Vulkan 1.3 device (checked), so properties2 is core.
+        unsafe { instance.get_physical_device_properties2(physical_device, &mut p2) };
+        let driver_id = driver.driver_id;
+        // SAFETY: the family and index were checked against the device's queues.
+        let queue = unsafe { device.get_device_queue(queue_family, queue_index) };
+        let allocator = match allocator {
+            Some(a) => AllocatorSlot::Host(a),
+            None => match Allocator::new(&AllocatorCreateDesc {
+                instance: instance.clone(),
+                device: device.clone(),
+                physical_device,
+                debug_settings: Default::default(),
+                buffer_device_address: false,
+                allocation_sizes: Default::default(),
+            }) {
+                Ok(a) => AllocatorSlot::Own(Box::new(ManuallyDrop::new(Mutex::new(a)))),
+                Err(e) => {
+                    return Err(fail(
+                        Error::Allocation {
+                            name: "allocator".into(),
+                            message: e.to_string(),
+                        },
+                        &owned,
+                    ))
+                }
+            },
+        };
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
-            .map_err(Error::vk("vkCreateCommandPool"))?;
-
-        let debug_device = debug_instance
+        // SAFETY: valid create info for this device.
+        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
+            Ok(p) => p,
+            Err(e) => {
+                drop(allocator_into_drop(allocator));
+                return Err(fail(Error::vk("vkCreateCommandPool")(e), &owned));
+            }
+        };
+        let debug_device = owned
+            .debug_instance
             .as_ref()
             .map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
-        std::mem::forget(partial);
         let ctx = Context {
             entry,
             instance,
@@ -456,16 +688,20 @@ impl Context {
             properties,
             device_name,
             driver_id,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
-            debug_instance,
+            allocator,
+            owns_instance: owned.instance_and_device,
+            owns_device: owned.instance_and_device,
+            debug_instance: owned.debug_instance,
             debug_device,
-            messenger,
-            canary,
+            messenger: owned.messenger,
+            canary: owned.canary,
             command_pool,
             submit_lock: Mutex::new(()),
         };
-        ctx.name(ctx.device.handle(), "furprt device");
-        ctx.name(ctx.queue, "furprt queue");
+        if ctx.owns_device {
+            ctx.name(ctx.device.handle(), "furprt device");
+            ctx.name(ctx.queue, "furprt queue");
+        }
         ctx.name(ctx.command_pool, "furprt command pool");
         Ok(ctx)
     }
@@ -508,23 +744,30 @@ impl Context {
 
     /// Runs `f` with the allocator locked.
     pub fn with_allocator<T>(&self, f: impl FnOnce(&mut Allocator) -> T) -> Result<T> {
-        let mut guard = self.allocator.lock().map_err(|_| Error::Allocation {
+        let mut guard = self.allocator.get().lock().map_err(|_| Error::Allocation {
             name: "allocator".into(),
             message: "the allocator lock is poisoned".into(),
         })?;
         Ok(f(&mut guard))
     }
 
-    /// Allocations still alive (for leak checks at teardown).
+    /// furprt's allocations still alive (for leak checks at teardown): every allocation furprt
+    /// makes is named `furprt …`, so with a shared host allocator the host's are not counted.
     pub fn live_allocations(&self) -> Vec<String> {
         self.with_allocator(|a| {
             a.generate_report()
                 .allocations
                 .into_iter()
                 .map(|r| r.name)
+                .filter(|n| n.starts_with("furprt"))
                 .collect()
         })
         .unwrap_or_default()
+    }
+
+    /// Whether this context created its instance and device (the standalone path).
+    pub fn owns_device(&self) -> bool {
+        self.owns_device
     }
 
     /// Records with `record` into a fresh primary command buffer, submits it and waits.
@@ -586,23 +829,48 @@ impl Drop for Context {
     fn drop(&mut self) {
         // SAFETY: everything below was created by this context and is destroyed once, in
         // reverse order, after the device is idle.
+        // Only what this context created: a host's device, instance and allocator stay.
         unsafe {
             let _ = self.device.device_wait_idle();
             self.device.destroy_command_pool(self.command_pool, None);
-            // The allocator frees its blocks (and reports leaks) before the device goes.
-            ManuallyDrop::drop(&mut self.allocator);
-            self.device.destroy_device(None);
+            // An own allocator frees its blocks (and reports leaks) before the device goes.
+            if let AllocatorSlot::Own(a) = &mut self.allocator {
+                ManuallyDrop::drop(&mut **a);
+            }
+            if self.owns_device {
+                self.device.destroy_device(None);
+            }
             if let Some(di) = &self.debug_instance {
                 if self.messenger != vk::DebugUtilsMessengerEXT::null() {
                     di.destroy_debug_utils_messenger(self.messenger, None);
                 }
             }
-            self.instance.destroy_instance(None);
+            if self.owns_instance {
+                self.instance.destroy_instance(None);
+            }
         }
     }
 }
 
+/// What [`Context::assemble`] takes ownership of besides the host objects.
+struct Owned {
+    /// The instance and device were created by `Context::new` (destroy them).
+    instance_and_device: bool,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    canary: Arc<Canary>,
+}
+
+/// Drops an allocator slot: an own allocator is freed, a host one only released.
+fn allocator_into_drop(slot: AllocatorSlot) -> Option<Allocator> {
+    match slot {
+        AllocatorSlot::Own(a) => ManuallyDrop::into_inner(*a).into_inner().ok(),
+        AllocatorSlot::Host(_) => None,
+    }
+}
+
 /// Destroys a half-built context when [`Context::new`] fails part-way.
+#[cfg(feature = "loaded")]
 struct Partial {
     instance: Option<ash::Instance>,
     debug: Option<ash::ext::debug_utils::Instance>,
@@ -610,6 +878,7 @@ struct Partial {
     device: Option<ash::Device>,
 }
 
+#[cfg(feature = "loaded")]
 impl Drop for Partial {
     fn drop(&mut self) {
         // SAFETY: only handles created by `Context::new` before it failed are here.

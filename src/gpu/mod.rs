@@ -12,8 +12,15 @@
 pub mod barrier;
 pub mod context;
 pub mod conv;
+pub mod deferred;
 pub mod memory;
 pub mod pipeline;
 pub mod shaders;
 
-pub use context::{list_devices, Context, ContextDesc, DeviceInfo};
+#[cfg(feature = "loaded")]
+pub use context::list_devices;
+pub use context::{
+    check_host, required_device_extensions, required_device_features, required_queue_flags,
+    Context, ContextDesc, DeviceInfo, HostDesc,
+};
+pub use deferred::{Deferred, Destroy};

@@ -44,16 +44,25 @@ pub fn perspective_vulkan(fov_y: f32, aspect: f32, near: f32, far: f32) -> Mat4 
 }
 
 impl Camera {
-    /// World → clip for an image of the given aspect (width / height).
-    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+    /// World → view (right-handed, z up in the world).
+    pub fn view(&self) -> Mat4 {
+        look_at(self.position, self.target, Vec3::Z)
+    }
+
+    /// View → clip (Vulkan depth 0..1) for an image of the given aspect (width / height),
+    /// near and far planes at 1/100 and 10× the distance to the target.
+    pub fn proj(&self, aspect: f32) -> Mat4 {
         let dist = (self.position - self.target).length().max(1e-3);
-        let view = look_at(self.position, self.target, Vec3::Z);
-        let proj = perspective_vulkan(
+        perspective_vulkan(
             self.fov_deg.to_radians(),
             aspect.max(1e-6),
             dist * 0.01,
             dist * 10.0,
-        );
-        proj * view
+        )
+    }
+
+    /// World → clip for an image of the given aspect (width / height).
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        self.proj(aspect) * self.view()
     }
 }

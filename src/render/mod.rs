@@ -302,7 +302,7 @@ impl Offscreen {
                     .color_attachments(&colour_att)
                     .depth_attachment(&depth_att);
                 d.cmd_begin_rendering(cmd, &info);
-                let drawn = shells.record_draw(ctx, cmd, extent, &frame);
+                let drawn = shells.record_shells(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
                 drawn?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
@@ -444,7 +444,10 @@ impl SceneView {
     /// A frame of this view: `env` are the environment's SH coefficients.
     pub fn frame<'a>(&self, env: &'a [f64], mode: Mode, width: u32, height: u32) -> FrameDesc<'a> {
         FrameDesc {
-            mvp: self.camera.view_proj(width as f32 / height.max(1) as f32),
+            model: glam::Mat4::IDENTITY,
+            view: self.camera.view(),
+            proj: self.camera.proj(width as f32 / height.max(1) as f32),
+            viewport: None,
             half_extent: self.half_extent,
             env,
             fur_colour: self.fur_colour,

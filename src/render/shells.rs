@@ -24,8 +24,11 @@
 //!   relights the lit array (it leaves it `SHADER_READ_ONLY_OPTIMAL`). It writes the frame's
 //!   uniform slot from the host first, so the slot must not be in use by a frame in flight:
 //!   use `frame_slot` = frame index modulo [`FRAMES_IN_FLIGHT`].
-//! * [`ShellRenderer::record_draw`] inside the host's dynamic rendering (colour and depth
-//!   attachments of the formats given at creation), viewport and scissor set by furprt.
+//! * [`ShellRenderer::record_shells`] inside the host's dynamic rendering (colour and depth
+//!   attachments of the formats given at creation), with the host's view, projection,
+//!   model transform and viewport ([`FrameDesc`]). It touches no image layout: the
+//!   attachments stay as the host's rendering has them (`COLOR_ATTACHMENT_OPTIMAL`,
+//!   `DEPTH_ATTACHMENT_OPTIMAL`).
 
 use ash::vk;
 use glam::Mat4;
@@ -76,9 +79,15 @@ pub struct ShellRendererDesc<'a> {
 /// Per-frame parameters.
 #[derive(Clone, Debug)]
 pub struct FrameDesc<'a> {
-    /// Patch space → clip. Patch space: the skin is the plane z = 0, the patch spans
-    /// `[-half_extent, half_extent]²`, and lengths are in the scene's world units.
-    pub mvp: Mat4,
+    /// Patch space → the host's world. Patch space: the skin is the plane z = 0, z (the fur)
+    /// points up, the patch spans `[-half_extent, half_extent]²`, and lengths are in the
+    /// scene's world units.
+    pub model: Mat4,
+    /// The host's world → view and view → clip (Vulkan clip space, depth 0..1).
+    pub view: Mat4,
+    pub proj: Mat4,
+    /// The viewport (and scissor) to draw into; `None`: the whole `extent` of the draw call.
+    pub viewport: Option<vk::Viewport>,
     pub half_extent: f32,
     /// Environment SH coefficients (`bands²` of them).
     pub env: &'a [f64],
@@ -611,12 +620,20 @@ impl ShellRenderer {
         Ok(())
     }
 
-    /// Records the skin and shell draws into the host's active dynamic rendering.
+    /// Records the skin and shell draws into the host's active dynamic rendering. It sets the
+    /// viewport and scissor (`frame.viewport`, else the whole `extent`), binds its own
+    /// pipelines and descriptor set, and leaves them bound: the host re-binds its own state
+    /// after this call. The skin writes depth; the shells test depth without writing it and
+    /// blend `src·α + dst·(1 − α)` into the colour attachment, so host geometry drawn before
+    /// occludes the fur and fur drawn over host geometry blends onto it.
     ///
     /// # Safety
-    /// * `cmd` is inside `vkCmdBeginRendering` with attachments of the formats given at
-    ///   creation; [`ShellRenderer::record_prepare`] was recorded for this frame before it.
-    pub unsafe fn record_draw(
+    /// * `cmd` is inside `vkCmdBeginRendering` with one colour attachment of the
+    ///   `colour_format` and a depth attachment of the `depth_format` given at creation
+    ///   (depth compare `LESS`, cleared to 1.0);
+    /// * [`ShellRenderer::record_prepare`] was recorded for this frame, with the same
+    ///   `frame_slot`, earlier in the same command buffer and outside the rendering.
+    pub unsafe fn record_shells(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
@@ -626,7 +643,7 @@ impl ShellRenderer {
         let d = &ctx.device;
         let lps = crate::bake::gpu::layers_per_shell(self.bands * self.bands) as u32;
         let mut push = ShellPush {
-            mvp: frame.mvp.to_cols_array(),
+            mvp: (frame.proj * frame.view * frame.model).to_cols_array(),
             tile_size: self.tile_size,
             half_extent: frame.half_extent,
             shell_spacing: self.shell_spacing,
@@ -636,26 +653,32 @@ impl ShellRenderer {
         };
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
-            d.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: extent.width as f32,
-                    height: extent.height as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            d.cmd_set_scissor(
-                cmd,
-                0,
-                &[vk::Rect2D {
+            let viewport = frame.viewport.unwrap_or(vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: extent.width as f32,
+                height: extent.height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            });
+            d.cmd_set_viewport(cmd, 0, &[viewport]);
+            let scissor = match frame.viewport {
+                None => vk::Rect2D {
                     offset: vk::Offset2D::default(),
                     extent,
-                }],
-            );
+                },
+                Some(v) => vk::Rect2D {
+                    offset: vk::Offset2D {
+                        x: v.x.max(0.0) as i32,
+                        y: v.y.max(0.0) as i32,
+                    },
+                    extent: vk::Extent2D {
+                        width: v.width.max(0.0) as u32,
+                        height: v.height.max(0.0) as u32,
+                    },
+                },
+            };
+            d.cmd_set_scissor(cmd, 0, &[scissor]);
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,

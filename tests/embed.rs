@@ -1,0 +1,151 @@
+//! Embedding: the host-engine example end to end (validation on, its image checked), the
+//! all-at-once requirement check, and adoption that destroys nothing of the host's.
+
+mod common;
+
+use common::with_gpu;
+use furprt::bake::gpu::bake_gpu;
+use furprt::bake::BakeDesc;
+use furprt::fur::DensityVolume;
+use furprt::gpu::{check_host, Context, HostDesc};
+use furprt::scene::{Scene, Storage};
+
+fn small_scene() -> Scene {
+    Scene::from_toml(
+        "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\ndirections = 16\nbands = 2\n\
+         [[layers]]\ncount = 20\nbase_width = [0.4, 0.8]\nlength = [0.5, 1.0]\n",
+        "small",
+    )
+    .unwrap()
+}
+
+/// A host description borrowing `ctx`'s objects (the test plays the host).
+fn borrowed(ctx: &Context) -> HostDesc {
+    HostDesc {
+        entry: ctx.entry.clone(),
+        instance: ctx.instance.clone(),
+        physical_device: ctx.physical_device,
+        device: ctx.device.clone(),
+        queue_family: ctx.queue_family,
+        queue_index: 0,
+        allocator: None,
+        debug_utils: true,
+        enabled_features: furprt::gpu::required_device_features(),
+        enabled_extensions: vec![],
+    }
+}
+
+/// `examples/embed.rs` runs on the device under the validation layer with synchronization
+/// validation, exits 0 (no message, no furprt allocation left, the host's allocations intact),
+/// and its frame shows both the host's checkered plane and the fur.
+#[test]
+fn host_engine_example_draws_fur_over_its_own_geometry() {
+    let exe = std::env::current_exe().unwrap();
+    let bin = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .unwrap()
+        .join("examples")
+        .join("embed");
+    assert!(bin.exists(), "{} (built by cargo test)", bin.display());
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("embed.png");
+    let out = std::process::Command::new(&bin).arg(&png).output().unwrap();
+    assert!(
+        out.status.success(),
+        "embed failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = image::open(&png).unwrap().to_rgb8();
+    // The host's plane: the two checker shades of its colour (0.2, 0.45, 0.9) × {1, 0.8}.
+    let plane = |p: &image::Rgb<u8>| {
+        let [r, g, b] = p.0.map(|c| c as f64 / 255.0);
+        [1.0, 0.8].iter().any(|k| {
+            (r - 0.2 * k).abs() < 0.02 && (g - 0.45 * k).abs() < 0.02 && (b - 0.9 * k).abs() < 0.02
+        })
+    };
+    // Fur: brown (red above blue), unlike the plane and the clear colour.
+    let fur = |p: &image::Rgb<u8>| p.0[0] as i32 > p.0[2] as i32 + 8;
+    let n = (img.width() * img.height()) as usize;
+    let plane_px = img.pixels().filter(|p| plane(p)).count();
+    let fur_px = img.pixels().filter(|p| fur(p)).count();
+    eprintln!("embed frame: {plane_px} of {n} pixels are the host's plane, {fur_px} are fur");
+    assert!(plane_px > n / 2, "host geometry missing: {plane_px} of {n}");
+    assert!(fur_px > n / 50, "fur missing: {fur_px} of {n}");
+    // Host geometry intact away from the patch: the corners are the plane.
+    for (x, y) in [(2, img.height() - 3), (img.width() - 3, img.height() - 3)] {
+        assert!(
+            plane(img.get_pixel(x, y)),
+            "corner ({x}, {y}) = {:?}",
+            img.get_pixel(x, y)
+        );
+    }
+    // The patch's middle is fur, not plane.
+    let mid = (img.width() / 2, img.height() / 2);
+    assert!(!plane(img.get_pixel(mid.0, mid.1)));
+}
+
+/// Everything a host lacks is reported at once, and nothing is created.
+#[test]
+fn host_requirements_are_checked_all_at_once() {
+    with_gpu(|ctx| {
+        let mut desc = borrowed(ctx);
+        desc.queue_family = 99;
+        desc.enabled_features = Default::default();
+        // SAFETY: the objects are the harness context's, alive for the whole closure.
+        let missing = unsafe { check_host(&desc) };
+        assert!(
+            missing.iter().any(|m| m.contains("synchronization2")),
+            "{missing:?}"
+        );
+        assert!(
+            missing.iter().any(|m| m.contains("dynamicRendering")),
+            "{missing:?}"
+        );
+        assert!(
+            missing.iter().any(|m| m.contains("queue family 99")),
+            "{missing:?}"
+        );
+        match unsafe { Context::from_host(desc) } {
+            Err(furprt::Error::Unsupported { missing: m, .. }) => assert_eq!(m, missing),
+            Err(e) => panic!("unexpected error {e}"),
+            Ok(_) => panic!("accepted a host without the required features"),
+        }
+        assert!(unsafe { check_host(&borrowed(ctx)) }.is_empty());
+    });
+}
+
+/// An adopted context bakes with its own allocator, frees everything it made, and destroys
+/// nothing of the host's: after it is dropped the host's device still bakes, bit for bit the
+/// same, and its own allocations are untouched.
+#[test]
+fn adoption_destroys_only_what_furprt_created() {
+    let scene = small_scene();
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene).unwrap();
+    with_gpu(|host| {
+        // The host holds an allocation of its own across the adoption.
+        let keep = host
+            .create_buffer(&furprt::gpu::memory::BufferDesc {
+                name: "furprt test host buffer",
+                size: 256,
+                usage: ash::vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: gpu_allocator::MemoryLocation::GpuOnly,
+            })
+            .unwrap();
+        // SAFETY: the harness context's objects outlive `adopted`, dropped inside.
+        let adopted = unsafe { Context::from_host(borrowed(host)) }.unwrap();
+        assert!(!adopted.owns_device() && host.owns_device());
+        let a = bake_gpu(&adopted, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+        assert!(adopted.live_allocations().is_empty());
+        drop(adopted);
+        let b = bake_gpu(host, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(
+            host.live_allocations(),
+            vec!["furprt test host buffer".to_string()]
+        );
+        host.destroy_buffer(keep).unwrap();
+    });
+}
