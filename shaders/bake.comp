@@ -11,6 +11,7 @@
 // * The last batch stores ceil(K/4) RGBA texels: layer = shell * ceil(K/4) + i/4, channel i % 4.
 // OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #include "sh.glsl"
 
 layout(local_size_x = 64) in;
@@ -59,11 +60,11 @@ void main() {
     uint base = v * uint(k);
 
     float acc[LAYERS * 4];
-    for (int i = 0; i < LAYERS * 4; ++i) {
+    [[unroll]] for (int i = 0; i < LAYERS * 4; ++i) {
         acc[i] = 0.0;
     }
     if ((pc.flags & FLAG_FIRST_BATCH) == 0u) {
-        for (int i = 0; i < k; ++i) {
+        [[unroll]] for (int i = 0; i < k; ++i) {
             acc[i] = acc_buf[base + uint(i)];
         }
     }
@@ -77,18 +78,18 @@ void main() {
             continue;
         }
         uint row = d * uint(k);
-        for (int i = 0; i < k; ++i) {
+        [[unroll]] for (int i = 0; i < k; ++i) {
             acc[i] += tr * ytab[row + uint(i)];
         }
     }
     if ((pc.flags & FLAG_LAST_BATCH) == 0u) {
-        for (int i = 0; i < k; ++i) {
+        [[unroll]] for (int i = 0; i < k; ++i) {
             acc_buf[base + uint(i)] = acc[i];
         }
         return;
     }
     // Padding entries stay 0, so unused channels of the last layer store 0.
-    for (int j = 0; j < LAYERS; ++j) {
+    [[unroll]] for (int j = 0; j < LAYERS; ++j) {
         vec4 texel = vec4(acc[4 * j], acc[4 * j + 1], acc[4 * j + 2], acc[4 * j + 3]);
         imageStore(transfer_out, ivec3(voxel.x, voxel.y, voxel.z * uint(LAYERS) + uint(j)), texel);
     }

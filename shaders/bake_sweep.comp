@@ -16,6 +16,7 @@
 //   the last writes it.
 // OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 
 layout(local_size_x = 64) in;
 
@@ -73,7 +74,7 @@ void main() {
     const int k = NUM_COEFFS;
     uint px[TEXELS], py[TEXELS], tile[TEXELS];
     bool live[TEXELS];
-    for (int t = 0; t < TEXELS; ++t) {
+    [[unroll]] for (int t = 0; t < TEXELS; ++t) {
         uint p = g + uint(t) * groups;
         live[t] = p < plane;
         p = min(p, plane - 1u);
@@ -85,15 +86,15 @@ void main() {
     uint next_base = uint(max(pc.neighbour, 0)) * 4u * plane;
 
     float acc[TEXELS][LAYERS * 4];
-    for (int t = 0; t < TEXELS; ++t) {
-        for (int i = 0; i < LAYERS * 4; ++i) {
+    [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+        [[unroll]] for (int i = 0; i < LAYERS * 4; ++i) {
             acc[t][i] = 0.0;
         }
     }
     if ((pc.flags & FLAG_FIRST_BATCH) == 0u) {
-        for (int t = 0; t < TEXELS; ++t) {
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
             uint base = (pc.shell * plane + py[t] * w + px[t]) * uint(k);
-            for (int i = 0; i < k; ++i) {
+            [[unroll]] for (int i = 0; i < k; ++i) {
                 acc[t][i] = acc_buf[base + uint(i)];
             }
         }
@@ -101,13 +102,13 @@ void main() {
     for (uint j = 0; j < pc.dir_count; ++j) {
         DirMeta m = meta[pc.first_meta + j];
         float q[TEXELS];
-        for (int t = 0; t < TEXELS; ++t) {
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
             q[t] = 0.0;
         }
         for (uint e = m.first; e < m.first + m.own; ++e) {
             uvec2 piece = pieces[e];
             float len = uintBitsToFloat(piece.y);
-            for (int t = 0; t < TEXELS; ++t) {
+            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                 q[t] += len * tiled[own_base + tile[t] + piece.x];
             }
         }
@@ -115,13 +116,13 @@ void main() {
             for (uint e = m.first + m.own; e < m.first + m.count; ++e) {
                 uvec2 piece = pieces[e];
                 float len = uintBitsToFloat(piece.y);
-                for (int t = 0; t < TEXELS; ++t) {
+                [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                     q[t] += len * tiled[next_base + tile[t] + piece.x];
                 }
             }
             if (m.recurse != 0u) {
                 uint q0 = pc.read_base + j * plane;
-                for (int t = 0; t < TEXELS; ++t) {
+                [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                     uint x0 = px[t] + m.ox;
                     x0 = x0 >= w ? x0 - w : x0;
                     uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
@@ -135,31 +136,31 @@ void main() {
             }
         }
         float tr[TEXELS];
-        for (int t = 0; t < TEXELS; ++t) {
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
             if (live[t]) {
                 paths[pc.write_base + j * plane + py[t] * w + px[t]] = q[t];
             }
             tr[t] = q[t] == 0.0 ? 1.0 : exp(-pc.absorption * q[t]);
         }
         uint row = m.dir * uint(k);
-        for (int i = 0; i < k; ++i) {
+        [[unroll]] for (int i = 0; i < k; ++i) {
             float y = ytab[row + uint(i)];
-            for (int t = 0; t < TEXELS; ++t) {
+            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                 acc[t][i] += tr[t] * y;
             }
         }
     }
-    for (int t = 0; t < TEXELS; ++t) {
+    [[unroll]] for (int t = 0; t < TEXELS; ++t) {
         if (!live[t]) {
             continue;
         }
         if ((pc.flags & FLAG_LAST_BATCH) == 0u) {
             uint base = (pc.shell * plane + py[t] * w + px[t]) * uint(k);
-            for (int i = 0; i < k; ++i) {
+            [[unroll]] for (int i = 0; i < k; ++i) {
                 acc_buf[base + uint(i)] = acc[t][i];
             }
         } else {
-            for (int j = 0; j < LAYERS; ++j) {
+            [[unroll]] for (int j = 0; j < LAYERS; ++j) {
                 vec4 texel = vec4(acc[t][4 * j], acc[t][4 * j + 1], acc[t][4 * j + 2], acc[t][4 * j + 3]);
                 imageStore(transfer_out, ivec3(px[t], py[t], pc.shell * uint(LAYERS) + uint(j)), texel);
             }

@@ -30,5 +30,5 @@ void main() {
         light += dot(frame.e[j], texelFetch(transfer_tex, ivec3(p, int(base + j)), 0));
     }
     float density = texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
-    imageStore(lit_out, ivec3(p, int(v.z)), vec4(light * INV_4PI, density, 0.0, 0.0));
+    imageStore(lit_out, ivec3(p, int(v.z)), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), density, 0.0, 0.0));
 }

@@ -39,5 +39,6 @@ void main() {
 #if MODE == MODE_FRAGMENT
     float radiance = light * INV_4PI;
 #endif
-    colour = vec4(frame.fur_colour.rgb * max(radiance, 0.0), alpha);
+    // Negative light (SH ringing) is clamped to 0; very bright light saturates at F16_MAX.
+    colour = vec4(min(frame.fur_colour.rgb * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
 }

@@ -168,7 +168,7 @@ fn non_square_non_cubic_scene_gpu_matches_cpu() {
 }
 
 /// Embedding path: the whole bake recorded into one command buffer gives the same bits as
-/// the chunked standalone bake, and two bakes are identical.
+/// the chunked standalone bake, and two bakes are identical; for both methods.
 #[test]
 fn one_command_buffer_bake_equals_chunked_bake() {
     let mut scene = Scene::default();
@@ -181,27 +181,30 @@ fn one_command_buffer_bake_equals_chunked_bake() {
         l.count /= 16;
     }
     let vol = DensityVolume::from_scene(&scene);
-    let desc = BakeDesc::from_scene(&scene).unwrap();
+    let mut desc = BakeDesc::from_scene(&scene).unwrap();
     with_gpu(|ctx| {
-        let a = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
-        let b = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
-        assert!(a
-            .data
-            .iter()
-            .zip(&b.data)
-            .all(|(x, y)| x.to_bits() == y.to_bits()));
-        let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
-        ctx.submit_and_wait("one-shot bake", |cmd| unsafe {
-            bake.record_bake(ctx, cmd, Access::TransferRead)
-        })
-        .unwrap();
-        let c = bake.read_back(ctx).unwrap();
-        bake.destroy(ctx).unwrap();
-        assert!(a
-            .data
-            .iter()
-            .zip(&c.data)
-            .all(|(x, y)| x.to_bits() == y.to_bits()));
+        for method in [BakeMethod::March, BakeMethod::Sweep] {
+            desc.method = method;
+            let a = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+            let b = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+            assert!(a
+                .data
+                .iter()
+                .zip(&b.data)
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+            let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
+            ctx.submit_and_wait("one-shot bake", |cmd| unsafe {
+                bake.record_bake(ctx, cmd, Access::TransferRead)
+            })
+            .unwrap();
+            let c = bake.read_back(ctx).unwrap();
+            bake.destroy(ctx).unwrap();
+            assert!(a
+                .data
+                .iter()
+                .zip(&c.data)
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
     });
 }
 

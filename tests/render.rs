@@ -287,3 +287,21 @@ fn generated_probe_round_trips_and_lights_the_fur() {
     let f = &render(&scene, &vol, &t, &env, &[Mode::Texture])[0];
     assert!(max_rgb(f) > 0.05);
 }
+
+/// A 10⁹ environment (the scene's largest intensity) saturates at the largest f16 instead of
+/// overflowing to Inf in the RG16F lit array or the RGBA16F target: every pixel is finite in
+/// every mode, and the brightest fur pixel is at the saturation value.
+#[test]
+fn extreme_light_saturates_without_inf() {
+    let scene = small_scene(top_view);
+    let vol = DensityVolume::from_scene(&scene);
+    let t = cpu_transfer(&scene, &vol);
+    let frames = render(&scene, &vol, &t, &Environment::Constant(1e9), &Mode::ALL);
+    for (f, m) in frames.iter().zip(Mode::ALL) {
+        assert!(f.rgba.iter().all(|v| v.is_finite()), "{m:?}: Inf or NaN");
+        let peak = max_rgb(f);
+        if m != Mode::Floor {
+            assert!(peak > 1e4 && peak <= 65504.0, "{m:?}: peak {peak}");
+        }
+    }
+}

@@ -286,3 +286,32 @@ fn hostile_probes_are_errors() {
     let missing = Probe::load(&dir.path().join("missing.exr")).unwrap_err();
     assert!(missing.to_string().contains("missing.exr"), "{missing}");
 }
+
+/// Degenerate but valid scenes bake to finite transfers on the CPU by either method: no hairs
+/// at all (then t₀ = 2π/√(4π) exactly: the upper hemisphere under an opaque skin) and a 1×1×1
+/// volume.
+#[test]
+fn degenerate_scenes_bake() {
+    for text in [
+        "[[layers]]\ncount = 0\n[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\ndirections = 64\n",
+        "[volume]\nwidth = 1\nheight = 1\nshells = 1\n[bake]\ndirections = 64\n",
+    ] {
+        let scene = Scene::from_toml(text, "degenerate").unwrap();
+        let vol = DensityVolume::from_scene(&scene);
+        for method in METHODS {
+            let desc = BakeDesc {
+                method,
+                ..BakeDesc::from_scene(&scene).unwrap()
+            };
+            let t = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+            assert!(t.data.iter().all(|v| v.is_finite()), "{text} {method:?}");
+            if vol.data.iter().all(|d| *d == 0.0) {
+                // Empty volume, opaque skin: t_0 = ∫_{upper hemisphere} Y_0 = 2π/√(4π).
+                let want = 2.0 * PI / (4.0 * PI).sqrt();
+                for v in 0..vol.voxels() {
+                    assert!((t.voxel(v)[0] - want).abs() < 1e-9, "{}", t.voxel(v)[0]);
+                }
+            }
+        }
+    }
+}

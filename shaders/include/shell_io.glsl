@@ -9,6 +9,9 @@
 
 // Shaded colour = albedo * light / (4 pi): the mean radiance reaching the voxel, linear.
 const float INV_4PI = 0.07957747154594767;
+// The largest finite f16: light is saturated there rather than overflowing to Inf in the
+// RG16F lit array or an RGBA16F target (an environment may be as bright as 1e9).
+const float F16_MAX = 65504.0;
 
 #ifndef SHELL_IO_NO_PUSH
 layout(push_constant) uniform Push {

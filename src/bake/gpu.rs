@@ -1032,27 +1032,17 @@ impl GpuBake {
                     Access::ComputeWrite,
                 )],
             );
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, shp.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                shp.layout,
-                0,
-                &[self.sh_set],
-                &[],
-            );
             let push = ShPush {
                 num_dirs: self.push.num_dirs,
                 bands: self.bands as i32,
             };
-            d.cmd_push_constants(
+            shp.record_dispatch(
+                d,
                 cmd,
-                shp.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
+                self.sh_set,
                 push_bytes(&push),
+                [self.push.num_dirs.div_ceil(WORKGROUP), 1, 1],
             );
-            d.cmd_dispatch(cmd, self.push.num_dirs.div_ceil(WORKGROUP), 1, 1);
             barrier::record(
                 d,
                 cmd,
@@ -1103,15 +1093,6 @@ impl GpuBake {
                     Access::ComputeWrite,
                 )],
             );
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, bp.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                bp.layout,
-                0,
-                &[self.bake_set],
-                &[],
-            );
         }
         let mut first_dir = 0u32;
         while first_dir < n {
@@ -1145,14 +1126,13 @@ impl GpuBake {
                         &[],
                     );
                 }
-                d.cmd_push_constants(
+                bp.record_dispatch(
+                    d,
                     cmd,
-                    bp.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
+                    self.bake_set,
                     push_bytes(&push),
+                    [(count as u32).div_ceil(WORKGROUP), 1, 1],
                 );
-                d.cmd_dispatch(cmd, (count as u32).div_ceil(WORKGROUP), 1, 1);
             }
             first_dir += dir_count;
         }
@@ -1228,24 +1208,14 @@ impl GpuBake {
                     Access::ComputeWrite,
                 )],
             );
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, bp.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                bp.layout,
-                0,
-                &[self.bake_set],
-                &[],
-            );
-            d.cmd_push_constants(
-                cmd,
-                bp.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                push_bytes(&push),
-            );
             let invocations = (plane as u64).div_ceil(SWEEP_TEXELS) as u32;
-            d.cmd_dispatch(cmd, invocations.div_ceil(WORKGROUP), 1, 1);
+            bp.record_dispatch(
+                d,
+                cmd,
+                self.bake_set,
+                push_bytes(&push),
+                [invocations.div_ceil(WORKGROUP), 1, 1],
+            );
         }
         Ok(())
     }
@@ -1547,23 +1517,13 @@ pub fn eval_sh_table(ctx: &Context, dirs: &[(glam::DVec3, f64)], bands: usize) -
                 };
                 // SAFETY: fresh command buffer; all bound objects are alive until the wait ends.
                 unsafe {
-                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, p.raw);
-                    d.cmd_bind_descriptor_sets(
+                    p.record_dispatch(
+                        d,
                         cmd,
-                        vk::PipelineBindPoint::COMPUTE,
-                        p.layout,
-                        0,
-                        &[set],
-                        &[],
-                    );
-                    d.cmd_push_constants(
-                        cmd,
-                        p.layout,
-                        vk::ShaderStageFlags::COMPUTE,
-                        0,
+                        set,
                         push_bytes(&push),
+                        [(dirs.len() as u32).div_ceil(WORKGROUP), 1, 1],
                     );
-                    d.cmd_dispatch(cmd, (dirs.len() as u32).div_ceil(WORKGROUP), 1, 1);
                     barrier::record(
                         d,
                         cmd,

@@ -25,6 +25,41 @@ pub struct ComputePipeline {
     pub set_layout: vk::DescriptorSetLayout,
 }
 
+impl ComputePipeline {
+    /// Binds this pipeline and `set`, pushes `push` (at offset 0) and dispatches `groups`
+    /// workgroups: the one way furprt records a compute pass.
+    ///
+    /// # Safety
+    /// * `cmd` is a command buffer of `device` in the recording state, outside a render pass.
+    /// * `set` was allocated with this pipeline's set layout, and what it points to stays alive
+    ///   until the dispatch completes.
+    /// * `push` is no longer than the layout's push-constant range.
+    pub unsafe fn record_dispatch(
+        &self,
+        device: &ash::Device,
+        cmd: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+        push: &[u8],
+        groups: [u32; 3],
+    ) {
+        unsafe {
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.layout,
+                0,
+                &[set],
+                &[],
+            );
+            if !push.is_empty() {
+                device.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+            }
+            device.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+        }
+    }
+}
+
 impl Context {
     pub fn create_compute_pipeline(
         &self,

@@ -588,24 +588,14 @@ impl ShellRenderer {
                     Access::ComputeWrite,
                 )],
             );
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, lp.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                lp.layout,
-                0,
-                &[self.lit_sets[frame.frame_slot]],
-                &[],
-            );
             let lps = crate::bake::gpu::layers_per_shell(k) as u32;
-            d.cmd_push_constants(
+            lp.record_dispatch(
+                d,
                 cmd,
-                lp.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
+                self.lit_sets[frame.frame_slot],
                 &lps.to_le_bytes(),
+                [w.div_ceil(8), h.div_ceil(8), shells],
             );
-            d.cmd_dispatch(cmd, w.div_ceil(8), h.div_ceil(8), shells);
             barrier::record(
                 d,
                 cmd,
