@@ -22,22 +22,15 @@ layout(local_size_x = 64) in;
 
 #define TEXELS 4
 
-struct DirMeta {
-    uint first;    // first piece in `pieces`
-    uint own;      // pieces in the voxel's own shell
-    uint count;    // all pieces
-    uint recurse;  // 1: add the neighbour shell's Q at texel + o
-    uint ox;       // floor(o.x) wrapped into [0, W)
-    uint oy;       // floor(o.y) wrapped into [0, H)
-    float fx;      // o.x - floor(o.x)
-    float fy;
-    uint dir;      // row of the SH table
-    uint pad0;
-    uint pad1;
-    uint pad2;
-};
+// One direction's header, packed into a uvec4 (one load instead of twelve):
+//   x: first piece in `pieces`
+//   y: pieces in the voxel's own shell (bits 0-14) | recurse flag (bit 15) | all pieces (16-31)
+//      (recurse: add the neighbour shell's Q at texel + o)
+//   z: floor(o.x) wrapped into [0, W) (bits 0-15) | floor(o.y) wrapped into [0, H) (16-31)
+//   w: packUnorm2x16(fract(o))
+// Row j of the SH table is direction j of this order (GpuBake uploads the directions so).
 
-layout(std430, set = 0, binding = 0) readonly buffer Meta { DirMeta meta[]; };
+layout(std430, set = 0, binding = 0) readonly buffer Meta { uvec4 meta[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Pieces { uvec2 pieces[]; }; // offset, bits(len)
 layout(std430, set = 0, binding = 2) readonly buffer Table { float ytab[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Density { float tiled[]; }; // 4 W H per shell
@@ -100,12 +93,19 @@ void main() {
         }
     }
     for (uint j = 0; j < pc.dir_count; ++j) {
-        DirMeta m = meta[pc.first_meta + j];
+        uvec4 m = meta[pc.first_meta + j];
+        uint m_first = m.x;
+        uint m_own = m.y & 0x7fffu;
+        bool m_recurse = (m.y & 0x8000u) != 0u;
+        uint m_count = m.y >> 16;
+        uint m_ox = m.z & 0xffffu;
+        uint m_oy = m.z >> 16;
+        vec2 m_f = unpackUnorm2x16(m.w);
         float q[TEXELS];
         [[unroll]] for (int t = 0; t < TEXELS; ++t) {
             q[t] = 0.0;
         }
-        for (uint e = m.first; e < m.first + m.own; ++e) {
+        for (uint e = m_first; e < m_first + m_own; ++e) {
             uvec2 piece = pieces[e];
             float len = uintBitsToFloat(piece.y);
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
@@ -113,25 +113,25 @@ void main() {
             }
         }
         if (pc.neighbour >= 0) {
-            for (uint e = m.first + m.own; e < m.first + m.count; ++e) {
+            for (uint e = m_first + m_own; e < m_first + m_count; ++e) {
                 uvec2 piece = pieces[e];
                 float len = uintBitsToFloat(piece.y);
                 [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                     q[t] += len * tiled[next_base + tile[t] + piece.x];
                 }
             }
-            if (m.recurse != 0u) {
+            if (m_recurse) {
                 uint q0 = pc.read_base + j * plane;
                 [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                    uint x0 = px[t] + m.ox;
+                    uint x0 = px[t] + m_ox;
                     x0 = x0 >= w ? x0 - w : x0;
                     uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
-                    uint y0 = py[t] + m.oy;
+                    uint y0 = py[t] + m_oy;
                     y0 = y0 >= h ? y0 - h : y0;
                     uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
-                    float a = mix(paths[q0 + y0 * w + x0], paths[q0 + y0 * w + x1], m.fx);
-                    float b = mix(paths[q0 + y1 * w + x0], paths[q0 + y1 * w + x1], m.fx);
-                    q[t] += mix(a, b, m.fy);
+                    float a = mix(paths[q0 + y0 * w + x0], paths[q0 + y0 * w + x1], m_f.x);
+                    float b = mix(paths[q0 + y1 * w + x0], paths[q0 + y1 * w + x1], m_f.x);
+                    q[t] += mix(a, b, m_f.y);
                 }
             }
         }
@@ -142,7 +142,7 @@ void main() {
             }
             tr[t] = q[t] == 0.0 ? 1.0 : exp(-pc.absorption * q[t]);
         }
-        uint row = m.dir * uint(k);
+        uint row = (pc.first_meta + j) * uint(k);
         [[unroll]] for (int i = 0; i < k; ++i) {
             float y = ytab[row + uint(i)];
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {

@@ -91,8 +91,8 @@ struct SweepPush {
     flags: u32,
 }
 
-/// Bytes of one `DirMeta` in `bake_sweep.comp` (12 four-byte fields).
-const META_BYTES: u64 = 48;
+/// Bytes of one packed direction header in `bake_sweep.comp` (a `uvec4`).
+const META_BYTES: u64 = 16;
 /// Bytes of one pattern piece (`uvec2`: offset into the tiled shell, length bits).
 const PIECE_BYTES: u64 = 8;
 /// Texels one sweep invocation owns (`TEXELS` in `bake_sweep.comp`).
@@ -111,6 +111,9 @@ struct SweepBatch {
 
 /// The host-side plan of a sweep bake: what is uploaded and how it is dispatched.
 struct SweepPlan {
+    /// Direction indices in header order, then the blocked ones: the order the directions are
+    /// uploaded in, so SH-table row j belongs to header j.
+    order: Vec<usize>,
     meta: Vec<u8>,
     pieces: Vec<u8>,
     batches: Vec<SweepBatch>,
@@ -157,6 +160,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     }
     let mut plan = SweepPlan {
         meta: vec![],
+        order: vec![],
         pieces: vec![],
         batches: vec![],
         max_batch: 1,
@@ -196,21 +200,24 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             }
             iterations += cost;
             batch.count += 1;
+            if p.own >= 1 << 15 || p.pieces.len() >= 1 << 16 || w >= 1 << 16 || h >= 1 << 16 {
+                return Err(Error::DeviceLimit {
+                    field: "bake.max_ray_length / volume.texel_size, volume.width × height".into(),
+                    what: "sweep pattern pieces per direction (own shell, all) or tile size".into(),
+                    needed: (p.pieces.len() as u64).max(w.max(h) as u64),
+                    limit: "the sweep's 16-bit direction header fields",
+                    max: (1 << 15) - 1,
+                });
+            }
             let wrap = |v: f64, n: i64| (v.floor() as i64).rem_euclid(n) as u32;
-            let fields: [u32; 12] = [
+            let unorm = |v: f64| ((v - v.floor()) * 65535.0).round().clamp(0.0, 65535.0) as u32;
+            let fields: [u32; 4] = [
                 n_pieces,
-                p.own as u32,
-                p.pieces.len() as u32,
-                u32::from(p.recurse),
-                wrap(p.offset[0], w),
-                wrap(p.offset[1], h),
-                ((p.offset[0] - p.offset[0].floor()) as f32).to_bits(),
-                ((p.offset[1] - p.offset[1].floor()) as f32).to_bits(),
-                *i as u32,
-                0,
-                0,
-                0,
+                p.own as u32 | (u32::from(p.recurse) << 15) | ((p.pieces.len() as u32) << 16),
+                wrap(p.offset[0], w) | (wrap(p.offset[1], h) << 16),
+                unorm(p.offset[0]) | (unorm(p.offset[1]) << 16),
             ];
+            plan.order.push(*i);
             plan.meta
                 .extend(fields.iter().flat_map(|f| f.to_le_bytes()));
             for q in &p.pieces {
@@ -226,6 +233,12 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             plan.batches.push(batch);
         }
     }
+    let mut listed = vec![false; desc.directions.len()];
+    for i in &plan.order {
+        listed[*i] = true;
+    }
+    plan.order
+        .extend((0..desc.directions.len()).filter(|i| !listed[*i]));
     if plan.batches.is_empty() {
         // Every direction is blocked: one empty batch still writes the (zero) transfer.
         plan.batches.push(SweepBatch {
@@ -656,7 +669,11 @@ impl GpuBake {
         let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
 
         let w = sh::directions::weight(desc.directions.len());
-        let mut bytes = pack_directions(desc.directions.iter().map(|d| (*d, w)));
+        // The sweep's headers name no direction: its SH-table rows follow the header order.
+        let mut bytes = match &plan {
+            Some(plan) => pack_directions(plan.order.iter().map(|i| (desc.directions[*i], w))),
+            None => pack_directions(desc.directions.iter().map(|d| (*d, w))),
+        };
         bytes.reserve(density_bytes as usize);
         match self.method {
             BakeMethod::March => {
