@@ -315,3 +315,63 @@ fn degenerate_scenes_bake() {
         }
     }
 }
+
+/// SH windowing against ringing (`[environment] window = "hanning"`): on a sharp lobe at 5
+/// bands the reconstructed radiance's negative lobe shrinks; the voxel light's error against
+/// direct integration is measured for both choices (printed); the constant term is untouched,
+/// so the white furnace is exact either way.
+#[test]
+fn hanning_window_reduces_ringing() {
+    use furprt::bake::light_ground_truth;
+    use furprt::scene::{EnvironmentDesc, EnvironmentKind, ShWindow};
+    let mut scene = Scene::default();
+    scene.volume.width = 12;
+    scene.volume.height = 12;
+    scene.volume.shells = 8;
+    scene.bake.directions = 1024;
+    for l in &mut scene.layers {
+        l.count /= 28;
+    }
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene).unwrap();
+    let t = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+    let basis = Basis::new(desc.bands);
+    let gt_dirs = sh::directions::fibonacci_quad_symmetric(16384).unwrap();
+    let w = sh::directions::weight(gt_dirs.len());
+    let rule: Vec<_> = gt_dirs.iter().map(|d| (*d, w)).collect();
+    let mut out = vec![];
+    for window in [ShWindow::None, ShWindow::Hanning] {
+        let env = Environment::from_desc(
+            &EnvironmentDesc {
+                kind: EnvironmentKind::Lobe,
+                sharpness: 64.0,
+                rotation_deg: [40.0, 0.0, 0.0],
+                window,
+                ..Default::default()
+            },
+            None,
+        )
+        .unwrap();
+        let e = env.project(&basis, &desc.directions);
+        let recon: Vec<f64> = gt_dirs
+            .iter()
+            .map(|d| {
+                let mut y = vec![0.0; e.len()];
+                basis.eval(*d, &mut y);
+                sh::dot(&e, &y)
+            })
+            .collect();
+        let peak = recon.iter().copied().fold(0.0, f64::max);
+        let neg = -recon.iter().copied().fold(0.0, f64::min) / peak;
+        let light = t.light(&e);
+        let truth = light_ground_truth(&vol, &desc.march, &|d| env.radiance(d), &rule);
+        let num: f64 = light.iter().zip(&truth).map(|(a, b)| (a - b).powi(2)).sum();
+        let den: f64 = truth.iter().map(|b| b * b).sum();
+        let rel = (num / den).sqrt();
+        assert!(light.iter().all(|l| l.is_finite()));
+        eprintln!("lobe-64, 5 bands, window {window:?}: negative lobe {:.1} % of peak, voxel light rel. RMSE {:.2} %", 100.0 * neg, 100.0 * rel);
+        out.push((neg, rel));
+    }
+    assert!(out[1].0 < 0.5 * out[0].0, "{out:?}");
+    assert_eq!(ShWindow::Hanning.weight(0, 5), 1.0);
+}

@@ -32,6 +32,12 @@ pub enum Environment {
         sharpness: f64,
         rotation: DMat3,
     },
+    /// Another environment whose SH projection is windowed (`[environment] window`); its
+    /// radiance, and so every ground truth, is the inner environment's.
+    Windowed {
+        inner: Box<Environment>,
+        window: ShWindow,
+    },
     /// A lat-long probe (luminance), `env(ω) = intensity · probe(Rᵀω)`.
     Probe {
         intensity: f64,
@@ -47,7 +53,7 @@ impl Environment {
         let rotation =
             DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
         let intensity = desc.intensity;
-        Ok(match desc.kind {
+        let env = match desc.kind {
             EnvironmentKind::Constant => Environment::Constant(intensity),
             EnvironmentKind::Green => Environment::Green {
                 intensity,
@@ -70,6 +76,13 @@ impl Environment {
                     probe: Arc::new(Probe::load(&path)?),
                 }
             }
+        };
+        Ok(match desc.window {
+            ShWindow::None => env,
+            window => Environment::Windowed {
+                inner: Box::new(env),
+                window,
+            },
         })
     }
 
@@ -78,6 +91,7 @@ impl Environment {
         let mut e = self.clone();
         match &mut e {
             Environment::Constant(_) => {}
+            Environment::Windowed { inner, .. } => **inner = inner.rotated(r),
             Environment::Green { rotation, .. }
             | Environment::Lobe { rotation, .. }
             | Environment::Probe { rotation, .. } => *rotation = r * *rotation,
@@ -89,6 +103,7 @@ impl Environment {
     pub fn radiance(&self, dir: DVec3) -> f64 {
         match self {
             Environment::Constant(c) => *c,
+            Environment::Windowed { inner, .. } => inner.radiance(dir),
             Environment::Green {
                 intensity,
                 rotation,
@@ -129,6 +144,10 @@ impl Environment {
             }
         };
         match self {
+            Environment::Windowed { inner, window } => {
+                e = inner.project(basis, dirs);
+                window.apply(&mut e, basis.bands());
+            }
             Environment::Probe {
                 intensity,
                 rotation,
@@ -154,6 +173,33 @@ impl Environment {
             }
         }
         e
+    }
+}
+
+/// Ringing suppression applied to an environment's SH coefficients (Sloan, "Stupid Spherical
+/// Harmonics (SH) Tricks", 2008): band `l` of a `b`-band projection is scaled by `w_l`.
+/// Truncating a sharp light at `b` bands rings (negative lobes, clamped at 0 by the shell
+/// shader); a window trades that ringing for blur. `w_0 = 1`, so a constant environment (the
+/// white furnace) is unchanged.
+pub use crate::scene::ShWindow;
+
+impl ShWindow {
+    /// `w_l` for band `l` of a `bands`-band projection: `None` → 1; `Hanning` →
+    /// `(1 + cos(π l / bands)) / 2`.
+    pub fn weight(self, l: usize, bands: usize) -> f64 {
+        match self {
+            ShWindow::None => 1.0,
+            ShWindow::Hanning => {
+                0.5 * (1.0 + (std::f64::consts::PI * l as f64 / bands.max(1) as f64).cos())
+            }
+        }
+    }
+
+    /// Scales the coefficients `e` (index `l(l+1)+m`) band by band.
+    pub fn apply(self, e: &mut [f64], bands: usize) {
+        for (i, v) in e.iter_mut().enumerate() {
+            *v *= self.weight(crate::sh::lm(i).0, bands);
+        }
     }
 }
 

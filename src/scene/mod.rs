@@ -60,6 +60,16 @@ pub enum Storage {
     F32,
 }
 
+/// SH windowing of the environment (see `light::ShWindow::weight`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShWindow {
+    /// Plain truncation (the paper's).
+    None,
+    /// Hanning window over the scene's bands: `w_l = (1 + cos(π l / bands)) / 2`.
+    Hanning,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EnvironmentKind {
@@ -158,6 +168,7 @@ pub struct EnvironmentDesc {
     pub rotation_deg: [f64; 3],
     pub sharpness: f64,
     pub probe: String,
+    pub window: ShWindow,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -221,6 +232,7 @@ impl Default for EnvironmentDesc {
             rotation_deg: [0.0; 3],
             sharpness: 8.0,
             probe: String::new(),
+            window: ShWindow::None,
         }
     }
 }
