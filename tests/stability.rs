@@ -37,6 +37,30 @@ fn all_t(vol: &DensityVolume, m: &MarchDesc, d: DVec3, method: BakeMethod) -> Ve
 
 const METHODS: [BakeMethod; 2] = [BakeMethod::March, BakeMethod::Sweep];
 
+/// The default fur on a 12×12×8 tile (hair counts scaled to the area) with `directions`.
+fn small_fur_scene(directions: u32) -> Scene {
+    let mut scene = Scene::default();
+    scene.volume.width = 12;
+    scene.volume.height = 12;
+    scene.volume.shells = 8;
+    scene.bake.directions = directions;
+    for l in &mut scene.layers {
+        l.count /= 28;
+    }
+    scene
+}
+
+/// The radiance the SH coefficients `e` reconstruct toward each of `dirs`: `Σ e_i Y_i(d)`.
+fn reconstruct(basis: &Basis, e: &[f64], dirs: &[DVec3]) -> Vec<f64> {
+    let mut y = vec![0.0; e.len()];
+    dirs.iter()
+        .map(|d| {
+            basis.eval(*d, &mut y);
+            sh::dot(e, &y)
+        })
+        .collect()
+}
+
 /// ln n!
 fn ln_fact(n: u64) -> f64 {
     (2..=n).map(|k| (k as f64).ln()).sum()
@@ -189,14 +213,7 @@ fn thin_shells_and_tall_volumes() {
 /// within |t_i| ≤ √(4π) (Cauchy–Schwarz, T ≤ 1), so f16 storage can never overflow.
 #[test]
 fn lighting_extremes() {
-    let mut scene = Scene::default();
-    scene.volume.width = 12;
-    scene.volume.height = 12;
-    scene.volume.shells = 8;
-    scene.bake.directions = 256;
-    for l in &mut scene.layers {
-        l.count /= 28;
-    }
+    let scene = small_fur_scene(256);
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene).unwrap();
     let t = bake_cpu(&vol, &desc, &|_| {}).unwrap();
@@ -235,15 +252,7 @@ fn lighting_extremes() {
         rotation: glam::DMat3::IDENTITY,
     };
     let el = lobe.project(&basis, &desc.directions);
-    let recon: Vec<f64> = desc
-        .directions
-        .iter()
-        .map(|d| {
-            let mut y = vec![0.0; el.len()];
-            basis.eval(*d, &mut y);
-            sh::dot(&el, &y)
-        })
-        .collect();
+    let recon = reconstruct(&basis, &el, &desc.directions);
     let min = recon.iter().copied().fold(f64::INFINITY, f64::min);
     let peak = recon.iter().copied().fold(0.0, f64::max);
     eprintln!(
@@ -324,14 +333,7 @@ fn degenerate_scenes_bake() {
 fn hanning_window_reduces_ringing() {
     use furprt::bake::light_ground_truth;
     use furprt::scene::{EnvironmentDesc, EnvironmentKind, ShWindow};
-    let mut scene = Scene::default();
-    scene.volume.width = 12;
-    scene.volume.height = 12;
-    scene.volume.shells = 8;
-    scene.bake.directions = 1024;
-    for l in &mut scene.layers {
-        l.count /= 28;
-    }
+    let scene = small_fur_scene(1024);
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene).unwrap();
     let t = bake_cpu(&vol, &desc, &|_| {}).unwrap();
@@ -353,14 +355,7 @@ fn hanning_window_reduces_ringing() {
         )
         .unwrap();
         let e = env.project(&basis, &desc.directions);
-        let recon: Vec<f64> = gt_dirs
-            .iter()
-            .map(|d| {
-                let mut y = vec![0.0; e.len()];
-                basis.eval(*d, &mut y);
-                sh::dot(&e, &y)
-            })
-            .collect();
+        let recon = reconstruct(&basis, &e, &gt_dirs);
         let peak = recon.iter().copied().fold(0.0, f64::max);
         let neg = -recon.iter().copied().fold(0.0, f64::min) / peak;
         let light = t.light(&e);

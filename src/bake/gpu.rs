@@ -117,8 +117,18 @@ struct SweepPlan {
     meta: Vec<u8>,
     pieces: Vec<u8>,
     batches: Vec<SweepBatch>,
-    /// Directions in the largest batch (sizes the two halves of `paths`).
-    max_batch: u64,
+}
+
+impl SweepPlan {
+    /// Directions in the largest batch (at least 1): sizes the two halves of `paths`.
+    fn max_batch(&self) -> u64 {
+        self.batches
+            .iter()
+            .map(|b| b.count as u64)
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    }
 }
 
 /// Builds the sweep's patterns and batches, checking every limit they touch first.
@@ -163,7 +173,6 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         order: vec![],
         pieces: vec![],
         batches: vec![],
-        max_batch: 1,
     };
     let mut n_meta = 0u32;
     let mut n_pieces = 0u32;
@@ -247,13 +256,6 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             up: true,
         });
     }
-    plan.max_batch = plan
-        .batches
-        .iter()
-        .map(|b| b.count as u64)
-        .max()
-        .unwrap_or(1)
-        .max(1);
     // Keep the buffers non-empty (a zero-sized buffer is invalid).
     plan.meta
         .resize(plan.meta.len().max(META_BYTES as usize), 0);
@@ -699,7 +701,7 @@ impl GpuBake {
             bytes.extend_from_slice(&plan.meta);
             bytes.extend_from_slice(&plan.pieces);
             self.batches = plan.batches.clone();
-            self.path_half = plan.max_batch * plane;
+            self.path_half = plan.max_batch() * plane;
             self.meta = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep directions",
                 size: plan.meta.len() as u64,

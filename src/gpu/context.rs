@@ -201,35 +201,54 @@ pub fn required_queue_flags() -> vk::QueueFlags {
     vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE
 }
 
+/// What `pd`'s API version, features `have` and extension test `has_ext` lack of furprt's
+/// requirements ([`required_device_features`], [`required_device_extensions`]); `hint` follows
+/// each missing feature. Shared by [`check_device`] (what the device supports) and
+/// [`check_host`] (what the host enabled).
+fn missing_requirements(
+    api_version: u32,
+    have: &vk::PhysicalDeviceVulkan13Features<'_>,
+    has_ext: impl Fn(&CStr) -> bool,
+    hint: &str,
+) -> Vec<String> {
+    let mut missing = vec![];
+    if api_version < vk::API_VERSION_1_3 {
+        missing.push(format!(
+            "Vulkan 1.3 (device has {})",
+            version_string(api_version)
+        ));
+    }
+    let need = required_device_features();
+    if need.synchronization2 == vk::TRUE && have.synchronization2 == vk::FALSE {
+        missing.push(format!("feature synchronization2{hint}"));
+    }
+    if need.dynamic_rendering == vk::TRUE && have.dynamic_rendering == vk::FALSE {
+        missing.push(format!("feature dynamicRendering{hint}"));
+    }
+    for req in required_device_extensions() {
+        if !has_ext(req) {
+            missing.push(format!("extension {}", req.to_string_lossy()));
+        }
+    }
+    missing
+}
+
 /// Everything a host's objects lack for furprt, all at once (empty when usable): the device's
 /// API version, the enabled features and extensions, and the queue family's capabilities.
 ///
 /// # Safety
 /// * `desc.physical_device` must be enumerated from `desc.instance`.
 pub unsafe fn check_host(desc: &HostDesc) -> Vec<String> {
-    let mut missing = vec![];
     let props = unsafe {
         desc.instance
             .get_physical_device_properties(desc.physical_device)
     };
-    if props.api_version < vk::API_VERSION_1_3 {
-        missing.push(format!(
-            "Vulkan 1.3 (device has {})",
-            version_string(props.api_version)
-        ));
-    }
-    let need = required_device_features();
-    if need.synchronization2 == vk::TRUE && desc.enabled_features.synchronization2 == vk::FALSE {
-        missing.push("feature synchronization2 (enable it on the device)".into());
-    }
-    if need.dynamic_rendering == vk::TRUE && desc.enabled_features.dynamic_rendering == vk::FALSE {
-        missing.push("feature dynamicRendering (enable it on the device)".into());
-    }
-    for req in required_device_extensions() {
-        if !desc.enabled_extensions.iter().any(|e| e.as_c_str() == req) {
-            missing.push(format!("extension {}", req.to_string_lossy()));
-        }
-    }
+    let mut missing = missing_requirements(
+        props.api_version,
+        &desc.enabled_features,
+        |req| desc.enabled_extensions.iter().any(|e| e.as_c_str() == req),
+        " (enable it on the device)",
+    );
     let families = unsafe {
         desc.instance
             .get_physical_device_queue_family_properties(desc.physical_device)
@@ -264,10 +283,7 @@ fn pick_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option
     let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
     families
         .iter()
-        .position(|f| {
-            f.queue_flags
-                .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
-        })
+        .position(|f| f.queue_flags.contains(required_queue_flags()))
         .map(|i| i as u32)
 }
 
@@ -276,36 +292,24 @@ fn pick_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option
 /// # Safety
 /// * `pd` must be a physical device enumerated from `instance`.
 pub unsafe fn check_device(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Vec<String> {
-    let mut missing = vec![];
     let props = unsafe { instance.get_physical_device_properties(pd) };
-    if props.api_version < vk::API_VERSION_1_3 {
-        missing.push(format!(
-            "Vulkan 1.3 (device has {})",
-            version_string(props.api_version)
-        ));
-    }
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
     let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
     if props.api_version >= vk::API_VERSION_1_1 {
         unsafe { instance.get_physical_device_features2(pd, &mut f2) };
     }
-    if f13.synchronization2 == vk::FALSE {
-        missing.push("feature synchronization2".into());
-    }
-    if f13.dynamic_rendering == vk::FALSE {
-        missing.push("feature dynamicRendering".into());
-    }
+    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    let mut missing = missing_requirements(
+        props.api_version,
+        &f13,
+        |req| {
+            exts.iter()
+                .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == req))
+        },
+        "",
+    );
     if pick_queue_family(instance, pd).is_none() {
         missing.push("a queue family with graphics and compute".into());
-    }
-    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
-    for req in required_device_extensions() {
-        let present = exts
-            .iter()
-            .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == req));
-        if !present {
-            missing.push(format!("extension {}", req.to_string_lossy()));
-        }
     }
     missing
 }
