@@ -279,3 +279,52 @@ fn device_limits_are_checked_before_allocating() {
         assert!(ctx.live_allocations().is_empty());
     });
 }
+
+/// The memory check counts what the bake allocates: for the march and the sweep, in one
+/// direction batch and in several (accumulator), the figure the check compared with the heap
+/// (`GpuBake::sizes`) matches the bytes the allocator holds for the bake to within alignment.
+/// Before, the check left out the sweep's tiled density, patterns, paths and every accumulator.
+#[test]
+fn memory_check_counts_every_allocation() {
+    let mut scene = Scene::default();
+    scene.volume.width = 24;
+    scene.volume.height = 20;
+    scene.volume.shells = 12;
+    for l in &mut scene.layers {
+        l.count /= 8;
+    }
+    let vol = DensityVolume::from_scene(&scene);
+    let mut desc = BakeDesc::from_scene(&scene).unwrap();
+    with_gpu(|ctx| {
+        let mut batched = [false; 2];
+        for (mi, method) in [BakeMethod::March, BakeMethod::Sweep].into_iter().enumerate() {
+            for (max_len, dirs) in [(256.0, 1024), (4000.0, 4096)] {
+                desc.method = method;
+                desc.march.max_ray_length = max_len;
+                desc.directions = sh::directions::fibonacci_quad_symmetric(dirs).unwrap();
+                let before = ctx.live_allocation_bytes();
+                let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F16).unwrap();
+                let held = ctx.live_allocation_bytes() - before;
+                let sizes = bake.sizes();
+                let counted = sizes.total();
+                bake.destroy(ctx).unwrap();
+                batched[mi] |= sizes.accumulator > 4;
+                // Alignment may round each of the ≤ 9 allocations up (256 B buffers, 64 KiB
+                // image pages at most); a missing buffer would be far larger.
+                assert!(
+                    held >= counted && held <= counted + 9 * 65536,
+                    "{method:?} max_len {max_len}: counted {counted} ({sizes:?}), held {held}"
+                );
+                if method == BakeMethod::Sweep {
+                    assert!(sizes.sweep_paths > 0 && sizes.density == vol.voxels() as u64 * 16);
+                }
+            }
+        }
+        // Long rays (march) and 4096 directions (sweep) split the directions into batches where
+        // the driver caps loop iterations (llvmpipe), so the accumulator was counted there.
+        if ctx.max_loop_iterations().is_some() {
+            assert_eq!(batched, [true, true], "no batched bake was checked");
+        }
+        assert!(ctx.live_allocations().is_empty());
+    });
+}

@@ -368,6 +368,8 @@ pub struct GpuBake {
     bands: usize,
     voxels: u64,
     chunk_voxels: u64,
+    /// What every buffer and the image take (checked against the heap before allocation).
+    sizes: BakeSizes,
 }
 
 /// An upper bound on the voxel steps of one ray of `desc` in `vol` (the march loop's count).
@@ -531,30 +533,6 @@ fn check_limits(
         }
     }
 
-    // Memory: every buffer and the image must fit the largest device-local heap.
-    let texel = conv::transfer_texel_bytes(storage);
-    let image_bytes = vol.width as u64 * vol.height as u64 * layers * texel;
-    let total = image_bytes + voxels * 4 * 2 + n * 16 * 2 + n * k as u64 * 4;
-    // SAFETY: the physical device belongs to this context's instance.
-    let mem = unsafe {
-        ctx.instance
-            .get_physical_device_memory_properties(ctx.physical_device)
-    };
-    let heap = mem
-        .memory_heaps_as_slice()
-        .iter()
-        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
-        .map(|h| h.size)
-        .max()
-        .unwrap_or(0);
-    over(
-        "volume size × bake.bands² × bake.storage",
-        "bake memory bytes",
-        total,
-        "largest device-local heap",
-        heap,
-    )?;
-
     let format = conv::transfer_format(storage);
     // SAFETY: as above.
     let fp = unsafe {
@@ -580,6 +558,113 @@ fn chunk_voxels(voxels: u64, dirs: u64) -> u64 {
     per.min(voxels.div_ceil(WORKGROUP as u64) * WORKGROUP as u64)
 }
 
+/// The bytes of every buffer and of the image one bake allocates. One sizing serves both the
+/// memory check before allocation ([`check_memory`]) and the allocations themselves
+/// (`GpuBake::create`), so the check cannot miss a buffer that `create` makes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BakeSizes {
+    /// The upload: directions, density, and the sweep's headers and patterns (host-visible;
+    /// freed by [`GpuBake::release_staging`]).
+    pub staging: u64,
+    pub directions: u64,
+    /// `W·H·S` floats for the march; the sweep's 2W × 2H tiled copy is 4× that.
+    pub density: u64,
+    pub sh_table: u64,
+    /// Partial sums between direction batches (`W·H·S·K` floats), or a 4-byte stub when the
+    /// bake runs in one batch.
+    pub accumulator: u64,
+    /// Sweep only: direction headers, pattern pieces and the two halves of neighbour paths.
+    pub sweep_meta: u64,
+    pub sweep_pieces: u64,
+    pub sweep_paths: u64,
+    /// The transfer texture array.
+    pub image: u64,
+}
+
+impl BakeSizes {
+    fn new(
+        vol: &DensityVolume,
+        desc: &BakeDesc,
+        storage: Storage,
+        plan: Option<&SweepPlan>,
+        dir_batch: u32,
+    ) -> BakeSizes {
+        let k = sh::num_coeffs(desc.bands) as u64;
+        let n = desc.directions.len() as u64;
+        let voxels = vol.voxels() as u64;
+        let plane = (vol.width * vol.height) as u64;
+        let layers = (vol.shells * layers_per_shell(k as usize)) as u64;
+        let density = match plan {
+            None => voxels * 4,
+            Some(_) => voxels * 16,
+        };
+        let (meta, pieces, paths, batched) = match plan {
+            Some(p) => (
+                p.meta.len() as u64,
+                p.pieces.len() as u64,
+                2 * p.max_batch() * plane * 4,
+                p.batches.len() > 1,
+            ),
+            None => (0, 0, 0, (dir_batch as u64) < n),
+        };
+        BakeSizes {
+            staging: n * 16 + density + meta + pieces,
+            directions: n * 16,
+            density,
+            sh_table: n * k * 4,
+            accumulator: if batched { voxels * k * 4 } else { 4 },
+            sweep_meta: meta,
+            sweep_pieces: pieces,
+            sweep_paths: paths,
+            image: vol.width as u64 * vol.height as u64 * layers * conv::transfer_texel_bytes(storage),
+        }
+    }
+
+    /// Everything together (the staging buffer included: it is alive while the rest are).
+    pub fn total(&self) -> u64 {
+        [
+            self.staging,
+            self.directions,
+            self.density,
+            self.sh_table,
+            self.accumulator,
+            self.sweep_meta,
+            self.sweep_pieces,
+            self.sweep_paths,
+            self.image,
+        ]
+        .iter()
+        .fold(0u64, |a, b| a.saturating_add(*b))
+    }
+}
+
+/// Checks that a bake's buffers and image fit the largest device-local heap, before any of
+/// them is allocated.
+fn check_memory(ctx: &Context, sizes: &BakeSizes) -> Result<()> {
+    // SAFETY: the physical device belongs to this context's instance.
+    let mem = unsafe {
+        ctx.instance
+            .get_physical_device_memory_properties(ctx.physical_device)
+    };
+    let heap = mem
+        .memory_heaps_as_slice()
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0);
+    if sizes.total() > heap {
+        return Err(Error::DeviceLimit {
+            field: "volume size × bake.bands² × bake.storage (and bake.method)".into(),
+            what: "bake memory bytes".into(),
+            needed: sizes.total(),
+            limit: "largest device-local heap",
+            max: heap,
+        });
+    }
+    Ok(())
+}
+
 impl GpuBake {
     /// Checks the device limits, creates every resource and fills the staging buffer.
     /// Nothing is recorded or submitted.
@@ -594,6 +679,9 @@ impl GpuBake {
             BakeMethod::Sweep => Some(plan_sweep(ctx, vol, desc)?),
             BakeMethod::March => None,
         };
+        let dir_batch = direction_batch(ctx, vol, desc).unwrap_or(1);
+        let sizes = BakeSizes::new(vol, desc, storage, plan.as_ref(), dir_batch);
+        check_memory(ctx, &sizes)?;
         let k = sh::num_coeffs(desc.bands);
         let lps = layers_per_shell(k);
         let voxels = vol.voxels() as u64;
@@ -616,7 +704,8 @@ impl GpuBake {
             method: desc.method,
             batches: vec![],
             path_half: 0,
-            dir_batch: direction_batch(ctx, vol, desc).unwrap_or(1),
+            dir_batch,
+            sizes,
             push: BakePush {
                 dims: [vol.width as u32, vol.height as u32, vol.shells as u32],
                 num_dirs: n as u32,
@@ -661,13 +750,7 @@ impl GpuBake {
         plan: Option<SweepPlan>,
     ) -> Result<()> {
         let k = sh::num_coeffs(desc.bands);
-        let n = desc.directions.len() as u64;
-        let dir_bytes = n * 16;
-        // The sweep reads each shell from a 2W × 2H tiled copy (see `bake_sweep.comp`).
-        let density_bytes = match self.method {
-            BakeMethod::March => vol.voxels() as u64 * 4,
-            BakeMethod::Sweep => vol.voxels() as u64 * 16,
-        };
+        let sz = self.sizes;
         let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
 
         let w = sh::directions::weight(desc.directions.len());
@@ -676,7 +759,7 @@ impl GpuBake {
             Some(plan) => pack_directions(plan.order.iter().map(|i| (desc.directions[*i], w))),
             None => pack_directions(desc.directions.iter().map(|d| (*d, w))),
         };
-        bytes.reserve(density_bytes as usize);
+        bytes.reserve(sz.staging as usize);
         match self.method {
             BakeMethod::March => {
                 for v in &vol.data {
@@ -704,19 +787,19 @@ impl GpuBake {
             self.path_half = plan.max_batch() * plane;
             self.meta = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep directions",
-                size: plan.meta.len() as u64,
+                size: sz.sweep_meta,
                 usage: storage_dst,
                 location: MemoryLocation::GpuOnly,
             })?);
             self.pieces = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep patterns",
-                size: plan.pieces.len() as u64,
+                size: sz.sweep_pieces,
                 usage: storage_dst,
                 location: MemoryLocation::GpuOnly,
             })?);
             self.paths = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep neighbour paths",
-                size: 2 * self.path_half * 4,
+                size: sz.sweep_paths,
                 usage: vk::BufferUsageFlags::STORAGE_BUFFER,
                 location: MemoryLocation::GpuOnly,
             })?);
@@ -728,35 +811,27 @@ impl GpuBake {
         )?);
         self.dirs = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake directions",
-            size: dir_bytes,
+            size: sz.directions,
             usage: storage_dst,
             location: MemoryLocation::GpuOnly,
         })?);
         self.density = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake density",
-            size: density_bytes,
+            size: sz.density,
             usage: storage_dst,
             location: MemoryLocation::GpuOnly,
         })?);
         self.ytab = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake SH table",
-            size: n * k as u64 * 4,
+            size: sz.sh_table,
             usage: vk::BufferUsageFlags::STORAGE_BUFFER,
             location: MemoryLocation::GpuOnly,
         })?);
         // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
         // descriptor valid.
-        let batched = match self.method {
-            BakeMethod::March => (self.dir_batch as u64) < n,
-            BakeMethod::Sweep => self.batches.len() > 1,
-        };
         self.accumulator = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake accumulator",
-            size: if batched {
-                vol.voxels() as u64 * k as u64 * 4
-            } else {
-                4
-            },
+            size: sz.accumulator,
             usage: vk::BufferUsageFlags::STORAGE_BUFFER,
             location: MemoryLocation::GpuOnly,
         })?);
@@ -933,6 +1008,12 @@ impl GpuBake {
             Some(b) => ctx.destroy_buffer(b),
             None => Ok(()),
         }
+    }
+
+    /// The bytes of every buffer and of the image this bake allocated (the figures its memory
+    /// check used).
+    pub fn sizes(&self) -> BakeSizes {
+        self.sizes
     }
 
     /// The transfer texture array (see the module note for its layout).

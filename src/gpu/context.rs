@@ -769,6 +769,19 @@ impl Context {
         .unwrap_or_default()
     }
 
+    /// Bytes of furprt's live allocations (as the allocator placed them, alignment included).
+    pub fn live_allocation_bytes(&self) -> u64 {
+        self.with_allocator(|a| {
+            a.generate_report()
+                .allocations
+                .into_iter()
+                .filter(|r| r.name.starts_with("furprt"))
+                .map(|r| r.size)
+                .sum()
+        })
+        .unwrap_or_default()
+    }
+
     /// Whether this context created its instance and device (the standalone path).
     pub fn owns_device(&self) -> bool {
         self.owns_device
