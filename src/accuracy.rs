@@ -37,6 +37,8 @@ pub struct Row {
     pub storage: Storage,
     pub coverage: CoverageMode,
     pub method: BakeMethod,
+    /// The sweep's walk budget (`bake.sweep_budget`); 0 for the march.
+    pub sweep_budget: f64,
     pub bake_ms: f64,
     /// Texture mode (the default).
     pub frame_ms: f64,
@@ -53,8 +55,10 @@ pub struct SweepDesc {
     pub directions: Vec<usize>,
     pub storages: Vec<Storage>,
     pub coverages: Vec<CoverageMode>,
-    /// Optical-path methods: the sweep (default) and the paper's march.
+    /// Optical-path methods: the sweep and the paper's march.
     pub methods: Vec<BakeMethod>,
+    /// Walk budgets the sweep is measured at (`bake.sweep_budget`), each its own row.
+    pub sweep_budgets: Vec<f64>,
     /// Environments to measure, by name (see [`environments`]); empty: all of them.
     pub envs: Vec<String>,
     /// Render size for frame times and image errors.
@@ -72,6 +76,7 @@ impl Default for SweepDesc {
             storages: vec![Storage::F16, Storage::F32],
             coverages: vec![CoverageMode::Approximate, CoverageMode::Exact],
             methods: vec![BakeMethod::Sweep, BakeMethod::March],
+            sweep_budgets: vec![crate::bake::sweep::DEFAULT_BUDGET],
             envs: vec![],
             width: 320,
             height: 256,
@@ -240,19 +245,32 @@ pub fn sweep(
         }
         for &n in &desc.directions {
             for &bands in &desc.bands {
-                for (&storage, &method) in desc
+                // The march once; the sweep once per walk budget.
+                let paths: Vec<(BakeMethod, f64)> = desc
+                    .methods
+                    .iter()
+                    .flat_map(|&m| match m {
+                        BakeMethod::March => vec![(m, 0.0)],
+                        BakeMethod::Sweep => desc.sweep_budgets.iter().map(|&b| (m, b)).collect(),
+                    })
+                    .collect();
+                for (&storage, &(method, budget)) in desc
                     .storages
                     .iter()
-                    .flat_map(|st| desc.methods.iter().map(move |m| (st, m)))
+                    .flat_map(|st| paths.iter().map(move |m| (st, m)))
                 {
                     s.bake.bands = bands as u32;
                     s.bake.directions = n as u32;
                     s.bake.storage = storage;
                     s.bake.method = method;
+                    if method == BakeMethod::Sweep {
+                        s.bake.sweep_budget = budget;
+                    }
                     s.validate("accuracy sweep")?;
                     let bd = BakeDesc::from_scene(&s)?;
                     progress(&format!(
-                        "bake: {coverage:?} coverage, {n} directions, {bands} bands, {storage:?}, {method:?}"
+                        "bake: {coverage:?} coverage, {n} directions, {bands} bands, {storage:?}, {}",
+                        method_label(method, budget)
                     ));
                     let t0 = std::time::Instant::now();
                     let t = bake::gpu::bake_gpu(ctx, &vol, &bd, storage, &|_| {})?;
@@ -313,6 +331,7 @@ pub fn sweep(
                             storage,
                             coverage,
                             method,
+                            sweep_budget: budget,
                             bake_ms,
                             frame_ms,
                             frame_fragment_ms,
@@ -341,20 +360,33 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
+/// `March`, or `Sweep (budget)`.
+pub fn method_label(method: BakeMethod, budget: f64) -> String {
+    match method {
+        BakeMethod::March => "March".into(),
+        BakeMethod::Sweep => format!("Sweep ({budget})"),
+    }
+}
+
 /// The CSV of a sweep (header plus one line per row).
 pub fn csv(rows: &[Row]) -> String {
     let mut out = String::from(
-        "env,bands,directions,storage,coverage,method,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
+        "env,bands,directions,storage,coverage,method,sweep_budget,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
     );
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
+            "{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
             r.env,
             r.bands,
             r.directions,
             format!("{:?}", r.storage).to_lowercase(),
             format!("{:?}", r.coverage).to_lowercase(),
             format!("{:?}", r.method).to_lowercase(),
+            if r.method == BakeMethod::Sweep {
+                r.sweep_budget.to_string()
+            } else {
+                String::new()
+            },
             r.bake_ms,
             r.frame_ms,
             r.frame_fragment_ms,
@@ -393,12 +425,12 @@ pub fn markdown(rows: &[Row]) -> String {
         for i in front {
             let r = sub[i];
             out.push_str(&format!(
-                "| {} | {} | {:?} | {:?} | {:?} | {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
+                "| {} | {} | {:?} | {:?} | {} | {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
                 r.bands,
                 r.directions,
                 r.storage,
                 r.coverage,
-                r.method,
+                method_label(r.method, r.sweep_budget),
                 r.bake_ms,
                 r.frame_ms,
                 r.frame_fragment_ms,

@@ -73,6 +73,7 @@ pub fn select(
             directions: sh::directions::fibonacci_quad_symmetric(n).unwrap_or_default(),
             march,
             method: scene.bake.method,
+            sweep_budget: scene.bake.sweep_budget,
         };
         let t = bake::bake_cpu(&pilot, &desc, &|_| {})?;
         let e = env.project(&basis, &desc.directions);

@@ -28,6 +28,7 @@ fn tiny_sweep_measures_every_environment_and_more_bands_help() {
         storages: vec![Storage::F32],
         coverages: vec![CoverageMode::Exact],
         methods: vec![BakeMethod::Sweep, BakeMethod::March],
+        sweep_budgets: vec![1.0, 16.0],
         envs: vec![],
         width: 64,
         height: 48,
@@ -35,7 +36,11 @@ fn tiny_sweep_measures_every_environment_and_more_bands_help() {
     };
     let rows = with_gpu(|ctx| sweep(ctx, &scene, &desc, &|_| {}).unwrap());
     let envs = furprt::accuracy::environments().unwrap();
-    assert_eq!(rows.len(), envs.len() * 2 * 2);
+    // Per environment: 2 band counts × (the march + the sweep at 2 budgets).
+    assert_eq!(rows.len(), envs.len() * 2 * 3);
+    assert!(rows
+        .iter()
+        .any(|r| r.method == BakeMethod::Sweep && r.sweep_budget == 1.0));
     for r in &rows {
         assert!(r.rel_rmse.is_finite() && r.max_abs.is_finite() && r.image_rel_rmse.is_finite());
         assert!(r.bake_ms > 0.0 && r.frame_ms > 0.0 && r.frame_fragment_ms > 0.0);
@@ -63,6 +68,7 @@ fn tiny_sweep_measures_every_environment_and_more_bands_help() {
         "storage",
         "coverage",
         "method",
+        "sweep_budget",
         "bake_ms",
         "frame_ms",
         "rel_rmse",

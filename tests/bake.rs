@@ -21,6 +21,7 @@ fn desc(bands: usize, n: usize, skin: Skin, r: f64) -> BakeDesc {
             max_ray_length: 256.0,
         },
         method: BakeMethod::March,
+        sweep_budget: furprt::bake::sweep::DEFAULT_BUDGET,
     }
 }
 

@@ -232,6 +232,7 @@ fn device_limits_are_checked_before_allocating() {
                 max_ray_length: 10.0,
             },
             method: furprt::scene::BakeMethod::March,
+            sweep_budget: furprt::bake::sweep::DEFAULT_BUDGET,
         };
         let layers_limit = ctx.limits().max_image_array_layers as usize;
         match GpuBake::new(ctx, &vol, &desc, Storage::F16) {
@@ -316,7 +317,7 @@ fn memory_check_counts_every_allocation() {
                     "{method:?} max_len {max_len}: counted {counted} ({sizes:?}), held {held}"
                 );
                 if method == BakeMethod::Sweep {
-                    assert!(sizes.sweep_paths > 0 && sizes.density == vol.voxels() as u64 * 16);
+                    assert!(sizes.sweep_paths > 0 && sizes.density >= vol.voxels() as u64 * 16);
                 }
             }
         }

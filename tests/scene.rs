@@ -172,6 +172,11 @@ fn out_of_range_values_name_the_field_value_and_range() {
             "> 0",
         ),
         (
+            "[bake]\nsweep_budget = 0.5\n",
+            "bake.sweep_budget = 0.5",
+            "1 ..= 1024",
+        ),
+        (
             "[environment]\nintensity = -1.0\n",
             "environment.intensity = -1",
             "0 ..= ",

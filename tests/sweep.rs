@@ -2,16 +2,16 @@
 //! reads of the neighbour shell) is exact, close elsewhere, never seeing less fur where the
 //! march stops a long ray.
 
-use furprt::bake::sweep::{transmittance_all, Pattern};
+use furprt::bake::sweep::{transmittance_all, Pattern, DEFAULT_BUDGET};
 use furprt::bake::{transmittance, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::rng::Rng;
 use furprt::scene::Skin;
 use glam::DVec3;
 
-fn random_volume(seed: u64) -> DensityVolume {
+fn random_volume(seed: u64, shells: usize) -> DensityVolume {
     let mut rng = Rng::new(seed, 0);
-    let mut v = DensityVolume::filled(9, 7, 6, 1.0, 1.0, 0.0);
+    let mut v = DensityVolume::filled(9, 7, shells, 1.0, 1.0, 0.0);
     for x in v.data.iter_mut() {
         *x = rng.unit() as f32;
     }
@@ -36,7 +36,7 @@ fn exact(vol: &DensityVolume, m: &MarchDesc, d: DVec3) -> Vec<f64> {
 /// lands on a voxel centre, so the sweep is the exact march, up to rounding.
 #[test]
 fn whole_texel_offsets_are_exact() {
-    let vol = random_volume(1);
+    let vol = random_volume(1, 6);
     for skin in [Skin::Opaque, Skin::Transparent] {
         let m = MarchDesc {
             absorption: 0.7,
@@ -49,7 +49,7 @@ fn whole_texel_offsets_are_exact() {
             DVec3::new(0.0, 3.0, -1.0).normalize(),
         ] {
             let mut fast = vec![0.0; vol.voxels()];
-            transmittance_all(&vol, &m, d, &mut fast);
+            transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
             for (a, b) in fast.iter().zip(exact(&vol, &m, d)) {
                 assert!((a - b).abs() < 1e-12, "{skin:?} {d:?}: {a} vs {b}");
             }
@@ -58,19 +58,20 @@ fn whole_texel_offsets_are_exact() {
 }
 
 /// Elsewhere the interpolation smooths sub-texel structure. White-noise density is the worst
-/// case for it: the RMS error in T stays below 0.06 (measured 0.048) (the largest single error is printed), and
-/// truncated (near-horizontal) rays are exact.
+/// case for it: the RMS error in T stays below 0.02 (measured 0.0098; the largest single error
+/// is printed), and truncated (near-horizontal) rays are exact.
 #[test]
 fn fractional_offsets_are_close_and_truncated_rays_exact() {
-    let vol = random_volume(2);
+    // Tall enough (40 shells) that the walks do not reach the top and the sweep reads.
+    let vol = random_volume(2, 40);
     let m = MarchDesc {
-        absorption: 0.3,
+        absorption: 0.03,
         skin: Skin::Opaque,
         max_ray_length: 1e6,
     };
     let d = DVec3::new(0.37, 0.21, 0.6).normalize();
     let mut fast = vec![0.0; vol.voxels()];
-    transmittance_all(&vol, &m, d, &mut fast);
+    transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
     let ex = exact(&vol, &m, d);
     let worst = fast
         .iter()
@@ -84,13 +85,13 @@ fn fractional_offsets_are_close_and_truncated_rays_exact() {
         / ex.len() as f64)
         .sqrt();
     eprintln!("white-noise volume: RMS |ΔT| = {rms:.4}, worst {worst:.4}");
-    assert!(rms < 0.06, "{rms}");
+    assert!(rms < 0.02, "{rms}");
     let short = MarchDesc {
         max_ray_length: 2.0,
         ..m
     };
     let d = DVec3::new(0.95, 0.1, 0.05).normalize();
-    transmittance_all(&vol, &short, d, &mut fast);
+    transmittance_all(&vol, &short, DEFAULT_BUDGET, d, &mut fast);
     for (a, b) in fast.iter().zip(exact(&vol, &short, d)) {
         assert!((a - b).abs() < 1e-12);
     }
@@ -101,16 +102,16 @@ fn fractional_offsets_are_close_and_truncated_rays_exact() {
 /// (T never larger) where it was.
 #[test]
 fn long_rays_see_more_fur_never_less() {
-    let vol = random_volume(3);
+    let vol = random_volume(3, 6);
     let m = MarchDesc {
         absorption: 0.2,
         skin: Skin::Opaque,
         max_ray_length: 5.0,
     };
     let d = DVec3::new(1.0, -2.0, 1.0).normalize(); // one shell step is sqrt(6) < 5
-    assert!(Pattern::new(1.0, 1.0, &m, d).is_some_and(|p| p.recurse));
+    assert!(Pattern::new(1.0, 1.0, vol.shells, DEFAULT_BUDGET, &m, d).is_some_and(|p| p.recurse && p.stride == 1));
     let mut fast = vec![0.0; vol.voxels()];
-    transmittance_all(&vol, &m, d, &mut fast);
+    transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
     let ex = exact(&vol, &m, d);
     let plane = vol.width * vol.height;
     let mut longer = 0;
@@ -129,8 +130,8 @@ fn long_rays_see_more_fur_never_less() {
 }
 
 /// Every pattern piece is the march's own step: the pieces of any direction sum to the walk's
-/// length, the own-shell part ends at the shell's boundary, and the offset is where the walk
-/// ends.
+/// length (its stride's shells, or `max_ray_length`), the pieces in the start shell end at its
+/// boundary, each shell step's pieces span one shell, and the offset is where the walk ends.
 #[test]
 fn patterns_conserve_length() {
     let m = MarchDesc {
@@ -139,16 +140,26 @@ fn patterns_conserve_length() {
         max_ray_length: 256.0,
     };
     let dirs = furprt::sh::directions::fibonacci_quad_symmetric(256).unwrap();
+    let mut strides = std::collections::BTreeSet::new();
     for d in dirs {
         let (tx, sp) = (0.7, 1.3);
-        let p = Pattern::new(tx, sp, &m, d).unwrap();
+        let p = Pattern::new(tx, sp, 20, DEFAULT_BUDGET, &m, d).unwrap();
+        strides.insert(p.stride);
+        let along = |ds: usize| -> f64 {
+            p.pieces.iter().filter(|q| q.ds == ds).map(|q| q.len).sum()
+        };
         let total: f64 = p.pieces.iter().map(|q| q.len).sum();
-        let own: f64 = p.pieces[..p.own].iter().map(|q| q.len).sum();
-        let end = (sp / d.z.abs()).min(m.max_ray_length);
+        let end = (p.stride as f64 * sp / d.z.abs()).min(m.max_ray_length);
         assert!((total - end).abs() < 1e-9 * end, "{d:?}: {total} vs {end}");
-        assert!((own - (0.5 * sp / d.z.abs()).min(end)).abs() < 1e-9 * end);
+        assert!((along(0) - (0.5 * sp / d.z.abs()).min(end)).abs() < 1e-9 * end);
+        assert!(p.pieces.windows(2).all(|w| w[0].ds <= w[1].ds));
         if p.recurse {
+            for ds in 1..p.stride {
+                let l = sp / d.z.abs();
+                assert!((along(ds) - l).abs() < 1e-9 * l, "{d:?} step {ds}");
+            }
             let last = p.pieces.last().unwrap();
+            assert_eq!(last.ds, p.stride);
             // The end point lies in the last piece's texel.
             for (a, o) in [(last.dx, p.offset[0]), (last.dy, p.offset[1])] {
                 let e = 0.5 + o; // texel coordinates of the end, relative to the start texel
@@ -156,10 +167,29 @@ fn patterns_conserve_length() {
             }
         }
     }
+    // Steep directions walk several shells between reads, near-horizontal ones one.
+    assert!(strides.contains(&1) && strides.iter().any(|s| *s >= 5), "{strides:?}");
+}
+
+/// The stride rule: a whole-texel offset reads every shell (exact), a steep direction whose
+/// offset is a third of a texel walks three shells to land on a voxel centre, a short volume
+/// is walked to the top, and no walk exceeds the budget.
+#[test]
+fn stride_lands_reads_on_voxel_centres() {
+    use furprt::bake::sweep::{stride, MAX_STRIDE};
+    assert_eq!(stride([1.0, -2.0], 32, DEFAULT_BUDGET), 1);
+    assert_eq!(stride([0.0, 0.0], 32, DEFAULT_BUDGET), 1);
+    assert_eq!(stride([1.0 / 3.0, 0.0], 32, DEFAULT_BUDGET), 3);
+    assert_eq!(stride([0.25, 0.5], 32, DEFAULT_BUDGET), 4);
+    assert_eq!(stride([0.25, 0.5], 3, DEFAULT_BUDGET), 3); // three shells: a walk to the top, no read
+    for o in [[0.013, 0.71], [3.7, 0.2], [40.0, 9.0]] {
+        let m = stride(o, 32, DEFAULT_BUDGET);
+        assert!(m <= MAX_STRIDE && (m == 1 || m as f64 * (1.0 + o[0].abs() + o[1].abs()) <= DEFAULT_BUDGET));
+    }
 }
 
 /// The sweep bake of a small fur scene: close to the exact bake (the light under Green's
-/// environment within 3 % relative RMSE), and the same bits on 1 and 2 threads.
+/// environment within 0.6 % relative RMSE), and the same bits on 1 and 2 threads.
 #[test]
 fn sweep_bake_is_close_to_the_exact_bake_and_deterministic() {
     use furprt::bake::{bake_cpu, BakeDesc};
@@ -200,5 +230,5 @@ fn sweep_bake_is_close_to_the_exact_bake_and_deterministic() {
     let den: f64 = le.iter().map(|y| y * y).sum();
     let rel = (num / den).sqrt();
     eprintln!("sweep vs exact light: relative RMSE {rel:.4}");
-    assert!(rel < 0.03, "{rel}");
+    assert!(rel < 0.006, "{rel}"); // measured 0.0022
 }

@@ -23,6 +23,8 @@ pub struct BakeDesc {
     pub march: MarchDesc,
     /// Exact march per voxel, or the shell sweep (`bake::sweep`).
     pub method: BakeMethod,
+    /// The sweep's walk budget in texel steps (`bake.sweep_budget`; see `bake::sweep::stride`).
+    pub sweep_budget: f64,
 }
 
 impl BakeDesc {
@@ -44,6 +46,7 @@ impl BakeDesc {
                 max_ray_length: scene.bake.max_ray_length,
             },
             method: scene.bake.method,
+            sweep_budget: scene.bake.sweep_budget,
         })
     }
 }

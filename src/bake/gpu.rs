@@ -76,17 +76,16 @@ struct BakePush {
 const FLAG_FIRST_BATCH: u32 = 1;
 const FLAG_LAST_BATCH: u32 = 2;
 
-/// `bake_sweep.comp`'s push constants (44 bytes, no padding).
+/// `bake_sweep.comp`'s push constants (40 bytes, no padding).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 struct SweepPush {
     dims: [u32; 3],
     shell: u32,
-    neighbour: i32,
+    up: u32,
     first_meta: u32,
     dir_count: u32,
-    read_base: u32,
-    write_base: u32,
+    pad_shells: u32,
     absorption: f32,
     flags: u32,
 }
@@ -97,8 +96,10 @@ const META_BYTES: u64 = 16;
 const PIECE_BYTES: u64 = 8;
 /// Texels one sweep invocation owns (`TEXELS` in `bake_sweep.comp`).
 const SWEEP_TEXELS: u64 = 4;
-/// The most bytes the sweep's two halves of neighbour paths may take.
+/// The most bytes the sweep's rings of finished transmittances may take.
 const MAX_PATH_BYTES: u64 = 64 << 20;
+/// Ring slots one batch may address (the direction header's 16-bit field).
+const MAX_RING_SLOTS: u64 = (1 << 16) - 1;
 
 /// One run of the sweep over every shell for a subset of the directions.
 #[derive(Clone, Copy, Debug)]
@@ -107,6 +108,8 @@ struct SweepBatch {
     count: u32,
     /// Shells top down (directions going up) or bottom up (toward a transparent skin).
     up: bool,
+    /// Ring slots (planes of transmittance) its directions use: stride + 1 each.
+    slots: u32,
 }
 
 /// The host-side plan of a sweep bake: what is uploaded and how it is dispatched.
@@ -117,14 +120,17 @@ struct SweepPlan {
     meta: Vec<u8>,
     pieces: Vec<u8>,
     batches: Vec<SweepBatch>,
+    /// Zero shells the tiled density carries below and above the volume (the longest
+    /// stride), so a walk past the exit face reads no fur and needs no test.
+    pad_shells: u32,
 }
 
 impl SweepPlan {
-    /// Directions in the largest batch (at least 1): sizes the two halves of `paths`.
-    fn max_batch(&self) -> u64 {
+    /// Ring slots of the largest batch (at least 1): sizes `paths`.
+    fn max_slots(&self) -> u64 {
         self.batches
             .iter()
-            .map(|b| b.count as u64)
+            .map(|b| b.slots as u64)
             .max()
             .unwrap_or(1)
             .max(1)
@@ -142,17 +148,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let k = sh::num_coeffs(desc.bands) as u64;
     let range = ctx.limits().max_storage_buffer_range as u64;
     let path_budget = MAX_PATH_BYTES.min(range);
-    let per_dir_paths = 2 * plane * 4;
-    if per_dir_paths > path_budget {
-        return Err(Error::DeviceLimit {
-            field: "volume.width × height".into(),
-            what: "sweep path bytes for one direction".into(),
-            needed: per_dir_paths,
-            limit: "maxStorageBufferRange (or furprt's 64 MiB path budget)",
-            max: path_budget,
-        });
-    }
-    let max_dirs = path_budget / per_dir_paths;
+    let slot_budget = (path_budget / (plane * 4)).min(MAX_RING_SLOTS);
     let cap = ctx.max_loop_iterations();
     // Loop iterations of one invocation: set-up and the accumulator's clear, load and store,
     // then per direction the pattern pieces, the K terms and the per-texel loops around them.
@@ -164,27 +160,45 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let fixed = t * (2 * k + 4 * 4 + 4) + 64;
     let mut sides: [Vec<(usize, Pattern)>; 2] = [vec![], vec![]];
     for (i, d) in desc.directions.iter().enumerate() {
-        if let Some(p) = Pattern::new(vol.texel_size, vol.shell_spacing, &desc.march, *d) {
+        let pattern = Pattern::new(
+            vol.texel_size,
+            vol.shell_spacing,
+            vol.shells,
+            desc.sweep_budget,
+            &desc.march,
+            *d,
+        );
+        if let Some(p) = pattern {
             sides[usize::from(!p.up)].push((i, p));
         }
     }
+    let pad = sides
+        .iter()
+        .flatten()
+        .map(|(_, p)| p.stride)
+        .max()
+        .unwrap_or(0);
     let mut plan = SweepPlan {
         meta: vec![],
         order: vec![],
         pieces: vec![],
         batches: vec![],
+        pad_shells: pad as u32,
     };
     let mut n_meta = 0u32;
     let mut n_pieces = 0u32;
+    let shell_floats = 4 * plane as i64;
     for (side, up) in sides.iter().zip([true, false]) {
         let mut batch = SweepBatch {
             first_meta: n_meta,
             count: 0,
             up,
+            slots: 0,
         };
         let mut iterations = fixed;
         for (i, p) in side {
             let cost = p.pieces.len() as u64 + k + 4 * t + 4;
+            let ring = p.stride as u64 + 1;
             if let Some(cap) = cap {
                 if fixed + cost > cap {
                     return Err(Error::DeviceLimit {
@@ -197,41 +211,60 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                     });
                 }
             }
-            let full = batch.count as u64 >= max_dirs || cap.is_some_and(|c| iterations + cost > c);
+            if ring > slot_budget {
+                return Err(Error::DeviceLimit {
+                    field: "volume.width × height".into(),
+                    what: "sweep transmittance bytes for one direction".into(),
+                    needed: ring * plane * 4,
+                    limit: "maxStorageBufferRange (or furprt's 64 MiB path budget)",
+                    max: path_budget,
+                });
+            }
+            let full = batch.slots as u64 + ring > slot_budget
+                || cap.is_some_and(|c| iterations + cost > c);
             if full {
                 plan.batches.push(batch);
                 batch = SweepBatch {
                     first_meta: n_meta,
                     count: 0,
                     up,
+                    slots: 0,
                 };
                 iterations = fixed;
             }
             iterations += cost;
-            batch.count += 1;
-            if p.own >= 1 << 15 || p.pieces.len() >= 1 << 16 || w >= 1 << 16 || h >= 1 << 16 {
+            if p.pieces.len() >= 1 << 16 || w > 4096 || h > 4096 {
                 return Err(Error::DeviceLimit {
                     field: "bake.max_ray_length / volume.texel_size, volume.width × height".into(),
-                    what: "sweep pattern pieces per direction (own shell, all) or tile size".into(),
+                    what: "sweep pattern pieces per direction, or tile size".into(),
                     needed: (p.pieces.len() as u64).max(w.max(h) as u64),
-                    limit: "the sweep's 16-bit direction header fields",
-                    max: (1 << 15) - 1,
+                    limit: "the sweep's direction header fields (16-bit count, 12-bit offsets)",
+                    max: (1 << 16) - 1,
                 });
             }
             let wrap = |v: f64, n: i64| (v.floor() as i64).rem_euclid(n) as u32;
             let unorm = |v: f64| ((v - v.floor()) * 65535.0).round().clamp(0.0, 65535.0) as u32;
             let fields: [u32; 4] = [
                 n_pieces,
-                p.own as u32 | (u32::from(p.recurse) << 15) | ((p.pieces.len() as u32) << 16),
-                wrap(p.offset[0], w) | (wrap(p.offset[1], h) << 16),
+                p.pieces.len() as u32 | (batch.slots << 16),
+                wrap(p.offset[0], w)
+                    | (wrap(p.offset[1], h) << 12)
+                    | ((p.stride as u32) << 24)
+                    | (u32::from(p.recurse) << 31),
                 unorm(p.offset[0]) | (unorm(p.offset[1]) << 16),
             ];
+            batch.count += 1;
+            batch.slots += ring as u32;
             plan.order.push(*i);
             plan.meta
                 .extend(fields.iter().flat_map(|f| f.to_le_bytes()));
+            let sign = if up { 1 } else { -1 };
             for q in &p.pieces {
-                let offset = q.dy.rem_euclid(h) * 2 * w + q.dx.rem_euclid(w);
-                let piece = [offset as u32, (q.len as f32).to_bits()];
+                // Signed: a shell step toward the skin is a negative offset (u32 wraps back).
+                let offset = sign * q.ds as i64 * shell_floats
+                    + q.dy.rem_euclid(h) * 2 * w
+                    + q.dx.rem_euclid(w);
+                let piece = [offset as i32 as u32, (q.len as f32).to_bits()];
                 plan.pieces
                     .extend(piece.iter().flat_map(|f| f.to_le_bytes()));
             }
@@ -254,6 +287,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             first_meta: 0,
             count: 0,
             up: true,
+            slots: 0,
         });
     }
     // Keep the buffers non-empty (a zero-sized buffer is invalid).
@@ -273,7 +307,10 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         });
     }
     for (bytes, what) in [
-        (16 * plane * vol.shells as u64, "sweep tiled density bytes"),
+        (
+            16 * plane * (vol.shells as u64 + 2 * pad as u64),
+            "sweep tiled density bytes",
+        ),
         (plan.pieces.len() as u64, "sweep pattern bytes"),
         (plan.meta.len() as u64, "sweep direction bytes"),
     ] {
@@ -360,8 +397,8 @@ pub struct GpuBake {
     image: Option<Image>,
     method: BakeMethod,
     batches: Vec<SweepBatch>,
-    /// Floats in one half of `paths` (largest batch × texels per shell).
-    path_half: u64,
+    /// Zero shells below and above the sweep's tiled density (see `SweepPlan`).
+    pad_shells: u32,
     push: BakePush,
     /// Directions per dispatch (all of them unless the driver caps loop iterations).
     dir_batch: u32,
@@ -567,13 +604,14 @@ pub struct BakeSizes {
     /// freed by [`GpuBake::release_staging`]).
     pub staging: u64,
     pub directions: u64,
-    /// `W·H·S` floats for the march; the sweep's 2W × 2H tiled copy is 4× that.
+    /// `W·H·S` floats for the march; the sweep's 2W × 2H tiled copy is 4× that, with its
+    /// zero shells.
     pub density: u64,
     pub sh_table: u64,
     /// Partial sums between direction batches (`W·H·S·K` floats), or a 4-byte stub when the
     /// bake runs in one batch.
     pub accumulator: u64,
-    /// Sweep only: direction headers, pattern pieces and the two halves of neighbour paths.
+    /// Sweep only: direction headers, pattern pieces and the rings of finished transmittances.
     pub sweep_meta: u64,
     pub sweep_pieces: u64,
     pub sweep_paths: u64,
@@ -596,13 +634,13 @@ impl BakeSizes {
         let layers = (vol.shells * layers_per_shell(k as usize)) as u64;
         let density = match plan {
             None => voxels * 4,
-            Some(_) => voxels * 16,
+            Some(p) => (vol.shells as u64 + 2 * p.pad_shells as u64) * plane * 16,
         };
         let (meta, pieces, paths, batched) = match plan {
             Some(p) => (
                 p.meta.len() as u64,
                 p.pieces.len() as u64,
-                2 * p.max_batch() * plane * 4,
+                p.max_slots() * plane * 4,
                 p.batches.len() > 1,
             ),
             None => (0, 0, 0, (dir_batch as u64) < n),
@@ -703,7 +741,7 @@ impl GpuBake {
             image: None,
             method: desc.method,
             batches: vec![],
-            path_half: 0,
+            pad_shells: 0,
             dir_batch,
             sizes,
             push: BakePush {
@@ -760,14 +798,16 @@ impl GpuBake {
             None => pack_directions(desc.directions.iter().map(|d| (*d, w))),
         };
         bytes.reserve(sz.staging as usize);
-        match self.method {
-            BakeMethod::March => {
+        match &plan {
+            None => {
                 for v in &vol.data {
                     bytes.extend_from_slice(&v.to_le_bytes());
                 }
             }
-            BakeMethod::Sweep => {
+            Some(plan) => {
                 let w = vol.width;
+                let pad = vec![0u8; plan.pad_shells as usize * 16 * w * vol.height];
+                bytes.extend_from_slice(&pad);
                 for shell in vol.data.chunks_exact(w * vol.height) {
                     for _ in 0..2 {
                         for row in shell.chunks_exact(w) {
@@ -777,14 +817,14 @@ impl GpuBake {
                         }
                     }
                 }
+                bytes.extend_from_slice(&pad);
             }
         }
-        let plane = (vol.width * vol.height) as u64;
         if let Some(plan) = &plan {
             bytes.extend_from_slice(&plan.meta);
             bytes.extend_from_slice(&plan.pieces);
             self.batches = plan.batches.clone();
-            self.path_half = plan.max_batch() * plane;
+            self.pad_shells = plan.pad_shells;
             self.meta = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep directions",
                 size: sz.sweep_meta,
@@ -798,7 +838,7 @@ impl GpuBake {
                 location: MemoryLocation::GpuOnly,
             })?);
             self.paths = Some(ctx.create_buffer(&BufferDesc {
-                name: "furprt sweep neighbour paths",
+                name: "furprt sweep transmittance rings",
                 size: sz.sweep_paths,
                 usage: vk::BufferUsageFlags::STORAGE_BUFFER,
                 location: MemoryLocation::GpuOnly,
@@ -1257,11 +1297,6 @@ impl GpuBake {
         let (b, step) = ((i / shells as u64) as usize, (i % shells as u64) as u32);
         let batch = self.batches[b];
         let shell = if batch.up { shells - 1 - step } else { step };
-        let neighbour = match (batch.up, step) {
-            (_, 0) => -1,
-            (true, _) => shell as i32 + 1,
-            (false, _) => shell as i32 - 1,
-        };
         let mut flags = 0;
         if b == 0 {
             flags |= FLAG_FIRST_BATCH;
@@ -1269,23 +1304,21 @@ impl GpuBake {
         if b + 1 == self.batches.len() {
             flags |= FLAG_LAST_BATCH;
         }
-        let half = self.path_half as u32;
         let push = SweepPush {
             dims: self.push.dims,
             shell,
-            neighbour,
+            up: u32::from(batch.up),
             first_meta: batch.first_meta,
             dir_count: batch.count,
-            read_base: if step % 2 == 0 { half } else { 0 },
-            write_base: if step % 2 == 0 { 0 } else { half },
+            pad_shells: self.pad_shells,
             absorption: self.push.absorption,
             flags,
         };
         let plane = self.push.dims[0] * self.push.dims[1];
         let d = &ctx.device;
         unsafe {
-            // Each step reads the half the step before wrote and overwrites the half read two
-            // steps ago; batches revisit the accumulator; the image is written shell by shell.
+            // Each step reads ring slots earlier steps wrote and overwrites one an earlier step
+            // read; batches revisit the accumulator; the image is written shell by shell.
             let mut buffers = vec![barrier::buffer(
                 paths.raw,
                 Access::ComputeReadWrite,

@@ -206,9 +206,12 @@ enum Command {
         /// Direction counts to sweep.
         #[arg(long, value_delimiter = ',', default_value = "64,256,1024,4096")]
         directions: Vec<usize>,
-        /// Optical-path methods to sweep: sweep (the fast default), march (the paper's).
+        /// Optical-path methods to sweep: sweep (the fast approximation), march (the paper's).
         #[arg(long, value_delimiter = ',', default_value = "sweep,march")]
         methods: Vec<String>,
+        /// Walk budgets (`bake.sweep_budget`, texel steps) to measure the sweep at, e.g. `1,4,16`.
+        #[arg(long, value_delimiter = ',', default_value = "16")]
+        sweep_budgets: Vec<f64>,
         /// Environments to measure (default: all six), e.g. `green`.
         #[arg(long, value_delimiter = ',')]
         envs: Vec<String>,
@@ -701,6 +704,7 @@ fn run(cli: Cli) -> Result<()> {
             bands,
             directions,
             methods,
+            sweep_budgets,
             envs,
             width,
             height,
@@ -727,6 +731,7 @@ fn run(cli: Cli) -> Result<()> {
                 bands,
                 directions,
                 methods,
+                sweep_budgets,
                 envs,
                 width,
                 height,

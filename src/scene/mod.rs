@@ -158,6 +158,7 @@ pub struct BakeSettings {
     pub storage: Storage,
     pub tolerance: f64,
     pub method: BakeMethod,
+    pub sweep_budget: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -220,6 +221,7 @@ impl Default for BakeSettings {
             storage: Storage::F16,
             tolerance: 0.0,
             method: BakeMethod::March,
+            sweep_budget: crate::bake::sweep::DEFAULT_BUDGET,
         }
     }
 }
@@ -284,6 +286,8 @@ pub mod limits {
     pub const MAX_SIZE: f64 = 1e6;
     pub const MAX_ABSORPTION: f64 = 1e6;
     pub const MAX_RAY_LENGTH: f64 = 1e9;
+    /// Texel steps of one sweep walk (`bake.sweep_budget`).
+    pub const MAX_SWEEP_BUDGET: f64 = 1024.0;
     pub const MAX_CURVATURE: f64 = 1000.0;
     pub const MAX_INTENSITY: f64 = 1e9;
     pub const MAX_SHARPNESS: f64 = 1e4;
@@ -367,6 +371,7 @@ impl Scene {
         c.real("bake.absorption", b.absorption, 0.0, MAX_ABSORPTION)?;
         c.positive("bake.max_ray_length", b.max_ray_length, MAX_RAY_LENGTH)?;
         c.real("bake.tolerance", b.tolerance, 0.0, 1.0)?;
+        c.real("bake.sweep_budget", b.sweep_budget, 1.0, MAX_SWEEP_BUDGET)?;
 
         let e = &self.environment;
         c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;
