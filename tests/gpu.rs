@@ -298,7 +298,10 @@ fn memory_check_counts_every_allocation() {
     let mut desc = BakeDesc::from_scene(&scene).unwrap();
     with_gpu(|ctx| {
         let mut batched = [false; 2];
-        for (mi, method) in [BakeMethod::March, BakeMethod::Sweep].into_iter().enumerate() {
+        for (mi, method) in [BakeMethod::March, BakeMethod::Sweep]
+            .into_iter()
+            .enumerate()
+        {
             for (max_len, dirs) in [(256.0, 1024), (4000.0, 4096)] {
                 desc.method = method;
                 desc.march.max_ray_length = max_len;

@@ -109,7 +109,8 @@ fn long_rays_see_more_fur_never_less() {
         max_ray_length: 5.0,
     };
     let d = DVec3::new(1.0, -2.0, 1.0).normalize(); // one shell step is sqrt(6) < 5
-    assert!(Pattern::new(1.0, 1.0, vol.shells, DEFAULT_BUDGET, &m, d).is_some_and(|p| p.recurse && p.stride == 1));
+    assert!(Pattern::new(1.0, 1.0, vol.shells, DEFAULT_BUDGET, &m, d)
+        .is_some_and(|p| p.recurse && p.stride == 1));
     let mut fast = vec![0.0; vol.voxels()];
     transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
     let ex = exact(&vol, &m, d);
@@ -145,9 +146,8 @@ fn patterns_conserve_length() {
         let (tx, sp) = (0.7, 1.3);
         let p = Pattern::new(tx, sp, 20, DEFAULT_BUDGET, &m, d).unwrap();
         strides.insert(p.stride);
-        let along = |ds: usize| -> f64 {
-            p.pieces.iter().filter(|q| q.ds == ds).map(|q| q.len).sum()
-        };
+        let along =
+            |ds: usize| -> f64 { p.pieces.iter().filter(|q| q.ds == ds).map(|q| q.len).sum() };
         let total: f64 = p.pieces.iter().map(|q| q.len).sum();
         let end = (p.stride as f64 * sp / d.z.abs()).min(m.max_ray_length);
         assert!((total - end).abs() < 1e-9 * end, "{d:?}: {total} vs {end}");
@@ -168,7 +168,10 @@ fn patterns_conserve_length() {
         }
     }
     // Steep directions walk several shells between reads, near-horizontal ones one.
-    assert!(strides.contains(&1) && strides.iter().any(|s| *s >= 5), "{strides:?}");
+    assert!(
+        strides.contains(&1) && strides.iter().any(|s| *s >= 5),
+        "{strides:?}"
+    );
 }
 
 /// The stride rule: a whole-texel offset reads every shell (exact), a steep direction whose
@@ -184,7 +187,10 @@ fn stride_lands_reads_on_voxel_centres() {
     assert_eq!(stride([0.25, 0.5], 3, DEFAULT_BUDGET), 3); // three shells: a walk to the top, no read
     for o in [[0.013, 0.71], [3.7, 0.2], [40.0, 9.0]] {
         let m = stride(o, 32, DEFAULT_BUDGET);
-        assert!(m <= MAX_STRIDE && (m == 1 || m as f64 * (1.0 + o[0].abs() + o[1].abs()) <= DEFAULT_BUDGET));
+        assert!(
+            m <= MAX_STRIDE
+                && (m == 1 || m as f64 * (1.0 + o[0].abs() + o[1].abs()) <= DEFAULT_BUDGET)
+        );
     }
 }
 

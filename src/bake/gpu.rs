@@ -654,7 +654,10 @@ impl BakeSizes {
             sweep_meta: meta,
             sweep_pieces: pieces,
             sweep_paths: paths,
-            image: vol.width as u64 * vol.height as u64 * layers * conv::transfer_texel_bytes(storage),
+            image: vol.width as u64
+                * vol.height as u64
+                * layers
+                * conv::transfer_texel_bytes(storage),
         }
     }
 

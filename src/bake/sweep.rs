@@ -302,10 +302,16 @@ pub fn transmittance_all(
         let read = p.step(s, p.stride, n).filter(|_| p.recurse);
         let (done, cur) = if p.up {
             let (lo, hi) = out.split_at_mut((s + 1) * plane);
-            (read.map(|r| &hi[(r - s - 1) * plane..(r - s) * plane]), &mut lo[s * plane..])
+            (
+                read.map(|r| &hi[(r - s - 1) * plane..(r - s) * plane]),
+                &mut lo[s * plane..],
+            )
         } else {
             let (lo, hi) = out.split_at_mut(s * plane);
-            (read.map(|r| &lo[r * plane..(r + 1) * plane]), &mut hi[..plane])
+            (
+                read.map(|r| &lo[r * plane..(r + 1) * plane]),
+                &mut hi[..plane],
+            )
         };
         cur.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             for (x, t) in row.iter_mut().enumerate() {
