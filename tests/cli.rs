@@ -215,7 +215,14 @@ fn bench_json_has_the_documented_fields() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["device"].is_string() && v["scene"].is_string());
-    for k in ["ms", "cpu_ms", "naive_ms", "sweep_ms", "sweep_speedup"] {
+    for k in [
+        "ms",
+        "cpu_ms",
+        "naive_ms",
+        "sweep_ms",
+        "sweep_speedup",
+        "sweep_budget",
+    ] {
         assert!(v["bake"][k].as_f64().unwrap() > 0.0, "bake.{k}");
     }
     assert_eq!(v["bake"]["voxels"], 12 * 9 * 5);
@@ -313,4 +320,47 @@ fn bake_explain_names_dropped_shells() {
     );
     let file = read_bake(&dir.path().join("s.exr")).unwrap();
     assert!(file.shells.len() < 5, "{} shells stored", file.shells.len());
+}
+
+/// `bake --explain` on a sweep scene lists its strides: every upward direction has one, and
+/// the counts add up to them.
+#[test]
+fn bake_explain_lists_the_sweep_strides() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("sweep.toml");
+    std::fs::write(
+        &p,
+        SMALL.replace("[bake]\n", "[bake]\nmethod = \"sweep\"\n"),
+    )
+    .unwrap();
+    let out = furprt(&[
+        "bake",
+        p.to_str().unwrap(),
+        "--explain",
+        "-o",
+        dir.path().join("s.exr").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains("directions per stride"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let inner = &line[line.find('{').unwrap() + 1..line.find('}').unwrap()];
+    let total: usize = inner
+        .split(", ")
+        .map(|kv| kv.split(": ").nth(1).unwrap().parse::<usize>().unwrap())
+        .sum();
+    let dirs: usize = text
+        .lines()
+        .find_map(|l| l.strip_prefix("explain: opaque skin: the "))
+        .and_then(|r| r.split(' ').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(total, dirs, "{line}"); // as many upward as downward directions
 }

@@ -58,7 +58,7 @@ fn whole_texel_offsets_are_exact() {
 }
 
 /// Elsewhere the interpolation smooths sub-texel structure. White-noise density is the worst
-/// case for it: the RMS error in T stays below 0.02 (measured 0.0098; the largest single error
+/// case for it: the RMS error in T stays below 0.02 (measured 0.0132; the largest single error
 /// is printed), and truncated (near-horizontal) rays are exact.
 #[test]
 fn fractional_offsets_are_close_and_truncated_rays_exact() {
@@ -169,7 +169,7 @@ fn patterns_conserve_length() {
     }
     // Steep directions walk several shells between reads, near-horizontal ones one.
     assert!(
-        strides.contains(&1) && strides.iter().any(|s| *s >= 5),
+        strides.contains(&1) && strides.iter().any(|s| *s >= 4),
         "{strides:?}"
     );
 }
@@ -236,5 +236,5 @@ fn sweep_bake_is_close_to_the_exact_bake_and_deterministic() {
     let den: f64 = le.iter().map(|y| y * y).sum();
     let rel = (num / den).sqrt();
     eprintln!("sweep vs exact light: relative RMSE {rel:.4}");
-    assert!(rel < 0.006, "{rel}"); // measured 0.0022
+    assert!(rel < 0.006, "{rel}"); // measured 0.0038 (budget 8)
 }

@@ -60,7 +60,7 @@ pub const MAX_PATTERN_PIECES: u64 = 1 << 24;
 /// Green's environment against the march): budget 1 (read every shell) 1.80 % relative RMSE,
 /// 8: 0.52 %, 16: 0.27 %, 24: 0.21 %, for 14.5, 17.0, 22.7 and 28.5 density reads per voxel and
 /// direction.
-pub const DEFAULT_BUDGET: f64 = 16.0;
+pub const DEFAULT_BUDGET: f64 = 8.0;
 
 /// Most shells one walk spans.
 pub const MAX_STRIDE: usize = 16;

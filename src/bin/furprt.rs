@@ -209,8 +209,8 @@ enum Command {
         /// Optical-path methods to sweep: sweep (the fast approximation), march (the paper's).
         #[arg(long, value_delimiter = ',', default_value = "sweep,march")]
         methods: Vec<String>,
-        /// Walk budgets (`bake.sweep_budget`, texel steps) to measure the sweep at, e.g. `1,4,16`.
-        #[arg(long, value_delimiter = ',', default_value = "16")]
+        /// Walk budgets (`bake.sweep_budget`, texel steps) to measure the sweep at, e.g. `1,8`.
+        #[arg(long, value_delimiter = ',', default_value = "8")]
         sweep_budgets: Vec<f64>,
         /// Environments to measure (default: all six), e.g. `green`.
         #[arg(long, value_delimiter = ',')]
@@ -976,6 +976,44 @@ fn explain_bake(scene: &Scene) {
             scene.bake.directions / 2
         );
     }
+    if scene.bake.method == furprt::scene::BakeMethod::Sweep {
+        explain_sweep(scene, &vol);
+    } else {
+        println!("explain: bake.method = \"march\": the sweep's patterns, rings and pipeline are not built");
+    }
+}
+
+/// The sweep's per-direction strides for `--explain`.
+fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
+    use furprt::bake::sweep::Pattern;
+    let Ok(desc) = furprt::bake::BakeDesc::from_scene(scene) else {
+        return;
+    };
+    let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
+    let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
+    for d in &desc.directions {
+        let p = Pattern::new(
+            vol.texel_size,
+            vol.shell_spacing,
+            vol.shells,
+            desc.sweep_budget,
+            &desc.march,
+            *d,
+        );
+        if let Some(p) = p {
+            *by_stride.entry(p.stride).or_default() += 1;
+            pieces += p.pieces.len();
+            walked += 1;
+            to_top += usize::from(p.stride >= vol.shells);
+        }
+    }
+    let strides: Vec<String> = by_stride.iter().map(|(m, n)| format!("{m}: {n}")).collect();
+    println!(
+        "explain: sweep, budget {} texel steps: directions per stride (shells walked between reads) {{{}}}; {:.1} density reads per voxel and direction on average; {to_top} directions walk to the top (exact)",
+        desc.sweep_budget,
+        strides.join(", "),
+        pieces as f64 / walked.max(1) as f64
+    );
 }
 
 /// A `/proc/self/status` field in KiB (Linux), e.g. `VmRSS` or `VmHWM`.
@@ -1135,6 +1173,7 @@ fn bench(
             "naive_ms": naive_ms,
             "sweep_ms": sweep_ms,
             "sweep_speedup": naive_ms / sweep_ms,
+            "sweep_budget": desc.sweep_budget,
             "cpu_ms": cpu_ms,
             "voxels": vol.voxels(),
             "directions": desc.directions.len(),
