@@ -3,6 +3,8 @@
 
 use std::f64::consts::PI;
 
+mod common;
+
 use furprt::bake::{self, bake_cpu, light_ground_truth, BakeDesc, MarchDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
@@ -188,13 +190,7 @@ fn quarter_turn_symmetry_has_no_one_sided_bias() {
 /// on a real fur volume under Green's light.
 #[test]
 fn sh_reconstruction_converges_to_direct_integration() {
-    let mut scene = Scene::default();
-    scene.volume.width = 12;
-    scene.volume.height = 12;
-    scene.volume.shells = 8;
-    for l in scene.layers.iter_mut() {
-        l.count /= 28;
-    }
+    let scene = common::small_fur(12, 12, 8, 28);
     let vol = DensityVolume::from_scene(&scene);
     let env = Environment::from_desc(&scene.environment, None).unwrap();
     let mut errors = vec![];
@@ -215,14 +211,8 @@ fn sh_reconstruction_converges_to_direct_integration() {
 /// Same scene → same bytes; 1 thread and 2 threads give identical transfers.
 #[test]
 fn bake_is_deterministic_across_runs_and_thread_counts() {
-    let mut scene = Scene::default();
-    scene.volume.width = 10;
-    scene.volume.height = 7;
-    scene.volume.shells = 5;
+    let mut scene = common::small_fur(10, 7, 5, 40);
     scene.bake.directions = 64;
-    for l in scene.layers.iter_mut() {
-        l.count /= 40;
-    }
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

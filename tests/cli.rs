@@ -291,29 +291,33 @@ fn animate_writes_a_gif_or_a_folder_of_frames() {
     assert!(folder.join("frame0002.png").exists());
 }
 
-/// `bake --explain` names the dropped empty shells.
-#[test]
-fn bake_explain_names_dropped_shells() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("short.toml");
-    std::fs::write(
-        &p,
-        SMALL.replace("length = [0.5, 1.0]", "length = [0.1, 0.3]"),
-    )
-    .unwrap();
+/// `furprt bake SCENE --explain -o DIR/s.exr` for the scene `text`; its standard output.
+fn bake_explain(dir: &Path, text: &str) -> String {
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
     let out = furprt(&[
         "bake",
         p.to_str().unwrap(),
         "--explain",
         "-o",
-        dir.path().join("s.exr").to_str().unwrap(),
+        dir.join("s.exr").to_str().unwrap(),
     ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8(out.stdout).unwrap();
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// `bake --explain` names the dropped empty shells.
+#[test]
+fn bake_explain_names_dropped_shells() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = bake_explain(
+        dir.path(),
+        &SMALL.replace("length = [0.5, 1.0]", "length = [0.1, 0.3]"),
+    );
     assert!(
         text.contains("hold no hair") && text.contains("not baked, stored or drawn"),
         "{text}"
@@ -327,25 +331,10 @@ fn bake_explain_names_dropped_shells() {
 #[test]
 fn bake_explain_lists_the_sweep_strides() {
     let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("sweep.toml");
-    std::fs::write(
-        &p,
-        SMALL.replace("[bake]\n", "[bake]\nmethod = \"sweep\"\n"),
-    )
-    .unwrap();
-    let out = furprt(&[
-        "bake",
-        p.to_str().unwrap(),
-        "--explain",
-        "-o",
-        dir.path().join("s.exr").to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let text = bake_explain(
+        dir.path(),
+        &SMALL.replace("[bake]\n", "[bake]\nmethod = \"sweep\"\n"),
     );
-    let text = String::from_utf8(out.stdout).unwrap();
     let line = text
         .lines()
         .find(|l| l.contains("directions per stride"))

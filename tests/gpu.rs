@@ -171,15 +171,9 @@ fn non_square_non_cubic_scene_gpu_matches_cpu() {
 /// the chunked standalone bake, and two bakes are identical; for both methods.
 #[test]
 fn one_command_buffer_bake_equals_chunked_bake() {
-    let mut scene = Scene::default();
-    scene.volume.width = 16;
-    scene.volume.height = 16;
-    scene.volume.shells = 8;
+    let mut scene = common::small_fur(16, 16, 8, 16);
     scene.bake.directions = 64;
     scene.bake.storage = Storage::F32;
-    for l in &mut scene.layers {
-        l.count /= 16;
-    }
     let vol = DensityVolume::from_scene(&scene);
     let mut desc = BakeDesc::from_scene(&scene).unwrap();
     with_gpu(|ctx| {
@@ -287,13 +281,7 @@ fn device_limits_are_checked_before_allocating() {
 /// Before, the check left out the sweep's tiled density, patterns, paths and every accumulator.
 #[test]
 fn memory_check_counts_every_allocation() {
-    let mut scene = Scene::default();
-    scene.volume.width = 24;
-    scene.volume.height = 20;
-    scene.volume.shells = 12;
-    for l in &mut scene.layers {
-        l.count /= 8;
-    }
+    let scene = common::small_fur(24, 20, 12, 8);
     let vol = DensityVolume::from_scene(&scene);
     let mut desc = BakeDesc::from_scene(&scene).unwrap();
     with_gpu(|ctx| {

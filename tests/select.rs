@@ -5,14 +5,10 @@ use furprt::light::Environment;
 use furprt::scene::{EnvironmentKind, Scene, Storage};
 use furprt::select::{apply, select};
 
+mod common;
+
 fn scene(kind: EnvironmentKind) -> Scene {
-    let mut s = Scene::default();
-    s.volume.width = 8;
-    s.volume.height = 8;
-    s.volume.shells = 12;
-    for l in &mut s.layers {
-        l.count /= 64;
-    }
+    let mut s = common::small_fur(8, 8, 12, 64);
     s.environment.kind = kind;
     s.environment.sharpness = 64.0;
     s.environment.rotation_deg = [30.0, 0.0, 0.0];

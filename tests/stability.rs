@@ -4,6 +4,8 @@
 
 use std::f64::consts::PI;
 
+mod common;
+
 use furprt::bake::sweep::transmittance_all;
 use furprt::bake::{bake_cpu, transmittance, BakeDesc, MarchDesc};
 use furprt::fur::DensityVolume;
@@ -39,14 +41,8 @@ const METHODS: [BakeMethod; 2] = [BakeMethod::March, BakeMethod::Sweep];
 
 /// The default fur on a 12×12×8 tile (hair counts scaled to the area) with `directions`.
 fn small_fur_scene(directions: u32) -> Scene {
-    let mut scene = Scene::default();
-    scene.volume.width = 12;
-    scene.volume.height = 12;
-    scene.volume.shells = 8;
+    let mut scene = common::small_fur(12, 12, 8, 28);
     scene.bake.directions = directions;
-    for l in &mut scene.layers {
-        l.count /= 28;
-    }
     scene
 }
 

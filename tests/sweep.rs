@@ -2,12 +2,14 @@
 //! reads of the neighbour shell) is exact, close elsewhere, never seeing less fur where the
 //! march stops a long ray.
 
-use furprt::bake::sweep::{transmittance_all, Pattern, DEFAULT_BUDGET};
+use furprt::bake::sweep::{transmittance_all, Lattice, Pattern, DEFAULT_BUDGET};
 use furprt::bake::{transmittance, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::rng::Rng;
 use furprt::scene::Skin;
 use glam::DVec3;
+
+mod common;
 
 fn random_volume(seed: u64, shells: usize) -> DensityVolume {
     let mut rng = Rng::new(seed, 0);
@@ -109,7 +111,7 @@ fn long_rays_see_more_fur_never_less() {
         max_ray_length: 5.0,
     };
     let d = DVec3::new(1.0, -2.0, 1.0).normalize(); // one shell step is sqrt(6) < 5
-    assert!(Pattern::new(1.0, 1.0, vol.shells, DEFAULT_BUDGET, &m, d)
+    assert!(Pattern::new(&Lattice::of(&vol, DEFAULT_BUDGET), &m, d)
         .is_some_and(|p| p.recurse && p.stride == 1));
     let mut fast = vec![0.0; vol.voxels()];
     transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
@@ -144,7 +146,17 @@ fn patterns_conserve_length() {
     let mut strides = std::collections::BTreeSet::new();
     for d in dirs {
         let (tx, sp) = (0.7, 1.3);
-        let p = Pattern::new(tx, sp, 20, DEFAULT_BUDGET, &m, d).unwrap();
+        let p = Pattern::new(
+            &Lattice {
+                texel: tx,
+                spacing: sp,
+                shells: 20,
+                budget: DEFAULT_BUDGET,
+            },
+            &m,
+            d,
+        )
+        .unwrap();
         strides.insert(p.stride);
         let along =
             |ds: usize| -> f64 { p.pieces.iter().filter(|q| q.ds == ds).map(|q| q.len).sum() };
@@ -200,15 +212,9 @@ fn stride_lands_reads_on_voxel_centres() {
 fn sweep_bake_is_close_to_the_exact_bake_and_deterministic() {
     use furprt::bake::{bake_cpu, BakeDesc};
     use furprt::scene::BakeMethod;
-    let mut scene = furprt::Scene::default();
-    scene.volume.width = 16;
-    scene.volume.height = 16;
-    scene.volume.shells = 12;
+    let mut scene = common::small_fur(16, 16, 12, 16);
     scene.bake.directions = 256;
     scene.bake.method = BakeMethod::Sweep;
-    for l in &mut scene.layers {
-        l.count /= 16;
-    }
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene).unwrap();
     let run = |threads| {

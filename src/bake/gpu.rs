@@ -141,8 +141,9 @@ impl SweepPlan {
 /// Directions blocked by an opaque skin get no pattern and no work. On a driver that caps loop
 /// iterations, a batch stays under the cap (its pattern pieces plus K terms per direction).
 fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<SweepPlan> {
-    use super::sweep::{check_patterns, Pattern};
+    use super::sweep::{check_patterns, Lattice, Pattern};
     check_patterns(vol, desc)?;
+    let lattice = Lattice::of(vol, desc.sweep_budget);
     let (w, h) = (vol.width as i64, vol.height as i64);
     let plane = (vol.width * vol.height) as u64;
     let k = sh::num_coeffs(desc.bands) as u64;
@@ -160,15 +161,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let fixed = t * (2 * k + 4 * 4 + 4) + 64;
     let mut sides: [Vec<(usize, Pattern)>; 2] = [vec![], vec![]];
     for (i, d) in desc.directions.iter().enumerate() {
-        let pattern = Pattern::new(
-            vol.texel_size,
-            vol.shell_spacing,
-            vol.shells,
-            desc.sweep_budget,
-            &desc.march,
-            *d,
-        );
-        if let Some(p) = pattern {
+        if let Some(p) = Pattern::new(&lattice, &desc.march, *d) {
             sides[usize::from(!p.up)].push((i, p));
         }
     }

@@ -127,18 +127,42 @@ fn shell_offset(texel: f64, spacing: f64, dir: DVec3) -> [f64; 2] {
     }
 }
 
+/// What a pattern depends on besides the march and the direction: the lattice of
+/// `texel × texel × spacing` voxels, `shells` tall, and the walk budget (`bake.sweep_budget`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lattice {
+    pub texel: f64,
+    pub spacing: f64,
+    pub shells: usize,
+    pub budget: f64,
+}
+
+impl Lattice {
+    /// The lattice of `vol`, walked `budget` texel steps at a time.
+    pub fn of(vol: &DensityVolume, budget: f64) -> Lattice {
+        Lattice {
+            texel: vol.texel_size,
+            spacing: vol.shell_spacing,
+            shells: vol.shells,
+            budget,
+        }
+    }
+
+    /// The stride of `dir` on this lattice.
+    fn stride_of(&self, dir: DVec3) -> usize {
+        stride(
+            shell_offset(self.texel, self.spacing, dir),
+            self.shells,
+            self.budget,
+        )
+    }
+}
+
 /// Upper bound on the pieces of one direction's pattern (the walk's voxel steps + 3), before
 /// building it.
-pub fn pieces_bound(
-    texel: f64,
-    spacing: f64,
-    shells: usize,
-    budget: f64,
-    march: &MarchDesc,
-    dir: DVec3,
-) -> u64 {
-    let m = stride(shell_offset(texel, spacing, dir), shells, budget);
-    let end = walk_end(spacing, m, march, dir);
+pub fn pieces_bound(lattice: &Lattice, march: &MarchDesc, dir: DVec3) -> u64 {
+    let Lattice { texel, spacing, .. } = *lattice;
+    let end = walk_end(spacing, lattice.stride_of(dir), march, dir);
     let steps = end * (dir.x.abs() / texel + dir.y.abs() / texel + dir.z.abs() / spacing);
     steps.min(u32::MAX as f64) as u64 + 3
 }
@@ -152,21 +176,14 @@ fn walk_end(spacing: f64, m: usize, march: &MarchDesc, dir: DVec3) -> f64 {
 }
 
 impl Pattern {
-    /// The pattern of `dir` on a lattice of `texel × texel × spacing` voxels, `shells` tall,
-    /// for a walk `budget` long (see [`stride`]), or `None` when the ray is blocked (`ω_z < 0`
-    /// toward an opaque skin). Same crossing rule and tie order as the march
-    /// (`(n + ½)·size/|ω|`; z, then x, then y; zero-length pieces dropped).
-    pub fn new(
-        texel: f64,
-        spacing: f64,
-        shells: usize,
-        budget: f64,
-        march: &MarchDesc,
-        dir: DVec3,
-    ) -> Option<Pattern> {
+    /// The pattern of `dir` on `lattice` (its stride from [`stride`]), or `None` when the ray
+    /// is blocked (`ω_z < 0` toward an opaque skin). Same crossing rule and tie order as the
+    /// march (`(n + ½)·size/|ω|`; z, then x, then y; zero-length pieces dropped).
+    pub fn new(lattice: &Lattice, march: &MarchDesc, dir: DVec3) -> Option<Pattern> {
         if march.skin == Skin::Opaque && dir.z < 0.0 {
             return None;
         }
+        let Lattice { texel, spacing, .. } = *lattice;
         let d = [dir.x, dir.y, dir.z];
         let size = [texel, texel, spacing];
         let mut delta = [f64::INFINITY; 3];
@@ -176,7 +193,7 @@ impl Pattern {
             }
         }
         let o = shell_offset(texel, spacing, dir);
-        let m = stride(o, shells, budget);
+        let m = lattice.stride_of(dir);
         let end = walk_end(spacing, m, march, dir);
         let next = |a: usize, n: u64| (n as f64 + 0.5) * delta[a];
         let mut crossings = [0u64; 3];
@@ -244,16 +261,7 @@ pub fn check_patterns(vol: &DensityVolume, desc: &BakeDesc) -> Result<u64> {
     let total: u64 = desc
         .directions
         .iter()
-        .map(|d| {
-            pieces_bound(
-                vol.texel_size,
-                vol.shell_spacing,
-                vol.shells,
-                desc.sweep_budget,
-                &desc.march,
-                *d,
-            )
-        })
+        .map(|d| pieces_bound(&Lattice::of(vol, desc.sweep_budget), &desc.march, *d))
         .fold(0u64, u64::saturating_add);
     if total > MAX_PATTERN_PIECES {
         return Err(Error::TooLarge {
@@ -292,7 +300,7 @@ pub fn transmittance_all(
     out: &mut [f64],
 ) {
     let (w, h, n) = (vol.width, vol.height, vol.shells);
-    let Some(p) = Pattern::new(vol.texel_size, vol.shell_spacing, n, budget, march, dir) else {
+    let Some(p) = Pattern::new(&Lattice::of(vol, budget), march, dir) else {
         out.iter_mut().for_each(|t| *t = 0.0);
         return;
     };

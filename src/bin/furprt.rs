@@ -985,22 +985,14 @@ fn explain_bake(scene: &Scene) {
 
 /// The sweep's per-direction strides for `--explain`.
 fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
-    use furprt::bake::sweep::Pattern;
+    use furprt::bake::sweep::{Lattice, Pattern};
     let Ok(desc) = furprt::bake::BakeDesc::from_scene(scene) else {
         return;
     };
     let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
     let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
     for d in &desc.directions {
-        let p = Pattern::new(
-            vol.texel_size,
-            vol.shell_spacing,
-            vol.shells,
-            desc.sweep_budget,
-            &desc.march,
-            *d,
-        );
-        if let Some(p) = p {
+        if let Some(p) = Pattern::new(&Lattice::of(vol, desc.sweep_budget), &desc.march, *d) {
             *by_stride.entry(p.stride).or_default() += 1;
             pieces += p.pieces.len();
             walked += 1;

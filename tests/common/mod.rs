@@ -4,6 +4,7 @@
 
 use furprt::gpu::{Context, ContextDesc};
 
+#[allow(dead_code)] // not every test binary that shares this module touches the GPU
 pub fn with_gpu<T>(f: impl FnOnce(&Context) -> T) -> T {
     let ctx = Context::new(&ContextDesc {
         validation: true,
@@ -22,4 +23,18 @@ pub fn with_gpu<T>(f: impl FnOnce(&Context) -> T) -> T {
         messages.join("\n")
     );
     out
+}
+
+/// The default scene's fur on a smaller tile: `width × height × shells` voxels with every
+/// layer's hair count divided by `divisor` (so small tiles keep a fur-like density).
+#[allow(dead_code)]
+pub fn small_fur(width: u32, height: u32, shells: u32, divisor: u32) -> furprt::Scene {
+    let mut scene = furprt::Scene::default();
+    scene.volume.width = width;
+    scene.volume.height = height;
+    scene.volume.shells = shells;
+    for l in &mut scene.layers {
+        l.count /= divisor;
+    }
+    scene
 }
