@@ -232,6 +232,15 @@ pub fn sweep(
         truths.push((light, img));
     }
 
+    // The optical-path settings: the march once; the sweep once per walk budget.
+    let paths: Vec<(BakeMethod, f64)> = desc
+        .methods
+        .iter()
+        .flat_map(|&m| match m {
+            BakeMethod::March => vec![(m, 0.0)],
+            BakeMethod::Sweep => desc.sweep_budgets.iter().map(|&b| (m, b)).collect(),
+        })
+        .collect();
     let mut rows = vec![];
     for &coverage in &desc.coverages {
         let mut s = scene.clone();
@@ -245,15 +254,6 @@ pub fn sweep(
         }
         for &n in &desc.directions {
             for &bands in &desc.bands {
-                // The march once; the sweep once per walk budget.
-                let paths: Vec<(BakeMethod, f64)> = desc
-                    .methods
-                    .iter()
-                    .flat_map(|&m| match m {
-                        BakeMethod::March => vec![(m, 0.0)],
-                        BakeMethod::Sweep => desc.sweep_budgets.iter().map(|&b| (m, b)).collect(),
-                    })
-                    .collect();
                 for (&storage, &(method, budget)) in desc
                     .storages
                     .iter()

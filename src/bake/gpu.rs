@@ -126,6 +126,11 @@ struct SweepPlan {
 }
 
 impl SweepPlan {
+    /// Bytes of the tiled density: each shell as 2W × 2H floats, with the zero shells.
+    fn density_bytes(&self, vol: &DensityVolume) -> u64 {
+        (vol.shells as u64 + 2 * self.pad_shells as u64) * (vol.width * vol.height) as u64 * 16
+    }
+
     /// Ring slots of the largest batch (at least 1): sizes `paths`.
     fn max_slots(&self) -> u64 {
         self.batches
@@ -178,6 +183,15 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         batches: vec![],
         pad_shells: pad as u32,
     };
+    if w > 4096 || h > 4096 {
+        return Err(Error::DeviceLimit {
+            field: "volume.width × height".into(),
+            what: "sweep tile size".into(),
+            needed: w.max(h) as u64,
+            limit: "the sweep's direction header fields (12-bit offsets)",
+            max: 4096,
+        });
+    }
     let mut n_meta = 0u32;
     let mut n_pieces = 0u32;
     let shell_floats = 4 * plane as i64;
@@ -226,12 +240,12 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                 iterations = fixed;
             }
             iterations += cost;
-            if p.pieces.len() >= 1 << 16 || w > 4096 || h > 4096 {
+            if p.pieces.len() >= 1 << 16 {
                 return Err(Error::DeviceLimit {
-                    field: "bake.max_ray_length / volume.texel_size, volume.width × height".into(),
-                    what: "sweep pattern pieces per direction, or tile size".into(),
-                    needed: (p.pieces.len() as u64).max(w.max(h) as u64),
-                    limit: "the sweep's direction header fields (16-bit count, 12-bit offsets)",
+                    field: "bake.max_ray_length / volume.texel_size".into(),
+                    what: "sweep pattern pieces per direction".into(),
+                    needed: p.pieces.len() as u64,
+                    limit: "the sweep's direction header fields (16-bit count)",
                     max: (1 << 16) - 1,
                 });
             }
@@ -300,10 +314,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         });
     }
     for (bytes, what) in [
-        (
-            16 * plane * (vol.shells as u64 + 2 * pad as u64),
-            "sweep tiled density bytes",
-        ),
+        (plan.density_bytes(vol), "sweep tiled density bytes"),
         (plan.pieces.len() as u64, "sweep pattern bytes"),
         (plan.meta.len() as u64, "sweep direction bytes"),
     ] {
@@ -627,7 +638,7 @@ impl BakeSizes {
         let layers = (vol.shells * layers_per_shell(k as usize)) as u64;
         let density = match plan {
             None => voxels * 4,
-            Some(p) => (vol.shells as u64 + 2 * p.pad_shells as u64) * plane * 16,
+            Some(p) => p.density_bytes(vol),
         };
         let (meta, pieces, paths, batched) = match plan {
             Some(p) => (

@@ -258,10 +258,11 @@ impl Pattern {
 
 /// Checks the patterns of a bake fit [`MAX_PATTERN_PIECES`], before building any.
 pub fn check_patterns(vol: &DensityVolume, desc: &BakeDesc) -> Result<u64> {
+    let lattice = Lattice::of(vol, desc.sweep_budget);
     let total: u64 = desc
         .directions
         .iter()
-        .map(|d| pieces_bound(&Lattice::of(vol, desc.sweep_budget), &desc.march, *d))
+        .map(|d| pieces_bound(&lattice, &desc.march, *d))
         .fold(0u64, u64::saturating_add);
     if total > MAX_PATTERN_PIECES {
         return Err(Error::TooLarge {

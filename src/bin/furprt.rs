@@ -991,8 +991,9 @@ fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
     };
     let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
     let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
+    let lattice = Lattice::of(vol, desc.sweep_budget);
     for d in &desc.directions {
-        if let Some(p) = Pattern::new(&Lattice::of(vol, desc.sweep_budget), &desc.march, *d) {
+        if let Some(p) = Pattern::new(&lattice, &desc.march, *d) {
             *by_stride.entry(p.stride).or_default() += 1;
             pieces += p.pieces.len();
             walked += 1;
