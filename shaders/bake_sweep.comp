@@ -5,8 +5,9 @@
 //   T = exp(-r * sum over the direction's pattern of len * rho)   (m shells of walk)
 //     * bilinear(T of the shell m on, texel + m o)                (when that shell exists and
 //                                                                  the walk reached it)
-// T is stored in the direction's ring of m + 1 planes (`paths`; the shell m on is m dispatches
-// back), and t_i += T * w_d * Y_i(d) accumulates in registers.
+// T is stored in the direction's ring of m + 1 planes (written as `paths_out`, read back as
+// `paths`; the shell m on is m dispatches back), and t_i += T * w_d * Y_i(d) accumulates in
+// registers.
 // * The pattern is the same for every voxel of the lattice, so it is built once per direction
 //   on the CPU. Density is read from a 2W x 2H tiled copy of each shell with `pad_shells` zero
 //   shells below and above, so a piece is one signed offset into it (shell step * 4WH +
@@ -17,6 +18,15 @@
 // * Batches: where one batch holds every direction the shell's texels are stored directly.
 //   Otherwise a batch that is not the first reads the f32 accumulator back and one that is not
 //   the last writes it.
+// * Where the data lives follows how each value is read. What is the same for every invocation
+//   of a dispatch (headers, pieces, SH rows) is in uniform buffers: one window of UBO_VEC4S
+//   vec4s per batch (the host binds each batch's window at an aligned offset). What each
+//   invocation reads at its own address (density, the finished shells of the rings) is read
+//   through uniform texel buffers; the rings are written as a storage buffer (a different
+//   plane from every one this dispatch reads). On llvmpipe this halves the sweep's time: its
+//   storage-buffer loads are one masked scalar load per lane even where the address is the same
+//   for all lanes, while uniform-buffer loads at a uniform address are one scalar load, and
+//   texel fetches are gathers without the per-lane branches (README "The sweep").
 // OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
@@ -26,22 +36,29 @@ layout(local_size_x = 64) in;
 #define TEXELS 4
 
 // One direction's header, packed into a uvec4 (one load instead of twelve):
-//   x: first piece in `pieces`
-//   y: pieces (bits 0-15) | first ring slot of the direction in `paths` (bits 16-31)
+//   x: first piece in `pieces`, counted from the batch's first
+//   y: pieces (bits 0-15) | first ring slot of the direction in the rings (bits 16-31)
 //   z: floor(m o.x) wrapped into [0, W) (bits 0-11) | floor(m o.y) wrapped into [0, H)
 //      (12-23) | stride m (24-30) | recurse (31: the walk reached the shell m on)
 //   w: packUnorm2x16(fract(m o))
 // Row j of the SH table is direction j of this order (GpuBake uploads the directions so).
 
-layout(std430, set = 0, binding = 0) readonly buffer Meta { uvec4 meta[]; };
-layout(std430, set = 0, binding = 1) readonly buffer Pieces { uvec2 pieces[]; }; // offset (signed), bits(len)
-layout(std430, set = 0, binding = 2) readonly buffer Table { float ytab[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Density { float tiled[]; }; // 4 W H per shell
-layout(std430, set = 0, binding = 4) buffer Rings { float paths[]; }; // T, one plane per slot
+layout(constant_id = 0) const int NUM_COEFFS = 25;
+// vec4s in one uniform-buffer window (the device's maxUniformBufferRange, at most 64 KiB).
+layout(constant_id = 1) const uint UBO_VEC4S = 1024;
+
+// This batch's headers (header j of the batch is meta[j]) and pieces (two per uvec4: piece e
+// is pieces[e / 2].xy or .zw, e counted from the batch's first), each window starting at the
+// batch's first; the SH table's window starts up to one alignment before the batch's first
+// row (pc.row_base floats).
+layout(std140, set = 0, binding = 0) uniform Meta { uvec4 meta[UBO_VEC4S]; };
+layout(std140, set = 0, binding = 1) uniform Pieces { uvec4 pieces[UBO_VEC4S]; }; // offset (signed), bits(len)
+layout(std140, set = 0, binding = 2) uniform Table { vec4 ytab[UBO_VEC4S]; };
+layout(set = 0, binding = 3) uniform samplerBuffer tiled; // r32f, 4 W H per shell
+layout(std430, set = 0, binding = 4) writeonly buffer RingsOut { float paths_out[]; }; // T, one plane per slot
 layout(set = 0, binding = 5, OUT_FORMAT) uniform writeonly image2DArray transfer_out;
 layout(std430, set = 0, binding = 6) buffer Accumulator { float acc_buf[]; };
-
-layout(constant_id = 0) const int NUM_COEFFS = 25;
+layout(set = 0, binding = 7) uniform samplerBuffer paths; // r32f: the same rings, read
 const int LAYERS = (NUM_COEFFS + 3) / 4;
 
 #define FLAG_FIRST_BATCH 1u
@@ -51,7 +68,7 @@ layout(push_constant) uniform Push {
     uvec3 dims;         // width, height, shells
     uint shell;
     uint up;            // 1: shells top down (directions going up), 0: bottom up
-    uint first_meta;
+    uint row_base;      // floats from the SH window's start to the batch's first row
     uint dir_count;
     uint pad_shells;    // zero shells below and above the tiled density
     float absorption;   // the paper's r
@@ -94,7 +111,7 @@ void main() {
         }
     }
     for (uint j = 0; j < pc.dir_count; ++j) {
-        uvec4 m = meta[pc.first_meta + j];
+        uvec4 m = meta[j];
         uint m_first = m.x;
         uint m_count = m.y & 0xffffu;
         uint m_slot0 = m.y >> 16;
@@ -108,10 +125,11 @@ void main() {
             q[t] = 0.0;
         }
         for (uint e = m_first; e < m_first + m_count; ++e) {
-            uvec2 piece = pieces[e];
+            uvec4 pair = pieces[e >> 1];
+            uvec2 piece = (e & 1u) == 0u ? pair.xy : pair.zw;
             float len = uintBitsToFloat(piece.y);
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                q[t] += len * tiled[own_base + tile[t] + piece.x];
+                q[t] += len * texelFetch(tiled, int(own_base + tile[t] + piece.x)).r;
             }
         }
         // The ring: shell s lives in slot s mod (m + 1); the shell m on (s + m going up,
@@ -132,19 +150,20 @@ void main() {
                 y0 = y0 >= h ? y0 - h : y0;
                 uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
                 // a + f (b - a): exactly a where a = b, like the CPU twin.
-                float a0 = paths[read_plane + y0 * w + x0];
-                float a = a0 + m_f.x * (paths[read_plane + y0 * w + x1] - a0);
-                float b0 = paths[read_plane + y1 * w + x0];
-                float b = b0 + m_f.x * (paths[read_plane + y1 * w + x1] - b0);
+                float a0 = texelFetch(paths, int(read_plane + y0 * w + x0)).r;
+                float a = a0 + m_f.x * (texelFetch(paths, int(read_plane + y0 * w + x1)).r - a0);
+                float b0 = texelFetch(paths, int(read_plane + y1 * w + x0)).r;
+                float b = b0 + m_f.x * (texelFetch(paths, int(read_plane + y1 * w + x1)).r - b0);
                 tr[t] *= a + m_f.y * (b - a);
             }
             if (live[t]) {
-                paths[write_plane + py[t] * w + px[t]] = tr[t];
+                paths_out[write_plane + py[t] * w + px[t]] = tr[t];
             }
         }
-        uint row = (pc.first_meta + j) * uint(k);
+        uint row = pc.row_base + j * uint(k);
         [[unroll]] for (int i = 0; i < k; ++i) {
-            float y = ytab[row + uint(i)];
+            uint at = row + uint(i);
+            float y = ytab[at >> 2][at & 3u];
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                 acc[t][i] += tr[t] * y;
             }

@@ -83,7 +83,7 @@ struct SweepPush {
     dims: [u32; 3],
     shell: u32,
     up: u32,
-    first_meta: u32,
+    row_base: u32,
     dir_count: u32,
     pad_shells: u32,
     absorption: f32,
@@ -100,16 +100,27 @@ const SWEEP_TEXELS: u64 = 4;
 const MAX_PATH_BYTES: u64 = 64 << 20;
 /// Ring slots one batch may address (the direction header's 16-bit field).
 const MAX_RING_SLOTS: u64 = (1 << 16) - 1;
+/// The largest uniform-buffer window the sweep binds per batch (its headers, pieces and SH
+/// rows each fit one; a smaller `maxUniformBufferRange` makes the windows and batches smaller).
+const MAX_UBO_BYTES: u64 = 64 << 10;
 
 /// One run of the sweep over every shell for a subset of the directions.
 #[derive(Clone, Copy, Debug)]
 struct SweepBatch {
-    first_meta: u32,
     count: u32,
     /// Shells top down (directions going up) or bottom up (toward a transparent skin).
     up: bool,
     /// Ring slots (planes of transmittance) its directions use: stride + 1 each.
     slots: u32,
+    /// Pattern pieces of its directions.
+    pieces: u32,
+    /// Byte offsets of its uniform-buffer windows: its headers and pieces start sections of
+    /// their own (aligned); the SH table's window starts at its first row aligned down, and
+    /// the row lies `row_base` floats into it.
+    meta_at: u64,
+    pieces_at: u64,
+    table_at: u64,
+    row_base: u32,
 }
 
 /// The host-side plan of a sweep bake: what is uploaded and how it is dispatched.
@@ -123,6 +134,10 @@ struct SweepPlan {
     /// Zero shells the tiled density carries below and above the volume (the longest
     /// stride), so a walk past the exit face reads no fur and needs no test.
     pad_shells: u32,
+    /// Bytes of one uniform-buffer window (a multiple of 16; `UBO_VEC4S` in the shader). The
+    /// header and piece buffers, and the SH table, carry one window past their data so every
+    /// batch's window lies inside them.
+    ubo_bytes: u64,
 }
 
 impl SweepPlan {
@@ -154,7 +169,13 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let k = sh::num_coeffs(desc.bands) as u64;
     let range = ctx.limits().max_storage_buffer_range as u64;
     let path_budget = MAX_PATH_BYTES.min(range);
-    let slot_budget = (path_budget / (plane * 4)).min(MAX_RING_SLOTS);
+    // The rings are read through a texel buffer: every slot must be addressable there too.
+    let texel_max = ctx.limits().max_texel_buffer_elements as u64;
+    let slot_budget = (path_budget / (plane * 4))
+        .min(MAX_RING_SLOTS)
+        .min(texel_max / plane);
+    let ubo_bytes = (ctx.limits().max_uniform_buffer_range as u64).min(MAX_UBO_BYTES) / 16 * 16;
+    let align = ctx.limits().min_uniform_buffer_offset_alignment.max(16);
     let cap = ctx.max_loop_iterations();
     // Loop iterations of one invocation: set-up and the accumulator's clear, load and store,
     // then per direction the pattern pieces, the K terms and the per-texel loops around them.
@@ -182,6 +203,26 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         pieces: vec![],
         batches: vec![],
         pad_shells: pad as u32,
+        ubo_bytes,
+    };
+    // A batch's windows: its header and piece sections start aligned; its SH rows start
+    // wherever the previous batch's ended.
+    let open = |plan: &mut SweepPlan, first_meta: u32, up: bool| {
+        let pad_to =
+            |v: &mut Vec<u8>| v.resize((v.len() as u64).next_multiple_of(align) as usize, 0);
+        pad_to(&mut plan.meta);
+        pad_to(&mut plan.pieces);
+        let row = first_meta as u64 * k * 4;
+        SweepBatch {
+            count: 0,
+            up,
+            slots: 0,
+            pieces: 0,
+            meta_at: plan.meta.len() as u64,
+            pieces_at: plan.pieces.len() as u64,
+            table_at: row / align * align,
+            row_base: ((row % align) / 4) as u32,
+        }
     };
     if w > 4096 || h > 4096 {
         return Err(Error::DeviceLimit {
@@ -193,15 +234,9 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         });
     }
     let mut n_meta = 0u32;
-    let mut n_pieces = 0u32;
     let shell_floats = 4 * plane as i64;
     for (side, up) in sides.iter().zip([true, false]) {
-        let mut batch = SweepBatch {
-            first_meta: n_meta,
-            count: 0,
-            up,
-            slots: 0,
-        };
+        let mut batch = open(&mut plan, n_meta, up);
         let mut iterations = fixed;
         for (i, p) in side {
             let cost = p.pieces.len() as u64 + k + 4 * t + 4;
@@ -223,23 +258,10 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                     field: "volume.width × height".into(),
                     what: "sweep transmittance bytes for one direction".into(),
                     needed: ring * plane * 4,
-                    limit: "maxStorageBufferRange (or furprt's 64 MiB path budget)",
+                    limit: "maxStorageBufferRange, maxTexelBufferElements or furprt's 64 MiB path budget",
                     max: path_budget,
                 });
             }
-            let full = batch.slots as u64 + ring > slot_budget
-                || cap.is_some_and(|c| iterations + cost > c);
-            if full {
-                plan.batches.push(batch);
-                batch = SweepBatch {
-                    first_meta: n_meta,
-                    count: 0,
-                    up,
-                    slots: 0,
-                };
-                iterations = fixed;
-            }
-            iterations += cost;
             if p.pieces.len() >= 1 << 16 {
                 return Err(Error::DeviceLimit {
                     field: "bake.max_ray_length / volume.texel_size".into(),
@@ -249,10 +271,32 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                     max: (1 << 16) - 1,
                 });
             }
+            // One direction's pieces and SH row must fit a window of their own.
+            let row_room = ubo_bytes.saturating_sub(align - 4) / 4;
+            if p.pieces.len() as u64 * PIECE_BYTES > ubo_bytes || k > row_room {
+                return Err(Error::DeviceLimit {
+                    field: "bake.max_ray_length / volume.texel_size, bake.bands".into(),
+                    what: "sweep pattern pieces per direction".into(),
+                    needed: p.pieces.len() as u64,
+                    limit: "maxUniformBufferRange (one window of pieces per batch)",
+                    max: ubo_bytes / PIECE_BYTES,
+                });
+            }
+            let full = batch.slots as u64 + ring > slot_budget
+                || cap.is_some_and(|c| iterations + cost > c)
+                || (batch.count as u64 + 1) * META_BYTES > ubo_bytes
+                || (batch.pieces as u64 + p.pieces.len() as u64) * PIECE_BYTES > ubo_bytes
+                || batch.row_base as u64 * 4 + (batch.count as u64 + 1) * k * 4 > ubo_bytes;
+            if full {
+                plan.batches.push(batch);
+                batch = open(&mut plan, n_meta, up);
+                iterations = fixed;
+            }
+            iterations += cost;
             let wrap = |v: f64, n: i64| (v.floor() as i64).rem_euclid(n) as u32;
             let unorm = |v: f64| ((v - v.floor()) * 65535.0).round().clamp(0.0, 65535.0) as u32;
             let fields: [u32; 4] = [
-                n_pieces,
+                batch.pieces,
                 p.pieces.len() as u32 | (batch.slots << 16),
                 wrap(p.offset[0], w)
                     | (wrap(p.offset[1], h) << 12)
@@ -275,7 +319,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                 plan.pieces
                     .extend(piece.iter().flat_map(|f| f.to_le_bytes()));
             }
-            n_pieces += p.pieces.len() as u32;
+            batch.pieces += p.pieces.len() as u32;
             n_meta += 1;
         }
         if batch.count > 0 {
@@ -290,18 +334,13 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         .extend((0..desc.directions.len()).filter(|i| !listed[*i]));
     if plan.batches.is_empty() {
         // Every direction is blocked: one empty batch still writes the (zero) transfer.
-        plan.batches.push(SweepBatch {
-            first_meta: 0,
-            count: 0,
-            up: true,
-            slots: 0,
-        });
+        let empty = open(&mut plan, 0, true);
+        plan.batches.push(empty);
     }
-    // Keep the buffers non-empty (a zero-sized buffer is invalid).
-    plan.meta
-        .resize(plan.meta.len().max(META_BYTES as usize), 0);
+    // One window past the data, so the last batch's window lies inside the buffer.
+    plan.meta.resize(plan.meta.len() + ubo_bytes as usize, 0);
     plan.pieces
-        .resize(plan.pieces.len().max(PIECE_BYTES as usize), 0);
+        .resize(plan.pieces.len() + ubo_bytes as usize, 0);
     let groups = plane.div_ceil(SWEEP_TEXELS).div_ceil(WORKGROUP as u64);
     let groups_max = ctx.limits().max_compute_work_group_count[0] as u64;
     if groups > groups_max {
@@ -313,20 +352,16 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             max: groups_max,
         });
     }
-    for (bytes, what) in [
-        (plan.density_bytes(vol), "sweep tiled density bytes"),
-        (plan.pieces.len() as u64, "sweep pattern bytes"),
-        (plan.meta.len() as u64, "sweep direction bytes"),
-    ] {
-        if bytes > range {
-            return Err(Error::DeviceLimit {
-                field: "bake.directions × bake.max_ray_length".into(),
-                what: what.into(),
-                needed: bytes,
-                limit: "maxStorageBufferRange",
-                max: range,
-            });
-        }
+    // The tiled density is read through a texel buffer.
+    let density_texels = plan.density_bytes(vol) / 4;
+    if density_texels > texel_max {
+        return Err(Error::DeviceLimit {
+            field: "volume.width × height × shells (and bake.sweep_budget)".into(),
+            what: "sweep tiled density texels".into(),
+            needed: density_texels,
+            limit: "maxTexelBufferElements",
+            max: texel_max,
+        });
     }
     if plan.batches.len() > 1 && plane * vol.shells as u64 * k * 4 > range {
         return Err(Error::DeviceLimit {
@@ -387,17 +422,20 @@ pub struct GpuBake {
     bake_pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
     sh_set: vk::DescriptorSet,
-    bake_set: vk::DescriptorSet,
+    /// The march's one set, or one per sweep batch (each binds its batch's uniform windows).
+    bake_sets: Vec<vk::DescriptorSet>,
     staging: Option<Buffer>,
     dirs: Option<Buffer>,
     ytab: Option<Buffer>,
     density: Option<Buffer>,
     accumulator: Option<Buffer>,
-    /// Sweep only: per-direction pattern headers, pattern pieces, and the two halves of
-    /// neighbour-shell paths.
+    /// Sweep only: per-direction pattern headers, pattern pieces, and the rings of finished
+    /// transmittances, with the texel views the sweep reads the density and the rings through.
     meta: Option<Buffer>,
     pieces: Option<Buffer>,
     paths: Option<Buffer>,
+    density_view: vk::BufferView,
+    paths_view: vk::BufferView,
     image: Option<Image>,
     method: BakeMethod,
     batches: Vec<SweepBatch>,
@@ -653,7 +691,8 @@ impl BakeSizes {
             staging: n * 16 + density + meta + pieces,
             directions: n * 16,
             density,
-            sh_table: n * k * 4,
+            // The sweep reads the table in uniform windows: one window of room past it.
+            sh_table: n * k * 4 + plan.map_or(0, |p| p.ubo_bytes),
             accumulator: if batched { voxels * k * 4 } else { 4 },
             sweep_meta: meta,
             sweep_pieces: pieces,
@@ -736,7 +775,7 @@ impl GpuBake {
             bake_pipeline: None,
             pool: vk::DescriptorPool::null(),
             sh_set: vk::DescriptorSet::null(),
-            bake_set: vk::DescriptorSet::null(),
+            bake_sets: vec![],
             staging: None,
             dirs: None,
             ytab: None,
@@ -745,6 +784,8 @@ impl GpuBake {
             meta: None,
             pieces: None,
             paths: None,
+            density_view: vk::BufferView::null(),
+            paths_view: vk::BufferView::null(),
             image: None,
             method: desc.method,
             batches: vec![],
@@ -797,6 +838,9 @@ impl GpuBake {
         let k = sh::num_coeffs(desc.bands);
         let sz = self.sizes;
         let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+        let uniform_dst = vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+        let sweep = plan.is_some();
+        let ubo_bytes = plan.as_ref().map_or(0, |p| p.ubo_bytes);
 
         let w = sh::directions::weight(desc.directions.len());
         // The sweep's headers name no direction: its SH-table rows follow the header order.
@@ -835,19 +879,20 @@ impl GpuBake {
             self.meta = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep directions",
                 size: sz.sweep_meta,
-                usage: storage_dst,
+                usage: uniform_dst,
                 location: MemoryLocation::GpuOnly,
             })?);
             self.pieces = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep patterns",
                 size: sz.sweep_pieces,
-                usage: storage_dst,
+                usage: uniform_dst,
                 location: MemoryLocation::GpuOnly,
             })?);
             self.paths = Some(ctx.create_buffer(&BufferDesc {
                 name: "furprt sweep transmittance rings",
                 size: sz.sweep_paths,
-                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
                 location: MemoryLocation::GpuOnly,
             })?);
         }
@@ -865,15 +910,32 @@ impl GpuBake {
         self.density = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake density",
             size: sz.density,
-            usage: storage_dst,
+            usage: if sweep {
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER | vk::BufferUsageFlags::TRANSFER_DST
+            } else {
+                storage_dst
+            },
             location: MemoryLocation::GpuOnly,
         })?);
         self.ytab = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake SH table",
             size: sz.sh_table,
-            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+            usage: if sweep {
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER
+            } else {
+                vk::BufferUsageFlags::STORAGE_BUFFER
+            },
             location: MemoryLocation::GpuOnly,
         })?);
+        if let (true, Some(density), Some(paths)) = (sweep, &self.density, &self.paths) {
+            self.density_view = ctx.create_texel_view(
+                density,
+                vk::Format::R32_SFLOAT,
+                "furprt sweep density view",
+            )?;
+            self.paths_view =
+                ctx.create_texel_view(paths, vk::Format::R32_SFLOAT, "furprt sweep rings view")?;
+        }
         // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
         // descriptor valid.
         self.accumulator = Some(ctx.create_buffer(&BufferDesc {
@@ -911,16 +973,18 @@ impl GpuBake {
             T::STORAGE_BUFFER,
         ];
         const SWEEP_BINDINGS: &[vk::DescriptorType] = &[
-            T::STORAGE_BUFFER,
-            T::STORAGE_BUFFER,
-            T::STORAGE_BUFFER,
-            T::STORAGE_BUFFER,
+            T::UNIFORM_BUFFER,
+            T::UNIFORM_BUFFER,
+            T::UNIFORM_BUFFER,
+            T::UNIFORM_TEXEL_BUFFER,
             T::STORAGE_BUFFER,
             T::STORAGE_IMAGE,
             T::STORAGE_BUFFER,
+            T::UNIFORM_TEXEL_BUFFER,
         ];
         // Only the method in use is compiled.
         let spec = [k as u32];
+        let sweep_spec = [k as u32, (ubo_bytes / 16) as u32];
         self.bake_pipeline = Some(ctx.create_compute_pipeline(&match self.method {
             BakeMethod::March => ComputePipelineDesc {
                 name: "furprt bake (march)",
@@ -940,24 +1004,26 @@ impl GpuBake {
                 },
                 bindings: SWEEP_BINDINGS,
                 push_constant_bytes: std::mem::size_of::<SweepPush>() as u32,
-                specialization: &spec,
+                specialization: &sweep_spec,
             },
         })?);
 
+        // The march's one set, or one per sweep batch; each set of either binds at most four
+        // storage buffers, one storage image, three uniform buffers and two texel buffers.
+        let n_sets = if sweep { self.batches.len() as u32 } else { 1 };
         let sizes = [
-            vk::DescriptorPoolSize::default()
-                .ty(T::STORAGE_BUFFER)
-                .descriptor_count(8),
-            vk::DescriptorPoolSize::default()
-                .ty(T::STORAGE_IMAGE)
-                .descriptor_count(1),
-        ];
+            (T::STORAGE_BUFFER, 2 + 4 * n_sets),
+            (T::STORAGE_IMAGE, n_sets),
+            (T::UNIFORM_BUFFER, 3 * n_sets),
+            (T::UNIFORM_TEXEL_BUFFER, 2 * n_sets),
+        ]
+        .map(|(ty, n)| vk::DescriptorPoolSize::default().ty(ty).descriptor_count(n));
         let d = &ctx.device;
         // SAFETY: valid create info for this device; destroyed in `destroy`.
         self.pool = unsafe {
             d.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(2)
+                    .max_sets(1 + n_sets)
                     .pool_sizes(&sizes),
                 None,
             )
@@ -967,7 +1033,8 @@ impl GpuBake {
         let (Some(shp), Some(bp)) = (&self.sh_pipeline, &self.bake_pipeline) else {
             return Ok(());
         };
-        let set_layouts = [shp.set_layout, bp.set_layout];
+        let mut set_layouts = vec![shp.set_layout];
+        set_layouts.extend((0..n_sets).map(|_| bp.set_layout));
         let sets = unsafe {
             d.allocate_descriptor_sets(
                 &vk::DescriptorSetAllocateInfo::default()
@@ -977,9 +1044,11 @@ impl GpuBake {
         }
         .map_err(Error::vk("vkAllocateDescriptorSets"))?;
         self.sh_set = sets[0];
-        self.bake_set = sets[1];
+        self.bake_sets = sets[1..].to_vec();
         ctx.name(self.sh_set, "furprt sh_table set");
-        ctx.name(self.bake_set, "furprt bake set");
+        for set in &self.bake_sets {
+            ctx.name(*set, "furprt bake set");
+        }
 
         let (Some(dirs), Some(ytab), Some(density), Some(image), Some(acc)) = (
             &self.dirs,
@@ -990,57 +1059,82 @@ impl GpuBake {
         ) else {
             return Ok(());
         };
-        let info = |b: &Buffer| {
+        let info = |b: &Buffer, offset: u64, range: u64| {
             [vk::DescriptorBufferInfo::default()
                 .buffer(b.raw)
-                .offset(0)
-                .range(vk::WHOLE_SIZE)]
+                .offset(offset)
+                .range(range)]
         };
-        let (i_dirs, i_ytab, i_density, i_acc) = (info(dirs), info(ytab), info(density), info(acc));
+        let whole = |b: &Buffer| info(b, 0, vk::WHOLE_SIZE);
+        // The SH pass writes the table's rows only (the sweep's buffer has a window of room
+        // past them).
+        let table_bytes = desc.directions.len() as u64 * k as u64 * 4;
+        let (i_dirs, i_table, i_ytab, i_density, i_acc) = (
+            whole(dirs),
+            info(ytab, 0, table_bytes),
+            whole(ytab),
+            whole(density),
+            whole(acc),
+        );
         let i_image = [vk::DescriptorImageInfo::default()
             .image_view(image.view)
             .image_layout(vk::ImageLayout::GENERAL)];
-        fn buf<'a>(
-            set: vk::DescriptorSet,
-            binding: u32,
-            i: &'a [vk::DescriptorBufferInfo],
-        ) -> vk::WriteDescriptorSet<'a> {
+        let write = |set: vk::DescriptorSet, binding: u32, ty: vk::DescriptorType| {
             vk::WriteDescriptorSet::default()
                 .dst_set(set)
                 .dst_binding(binding)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(i)
-        }
-        let image_write = |binding| {
-            vk::WriteDescriptorSet::default()
-                .dst_set(self.bake_set)
-                .dst_binding(binding)
-                .descriptor_type(T::STORAGE_IMAGE)
-                .image_info(&i_image)
+                .descriptor_type(ty)
         };
-        let mut writes = vec![buf(self.sh_set, 0, &i_dirs), buf(self.sh_set, 1, &i_ytab)];
-        let sweep_infos = match (&self.meta, &self.pieces, &self.paths) {
-            (Some(m), Some(p), Some(q)) => Some((info(m), info(p), info(q))),
-            _ => None,
-        };
-        match (self.method, &sweep_infos) {
-            (BakeMethod::Sweep, Some((i_meta, i_pieces, i_paths))) => writes.extend([
-                buf(self.bake_set, 0, i_meta),
-                buf(self.bake_set, 1, i_pieces),
-                buf(self.bake_set, 2, &i_ytab),
-                buf(self.bake_set, 3, &i_density),
-                buf(self.bake_set, 4, i_paths),
-                image_write(5),
-                buf(self.bake_set, 6, &i_acc),
-            ]),
-            (BakeMethod::Sweep, None) => return Ok(()),
-            (BakeMethod::March, _) => writes.extend([
-                buf(self.bake_set, 0, &i_dirs),
-                buf(self.bake_set, 1, &i_ytab),
-                buf(self.bake_set, 2, &i_density),
-                image_write(3),
-                buf(self.bake_set, 4, &i_acc),
-            ]),
+        let mut writes = vec![
+            write(self.sh_set, 0, T::STORAGE_BUFFER).buffer_info(&i_dirs),
+            write(self.sh_set, 1, T::STORAGE_BUFFER).buffer_info(&i_table),
+        ];
+        match (self.method, &self.meta, &self.pieces, &self.paths) {
+            (BakeMethod::Sweep, Some(meta), Some(pieces), Some(paths)) => {
+                let i_paths = whole(paths);
+                // Each batch's three uniform windows.
+                let windows: Vec<[[vk::DescriptorBufferInfo; 1]; 3]> = self
+                    .batches
+                    .iter()
+                    .map(|b| {
+                        [
+                            info(meta, b.meta_at, ubo_bytes),
+                            info(pieces, b.pieces_at, ubo_bytes),
+                            info(ytab, b.table_at, ubo_bytes),
+                        ]
+                    })
+                    .collect();
+                let views = [[self.density_view], [self.paths_view]];
+                for (set, w) in self.bake_sets.iter().zip(&windows) {
+                    let set = *set;
+                    writes.extend([
+                        write(set, 0, T::UNIFORM_BUFFER).buffer_info(&w[0]),
+                        write(set, 1, T::UNIFORM_BUFFER).buffer_info(&w[1]),
+                        write(set, 2, T::UNIFORM_BUFFER).buffer_info(&w[2]),
+                        write(set, 3, T::UNIFORM_TEXEL_BUFFER).texel_buffer_view(&views[0]),
+                        write(set, 4, T::STORAGE_BUFFER).buffer_info(&i_paths),
+                        write(set, 5, T::STORAGE_IMAGE).image_info(&i_image),
+                        write(set, 6, T::STORAGE_BUFFER).buffer_info(&i_acc),
+                        write(set, 7, T::UNIFORM_TEXEL_BUFFER).texel_buffer_view(&views[1]),
+                    ]);
+                }
+                // SAFETY: every handle written is alive and owned by this bake.
+                unsafe { d.update_descriptor_sets(&writes, &[]) };
+                return Ok(());
+            }
+            (BakeMethod::Sweep, ..) => return Ok(()),
+            (BakeMethod::March, ..) => {
+                let Some(set) = self.bake_sets.first().copied() else {
+                    return Ok(());
+                };
+                writes.extend([
+                    write(set, 0, T::STORAGE_BUFFER).buffer_info(&i_dirs),
+                    write(set, 1, T::STORAGE_BUFFER).buffer_info(&i_ytab),
+                    write(set, 2, T::STORAGE_BUFFER).buffer_info(&i_density),
+                    write(set, 3, T::STORAGE_IMAGE).image_info(&i_image),
+                    write(set, 4, T::STORAGE_BUFFER).buffer_info(&i_acc),
+                ]);
+            }
         }
         // SAFETY: every handle written is alive and owned by this bake.
         unsafe { d.update_descriptor_sets(&writes, &[]) };
@@ -1138,9 +1232,15 @@ impl GpuBake {
                     .src_offset(dir_bytes)
                     .size(density.size)],
             );
+            // The sweep reads its density through a texel view, its headers, pieces and SH
+            // table as uniform buffers; the march reads all of them as storage buffers.
+            let (texel_read, uniform_read) = match self.method {
+                BakeMethod::Sweep => (Access::ComputeTexelRead, Access::ComputeUniformRead),
+                BakeMethod::March => (Access::ComputeRead, Access::ComputeRead),
+            };
             let mut uploaded = vec![
                 barrier::buffer(dirs.raw, Access::TransferWrite, Access::ComputeRead),
-                barrier::buffer(density.raw, Access::TransferWrite, Access::ComputeRead),
+                barrier::buffer(density.raw, Access::TransferWrite, texel_read),
             ];
             if let (Some(meta), Some(pieces)) = (&self.meta, &self.pieces) {
                 let at = dir_bytes + density.size;
@@ -1161,12 +1261,12 @@ impl GpuBake {
                 uploaded.push(barrier::buffer(
                     meta.raw,
                     Access::TransferWrite,
-                    Access::ComputeRead,
+                    uniform_read,
                 ));
                 uploaded.push(barrier::buffer(
                     pieces.raw,
                     Access::TransferWrite,
-                    Access::ComputeRead,
+                    uniform_read,
                 ));
             }
             barrier::record(
@@ -1196,7 +1296,7 @@ impl GpuBake {
                 &[barrier::buffer(
                     ytab.raw,
                     Access::ComputeWrite,
-                    Access::ComputeRead,
+                    uniform_read,
                 )],
                 &[],
             );
@@ -1227,6 +1327,7 @@ impl GpuBake {
         let count = self.chunk_voxels.min(self.voxels - first);
         let d = &ctx.device;
         let n = self.push.num_dirs;
+        let set = *self.bake_sets.first().ok_or_else(destroyed)?;
         unsafe {
             // Chunks write disjoint texels, but the image is one resource to the GPU: order
             // the writes (write → write) so no two dispatches race on it.
@@ -1276,7 +1377,7 @@ impl GpuBake {
                 bp.record_dispatch(
                     d,
                     cmd,
-                    self.bake_set,
+                    set,
                     push_bytes(&push),
                     [(count as u32).div_ceil(WORKGROUP), 1, 1],
                 );
@@ -1303,6 +1404,7 @@ impl GpuBake {
         let shells = self.push.dims[2];
         let (b, step) = ((i / shells as u64) as usize, (i % shells as u64) as u32);
         let batch = self.batches[b];
+        let set = *self.bake_sets.get(b).ok_or_else(destroyed)?;
         let shell = if batch.up { shells - 1 - step } else { step };
         let mut flags = 0;
         if b == 0 {
@@ -1315,7 +1417,7 @@ impl GpuBake {
             dims: self.push.dims,
             shell,
             up: u32::from(batch.up),
-            first_meta: batch.first_meta,
+            row_base: batch.row_base,
             dir_count: batch.count,
             pad_shells: self.pad_shells,
             absorption: self.push.absorption,
@@ -1328,8 +1430,8 @@ impl GpuBake {
             // read; batches revisit the accumulator; the image is written shell by shell.
             let mut buffers = vec![barrier::buffer(
                 paths.raw,
-                Access::ComputeReadWrite,
-                Access::ComputeReadWrite,
+                Access::ComputeTexelReadStorageWrite,
+                Access::ComputeTexelReadStorageWrite,
             )];
             if self.batches.len() > 1 {
                 buffers.push(barrier::buffer(
@@ -1352,7 +1454,7 @@ impl GpuBake {
             bp.record_dispatch(
                 d,
                 cmd,
-                self.bake_set,
+                set,
                 push_bytes(&push),
                 [invocations.div_ceil(WORKGROUP), 1, 1],
             );
@@ -1496,6 +1598,10 @@ impl GpuBake {
                 first_err = r;
             }
         };
+        // Views before their buffers.
+        for v in [&mut self.density_view, &mut self.paths_view] {
+            ctx.destroy_texel_view(std::mem::replace(v, vk::BufferView::null()));
+        }
         for b in [
             self.staging.take(),
             self.dirs.take(),

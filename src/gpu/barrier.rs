@@ -19,6 +19,13 @@ pub enum Access {
     ComputeWrite,
     /// Read and written by a compute shader (an accumulator).
     ComputeReadWrite,
+    /// Read by a compute shader as a uniform buffer.
+    ComputeUniformRead,
+    /// Read by a compute shader as a uniform texel buffer.
+    ComputeTexelRead,
+    /// Read by a compute shader as a uniform texel buffer and written by it as a storage
+    /// buffer (the sweep's rings: one view to read, one binding to write).
+    ComputeTexelReadStorageWrite,
     /// Sampled in a fragment shader (`SHADER_READ_ONLY_OPTIMAL`).
     FragmentSampled,
     /// Sampled in compute and fragment shaders (`SHADER_READ_ONLY_OPTIMAL`).
@@ -51,6 +58,13 @@ impl Access {
             Access::ComputeReadWrite => (
                 S::COMPUTE_SHADER,
                 A::from_raw(A::SHADER_STORAGE_READ.as_raw() | A::SHADER_STORAGE_WRITE.as_raw()),
+                L::GENERAL,
+            ),
+            Access::ComputeUniformRead => (S::COMPUTE_SHADER, A::UNIFORM_READ, L::GENERAL),
+            Access::ComputeTexelRead => (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ, L::GENERAL),
+            Access::ComputeTexelReadStorageWrite => (
+                S::COMPUTE_SHADER,
+                A::from_raw(A::SHADER_SAMPLED_READ.as_raw() | A::SHADER_STORAGE_WRITE.as_raw()),
                 L::GENERAL,
             ),
             Access::FragmentSampled => (

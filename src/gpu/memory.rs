@@ -151,6 +151,34 @@ impl Context {
         freed
     }
 
+    /// A texel view of the whole of `buffer` (which needs a texel-buffer usage), named `name`.
+    /// The caller destroys it with [`Context::destroy_texel_view`] before the buffer.
+    pub fn create_texel_view(
+        &self,
+        buffer: &Buffer,
+        format: vk::Format,
+        name: &str,
+    ) -> Result<vk::BufferView> {
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: valid create info for a live buffer of this device.
+        let view = unsafe { self.device.create_buffer_view(&info, None) }
+            .map_err(Error::vk("vkCreateBufferView"))?;
+        self.name(view, name);
+        Ok(view)
+    }
+
+    /// Destroys a view made by [`Context::create_texel_view`] (a null handle is ignored).
+    pub fn destroy_texel_view(&self, view: vk::BufferView) {
+        if view != vk::BufferView::null() {
+            // SAFETY: created by this context; the caller's GPU work with it is done.
+            unsafe { self.device.destroy_buffer_view(view, None) };
+        }
+    }
+
     pub fn create_image(&self, desc: &ImageDesc<'_>) -> Result<Image> {
         let d = &self.device;
         let info = vk::ImageCreateInfo::default()
