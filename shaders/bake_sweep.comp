@@ -9,12 +9,15 @@
 // `paths`; the shell m on is m dispatches back), and t_i += T * w_d * Y_i(d) accumulates in
 // registers.
 // * The pattern is the same for every voxel of the lattice, so it is built once per direction
-//   on the CPU. Density is read from a 2W x 2H tiled copy of each shell with `pad_shells` zero
-//   shells below and above, so a piece is one signed offset into it (shell step * 4WH +
-//   dy * 2W + dx, 0 <= dx < W, 0 <= dy < H) and needs neither wrapping nor a test at the exit
-//   face.
-// * One invocation owns TEXELS texels (g, g + G, g + 2G, ...): every load that is the same for
-//   all texels (pattern pieces, direction headers, the SH table) is made once for all of them.
+//   on the CPU. Density is read from a tiled copy of each shell, 2H rows of ROW floats (each
+//   row twice, rounded up to a whole vec4), with `pad_shells` zero shells below and above, so a
+//   piece is one signed offset into it (shell step * ROW * 2H + dy * ROW + dx, 0 <= dx < W,
+//   0 <= dy < H) and needs neither wrapping nor a test at the exit face.
+// * One invocation owns a quad of TEXELS = 4 texels adjacent in x (x = 4 qx ... 4 qx + 3):
+//   every load that is the same for all of them (pattern pieces, direction headers, the SH
+//   table) is made once, and a piece's four density values are four consecutive floats whose
+//   alignment (the piece offset mod 4) is the same for every quad, so they come in one or two
+//   vec4 fetches instead of four.
 // * Batches: where one batch holds every direction the shell's texels are stored directly.
 //   Otherwise a batch that is not the first reads the f32 accumulator back and one that is not
 //   the last writes it.
@@ -46,6 +49,9 @@ layout(local_size_x = 64) in;
 layout(constant_id = 0) const int NUM_COEFFS = 25;
 // vec4s in one uniform-buffer window (the device's maxUniformBufferRange, at most 64 KiB).
 layout(constant_id = 1) const uint UBO_VEC4S = 1024;
+// W is a multiple of 4: every quad is whole and the rings are read and written a quad at a
+// time (an rgba32f view, vec4 stores); otherwise a texel at a time (an r32f view).
+layout(constant_id = 2) const bool RING_QUADS = false;
 
 // This batch's headers (header j of the batch is meta[j]) and pieces (two per uvec4: piece e
 // is pieces[e / 2].xy or .zw, e counted from the batch's first), each window starting at the
@@ -54,11 +60,11 @@ layout(constant_id = 1) const uint UBO_VEC4S = 1024;
 layout(std140, set = 0, binding = 0) uniform Meta { uvec4 meta[UBO_VEC4S]; };
 layout(std140, set = 0, binding = 1) uniform Pieces { uvec4 pieces[UBO_VEC4S]; }; // offset (signed), bits(len)
 layout(std140, set = 0, binding = 2) uniform Table { vec4 ytab[UBO_VEC4S]; };
-layout(set = 0, binding = 3) uniform samplerBuffer tiled; // r32f, 4 W H per shell
-layout(std430, set = 0, binding = 4) writeonly buffer RingsOut { float paths_out[]; }; // T, one plane per slot
+layout(set = 0, binding = 3) uniform samplerBuffer tiled; // rgba32f: 4 floats of the tiled density
+layout(std430, set = 0, binding = 4) writeonly buffer RingsOut { vec4 paths_out[]; }; // T, one plane per slot
 layout(set = 0, binding = 5, OUT_FORMAT) uniform writeonly image2DArray transfer_out;
 layout(std430, set = 0, binding = 6) buffer Accumulator { float acc_buf[]; };
-layout(set = 0, binding = 7) uniform samplerBuffer paths; // r32f: the same rings, read
+layout(set = 0, binding = 7) uniform samplerBuffer paths; // the same rings, read: rgba32f with RING_QUADS, else r32f
 const int LAYERS = (NUM_COEFFS + 3) / 4;
 
 #define FLAG_FIRST_BATCH 1u
@@ -78,23 +84,30 @@ layout(push_constant) uniform Push {
 void main() {
     uint w = pc.dims.x, h = pc.dims.y;
     uint plane = w * h;
-    uint groups = (plane + TEXELS - 1) / TEXELS;
+    uint quads = (w + 3u) / 4u;
     uint g = gl_GlobalInvocationID.x;
-    if (g >= groups) {
+    if (g >= quads * h) {
         return;
     }
     const int k = NUM_COEFFS;
-    uint px[TEXELS], py[TEXELS], tile[TEXELS];
+    uint qx = g % quads;
+    uint y = g / quads;
+    uint px[TEXELS], py[TEXELS];
     bool live[TEXELS];
     [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-        uint p = g + uint(t) * groups;
-        live[t] = p < plane;
-        p = min(p, plane - 1u);
-        px[t] = p % w;
-        py[t] = p / w;
-        tile[t] = py[t] * 2u * w + px[t];
+        uint x = 4u * qx + uint(t);
+        live[t] = x < w;
+        px[t] = min(x, w - 1u);
+        py[t] = y;
     }
-    uint own_base = (pc.shell + pc.pad_shells) * 4u * plane;
+    // Float index of this quad's first texel in its own shell of the tiled density: a
+    // multiple of 4, so own + piece offset has the piece offset's alignment.
+    uint trow = (2u * w + 3u) & ~3u;
+    uint own = (pc.shell + pc.pad_shells) * trow * 2u * h + y * trow + 4u * qx;
+    // A ring plane: H rows of RW floats; with RING_QUADS each row carries its first 4 values
+    // again after its end, so a quad's bilinear footprint is 5 consecutive floats.
+    uint rw = RING_QUADS ? w + 4u : w;
+    uint ring_plane = rw * h;
 
     float acc[TEXELS][LAYERS * 4];
     [[unroll]] for (int t = 0; t < TEXELS; ++t) {
@@ -128,21 +141,75 @@ void main() {
             uvec4 pair = pieces[e >> 1];
             uvec2 piece = (e & 1u) == 0u ? pair.xy : pair.zw;
             float len = uintBitsToFloat(piece.y);
+            // Floats at + 0 ... at + 3 (lanes past the row's end read the row's padding or the
+            // next row: they are not stored).
+            uint at = own + piece.x;
+            uint shift = piece.x & 3u; // the same for every quad
+            vec4 lo = texelFetch(tiled, int(at >> 2));
+            vec4 rho = lo;
+            if (shift != 0u) {
+                vec4 hi = texelFetch(tiled, int(at >> 2) + 1);
+                rho = shift == 1u ? vec4(lo.yzw, hi.x)
+                    : shift == 2u ? vec4(lo.zw, hi.xy)
+                    : vec4(lo.w, hi.xyz);
+            }
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                q[t] += len * texelFetch(tiled, int(own_base + tile[t] + piece.x)).r;
+                q[t] += len * rho[t];
             }
         }
         // The ring: shell s lives in slot s mod (m + 1); the shell m on (s + m going up,
         // s - m going down) is then in slot (s + m) or (s + 1) mod (m + 1), never s's own.
         uint ring = m_stride + 1u;
-        uint write_plane = (m_slot0 + pc.shell % ring) * plane;
+        uint write_plane = (m_slot0 + pc.shell % ring) * ring_plane;
         bool read = m_recurse
             && (pc.up != 0u ? pc.shell + m_stride < pc.dims.z : pc.shell >= m_stride);
-        uint read_plane = (m_slot0 + (pc.up != 0u ? pc.shell + m_stride : pc.shell + 1u) % ring) * plane;
+        uint read_plane = (m_slot0 + (pc.up != 0u ? pc.shell + m_stride : pc.shell + 1u) % ring) * ring_plane;
         float tr[TEXELS];
         [[unroll]] for (int t = 0; t < TEXELS; ++t) {
             tr[t] = q[t] == 0.0 ? 1.0 : exp(-pc.absorption * q[t]);
+        }
+        if (RING_QUADS) {
             if (read) {
+                // Texels x0 = 4 qx + ox ... + 3 (wrapped once: the row's apron holds the
+                // wrapped neighbours) and their right neighbours: 5 floats from x0 on, in two
+                // aligned vec4s (W and RW are multiples of 4, so x0's alignment is ox's).
+                uint x0 = 4u * qx + m_ox;
+                x0 = x0 >= w ? x0 - w : x0;
+                uint y0 = y + m_oy;
+                y0 = y0 >= h ? y0 - h : y0;
+                uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
+                uint shift = m_ox & 3u;
+                vec4 rows[2];
+                float next[2];
+                [[unroll]] for (int r = 0; r < 2; ++r) {
+                    int at = int((read_plane + (r == 0 ? y0 : y1) * rw + x0 - shift) >> 2);
+                    vec4 lo = texelFetch(paths, at);
+                    vec4 hi = texelFetch(paths, at + 1);
+                    rows[r] = shift == 0u ? lo
+                        : shift == 1u ? vec4(lo.yzw, hi.x)
+                        : shift == 2u ? vec4(lo.zw, hi.xy)
+                        : vec4(lo.w, hi.xyz);
+                    next[r] = hi[shift];
+                }
+                vec4 right0 = vec4(rows[0].yzw, next[0]);
+                vec4 right1 = vec4(rows[1].yzw, next[1]);
+                // a + f (b - a): exactly a where a = b, like the CPU twin.
+                vec4 a = rows[0] + m_f.x * (right0 - rows[0]);
+                vec4 b = rows[1] + m_f.x * (right1 - rows[1]);
+                vec4 v = a + m_f.y * (b - a);
+                [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+                    tr[t] *= v[t];
+                }
+            }
+            vec4 out_t = vec4(tr[0], tr[1], tr[2], tr[3]);
+            uint at = (write_plane + y * rw + 4u * qx) >> 2;
+            paths_out[at] = out_t;
+            if (qx == 0u) {
+                paths_out[at + (w >> 2)] = out_t; // the apron
+            }
+        }
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+            if (!RING_QUADS && read) {
                 uint x0 = px[t] + m_ox;
                 x0 = x0 >= w ? x0 - w : x0;
                 uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
@@ -156,8 +223,9 @@ void main() {
                 float b = b0 + m_f.x * (texelFetch(paths, int(read_plane + y1 * w + x1)).r - b0);
                 tr[t] *= a + m_f.y * (b - a);
             }
-            if (live[t]) {
-                paths_out[write_plane + py[t] * w + px[t]] = tr[t];
+            if (!RING_QUADS && live[t]) {
+                uint at = write_plane + py[t] * w + px[t];
+                paths_out[at >> 2][at & 3u] = tr[t];
             }
         }
         uint row = pc.row_base + j * uint(k);

@@ -171,37 +171,42 @@ fn non_square_non_cubic_scene_gpu_matches_cpu() {
 /// direction batch (at most 64 KiB). With 7 bands (49 functions: 196-byte rows) and 2048
 /// directions no window holds every row, so each side of a transparent skin takes several
 /// batches, most of whose SH windows start between two rows' alignment (`row_base` ≠ 0); the
-/// result must still be the CPU sweep's.
+/// result must still be the CPU sweep's. Width 12 reads and writes the rings a quad of texels
+/// at a time (`RING_QUADS`); width 13 a texel at a time, with a partly filled last quad.
 #[test]
 fn sweep_across_uniform_windows_matches_cpu() {
-    let text = "[volume]\nwidth = 12\nheight = 10\nshells = 6\n\
-                [bake]\nbands = 7\ndirections = 2048\nskin = \"transparent\"\nmethod = \"sweep\"\n\
-                [[layers]]\ncount = 60\nbase_width = [0.4, 1.2]\nlength = [0.4, 1.0]\n";
-    let scene = Scene::from_toml(text, "windows").unwrap();
-    let vol = DensityVolume::from_scene(&scene);
-    let desc = BakeDesc::from_scene(&scene).unwrap();
-    let batches = with_gpu(|ctx| {
-        let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
-        let n = bake.num_chunks() / vol.shells as u64;
-        bake.destroy(ctx).unwrap();
-        n
-    });
-    // 1024 directions each way; a 64 KiB window holds 334 rows of 196 bytes.
-    assert!(
-        batches >= 8,
-        "{batches} batches: the windows did not split the directions"
-    );
-    let (scale, d32, d16) = gpu_vs_cpu(&scene);
-    eprintln!(
-        "12×10×6, 7 bands, 2048 directions in {batches} batches: f32 diff {:e} rel, f16 diff {:e} rel",
-        d32 / scale,
-        d16 / scale
-    );
-    assert!(d32 <= 1e-4 * scale, "f32: {d32} vs {scale}");
-    assert!(
-        d16 <= 2f64.powi(-10) * scale * 1.01,
-        "f16: {d16} vs {scale}"
-    );
+    for width in [12, 13] {
+        let text = format!(
+            "[volume]\nwidth = {width}\nheight = 10\nshells = 6\n\
+             [bake]\nbands = 7\ndirections = 2048\nskin = \"transparent\"\nmethod = \"sweep\"\n\
+             [[layers]]\ncount = 60\nbase_width = [0.4, 1.2]\nlength = [0.4, 1.0]\n"
+        );
+        let scene = Scene::from_toml(&text, "windows").unwrap();
+        let vol = DensityVolume::from_scene(&scene);
+        let desc = BakeDesc::from_scene(&scene).unwrap();
+        let batches = with_gpu(|ctx| {
+            let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
+            let n = bake.num_chunks() / vol.shells as u64;
+            bake.destroy(ctx).unwrap();
+            n
+        });
+        // 1024 directions each way; a 64 KiB window holds 334 rows of 196 bytes.
+        assert!(
+            batches >= 8,
+            "{batches} batches: the windows did not split the directions"
+        );
+        let (scale, d32, d16) = gpu_vs_cpu(&scene);
+        eprintln!(
+            "{width}×10×6, 7 bands, 2048 directions in {batches} batches: f32 diff {:e} rel, f16 diff {:e} rel",
+            d32 / scale,
+            d16 / scale
+        );
+        assert!(d32 <= 1e-4 * scale, "width {width} f32: {d32} vs {scale}");
+        assert!(
+            d16 <= 2f64.powi(-10) * scale * 1.01,
+            "width {width} f16: {d16} vs {scale}"
+        );
+    }
 }
 
 /// Embedding path: the whole bake recorded into one command buffer gives the same bits as

@@ -16,6 +16,14 @@
 //!    accumulator per direction. The coefficient count K is a specialization constant, so the
 //!    register accumulator holds exactly the scene's K values and its loops have constant trip
 //!    counts (one pipeline per K, compiled only for the K a scene uses).
+//! 3'. Or `bake_sweep.comp` (`bake.method = "sweep"`), one dispatch per shell and direction
+//!    batch. Its direction headers, pattern pieces and SH rows are read alike by every
+//!    invocation, so they sit in uniform buffers: one window per batch (at most 64 KiB,
+//!    `maxUniformBufferRange`; each batch has its own descriptor set binding its windows), and
+//!    the batches split where a window is full. The tiled density and the rings of finished
+//!    shells are read per invocation through `R32_SFLOAT` uniform texel buffers; the rings are
+//!    written as a storage buffer. On llvmpipe this halves the sweep's time against reading
+//!    everything as storage buffers (see the shader's note).
 //!
 //! # Splitting long bakes
 //! Pass 3 is recorded in chunks of whole voxels, each at most [`MARCHES_PER_SUBMIT`] ray
@@ -94,8 +102,13 @@ struct SweepPush {
 const META_BYTES: u64 = 16;
 /// Bytes of one pattern piece (`uvec2`: offset into the tiled shell, length bits).
 const PIECE_BYTES: u64 = 8;
-/// Texels one sweep invocation owns (`TEXELS` in `bake_sweep.comp`).
+/// Texels one sweep invocation owns (`TEXELS` in `bake_sweep.comp`): a quad adjacent in x.
 const SWEEP_TEXELS: u64 = 4;
+
+/// Invocations of one sweep dispatch: one per quad of texels, `ceil(W/4)` per row.
+fn sweep_invocations(width: usize, height: usize) -> u64 {
+    (width as u64).div_ceil(SWEEP_TEXELS) * height as u64
+}
 /// The most bytes the sweep's rings of finished transmittances may take.
 const MAX_PATH_BYTES: u64 = 64 << 20;
 /// Ring slots one batch may address (the direction header's 16-bit field).
@@ -138,12 +151,26 @@ struct SweepPlan {
     /// header and piece buffers, and the SH table, carry one window past their data so every
     /// batch's window lies inside them.
     ubo_bytes: u64,
+    /// The width is a multiple of 4, so the rings are read and written a quad at a time
+    /// (`RING_QUADS` in the shader): each ring row then carries 4 floats of apron.
+    ring_quads: bool,
+    /// Floats in one ring plane: `(W + 4)·H` with quads, else `W·H`.
+    ring_plane: u64,
+}
+
+/// Floats in one row of the sweep's tiled density: the row twice, rounded up to a whole
+/// `vec4` (`bake_sweep.comp` computes the same), so every quad of texels starts aligned.
+fn tiled_row(width: usize) -> usize {
+    (2 * width).next_multiple_of(4)
 }
 
 impl SweepPlan {
-    /// Bytes of the tiled density: each shell as 2W × 2H floats, with the zero shells.
+    /// Bytes of the tiled density: each shell as 2H rows of [`tiled_row`] floats, with the
+    /// zero shells.
     fn density_bytes(&self, vol: &DensityVolume) -> u64 {
-        (vol.shells as u64 + 2 * self.pad_shells as u64) * (vol.width * vol.height) as u64 * 16
+        (vol.shells as u64 + 2 * self.pad_shells as u64)
+            * (tiled_row(vol.width) * 2 * vol.height) as u64
+            * 4
     }
 
     /// Ring slots of the largest batch (at least 1): sizes `paths`.
@@ -169,11 +196,18 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let k = sh::num_coeffs(desc.bands) as u64;
     let range = ctx.limits().max_storage_buffer_range as u64;
     let path_budget = MAX_PATH_BYTES.min(range);
-    // The rings are read through a texel buffer: every slot must be addressable there too.
+    // The rings are read through a texel buffer (rgba32f with quads, r32f without): every slot
+    // must be addressable there too.
     let texel_max = ctx.limits().max_texel_buffer_elements as u64;
-    let slot_budget = (path_budget / (plane * 4))
+    let ring_quads = vol.width % 4 == 0;
+    let (ring_plane, floats_per_texel) = if ring_quads {
+        ((vol.width as u64 + 4) * vol.height as u64, 4)
+    } else {
+        (plane, 1)
+    };
+    let slot_budget = (path_budget / (ring_plane * 4))
         .min(MAX_RING_SLOTS)
-        .min(texel_max / plane);
+        .min(texel_max.saturating_mul(floats_per_texel) / ring_plane);
     let ubo_bytes = (ctx.limits().max_uniform_buffer_range as u64).min(MAX_UBO_BYTES) / 16 * 16;
     let align = ctx.limits().min_uniform_buffer_offset_alignment.max(16);
     let cap = ctx.max_loop_iterations();
@@ -204,6 +238,8 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         batches: vec![],
         pad_shells: pad as u32,
         ubo_bytes,
+        ring_quads,
+        ring_plane,
     };
     // A batch's windows: its header and piece sections start aligned; its SH rows start
     // wherever the previous batch's ended.
@@ -234,7 +270,8 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         });
     }
     let mut n_meta = 0u32;
-    let shell_floats = 4 * plane as i64;
+    let row = tiled_row(vol.width) as i64;
+    let shell_floats = row * 2 * h;
     for (side, up) in sides.iter().zip([true, false]) {
         let mut batch = open(&mut plan, n_meta, up);
         let mut iterations = fixed;
@@ -257,7 +294,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                 return Err(Error::DeviceLimit {
                     field: "volume.width × height".into(),
                     what: "sweep transmittance bytes for one direction".into(),
-                    needed: ring * plane * 4,
+                    needed: ring * ring_plane * 4,
                     limit: "maxStorageBufferRange, maxTexelBufferElements or furprt's 64 MiB path budget",
                     max: path_budget,
                 });
@@ -313,7 +350,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             for q in &p.pieces {
                 // Signed: a shell step toward the skin is a negative offset (u32 wraps back).
                 let offset = sign * q.ds as i64 * shell_floats
-                    + q.dy.rem_euclid(h) * 2 * w
+                    + q.dy.rem_euclid(h) * row
                     + q.dx.rem_euclid(w);
                 let piece = [offset as i32 as u32, (q.len as f32).to_bits()];
                 plan.pieces
@@ -341,7 +378,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     plan.meta.resize(plan.meta.len() + ubo_bytes as usize, 0);
     plan.pieces
         .resize(plan.pieces.len() + ubo_bytes as usize, 0);
-    let groups = plane.div_ceil(SWEEP_TEXELS).div_ceil(WORKGROUP as u64);
+    let groups = sweep_invocations(vol.width, vol.height).div_ceil(WORKGROUP as u64);
     let groups_max = ctx.limits().max_compute_work_group_count[0] as u64;
     if groups > groups_max {
         return Err(Error::DeviceLimit {
@@ -353,7 +390,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         });
     }
     // The tiled density is read through a texel buffer.
-    let density_texels = plan.density_bytes(vol) / 4;
+    let density_texels = plan.density_bytes(vol) / 16;
     if density_texels > texel_max {
         return Err(Error::DeviceLimit {
             field: "volume.width × height × shells (and bake.sweep_budget)".into(),
@@ -672,7 +709,6 @@ impl BakeSizes {
         let k = sh::num_coeffs(desc.bands) as u64;
         let n = desc.directions.len() as u64;
         let voxels = vol.voxels() as u64;
-        let plane = (vol.width * vol.height) as u64;
         let layers = (vol.shells * layers_per_shell(k as usize)) as u64;
         let density = match plan {
             None => voxels * 4,
@@ -682,7 +718,8 @@ impl BakeSizes {
             Some(p) => (
                 p.meta.len() as u64,
                 p.pieces.len() as u64,
-                p.max_slots() * plane * 4,
+                // Whole vec4s: the shader writes the rings as a vec4 array.
+                (p.max_slots() * p.ring_plane * 4).next_multiple_of(16),
                 p.batches.len() > 1,
             ),
             None => (0, 0, 0, (dir_batch as u64) < n),
@@ -857,7 +894,8 @@ impl GpuBake {
             }
             Some(plan) => {
                 let w = vol.width;
-                let pad = vec![0u8; plan.pad_shells as usize * 16 * w * vol.height];
+                let row_pad = tiled_row(w) - 2 * w;
+                let pad = vec![0u8; plan.pad_shells as usize * 8 * tiled_row(w) * vol.height];
                 bytes.extend_from_slice(&pad);
                 for shell in vol.data.chunks_exact(w * vol.height) {
                     for _ in 0..2 {
@@ -865,6 +903,7 @@ impl GpuBake {
                             for v in row.iter().chain(row) {
                                 bytes.extend_from_slice(&v.to_le_bytes());
                             }
+                            bytes.extend(std::iter::repeat_n(0u8, 4 * row_pad));
                         }
                     }
                 }
@@ -930,11 +969,16 @@ impl GpuBake {
         if let (true, Some(density), Some(paths)) = (sweep, &self.density, &self.paths) {
             self.density_view = ctx.create_texel_view(
                 density,
-                vk::Format::R32_SFLOAT,
+                vk::Format::R32G32B32A32_SFLOAT,
                 "furprt sweep density view",
             )?;
+            let ring_format = if plan.as_ref().is_some_and(|p| p.ring_quads) {
+                vk::Format::R32G32B32A32_SFLOAT
+            } else {
+                vk::Format::R32_SFLOAT
+            };
             self.paths_view =
-                ctx.create_texel_view(paths, vk::Format::R32_SFLOAT, "furprt sweep rings view")?;
+                ctx.create_texel_view(paths, ring_format, "furprt sweep rings view")?;
         }
         // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
         // descriptor valid.
@@ -984,7 +1028,8 @@ impl GpuBake {
         ];
         // Only the method in use is compiled.
         let spec = [k as u32];
-        let sweep_spec = [k as u32, (ubo_bytes / 16) as u32];
+        let ring_quads = plan.as_ref().is_some_and(|p| p.ring_quads);
+        let sweep_spec = [k as u32, (ubo_bytes / 16) as u32, u32::from(ring_quads)];
         self.bake_pipeline = Some(ctx.create_compute_pipeline(&match self.method {
             BakeMethod::March => ComputePipelineDesc {
                 name: "furprt bake (march)",
@@ -1423,7 +1468,7 @@ impl GpuBake {
             absorption: self.push.absorption,
             flags,
         };
-        let plane = self.push.dims[0] * self.push.dims[1];
+        let (plane_w, plane_h) = (self.push.dims[0] as usize, self.push.dims[1] as usize);
         let d = &ctx.device;
         unsafe {
             // Each step reads ring slots earlier steps wrote and overwrites one an earlier step
@@ -1450,7 +1495,7 @@ impl GpuBake {
                     Access::ComputeWrite,
                 )],
             );
-            let invocations = (plane as u64).div_ceil(SWEEP_TEXELS) as u32;
+            let invocations = sweep_invocations(plane_w, plane_h) as u32;
             bp.record_dispatch(
                 d,
                 cmd,
