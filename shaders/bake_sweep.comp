@@ -26,10 +26,12 @@
 //   vec4s per batch (the host binds each batch's window at an aligned offset). What each
 //   invocation reads at its own address (density, the finished shells of the rings) is read
 //   through uniform texel buffers; the rings are written as a storage buffer (a different
-//   plane from every one this dispatch reads). On llvmpipe this halves the sweep's time: its
+//   plane from every one this dispatch reads). On llvmpipe this halved the sweep's time: its
 //   storage-buffer loads are one masked scalar load per lane even where the address is the same
 //   for all lanes, while uniform-buffer loads at a uniform address are one scalar load, and
-//   texel fetches are gathers without the per-lane branches (README "The sweep").
+//   texel fetches are gathers without the per-lane branches (README "The sweep"). Fetching a
+//   quad's values as vec4s (density always, rings where W is a multiple of 4) took off about a
+//   fifth more.
 // OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require

@@ -16,14 +16,16 @@
 //!    accumulator per direction. The coefficient count K is a specialization constant, so the
 //!    register accumulator holds exactly the scene's K values and its loops have constant trip
 //!    counts (one pipeline per K, compiled only for the K a scene uses).
-//! 3'. Or `bake_sweep.comp` (`bake.method = "sweep"`), one dispatch per shell and direction
-//!    batch. Its direction headers, pattern pieces and SH rows are read alike by every
-//!    invocation, so they sit in uniform buffers: one window per batch (at most 64 KiB,
-//!    `maxUniformBufferRange`; each batch has its own descriptor set binding its windows), and
-//!    the batches split where a window is full. The tiled density and the rings of finished
-//!    shells are read per invocation through `R32_SFLOAT` uniform texel buffers; the rings are
-//!    written as a storage buffer. On llvmpipe this halves the sweep's time against reading
-//!    everything as storage buffers (see the shader's note).
+//!
+//! The sweep (`bake.method = "sweep"`) replaces pass 3 by `bake_sweep.comp`, one dispatch per
+//! shell and direction batch, each invocation a quad of 4 texels adjacent in x. Its direction
+//! headers, pattern pieces and SH rows are read alike by every invocation, so they sit in
+//! uniform buffers: one window per batch (at most 64 KiB, `maxUniformBufferRange`; each batch
+//! has its own descriptor set binding its windows), and the batches split where a window is
+//! full. The tiled density (`rgba32f`: a piece's 4 values in one or two fetches) and the rings
+//! of finished shells (`rgba32f` a quad at a time where W is a multiple of 4, else `r32f`) are
+//! read through uniform texel buffers; the rings are written as a storage buffer. On llvmpipe
+//! this is about 2.5× faster than reading everything as storage buffers (see the shader's note).
 //!
 //! # Splitting long bakes
 //! Pass 3 is recorded in chunks of whole voxels, each at most [`MARCHES_PER_SUBMIT`] ray
