@@ -9,6 +9,9 @@
 //   not the first reads the f32 accumulator back, one that is not the last writes it. With one
 //   batch (real GPUs) nothing reads or rewrites an accumulator.
 // * The last batch stores ceil(K/4) RGBA texels: layer = shell * ceil(K/4) + i/4, channel i % 4.
+// * The density and the SH table are read through r32f texel views: on llvmpipe a texel fetch
+//   is a plain gather, where a storage-buffer load is a masked scalar load per lane (about 15 %
+//   of the march's time; the same bits).
 // OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
@@ -17,8 +20,8 @@
 layout(local_size_x = 64) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Directions { vec4 dirs[]; };
-layout(std430, set = 0, binding = 1) readonly buffer Table { float ytab[]; };
-layout(std430, set = 0, binding = 2) readonly buffer Density { float density[]; };
+layout(set = 0, binding = 1) uniform samplerBuffer ytab; // r32f
+layout(set = 0, binding = 2) uniform samplerBuffer density; // r32f
 layout(set = 0, binding = 3, OUT_FORMAT) uniform writeonly image2DArray transfer_out;
 layout(std430, set = 0, binding = 4) buffer Accumulator { float acc_buf[]; };
 
@@ -79,7 +82,7 @@ void main() {
         }
         uint row = d * uint(k);
         [[unroll]] for (int i = 0; i < k; ++i) {
-            acc[i] += tr * ytab[row + uint(i)];
+            acc[i] += tr * texelFetch(ytab, int(row + uint(i))).r;
         }
     }
     if ((pc.flags & FLAG_LAST_BATCH) == 0u) {

@@ -8,7 +8,7 @@
 #define SKIN_TRANSPARENT 1u
 
 // Returns sum(rho * length) along `dir`, or -1.0 when the opaque skin blocks the ray.
-// Requires a buffer `density[]` indexed (s * H + y) * W + x in scope.
+// Requires a texel buffer `density` (r32f) indexed (s * H + y) * W + x in scope.
 float march_optical_path(uvec3 voxel, vec3 dir, uvec3 dims, vec3 size, float max_len, uint skin) {
     if (skin == SKIN_OPAQUE && dir.z < 0.0) {
         return -1.0;
@@ -26,7 +26,7 @@ float march_optical_path(uvec3 voxel, vec3 dir, uvec3 dims, vec3 size, float max
     float sum = 0.0;
     for (;;) {
         float t_exit = min(min(tn.x, tn.y), min(tn.z, max_len));
-        sum += density[z * plane + y * dims.x + x] * (t_exit - t);
+        sum += texelFetch(density, int(z * plane + y * dims.x + x)).r * (t_exit - t);
         t = t_exit;
         if (t >= max_len) {
             return sum;

@@ -8,11 +8,12 @@
 //!
 //! # Passes
 //! 1. Upload: the directions (xyz + weight) and the density volume are copied from one staging
-//!    buffer to device-local storage buffers.
+//!    buffer to device-local buffers.
 //! 2. `sh_table.comp`: `ytab[d·K + i] = w_d·Y_i(d)`, the GLSL SH basis evaluated once per
 //!    direction.
 //! 3. `bake.comp`, one invocation per voxel: march toward every direction (eq. 4), accumulate
-//!    `Σ_d T·ytab[d]` in registers, store `L` texels. Nothing reads and rewrites an
+//!    `Σ_d T·ytab[d]` in registers, store `L` texels. It reads the density and the table
+//!    through `r32f` texel views. Nothing reads and rewrites an
 //!    accumulator per direction. The coefficient count K is a specialization constant, so the
 //!    register accumulator holds exactly the scene's K values and its loops have constant trip
 //!    counts (one pipeline per K, compiled only for the K a scene uses).
@@ -475,6 +476,8 @@ pub struct GpuBake {
     paths: Option<Buffer>,
     density_view: vk::BufferView,
     paths_view: vk::BufferView,
+    /// March only: the SH table, read through a texel view.
+    ytab_view: vk::BufferView,
     image: Option<Image>,
     method: BakeMethod,
     batches: Vec<SweepBatch>,
@@ -623,6 +626,22 @@ fn check_limits(
         groups_max,
     )?;
     if desc.method == BakeMethod::March {
+        // The march reads the density and the SH table through r32f texel views.
+        let texels = lim.max_texel_buffer_elements as u64;
+        over(
+            "volume.width × height × shells",
+            "density texels",
+            voxels,
+            "maxTexelBufferElements",
+            texels,
+        )?;
+        over(
+            "bake.directions × bake.bands²",
+            "SH table texels",
+            n * k as u64,
+            "maxTexelBufferElements",
+            texels,
+        )?;
         let chunk = chunk_voxels(voxels, n);
         over(
             "volume size",
@@ -825,6 +844,7 @@ impl GpuBake {
             paths: None,
             density_view: vk::BufferView::null(),
             paths_view: vk::BufferView::null(),
+            ytab_view: vk::BufferView::null(),
             image: None,
             method: desc.method,
             batches: vec![],
@@ -951,11 +971,7 @@ impl GpuBake {
         self.density = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake density",
             size: sz.density,
-            usage: if sweep {
-                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER | vk::BufferUsageFlags::TRANSFER_DST
-            } else {
-                storage_dst
-            },
+            usage: vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             location: MemoryLocation::GpuOnly,
         })?);
         self.ytab = Some(ctx.create_buffer(&BufferDesc {
@@ -964,7 +980,7 @@ impl GpuBake {
             usage: if sweep {
                 vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER
             } else {
-                vk::BufferUsageFlags::STORAGE_BUFFER
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
             },
             location: MemoryLocation::GpuOnly,
         })?);
@@ -981,6 +997,14 @@ impl GpuBake {
             };
             self.paths_view =
                 ctx.create_texel_view(paths, ring_format, "furprt sweep rings view")?;
+        } else if let (Some(density), Some(ytab)) = (&self.density, &self.ytab) {
+            self.density_view = ctx.create_texel_view(
+                density,
+                vk::Format::R32_SFLOAT,
+                "furprt march density view",
+            )?;
+            self.ytab_view =
+                ctx.create_texel_view(ytab, vk::Format::R32_SFLOAT, "furprt march SH table view")?;
         }
         // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
         // descriptor valid.
@@ -1013,8 +1037,8 @@ impl GpuBake {
         })?);
         const MARCH_BINDINGS: &[vk::DescriptorType] = &[
             T::STORAGE_BUFFER,
-            T::STORAGE_BUFFER,
-            T::STORAGE_BUFFER,
+            T::UNIFORM_TEXEL_BUFFER,
+            T::UNIFORM_TEXEL_BUFFER,
             T::STORAGE_IMAGE,
             T::STORAGE_BUFFER,
         ];
@@ -1097,7 +1121,7 @@ impl GpuBake {
             ctx.name(*set, "furprt bake set");
         }
 
-        let (Some(dirs), Some(ytab), Some(density), Some(image), Some(acc)) = (
+        let (Some(dirs), Some(ytab), Some(_), Some(image), Some(acc)) = (
             &self.dirs,
             &self.ytab,
             &self.density,
@@ -1116,13 +1140,8 @@ impl GpuBake {
         // The SH pass writes the table's rows only (the sweep's buffer has a window of room
         // past them).
         let table_bytes = desc.directions.len() as u64 * k as u64 * 4;
-        let (i_dirs, i_table, i_ytab, i_density, i_acc) = (
-            whole(dirs),
-            info(ytab, 0, table_bytes),
-            whole(ytab),
-            whole(density),
-            whole(acc),
-        );
+        let (i_dirs, i_table, i_acc) = (whole(dirs), info(ytab, 0, table_bytes), whole(acc));
+        let (march_view, march_table) = ([self.density_view], [self.ytab_view]);
         let i_image = [vk::DescriptorImageInfo::default()
             .image_view(image.view)
             .image_layout(vk::ImageLayout::GENERAL)];
@@ -1176,8 +1195,8 @@ impl GpuBake {
                 };
                 writes.extend([
                     write(set, 0, T::STORAGE_BUFFER).buffer_info(&i_dirs),
-                    write(set, 1, T::STORAGE_BUFFER).buffer_info(&i_ytab),
-                    write(set, 2, T::STORAGE_BUFFER).buffer_info(&i_density),
+                    write(set, 1, T::UNIFORM_TEXEL_BUFFER).texel_buffer_view(&march_table),
+                    write(set, 2, T::UNIFORM_TEXEL_BUFFER).texel_buffer_view(&march_view),
                     write(set, 3, T::STORAGE_IMAGE).image_info(&i_image),
                     write(set, 4, T::STORAGE_BUFFER).buffer_info(&i_acc),
                 ]);
@@ -1283,7 +1302,7 @@ impl GpuBake {
             // table as uniform buffers; the march reads all of them as storage buffers.
             let (texel_read, uniform_read) = match self.method {
                 BakeMethod::Sweep => (Access::ComputeTexelRead, Access::ComputeUniformRead),
-                BakeMethod::March => (Access::ComputeRead, Access::ComputeRead),
+                BakeMethod::March => (Access::ComputeTexelRead, Access::ComputeTexelRead),
             };
             let mut uploaded = vec![
                 barrier::buffer(dirs.raw, Access::TransferWrite, Access::ComputeRead),
@@ -1646,7 +1665,11 @@ impl GpuBake {
             }
         };
         // Views before their buffers.
-        for v in [&mut self.density_view, &mut self.paths_view] {
+        for v in [
+            &mut self.density_view,
+            &mut self.paths_view,
+            &mut self.ytab_view,
+        ] {
             ctx.destroy_texel_view(std::mem::replace(v, vk::BufferView::null()));
         }
         for b in [
