@@ -41,9 +41,10 @@ pub enum Skin {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BakeMethod {
-    /// One shell at a time, top down: each voxel adds the path to the next shell's centre
-    /// (one traversal pattern per direction, shared by every voxel) to the next shell's path
-    /// read bilinearly (`bake::sweep`). About 5× faster on lavapipe, less accurate.
+    /// One shell at a time, top down: each voxel walks `m` shells (one traversal pattern per
+    /// direction, shared by every voxel) and multiplies in the transmittance of the shell `m`
+    /// on, read bilinearly (`bake::sweep`). About 10× faster than the march on lavapipe, with a
+    /// slightly larger error (README "The sweep").
     Sweep,
     /// The paper's method: every voxel marches to the top on its own (`bake::transmittance`).
     /// Exact; the default, and the baseline `furprt bench` compares against.
