@@ -114,6 +114,23 @@ fn gpu_vs_cpu(scene: &Scene) -> (f64, f64, f64) {
     (max_abs(&cpu), max_diff(&cpu, &g32), max_diff(&cpu, &g16))
 }
 
+/// The GPU bake of `scene` (f32 and f16) against the CPU bake: f32 within 1e-4 of max |t|;
+/// f16 keeps 11 significant bits, and Vulkan lets the f32 → f16 store round to nearest or
+/// toward zero (lavapipe truncates), so one ulp, 2^-10 relative, bounds it.
+fn assert_gpu_matches_cpu(label: &str, scene: &Scene) {
+    let (scale, d32, d16) = gpu_vs_cpu(scene);
+    eprintln!(
+        "{label}: max|t| = {scale}, f32 diff {:e} rel, f16 diff {:e} rel",
+        d32 / scale,
+        d16 / scale
+    );
+    assert!(d32 <= 1e-4 * scale, "{label} f32: {d32} > 1e-4 × {scale}");
+    assert!(
+        d16 <= 2f64.powi(-10) * scale * 1.01,
+        "{label} f16: {d16} vs {scale}"
+    );
+}
+
 /// The paper's default scene: 64×64×32, 1024 directions, 25 coefficients, by march (the
 /// default) and by sweep.
 #[test]
@@ -121,22 +138,7 @@ fn default_scene_gpu_matches_cpu() {
     for method in [BakeMethod::March, BakeMethod::Sweep] {
         let mut scene = Scene::default();
         scene.bake.method = method;
-        let (scale, d32, d16) = gpu_vs_cpu(&scene);
-        eprintln!(
-            "default scene, {method:?}: max|t| = {scale}, f32 diff {d32:e} ({:e} rel), f16 diff {d16:e} ({:e} rel)",
-            d32 / scale,
-            d16 / scale
-        );
-        assert!(
-            d32 <= 1e-4 * scale,
-            "{method:?} f32: {d32} > 1e-4 × {scale}"
-        );
-        // f16 keeps 11 significant bits; Vulkan lets the f32 → f16 store round to nearest or
-        // toward zero (lavapipe truncates), so one ulp, 2^-10 relative, bounds it.
-        assert!(
-            d16 <= 2f64.powi(-10) * scale * 1.01,
-            "{method:?} f16: {d16}"
-        );
+        assert_gpu_matches_cpu(&format!("default scene, {method:?}"), &scene);
     }
 }
 
@@ -153,17 +155,7 @@ fn non_square_non_cubic_scene_gpu_matches_cpu() {
              [[layers]]\ncount = 150\nbase_width = [0.4, 1.8]\nlength = [0.3, 1.0]\ncurvature = [0.0, 0.1]\n"
         );
         let scene = Scene::from_toml(&text, "non-square").unwrap();
-        let (scale, d32, d16) = gpu_vs_cpu(&scene);
-        eprintln!(
-            "24×10×7, {bands} bands, {method}: f32 diff {:e} rel, f16 diff {:e} rel",
-            d32 / scale,
-            d16 / scale
-        );
-        assert!(d32 <= 1e-4 * scale, "{bands} bands f32: {d32} vs {scale}");
-        assert!(
-            d16 <= 2f64.powi(-10) * scale * 1.01,
-            "{bands} bands f16: {d16} vs {scale}"
-        );
+        assert_gpu_matches_cpu(&format!("24×10×7, {bands} bands, {method}"), &scene);
     }
 }
 
@@ -195,16 +187,9 @@ fn sweep_across_uniform_windows_matches_cpu() {
             batches >= 8,
             "{batches} batches: the windows did not split the directions"
         );
-        let (scale, d32, d16) = gpu_vs_cpu(&scene);
-        eprintln!(
-            "{width}×10×6, 7 bands, 2048 directions in {batches} batches: f32 diff {:e} rel, f16 diff {:e} rel",
-            d32 / scale,
-            d16 / scale
-        );
-        assert!(d32 <= 1e-4 * scale, "width {width} f32: {d32} vs {scale}");
-        assert!(
-            d16 <= 2f64.powi(-10) * scale * 1.01,
-            "width {width} f16: {d16} vs {scale}"
+        assert_gpu_matches_cpu(
+            &format!("{width}×10×6, 7 bands, 2048 directions in {batches} batches"),
+            &scene,
         );
     }
 }
