@@ -94,13 +94,14 @@ void main() {
     const int k = NUM_COEFFS;
     uint qx = g % quads;
     uint y = g / quads;
-    uint px[TEXELS], py[TEXELS];
+    // The quad's texels (x = px[t], y): lanes past the row's end (W not a multiple of 4)
+    // repeat its last texel and store nothing.
+    uint px[TEXELS];
     bool live[TEXELS];
     [[unroll]] for (int t = 0; t < TEXELS; ++t) {
         uint x = 4u * qx + uint(t);
         live[t] = x < w;
         px[t] = min(x, w - 1u);
-        py[t] = y;
     }
     // Float index of this quad's first texel in its own shell of the tiled density: a
     // multiple of 4, so own + piece offset has the piece offset's alignment.
@@ -119,7 +120,7 @@ void main() {
     }
     if ((pc.flags & FLAG_FIRST_BATCH) == 0u) {
         [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-            uint base = (pc.shell * plane + py[t] * w + px[t]) * uint(k);
+            uint base = (pc.shell * plane + y * w + px[t]) * uint(k);
             [[unroll]] for (int i = 0; i < k; ++i) {
                 acc[t][i] = acc_buf[base + uint(i)];
             }
@@ -209,33 +210,35 @@ void main() {
             if (qx == 0u) {
                 paths_out[at + (w >> 2)] = out_t; // the apron
             }
-        }
-        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-            if (!RING_QUADS && read) {
-                uint x0 = px[t] + m_ox;
-                x0 = x0 >= w ? x0 - w : x0;
-                uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
-                uint y0 = py[t] + m_oy;
-                y0 = y0 >= h ? y0 - h : y0;
-                uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
-                // a + f (b - a): exactly a where a = b, like the CPU twin.
-                float a0 = texelFetch(paths, int(read_plane + y0 * w + x0)).r;
-                float a = a0 + m_f.x * (texelFetch(paths, int(read_plane + y0 * w + x1)).r - a0);
-                float b0 = texelFetch(paths, int(read_plane + y1 * w + x0)).r;
-                float b = b0 + m_f.x * (texelFetch(paths, int(read_plane + y1 * w + x1)).r - b0);
-                tr[t] *= a + m_f.y * (b - a);
-            }
-            if (!RING_QUADS && live[t]) {
-                uint at = write_plane + py[t] * w + px[t];
-                paths_out[at >> 2][at & 3u] = tr[t];
+        } else {
+            // A texel at a time: plain W-float rows, wrapped per texel.
+            uint y0 = y + m_oy;
+            y0 = y0 >= h ? y0 - h : y0;
+            uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
+            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+                if (read) {
+                    uint x0 = px[t] + m_ox;
+                    x0 = x0 >= w ? x0 - w : x0;
+                    uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
+                    // a + f (b - a): exactly a where a = b, like the CPU twin.
+                    float a0 = texelFetch(paths, int(read_plane + y0 * w + x0)).r;
+                    float a = a0 + m_f.x * (texelFetch(paths, int(read_plane + y0 * w + x1)).r - a0);
+                    float b0 = texelFetch(paths, int(read_plane + y1 * w + x0)).r;
+                    float b = b0 + m_f.x * (texelFetch(paths, int(read_plane + y1 * w + x1)).r - b0);
+                    tr[t] *= a + m_f.y * (b - a);
+                }
+                if (live[t]) {
+                    uint at = write_plane + y * w + px[t];
+                    paths_out[at >> 2][at & 3u] = tr[t];
+                }
             }
         }
         uint row = pc.row_base + j * uint(k);
         [[unroll]] for (int i = 0; i < k; ++i) {
             uint at = row + uint(i);
-            float y = ytab[at >> 2][at & 3u];
+            float wy = ytab[at >> 2][at & 3u]; // w_d Y_i(d)
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                acc[t][i] += tr[t] * y;
+                acc[t][i] += tr[t] * wy;
             }
         }
     }
@@ -244,14 +247,14 @@ void main() {
             continue;
         }
         if ((pc.flags & FLAG_LAST_BATCH) == 0u) {
-            uint base = (pc.shell * plane + py[t] * w + px[t]) * uint(k);
+            uint base = (pc.shell * plane + y * w + px[t]) * uint(k);
             [[unroll]] for (int i = 0; i < k; ++i) {
                 acc_buf[base + uint(i)] = acc[t][i];
             }
         } else {
             [[unroll]] for (int j = 0; j < LAYERS; ++j) {
                 vec4 texel = vec4(acc[t][4 * j], acc[t][4 * j + 1], acc[t][4 * j + 2], acc[t][4 * j + 3]);
-                imageStore(transfer_out, ivec3(px[t], py[t], pc.shell * uint(LAYERS) + uint(j)), texel);
+                imageStore(transfer_out, ivec3(px[t], y, pc.shell * uint(LAYERS) + uint(j)), texel);
             }
         }
     }

@@ -900,6 +900,7 @@ impl GpuBake {
         let uniform_dst = vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let sweep = plan.is_some();
         let ubo_bytes = plan.as_ref().map_or(0, |p| p.ubo_bytes);
+        let ring_quads = plan.as_ref().is_some_and(|p| p.ring_quads);
 
         let w = sh::directions::weight(desc.directions.len());
         // The sweep's headers name no direction: its SH-table rows follow the header order.
@@ -990,7 +991,7 @@ impl GpuBake {
                 vk::Format::R32G32B32A32_SFLOAT,
                 "furprt sweep density view",
             )?;
-            let ring_format = if plan.as_ref().is_some_and(|p| p.ring_quads) {
+            let ring_format = if ring_quads {
                 vk::Format::R32G32B32A32_SFLOAT
             } else {
                 vk::Format::R32_SFLOAT
@@ -1054,7 +1055,6 @@ impl GpuBake {
         ];
         // Only the method in use is compiled.
         let spec = [k as u32];
-        let ring_quads = plan.as_ref().is_some_and(|p| p.ring_quads);
         let sweep_spec = [k as u32, (ubo_bytes / 16) as u32, u32::from(ring_quads)];
         self.bake_pipeline = Some(ctx.create_compute_pipeline(&match self.method {
             BakeMethod::March => ComputePipelineDesc {
@@ -1298,15 +1298,16 @@ impl GpuBake {
                     .src_offset(dir_bytes)
                     .size(density.size)],
             );
-            // The sweep reads its density through a texel view, its headers, pieces and SH
-            // table as uniform buffers; the march reads all of them as storage buffers.
-            let (texel_read, uniform_read) = match self.method {
-                BakeMethod::Sweep => (Access::ComputeTexelRead, Access::ComputeUniformRead),
-                BakeMethod::March => (Access::ComputeTexelRead, Access::ComputeTexelRead),
+            // Both methods read the density through a texel view. The sweep reads its headers,
+            // pieces and SH table as uniform buffers; the march reads its SH table through a
+            // texel view and its directions as a storage buffer.
+            let table_read = match self.method {
+                BakeMethod::Sweep => Access::ComputeUniformRead,
+                BakeMethod::March => Access::ComputeTexelRead,
             };
             let mut uploaded = vec![
                 barrier::buffer(dirs.raw, Access::TransferWrite, Access::ComputeRead),
-                barrier::buffer(density.raw, Access::TransferWrite, texel_read),
+                barrier::buffer(density.raw, Access::TransferWrite, Access::ComputeTexelRead),
             ];
             if let (Some(meta), Some(pieces)) = (&self.meta, &self.pieces) {
                 let at = dir_bytes + density.size;
@@ -1327,12 +1328,12 @@ impl GpuBake {
                 uploaded.push(barrier::buffer(
                     meta.raw,
                     Access::TransferWrite,
-                    uniform_read,
+                    Access::ComputeUniformRead,
                 ));
                 uploaded.push(barrier::buffer(
                     pieces.raw,
                     Access::TransferWrite,
-                    uniform_read,
+                    Access::ComputeUniformRead,
                 ));
             }
             barrier::record(
@@ -1359,11 +1360,7 @@ impl GpuBake {
             barrier::record(
                 d,
                 cmd,
-                &[barrier::buffer(
-                    ytab.raw,
-                    Access::ComputeWrite,
-                    uniform_read,
-                )],
+                &[barrier::buffer(ytab.raw, Access::ComputeWrite, table_read)],
                 &[],
             );
         }
