@@ -1,13 +1,18 @@
 #version 450
 // The fast bake (`bake.method = "sweep"`, src/bake/sweep.rs is its CPU twin): one dispatch per
 // shell, in sweep order (top down for directions going up, bottom up toward a transparent
-// skin). For each direction of the batch, with its stride m, and each voxel of the shell:
-//   T = exp(-r * sum over the direction's pattern of len * rho)   (m shells of walk)
-//     * bilinear(T of the shell m on, texel + m o)                (when that shell exists and
-//                                                                  the walk reached it)
-// T is stored in the direction's ring of m + 1 planes (written as `paths_out`, read back as
-// `paths`; the shell m on is m dispatches back), and t_i += T * w_d * Y_i(d) accumulates in
-// registers.
+// skin). For each direction of the batch, with its stride m, and each voxel of the shell, the
+// optical depth to the top (or the transparent bottom)
+//   tau = r * sum over the direction's pattern of len * rho      (m shells of walk)
+//       + read(tau of the shell m on, texel + m o)               (when that shell exists and
+//                                                                 the walk reached it)
+// is stored in the direction's ring (written as `paths_out`, read back as `paths`; the shell m
+// on is m dispatches back). `read` interpolates bilinearly in transmittance (blend_depth) and
+// is exact at a whole-texel offset (the lattice directions of `bake.snap_deg`). Where the march
+// stops rays inside the volume (J whole strides of max_ray_length reach a shell that exists),
+// the depth it sees is tau - read(tau of the shell J m on, texel + J m o) + r * (the tail's
+// len * rho), so the ring then holds J m + 1 planes. T = exp(-that), and t_i += T * w_d * Y_i(d)
+// accumulates in registers.
 // * The pattern is the same for every voxel of the lattice, so it is built once per direction
 //   on the CPU. Density is read from a tiled copy of each shell, 2H rows of ROW floats (each
 //   row twice, rounded up to a whole vec4), with `pad_shells` zero shells below and above, so a
@@ -40,12 +45,15 @@ layout(local_size_x = 64) in;
 
 #define TEXELS 4
 
-// One direction's header, packed into a uvec4 (one load instead of twelve):
+// One direction's header, two uvec4s (meta[2 j] and meta[2 j + 1]; two loads instead of 18):
 //   x: first piece in `pieces`, counted from the batch's first
 //   y: pieces (bits 0-15) | first ring slot of the direction in the rings (bits 16-31)
 //   z: floor(m o.x) wrapped into [0, W) (bits 0-11) | floor(m o.y) wrapped into [0, H)
 //      (12-23) | stride m (24-30) | recurse (31: the walk reached the shell m on)
 //   w: packUnorm2x16(fract(m o))
+//   second x: the window's tail pieces (bits 0-15, right after the pattern's) | its shells
+//      J m (16-31; 0: no window)
+//   second y: floor(J m o) wrapped like z (bits 0-23); z: packUnorm2x16(fract(J m o))
 // Row j of the SH table is direction j of this order (GpuBake uploads the directions so).
 
 layout(constant_id = 0) const int NUM_COEFFS = 25;
@@ -54,6 +62,10 @@ layout(constant_id = 1) const uint UBO_VEC4S = 1024;
 // W is a multiple of 4: every quad is whole and the rings are read and written a quad at a
 // time (an rgba32f view, vec4 stores); otherwise a texel at a time (an r32f view).
 layout(constant_id = 2) const bool RING_QUADS = false;
+// Every direction of the batch has a truncation window (its header's J m is not 0): the ring
+// holds optical depths. Otherwise none has, and the ring holds transmittances; the host keeps
+// the two kinds in batches of their own, so each pipeline compiles one of the two paths.
+layout(constant_id = 3) const bool WINDOWS = false;
 
 // This batch's headers (header j of the batch is meta[j]) and pieces (two per uvec4: piece e
 // is pieces[e / 2].xy or .zw, e counted from the batch's first), each window starting at the
@@ -83,6 +95,120 @@ layout(push_constant) uniform Push {
     uint flags;
 } pc;
 
+// Optical paths (sum of len * rho) of the quad at tiled-density float `own` along pieces
+// first ... first + count - 1.
+vec4 walk(uint own, uint first, uint count) {
+    vec4 q = vec4(0.0);
+    for (uint e = first; e < first + count; ++e) {
+        uvec4 pair = pieces[e >> 1];
+        uvec2 piece = (e & 1u) == 0u ? pair.xy : pair.zw;
+        float len = uintBitsToFloat(piece.y);
+        // Floats at + 0 ... at + 3 (lanes past the row's end read the row's padding or the
+        // next row: they are not stored).
+        uint at = own + piece.x;
+        uint shift = piece.x & 3u; // the same for every quad
+        vec4 lo = texelFetch(tiled, int(at >> 2));
+        vec4 rho = lo;
+        if (shift != 0u) {
+            vec4 hi = texelFetch(tiled, int(at >> 2) + 1);
+            rho = shift == 1u ? vec4(lo.yzw, hi.x)
+                : shift == 2u ? vec4(lo.zw, hi.xy)
+                : vec4(lo.w, hi.xyz);
+        }
+        q += len * rho;
+    }
+    return q;
+}
+
+// A ring holds transmittance T, or optical depth tau for a direction with a truncation window
+// (its two depths are subtracted; T there would underflow in deep fur and lose the difference).
+// Reads at texel (x, y) + (ox, oy) + f interpolate bilinearly in transmittance either way; a
+// whole-texel offset (f = 0) reads one centre. The corners are (x0, y0), (x1, y0), (x0, y1),
+// (x1, y1) per lane; those without weight are not fetched (0). src/bake/sweep.rs `bilinear`
+// and `read_depth` are the same in f64.
+vec4 blend(vec4 c00, vec4 c10, vec4 c01, vec4 c11, vec2 f) {
+    // a + f (b - a): exactly a where a = b, like the CPU twin.
+    vec4 a = c00 + f.x * (c10 - c00);
+    vec4 b = c01 + f.x * (c11 - c01);
+    return a + f.y * (b - a);
+}
+
+// Depths: the depth whose transmittance is that interpolation, taken relative to the least
+// depth among the corners with weight (no underflow, no lost differences).
+vec4 blend_depth(vec4 c00, vec4 c10, vec4 c01, vec4 c11, vec2 f) {
+    // (the caller has returned c00 for a whole-texel offset)
+    bool fx = f.x > 0.0, fy = f.y > 0.0;
+    vec4 least = c00;
+    if (fx) least = min(least, c10);
+    if (fy) least = min(least, c01);
+    if (fx && fy) least = min(least, c11);
+    // a + f (b - a): exactly a where a = b, like the CPU twin (only corners with weight).
+    vec4 a = exp(least - c00);
+    if (fx) a += f.x * (exp(least - c10) - a);
+    if (fy) {
+        vec4 b = exp(least - c01);
+        if (fx) b += f.x * (exp(least - c11) - b);
+        a += f.y * (b - a);
+    }
+    return least - log(a);
+}
+
+// RING_QUADS: the quad's texels 4 qx ... + 3 in row y, read at offset (ox, oy) + f from the
+// ring plane starting at float `plane` (rows of RW = W + 4 floats, the last 4 an apron that
+// repeats the first: a quad's footprint is 5 consecutive floats, in two aligned vec4s).
+vec4 read_quads(uint plane, uint qx, uint y, uint ox, uint oy, vec2 f, bool depth) {
+    uint w = pc.dims.x, h = pc.dims.y, rw = w + 4u;
+    uint x0 = 4u * qx + ox;
+    x0 = x0 >= w ? x0 - w : x0;
+    uint y0 = y + oy;
+    y0 = y0 >= h ? y0 - h : y0;
+    uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
+    uint shift = ox & 3u; // x0's alignment (W and RW are multiples of 4)
+    vec4 rows[2], right[2];
+    [[unroll]] for (int r = 0; r < 2; ++r) {
+        rows[r] = right[r] = vec4(0.0);
+        if (r == 1 && f.y == 0.0) {
+            break;
+        }
+        int at = int((plane + (r == 0 ? y0 : y1) * rw + x0 - shift) >> 2);
+        vec4 lo = texelFetch(paths, at);
+        vec4 hi = shift != 0u || f.x > 0.0 ? texelFetch(paths, at + 1) : vec4(0.0);
+        rows[r] = shift == 0u ? lo
+            : shift == 1u ? vec4(lo.yzw, hi.x)
+            : shift == 2u ? vec4(lo.zw, hi.xy)
+            : vec4(lo.w, hi.xyz);
+        right[r] = vec4(rows[r].yzw, hi[shift]);
+    }
+    if (f.x == 0.0 && f.y == 0.0) {
+        return rows[0];
+    }
+    return depth ? blend_depth(rows[0], right[0], rows[1], right[1], f)
+                 : blend(rows[0], right[0], rows[1], right[1], f);
+}
+
+// Otherwise: the quad's texels px[t] of row y, one r32f fetch per corner, from a plane of
+// plain W-float rows, wrapped per texel (lanes past the row's end repeat its last texel).
+vec4 read_texels(uint plane, uint px[TEXELS], uint y, uint ox, uint oy, vec2 f, bool depth) {
+    uint w = pc.dims.x, h = pc.dims.y;
+    uint y0 = y + oy;
+    y0 = y0 >= h ? y0 - h : y0;
+    uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
+    vec4 c[4];
+    [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+        uint x0 = px[t] + ox;
+        x0 = x0 >= w ? x0 - w : x0;
+        uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
+        c[0][t] = texelFetch(paths, int(plane + y0 * w + x0)).r;
+        c[1][t] = f.x > 0.0 ? texelFetch(paths, int(plane + y0 * w + x1)).r : 0.0;
+        c[2][t] = f.y > 0.0 ? texelFetch(paths, int(plane + y1 * w + x0)).r : 0.0;
+        c[3][t] = f.x > 0.0 && f.y > 0.0 ? texelFetch(paths, int(plane + y1 * w + x1)).r : 0.0;
+    }
+    if (f.x == 0.0 && f.y == 0.0) {
+        return c[0];
+    }
+    return depth ? blend_depth(c[0], c[1], c[2], c[3], f) : blend(c[0], c[1], c[2], c[3], f);
+}
+
 void main() {
     uint w = pc.dims.x, h = pc.dims.y;
     uint plane = w * h;
@@ -108,7 +234,7 @@ void main() {
     uint trow = (2u * w + 3u) & ~3u;
     uint own = (pc.shell + pc.pad_shells) * trow * 2u * h + y * trow + 4u * qx;
     // A ring plane: H rows of RW floats; with RING_QUADS each row carries its first 4 values
-    // again after its end, so a quad's bilinear footprint is 5 consecutive floats.
+    // again after its end (read_quads).
     uint rw = RING_QUADS ? w + 4u : w;
     uint ring_plane = rw * h;
 
@@ -127,7 +253,8 @@ void main() {
         }
     }
     for (uint j = 0; j < pc.dir_count; ++j) {
-        uvec4 m = meta[j];
+        uvec4 m = meta[2u * j];
+        uvec4 m2 = meta[2u * j + 1u];
         uint m_first = m.x;
         uint m_count = m.y & 0xffffu;
         uint m_slot0 = m.y >> 16;
@@ -136,101 +263,71 @@ void main() {
         uint m_stride = (m.z >> 24) & 0x7fu;
         bool m_recurse = (m.z >> 31) != 0u;
         vec2 m_f = unpackUnorm2x16(m.w);
-        float q[TEXELS];
-        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-            q[t] = 0.0;
-        }
-        for (uint e = m_first; e < m_first + m_count; ++e) {
-            uvec4 pair = pieces[e >> 1];
-            uvec2 piece = (e & 1u) == 0u ? pair.xy : pair.zw;
-            float len = uintBitsToFloat(piece.y);
-            // Floats at + 0 ... at + 3 (lanes past the row's end read the row's padding or the
-            // next row: they are not stored).
-            uint at = own + piece.x;
-            uint shift = piece.x & 3u; // the same for every quad
-            vec4 lo = texelFetch(tiled, int(at >> 2));
-            vec4 rho = lo;
-            if (shift != 0u) {
-                vec4 hi = texelFetch(tiled, int(at >> 2) + 1);
-                rho = shift == 1u ? vec4(lo.yzw, hi.x)
-                    : shift == 2u ? vec4(lo.zw, hi.xy)
-                    : vec4(lo.w, hi.xyz);
-            }
-            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                q[t] += len * rho[t];
-            }
-        }
-        // The ring: shell s lives in slot s mod (m + 1); the shell m on (s + m going up,
-        // s - m going down) is then in slot (s + m) or (s + 1) mod (m + 1), never s's own.
-        uint ring = m_stride + 1u;
+        uint w_tail = m2.x & 0xffffu;
+        uint w_shells = m2.x >> 16;
+        uint w_ox = m2.y & 0xfffu;
+        uint w_oy = (m2.y >> 12) & 0xfffu;
+        vec2 w_f = unpackUnorm2x16(m2.z);
+        // The ring: shell s lives in slot s mod R, R = (the window's shells, else m) + 1;
+        // the shells m and J m on (s + n going up, s - n going down) are then in other slots.
+        uint ring = max(m_stride, w_shells) + 1u;
+        bool up = pc.up != 0u;
         uint write_plane = (m_slot0 + pc.shell % ring) * ring_plane;
-        bool read = m_recurse
-            && (pc.up != 0u ? pc.shell + m_stride < pc.dims.z : pc.shell >= m_stride);
-        uint read_plane = (m_slot0 + (pc.up != 0u ? pc.shell + m_stride : pc.shell + 1u) % ring) * ring_plane;
-        float tr[TEXELS];
-        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-            tr[t] = q[t] == 0.0 ? 1.0 : exp(-pc.absorption * q[t]);
-        }
-        if (RING_QUADS) {
+        bool read = m_recurse && (up ? pc.shell + m_stride < pc.dims.z : pc.shell >= m_stride);
+        uint read_plane = (m_slot0 + (up ? pc.shell + m_stride : pc.shell + ring - m_stride) % ring) * ring_plane;
+        bool wread = w_shells != 0u && (up ? pc.shell + w_shells < pc.dims.z : pc.shell >= w_shells);
+        uint win_plane = (m_slot0 + (up ? pc.shell + w_shells : pc.shell + ring - w_shells) % ring) * ring_plane;
+        // Optical depth to the top (or the transparent bottom), or its transmittance where the
+        // direction has no window: this walk's and the shell m on's.
+        const bool depth = WINDOWS;
+        vec4 tau = pc.absorption * walk(own, m_first, m_count);
+        vec4 ring_v;
+        if (depth) {
+            ring_v = tau;
             if (read) {
-                // Texels x0 = 4 qx + ox ... + 3 (wrapped once: the row's apron holds the
-                // wrapped neighbours) and their right neighbours: 5 floats from x0 on, in two
-                // aligned vec4s (W and RW are multiples of 4, so x0's alignment is ox's).
-                uint x0 = 4u * qx + m_ox;
-                x0 = x0 >= w ? x0 - w : x0;
-                uint y0 = y + m_oy;
-                y0 = y0 >= h ? y0 - h : y0;
-                uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
-                uint shift = m_ox & 3u;
-                vec4 rows[2];
-                float next[2];
-                [[unroll]] for (int r = 0; r < 2; ++r) {
-                    int at = int((read_plane + (r == 0 ? y0 : y1) * rw + x0 - shift) >> 2);
-                    vec4 lo = texelFetch(paths, at);
-                    vec4 hi = texelFetch(paths, at + 1);
-                    rows[r] = shift == 0u ? lo
-                        : shift == 1u ? vec4(lo.yzw, hi.x)
-                        : shift == 2u ? vec4(lo.zw, hi.xy)
-                        : vec4(lo.w, hi.xyz);
-                    next[r] = hi[shift];
-                }
-                vec4 right0 = vec4(rows[0].yzw, next[0]);
-                vec4 right1 = vec4(rows[1].yzw, next[1]);
-                // a + f (b - a): exactly a where a = b, like the CPU twin.
-                vec4 a = rows[0] + m_f.x * (right0 - rows[0]);
-                vec4 b = rows[1] + m_f.x * (right1 - rows[1]);
-                vec4 v = a + m_f.y * (b - a);
-                [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                    tr[t] *= v[t];
-                }
-            }
-            vec4 out_t = vec4(tr[0], tr[1], tr[2], tr[3]);
-            uint at = (write_plane + y * rw + 4u * qx) >> 2;
-            paths_out[at] = out_t;
-            if (qx == 0u) {
-                paths_out[at + (w >> 2)] = out_t; // the apron
+                ring_v += RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, true)
+                                     : read_texels(read_plane, px, y, m_ox, m_oy, m_f, true);
             }
         } else {
-            // A texel at a time: plain W-float rows, wrapped per texel.
-            uint y0 = y + m_oy;
-            y0 = y0 >= h ? y0 - h : y0;
-            uint y1 = y0 + 1u == h ? 0u : y0 + 1u;
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                if (read) {
-                    uint x0 = px[t] + m_ox;
-                    x0 = x0 >= w ? x0 - w : x0;
-                    uint x1 = x0 + 1u == w ? 0u : x0 + 1u;
-                    // a + f (b - a): exactly a where a = b, like the CPU twin.
-                    float a0 = texelFetch(paths, int(read_plane + y0 * w + x0)).r;
-                    float a = a0 + m_f.x * (texelFetch(paths, int(read_plane + y0 * w + x1)).r - a0);
-                    float b0 = texelFetch(paths, int(read_plane + y1 * w + x0)).r;
-                    float b = b0 + m_f.x * (texelFetch(paths, int(read_plane + y1 * w + x1)).r - b0);
-                    tr[t] *= a + m_f.y * (b - a);
-                }
+                ring_v[t] = tau[t] == 0.0 ? 1.0 : exp(-tau[t]);
+            }
+            if (read) {
+                ring_v *= RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, false)
+                                     : read_texels(read_plane, px, y, m_ox, m_oy, m_f, false);
+            }
+        }
+        if (RING_QUADS) {
+            uint at = (write_plane + y * rw + 4u * qx) >> 2;
+            paths_out[at] = ring_v;
+            if (qx == 0u) {
+                paths_out[at + (w >> 2)] = ring_v; // the apron
+            }
+        } else {
+            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                 if (live[t]) {
                     uint at = write_plane + y * w + px[t];
-                    paths_out[at >> 2][at & 3u] = tr[t];
+                    paths_out[at >> 2][at & 3u] = ring_v[t];
                 }
+            }
+        }
+        float tr[TEXELS];
+        if (depth) {
+            // The march stops the ray after J strides and the tail where the shell J m on
+            // exists: the J strides' depth (to the top, less the same from J strides on) and
+            // the tail past them.
+            vec4 seen = ring_v;
+            if (wread) {
+                vec4 beyond = RING_QUADS ? read_quads(win_plane, qx, y, w_ox, w_oy, w_f, true)
+                                         : read_texels(win_plane, px, y, w_ox, w_oy, w_f, true);
+                seen = max(seen - beyond, vec4(0.0)) + pc.absorption * walk(own, m_first + m_count, w_tail);
+            }
+            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+                tr[t] = seen[t] == 0.0 ? 1.0 : exp(-seen[t]);
+            }
+        } else {
+            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+                tr[t] = ring_v[t];
             }
         }
         uint row = pc.row_base + j * uint(k);

@@ -219,11 +219,20 @@ pub fn sweep(
     let ref_vol = DensityVolume::from_scene(&reference);
     let march = BakeDesc::from_scene(scene)?.march;
     let mut truths = vec![];
-    for (name, env) in &envs {
-        progress(&format!(
-            "ground truth: {name} ({GROUND_TRUTH_DIRECTIONS} directions)"
-        ));
-        let light = bake::light_ground_truth(&ref_vol, &march, &|d| env.radiance(d), &rule);
+    progress(&format!(
+        "ground truth: {} ({GROUND_TRUTH_DIRECTIONS} directions, one march for all)",
+        envs.iter()
+            .map(|(n, _)| n.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    let radiances: Vec<Box<dyn Fn(DVec3) -> f64 + Sync + '_>> = envs
+        .iter()
+        .map(|(_, env)| Box::new(move |d| env.radiance(d)) as Box<dyn Fn(DVec3) -> f64 + Sync>)
+        .collect();
+    let refs: Vec<&(dyn Fn(DVec3) -> f64 + Sync)> = radiances.iter().map(|f| f.as_ref()).collect();
+    let lights = bake::light_ground_truths(&ref_vol, &march, &refs, &rule);
+    for ((_, _), light) in envs.iter().zip(lights) {
         let t = light_as_transfer(&ref_vol, &light);
         let sv = SceneView::from_scene(&reference);
         let (img, _) = with_offscreen(ctx, &ref_vol, &t, Storage::F32, desc, |off| {

@@ -194,6 +194,63 @@ fn sweep_across_uniform_windows_matches_cpu() {
     }
 }
 
+/// Lattice directions (`bake.snap_deg`): every stride read lands on a voxel centre (the
+/// shader's one-fetch path) and a short `max_ray_length` cuts rays inside the volume both ways
+/// (truncation windows, transparent skin), so the GPU sweep must give the CPU **march**'s
+/// transfer (the CPU sweep equals it to rounding there, `tests/sweep.rs`), at width 12 (quad
+/// rings) and 13 (per-texel rings).
+#[test]
+fn lattice_sweep_with_windows_matches_cpu_march() {
+    for width in [12, 13] {
+        let text = format!(
+            "[volume]\nwidth = {width}\nheight = 10\nshells = 12\n\
+             [bake]\nbands = 4\ndirections = 256\nskin = \"transparent\"\nmethod = \"sweep\"\n\
+             sweep_budget = 32.0\nsnap_deg = 3.0\nmax_ray_length = 20.0\n\
+             [[layers]]\ncount = 60\nbase_width = [0.4, 1.2]\nlength = [0.4, 1.0]\n"
+        );
+        let scene = Scene::from_toml(&text, "lattice").unwrap();
+        let vol = DensityVolume::from_scene(&scene);
+        let desc = BakeDesc::from_scene(&scene).unwrap();
+        let lattice = furprt::bake::sweep::Lattice::of(&vol, desc.sweep_budget);
+        let patterns: Vec<_> = desc
+            .directions
+            .iter()
+            .filter_map(|d| furprt::bake::sweep::Pattern::new(&lattice, &desc.march, *d))
+            .collect();
+        assert!(patterns
+            .iter()
+            .all(|p| !p.recurse || p.offset.iter().all(|o| o.fract() == 0.0)));
+        for up in [true, false] {
+            assert!(
+                patterns.iter().any(|p| p.up == up && p.window.is_some()),
+                "no window going up = {up}"
+            );
+        }
+        let march = BakeDesc {
+            method: BakeMethod::March,
+            ..desc.clone()
+        };
+        let cpu = bake_cpu(&vol, &march, &|_| {}).unwrap();
+        let (g32, g16) = with_gpu(|ctx| {
+            (
+                bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap(),
+                bake_gpu(ctx, &vol, &desc, Storage::F16, &|_| {}).unwrap(),
+            )
+        });
+        let (scale, d32, d16) = (max_abs(&cpu), max_diff(&cpu, &g32), max_diff(&cpu, &g16));
+        eprintln!(
+            "lattice {width}×10×12: max|t| = {scale}, f32 diff {:e} rel, f16 diff {:e} rel",
+            d32 / scale,
+            d16 / scale
+        );
+        assert!(d32 <= 1e-4 * scale, "f32: {d32} > 1e-4 × {scale}");
+        assert!(
+            d16 <= 2f64.powi(-10) * scale * 1.01,
+            "f16: {d16} vs {scale}"
+        );
+    }
+}
+
 /// Embedding path: the whole bake recorded into one command buffer gives the same bits as
 /// the chunked standalone bake, and two bakes are identical; for both methods.
 #[test]

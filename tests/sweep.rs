@@ -99,37 +99,137 @@ fn fractional_offsets_are_close_and_truncated_rays_exact() {
     }
 }
 
-/// Where the march stops a ray at `max_ray_length` after more than one shell step, the sweep
-/// follows it to the top: the same path where the march was not truncated, a longer one
-/// (T never larger) where it was.
+/// Where the march stops a ray at `max_ray_length` after more than one shell step, inside
+/// the volume, the sweep sees the same path: the depth of the whole strides within the length
+/// (to the top, less the same from there on) plus the tail. Exact along a whole-texel
+/// direction, in both sweep orders; close along a fractional one, where the two reads
+/// interpolate.
 #[test]
-fn long_rays_see_more_fur_never_less() {
+fn long_rays_stop_where_the_march_stops() {
     let vol = random_volume(3, 6);
+    for (skin, d) in [
+        (Skin::Opaque, DVec3::new(1.0, -2.0, 1.0)),
+        (Skin::Transparent, DVec3::new(-2.0, 1.0, -1.0)),
+    ] {
+        let d = d.normalize();
+        let m = MarchDesc {
+            absorption: 0.2,
+            skin,
+            max_ray_length: 5.0, // one shell step is sqrt(6) < 5: two whole strides and a tail
+        };
+        let p = Pattern::new(&Lattice::of(&vol, DEFAULT_BUDGET), &m, d).unwrap();
+        assert!(p.recurse && p.stride == 1);
+        let win = p.window.as_ref().expect("a truncation window");
+        assert_eq!(win.shells, 2);
+        assert!(!win.tail.is_empty());
+        let mut fast = vec![0.0; vol.voxels()];
+        transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
+        let ex = exact(&vol, &m, d);
+        let plane = vol.width * vol.height;
+        let mut cut = 0;
+        for (i, (a, b)) in fast.iter().zip(&ex).enumerate() {
+            let s = i / plane;
+            assert!((a - b).abs() < 1e-12, "{skin:?} shell {s}: {a} vs {b}");
+            let to_exit = if d.z > 0.0 { vol.shells - s } else { s + 1 } as f64 - 0.5;
+            cut += (to_exit * 6f64.sqrt() > m.max_ray_length) as usize;
+        }
+        assert!(cut > 0, "no ray was cut short");
+    }
+    // A fractional direction: the stride read and the window read both interpolate.
+    let vol = random_volume(4, 16);
     let m = MarchDesc {
         absorption: 0.2,
         skin: Skin::Opaque,
-        max_ray_length: 5.0,
+        max_ray_length: 12.0,
     };
-    let d = DVec3::new(1.0, -2.0, 1.0).normalize(); // one shell step is sqrt(6) < 5
-    assert!(Pattern::new(&Lattice::of(&vol, DEFAULT_BUDGET), &m, d)
-        .is_some_and(|p| p.recurse && p.stride == 1));
+    let d = DVec3::new(0.83, 0.31, 0.24).normalize();
+    let p = Pattern::new(&Lattice::of(&vol, DEFAULT_BUDGET), &m, d).unwrap();
+    assert!(p.window.is_some() && p.offset[0].fract() != 0.0);
     let mut fast = vec![0.0; vol.voxels()];
     transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
     let ex = exact(&vol, &m, d);
-    let plane = vol.width * vol.height;
-    let mut longer = 0;
-    for (i, (a, b)) in fast.iter().zip(&ex).enumerate() {
-        let s = i / plane;
-        // Path to the top from shell s: (shells − s − ½)·sqrt(6).
-        let to_top = (vol.shells - s) as f64 * 6f64.sqrt() - 0.5 * 6f64.sqrt();
-        if to_top <= m.max_ray_length {
-            assert!((a - b).abs() < 1e-12, "shell {s}: {a} vs {b}");
-        } else {
-            assert!(*a <= b + 1e-12, "shell {s}: sweep {a} > march {b}");
-            longer += (*a < b - 1e-9) as usize;
-        }
+    let rms = |t: &[f64]| {
+        (t.iter().zip(&ex).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / ex.len() as f64).sqrt()
+    };
+    // Without the window (the ray followed to the top, as if never cut short).
+    let mut uncut = vec![0.0; vol.voxels()];
+    let long = MarchDesc {
+        max_ray_length: 1e6,
+        ..m
+    };
+    transmittance_all(&vol, &long, DEFAULT_BUDGET, d, &mut uncut);
+    let (with, without) = (rms(&fast), rms(&uncut));
+    eprintln!("fractional window: RMS |ΔT| = {with:.4}, {without:.4} without the window");
+    assert!(with < 0.5 * without, "{with} vs {without}");
+}
+
+/// `bake.snap_deg`: every direction of the default lattice set (texel = spacing, 32 shells,
+/// budget 32, 2°) moves at most 2°, onto a lattice direction of its own (no two equal), the
+/// set keeps its exact quarter-turn symmetry, and along every one of them the sweep is the
+/// march to rounding, with truncation windows (a short `max_ray_length`) and both skins.
+#[test]
+fn lattice_directions_make_the_sweep_exact() {
+    use furprt::bake::sweep::snap_directions;
+    use furprt::sh::directions::{fibonacci_quad_symmetric, rotate_quarter};
+    let fib = fibonacci_quad_symmetric(1024).unwrap();
+    let lattice = Lattice {
+        texel: 1.0,
+        spacing: 1.0,
+        shells: 32,
+        budget: 32.0,
+    };
+    let snapped = snap_directions(&fib[..256], &lattice, 2f64.to_radians());
+    assert_eq!(snapped.len(), 1024);
+    let mut seen = std::collections::HashSet::new();
+    for (i, (a, b)) in snapped.iter().zip(&fib).enumerate() {
+        assert!(
+            a.dot(*b).acos() <= 2f64.to_radians() + 1e-12,
+            "{i}: moved too far"
+        );
+        assert!((a.length() - 1.0).abs() < 1e-12);
+        assert!(
+            seen.insert([a.x, a.y, a.z].map(f64::to_bits)),
+            "{i}: taken twice"
+        );
+        assert_eq!(
+            snapped[(i + 256) % 1024],
+            rotate_quarter(*a, 1),
+            "{i}: not symmetric"
+        );
+        // A whole number of texels per whole number of shells.
+        let m = (1..=16).find(|m| {
+            let o = [a.x / a.z.abs() * *m as f64, a.y / a.z.abs() * *m as f64];
+            o.iter().all(|v| (v - v.round()).abs() < 1e-9)
+        });
+        assert!(m.is_some(), "{i}: {a:?} is not a lattice direction");
     }
-    assert!(longer > 0, "no truncated ray saw more fur");
+    // Exactness on a small random volume of the same lattice, every 16th direction.
+    let vol = random_volume(5, 32);
+    for skin in [Skin::Opaque, Skin::Transparent] {
+        let m = MarchDesc {
+            absorption: 0.05,
+            skin,
+            max_ray_length: 40.0,
+        };
+        let mut windows = 0;
+        for d in snapped.iter().step_by(16) {
+            let Some(p) = Pattern::new(&Lattice::of(&vol, 32.0), &m, *d) else {
+                continue;
+            };
+            windows += p.window.is_some() as usize;
+            assert!(
+                !p.recurse || p.offset.iter().all(|o| o.fract() == 0.0),
+                "{d:?}: offset {:?}",
+                p.offset
+            );
+            let mut fast = vec![0.0; vol.voxels()];
+            transmittance_all(&vol, &m, 32.0, *d, &mut fast);
+            for (a, b) in fast.iter().zip(exact(&vol, &m, *d)) {
+                assert!((a - b).abs() < 1e-12, "{skin:?} {d:?}: {a} vs {b}");
+            }
+        }
+        assert!(windows > 0, "{skin:?}: no direction was cut short");
+    }
 }
 
 /// Every pattern piece is the march's own step: the pieces of any direction sum to the walk's

@@ -31,12 +31,25 @@ impl BakeDesc {
     /// The bake a (validated) scene asks for.
     pub fn from_scene(scene: &Scene) -> Result<Self> {
         let n = scene.bake.directions as usize;
-        let directions =
+        let mut directions =
             sh::directions::fibonacci_quad_symmetric(n).ok_or_else(|| Error::Argument {
                 field: "bake.directions",
                 value: n.to_string(),
                 allowed: "a positive multiple of 4".into(),
             })?;
+        if scene.bake.snap_deg > 0.0 {
+            let lattice = super::sweep::Lattice {
+                texel: scene.volume.texel_size,
+                spacing: scene.volume.shell_spacing,
+                shells: scene.volume.shells as usize,
+                budget: scene.bake.sweep_budget,
+            };
+            directions = super::sweep::snap_directions(
+                &directions[..n / 4],
+                &lattice,
+                scene.bake.snap_deg.to_radians(),
+            );
+        }
         Ok(BakeDesc {
             bands: scene.bake.bands as usize,
             directions,
@@ -172,17 +185,45 @@ pub fn light_ground_truth(
     env: &(dyn Fn(DVec3) -> f64 + Sync),
     rule: &[(DVec3, f64)],
 ) -> Vec<f64> {
-    let radiance: Vec<f64> = rule.iter().map(|(d, w)| env(*d) * w).collect();
-    (0..vol.voxels())
+    light_ground_truths(vol, march, &[env], rule)
+        .pop()
+        .unwrap_or_default()
+}
+
+/// [`light_ground_truth`] for several environments at once: each voxel's transmittance
+/// toward each direction is marched once and weighted by every environment (the march is
+/// the whole cost, so `n` environments cost about one). One light per environment, in order.
+pub fn light_ground_truths(
+    vol: &DensityVolume,
+    march: &MarchDesc,
+    envs: &[&(dyn Fn(DVec3) -> f64 + Sync)],
+    rule: &[(DVec3, f64)],
+) -> Vec<Vec<f64>> {
+    let n = envs.len();
+    // Per direction: its weighted radiance under every environment.
+    let radiance: Vec<Vec<f64>> = rule
+        .iter()
+        .map(|(d, w)| envs.iter().map(|env| env(*d) * w).collect())
+        .collect();
+    let plane = vol.width * vol.height;
+    let per_voxel: Vec<Vec<f64>> = (0..vol.voxels())
         .into_par_iter()
         .map(|i| {
-            let plane = vol.width * vol.height;
             let voxel = [i % vol.width, (i % plane) / vol.width, i / plane];
-            rule.iter()
-                .zip(&radiance)
-                .filter(|(_, l)| **l != 0.0)
-                .map(|((d, _), l)| l * transmittance(vol, march, voxel, *d))
-                .sum()
+            let mut sum = vec![0.0; n];
+            for ((d, _), l) in rule.iter().zip(&radiance) {
+                if l.iter().all(|l| *l == 0.0) {
+                    continue;
+                }
+                let t = transmittance(vol, march, voxel, *d);
+                for (s, l) in sum.iter_mut().zip(l) {
+                    *s += l * t;
+                }
+            }
+            sum
         })
+        .collect();
+    (0..n)
+        .map(|e| per_voxel.iter().map(|v| v[e]).collect())
         .collect()
 }

@@ -101,8 +101,8 @@ struct SweepPush {
     flags: u32,
 }
 
-/// Bytes of one packed direction header in `bake_sweep.comp` (a `uvec4`).
-const META_BYTES: u64 = 16;
+/// Bytes of one packed direction header in `bake_sweep.comp` (two `uvec4`s).
+const META_BYTES: u64 = 32;
 /// Bytes of one pattern piece (`uvec2`: offset into the tiled shell, length bits).
 const PIECE_BYTES: u64 = 8;
 /// Texels one sweep invocation owns (`TEXELS` in `bake_sweep.comp`): a quad adjacent in x.
@@ -126,7 +126,12 @@ struct SweepBatch {
     count: u32,
     /// Shells top down (directions going up) or bottom up (toward a transparent skin).
     up: bool,
-    /// Ring slots (planes of transmittance) its directions use: stride + 1 each.
+    /// Its directions have truncation windows (`sweep::Window`): their rings hold optical
+    /// depths, and they run on the pipeline specialized with `WINDOWS`. A batch holds only
+    /// directions with windows or only directions without.
+    windows: bool,
+    /// Ring slots (planes of optical depth) its directions use: one more than the stride, or
+    /// than the truncation window's shells, each.
     slots: u32,
     /// Pattern pieces of its directions.
     pieces: u32,
@@ -246,7 +251,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     };
     // A batch's windows: its header and piece sections start aligned; its SH rows start
     // wherever the previous batch's ended.
-    let open = |plan: &mut SweepPlan, first_meta: u32, up: bool| {
+    let open = |plan: &mut SweepPlan, first_meta: u32, up: bool, windows: bool| {
         let pad_to =
             |v: &mut Vec<u8>| v.resize((v.len() as u64).next_multiple_of(align) as usize, 0);
         pad_to(&mut plan.meta);
@@ -255,6 +260,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         SweepBatch {
             count: 0,
             up,
+            windows,
             slots: 0,
             pieces: 0,
             meta_at: plan.meta.len() as u64,
@@ -275,12 +281,18 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let mut n_meta = 0u32;
     let row = tiled_row(vol.width) as i64;
     let shell_floats = row * 2 * h;
-    for (side, up) in sides.iter().zip([true, false]) {
-        let mut batch = open(&mut plan, n_meta, up);
+    for (side, up) in sides.iter_mut().zip([true, false]) {
+        // Directions without windows first, then those with (stable: the same order each
+        // time), so each kind fills batches of its own.
+        side.sort_by_key(|(_, p)| p.window.is_some());
+        let first_windows = side.first().is_some_and(|(_, p)| p.window.is_some());
+        let mut batch = open(&mut plan, n_meta, up, first_windows);
         let mut iterations = fixed;
-        for (i, p) in side {
-            let cost = p.pieces.len() as u64 + k + 4 * t + 4;
-            let ring = p.stride as u64 + 1;
+        for (i, p) in side.iter() {
+            let tail = p.window.as_ref().map_or(&[][..], |win| &win.tail[..]);
+            let n_pieces = (p.pieces.len() + tail.len()) as u64;
+            let cost = n_pieces + k + 4 * t + 4;
+            let ring = p.window.as_ref().map_or(p.stride, |win| win.shells) as u64 + 1;
             if let Some(cap) = cap {
                 if fixed + cost > cap {
                     return Err(Error::DeviceLimit {
@@ -296,46 +308,53 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             if ring > slot_budget {
                 return Err(Error::DeviceLimit {
                     field: "volume.width × height".into(),
-                    what: "sweep transmittance bytes for one direction".into(),
+                    what: "sweep optical-depth ring bytes for one direction".into(),
                     needed: ring * ring_plane * 4,
                     limit: "maxStorageBufferRange, maxTexelBufferElements or furprt's 64 MiB path budget",
                     max: path_budget,
                 });
             }
-            if p.pieces.len() >= 1 << 16 {
+            if p.pieces.len().max(tail.len()) >= 1 << 16 {
                 return Err(Error::DeviceLimit {
                     field: "bake.max_ray_length / volume.texel_size".into(),
                     what: "sweep pattern pieces per direction".into(),
-                    needed: p.pieces.len() as u64,
+                    needed: p.pieces.len().max(tail.len()) as u64,
                     limit: "the sweep's direction header fields (16-bit count)",
                     max: (1 << 16) - 1,
                 });
             }
             // One direction's pieces and SH row must fit a window of their own.
             let row_room = ubo_bytes.saturating_sub(align - 4) / 4;
-            if p.pieces.len() as u64 * PIECE_BYTES > ubo_bytes || k > row_room {
+            if n_pieces * PIECE_BYTES > ubo_bytes || k > row_room {
                 return Err(Error::DeviceLimit {
                     field: "bake.max_ray_length / volume.texel_size, bake.bands".into(),
                     what: "sweep pattern pieces per direction".into(),
-                    needed: p.pieces.len() as u64,
+                    needed: n_pieces,
                     limit: "maxUniformBufferRange (one window of pieces per batch)",
                     max: ubo_bytes / PIECE_BYTES,
                 });
             }
-            let full = batch.slots as u64 + ring > slot_budget
+            let full = batch.windows != p.window.is_some()
+                || batch.slots as u64 + ring > slot_budget
                 || cap.is_some_and(|c| iterations + cost > c)
                 || (batch.count as u64 + 1) * META_BYTES > ubo_bytes
-                || (batch.pieces as u64 + p.pieces.len() as u64) * PIECE_BYTES > ubo_bytes
+                || (batch.pieces as u64 + n_pieces) * PIECE_BYTES > ubo_bytes
                 || batch.row_base as u64 * 4 + (batch.count as u64 + 1) * k * 4 > ubo_bytes;
             if full {
-                plan.batches.push(batch);
-                batch = open(&mut plan, n_meta, up);
+                if batch.count > 0 {
+                    plan.batches.push(batch);
+                }
+                batch = open(&mut plan, n_meta, up, p.window.is_some());
                 iterations = fixed;
             }
             iterations += cost;
             let wrap = |v: f64, n: i64| (v.floor() as i64).rem_euclid(n) as u32;
             let unorm = |v: f64| ((v - v.floor()) * 65535.0).round().clamp(0.0, 65535.0) as u32;
-            let fields: [u32; 4] = [
+            let (win_shells, win_offset) = p
+                .window
+                .as_ref()
+                .map_or((0, [0.0; 2]), |win| (win.shells as u32, win.offset));
+            let fields: [u32; 8] = [
                 batch.pieces,
                 p.pieces.len() as u32 | (batch.slots << 16),
                 wrap(p.offset[0], w)
@@ -343,6 +362,10 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                     | ((p.stride as u32) << 24)
                     | (u32::from(p.recurse) << 31),
                 unorm(p.offset[0]) | (unorm(p.offset[1]) << 16),
+                tail.len() as u32 | (win_shells << 16),
+                wrap(win_offset[0], w) | (wrap(win_offset[1], h) << 12),
+                unorm(win_offset[0]) | (unorm(win_offset[1]) << 16),
+                0,
             ];
             batch.count += 1;
             batch.slots += ring as u32;
@@ -350,7 +373,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             plan.meta
                 .extend(fields.iter().flat_map(|f| f.to_le_bytes()));
             let sign = if up { 1 } else { -1 };
-            for q in &p.pieces {
+            for q in p.pieces.iter().chain(tail) {
                 // Signed: a shell step toward the skin is a negative offset (u32 wraps back).
                 let offset = sign * q.ds as i64 * shell_floats
                     + q.dy.rem_euclid(h) * row
@@ -359,7 +382,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                 plan.pieces
                     .extend(piece.iter().flat_map(|f| f.to_le_bytes()));
             }
-            batch.pieces += p.pieces.len() as u32;
+            batch.pieces += n_pieces as u32;
             n_meta += 1;
         }
         if batch.count > 0 {
@@ -374,7 +397,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         .extend((0..desc.directions.len()).filter(|i| !listed[*i]));
     if plan.batches.is_empty() {
         // Every direction is blocked: one empty batch still writes the (zero) transfer.
-        let empty = open(&mut plan, 0, true);
+        let empty = open(&mut plan, 0, true, false);
         plan.batches.push(empty);
     }
     // One window past the data, so the last batch's window lies inside the buffer.
@@ -460,6 +483,9 @@ fn destroyed() -> Error {
 pub struct GpuBake {
     sh_pipeline: Option<ComputePipeline>,
     bake_pipeline: Option<ComputePipeline>,
+    /// The sweep's pipeline for batches with truncation windows (`WINDOWS`), built only when
+    /// a batch has them.
+    window_pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
     sh_set: vk::DescriptorSet,
     /// The march's one set, or one per sweep batch (each binds its batch's uniform windows).
@@ -831,6 +857,7 @@ impl GpuBake {
         let mut g = GpuBake {
             sh_pipeline: None,
             bake_pipeline: None,
+            window_pipeline: None,
             pool: vk::DescriptorPool::null(),
             sh_set: vk::DescriptorSet::null(),
             bake_sets: vec![],
@@ -1055,7 +1082,17 @@ impl GpuBake {
         ];
         // Only the method in use is compiled.
         let spec = [k as u32];
-        let sweep_spec = [k as u32, (ubo_bytes / 16) as u32, u32::from(ring_quads)];
+        let sweep_spec = [k as u32, (ubo_bytes / 16) as u32, u32::from(ring_quads), 0];
+        let sweep_desc = |name, spec| ComputePipelineDesc {
+            name,
+            spirv: match storage {
+                Storage::F16 => shaders::SWEEP_RGBA16F,
+                Storage::F32 => shaders::SWEEP_RGBA32F,
+            },
+            bindings: SWEEP_BINDINGS,
+            push_constant_bytes: std::mem::size_of::<SweepPush>() as u32,
+            specialization: spec,
+        };
         self.bake_pipeline = Some(ctx.create_compute_pipeline(&match self.method {
             BakeMethod::March => ComputePipelineDesc {
                 name: "furprt bake (march)",
@@ -1067,17 +1104,15 @@ impl GpuBake {
                 push_constant_bytes: std::mem::size_of::<BakePush>() as u32,
                 specialization: &spec,
             },
-            BakeMethod::Sweep => ComputePipelineDesc {
-                name: "furprt bake (sweep)",
-                spirv: match storage {
-                    Storage::F16 => shaders::SWEEP_RGBA16F,
-                    Storage::F32 => shaders::SWEEP_RGBA32F,
-                },
-                bindings: SWEEP_BINDINGS,
-                push_constant_bytes: std::mem::size_of::<SweepPush>() as u32,
-                specialization: &sweep_spec,
-            },
+            BakeMethod::Sweep => sweep_desc("furprt bake (sweep)", &sweep_spec),
         })?);
+        if sweep && self.batches.iter().any(|b| b.windows) {
+            let mut spec = sweep_spec;
+            spec[3] = 1;
+            self.window_pipeline = Some(
+                ctx.create_compute_pipeline(&sweep_desc("furprt bake (sweep, windows)", &spec))?,
+            );
+        }
 
         // The march's one set, or one per sweep batch; each set of either binds at most four
         // storage buffers, one storage image, three uniform buffers and two texel buffers.
@@ -1514,6 +1549,11 @@ impl GpuBake {
                 )],
             );
             let invocations = sweep_invocations(plane_w, plane_h) as u32;
+            let bp = if batch.windows {
+                self.window_pipeline.as_ref().ok_or_else(destroyed)?
+            } else {
+                bp
+            };
             bp.record_dispatch(
                 d,
                 cmd,
@@ -1687,9 +1727,13 @@ impl GpuBake {
         if let Some(i) = self.image.take() {
             keep(ctx.destroy_image(i));
         }
-        for p in [self.sh_pipeline.take(), self.bake_pipeline.take()]
-            .into_iter()
-            .flatten()
+        for p in [
+            self.sh_pipeline.take(),
+            self.bake_pipeline.take(),
+            self.window_pipeline.take(),
+        ]
+        .into_iter()
+        .flatten()
         {
             ctx.destroy_compute_pipeline(p);
         }

@@ -15,5 +15,5 @@ pub mod gpu;
 pub mod sweep;
 pub mod transmittance;
 
-pub use cpu::{bake_cpu, light_ground_truth, BakeDesc, Transfer};
+pub use cpu::{bake_cpu, light_ground_truth, light_ground_truths, BakeDesc, Transfer};
 pub use transmittance::{optical_path, transmittance, MarchDesc, RayEnd};

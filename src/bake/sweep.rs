@@ -21,7 +21,7 @@
 //! which smooths sub-texel structure (hair shadows) by a fraction `f(1 − f)` of a texel² per
 //! axis and read, `f` the fractional part of the offset; the reads compound down the fur. The
 //! stride trades walk length for fewer, better-placed reads: per direction, among the strides
-//! whose walk stays within [`STRIDE_BUDGET`] texel steps (at most [`MAX_STRIDE`] shells), it
+//! whose walk stays within the budget (`bake.sweep_budget`) texel steps (at most [`MAX_STRIDE`] shells), it
 //! takes the one with the least smoothing `Σ_axes f(1 − f) · ⌈S/m⌉` (ties: the shorter walk).
 //! Steep directions, whose walks are short, then step over many shells between reads (walking
 //! to the top is the exact march), and near-horizontal ones read every shell.
@@ -30,14 +30,40 @@
 //! * The bilinear read above: exact when `m·o` is a whole number of texels (straight up, the
 //!   45° diagonals of a cubic lattice, or within `m` shells of the exit face). Transmittance,
 //!   not the optical path, is interpolated: a read then keeps the mean light of its
-//!   neighbourhood, where interpolating paths darkens it (`exp` is convex).
-//! * **Ray length:** a ray whose walk is longer than `max_ray_length` is walked to that
-//!   length and stops, exactly as the march does. A ray whose walks are shorter is followed to
-//!   the top (or the transparent bottom), where the march would stop it after
-//!   `max_ray_length`: the sweep sees more fur there, never less. Such rays have crossed at
-//!   least `max_ray_length` world units of fur when the march stops them (256 by default,
-//!   `T` ≈ e⁻¹⁰⁰ at the default scene's density), so the difference is far below the f16
-//!   storage step; `tests/sweep.rs` measures it.
+//!   neighbourhood, where interpolating paths darkens it (`exp` is convex; interpolating
+//!   depths instead measured 0.50 % against the ground truth under a constant light on the
+//!   default scene, against 0.20 % for transmittance and 0.13 % for the march).
+//!
+//! # Ray length (exact)
+//! The march stops a ray after `max_ray_length` (module `transmittance`), counted from each
+//! voxel, which no product of per-stride factors can reproduce. So where it matters, the
+//! sweep works in **optical depth** `τ` (absorption included) instead of transmittance:
+//! with `ℓ` the length of one stride and `J = ⌊max_ray_length / ℓ⌋` whole strides,
+//!
+//! `τ_march(c) = τ_top(c) − τ_top(c + J·m·o) + τ_tail(c)`,
+//!
+//! `τ_top` the depth to the top (the recursion above, in sums), read `J·m` shells on, and
+//! `τ_tail` the pieces from `J` strides on to `max_ray_length` ([`Window`]). A direction has a
+//! window when `J·m` is less than the shell count (near-horizontal directions: `ω_z` below
+//! about `shells·spacing / max_ray_length`); its ring then keeps `J·m + 1` shells of depths,
+//! and a depth read interpolates transmittance like the read above ([`read_depth`]), relative
+//! to the least corner so that deep voxels neither underflow nor lose the difference. Other
+//! directions keep transmittances, as before. A ray whose first stride is already longer than
+//! `max_ray_length` is walked to that length and stops, as the march does.
+//!
+//! (Before the windows, the sweep followed such rays to the top: it saw more fur than the
+//! march, up to 0.38 in `T` on the default scene's near-horizontal directions, and most of
+//! its excess light error on the default scene came from that, not from the reads.)
+//!
+//! # Lattice directions (`bake.snap_deg`)
+//! A direction `(p·texel, q·texel, m·spacing)` with whole `p, q, m` crosses a whole number of
+//! texels every `m` shells, so its stride `m` reads voxel centres and the sweep **is** the
+//! march for it, to rounding (windows included). [`snap_directions`] moves each bake direction
+//! by at most `snap_deg` onto such a direction, the cheapest walk within the budget, keeping
+//! the set's quarter-turn symmetry and equal weights. That changes the quadrature, not the
+//! transmittance: the march on the moved set differs from the march on the Fibonacci set by
+//! the quadrature's own noise, which under Green's light is of the order of a whole percent
+//! (README "The sweep" has the table for six environments).
 //!
 //! Directions toward an opaque skin (`ω_z < 0`) are blocked (`T = 0`) and cost nothing.
 
@@ -57,9 +83,9 @@ pub const MAX_PATTERN_PIECES: u64 = 1 << 24;
 /// The default of `bake.sweep_budget`: the most texel steps the sweep walks per direction
 /// before it reads a finished shell (it takes the stride with the least smoothing among those
 /// within the budget; see the module note). Measured on the default scene (CPU, light under
-/// Green's environment against the march): budget 1 (read every shell) 1.80 % relative RMSE,
-/// 8: 0.52 %, 16: 0.27 %, 24: 0.21 %, for 14.5, 17.0, 22.7 and 28.5 density reads per voxel and
-/// direction.
+/// Green's environment against the march, `cargo run --release --example sweep_vs_march`):
+/// budget 1 (read every shell) 1.80 % relative RMSE, 8: 0.49 %, 16: 0.22 %, 24: 0.14 %, for
+/// 10.5, 13.0, 18.7 and 24.7 density reads per voxel and direction (truncation tails included).
 pub const DEFAULT_BUDGET: f64 = 8.0;
 
 /// Most shells one walk spans.
@@ -91,13 +117,30 @@ pub struct Pattern {
     /// Horizontal offset `stride·o` (texels) from a voxel centre to where its ray meets the
     /// centre height of the shell it reads.
     pub offset: [f64; 2],
+    /// Where the march stops rays inside the volume (module note, "Ray length"): `None` when
+    /// no voxel's ray is cut short by `max_ray_length` before it leaves the volume.
+    pub window: Option<Window>,
+}
+
+/// The last whole stride within `max_ray_length`: `J = ⌊max_ray_length / ℓ⌋` strides of
+/// length `ℓ` reach the centre height of the shell `shells = J·stride` on, at `offset =
+/// J·stride·o`, and `tail` holds the pieces from there to `max_ray_length` (relative to the
+/// start voxel, like [`Pattern::pieces`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Window {
+    pub shells: usize,
+    pub offset: [f64; 2],
+    pub tail: Vec<Piece>,
 }
 
 /// The stride of a direction with per-shell offset `o` (texels) in a volume of `shells`, for
 /// a walk of at most `budget` texel steps (`bake.sweep_budget`).
 pub fn stride(o: [f64; 2], shells: usize, budget: f64) -> usize {
     let per_shell = 1.0 + o[0].abs() + o[1].abs();
-    let most = ((budget / per_shell).floor() as usize).clamp(1, MAX_STRIDE.min(shells.max(1)));
+    // The 1e-9: a lattice direction's walk (`snap_directions`) fits the budget exactly, and
+    // its per-shell cost, computed from the unit vector, may round just above m + p + q over m.
+    let most =
+        ((budget / per_shell + 1e-9).floor() as usize).clamp(1, MAX_STRIDE.min(shells.max(1)));
     let smoothing = |m: usize| {
         let g = |v: f64| {
             let f = v - v.floor();
@@ -158,13 +201,22 @@ impl Lattice {
     }
 }
 
-/// Upper bound on the pieces of one direction's pattern (the walk's voxel steps + 3), before
-/// building it.
+/// Upper bound on the pieces of one direction's pattern (the walk's voxel steps + 3, and as
+/// many again for a window's tail, shorter than one stride), before building it.
 pub fn pieces_bound(lattice: &Lattice, march: &MarchDesc, dir: DVec3) -> u64 {
     let Lattice { texel, spacing, .. } = *lattice;
-    let end = walk_end(spacing, lattice.stride_of(dir), march, dir);
+    let m = lattice.stride_of(dir);
+    let end = walk_end(spacing, m, march, dir);
     let steps = end * (dir.x.abs() / texel + dir.y.abs() / texel + dir.z.abs() / spacing);
-    steps.min(u32::MAX as f64) as u64 + 3
+    let one = steps.min(u32::MAX as f64) as u64 + 3;
+    let window = dir.z != 0.0
+        && m as f64 * spacing / dir.z.abs() <= march.max_ray_length
+        && (march.max_ray_length / end).floor() * (m as f64) < lattice.shells as f64;
+    if window {
+        2 * one
+    } else {
+        one
+    }
 }
 
 fn walk_end(spacing: f64, m: usize, march: &MarchDesc, dir: DVec3) -> f64 {
@@ -195,26 +247,55 @@ impl Pattern {
         let o = shell_offset(texel, spacing, dir);
         let m = lattice.stride_of(dir);
         let end = walk_end(spacing, m, march, dir);
+        let recurse = dir.z != 0.0 && m as f64 * spacing / dir.z.abs() <= march.max_ray_length;
+        // The march stops a ray inside the volume when J whole strides reach a shell that
+        // exists and `max_ray_length` ends before the top: then the tail from J strides on to
+        // `max_ray_length` is walked too (same crossings, so the same pieces as the march's).
+        let window_at = if recurse {
+            let j = (march.max_ray_length / end).floor();
+            let shells = j * m as f64;
+            (shells < lattice.shells as f64).then_some((shells as usize, j * end))
+        } else {
+            None
+        };
+        let walk_to = window_at.map_or(end, |_| march.max_ray_length);
         let next = |a: usize, n: u64| (n as f64 + 0.5) * delta[a];
         let mut crossings = [0u64; 3];
         let mut t_next = [next(0, 0), next(1, 0), next(2, 0)];
         let (mut x, mut y, mut ds) = (0i64, 0i64, 0usize);
         let mut pieces = vec![];
+        let mut tail = vec![];
         let mut t = 0.0f64;
         loop {
             let [tx, ty, tz] = t_next;
-            let t_exit = tx.min(ty).min(tz).min(end);
+            // Stops at the stride's end, and (with a window) splits at J strides.
+            let mut t_exit = tx.min(ty).min(tz).min(walk_to);
+            if t < end {
+                t_exit = t_exit.min(end);
+            }
+            let tail_from = window_at.map_or(f64::INFINITY, |(_, at)| at);
+            if t < tail_from {
+                t_exit = t_exit.min(tail_from);
+            }
             if t_exit > t {
-                pieces.push(Piece {
+                let piece = Piece {
                     dx: x,
                     dy: y,
                     ds,
                     len: t_exit - t,
-                });
+                };
+                if t < end {
+                    pieces.push(piece);
+                } else if t >= tail_from {
+                    tail.push(piece);
+                }
             }
             t = t_exit;
-            if t >= end {
+            if t >= walk_to {
                 break;
+            }
+            if t_exit < tx.min(ty).min(tz) {
+                continue; // a split, not a crossing
             }
             if tz <= tx && tz <= ty {
                 crossings[2] += 1;
@@ -230,13 +311,28 @@ impl Pattern {
                 y += if d[1] > 0.0 { 1 } else { -1 };
             }
         }
-        let recurse = dir.z != 0.0 && m as f64 * spacing / dir.z.abs() <= march.max_ray_length;
+        // A lattice direction's offset is a whole number of texels, up to the rounding of its
+        // unit vector: make it one, so its read takes one texel with weight exactly 1.
+        let whole = |v: f64| {
+            let r = v.round();
+            if (v - r).abs() <= 1e-9 * r.abs().max(1.0) {
+                r
+            } else {
+                v
+            }
+        };
+        let window = window_at.map(|(shells, _)| Window {
+            shells,
+            offset: [whole(shells as f64 * o[0]), whole(shells as f64 * o[1])],
+            tail,
+        });
         Some(Pattern {
             up: dir.z >= 0.0,
             stride: m,
             pieces,
             recurse,
-            offset: [m as f64 * o[0], m as f64 * o[1]],
+            offset: [whole(m as f64 * o[0]), whole(m as f64 * o[1])],
+            window,
         })
     }
 
@@ -253,6 +349,94 @@ impl Pattern {
         } else {
             s.checked_sub(ds)
         }
+    }
+}
+
+/// The lattice direction set (module note, "Lattice directions"): each direction of `base`,
+/// the first azimuth quadrant (`x > 0`, `y ≥ 0`) of a quarter-turn symmetric set, moves to the
+/// lattice direction `(p·texel, q·texel, ±m·spacing)` (whole `p, q ≥ 0`, not both 0,
+/// `1 ≤ m ≤ MAX_STRIDE` and at most the shell count, `z` keeping its sign) with the cheapest
+/// walk `m + p + q` texel steps within the budget (or `m = 1`, which [`stride`] takes whatever
+/// the budget), among those within `max_angle` radians of it and not taken by an earlier
+/// direction (ties: the nearer). `(0, q, m)` lies on the quadrant's far edge, the quarter turn
+/// of `(q, 0, m)`, so the two count as one. A direction with no such
+/// neighbour stays as it is (the sweep reads it bilinearly). The result is the snapped quadrant
+/// turned by 0°, 90°, 180° and 270° about z, in the order of
+/// [`sh::directions::fibonacci_quad_symmetric`], so it keeps that set's exact quarter-turn
+/// symmetry and its equal weights.
+pub fn snap_directions(base: &[DVec3], lattice: &Lattice, max_angle: f64) -> Vec<DVec3> {
+    let mut taken = std::collections::HashSet::new();
+    let top = MAX_STRIDE.min(lattice.shells.max(1));
+    let snapped: Vec<DVec3> = base
+        .iter()
+        .map(|&d| {
+            if d.z == 0.0 || d.x <= 0.0 || d.y < 0.0 {
+                return d;
+            }
+            let o = shell_offset(lattice.texel, lattice.spacing, d);
+            let mut best: Option<(u64, f64, [u64; 3], [u64; 3])> = None;
+            for m in 1..=top as u64 {
+                let (mx, my) = (m as f64 * o[0], m as f64 * o[1]);
+                for p in [mx.floor(), mx.ceil()] {
+                    for q in [my.floor(), my.ceil()] {
+                        if p < 0.0 || q < 0.0 || p + q == 0.0 {
+                            continue;
+                        }
+                        let (p, q) = (p as u64, q as u64);
+                        let cost = m + p + q;
+                        if m > 1 && cost as f64 > lattice.budget {
+                            continue;
+                        }
+                        let v = DVec3::new(
+                            p as f64 * lattice.texel,
+                            q as f64 * lattice.texel,
+                            d.z.signum() * m as f64 * lattice.spacing,
+                        )
+                        .normalize();
+                        let angle = v.dot(d).clamp(-1.0, 1.0).acos();
+                        let g = gcd(gcd(p, q), m);
+                        let key = if p == 0 {
+                            [q / g, 0, m / g]
+                        } else {
+                            [p / g, q / g, m / g]
+                        };
+                        if angle > max_angle || taken.contains(&(key, d.z > 0.0)) {
+                            continue;
+                        }
+                        if best.is_none_or(|(c, a, _, _)| (cost, angle) < (c, a)) {
+                            best = Some((cost, angle, key, [p, q, m]));
+                        }
+                    }
+                }
+            }
+            match best {
+                Some((_, _, key, [p, q, m])) => {
+                    taken.insert((key, d.z > 0.0));
+                    DVec3::new(
+                        p as f64 * lattice.texel,
+                        q as f64 * lattice.texel,
+                        d.z.signum() * m as f64 * lattice.spacing,
+                    )
+                    .normalize()
+                }
+                None => d,
+            }
+        })
+        .collect();
+    (0..4)
+        .flat_map(|quarter| {
+            snapped
+                .iter()
+                .map(move |d| sh::directions::rotate_quarter(*d, quarter))
+        })
+        .collect()
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
     }
 }
 
@@ -291,6 +475,51 @@ fn bilinear(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f
     lerp(a, b, fv)
 }
 
+/// Optical depth `τ` at `(x, y) + o` (texels) of a periodic `w × h` plane of voxel-centre
+/// depths: the depth whose transmittance is the **bilinear interpolation of the
+/// transmittances** `e^{−τ}` of the four centres around it (the same read as [`bilinear`] on
+/// transmittances), computed relative to the least depth among the centres with weight, so
+/// it neither underflows nor loses the small differences of deep voxels. A whole-texel `o`
+/// reads one centre exactly.
+fn read_depth(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
+    let (u, v) = (x as f64 + o[0], y as f64 + o[1]);
+    let (u0, v0) = (u.floor(), v.floor());
+    let (fu, fv) = (u - u0, v - v0);
+    let wrap = |i: f64, n: usize| (i as i64).rem_euclid(n as i64) as usize;
+    let (x0, x1) = (wrap(u0, w), wrap(u0 + 1.0, w));
+    let (y0, y1) = (wrap(v0, h), wrap(v0 + 1.0, h));
+    let c = [
+        q[y0 * w + x0],
+        q[y0 * w + x1],
+        q[y1 * w + x0],
+        q[y1 * w + x1],
+    ];
+    if fu == 0.0 && fv == 0.0 {
+        return c[0];
+    }
+    let has = [true, fu > 0.0, fv > 0.0, fu > 0.0 && fv > 0.0];
+    let least = c
+        .iter()
+        .zip(has)
+        .filter(|(_, h)| *h)
+        .fold(f64::INFINITY, |m, (v, _)| m.min(*v));
+    // Only corners with weight are used: one without may lie far below `least`.
+    let e = |i: usize| (least - c[i]).exp();
+    // a + f·(b − a): exactly a where a = b (an unshadowed neighbourhood stays exactly 0).
+    let row = |i: usize| {
+        if fu > 0.0 {
+            e(i) + fu * (e(i + 1) - e(i))
+        } else {
+            e(i)
+        }
+    };
+    let mut t = row(0);
+    if fv > 0.0 {
+        t += fv * (row(2) - t);
+    }
+    least - t.ln()
+}
+
 /// Transmittance of every voxel toward `dir` by the sweep with walks of at most `budget` texel
 /// steps. `out` gets `width · height · shells` values indexed like the volume.
 pub fn transmittance_all(
@@ -306,43 +535,78 @@ pub fn transmittance_all(
         return;
     };
     let plane = w * h;
-    for s in p.order(n) {
-        // The shell read is done already (it lies `stride` shells back in sweep order).
-        let read = p.step(s, p.stride, n).filter(|_| p.recurse);
-        let (done, cur) = if p.up {
-            let (lo, hi) = out.split_at_mut((s + 1) * plane);
-            (
-                read.map(|r| &hi[(r - s - 1) * plane..(r - s) * plane]),
-                &mut lo[s * plane..],
-            )
+    // The ring the GPU keeps, here whole: per voxel centre the transmittance to the top (or
+    // the transparent bottom), or, for a direction with a truncation window, the optical
+    // depth (absorption included), whose difference the window takes.
+    let depth = p.window.is_some();
+    let mut ring = vec![0.0f64; vol.voxels()];
+    let path = |pieces: &[Piece], s: usize, x: usize, y: usize| {
+        let mut path = 0.0;
+        for q in pieces {
+            // Past the exit face the ray meets no fur.
+            let Some(z) = p.step(s, q.ds, n) else { break };
+            let xx = (x as i64 + q.dx).rem_euclid(w as i64) as usize;
+            let yy = (y as i64 + q.dy).rem_euclid(h as i64) as usize;
+            path += vol.data[z * plane + yy * w + xx] as f64 * q.len;
+        }
+        path
+    };
+    let transmittance = |path: f64| {
+        if path == 0.0 {
+            1.0
         } else {
-            let (lo, hi) = out.split_at_mut(s * plane);
-            (
-                read.map(|r| &lo[r * plane..(r + 1) * plane]),
-                &mut hi[..plane],
-            )
+            (-march.absorption * path).exp()
+        }
+    };
+    for s in p.order(n) {
+        // The shells read are done already (they lie `stride` and the window's shells back
+        // in sweep order).
+        let read = p.step(s, p.stride, n).filter(|_| p.recurse);
+        let window = p
+            .window
+            .as_ref()
+            .and_then(|win| p.step(s, win.shells, n).map(|r| (win, r)));
+        let (done, cur) = if p.up {
+            let (lo, hi) = ring.split_at_mut((s + 1) * plane);
+            (hi as &[f64], &mut lo[s * plane..])
+        } else {
+            let (lo, hi) = ring.split_at_mut(s * plane);
+            (lo as &[f64], &mut hi[..plane])
         };
-        cur.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            for (x, t) in row.iter_mut().enumerate() {
-                let mut path = 0.0;
-                for q in &p.pieces {
-                    // Past the exit face the ray meets no fur.
-                    let Some(z) = p.step(s, q.ds, n) else { break };
-                    let xx = (x as i64 + q.dx).rem_euclid(w as i64) as usize;
-                    let yy = (y as i64 + q.dy).rem_euclid(h as i64) as usize;
-                    path += vol.data[z * plane + yy * w + xx] as f64 * q.len;
+        // `done` holds the shells past s in sweep order; `at(r)` is shell r's plane in it.
+        let at = |r: usize| {
+            let i = if p.up { r - s - 1 } else { r };
+            &done[i * plane..(i + 1) * plane]
+        };
+        let outs = &mut out[s * plane..(s + 1) * plane];
+        cur.par_chunks_mut(w)
+            .zip(outs.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (row, trow))| {
+                for (x, (v, t)) in row.iter_mut().zip(trow).enumerate() {
+                    let own = path(&p.pieces, s, x, y);
+                    if !depth {
+                        *v = transmittance(own);
+                        if let Some(r) = read {
+                            *v *= bilinear(at(r), w, h, x, y, p.offset);
+                        }
+                        *t = *v;
+                        continue;
+                    }
+                    *v = march.absorption * own;
+                    if let Some(r) = read {
+                        *v += read_depth(at(r), w, h, x, y, p.offset);
+                    }
+                    // Where the march stops the ray inside the volume: the depth of the J
+                    // strides (to the top, less the same from J strides on) and the tail.
+                    let mut seen = *v;
+                    if let Some((win, r)) = window {
+                        seen -= read_depth(at(r), w, h, x, y, win.offset);
+                        seen = seen.max(0.0) + march.absorption * path(&win.tail, s, x, y);
+                    }
+                    *t = if seen == 0.0 { 1.0 } else { (-seen).exp() };
                 }
-                let own = if path == 0.0 {
-                    1.0
-                } else {
-                    (-march.absorption * path).exp()
-                };
-                *t = match done {
-                    Some(d) => own * bilinear(d, w, h, x, y, p.offset),
-                    None => own,
-                };
-            }
-        });
+            });
     }
 }
 

@@ -991,6 +991,7 @@ fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
     };
     let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
     let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
+    let (mut exact, mut windows) = (0usize, 0usize);
     let lattice = Lattice::of(vol, desc.sweep_budget);
     for d in &desc.directions {
         if let Some(p) = Pattern::new(&lattice, &desc.march, *d) {
@@ -998,15 +999,43 @@ fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
             pieces += p.pieces.len();
             walked += 1;
             to_top += usize::from(p.stride >= vol.shells);
+            let whole = |o: [f64; 2]| o.iter().all(|v| v.fract() == 0.0);
+            exact += usize::from(
+                !p.recurse
+                    || (whole(p.offset) && p.window.as_ref().is_none_or(|w| whole(w.offset))),
+            );
+            windows += usize::from(p.window.is_some());
         }
     }
     let strides: Vec<String> = by_stride.iter().map(|(m, n)| format!("{m}: {n}")).collect();
     println!(
-        "explain: sweep, budget {} texel steps: directions per stride (shells walked between reads) {{{}}}; {:.1} density reads per voxel and direction on average; {to_top} directions walk to the top (exact)",
+        "explain: sweep, budget {} texel steps: directions per stride (shells walked between reads) {{{}}}; {:.1} density reads per voxel and direction on average; {to_top} directions walk to the top",
         desc.sweep_budget,
         strides.join(", "),
         pieces as f64 / walked.max(1) as f64
     );
+    println!(
+        "explain: sweep: {exact} of {walked} directions read only voxel centres (or never read), so the sweep is the exact march along them; the other {} read bilinearly; {windows} directions have rays cut short inside the volume by bake.max_ray_length (handled by a truncation window, not left out)",
+        walked - exact
+    );
+    if scene.bake.snap_deg > 0.0 {
+        let fib = furprt::sh::directions::fibonacci_quad_symmetric(desc.directions.len())
+            .unwrap_or_default();
+        let moves: Vec<f64> = desc
+            .directions
+            .iter()
+            .zip(&fib)
+            .map(|(a, b)| a.dot(*b).clamp(-1.0, 1.0).acos().to_degrees())
+            .collect();
+        let moved = moves.iter().filter(|m| **m > 0.0).count();
+        println!(
+            "explain: bake.snap_deg = {}: {moved} of {} directions moved onto the lattice, by {:.2}° on average and {:.2}° at most",
+            scene.bake.snap_deg,
+            moves.len(),
+            moves.iter().sum::<f64>() / moves.len().max(1) as f64,
+            moves.iter().fold(0.0f64, |m, v| m.max(*v))
+        );
+    }
 }
 
 /// A `/proc/self/status` field in KiB (Linux), e.g. `VmRSS` or `VmHWM`.

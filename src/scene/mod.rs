@@ -43,8 +43,9 @@ pub enum Skin {
 pub enum BakeMethod {
     /// One shell at a time, top down: each voxel walks `m` shells (one traversal pattern per
     /// direction, shared by every voxel) and multiplies in the transmittance of the shell `m`
-    /// on, read bilinearly (`bake::sweep`). About 10× faster than the march on lavapipe, with a
-    /// slightly larger error (README "The sweep").
+    /// on, read bilinearly, and takes the march's ray-length cut through optical depths
+    /// (`bake::sweep`). About 8–10× faster than the march on lavapipe; the march itself along
+    /// lattice directions (`bake.snap_deg`), and close to it elsewhere (README "The sweep").
     Sweep,
     /// The paper's method: every voxel marches to the top on its own (`bake::transmittance`).
     /// Exact; the default, and the baseline `furprt bench` compares against.
@@ -160,6 +161,11 @@ pub struct BakeSettings {
     pub tolerance: f64,
     pub method: BakeMethod,
     pub sweep_budget: f64,
+    /// Largest angle (degrees) a bake direction may move onto a lattice direction, one that
+    /// crosses a whole number of texels in a whole number of shells within the sweep budget
+    /// (`bake::sweep::snap_directions`); the sweep is exact along those. 0 keeps the Fibonacci
+    /// set as it is.
+    pub snap_deg: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -223,6 +229,7 @@ impl Default for BakeSettings {
             tolerance: 0.0,
             method: BakeMethod::March,
             sweep_budget: crate::bake::sweep::DEFAULT_BUDGET,
+            snap_deg: 0.0,
         }
     }
 }
@@ -289,6 +296,8 @@ pub mod limits {
     pub const MAX_RAY_LENGTH: f64 = 1e9;
     /// Texel steps of one sweep walk (`bake.sweep_budget`).
     pub const MAX_SWEEP_BUDGET: f64 = 1024.0;
+    /// Degrees a bake direction may move onto the lattice (`bake.snap_deg`).
+    pub const MAX_SNAP_DEG: f64 = 10.0;
     pub const MAX_CURVATURE: f64 = 1000.0;
     pub const MAX_INTENSITY: f64 = 1e9;
     pub const MAX_SHARPNESS: f64 = 1e4;
@@ -373,6 +382,7 @@ impl Scene {
         c.positive("bake.max_ray_length", b.max_ray_length, MAX_RAY_LENGTH)?;
         c.real("bake.tolerance", b.tolerance, 0.0, 1.0)?;
         c.real("bake.sweep_budget", b.sweep_budget, 1.0, MAX_SWEEP_BUDGET)?;
+        c.real("bake.snap_deg", b.snap_deg, 0.0, MAX_SNAP_DEG)?;
 
         let e = &self.environment;
         c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;

@@ -1,0 +1,64 @@
+//! The sweep's own error: the light `Σ e_i t_i` every voxel of a scene gets from the CPU sweep
+//! at several walk budgets, against the CPU march of the same directions (relative RMSE), with
+//! the density reads per voxel and direction each budget costs (pattern and window pieces).
+//! No ground truth: this isolates what the sweep changes from what the SH and the quadrature
+//! leave (`furprt accuracy` measures those).
+//!
+//! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS]`, e.g.
+//! `-- docs/accuracy-scene.toml 1,8,16`; the default is the default scene and 1,8,16,24,
+//! under the scene's own environment.
+
+use anyhow::{Context as _, Result};
+use furprt::bake::sweep::{Lattice, Pattern};
+use furprt::bake::{bake_cpu, BakeDesc};
+use furprt::fur::DensityVolume;
+use furprt::scene::BakeMethod;
+use furprt::sh::Basis;
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (scene, dir) = match args.first() {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| path.clone())?;
+            let dir = std::path::Path::new(path).parent().map(|p| p.to_path_buf());
+            (furprt::Scene::from_toml(&text, path)?, dir)
+        }
+        None => (furprt::Scene::default(), None),
+    };
+    let budgets: Vec<f64> = match args.get(1) {
+        Some(list) => list
+            .split(',')
+            .map(|b| b.parse().context("a budget"))
+            .collect::<Result<_>>()?,
+        None => vec![1.0, 8.0, 16.0, 24.0],
+    };
+    let vol = DensityVolume::from_scene(&scene);
+    let env = furprt::light::Environment::from_desc(&scene.environment, dir.as_deref())?;
+    let mut desc = BakeDesc::from_scene(&scene)?;
+    desc.method = BakeMethod::March;
+    let coeffs = env.project(&Basis::new(desc.bands), &desc.directions);
+    let march = bake_cpu(&vol, &desc, &|_| {})?.light(&coeffs);
+    let norm: f64 = march.iter().map(|v| v * v).sum();
+    desc.method = BakeMethod::Sweep;
+    for budget in budgets {
+        desc.sweep_budget = budget;
+        let light = bake_cpu(&vol, &desc, &|_| {})?.light(&coeffs);
+        let err: f64 = light.iter().zip(&march).map(|(a, b)| (a - b).powi(2)).sum();
+        let lattice = Lattice::of(&vol, budget);
+        let patterns: Vec<Pattern> = desc
+            .directions
+            .iter()
+            .filter_map(|d| Pattern::new(&lattice, &desc.march, *d))
+            .collect();
+        let reads: usize = patterns
+            .iter()
+            .map(|p| p.pieces.len() + p.window.as_ref().map_or(0, |w| w.tail.len()))
+            .sum();
+        println!(
+            "budget {budget}: {:.3} % against the march, {:.1} density reads per voxel and direction",
+            100.0 * (err / norm.max(f64::MIN_POSITIVE)).sqrt(),
+            reads as f64 / patterns.len().max(1) as f64
+        );
+    }
+    Ok(())
+}
