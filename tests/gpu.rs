@@ -119,6 +119,12 @@ fn gpu_vs_cpu(scene: &Scene) -> (f64, f64, f64) {
 /// toward zero (lavapipe truncates), so one ulp, 2^-10 relative, bounds it.
 fn assert_gpu_matches_cpu(label: &str, scene: &Scene) {
     let (scale, d32, d16) = gpu_vs_cpu(scene);
+    assert_within_gpu_tolerance(label, scale, d32, d16);
+}
+
+/// The tolerances of [`assert_gpu_matches_cpu`] on the largest CPU value and the f32 and f16
+/// differences.
+fn assert_within_gpu_tolerance(label: &str, scale: f64, d32: f64, d16: f64) {
     eprintln!(
         "{label}: max|t| = {scale}, f32 diff {:e} rel, f16 diff {:e} rel",
         d32 / scale,
@@ -237,16 +243,11 @@ fn lattice_sweep_with_windows_matches_cpu_march() {
                 bake_gpu(ctx, &vol, &desc, Storage::F16, &|_| {}).unwrap(),
             )
         });
-        let (scale, d32, d16) = (max_abs(&cpu), max_diff(&cpu, &g32), max_diff(&cpu, &g16));
-        eprintln!(
-            "lattice {width}×10×12: max|t| = {scale}, f32 diff {:e} rel, f16 diff {:e} rel",
-            d32 / scale,
-            d16 / scale
-        );
-        assert!(d32 <= 1e-4 * scale, "f32: {d32} > 1e-4 × {scale}");
-        assert!(
-            d16 <= 2f64.powi(-10) * scale * 1.01,
-            "f16: {d16} vs {scale}"
+        assert_within_gpu_tolerance(
+            &format!("lattice {width}×10×12, GPU sweep against the CPU march"),
+            max_abs(&cpu),
+            max_diff(&cpu, &g32),
+            max_diff(&cpu, &g16),
         );
     }
 }

@@ -1,6 +1,6 @@
 //! The shell sweep against the exact march: exact where its one approximation (bilinear
-//! reads of the neighbour shell) is exact, close elsewhere, never seeing less fur where the
-//! march stops a long ray.
+//! reads of the neighbour shell) is exact, which includes every lattice direction
+//! (`bake.snap_deg`) and the march's ray-length cut (truncation windows), and close elsewhere.
 
 use furprt::bake::sweep::{transmittance_all, Lattice, Pattern, DEFAULT_BUDGET};
 use furprt::bake::{transmittance, MarchDesc};

@@ -27,6 +27,9 @@
 //! of finished shells (`rgba32f` a quad at a time where W is a multiple of 4, else `r32f`) are
 //! read through uniform texel buffers; the rings are written as a storage buffer. On llvmpipe
 //! this is about 2.5× faster than reading everything as storage buffers (see the shader's note).
+//! Directions whose rays the march cuts short inside the volume (`sweep::Window`) keep optical
+//! depths in rings of `J·m + 1` shells and run in batches of their own on a second
+//! specialization (`WINDOWS`), built only when such a direction exists.
 //!
 //! # Splitting long bakes
 //! Pass 3 is recorded in chunks of whole voxels, each at most [`MARCHES_PER_SUBMIT`] ray
@@ -112,7 +115,7 @@ const SWEEP_TEXELS: u64 = 4;
 fn sweep_invocations(width: usize, height: usize) -> u64 {
     (width as u64).div_ceil(SWEEP_TEXELS) * height as u64
 }
-/// The most bytes the sweep's rings of finished transmittances may take.
+/// The most bytes the sweep's rings (finished transmittances or optical depths) may take.
 const MAX_PATH_BYTES: u64 = 64 << 20;
 /// Ring slots one batch may address (the direction header's 16-bit field).
 const MAX_RING_SLOTS: u64 = (1 << 16) - 1;
@@ -496,7 +499,7 @@ pub struct GpuBake {
     density: Option<Buffer>,
     accumulator: Option<Buffer>,
     /// Sweep only: per-direction pattern headers, pattern pieces, and the rings of finished
-    /// transmittances, with the texel views the sweep reads the density and the rings through.
+    /// transmittances (or optical depths), with the texel views the sweep reads the density and the rings through.
     meta: Option<Buffer>,
     pieces: Option<Buffer>,
     paths: Option<Buffer>,
@@ -737,7 +740,8 @@ pub struct BakeSizes {
     /// Partial sums between direction batches (`W·H·S·K` floats), or a 4-byte stub when the
     /// bake runs in one batch.
     pub accumulator: u64,
-    /// Sweep only: direction headers, pattern pieces and the rings of finished transmittances.
+    /// Sweep only: direction headers, pattern pieces and the rings of finished transmittances
+    /// (or optical depths).
     pub sweep_meta: u64,
     pub sweep_pieces: u64,
     pub sweep_paths: u64,

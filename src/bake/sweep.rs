@@ -460,31 +460,11 @@ pub fn check_patterns(vol: &DensityVolume, desc: &BakeDesc) -> Result<u64> {
     Ok(total)
 }
 
-/// Periodic bilinear read of a `w × h` plane of voxel-centre values at `(x, y) + o` (texels).
-fn bilinear(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
+/// The four voxel centres around `(x, y) + o` (texels) in a periodic `w × h` plane,
+/// `(x0, y0), (x1, y0), (x0, y1), (x1, y1)`, and the fractional offsets `(fu, fv)`.
+fn corners(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> ([f64; 4], f64, f64) {
     let (u, v) = (x as f64 + o[0], y as f64 + o[1]);
     let (u0, v0) = (u.floor(), v.floor());
-    let (fu, fv) = (u - u0, v - v0);
-    let wrap = |i: f64, n: usize| (i as i64).rem_euclid(n as i64) as usize;
-    let (x0, x1) = (wrap(u0, w), wrap(u0 + 1.0, w));
-    let (y0, y1) = (wrap(v0, h), wrap(v0 + 1.0, h));
-    // a + f·(b − a): exactly a where a = b (an unshadowed neighbourhood stays exactly 1).
-    let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
-    let a = lerp(q[y0 * w + x0], q[y0 * w + x1], fu);
-    let b = lerp(q[y1 * w + x0], q[y1 * w + x1], fu);
-    lerp(a, b, fv)
-}
-
-/// Optical depth `τ` at `(x, y) + o` (texels) of a periodic `w × h` plane of voxel-centre
-/// depths: the depth whose transmittance is the **bilinear interpolation of the
-/// transmittances** `e^{−τ}` of the four centres around it (the same read as [`bilinear`] on
-/// transmittances), computed relative to the least depth among the centres with weight, so
-/// it neither underflows nor loses the small differences of deep voxels. A whole-texel `o`
-/// reads one centre exactly.
-fn read_depth(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
-    let (u, v) = (x as f64 + o[0], y as f64 + o[1]);
-    let (u0, v0) = (u.floor(), v.floor());
-    let (fu, fv) = (u - u0, v - v0);
     let wrap = |i: f64, n: usize| (i as i64).rem_euclid(n as i64) as usize;
     let (x0, x1) = (wrap(u0, w), wrap(u0 + 1.0, w));
     let (y0, y1) = (wrap(v0, h), wrap(v0 + 1.0, h));
@@ -494,6 +474,25 @@ fn read_depth(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) ->
         q[y1 * w + x0],
         q[y1 * w + x1],
     ];
+    (c, u - u0, v - v0)
+}
+
+/// Periodic bilinear read of a `w × h` plane of voxel-centre values at `(x, y) + o` (texels).
+fn bilinear(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
+    let (c, fu, fv) = corners(q, w, h, x, y, o);
+    // a + f·(b − a): exactly a where a = b (an unshadowed neighbourhood stays exactly 1).
+    let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
+    lerp(lerp(c[0], c[1], fu), lerp(c[2], c[3], fu), fv)
+}
+
+/// Optical depth `τ` at `(x, y) + o` (texels) of a periodic `w × h` plane of voxel-centre
+/// depths: the depth whose transmittance is the **bilinear interpolation of the
+/// transmittances** `e^{−τ}` of the four centres around it (the same read as [`bilinear`] on
+/// transmittances), computed relative to the least depth among the centres with weight, so
+/// it neither underflows nor loses the small differences of deep voxels. A whole-texel `o`
+/// reads one centre exactly.
+fn read_depth(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
+    let (c, fu, fv) = corners(q, w, h, x, y, o);
     if fu == 0.0 && fv == 0.0 {
         return c[0];
     }
