@@ -44,6 +44,8 @@
 layout(local_size_x = 64) in;
 
 #define TEXELS 4
+// The most optical depth one stride adds to a window direction's ring (sweep::DEPTH_CAP).
+#define DEPTH_CAP 24.0
 
 // One direction's header, two uvec4s (meta[2 j] and meta[2 j + 1]; two loads instead of 18):
 //   x: first piece in `pieces`, counted from the batch's first
@@ -283,7 +285,9 @@ void main() {
         vec4 tau = pc.absorption * walk(own, m_first, m_count);
         vec4 ring_v;
         if (depth) {
-            ring_v = tau;
+            // Each stride adds at most DEPTH_CAP (src/bake/sweep.rs): the depths whose
+            // difference the window takes then stay small enough for f32.
+            ring_v = min(tau, vec4(DEPTH_CAP));
             if (read) {
                 ring_v += RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, true)
                                      : read_texels(read_plane, px, y, m_ox, m_oy, m_f, true);

@@ -252,6 +252,60 @@ fn lattice_sweep_with_windows_matches_cpu_march() {
     }
 }
 
+/// Stiff windows: a dense slab under empty shells, a transparent skin and absorption up to
+/// 10⁶, along lattice directions. A truncation window subtracts two depths to the far face;
+/// through the slab those are huge while the window above it is nearly empty, so an f32
+/// difference of uncapped depths lost everything (8·10⁻² of max |t| before `DEPTH_CAP`). The
+/// GPU sweep must still give the CPU march's transfer along lattice directions, and the CPU
+/// sweep's (f64) along the Fibonacci set.
+#[test]
+fn stiff_windows_match_cpu_march() {
+    use furprt::bake::sweep::{snap_directions, Lattice};
+    let mut vol = DensityVolume::filled(8, 8, 12, 1.0, 1.0, 0.0);
+    vol.data[..4 * 64].fill(1.0);
+    vol.data[6 * 64 + 9] = 0.001;
+    vol.data[8 * 64 + 20] = 0.002;
+    let fib = sh::directions::fibonacci_quad_symmetric(256).unwrap();
+    let lattice = Lattice::of(&vol, 32.0);
+    let snapped = snap_directions(&fib[..64], &lattice, 3f64.to_radians());
+    // The lattice set against the CPU march (exact there); the Fibonacci set, read
+    // bilinearly, against the CPU sweep.
+    for (absorption, (directions, budget, reference)) in [1.0, 1e4, 1e6].into_iter().flat_map(|r| {
+        [
+            (r, (&snapped, 32.0, BakeMethod::March)),
+            (r, (&fib, 8.0, BakeMethod::Sweep)),
+        ]
+    }) {
+        let mut desc = BakeDesc {
+            bands: 2,
+            directions: directions.clone(),
+            march: furprt::bake::MarchDesc {
+                absorption,
+                skin: furprt::scene::Skin::Transparent,
+                max_ray_length: 30.0,
+            },
+            method: reference,
+            sweep_budget: budget,
+        };
+        let cpu = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+        desc.method = BakeMethod::Sweep;
+        let (g32, g16) = with_gpu(|ctx| {
+            (
+                bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap(),
+                bake_gpu(ctx, &vol, &desc, Storage::F16, &|_| {}).unwrap(),
+            )
+        });
+        assert_within_gpu_tolerance(
+            &format!(
+                "stiff windows, absorption {absorption:e}, budget {budget}, against {reference:?}"
+            ),
+            max_abs(&cpu),
+            max_diff(&cpu, &g32),
+            max_diff(&cpu, &g16),
+        );
+    }
+}
+
 /// Embedding path: the whole bake recorded into one command buffer gives the same bits as
 /// the chunked standalone bake, and two bakes are identical; for both methods.
 #[test]

@@ -88,6 +88,14 @@ pub const MAX_PATTERN_PIECES: u64 = 1 << 24;
 /// 10.5, 13.0, 18.7 and 24.7 density reads per voxel and direction (truncation tails included).
 pub const DEFAULT_BUDGET: f64 = 8.0;
 
+/// The most optical depth one stride adds to a truncation window's ring
+/// (`bake_sweep.comp` has the same `DEPTH_CAP`): `e^{−24}` ≈ 4·10⁻¹¹ is no transmittance
+/// anywhere in the transfer, and capping each stride keeps the depths to the top, whose
+/// difference the window takes, at most 24 per stride, so an f32 difference loses at most
+/// that much's rounding, not that of a depth of 10⁶ through a dense layer (measured before
+/// the cap: 8·10⁻² of max |t| between the GPU and the CPU at absorption 10⁶).
+pub const DEPTH_CAP: f64 = 24.0;
+
 /// Most shells one walk spans.
 pub const MAX_STRIDE: usize = 16;
 
@@ -592,7 +600,7 @@ pub fn transmittance_all(
                         *t = *v;
                         continue;
                     }
-                    *v = march.absorption * own;
+                    *v = (march.absorption * own).min(DEPTH_CAP);
                     if let Some(r) = read {
                         *v += read_depth(at(r), w, h, x, y, p.offset);
                     }
