@@ -255,7 +255,7 @@ fn lattice_sweep_with_windows_matches_cpu_march() {
 /// Stiff windows: a dense slab under empty shells, a transparent skin and absorption up to
 /// 10⁶, along lattice directions. A truncation window subtracts two depths to the far face;
 /// through the slab those are huge while the window above it is nearly empty, so an f32
-/// difference of uncapped depths lost everything (8·10⁻² of max |t| before `DEPTH_CAP`). The
+/// difference of uncapped depths lost a few per cent (3.6·10⁻² of max |t| before `DEPTH_CAP`). The
 /// GPU sweep must still give the CPU march's transfer along lattice directions, and the CPU
 /// sweep's (f64) along the Fibonacci set.
 #[test]

@@ -177,6 +177,11 @@ fn out_of_range_values_name_the_field_value_and_range() {
             "1 ..= 1024",
         ),
         (
+            "[bake]\nsnap_deg = 11.0\n",
+            "bake.snap_deg = 11",
+            "0 ..= 10",
+        ),
+        (
             "[environment]\nintensity = -1.0\n",
             "environment.intensity = -1",
             "0 ..= ",

@@ -617,14 +617,10 @@ fn check_limits(
         "maxImageArrayLayers",
         lim.max_image_array_layers as u64,
     )?;
+    // The density is read only through texel views (the march's r32f one, checked below; the
+    // sweep's tiled rgba32f one, checked in `plan_sweep`), never bound as a storage buffer, so
+    // maxStorageBufferRange does not bound it.
     let range = lim.max_storage_buffer_range as u64;
-    over(
-        "volume.width × height × shells",
-        "density buffer bytes",
-        voxels * 4,
-        "maxStorageBufferRange",
-        range,
-    )?;
     over(
         "bake.directions",
         "direction buffer bytes",

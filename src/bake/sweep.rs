@@ -47,7 +47,9 @@
 //! window when `J·m` is less than the shell count (near-horizontal directions: `ω_z` below
 //! about `shells·spacing / max_ray_length`); its ring then keeps `J·m + 1` shells of depths,
 //! and a depth read interpolates transmittance like the read above ([`read_depth`]), relative
-//! to the least corner so that deep voxels neither underflow nor lose the difference. Other
+//! to the least corner so that deep voxels neither underflow nor lose the difference. Each
+//! stride adds at most [`DEPTH_CAP`] to those depths, so their f32 difference on the GPU keeps
+//! its precision through a dense layer (`e^{−24}` is no transmittance). Other
 //! directions keep transmittances, as before. A ray whose first stride is already longer than
 //! `max_ray_length` is walked to that length and stops, as the march does.
 //!
@@ -93,7 +95,7 @@ pub const DEFAULT_BUDGET: f64 = 8.0;
 /// anywhere in the transfer, and capping each stride keeps the depths to the top, whose
 /// difference the window takes, at most 24 per stride, so an f32 difference loses at most
 /// that much's rounding, not that of a depth of 10⁶ through a dense layer (measured before
-/// the cap: 8·10⁻² of max |t| between the GPU and the CPU at absorption 10⁶).
+/// the cap: 3.6·10⁻² of max |t| between the GPU and the CPU at absorption 10⁶).
 pub const DEPTH_CAP: f64 = 24.0;
 
 /// Most shells one walk spans.
