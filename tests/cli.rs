@@ -353,3 +353,32 @@ fn bake_explain_lists_the_sweep_strides() {
         .unwrap();
     assert_eq!(total, dirs, "{line}"); // as many upward as downward directions
 }
+
+/// `bake --explain` with `bake.snap_deg`: it says how far the directions moved, and more of
+/// them read only voxel centres (the sweep is the march along those) than without.
+#[test]
+fn bake_explain_counts_lattice_directions() {
+    let exact = |snap: f64| {
+        let dir = tempfile::tempdir().unwrap();
+        let text = bake_explain(
+            dir.path(),
+            &SMALL.replace(
+                "[bake]\n",
+                &format!("[bake]\nmethod = \"sweep\"\nsweep_budget = 32.0\nsnap_deg = {snap}\n"),
+            ),
+        );
+        assert_eq!(text.contains("onto the lattice, by"), snap > 0.0, "{text}");
+        let rest = text
+            .lines()
+            .find_map(|l| l.strip_prefix("explain: sweep: "))
+            .unwrap_or_else(|| panic!("{text}"));
+        let mut words = rest.split(' ');
+        let n: usize = words.next().unwrap().parse().unwrap();
+        assert_eq!(words.next(), Some("of"));
+        (n, words.next().unwrap().parse::<usize>().unwrap())
+    };
+    let (plain, walked) = exact(0.0);
+    let (snapped, walked_snapped) = exact(3.0);
+    assert_eq!(walked, walked_snapped);
+    assert!(snapped > plain, "{snapped} vs {plain} of {walked}");
+}

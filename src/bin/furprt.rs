@@ -976,10 +976,37 @@ fn explain_bake(scene: &Scene) {
             scene.bake.directions / 2
         );
     }
+    explain_snap(scene);
     if scene.bake.method == furprt::scene::BakeMethod::Sweep {
         explain_sweep(scene, &vol);
     } else {
         println!("explain: bake.method = \"march\": the sweep's patterns, rings and pipeline are not built");
+    }
+}
+
+/// `--explain` for `bake.snap_deg` (either method): how far the directions moved onto the
+/// lattice.
+fn explain_snap(scene: &Scene) {
+    let Ok(desc) = furprt::bake::BakeDesc::from_scene(scene) else {
+        return;
+    };
+    if scene.bake.snap_deg > 0.0 {
+        let fib = furprt::sh::directions::fibonacci_quad_symmetric(desc.directions.len())
+            .unwrap_or_default();
+        let moves: Vec<f64> = desc
+            .directions
+            .iter()
+            .zip(&fib)
+            .map(|(a, b)| a.dot(*b).clamp(-1.0, 1.0).acos().to_degrees())
+            .collect();
+        let moved = moves.iter().filter(|m| **m > 0.0).count();
+        println!(
+            "explain: bake.snap_deg = {}: {moved} of {} directions moved onto the lattice, by {:.2}° on average and {:.2}° at most",
+            scene.bake.snap_deg,
+            moves.len(),
+            moves.iter().sum::<f64>() / moves.len().max(1) as f64,
+            moves.iter().fold(0.0f64, |m, v| m.max(*v))
+        );
     }
 }
 
@@ -1002,6 +1029,7 @@ fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
             let whole = |o: [f64; 2]| o.iter().all(|v| v.fract() == 0.0);
             exact += usize::from(
                 !p.recurse
+                    || p.stride >= vol.shells
                     || (whole(p.offset) && p.window.as_ref().is_none_or(|w| whole(w.offset))),
             );
             windows += usize::from(p.window.is_some());
@@ -1015,27 +1043,9 @@ fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
         pieces as f64 / walked.max(1) as f64
     );
     println!(
-        "explain: sweep: {exact} of {walked} directions read only voxel centres (or never read), so the sweep is the exact march along them; the other {} read bilinearly; {windows} directions have rays cut short inside the volume by bake.max_ray_length (handled by a truncation window, not left out)",
+        "explain: sweep: {exact} of {walked} directions read only voxel centres (or never read a shell), so the sweep is the exact march along them; the other {} read bilinearly; {windows} directions have rays cut short inside the volume by bake.max_ray_length (handled by a truncation window, not left out)",
         walked - exact
     );
-    if scene.bake.snap_deg > 0.0 {
-        let fib = furprt::sh::directions::fibonacci_quad_symmetric(desc.directions.len())
-            .unwrap_or_default();
-        let moves: Vec<f64> = desc
-            .directions
-            .iter()
-            .zip(&fib)
-            .map(|(a, b)| a.dot(*b).clamp(-1.0, 1.0).acos().to_degrees())
-            .collect();
-        let moved = moves.iter().filter(|m| **m > 0.0).count();
-        println!(
-            "explain: bake.snap_deg = {}: {moved} of {} directions moved onto the lattice, by {:.2}° on average and {:.2}° at most",
-            scene.bake.snap_deg,
-            moves.len(),
-            moves.iter().sum::<f64>() / moves.len().max(1) as f64,
-            moves.iter().fold(0.0f64, |m, v| m.max(*v))
-        );
-    }
 }
 
 /// A `/proc/self/status` field in KiB (Linux), e.g. `VmRSS` or `VmHWM`.
