@@ -47,14 +47,9 @@ fn main() -> Result<()> {
                 .context("ground-truth directions")?;
             let w = furprt::sh::directions::weight(dirs.len());
             let rule: Vec<(DVec3, f64)> = dirs.iter().map(|d| (*d, w)).collect();
-            let radiance: Vec<Box<dyn Fn(DVec3) -> f64 + Sync + '_>> = envs
-                .iter()
-                .map(|(_, e)| Box::new(move |d| e.radiance(d)) as Box<dyn Fn(DVec3) -> f64 + Sync>)
-                .collect();
-            let refs: Vec<&(dyn Fn(DVec3) -> f64 + Sync)> =
-                radiance.iter().map(|f| f.as_ref()).collect();
+            let radiance: Vec<_> = envs.iter().map(|(_, e)| move |d| e.radiance(d)).collect();
             let march = BakeDesc::from_scene(&scene)?.march;
-            let t = light_ground_truths(&vol, &march, &refs, &rule);
+            let t = light_ground_truths(&vol, &march, &radiance, &rule);
             let bytes: Vec<u8> = t.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
             std::fs::write(&cache, bytes)?;
             t

@@ -138,7 +138,6 @@ vec4 blend(vec4 c00, vec4 c10, vec4 c01, vec4 c11, vec2 f) {
 // Depths: the depth whose transmittance is that interpolation, taken relative to the least
 // depth among the corners with weight (no underflow, no lost differences).
 vec4 blend_depth(vec4 c00, vec4 c10, vec4 c01, vec4 c11, vec2 f) {
-    // (the caller has returned c00 for a whole-texel offset)
     bool fx = f.x > 0.0, fy = f.y > 0.0;
     vec4 least = c00;
     if (fx) least = min(least, c10);
@@ -153,6 +152,15 @@ vec4 blend_depth(vec4 c00, vec4 c10, vec4 c01, vec4 c11, vec2 f) {
         a += f.y * (b - a);
     }
     return least - log(a);
+}
+
+// A read's value from its corners: one centre at a whole-texel offset, else the
+// interpolation of the ring's kind.
+vec4 interpolate(vec4 c00, vec4 c10, vec4 c01, vec4 c11, vec2 f, bool depth) {
+    if (f.x == 0.0 && f.y == 0.0) {
+        return c00;
+    }
+    return depth ? blend_depth(c00, c10, c01, c11, f) : blend(c00, c10, c01, c11, f);
 }
 
 // RING_QUADS: the quad's texels 4 qx ... + 3 in row y, read at offset (ox, oy) + f from the
@@ -181,11 +189,7 @@ vec4 read_quads(uint plane, uint qx, uint y, uint ox, uint oy, vec2 f, bool dept
             : vec4(lo.w, hi.xyz);
         right[r] = vec4(rows[r].yzw, hi[shift]);
     }
-    if (f.x == 0.0 && f.y == 0.0) {
-        return rows[0];
-    }
-    return depth ? blend_depth(rows[0], right[0], rows[1], right[1], f)
-                 : blend(rows[0], right[0], rows[1], right[1], f);
+    return interpolate(rows[0], right[0], rows[1], right[1], f, depth);
 }
 
 // Otherwise: the quad's texels px[t] of row y, one r32f fetch per corner, from a plane of
@@ -205,10 +209,7 @@ vec4 read_texels(uint plane, uint px[TEXELS], uint y, uint ox, uint oy, vec2 f, 
         c[2][t] = f.y > 0.0 ? texelFetch(paths, int(plane + y1 * w + x0)).r : 0.0;
         c[3][t] = f.x > 0.0 && f.y > 0.0 ? texelFetch(paths, int(plane + y1 * w + x1)).r : 0.0;
     }
-    if (f.x == 0.0 && f.y == 0.0) {
-        return c[0];
-    }
-    return depth ? blend_depth(c[0], c[1], c[2], c[3], f) : blend(c[0], c[1], c[2], c[3], f);
+    return interpolate(c[0], c[1], c[2], c[3], f, depth);
 }
 
 void main() {

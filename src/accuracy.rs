@@ -226,13 +226,11 @@ pub fn sweep(
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let radiances: Vec<Box<dyn Fn(DVec3) -> f64 + Sync + '_>> = envs
+    let radiances: Vec<_> = envs
         .iter()
-        .map(|(_, env)| Box::new(move |d| env.radiance(d)) as Box<dyn Fn(DVec3) -> f64 + Sync>)
+        .map(|(_, env)| move |d| env.radiance(d))
         .collect();
-    let refs: Vec<&(dyn Fn(DVec3) -> f64 + Sync)> = radiances.iter().map(|f| f.as_ref()).collect();
-    let lights = bake::light_ground_truths(&ref_vol, &march, &refs, &rule);
-    for ((_, _), light) in envs.iter().zip(lights) {
+    for light in bake::light_ground_truths(&ref_vol, &march, &radiances, &rule) {
         let t = light_as_transfer(&ref_vol, &light);
         let sv = SceneView::from_scene(&reference);
         let (img, _) = with_offscreen(ctx, &ref_vol, &t, Storage::F32, desc, |off| {

@@ -193,10 +193,10 @@ pub fn light_ground_truth(
 /// [`light_ground_truth`] for several environments at once: each voxel's transmittance
 /// toward each direction is marched once and weighted by every environment (the march is
 /// the whole cost, so `n` environments cost about one). One light per environment, in order.
-pub fn light_ground_truths(
+pub fn light_ground_truths<F: Fn(DVec3) -> f64 + Sync>(
     vol: &DensityVolume,
     march: &MarchDesc,
-    envs: &[&(dyn Fn(DVec3) -> f64 + Sync)],
+    envs: &[F],
     rule: &[(DVec3, f64)],
 ) -> Vec<Vec<f64>> {
     let n = envs.len();

@@ -288,8 +288,9 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
         // Directions without windows first, then those with (stable: the same order each
         // time), so each kind fills batches of its own.
         side.sort_by_key(|(_, p)| p.window.is_some());
-        let first_windows = side.first().is_some_and(|(_, p)| p.window.is_some());
-        let mut batch = open(&mut plan, n_meta, up, first_windows);
+        // Opened without windows: a side that has only windowed directions swaps this empty
+        // batch for one with them at its first direction (an empty batch is never kept).
+        let mut batch = open(&mut plan, n_meta, up, false);
         let mut iterations = fixed;
         for (i, p) in side.iter() {
             let tail = p.window.as_ref().map_or(&[][..], |win| &win.tail[..]);

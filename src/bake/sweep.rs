@@ -219,14 +219,35 @@ pub fn pieces_bound(lattice: &Lattice, march: &MarchDesc, dir: DVec3) -> u64 {
     let end = walk_end(spacing, m, march, dir);
     let steps = end * (dir.x.abs() / texel + dir.y.abs() / texel + dir.z.abs() / spacing);
     let one = steps.min(u32::MAX as f64) as u64 + 3;
-    let window = dir.z != 0.0
-        && m as f64 * spacing / dir.z.abs() <= march.max_ray_length
-        && (march.max_ray_length / end).floor() * (m as f64) < lattice.shells as f64;
-    if window {
+    if window_at(lattice, march, dir, m, end).is_some() {
         2 * one
     } else {
         one
     }
+}
+
+/// Whether the walk of stride `m` reaches the centre height of the shell `m` on within
+/// `max_ray_length` (then that shell is read).
+fn recurses(spacing: f64, m: usize, march: &MarchDesc, dir: DVec3) -> bool {
+    dir.z != 0.0 && m as f64 * spacing / dir.z.abs() <= march.max_ray_length
+}
+
+/// Where the march cuts rays short inside the volume ([`Window`]): the shells `J·m` of the
+/// last whole stride within `max_ray_length` and the ray length `J·end` there, for a walk of
+/// stride `m` and length `end` that recurses and whose `J·m` is less than the shell count.
+fn window_at(
+    lattice: &Lattice,
+    march: &MarchDesc,
+    dir: DVec3,
+    m: usize,
+    end: f64,
+) -> Option<(usize, f64)> {
+    if !recurses(lattice.spacing, m, march, dir) {
+        return None;
+    }
+    let j = (march.max_ray_length / end).floor();
+    let shells = j * m as f64;
+    (shells < lattice.shells as f64).then_some((shells as usize, j * end))
 }
 
 fn walk_end(spacing: f64, m: usize, march: &MarchDesc, dir: DVec3) -> f64 {
@@ -257,18 +278,13 @@ impl Pattern {
         let o = shell_offset(texel, spacing, dir);
         let m = lattice.stride_of(dir);
         let end = walk_end(spacing, m, march, dir);
-        let recurse = dir.z != 0.0 && m as f64 * spacing / dir.z.abs() <= march.max_ray_length;
+        let recurse = recurses(spacing, m, march, dir);
         // The march stops a ray inside the volume when J whole strides reach a shell that
         // exists and `max_ray_length` ends before the top: then the tail from J strides on to
         // `max_ray_length` is walked too (same crossings, so the same pieces as the march's).
-        let window_at = if recurse {
-            let j = (march.max_ray_length / end).floor();
-            let shells = j * m as f64;
-            (shells < lattice.shells as f64).then_some((shells as usize, j * end))
-        } else {
-            None
-        };
-        let walk_to = window_at.map_or(end, |_| march.max_ray_length);
+        let cut = window_at(lattice, march, dir, m, end);
+        let walk_to = cut.map_or(end, |_| march.max_ray_length);
+        let tail_from = cut.map_or(f64::INFINITY, |(_, at)| at);
         let next = |a: usize, n: u64| (n as f64 + 0.5) * delta[a];
         let mut crossings = [0u64; 3];
         let mut t_next = [next(0, 0), next(1, 0), next(2, 0)];
@@ -283,7 +299,6 @@ impl Pattern {
             if t < end {
                 t_exit = t_exit.min(end);
             }
-            let tail_from = window_at.map_or(f64::INFINITY, |(_, at)| at);
             if t < tail_from {
                 t_exit = t_exit.min(tail_from);
             }
@@ -331,7 +346,7 @@ impl Pattern {
                 v
             }
         };
-        let window = window_at.map(|(shells, _)| Window {
+        let window = cut.map(|(shells, _)| Window {
             shells,
             offset: [whole(shells as f64 * o[0]), whole(shells as f64 * o[1])],
             tail,
@@ -384,7 +399,7 @@ pub fn snap_directions(base: &[DVec3], lattice: &Lattice, max_angle: f64) -> Vec
                 return d;
             }
             let o = shell_offset(lattice.texel, lattice.spacing, d);
-            let mut best: Option<(u64, f64, [u64; 3], [u64; 3])> = None;
+            let mut best: Option<(u64, f64, [u64; 3], DVec3)> = None;
             for m in 1..=top as u64 {
                 let (mx, my) = (m as f64 * o[0], m as f64 * o[1]);
                 for p in [mx.floor(), mx.ceil()] {
@@ -414,20 +429,15 @@ pub fn snap_directions(base: &[DVec3], lattice: &Lattice, max_angle: f64) -> Vec
                             continue;
                         }
                         if best.is_none_or(|(c, a, _, _)| (cost, angle) < (c, a)) {
-                            best = Some((cost, angle, key, [p, q, m]));
+                            best = Some((cost, angle, key, v));
                         }
                     }
                 }
             }
             match best {
-                Some((_, _, key, [p, q, m])) => {
+                Some((_, _, key, v)) => {
                     taken.insert((key, d.z > 0.0));
-                    DVec3::new(
-                        p as f64 * lattice.texel,
-                        q as f64 * lattice.texel,
-                        d.z.signum() * m as f64 * lattice.spacing,
-                    )
-                    .normalize()
+                    v
                 }
                 None => d,
             }
@@ -545,10 +555,11 @@ pub fn transmittance_all(
     };
     let plane = w * h;
     // The ring the GPU keeps, here whole: per voxel centre the transmittance to the top (or
-    // the transparent bottom), or, for a direction with a truncation window, the optical
-    // depth (absorption included), whose difference the window takes.
+    // the transparent bottom), which is then `out` itself, or, for a direction with a
+    // truncation window, the optical depth (absorption included), whose difference the window
+    // takes, in a volume of its own.
     let depth = p.window.is_some();
-    let mut ring = vec![0.0f64; vol.voxels()];
+    let mut depths = vec![0.0f64; if depth { vol.voxels() } else { 0 }];
     let path = |pieces: &[Piece], s: usize, x: usize, y: usize| {
         let mut path = 0.0;
         for q in pieces {
@@ -575,6 +586,12 @@ pub fn transmittance_all(
             .window
             .as_ref()
             .and_then(|win| p.step(s, win.shells, n).map(|r| (win, r)));
+        // Each shell's transmittances: into the ring itself, or beside the depths.
+        let (ring, outs) = if depth {
+            (&mut depths[..], Some(&mut out[s * plane..(s + 1) * plane]))
+        } else {
+            (&mut out[..], None)
+        };
         let (done, cur) = if p.up {
             let (lo, hi) = ring.split_at_mut((s + 1) * plane);
             (hi as &[f64], &mut lo[s * plane..])
@@ -587,19 +604,21 @@ pub fn transmittance_all(
             let i = if p.up { r - s - 1 } else { r };
             &done[i * plane..(i + 1) * plane]
         };
-        let outs = &mut out[s * plane..(s + 1) * plane];
+        let out_rows: Vec<Option<&mut [f64]>> = match outs {
+            Some(o) => o.chunks_mut(w).map(Some).collect(),
+            None => (0..h).map(|_| None).collect(),
+        };
         cur.par_chunks_mut(w)
-            .zip(outs.par_chunks_mut(w))
+            .zip(out_rows)
             .enumerate()
-            .for_each(|(y, (row, trow))| {
-                for (x, (v, t)) in row.iter_mut().zip(trow).enumerate() {
+            .for_each(|(y, (row, mut trow))| {
+                for (x, v) in row.iter_mut().enumerate() {
                     let own = path(&p.pieces, s, x, y);
                     if !depth {
                         *v = transmittance(own);
                         if let Some(r) = read {
                             *v *= bilinear(at(r), w, h, x, y, p.offset);
                         }
-                        *t = *v;
                         continue;
                     }
                     *v = (march.absorption * own).min(DEPTH_CAP);
@@ -613,7 +632,9 @@ pub fn transmittance_all(
                         seen -= read_depth(at(r), w, h, x, y, win.offset);
                         seen = seen.max(0.0) + march.absorption * path(&win.tail, s, x, y);
                     }
-                    *t = if seen == 0.0 { 1.0 } else { (-seen).exp() };
+                    if let Some(t) = trow.as_deref_mut() {
+                        t[x] = if seen == 0.0 { 1.0 } else { (-seen).exp() };
+                    }
                 }
             });
     }

@@ -976,9 +976,12 @@ fn explain_bake(scene: &Scene) {
             scene.bake.directions / 2
         );
     }
-    explain_snap(scene);
+    let Ok(desc) = furprt::bake::BakeDesc::from_scene(scene) else {
+        return;
+    };
+    explain_snap(scene, &desc);
     if scene.bake.method == furprt::scene::BakeMethod::Sweep {
-        explain_sweep(scene, &vol);
+        explain_sweep(&desc, &vol);
     } else {
         println!("explain: bake.method = \"march\": the sweep's patterns, rings and pipeline are not built");
     }
@@ -986,10 +989,7 @@ fn explain_bake(scene: &Scene) {
 
 /// `--explain` for `bake.snap_deg` (either method): how far the directions moved onto the
 /// lattice.
-fn explain_snap(scene: &Scene) {
-    let Ok(desc) = furprt::bake::BakeDesc::from_scene(scene) else {
-        return;
-    };
+fn explain_snap(scene: &Scene, desc: &furprt::bake::BakeDesc) {
     if scene.bake.snap_deg > 0.0 {
         let fib = furprt::sh::directions::fibonacci_quad_symmetric(desc.directions.len())
             .unwrap_or_default();
@@ -1011,11 +1011,8 @@ fn explain_snap(scene: &Scene) {
 }
 
 /// The sweep's per-direction strides for `--explain`.
-fn explain_sweep(scene: &Scene, vol: &DensityVolume) {
+fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
     use furprt::bake::sweep::{Lattice, Pattern};
-    let Ok(desc) = furprt::bake::BakeDesc::from_scene(scene) else {
-        return;
-    };
     let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
     let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
     let (mut exact, mut windows) = (0usize, 0usize);
