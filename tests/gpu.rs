@@ -341,6 +341,67 @@ fn one_command_buffer_bake_equals_chunked_bake() {
     });
 }
 
+/// `GpuBake::release_working` leaves only the transfer image: afterwards the recording calls
+/// fail with a typed error, and the image still reads back to the standalone bake's bits.
+/// Every buffer of at least `DEDICATED_BUFFER_BYTES` has a memory block of its own (so freeing
+/// it returns the memory). The readback copies a few shells at a time: 64×64 texels × 7 RGBA32F
+/// layers is 448 KiB a shell, so 6 shells take 3 copies of 2.
+#[test]
+fn release_working_keeps_only_the_image() {
+    use furprt::gpu::memory::DEDICATED_BUFFER_BYTES;
+    let mut scene = common::small_fur(64, 64, 6, 16);
+    scene.bake.directions = 64;
+    let vol = DensityVolume::from_scene(&scene);
+    let mut desc = BakeDesc::from_scene(&scene).unwrap();
+    assert_eq!(desc.bands, 5);
+    with_gpu(|ctx| {
+        for method in [BakeMethod::March, BakeMethod::Sweep] {
+            desc.method = method;
+            let standalone = bake_gpu(ctx, &vol, &desc, Storage::F32, &|_| {}).unwrap();
+            let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
+            let report = ctx.with_allocator(|a| a.generate_report()).unwrap();
+            let mut large = 0;
+            for block in &report.blocks {
+                let allocs = &report.allocations[block.allocations.clone()];
+                for a in allocs.iter().filter(|a| a.name.starts_with("furprt")) {
+                    if a.size >= DEDICATED_BUFFER_BYTES {
+                        // Images are always dedicated; count the buffers.
+                        large += usize::from(a.name != "furprt transfer array");
+                        assert_eq!(allocs.len(), 1, "{method:?}: {} shares a block", a.name);
+                    }
+                }
+            }
+            // The sweep's rings (32 upward directions × a few 17 KiB planes each) are large;
+            // the march's buffers may all be small.
+            if method == BakeMethod::Sweep {
+                assert!(large >= 1, "no sweep buffer reached the dedicated size");
+            }
+            ctx.submit_and_wait("bake", |cmd| unsafe {
+                bake.record_bake(ctx, cmd, Access::TransferRead)
+            })
+            .unwrap();
+            bake.release_working(ctx).unwrap();
+            assert_eq!(ctx.live_allocations(), vec!["furprt transfer array".to_string()]);
+            let again = ctx.submit_and_wait("after release", |cmd| unsafe {
+                bake.record_chunk(ctx, cmd, 0)
+            });
+            assert!(
+                matches!(again, Err(furprt::Error::Argument { field: "GpuBake", .. })),
+                "{again:?}"
+            );
+            let read = bake.read_back(ctx).unwrap();
+            bake.destroy(ctx).unwrap();
+            assert_eq!(read.shells, 6);
+            assert!(standalone
+                .data
+                .iter()
+                .zip(&read.data)
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(read.data.iter().any(|v| *v != 0.0));
+        }
+    });
+}
+
 /// Layout: coefficient i of shell s is at layer s·ceil(K/4) + i/4, channel i mod 4.
 #[test]
 fn texture_array_layout() {

@@ -48,7 +48,20 @@
 //! * [`GpuBake::record_finish`] makes those writes visible to `next` (sampling in a fragment
 //!   shader, or a copy) and moves the image to that access's layout.
 //!
+//! * [`GpuBake::release_working`] (optional, once the chunks have finished on the GPU) frees
+//!   every buffer and keeps only the image, so an embedder holds no working memory while the
+//!   transfer is in use.
+//!
 //! [`bake_gpu`] is the thin standalone wrapper around these.
+//!
+//! # Memory
+//! The standalone bake keeps its peak near its own data (density, transfer image and the f64
+//! [`Transfer`] it returns): the staging copy goes after the upload, the working buffers
+//! before the read-back, which copies a few shells at a time ([`READBACK_BYTES`]); the large
+//! buffers have memory of their own, so freeing them returns it (`gpu::memory`); and the
+//! sweep's direction batches keep their rings near `RING_TARGET_BYTES` (8 MiB). On the default
+//! scene `furprt bench` measures 41.5 MiB (march) and 48.0 MiB (sweep) of peak RSS for
+//! 32.5 MiB of bake data, against 61 and 98 MiB before.
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -117,6 +130,12 @@ fn sweep_invocations(width: usize, height: usize) -> u64 {
 }
 /// The most bytes the sweep's rings (finished transmittances or optical depths) may take.
 const MAX_PATH_BYTES: u64 = 64 << 20;
+/// The rings one batch should take: a batch closes before its rings pass this (a single
+/// direction may exceed it, up to [`MAX_PATH_BYTES`]). Smaller batches keep the bake's peak
+/// memory near its own data, for the price of more dispatches and accumulator round trips: on
+/// the default scene 7 batches instead of 2, at the same bits, with no speed difference
+/// measurable on lavapipe, and peak RSS 48 instead of 63 MiB.
+const RING_TARGET_BYTES: u64 = 8 << 20;
 /// Ring slots one batch may address (the direction header's 16-bit field).
 const MAX_RING_SLOTS: u64 = (1 << 16) - 1;
 /// The largest uniform-buffer window the sweep binds per batch (its headers, pieces and SH
@@ -340,6 +359,8 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             }
             let full = batch.windows != p.window.is_some()
                 || batch.slots as u64 + ring > slot_budget
+                || (batch.count > 0
+                    && (batch.slots as u64 + ring) * ring_plane * 4 > RING_TARGET_BYTES)
                 || cap.is_some_and(|c| iterations + cost > c)
                 || (batch.count as u64 + 1) * META_BYTES > ubo_bytes
                 || (batch.pieces as u64 + n_pieces) * PIECE_BYTES > ubo_bytes
@@ -471,6 +492,31 @@ pub fn layers_per_shell(k: usize) -> usize {
 /// Where coefficient `i` of shell `s` lives: `(layer, channel)`.
 pub fn texel_location(s: usize, i: usize, k: usize) -> (usize, usize) {
     (s * layers_per_shell(k) + i / 4, i % 4)
+}
+
+/// The most bytes [`GpuBake::read_back`] copies per submission (whole shells; at least one).
+pub const READBACK_BYTES: u64 = 1 << 20;
+
+/// Unpacks whole shells of the texture array's layout (`raw`: their layers, tightly packed)
+/// into `out`, the same shells in [`Transfer`]'s layout (`plane` texels of `k` values each).
+fn unpack_shells(raw: &[u8], plane: usize, k: usize, f16: bool, out: &mut [f64]) {
+    let channel = |layer: usize, p: usize, c: usize| -> f64 {
+        let idx = (layer * plane + p) * 4 + c;
+        if f16 {
+            half::f16::from_le_bytes([raw[idx * 2], raw[idx * 2 + 1]]).to_f64()
+        } else {
+            let b = [raw[idx * 4], raw[idx * 4 + 1], raw[idx * 4 + 2], raw[idx * 4 + 3]];
+            f32::from_le_bytes(b) as f64
+        }
+    };
+    for (s, shell) in out.chunks_exact_mut(plane * k).enumerate() {
+        for (p, texel) in shell.chunks_exact_mut(k).enumerate() {
+            for (i, v) in texel.iter_mut().enumerate() {
+                let (layer, c) = texel_location(s, i, k);
+                *v = channel(layer, p, c);
+            }
+        }
+    }
 }
 
 /// The error for a bake used after [`GpuBake::destroy`] (or its staging after release).
@@ -1253,6 +1299,44 @@ impl GpuBake {
         }
     }
 
+    /// Frees every buffer the bake works with (the staging copy, the directions, the density,
+    /// the SH table, the accumulator and the sweep's patterns and rings), keeping only the
+    /// transfer image and the pipelines. Call it once the last chunk's submission has finished
+    /// on the GPU; the standalone bake does so before it reads the image back, so the working
+    /// set and the read-back copy are never resident together. Afterwards only
+    /// [`GpuBake::record_finish`], [`GpuBake::read_back`], [`GpuBake::image`] and
+    /// [`GpuBake::destroy`] work; the `record_upload` and `record_chunk` calls fail.
+    pub fn release_working(&mut self, ctx: &Context) -> Result<()> {
+        let mut first_err = Ok(());
+        // Views before their buffers.
+        for v in [
+            &mut self.density_view,
+            &mut self.paths_view,
+            &mut self.ytab_view,
+        ] {
+            ctx.destroy_texel_view(std::mem::replace(v, vk::BufferView::null()));
+        }
+        for b in [
+            self.staging.take(),
+            self.dirs.take(),
+            self.density.take(),
+            self.ytab.take(),
+            self.accumulator.take(),
+            self.meta.take(),
+            self.pieces.take(),
+            self.paths.take(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let r = ctx.destroy_buffer(b);
+            if first_err.is_ok() {
+                first_err = r;
+            }
+        }
+        first_err
+    }
+
     /// The bytes of every buffer and of the image this bake allocated (the figures its memory
     /// check used).
     pub fn sizes(&self) -> BakeSizes {
@@ -1576,7 +1660,7 @@ impl GpuBake {
         cmd: vk::CommandBuffer,
         next: Access,
     ) -> Result<()> {
-        let (.., image) = self.parts()?;
+        let image = self.image.as_ref().ok_or_else(destroyed)?;
         unsafe {
             barrier::record(
                 &ctx.device,
@@ -1607,91 +1691,72 @@ impl GpuBake {
         }
     }
 
-    /// Copies the texture array back (own submission) into a [`Transfer`]. The image must be
-    /// in `TRANSFER_SRC_OPTIMAL` after `record_finish(…, Access::TransferRead)`.
+    /// Copies the texture array back into a [`Transfer`], a group of whole shells at a time
+    /// through one host-visible buffer of at most [`READBACK_BYTES`] (one shell's layers if
+    /// those are larger), each group its own submission. The image must be in
+    /// `TRANSFER_SRC_OPTIMAL` after `record_finish(…, Access::TransferRead)`.
     pub fn read_back(&self, ctx: &Context) -> Result<Transfer> {
-        let (.., image) = self.parts()?;
+        let image = self.image.as_ref().ok_or_else(destroyed)?;
         let (w, h) = (image.width as usize, image.height as usize);
-        let layers = image.layers as usize;
+        let k = sh::num_coeffs(self.bands);
+        let lps = layers_per_shell(k);
+        let shells = image.layers as usize / lps;
         let f16 = image.format == conv::transfer_format(Storage::F16);
         let texel = if f16 { 8 } else { 16 };
-        let bytes = (w * h * layers * texel) as u64;
+        let shell_bytes = (w * h * lps * texel) as u64;
+        let group = (READBACK_BYTES / shell_bytes.max(1)).clamp(1, shells.max(1) as u64) as usize;
         let readback = ctx.create_buffer(&BufferDesc {
             name: "furprt bake readback",
-            size: bytes,
+            size: group as u64 * shell_bytes,
             usage: vk::BufferUsageFlags::TRANSFER_DST,
             location: MemoryLocation::GpuToCpu,
         })?;
-        let copied = ctx.submit_and_wait("furprt bake readback", |cmd| {
-            let region = image.whole_copy();
-            // SAFETY: both objects are alive; the image is in TRANSFER_SRC_OPTIMAL by contract.
-            unsafe {
-                ctx.device.cmd_copy_image_to_buffer(
-                    cmd,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    readback.raw,
-                    &[region],
-                );
-                barrier::record(
-                    &ctx.device,
-                    cmd,
-                    &[barrier::buffer(
-                        readback.raw,
-                        Access::TransferWrite,
-                        Access::HostRead,
-                    )],
-                    &[],
-                );
-            }
-            Ok(())
-        });
-        let result = copied.and_then(|()| {
-            let raw = readback.read()?;
-            Ok(self.unpack(raw, w, h, layers, f16))
-        });
-        let freed = ctx.destroy_buffer(readback);
-        let t = result?;
-        freed?;
-        Ok(t)
-    }
-
-    fn unpack(&self, raw: &[u8], w: usize, h: usize, layers: usize, f16: bool) -> Transfer {
-        let k = sh::num_coeffs(self.bands);
-        let lps = layers_per_shell(k);
-        let shells = layers / lps;
-        let plane = w * h;
-        let mut data = vec![0.0f64; plane * shells * k];
-        let channel = |layer: usize, p: usize, c: usize| -> f64 {
-            let idx = (layer * plane + p) * 4 + c;
-            if f16 {
-                let b = [raw[idx * 2], raw[idx * 2 + 1]];
-                half::f16::from_le_bytes(b).to_f64()
-            } else {
-                let b = [
-                    raw[idx * 4],
-                    raw[idx * 4 + 1],
-                    raw[idx * 4 + 2],
-                    raw[idx * 4 + 3],
-                ];
-                f32::from_le_bytes(b) as f64
-            }
-        };
-        for s in 0..shells {
-            for p in 0..plane {
-                for i in 0..k {
-                    let (layer, c) = texel_location(s, i, k);
-                    data[(s * plane + p) * k + i] = channel(layer, p, c);
-                }
-            }
-        }
-        Transfer {
+        let mut t = Transfer {
             width: w,
             height: h,
             shells,
             bands: self.bands,
-            data,
-        }
+            data: vec![0.0f64; w * h * shells * k],
+        };
+        let mut copy_group = |first: usize| -> Result<()> {
+            let count = group.min(shells - first);
+            ctx.submit_and_wait("furprt bake readback", |cmd| {
+                let mut region = image.whole_copy();
+                region.image_subresource.base_array_layer = (first * lps) as u32;
+                region.image_subresource.layer_count = (count * lps) as u32;
+                // SAFETY: both objects are alive; the image is in TRANSFER_SRC_OPTIMAL by
+                // contract, and the region's layers fit the buffer (`group` shells at most).
+                unsafe {
+                    ctx.device.cmd_copy_image_to_buffer(
+                        cmd,
+                        image.raw,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        readback.raw,
+                        &[region],
+                    );
+                    barrier::record(
+                        &ctx.device,
+                        cmd,
+                        &[barrier::buffer(
+                            readback.raw,
+                            Access::TransferWrite,
+                            Access::HostRead,
+                        )],
+                        &[],
+                    );
+                }
+                Ok(())
+            })?;
+            let plane = w * h;
+            let out = &mut t.data[first * plane * k..(first + count) * plane * k];
+            unpack_shells(readback.read()?, plane, k, f16, out);
+            Ok(())
+        };
+        let copied = (0..shells).step_by(group).try_for_each(&mut copy_group);
+        let freed = ctx.destroy_buffer(readback);
+        copied?;
+        freed?;
+        Ok(t)
     }
 
     /// Destroys every resource this bake created (once the GPU is done with them).
@@ -1702,29 +1767,7 @@ impl GpuBake {
                 first_err = r;
             }
         };
-        // Views before their buffers.
-        for v in [
-            &mut self.density_view,
-            &mut self.paths_view,
-            &mut self.ytab_view,
-        ] {
-            ctx.destroy_texel_view(std::mem::replace(v, vk::BufferView::null()));
-        }
-        for b in [
-            self.staging.take(),
-            self.dirs.take(),
-            self.density.take(),
-            self.ytab.take(),
-            self.accumulator.take(),
-            self.meta.take(),
-            self.pieces.take(),
-            self.paths.take(),
-        ]
-        .into_iter()
-        .flatten()
-        {
-            keep(ctx.destroy_buffer(b));
-        }
+        keep(self.release_working(ctx));
         if let Some(i) = self.image.take() {
             keep(ctx.destroy_image(i));
         }
@@ -1772,6 +1815,8 @@ pub fn bake_gpu(
         ctx.submit_and_wait("furprt bake finish", |cmd| unsafe {
             bake.record_finish(ctx, cmd, Access::TransferRead)
         })?;
+        // The working set goes before the read-back copy and the f64 transfer arrive.
+        bake.release_working(ctx)?;
         bake.read_back(ctx)
     })();
     let destroyed = bake.destroy(ctx);

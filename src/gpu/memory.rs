@@ -1,6 +1,16 @@
 //! Buffers and images with their allocations. Every allocation carries a name (the same
 //! name is the object's debug name), and every object is destroyed explicitly by the owner
 //! that created it ([`Context::destroy_buffer`], [`Context::destroy_image`]).
+//!
+//! # Dedicated memory
+//! Images, and buffers of at least [`DEDICATED_BUFFER_BYTES`], get a `VkDeviceMemory` of their
+//! own; smaller buffers share gpu-allocator's blocks. Destroying a dedicated object frees its
+//! memory at once, where a sub-allocation only returns its range to a block that stays
+//! allocated (and, on lavapipe, whose touched pages stay resident in the process). This is
+//! what lets a bake free its working buffers before it reads the transfer back, and keeps the
+//! bake's peak memory near its own data (`furprt bench`'s `peak_rss_mib`). It also follows
+//! what drivers prefer for large resources; a bake makes about a dozen such allocations, far
+//! below `maxMemoryAllocationCount` (4096 at least).
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -50,6 +60,9 @@ pub struct Image {
     pub name: String,
 }
 
+/// Buffers of at least this many bytes get a dedicated allocation (see the module note).
+pub const DEDICATED_BUFFER_BYTES: u64 = 1 << 20;
+
 fn alloc_error(name: &str, e: impl std::fmt::Display) -> Error {
     Error::Allocation {
         name: name.into(),
@@ -87,13 +100,12 @@ impl Context {
         // SAFETY: a valid create info for this device.
         let raw = unsafe { d.create_buffer(&info, None) }.map_err(Error::vk("vkCreateBuffer"))?;
         let req = unsafe { d.get_buffer_memory_requirements(raw) };
-        let allocation = match self.allocate(
-            desc.name,
-            req,
-            desc.location,
-            true,
-            AllocationScheme::GpuAllocatorManaged,
-        ) {
+        let scheme = if desc.size >= DEDICATED_BUFFER_BYTES {
+            AllocationScheme::DedicatedBuffer(raw)
+        } else {
+            AllocationScheme::GpuAllocatorManaged
+        };
+        let allocation = match self.allocate(desc.name, req, desc.location, true, scheme) {
             Ok(a) => a,
             Err(e) => {
                 unsafe { d.destroy_buffer(raw, None) };
