@@ -225,6 +225,11 @@ fn bench_json_has_the_documented_fields() {
     ] {
         assert!(v["bake"][k].as_f64().unwrap() > 0.0, "bake.{k}");
     }
+    assert!(v["bake"]["data_mib"].as_f64().unwrap() > 0.0);
+    // Linux has /proc/self/status: every bake's peak memory is reported (≥ 0 MiB above before).
+    for k in ["peak_rss_mib", "naive_peak_rss_mib", "sweep_peak_rss_mib"] {
+        assert!(v["bake"][k].as_f64().unwrap() >= 0.0, "bake.{k}");
+    }
     assert_eq!(v["bake"]["voxels"], 12 * 9 * 5);
     assert_eq!(v["bake"]["directions"], 64);
     assert_eq!(v["bake"]["coefficients"], 9);

@@ -326,6 +326,15 @@ fn one_command_buffer_bake_equals_chunked_bake() {
                 .zip(&b.data)
                 .all(|(x, y)| x.to_bits() == y.to_bits()));
             let mut bake = GpuBake::new(ctx, &vol, &desc, Storage::F32).unwrap();
+            // The chunks' marches (how the standalone bake groups its submissions) add up to
+            // every voxel × every direction the method walks: all of them for the march, the
+            // upward ones for the sweep (the default skin is opaque).
+            let marches: u64 = (0..bake.num_chunks()).map(|i| bake.chunk_marches(i)).sum();
+            let walked = match method {
+                BakeMethod::March => desc.directions.len(),
+                BakeMethod::Sweep => desc.directions.iter().filter(|d| d.z > 0.0).count(),
+            };
+            assert_eq!(marches, vol.voxels() as u64 * walked as u64, "{method:?}");
             ctx.submit_and_wait("one-shot bake", |cmd| unsafe {
                 bake.record_bake(ctx, cmd, Access::TransferRead)
             })

@@ -32,11 +32,13 @@
 //! specialization (`WINDOWS`), built only when such a direction exists.
 //!
 //! # Splitting long bakes
-//! Pass 3 is recorded in chunks of whole voxels, each at most [`MARCHES_PER_SUBMIT`] ray
-//! marches (voxels × directions). The standalone wrapper submits each chunk on its own and
-//! waits, so no submission runs long enough to trip a GPU watchdog (Windows' TDR fires at 2 s):
-//! 2²³ marches of a few dozen voxel steps each take milliseconds on a discrete GPU, and
-//! progress is reported per chunk.
+//! Pass 3 is recorded in chunks: for the march, whole voxels, each at most
+//! [`MARCHES_PER_SUBMIT`] ray marches (voxels × directions); for the sweep, one shell of one
+//! direction batch. The standalone wrapper submits consecutive chunks together up to
+//! [`MARCHES_PER_SUBMIT`] marches ([`GpuBake::chunk_marches`]; a march chunk goes alone) and
+//! waits after each submission, so none runs long enough to trip a GPU watchdog (Windows' TDR
+//! fires at 2 s): 2²³ marches of a few dozen voxel steps each take milliseconds on a discrete
+//! GPU. Progress is reported per submission.
 //!
 //! # Recording contract (for embedding)
 //! [`GpuBake`] records into command buffers it is given and submits nothing:
@@ -59,7 +61,7 @@
 //! [`Transfer`] it returns): the staging copy goes after the upload, the working buffers
 //! before the read-back, which copies a few shells at a time ([`READBACK_BYTES`]); the large
 //! buffers have memory of their own, so freeing them returns it (`gpu::memory`); and the
-//! sweep's direction batches keep their rings near `RING_TARGET_BYTES` (8 MiB). On the default
+//! sweep's direction batches keep their rings under `RING_TARGET_BYTES` (8 MiB) or half the accumulator. On the default
 //! scene `furprt bench` measures 41.5 MiB (march) and 48.0 MiB (sweep) of peak RSS for
 //! 32.5 MiB of bake data, against 61 and 98 MiB before.
 
@@ -130,11 +132,15 @@ fn sweep_invocations(width: usize, height: usize) -> u64 {
 }
 /// The most bytes the sweep's rings (finished transmittances or optical depths) may take.
 const MAX_PATH_BYTES: u64 = 64 << 20;
-/// The rings one batch should take: a batch closes before its rings pass this (a single
-/// direction may exceed it, up to [`MAX_PATH_BYTES`]). Smaller batches keep the bake's peak
-/// memory near its own data, for the price of more dispatches and accumulator round trips: on
-/// the default scene 7 batches instead of 2, at the same bits, with no speed difference
-/// measurable on lavapipe, and peak RSS 48 instead of 63 MiB.
+/// The rings one batch should take, at least: a batch closes before its rings pass this or
+/// half the f32 accumulator, whichever is larger (a single direction may exceed it, up to
+/// [`MAX_PATH_BYTES`]). Smaller batches keep the bake's peak memory near its own data, for the
+/// price of more dispatches and accumulator round trips. Measured on lavapipe, same bits each:
+/// * default scene (accumulator 12.5 MiB, so 8 MiB): 7 batches instead of 2, chunk time
+///   0.962 and 0.957 s against 0.959 and 1.001 s (medians of 6 alternating runs, two rounds),
+///   peak RSS 48 instead of 63 MiB;
+/// * 128²×64 (accumulator 100 MiB, so 50 MiB): 6.86 s against 6.90 s with 64 MiB; a fixed
+///   8 MiB there took 9.0–9.7 s, the accumulator's round trips.
 const RING_TARGET_BYTES: u64 = 8 << 20;
 /// Ring slots one batch may address (the direction header's 16-bit field).
 const MAX_RING_SLOTS: u64 = (1 << 16) - 1;
@@ -238,6 +244,8 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
     let slot_budget = (path_budget / (ring_plane * 4))
         .min(MAX_RING_SLOTS)
         .min(texel_max.saturating_mul(floats_per_texel) / ring_plane);
+    // Half the f32 accumulator, which several batches need anyway (at least RING_TARGET_BYTES).
+    let ring_target = RING_TARGET_BYTES.max(plane * vol.shells as u64 * k * 2);
     let ubo_bytes = (ctx.limits().max_uniform_buffer_range as u64).min(MAX_UBO_BYTES) / 16 * 16;
     let align = ctx.limits().min_uniform_buffer_offset_alignment.max(16);
     let cap = ctx.max_loop_iterations();
@@ -360,7 +368,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             let full = batch.windows != p.window.is_some()
                 || batch.slots as u64 + ring > slot_budget
                 || (batch.count > 0
-                    && (batch.slots as u64 + ring) * ring_plane * 4 > RING_TARGET_BYTES)
+                    && (batch.slots as u64 + ring) * ring_plane * 4 > ring_target)
                 || cap.is_some_and(|c| iterations + cost > c)
                 || (batch.count as u64 + 1) * META_BYTES > ubo_bytes
                 || (batch.pieces as u64 + n_pieces) * PIECE_BYTES > ubo_bytes
@@ -1357,6 +1365,24 @@ impl GpuBake {
         }
     }
 
+    /// Ray marches (voxels × directions) chunk `i` covers: its voxels × every direction for the
+    /// march, one shell × its batch's directions for the sweep (whose walks are shorter than
+    /// the march's rays, so this overstates its work). The standalone bake groups chunks into
+    /// submissions of at most [`MARCHES_PER_SUBMIT`] by it.
+    pub fn chunk_marches(&self, i: u64) -> u64 {
+        let plane = self.push.dims[0] as u64 * self.push.dims[1] as u64;
+        match self.method {
+            BakeMethod::March => {
+                let first = i.saturating_mul(self.chunk_voxels).min(self.voxels);
+                self.chunk_voxels.min(self.voxels - first) * self.push.num_dirs as u64
+            }
+            BakeMethod::Sweep => {
+                let b = (i / self.push.dims[2].max(1) as u64) as usize;
+                self.batches.get(b).map_or(0, |b| plane * b.count as u64)
+            }
+        }
+    }
+
     /// Voxels done once chunks `0..=i` have run (for the sweep, the share of its work done,
     /// in voxels).
     pub fn voxels_after_chunk(&self, i: u64) -> u64 {
@@ -1806,11 +1832,24 @@ pub fn bake_gpu(
             bake.record_upload(ctx, cmd)
         })?;
         bake.release_staging(ctx)?;
-        for i in 0..bake.num_chunks() {
-            ctx.submit_and_wait("furprt bake chunk", |cmd| unsafe {
-                bake.record_chunk(ctx, cmd, i)
+        // Chunks go in submissions of up to MARCHES_PER_SUBMIT marches (at least one chunk):
+        // the sweep's chunks are single dispatches, and a wait after each cost lavapipe about
+        // 2.5 % of the sweep's chunk time on the default scene (0.983 against 0.958 s, medians
+        // of 6 alternating runs).
+        let n = bake.num_chunks();
+        let mut first = 0;
+        while first < n {
+            let mut end = first + 1;
+            let mut marches = bake.chunk_marches(first);
+            while end < n && marches + bake.chunk_marches(end) <= MARCHES_PER_SUBMIT {
+                marches += bake.chunk_marches(end);
+                end += 1;
+            }
+            ctx.submit_and_wait("furprt bake chunks", |cmd| {
+                (first..end).try_for_each(|i| unsafe { bake.record_chunk(ctx, cmd, i) })
             })?;
-            progress(bake.voxels_after_chunk(i));
+            progress(bake.voxels_after_chunk(end - 1));
+            first = end;
         }
         ctx.submit_and_wait("furprt bake finish", |cmd| unsafe {
             bake.record_finish(ctx, cmd, Access::TransferRead)

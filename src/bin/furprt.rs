@@ -1080,14 +1080,19 @@ fn bench(
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene)?;
     eprintln!("bench: gpu bake on {} ...", ctx.device_name);
-    let rss_before = rss_kib("VmRSS");
-    reset_peak_rss();
-    let t0 = Instant::now();
-    let transfer = bake::gpu::bake_gpu(&ctx, &vol, &desc, scene.bake.storage, &|_| {})?;
-    let gpu_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let peak_rss_mib = rss_kib("VmHWM")
-        .zip(rss_before)
-        .map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
+    // One GPU bake, its time and its peak resident memory above the resident size before it.
+    let measured = |desc: &BakeDesc| -> Result<(furprt::bake::Transfer, f64, Option<f64>)> {
+        let rss_before = rss_kib("VmRSS");
+        reset_peak_rss();
+        let t0 = Instant::now();
+        let transfer = bake::gpu::bake_gpu(&ctx, &vol, desc, scene.bake.storage, &|_| {})?;
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let peak = rss_kib("VmHWM")
+            .zip(rss_before)
+            .map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
+        Ok((transfer, ms, peak))
+    };
+    let (transfer, gpu_ms, peak_rss_mib) = measured(&desc)?;
     // The bake's own data: density, the texture array (on lavapipe device memory is host
     // memory), and the f64 transfer returned to the caller.
     let k = transfer.num_coeffs() as u64;
@@ -1102,16 +1107,14 @@ fn bench(
         BakeMethod::Sweep => BakeMethod::March,
     };
     eprintln!("bench: {other:?} gpu bake ...");
-    let t = Instant::now();
     let other_desc = BakeDesc {
         method: other,
         ..desc.clone()
     };
-    bake::gpu::bake_gpu(&ctx, &vol, &other_desc, scene.bake.storage, &|_| {})?;
-    let other_ms = t.elapsed().as_secs_f64() * 1e3;
-    let (naive_ms, sweep_ms) = match desc.method {
-        BakeMethod::March => (gpu_ms, other_ms),
-        BakeMethod::Sweep => (other_ms, gpu_ms),
+    let (_, other_ms, other_rss) = measured(&other_desc)?;
+    let ((naive_ms, naive_rss), (sweep_ms, sweep_rss)) = match desc.method {
+        BakeMethod::March => ((gpu_ms, peak_rss_mib), (other_ms, other_rss)),
+        BakeMethod::Sweep => ((other_ms, other_rss), (gpu_ms, peak_rss_mib)),
     };
     let mut scale_rows = vec![];
     if scaling {
@@ -1209,6 +1212,8 @@ fn bench(
             "coefficients": transfer.num_coeffs(),
             "storage": format!("{:?}", scene.bake.storage).to_lowercase(),
             "peak_rss_mib": peak_rss_mib,
+            "naive_peak_rss_mib": naive_rss,
+            "sweep_peak_rss_mib": sweep_rss,
             "data_mib": data_mib,
             "scaling": scale_rows.iter().map(|r| serde_json::json!({"size": r.0, "marches": r.1, "ms": r.2})).collect::<Vec<_>>(),
             "scaling_slope": slope,
@@ -1245,11 +1250,13 @@ fn bench(
             cpu_ms / gpu_ms
         );
         println!("env → SH (cpu)        {project_ms:10.3} ms per frame");
-        if let Some(p) = peak_rss_mib {
-            println!(
-                "bake peak RSS         {p:10.1} MiB  (bake data {data_mib:.1} MiB, ratio {:.2})",
-                p / data_mib
-            );
+        for (label, rss) in [("march", naive_rss), ("sweep", sweep_rss)] {
+            if let Some(p) = rss {
+                println!(
+                    "bake peak RSS, {label}  {p:10.1} MiB  (bake data {data_mib:.1} MiB, ratio {:.2})",
+                    p / data_mib
+                );
+            }
         }
         for r in &scale_rows {
             println!(
