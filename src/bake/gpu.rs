@@ -63,7 +63,11 @@
 //! buffers have memory of their own, so freeing them returns it (`gpu::memory`); and the
 //! sweep's direction batches keep their rings under `RING_TARGET_BYTES` (8 MiB) or half the accumulator. On the default
 //! scene `furprt bench` measures 41.5 MiB (march) and 48.0 MiB (sweep) of peak RSS for
-//! 32.5 MiB of bake data, against 61 and 98 MiB before.
+//! 32.5 MiB of bake data, against 61 and 98 MiB before. That assumes freed memory goes back
+//! to the system: after a first bake's large frees glibc raises its mmap threshold and keeps
+//! later frees in its heap, so a second sweep bake in one process peaked at 67.3 MiB (45.8 MiB
+//! with `malloc_trim(0)` after [`GpuBake::release_working`]). The host's allocator policy is
+//! the embedder's; furprt does not call `malloc_trim`.
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -1753,24 +1757,14 @@ impl GpuBake {
                 // SAFETY: both objects are alive; the image is in TRANSFER_SRC_OPTIMAL by
                 // contract, and the region's layers fit the buffer (`group` shells at most).
                 unsafe {
-                    ctx.device.cmd_copy_image_to_buffer(
-                        cmd,
-                        image.raw,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        readback.raw,
-                        &[region],
-                    );
-                    barrier::record(
+                    crate::gpu::memory::record_image_to_host(
                         &ctx.device,
                         cmd,
-                        &[barrier::buffer(
-                            readback.raw,
-                            Access::TransferWrite,
-                            Access::HostRead,
-                        )],
-                        &[],
-                    );
-                }
+                        image,
+                        region,
+                        &readback,
+                    )
+                };
                 Ok(())
             })?;
             let plane = w * h;

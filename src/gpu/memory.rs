@@ -340,6 +340,38 @@ pub unsafe fn record_buffer_to_image(
     }
 }
 
+/// Records the copy of `region` of `src` (in `TRANSFER_SRC_OPTIMAL`) into `dst`, then the
+/// barrier that makes the copy visible to host reads (after the submission's fence).
+///
+/// # Safety
+/// * `cmd` is a command buffer of `device` in the recording state, outside a render pass.
+/// * `src` is in `TRANSFER_SRC_OPTIMAL` when the copy runs, `region` lies inside it and fits
+///   `dst` tightly packed, and both are alive until `cmd` completes.
+pub unsafe fn record_image_to_host(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: &Image,
+    region: vk::BufferImageCopy,
+    dst: &Buffer,
+) {
+    use super::barrier::{self, Access};
+    unsafe {
+        device.cmd_copy_image_to_buffer(
+            cmd,
+            src.raw,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            dst.raw,
+            &[region],
+        );
+        barrier::record(
+            device,
+            cmd,
+            &[barrier::buffer(dst.raw, Access::TransferWrite, Access::HostRead)],
+            &[],
+        );
+    }
+}
+
 impl Buffer {
     /// Copies `bytes` into a host-visible buffer at `offset`.
     pub fn write(&mut self, offset: usize, bytes: &[u8]) -> Result<()> {

@@ -317,23 +317,12 @@ impl Offscreen {
                             Access::TransferRead,
                         )],
                     );
-                    let region = colour.whole_copy();
-                    d.cmd_copy_image_to_buffer(
-                        cmd,
-                        colour.raw,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        readback.raw,
-                        &[region],
-                    );
-                    barrier::record(
+                    crate::gpu::memory::record_image_to_host(
                         d,
                         cmd,
-                        &[barrier::buffer(
-                            readback.raw,
-                            Access::TransferWrite,
-                            Access::HostRead,
-                        )],
-                        &[],
+                        colour,
+                        colour.whole_copy(),
+                        readback,
                     );
                 }
             }
