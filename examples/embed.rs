@@ -242,7 +242,7 @@ fn run(
     }
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene)?;
-    let bake = GpuBake::new(&ctx, &vol, &desc, scene.bake.storage)?;
+    let mut bake = GpuBake::new(&ctx, &vol, &desc, scene.bake.storage)?;
     let image = bake.image().context("bake image")?;
     let mut shells = ShellRenderer::new(
         &ctx,
@@ -342,6 +342,10 @@ fn run(
         })?;
         // The fence waited: every submission up to this frame is complete.
         deferred.collect(&ctx, frame_index)?;
+        if frame_index == 0 {
+            // The bake has run: only its image is needed from now on.
+            bake.release_working(&ctx)?;
+        }
     }
     let pixels = readback
         .allocation
