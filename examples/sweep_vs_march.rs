@@ -4,9 +4,10 @@
 //! No ground truth: this isolates what the sweep changes from what the SH and the quadrature
 //! leave (`furprt accuracy` measures those).
 //!
-//! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS]`, e.g.
+//! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS] [--shells]`, e.g.
 //! `-- docs/accuracy-scene.toml 1,8,16`; the default is the default scene and 1,8,16,24,
-//! under the scene's own environment.
+//! under the scene's own environment. `--shells` adds each shell's own relative RMSE (against
+//! that shell's RMS light): the reads compound down the fur, so the error grows toward the skin.
 
 use anyhow::{Context as _, Result};
 use furprt::bake::sweep::{Lattice, Pattern};
@@ -16,7 +17,9 @@ use furprt::scene::BakeMethod;
 use furprt::sh::Basis;
 
 fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let per_shell = args.iter().any(|a| a == "--shells");
+    args.retain(|a| a != "--shells");
     let (scene, dir) = match args.first() {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| path.clone())?;
@@ -59,6 +62,21 @@ fn main() -> Result<()> {
             100.0 * (err / norm.max(f64::MIN_POSITIVE)).sqrt(),
             reads as f64 / patterns.len().max(1) as f64
         );
+        if per_shell {
+            let plane = vol.width * vol.height;
+            for (s, (l, m)) in light
+                .chunks_exact(plane)
+                .zip(march.chunks_exact(plane))
+                .enumerate()
+            {
+                let e: f64 = l.iter().zip(m).map(|(a, b)| (a - b).powi(2)).sum();
+                let n: f64 = m.iter().map(|v| v * v).sum();
+                println!(
+                    "  shell {s:3}: {:.3} %",
+                    100.0 * (e / n.max(f64::MIN_POSITIVE)).sqrt()
+                );
+            }
+        }
     }
     Ok(())
 }
