@@ -5,7 +5,7 @@
 //!
 //! 1. [`fur`]: procedural hairs with a tapered width and a parabolic curl, as layers
 //!    (undercoat, overcoat), with antialiased coverage on every shell texel → a density volume.
-//! 2. [`bake::transmittance`]: eq. 4's transmittance from every voxel toward a light at
+//! 2. [`bake::transmittance`](mod@bake::transmittance): eq. 4's transmittance from every voxel toward a light at
 //!    infinity, by exact voxel traversal.
 //! 3. [`sh`] and [`bake`]: projection of the transmittance into real spherical harmonics
 //!    (eq. 6), giving `bands²` transfer coefficients per voxel.

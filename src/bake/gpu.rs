@@ -780,7 +780,7 @@ fn chunk_voxels(voxels: u64, dirs: u64) -> u64 {
 }
 
 /// The bytes of every buffer and of the image one bake allocates. One sizing serves both the
-/// memory check before allocation ([`check_memory`]) and the allocations themselves
+/// memory check before allocation (`check_memory`) and the allocations themselves
 /// (`GpuBake::create`), so the check cannot miss a buffer that `create` makes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BakeSizes {

@@ -5,7 +5,7 @@
 //! ([`crate::light`]), the light reaching the voxel is `Σ e_i t_i(x)`; its ground truth,
 //! `∫ env(ω) T(x, ω) dω`, is integrated directly by [`light_ground_truth`].
 //!
-//! Two methods compute the optical paths (`bake.method`): [`transmittance`], the paper's
+//! Two methods compute the optical paths (`bake.method`): [`transmittance`](mod@transmittance), the paper's
 //! per-voxel march (exact, the baseline), and [`sweep`], which walks one pattern per direction
 //! per shell and reuses the shell before it (the fast default). [`cpu`] is the reference
 //! implementation of both; every GPU path is tested against it.

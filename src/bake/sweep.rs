@@ -46,7 +46,7 @@
 //! `τ_tail` the pieces from `J` strides on to `max_ray_length` ([`Window`]). A direction has a
 //! window when `J·m` is less than the shell count (near-horizontal directions: `ω_z` below
 //! about `shells·spacing / max_ray_length`); its ring then keeps `J·m + 1` shells of depths,
-//! and a depth read interpolates transmittance like the read above ([`read_depth`]), relative
+//! and a depth read interpolates transmittance like the read above (`read_depth`), relative
 //! to the least corner so that deep voxels neither underflow nor lose the difference. Each
 //! stride adds at most [`DEPTH_CAP`] to those depths, so their f32 difference on the GPU keeps
 //! its precision through a dense layer (`e^{−24}` is no transmittance). Other

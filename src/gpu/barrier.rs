@@ -120,7 +120,7 @@ pub fn image(raw: vk::Image, prev: Access, next: Access) -> vk::ImageMemoryBarri
     image_aspect(raw, prev, next, vk::ImageAspectFlags::COLOR)
 }
 
-/// [`image`] for a given aspect (depth images).
+/// [`image`](fn@image) for a given aspect (depth images).
 pub fn image_aspect(
     raw: vk::Image,
     prev: Access,
