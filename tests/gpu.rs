@@ -390,12 +390,21 @@ fn release_working_keeps_only_the_image() {
             })
             .unwrap();
             bake.release_working(ctx).unwrap();
-            assert_eq!(ctx.live_allocations(), vec!["furprt transfer array".to_string()]);
+            assert_eq!(
+                ctx.live_allocations(),
+                vec!["furprt transfer array".to_string()]
+            );
             let again = ctx.submit_and_wait("after release", |cmd| unsafe {
                 bake.record_chunk(ctx, cmd, 0)
             });
             assert!(
-                matches!(again, Err(furprt::Error::Argument { field: "GpuBake", .. })),
+                matches!(
+                    again,
+                    Err(furprt::Error::Argument {
+                        field: "GpuBake",
+                        ..
+                    })
+                ),
                 "{again:?}"
             );
             let read = bake.read_back(ctx).unwrap();

@@ -371,8 +371,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             }
             let full = batch.windows != p.window.is_some()
                 || batch.slots as u64 + ring > slot_budget
-                || (batch.count > 0
-                    && (batch.slots as u64 + ring) * ring_plane * 4 > ring_target)
+                || (batch.count > 0 && (batch.slots as u64 + ring) * ring_plane * 4 > ring_target)
                 || cap.is_some_and(|c| iterations + cost > c)
                 || (batch.count as u64 + 1) * META_BYTES > ubo_bytes
                 || (batch.pieces as u64 + n_pieces) * PIECE_BYTES > ubo_bytes
@@ -517,7 +516,12 @@ fn unpack_shells(raw: &[u8], plane: usize, k: usize, f16: bool, out: &mut [f64])
         if f16 {
             half::f16::from_le_bytes([raw[idx * 2], raw[idx * 2 + 1]]).to_f64()
         } else {
-            let b = [raw[idx * 4], raw[idx * 4 + 1], raw[idx * 4 + 2], raw[idx * 4 + 3]];
+            let b = [
+                raw[idx * 4],
+                raw[idx * 4 + 1],
+                raw[idx * 4 + 2],
+                raw[idx * 4 + 3],
+            ];
             f32::from_le_bytes(b) as f64
         }
     };

@@ -366,7 +366,11 @@ pub unsafe fn record_image_to_host(
         barrier::record(
             device,
             cmd,
-            &[barrier::buffer(dst.raw, Access::TransferWrite, Access::HostRead)],
+            &[barrier::buffer(
+                dst.raw,
+                Access::TransferWrite,
+                Access::HostRead,
+            )],
             &[],
         );
     }
