@@ -49,7 +49,6 @@
 //!   `GENERAL` with compute-shader writes outstanding.
 //! * [`GpuBake::record_finish`] makes those writes visible to `next` (sampling in a fragment
 //!   shader, or a copy) and moves the image to that access's layout.
-//!
 //! * [`GpuBake::release_working`] (optional, once the chunks have finished on the GPU) frees
 //!   every buffer and keeps only the image, so an embedder holds no working memory while the
 //!   transfer is in use.
@@ -61,10 +60,10 @@
 //! [`Transfer`] it returns): the staging copy goes after the upload, the working buffers
 //! before the read-back, which copies a few shells at a time ([`READBACK_BYTES`]); the large
 //! buffers have memory of their own, so freeing them returns it (`gpu::memory`); and the
-//! sweep's direction batches keep their rings under `RING_TARGET_BYTES` (8 MiB) or half the accumulator. On the default
-//! scene `furprt bench` measures 41.5 MiB (march) and 48.0 MiB (sweep) of peak RSS for
-//! 32.5 MiB of bake data, against 61 and 98 MiB before. That assumes freed memory goes back
-//! to the system: after a first bake's large frees glibc raises its mmap threshold and keeps
+//! sweep's direction batches keep their rings under `RING_TARGET_BYTES` (8 MiB) or half the
+//! accumulator, whichever is larger. On the default scene `furprt bench` measures 41.5 MiB
+//! (march) and 48.0 MiB (sweep) of peak RSS for 32.5 MiB of bake data, against 61 and 98 MiB
+//! before. That assumes freed memory goes back to the system: after a first bake's large frees glibc raises its mmap threshold and keeps
 //! later frees in its heap, so a second sweep bake in one process peaked at 67.3 MiB (45.8 MiB
 //! with `malloc_trim(0)` after [`GpuBake::release_working`]). The host's allocator policy is
 //! the embedder's; furprt does not call `malloc_trim`.
@@ -1345,10 +1344,8 @@ impl GpuBake {
         .into_iter()
         .flatten()
         {
-            let r = ctx.destroy_buffer(b);
-            if first_err.is_ok() {
-                first_err = r;
-            }
+            // The first error is kept; every buffer is still destroyed.
+            first_err = first_err.and(ctx.destroy_buffer(b));
         }
         first_err
     }
@@ -1380,15 +1377,18 @@ impl GpuBake {
     pub fn chunk_marches(&self, i: u64) -> u64 {
         let plane = self.push.dims[0] as u64 * self.push.dims[1] as u64;
         match self.method {
-            BakeMethod::March => {
-                let first = i.saturating_mul(self.chunk_voxels).min(self.voxels);
-                self.chunk_voxels.min(self.voxels - first) * self.push.num_dirs as u64
-            }
+            BakeMethod::March => self.march_chunk(i).1 * self.push.num_dirs as u64,
             BakeMethod::Sweep => {
                 let b = (i / self.push.dims[2].max(1) as u64) as usize;
                 self.batches.get(b).map_or(0, |b| plane * b.count as u64)
             }
         }
+    }
+
+    /// The march's chunk `i`: its first voxel and its voxel count (0 past the last chunk).
+    fn march_chunk(&self, i: u64) -> (u64, u64) {
+        let first = i.saturating_mul(self.chunk_voxels).min(self.voxels);
+        (first, self.chunk_voxels.min(self.voxels - first))
     }
 
     /// Voxels done once chunks `0..=i` have run (for the sweep, the share of its work done,
@@ -1540,8 +1540,7 @@ impl GpuBake {
             // SAFETY: forwarded from the caller.
             return unsafe { self.record_sweep_step(ctx, cmd, i, bp, acc, image) };
         }
-        let first = i * self.chunk_voxels;
-        let count = self.chunk_voxels.min(self.voxels - first);
+        let (first, count) = self.march_chunk(i);
         let d = &ctx.device;
         let n = self.push.num_dirs;
         let set = *self.bake_sets.first().ok_or_else(destroyed)?;
@@ -1785,15 +1784,10 @@ impl GpuBake {
 
     /// Destroys every resource this bake created (once the GPU is done with them).
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
-        let mut first_err = Ok(());
-        let mut keep = |r: Result<()>| {
-            if first_err.is_ok() {
-                first_err = r;
-            }
-        };
-        keep(self.release_working(ctx));
+        // The first error is kept; everything is still destroyed.
+        let mut first_err = self.release_working(ctx);
         if let Some(i) = self.image.take() {
-            keep(ctx.destroy_image(i));
+            first_err = first_err.and(ctx.destroy_image(i));
         }
         for p in [
             self.sh_pipeline.take(),
