@@ -2,17 +2,20 @@
 //! (f64, the scene's method) with the Fibonacci set (`bake.snap_deg = 0`) or moved onto the
 //! lattice (`snap_deg` > 0), against the 16384-direction ground truth under each of
 //! `furprt accuracy`'s six environments (relative RMSE). The ground truth is marched once for
-//! all six and kept in `$TMPDIR/furprt-direction-sets-truth.bin` for later runs.
+//! all six and kept in `$TMPDIR/furprt-direction-sets-truth.bin` for later runs
+//! (`examples/common/truth.rs`).
 //!
 //! `cargo run --release --example direction_sets -- DIRECTIONS SNAPS [BUDGET] [march|sweep]`,
 //! e.g. `-- 256,1024 0,1,2 32 march` (default budget 32, method march).
 
 use anyhow::{Context as _, Result};
-use furprt::bake::{bake_cpu, light_ground_truths, BakeDesc};
+use furprt::bake::{bake_cpu, BakeDesc};
 use furprt::fur::DensityVolume;
 use furprt::scene::BakeMethod;
 use furprt::sh::Basis;
-use glam::DVec3;
+
+#[path = "common/truth.rs"]
+mod truth;
 
 fn list<T: std::str::FromStr>(arg: Option<&String>, what: &str) -> Result<Vec<T>> {
     arg.with_context(|| format!("missing {what}"))?
@@ -33,28 +36,7 @@ fn main() -> Result<()> {
     let scene = furprt::Scene::default();
     let vol = DensityVolume::from_scene(&scene);
     let envs = furprt::accuracy::environments()?;
-    let cache = std::env::temp_dir().join("furprt-direction-sets-truth.bin");
-    let truths: Vec<Vec<f64>> = match std::fs::read(&cache) {
-        Ok(bytes) if bytes.len() == 8 * envs.len() * vol.voxels() => bytes
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().unwrap_or_default()))
-            .collect::<Vec<_>>()
-            .chunks_exact(vol.voxels())
-            .map(<[f64]>::to_vec)
-            .collect(),
-        _ => {
-            let dirs = furprt::sh::directions::fibonacci_quad_symmetric(16384)
-                .context("ground-truth directions")?;
-            let w = furprt::sh::directions::weight(dirs.len());
-            let rule: Vec<(DVec3, f64)> = dirs.iter().map(|d| (*d, w)).collect();
-            let radiance: Vec<_> = envs.iter().map(|(_, e)| move |d| e.radiance(d)).collect();
-            let march = BakeDesc::from_scene(&scene)?.march;
-            let t = light_ground_truths(&vol, &march, &radiance, &rule);
-            let bytes: Vec<u8> = t.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
-            std::fs::write(&cache, bytes)?;
-            t
-        }
-    };
+    let truths = truth::ground_truths(&scene, &vol, &envs)?;
     print!("{:>10} {:>8}", "directions", "snap_deg");
     for (name, _) in &envs {
         print!(" {name:>10}");
