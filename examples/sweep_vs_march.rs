@@ -4,14 +4,19 @@
 //! No ground truth: this isolates what the sweep changes from what the SH and the quadrature
 //! leave (`furprt accuracy` measures those).
 //!
-//! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS] [--shells]`, e.g.
-//! `-- docs/accuracy-scene.toml 1,8,16`; the default is the default scene and 1,8,16,24,
-//! under the scene's own environment. `--shells` adds each shell's own relative RMSE (against
-//! that shell's RMS light): the reads compound down the fur, so the error grows toward the skin.
+//! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS] [--shells]
+//! [--directions]`, e.g. `-- docs/accuracy-scene.toml 1,8,16` (`default` names the default
+//! scene); without arguments the default scene and 1,8,16,24, under the scene's own
+//! environment. `--shells` adds each shell's own relative RMSE (against that shell's RMS
+//! light): the reads compound down the fur, so the error grows toward the skin.
+//! `--directions` adds the transmittance itself by elevation: per band of `ω_z`, the RMS
+//! difference from the march's `T` over every voxel and direction of the band, the mean `T`,
+//! and the mean difference weighted by density (over the upward directions of the first
+//! azimuth quadrant, which the set's quarter turns repeat).
 
 use anyhow::{Context as _, Result};
-use furprt::bake::sweep::{Lattice, Pattern};
-use furprt::bake::{bake_cpu, BakeDesc};
+use furprt::bake::sweep::{transmittance_all, Lattice, Pattern};
+use furprt::bake::{bake_cpu, transmittance, BakeDesc};
 use furprt::fur::DensityVolume;
 use furprt::scene::BakeMethod;
 use furprt::sh::Basis;
@@ -19,8 +24,9 @@ use furprt::sh::Basis;
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let per_shell = args.iter().any(|a| a == "--shells");
-    args.retain(|a| a != "--shells");
-    let (scene, dir) = match args.first() {
+    let per_direction = args.iter().any(|a| a == "--directions");
+    args.retain(|a| a != "--shells" && a != "--directions");
+    let (scene, dir) = match args.first().filter(|p| *p != "default") {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| path.clone())?;
             let dir = std::path::Path::new(path).parent().map(|p| p.to_path_buf());
@@ -77,6 +83,60 @@ fn main() -> Result<()> {
                 );
             }
         }
+        if per_direction {
+            by_elevation(&vol, &desc, budget);
+        }
     }
     Ok(())
+}
+
+/// The sweep's transmittance against the march's per band of elevation (`--directions`).
+fn by_elevation(vol: &DensityVolume, desc: &BakeDesc, budget: f64) {
+    use rayon::prelude::*;
+    let bands = [
+        (0.9, 1.0),
+        (0.7, 0.9),
+        (0.5, 0.7),
+        (0.3, 0.5),
+        (0.15, 0.3),
+        (0.0, 0.15),
+    ];
+    // Per band: directions, Σ ΔT², Σ T, Σ ρ ΔT.
+    let mut sums = [(0usize, 0.0f64, 0.0f64, 0.0f64); 6];
+    let (w, h) = (vol.width, vol.height);
+    let mut sweep = vec![0.0; vol.voxels()];
+    let rho_sum: f64 = vol.data.iter().map(|r| *r as f64).sum();
+    for d in &desc.directions {
+        if d.z <= 0.0 || d.x <= 0.0 || d.y < 0.0 {
+            continue;
+        }
+        let Some(b) = bands.iter().position(|(lo, hi)| d.z >= *lo && d.z <= *hi) else {
+            continue;
+        };
+        transmittance_all(vol, &desc.march, budget, *d, &mut sweep);
+        let march: Vec<f64> = (0..vol.voxels())
+            .into_par_iter()
+            .map(|v| transmittance(vol, &desc.march, [v % w, (v / w) % h, v / (w * h)], *d))
+            .collect();
+        let s = &mut sums[b];
+        s.0 += 1;
+        for ((a, m), r) in sweep.iter().zip(&march).zip(&vol.data) {
+            s.1 += (a - m).powi(2);
+            s.2 += m;
+            s.3 += (a - m) * *r as f64;
+        }
+    }
+    let n = vol.voxels() as f64;
+    for ((lo, hi), (count, sq, t, dw)) in bands.iter().zip(sums) {
+        if count == 0 {
+            continue;
+        }
+        let c = count as f64;
+        println!(
+            "  ω_z in [{lo:.2}, {hi:.2}]: {count:3} directions, RMS ΔT {:.4}, mean T {:.3}, density-weighted mean ΔT {:+.5}",
+            (sq / (c * n)).sqrt(),
+            t / (c * n),
+            dw / (c * rho_sum.max(f64::MIN_POSITIVE))
+        );
+    }
 }
