@@ -208,6 +208,68 @@ fn sh_reconstruction_converges_to_direct_integration() {
     assert!(errors[2] < 0.05, "{errors:?}");
 }
 
+/// The baked EXR is the same bytes every time it is written. The exr crate compresses tiles in
+/// parallel; with an unspecified line order it wrote them in the order they finished, so two
+/// writes of one bake differed (seen as different files from `furprt bake` of one scene). The
+/// layers alternate between constant (quick to compress) and noisy (slow) so that the tiles
+/// finish out of order.
+#[test]
+fn baked_exr_is_the_same_bytes_every_time() {
+    let (w, h, shells, bands) = (64, 64, 32, 5);
+    let k = bands * bands;
+    let mut rng = Rng::new(11, 0);
+    let plane = w * h;
+    let noisy = |s: usize| s % 2 == 1;
+    let mut density = vec![0.0f32; plane * shells];
+    let mut data = vec![0.0f64; plane * shells * k];
+    for s in 0..shells {
+        for p in 0..plane {
+            density[s * plane + p] = if noisy(s) { rng.unit() as f32 } else { 0.5 };
+            for i in 0..k {
+                data[(s * plane + p) * k + i] = if noisy(s) { rng.range(-1.0, 1.0) } else { 0.25 };
+            }
+        }
+    }
+    let vol = DensityVolume {
+        width: w,
+        height: h,
+        shells,
+        texel_size: 1.0,
+        shell_spacing: 1.0,
+        data: density,
+    };
+    let t = Transfer {
+        width: w,
+        height: h,
+        shells,
+        bands,
+        data,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let bytes: Vec<Vec<u8>> = (0..6)
+        .map(|i| {
+            let path = dir.path().join(format!("{i}.exr"));
+            furprt::output::exr::write_bake(&path, &vol, &t).unwrap();
+            std::fs::read(&path).unwrap()
+        })
+        .collect();
+    for (i, b) in bytes.iter().enumerate().skip(1) {
+        assert!(*b == bytes[0], "write {i} differs from write 0");
+    }
+    // And it reads back as written (f32 in the file).
+    let back = furprt::output::exr::read_bake(&dir.path().join("0.exr")).unwrap();
+    assert_eq!(back.shells.len(), shells);
+    for (s, (_, rho, coeffs)) in back.shells.iter().enumerate() {
+        assert_eq!(rho[..], vol.data[s * plane..(s + 1) * plane]);
+        for (i, c) in coeffs.iter().enumerate() {
+            assert!(c
+                .iter()
+                .enumerate()
+                .all(|(p, v)| *v == t.data[(s * plane + p) * k + i] as f32));
+        }
+    }
+}
+
 /// Same scene → same bytes; 1 thread and 2 threads give identical transfers.
 #[test]
 fn bake_is_deterministic_across_runs_and_thread_counts() {

@@ -31,7 +31,17 @@ pub fn shell_layer(s: usize, shells: usize) -> String {
     format!("shell{s:0digits$}")
 }
 
-/// Writes `vol` and `transfer` (same dimensions) to `path`, atomically.
+/// How each layer is stored: the exr crate's `FAST_LOSSLESS` (RLE in 64 × 64 tiles) with the
+/// tiles in increasing order. The crate compresses tiles in parallel, and with its default
+/// unspecified order it writes them as they finish, so the same bake gave different bytes
+/// from one write to the next; in increasing order it sorts them first.
+const ENCODING: Encoding = Encoding {
+    line_order: LineOrder::Increasing,
+    ..Encoding::FAST_LOSSLESS
+};
+
+/// Writes `vol` and `transfer` (same dimensions) to `path`, atomically. The same arguments
+/// give the same bytes.
 pub fn write_bake(path: &Path, vol: &DensityVolume, transfer: &Transfer) -> Result<()> {
     if (vol.width, vol.height, vol.shells) != (transfer.width, transfer.height, transfer.shells) {
         return Err(Error::Argument {
@@ -62,7 +72,7 @@ pub fn write_bake(path: &Path, vol: &DensityVolume, transfer: &Transfer) -> Resu
             Layer::new(
                 size,
                 LayerAttributes::named(shell_layer(s, vol.shells).as_str()),
-                Encoding::FAST_LOSSLESS,
+                ENCODING,
                 AnyChannels::sort(channels),
             )
         })
