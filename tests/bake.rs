@@ -208,13 +208,13 @@ fn sh_reconstruction_converges_to_direct_integration() {
     assert!(errors[2] < 0.05, "{errors:?}");
 }
 
-/// The baked EXR is the same bytes every time it is written. The exr crate compresses tiles in
-/// parallel; with an unspecified line order it wrote them in the order they finished, so two
-/// writes of one bake differed (seen as different files from `furprt bake` of one scene). The
-/// layers alternate between constant (quick to compress) and noisy (slow) so that the tiles
-/// finish out of order.
+/// The baked EXR, and a probe written as EXR, are the same bytes every time they are written.
+/// The exr crate compresses tiles in parallel; with an unspecified line order it wrote them in
+/// the order they finished, so two writes of one bake differed (seen as different files from
+/// `furprt bake` of one scene). The layers alternate between constant (quick to compress) and
+/// noisy (slow) so that the tiles finish out of order.
 #[test]
-fn baked_exr_is_the_same_bytes_every_time() {
+fn exr_files_are_the_same_bytes_every_time() {
     let (w, h, shells, bands) = (64, 64, 32, 5);
     let k = bands * bands;
     let mut rng = Rng::new(11, 0);
@@ -256,7 +256,29 @@ fn baked_exr_is_the_same_bytes_every_time() {
     for (i, b) in bytes.iter().enumerate().skip(1) {
         assert!(*b == bytes[0], "write {i} differs from write 0");
     }
-    // And it reads back as written (f32 in the file).
+    // Probes written as .exr (`furprt probe`, `furprt sky`) likewise: a lat-long image whose
+    // left half is constant and right half noisy.
+    let (pw, ph) = (512, 128);
+    let rgb: Vec<f32> = (0..pw * ph * 3)
+        .map(|i| {
+            if (i / 3) % pw < pw / 2 {
+                1.0
+            } else {
+                rng.unit() as f32
+            }
+        })
+        .collect();
+    let probes: Vec<Vec<u8>> = (0..6)
+        .map(|i| {
+            let path = dir.path().join(format!("probe{i}.exr"));
+            furprt::light::probe::write_rgb(&path, pw, ph, &rgb).unwrap();
+            std::fs::read(&path).unwrap()
+        })
+        .collect();
+    for (i, b) in probes.iter().enumerate().skip(1) {
+        assert!(*b == probes[0], "probe write {i} differs from write 0");
+    }
+    // And the bake reads back as written (f32 in the file).
     let back = furprt::output::exr::read_bake(&dir.path().join("0.exr")).unwrap();
     assert_eq!(back.shells.len(), shells);
     for (s, (_, rho, coeffs)) in back.shells.iter().enumerate() {

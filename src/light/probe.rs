@@ -292,14 +292,20 @@ pub fn write_rgb(path: &Path, width: usize, height: usize, rgb: &[f32]) -> Resul
                     message: e.to_string(),
                 })
         } else {
-            exr::prelude::write_rgb_file(tmp, width, height, |x, y| {
+            use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
+            // Tiles in increasing order, so a write is the same bytes every time
+            // (`output::exr::ENCODING`).
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
                 let i = (y * width + x) * 3;
                 (rgb[i], rgb[i + 1], rgb[i + 2])
-            })
-            .map_err(|e| FurError::Exr {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
+            });
+            Image::from_encoded_channels((width, height), crate::output::exr::ENCODING, channels)
+                .write()
+                .to_file(tmp)
+                .map_err(|e| FurError::Exr {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })
         }
     })
 }

@@ -31,11 +31,12 @@ pub fn shell_layer(s: usize, shells: usize) -> String {
     format!("shell{s:0digits$}")
 }
 
-/// How each layer is stored: the exr crate's `FAST_LOSSLESS` (RLE in 64 × 64 tiles) with the
-/// tiles in increasing order. The crate compresses tiles in parallel, and with its default
+/// How each layer (and each probe or frame written as EXR, `light::probe::write_rgb`) is
+/// stored: the exr crate's `FAST_LOSSLESS` (RLE in 64 × 64 tiles) with the tiles in increasing
+/// order. The crate compresses tiles in parallel, and with its default
 /// unspecified order it writes them as they finish, so the same bake gave different bytes
 /// from one write to the next; in increasing order it sorts them first.
-const ENCODING: Encoding = Encoding {
+pub(crate) const ENCODING: Encoding = Encoding {
     line_order: LineOrder::Increasing,
     ..Encoding::FAST_LOSSLESS
 };
