@@ -16,7 +16,7 @@
 
 use glam::DVec3;
 
-use crate::bake::{self, BakeDesc, Transfer};
+use crate::bake::{self, BakeDesc, MarchDesc, Transfer};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
@@ -183,6 +183,26 @@ fn light_as_transfer(vol: &DensityVolume, light: &[f64]) -> Transfer {
     }
 }
 
+/// The ground truth of every voxel's light under each of `envs`, in order: `∫ env T dω` over
+/// [`GROUND_TRUTH_DIRECTIONS`] directions of the 90°-symmetric Fibonacci set with equal
+/// weights, by the exact march and no SH, one march for all the environments
+/// ([`bake::light_ground_truths`]).
+pub fn ground_truth_lights(
+    vol: &DensityVolume,
+    march: &MarchDesc,
+    envs: &[(String, Environment)],
+) -> Vec<Vec<f64>> {
+    let dirs =
+        sh::directions::fibonacci_quad_symmetric(GROUND_TRUTH_DIRECTIONS).unwrap_or_default();
+    let w = sh::directions::weight(dirs.len());
+    let rule: Vec<(DVec3, f64)> = dirs.iter().map(|d| (*d, w)).collect();
+    let radiances: Vec<_> = envs
+        .iter()
+        .map(|(_, env)| move |d| env.radiance(d))
+        .collect();
+    bake::light_ground_truths(vol, march, &radiances, &rule)
+}
+
 /// Runs the sweep on `scene` (its volume per coverage mode). `progress` gets a line per step.
 pub fn sweep(
     ctx: &Context,
@@ -204,10 +224,6 @@ pub fn sweep(
     }
     // Frame times are measured under Green's light where it is swept, else the first.
     let timing_env = envs.iter().position(|(n, _)| n == "green").unwrap_or(0);
-    let gt_dirs =
-        sh::directions::fibonacci_quad_symmetric(GROUND_TRUTH_DIRECTIONS).unwrap_or_default();
-    let w = sh::directions::weight(gt_dirs.len());
-    let rule: Vec<(DVec3, f64)> = gt_dirs.iter().map(|d| (*d, w)).collect();
 
     // The skin is drawn black in every render here, so the image error measures the fur alone.
     let mut scene = scene.clone();
@@ -226,11 +242,7 @@ pub fn sweep(
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let radiances: Vec<_> = envs
-        .iter()
-        .map(|(_, env)| move |d| env.radiance(d))
-        .collect();
-    for light in bake::light_ground_truths(&ref_vol, &march, &radiances, &rule) {
+    for light in ground_truth_lights(&ref_vol, &march, &envs) {
         let t = light_as_transfer(&ref_vol, &light);
         let sv = SceneView::from_scene(&reference);
         let (img, _) = with_offscreen(ctx, &ref_vol, &t, Storage::F32, desc, |off| {

@@ -256,8 +256,8 @@ fn exr_files_are_the_same_bytes_every_time() {
     for (i, b) in bytes.iter().enumerate().skip(1) {
         assert!(*b == bytes[0], "write {i} differs from write 0");
     }
-    // Probes written as .exr (`furprt probe`, `furprt sky`) likewise: a lat-long image whose
-    // left half is constant and right half noisy.
+    // Probes and frames written as .exr (`furprt probe`, `furprt render -o *.exr`) likewise: a
+    // lat-long image whose left half is constant and right half noisy.
     let (pw, ph) = (512, 128);
     let rgb: Vec<f32> = (0..pw * ph * 3)
         .map(|i| {

@@ -1,14 +1,14 @@
-//! The 16384-direction ground truth of the default scene's voxel light under each of
-//! `furprt accuracy`'s six environments (no SH; the exact march), shared by the examples that
-//! compare bakes against it. It is marched once for all six and kept in
+//! `furprt accuracy`'s ground truth of the default scene's voxel light under each of its six
+//! environments (`accuracy::ground_truth_lights`: 16384 directions, no SH, the exact march),
+//! shared by the examples that compare bakes against it. It is marched once for all six and
+//! kept in
 //! `$TMPDIR/furprt-direction-sets-truth.bin` (f64, little-endian, environment-major) for later
 //! runs; a file of the wrong size is recomputed.
 
-use anyhow::{Context as _, Result};
-use furprt::bake::{light_ground_truths, BakeDesc};
+use anyhow::Result;
+use furprt::bake::BakeDesc;
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
-use glam::DVec3;
 
 /// The ground-truth light of every voxel of `vol` (the volume of `scene`) under each of `envs`.
 pub fn ground_truths(
@@ -29,13 +29,8 @@ pub fn ground_truths(
                 .collect());
         }
     }
-    let dirs = furprt::sh::directions::fibonacci_quad_symmetric(16384)
-        .context("ground-truth directions")?;
-    let w = furprt::sh::directions::weight(dirs.len());
-    let rule: Vec<(DVec3, f64)> = dirs.iter().map(|d| (*d, w)).collect();
-    let radiance: Vec<_> = envs.iter().map(|(_, e)| move |d| e.radiance(d)).collect();
     let march = BakeDesc::from_scene(scene)?.march;
-    let t = light_ground_truths(vol, &march, &radiance, &rule);
+    let t = furprt::accuracy::ground_truth_lights(vol, &march, envs);
     let bytes: Vec<u8> = t.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(&cache, bytes)?;
     Ok(t)
