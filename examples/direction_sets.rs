@@ -5,8 +5,9 @@
 //! all six and kept in `$TMPDIR/furprt-direction-sets-truth.bin` for later runs
 //! (`examples/common/truth.rs`).
 //!
-//! `cargo run --release --example direction_sets -- DIRECTIONS SNAPS [BUDGET] [march|sweep]`,
-//! e.g. `-- 256,1024 0,1,2 32 march` (default budget 32, method march).
+//! `cargo run --release --example direction_sets -- DIRECTIONS SNAPS [BUDGET] [march|sweep]
+//! [STEEP]`, e.g. `-- 256,1024 0,1,2 32 march` (default budget 32, method march, STEEP
+//! `bake.sweep_steep` 0.5).
 
 use anyhow::{Context as _, Result};
 use furprt::bake::{bake_cpu, BakeDesc};
@@ -29,6 +30,9 @@ fn main() -> Result<()> {
     let counts: Vec<u32> = list(args.first(), "direction counts")?;
     let snaps: Vec<f64> = list(args.get(1), "snap angles")?;
     let budget: f64 = args.get(2).map_or(Ok(32.0), |b| b.parse())?;
+    let steep: f64 = args
+        .get(4)
+        .map_or(Ok(furprt::bake::sweep::DEFAULT_STEEP), |b| b.parse())?;
     let method = match args.get(3).map(String::as_str) {
         Some("sweep") => BakeMethod::Sweep,
         _ => BakeMethod::March,
@@ -49,6 +53,7 @@ fn main() -> Result<()> {
             s.bake.directions = n;
             s.bake.snap_deg = snap;
             s.bake.sweep_budget = budget;
+            s.bake.sweep_steep = steep;
             s.bake.method = method;
             let desc = BakeDesc::from_scene(&s)?;
             let t = bake_cpu(&vol, &desc, &|_| {})?;

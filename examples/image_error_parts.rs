@@ -12,8 +12,9 @@
 //! With `HYBRID` > 0 it also renders the sweep of that budget below shell `k` and the march
 //! from `k` up, to show which shells the deviation comes from.
 //!
-//! `cargo run --release --example image_error_parts -- [BUDGETS] [ENVS] [HYBRID]`, default
-//! `-- 8,16,32 green,constant,probe 8`.
+//! `cargo run --release --example image_error_parts -- [BUDGETS] [ENVS] [HYBRID] [STEEP]`,
+//! default `-- 8,16,32 green,constant,probe 8 0.5` (STEEP: `bake.sweep_steep`; 0 reads along
+//! every direction, as the sweep did before steep directions walked to the top).
 
 use anyhow::{Context as _, Result};
 use furprt::bake::{bake_cpu, BakeDesc, Transfer};
@@ -70,6 +71,9 @@ fn main() -> Result<()> {
         .split(',')
         .collect();
     let hybrid: f64 = args.get(2).map_or(Ok(8.0), |b| b.parse())?;
+    let steep: f64 = args
+        .get(3)
+        .map_or(Ok(furprt::bake::sweep::DEFAULT_STEEP), |b| b.parse())?;
 
     let mut scene = furprt::Scene::default();
     scene.render.skin_colour = [0.0; 3]; // as `furprt accuracy`: the image error is the fur's
@@ -83,6 +87,7 @@ fn main() -> Result<()> {
         let mut s = scene.clone();
         s.bake.method = method;
         s.bake.sweep_budget = budget;
+        s.bake.sweep_steep = steep;
         let desc = BakeDesc::from_scene(&s)?;
         let t = bake_cpu(&vol, &desc, &|_| {})?;
         Ok((desc, t))

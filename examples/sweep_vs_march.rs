@@ -5,7 +5,7 @@
 //! leave (`furprt accuracy` measures those).
 //!
 //! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS] [--shells]
-//! [--directions]`, e.g. `-- docs/accuracy-scene.toml 1,8,16` (`default` names the default
+//! [--directions] [--steep=X]` (`--steep` overrides the scene's `bake.sweep_steep`), e.g. `-- docs/accuracy-scene.toml 1,8,16` (`default` names the default
 //! scene); without arguments the default scene and 1,8,16,24, under the scene's own
 //! environment. `--shells` adds each shell's own relative RMSE (against that shell's RMS
 //! light): the reads compound down the fur, so the error grows toward the skin.
@@ -25,7 +25,11 @@ fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let per_shell = args.iter().any(|a| a == "--shells");
     let per_direction = args.iter().any(|a| a == "--directions");
-    args.retain(|a| a != "--shells" && a != "--directions");
+    let steep: Option<f64> = match args.iter().find_map(|a| a.strip_prefix("--steep=")) {
+        Some(v) => Some(v.parse().context("--steep=X")?),
+        None => None,
+    };
+    args.retain(|a| a != "--shells" && a != "--directions" && !a.starts_with("--steep="));
     let (scene, dir) = match args.first().filter(|p| *p != "default") {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| path.clone())?;
@@ -51,9 +55,10 @@ fn main() -> Result<()> {
     desc.method = BakeMethod::Sweep;
     for budget in budgets {
         desc.sweep_budget = budget;
+        desc.sweep_steep = steep.unwrap_or(desc.sweep_steep);
         let light = bake_cpu(&vol, &desc, &|_| {})?.light(&coeffs);
         let err: f64 = light.iter().zip(&march).map(|(a, b)| (a - b).powi(2)).sum();
-        let lattice = Lattice::of(&vol, budget);
+        let lattice = Lattice::of(&vol, desc.walk());
         let patterns: Vec<Pattern> = desc
             .directions
             .iter()
@@ -84,14 +89,14 @@ fn main() -> Result<()> {
             }
         }
         if per_direction {
-            by_elevation(&vol, &desc, budget);
+            by_elevation(&vol, &desc);
         }
     }
     Ok(())
 }
 
 /// The sweep's transmittance against the march's per band of elevation (`--directions`).
-fn by_elevation(vol: &DensityVolume, desc: &BakeDesc, budget: f64) {
+fn by_elevation(vol: &DensityVolume, desc: &BakeDesc) {
     use rayon::prelude::*;
     let bands = [
         (0.9, 1.0),
@@ -113,7 +118,7 @@ fn by_elevation(vol: &DensityVolume, desc: &BakeDesc, budget: f64) {
         let Some(b) = bands.iter().position(|(lo, hi)| d.z >= *lo && d.z <= *hi) else {
             continue;
         };
-        transmittance_all(vol, &desc.march, budget, *d, &mut sweep);
+        transmittance_all(vol, &desc.march, desc.walk(), *d, &mut sweep);
         let march: Vec<f64> = (0..vol.voxels())
             .into_par_iter()
             .map(|v| transmittance(vol, &desc.march, [v % w, (v / w) % h, v / (w * h)], *d))

@@ -15,9 +15,14 @@
 // accumulates in registers.
 // * The pattern is the same for every voxel of the lattice, so it is built once per direction
 //   on the CPU. Density is read from a tiled copy of each shell, 2H rows of ROW floats (each
-//   row twice, rounded up to a whole vec4), with `pad_shells` zero shells below and above, so a
-//   piece is one signed offset into it (shell step * ROW * 2H + dy * ROW + dx, 0 <= dx < W,
-//   0 <= dy < H) and needs neither wrapping nor a test at the exit face.
+//   row twice, rounded up to a whole vec4), with one zero shell below and above, so a piece is
+//   one signed offset into it (shell step * ROW * 2H + dy * ROW + dx, 0 <= dx < W, 0 <= dy < H)
+//   and needs no wrapping. A walk ends at the first piece past the exit face: the pieces are in
+//   shell order, and the offsets of shell step n lie in [n P, (n + 1) P), P = ROW * 2H, so going
+//   up the first offset at or past (S - shell) P is past the top (going down, the first below
+//   -shell P is past the bottom). That one test per piece is what lets a steep direction walk to
+//   the top (src/bake/sweep.rs, "Steep directions") at the cost of its shells above, not of the
+//   whole volume's height.
 // * One invocation owns a quad of TEXELS = 4 texels adjacent in x (x = 4 qx ... 4 qx + 3):
 //   every load that is the same for all of them (pattern pieces, direction headers, the SH
 //   table) is made once, and a piece's four density values are four consecutive floats whose
@@ -51,7 +56,8 @@ layout(local_size_x = 64) in;
 //   x: first piece in `pieces`, counted from the batch's first
 //   y: pieces (bits 0-15) | first ring slot of the direction in the rings (bits 16-31)
 //   z: floor(m o.x) wrapped into [0, W) (bits 0-11) | floor(m o.y) wrapped into [0, H)
-//      (12-23) | stride m (24-30) | recurse (31: the walk reached the shell m on)
+//      (12-23) | stride m (24-30; 0 where it reads no shell) | recurse (31: the walk reached the
+//      shell m on)
 //   w: packUnorm2x16(fract(m o))
 //   second x: the window's tail pieces (bits 0-15, right after the pattern's) | its shells
 //      J m (16-31; 0: no window)
@@ -98,12 +104,17 @@ layout(push_constant) uniform Push {
 } pc;
 
 // Optical paths (sum of len * rho) of the quad at tiled-density float `own` along pieces
-// first ... first + count - 1.
-vec4 walk(uint own, uint first, uint count) {
+// first ... first + count - 1, up to the first piece past the exit face (`end`, above).
+vec4 walk(uint own, uint first, uint count, int end) {
     vec4 q = vec4(0.0);
+    bool up = pc.up != 0u;
     for (uint e = first; e < first + count; ++e) {
         uvec4 pair = pieces[e >> 1];
         uvec2 piece = (e & 1u) == 0u ? pair.xy : pair.zw;
+        int off = int(piece.x);
+        if (up ? off >= end : off < end) {
+            break;
+        }
         float len = uintBitsToFloat(piece.y);
         // Floats at + 0 ... at + 3 (lanes past the row's end read the row's padding or the
         // next row: they are not stored).
@@ -240,6 +251,9 @@ void main() {
     // again after its end (read_quads).
     uint rw = RING_QUADS ? w + 4u : w;
     uint ring_plane = rw * h;
+    // The first piece offset past the exit face (walk).
+    int shell_floats = int(trow * 2u * h);
+    int end = pc.up != 0u ? int(pc.dims.z - pc.shell) * shell_floats : -int(pc.shell) * shell_floats;
 
     float acc[TEXELS][LAYERS * 4];
     [[unroll]] for (int t = 0; t < TEXELS; ++t) {
@@ -273,6 +287,8 @@ void main() {
         vec2 w_f = unpackUnorm2x16(m2.z);
         // The ring: shell s lives in slot s mod R, R = (the window's shells, else m) + 1;
         // the shells m and J m on (s + n going up, s - n going down) are then in other slots.
+        // A direction that reads no shell (a steep one's walk to the top) has m = 0 in its
+        // header and one slot.
         uint ring = max(m_stride, w_shells) + 1u;
         bool up = pc.up != 0u;
         uint write_plane = (m_slot0 + pc.shell % ring) * ring_plane;
@@ -283,7 +299,7 @@ void main() {
         // Optical depth to the top (or the transparent bottom), or its transmittance where the
         // direction has no window: this walk's and the shell m on's.
         const bool depth = WINDOWS;
-        vec4 tau = pc.absorption * walk(own, m_first, m_count);
+        vec4 tau = pc.absorption * walk(own, m_first, m_count, end);
         vec4 ring_v;
         if (depth) {
             // Each stride adds at most DEPTH_CAP (src/bake/sweep.rs): the depths whose
@@ -302,7 +318,9 @@ void main() {
                                      : read_texels(read_plane, px, y, m_ox, m_oy, m_f, false);
             }
         }
-        if (RING_QUADS) {
+        if (!m_recurse && w_shells == 0u) {
+            // Nothing reads this direction's ring (a steep one's walk to the top).
+        } else if (RING_QUADS) {
             uint at = (write_plane + y * rw + 4u * qx) >> 2;
             paths_out[at] = ring_v;
             if (qx == 0u) {
@@ -325,7 +343,7 @@ void main() {
             if (wread) {
                 vec4 beyond = RING_QUADS ? read_quads(win_plane, qx, y, w_ox, w_oy, w_f, true)
                                          : read_texels(win_plane, px, y, w_ox, w_oy, w_f, true);
-                seen = max(seen - beyond, vec4(0.0)) + pc.absorption * walk(own, m_first + m_count, w_tail);
+                seen = max(seen - beyond, vec4(0.0)) + pc.absorption * walk(own, m_first + m_count, w_tail, end);
             }
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
                 tr[t] = seen[t] == 0.0 ? 1.0 : exp(-seen[t]);

@@ -74,6 +74,7 @@ pub fn select(
             march,
             method: scene.bake.method,
             sweep_budget: scene.bake.sweep_budget,
+            sweep_steep: scene.bake.sweep_steep,
         };
         let t = bake::bake_cpu(&pilot, &desc, &|_| {})?;
         let e = env.project(&basis, &desc.directions);

@@ -24,6 +24,7 @@ fn desc(bands: usize, n: usize, skin: Skin, r: f64) -> BakeDesc {
         },
         method: BakeMethod::March,
         sweep_budget: furprt::bake::sweep::DEFAULT_BUDGET,
+        sweep_steep: furprt::bake::sweep::DEFAULT_STEEP,
     }
 }
 

@@ -217,7 +217,7 @@ fn lattice_sweep_with_windows_matches_cpu_march() {
         let scene = Scene::from_toml(&text, "lattice").unwrap();
         let vol = DensityVolume::from_scene(&scene);
         let desc = BakeDesc::from_scene(&scene).unwrap();
-        let lattice = furprt::bake::sweep::Lattice::of(&vol, desc.sweep_budget);
+        let lattice = furprt::bake::sweep::Lattice::of(&vol, desc.walk());
         let patterns: Vec<_> = desc
             .directions
             .iter()
@@ -266,7 +266,7 @@ fn stiff_windows_match_cpu_march() {
     vol.data[6 * 64 + 9] = 0.001;
     vol.data[8 * 64 + 20] = 0.002;
     let fib = sh::directions::fibonacci_quad_symmetric(256).unwrap();
-    let lattice = Lattice::of(&vol, 32.0);
+    let lattice = Lattice::of(&vol, furprt::bake::sweep::Walk::budget(32.0));
     let snapped = snap_directions(&fib[..64], &lattice, 3f64.to_radians());
     // The lattice set against the CPU march (exact there); the Fibonacci set, read
     // bilinearly, against the CPU sweep.
@@ -286,6 +286,7 @@ fn stiff_windows_match_cpu_march() {
             },
             method: reference,
             sweep_budget: budget,
+            sweep_steep: furprt::bake::sweep::DEFAULT_STEEP,
         };
         let cpu = bake_cpu(&vol, &desc, &|_| {}).unwrap();
         desc.method = BakeMethod::Sweep;
@@ -445,6 +446,7 @@ fn device_limits_are_checked_before_allocating() {
             },
             method: furprt::scene::BakeMethod::March,
             sweep_budget: furprt::bake::sweep::DEFAULT_BUDGET,
+            sweep_steep: furprt::bake::sweep::DEFAULT_STEEP,
         };
         let layers_limit = ctx.limits().max_image_array_layers as usize;
         match GpuBake::new(ctx, &vol, &desc, Storage::F16) {

@@ -31,7 +31,7 @@ fn all_t(vol: &DensityVolume, m: &MarchDesc, d: DVec3, method: BakeMethod) -> Ve
             .collect(),
         BakeMethod::Sweep => {
             let mut out = vec![0.0; vol.voxels()];
-            transmittance_all(vol, m, furprt::bake::sweep::DEFAULT_BUDGET, d, &mut out);
+            transmittance_all(vol, m, furprt::bake::sweep::Walk::default(), d, &mut out);
             out
         }
     }

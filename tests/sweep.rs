@@ -2,7 +2,9 @@
 //! reads of the neighbour shell) is exact, which includes every lattice direction
 //! (`bake.snap_deg`) and the march's ray-length cut (truncation windows), and close elsewhere.
 
-use furprt::bake::sweep::{transmittance_all, Lattice, Pattern, DEFAULT_BUDGET};
+use furprt::bake::sweep::{
+    transmittance_all, Lattice, Pattern, Walk, DEFAULT_BUDGET, DEFAULT_STEEP,
+};
 use furprt::bake::{transmittance, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::rng::Rng;
@@ -51,7 +53,7 @@ fn whole_texel_offsets_are_exact() {
             DVec3::new(0.0, 3.0, -1.0).normalize(),
         ] {
             let mut fast = vec![0.0; vol.voxels()];
-            transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
+            transmittance_all(&vol, &m, Walk::default(), d, &mut fast);
             for (a, b) in fast.iter().zip(exact(&vol, &m, d)) {
                 assert!((a - b).abs() < 1e-12, "{skin:?} {d:?}: {a} vs {b}");
             }
@@ -73,7 +75,7 @@ fn fractional_offsets_are_close_and_truncated_rays_exact() {
     };
     let d = DVec3::new(0.37, 0.21, 0.6).normalize();
     let mut fast = vec![0.0; vol.voxels()];
-    transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
+    transmittance_all(&vol, &m, Walk::default(), d, &mut fast);
     let ex = exact(&vol, &m, d);
     let worst = fast
         .iter()
@@ -93,7 +95,7 @@ fn fractional_offsets_are_close_and_truncated_rays_exact() {
         ..m
     };
     let d = DVec3::new(0.95, 0.1, 0.05).normalize();
-    transmittance_all(&vol, &short, DEFAULT_BUDGET, d, &mut fast);
+    transmittance_all(&vol, &short, Walk::default(), d, &mut fast);
     for (a, b) in fast.iter().zip(exact(&vol, &short, d)) {
         assert!((a - b).abs() < 1e-12);
     }
@@ -117,13 +119,13 @@ fn long_rays_stop_where_the_march_stops() {
             skin,
             max_ray_length: 5.0, // one shell step is sqrt(6) < 5: two whole strides and a tail
         };
-        let p = Pattern::new(&Lattice::of(&vol, DEFAULT_BUDGET), &m, d).unwrap();
+        let p = Pattern::new(&Lattice::of(&vol, Walk::default()), &m, d).unwrap();
         assert!(p.recurse && p.stride == 1);
         let win = p.window.as_ref().expect("a truncation window");
         assert_eq!(win.shells, 2);
         assert!(!win.tail.is_empty());
         let mut fast = vec![0.0; vol.voxels()];
-        transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
+        transmittance_all(&vol, &m, Walk::default(), d, &mut fast);
         let ex = exact(&vol, &m, d);
         let plane = vol.width * vol.height;
         let mut cut = 0;
@@ -143,10 +145,10 @@ fn long_rays_stop_where_the_march_stops() {
         max_ray_length: 12.0,
     };
     let d = DVec3::new(0.83, 0.31, 0.24).normalize();
-    let p = Pattern::new(&Lattice::of(&vol, DEFAULT_BUDGET), &m, d).unwrap();
+    let p = Pattern::new(&Lattice::of(&vol, Walk::default()), &m, d).unwrap();
     assert!(p.window.is_some() && p.offset[0].fract() != 0.0);
     let mut fast = vec![0.0; vol.voxels()];
-    transmittance_all(&vol, &m, DEFAULT_BUDGET, d, &mut fast);
+    transmittance_all(&vol, &m, Walk::default(), d, &mut fast);
     let ex = exact(&vol, &m, d);
     let rms = |t: &[f64]| {
         (t.iter().zip(&ex).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / ex.len() as f64).sqrt()
@@ -157,7 +159,7 @@ fn long_rays_stop_where_the_march_stops() {
         max_ray_length: 1e6,
         ..m
     };
-    transmittance_all(&vol, &long, DEFAULT_BUDGET, d, &mut uncut);
+    transmittance_all(&vol, &long, Walk::default(), d, &mut uncut);
     let (with, without) = (rms(&fast), rms(&uncut));
     eprintln!("fractional window: RMS |ΔT| = {with:.4}, {without:.4} without the window");
     assert!(with < 0.5 * without, "{with} vs {without}");
@@ -177,6 +179,7 @@ fn lattice_directions_make_the_sweep_exact() {
         spacing: 1.0,
         shells: 32,
         budget: 32.0,
+        steep: DEFAULT_STEEP,
     };
     let snapped = snap_directions(&fib[..256], &lattice, 2f64.to_radians());
     assert_eq!(snapped.len(), 1024);
@@ -213,7 +216,7 @@ fn lattice_directions_make_the_sweep_exact() {
         };
         let mut windows = 0;
         for d in snapped.iter().step_by(16) {
-            let Some(p) = Pattern::new(&Lattice::of(&vol, 32.0), &m, *d) else {
+            let Some(p) = Pattern::new(&Lattice::of(&vol, Walk::budget(32.0)), &m, *d) else {
                 continue;
             };
             windows += p.window.is_some() as usize;
@@ -223,7 +226,7 @@ fn lattice_directions_make_the_sweep_exact() {
                 p.offset
             );
             let mut fast = vec![0.0; vol.voxels()];
-            transmittance_all(&vol, &m, 32.0, *d, &mut fast);
+            transmittance_all(&vol, &m, Walk::budget(32.0), *d, &mut fast);
             for (a, b) in fast.iter().zip(exact(&vol, &m, *d)) {
                 assert!((a - b).abs() < 1e-12, "{skin:?} {d:?}: {a} vs {b}");
             }
@@ -252,6 +255,7 @@ fn patterns_conserve_length() {
                 spacing: sp,
                 shells: 20,
                 budget: DEFAULT_BUDGET,
+                steep: DEFAULT_STEEP,
             },
             &m,
             d,
@@ -343,4 +347,79 @@ fn sweep_bake_is_close_to_the_exact_bake_and_deterministic() {
     let rel = (num / den).sqrt();
     eprintln!("sweep vs exact light: relative RMSE {rel:.4}");
     assert!(rel < 0.006, "{rel}"); // measured 0.0038 (budget 8)
+}
+
+/// `bake.sweep_steep`: a direction moving less than that many texels sideways per shell walks
+/// from every voxel to the exit face and reads no shell, so it is the march to rounding, both
+/// ways (a transparent skin walks down to the bottom) and where `max_ray_length` stops the
+/// walk inside the volume. With `sweep_steep = 0` the same directions read bilinearly and
+/// differ where no ray is cut short (so this fails if the steep walk is not taken).
+#[test]
+fn steep_directions_walk_to_the_top_exactly() {
+    let vol = random_volume(6, 40);
+    let dirs = [
+        DVec3::new(0.1, 0.05, 1.0),
+        DVec3::new(-0.2, 0.15, 1.0),
+        DVec3::new(0.03, -0.3, -1.0),
+    ];
+    for (skin, max_ray_length) in [
+        (Skin::Opaque, 1e6),
+        (Skin::Transparent, 1e6),
+        (Skin::Transparent, 9.5),
+    ] {
+        let m = MarchDesc {
+            absorption: 0.3,
+            skin,
+            max_ray_length,
+        };
+        for d in dirs.map(DVec3::normalize) {
+            if skin == Skin::Opaque && d.z < 0.0 {
+                continue;
+            }
+            let p = Pattern::new(&Lattice::of(&vol, Walk::default()), &m, d).unwrap();
+            assert!(
+                !p.recurse && p.window.is_none() && p.stride == vol.shells,
+                "{d:?}"
+            );
+            let ex = exact(&vol, &m, d);
+            let mut fast = vec![0.0; vol.voxels()];
+            transmittance_all(&vol, &m, Walk::default(), d, &mut fast);
+            for (a, b) in fast.iter().zip(&ex) {
+                assert!((a - b).abs() < 1e-12, "{skin:?} {d:?}: {a} vs {b}");
+            }
+            if max_ray_length < 1e6 {
+                continue; // a truncation window may be exact here too
+            }
+            let read = Walk {
+                steep: 0.0,
+                ..Walk::default()
+            };
+            assert!(
+                Pattern::new(&Lattice::of(&vol, read), &m, d)
+                    .unwrap()
+                    .recurse
+            );
+            transmittance_all(&vol, &m, read, d, &mut fast);
+            let worst = fast
+                .iter()
+                .zip(&ex)
+                .fold(0.0f64, |w, (a, b)| w.max((a - b).abs()));
+            assert!(
+                worst > 1e-3,
+                "{skin:?} {d:?}: the reads matched the march ({worst})"
+            );
+        }
+    }
+    // Not steep: (0.3, 0.25) texels per shell is 0.55 ≥ ½, so it still reads.
+    let d = DVec3::new(0.3, 0.25, 1.0).normalize();
+    let m = MarchDesc {
+        absorption: 0.3,
+        skin: Skin::Opaque,
+        max_ray_length: 1e6,
+    };
+    assert!(
+        Pattern::new(&Lattice::of(&vol, Walk::default()), &m, d)
+            .unwrap()
+            .recurse
+    );
 }

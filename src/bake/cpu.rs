@@ -25,6 +25,9 @@ pub struct BakeDesc {
     pub method: BakeMethod,
     /// The sweep's walk budget in texel steps (`bake.sweep_budget`; see `bake::sweep::stride`).
     pub sweep_budget: f64,
+    /// Directions moving less than this many texels sideways per shell walk to the top
+    /// (`bake.sweep_steep`; module `bake::sweep`, "Steep directions").
+    pub sweep_steep: f64,
 }
 
 impl BakeDesc {
@@ -43,6 +46,7 @@ impl BakeDesc {
                 spacing: scene.volume.shell_spacing,
                 shells: scene.volume.shells as usize,
                 budget: scene.bake.sweep_budget,
+                steep: scene.bake.sweep_steep,
             };
             directions = super::sweep::snap_directions(
                 &directions[..n / 4],
@@ -60,7 +64,16 @@ impl BakeDesc {
             },
             method: scene.bake.method,
             sweep_budget: scene.bake.sweep_budget,
+            sweep_steep: scene.bake.sweep_steep,
         })
+    }
+
+    /// How the sweep walks (`bake.sweep_budget`, `bake.sweep_steep`).
+    pub fn walk(&self) -> super::sweep::Walk {
+        super::sweep::Walk {
+            budget: self.sweep_budget,
+            steep: self.sweep_steep,
+        }
     }
 }
 

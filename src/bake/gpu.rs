@@ -183,8 +183,9 @@ struct SweepPlan {
     meta: Vec<u8>,
     pieces: Vec<u8>,
     batches: Vec<SweepBatch>,
-    /// Zero shells the tiled density carries below and above the volume (the longest
-    /// stride), so a walk past the exit face reads no fur and needs no test.
+    /// Zero shells the tiled density carries below and above the volume (one: the shader ends
+    /// each walk at the exit face, and the zero shell keeps the second `vec4` fetch of a quad
+    /// in the outermost shell inside the buffer).
     pad_shells: u32,
     /// Bytes of one uniform-buffer window (a multiple of 16; `UBO_VEC4S` in the shader). The
     /// header and piece buffers, and the SH table, carry one window past their data so every
@@ -229,7 +230,7 @@ impl SweepPlan {
 fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<SweepPlan> {
     use super::sweep::{check_patterns, Lattice, Pattern};
     check_patterns(vol, desc)?;
-    let lattice = Lattice::of(vol, desc.sweep_budget);
+    let lattice = Lattice::of(vol, desc.walk());
     let (w, h) = (vol.width as i64, vol.height as i64);
     let plane = (vol.width * vol.height) as u64;
     let k = sh::num_coeffs(desc.bands) as u64;
@@ -266,18 +267,14 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             sides[usize::from(!p.up)].push((i, p));
         }
     }
-    let pad = sides
-        .iter()
-        .flatten()
-        .map(|(_, p)| p.stride)
-        .max()
-        .unwrap_or(0);
+    // The shader ends each walk at the exit face, so one zero shell each side is enough: it
+    // keeps a quad's second vec4 fetch in the outermost shells inside the buffer.
     let mut plan = SweepPlan {
         meta: vec![],
         order: vec![],
         pieces: vec![],
         batches: vec![],
-        pad_shells: pad as u32,
+        pad_shells: 1,
         ubo_bytes,
         ring_quads,
         ring_plane,
@@ -326,7 +323,12 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             let tail = p.window.as_ref().map_or(&[][..], |win| &win.tail[..]);
             let n_pieces = (p.pieces.len() + tail.len()) as u64;
             let cost = n_pieces + k + 4 * t + 4;
-            let ring = p.window.as_ref().map_or(p.stride, |win| win.shells) as u64 + 1;
+            // A direction that reads no shell (a steep one's walk to the top) keeps one plane.
+            let ring = if p.recurse {
+                p.window.as_ref().map_or(p.stride, |win| win.shells) as u64 + 1
+            } else {
+                1
+            };
             if let Some(cap) = cap {
                 if fixed + cost > cap {
                     return Err(Error::DeviceLimit {
@@ -394,7 +396,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                 p.pieces.len() as u32 | (batch.slots << 16),
                 wrap(p.offset[0], w)
                     | (wrap(p.offset[1], h) << 12)
-                    | ((p.stride as u32) << 24)
+                    | ((if p.recurse { p.stride as u32 } else { 0 }) << 24)
                     | (u32::from(p.recurse) << 31),
                 unorm(p.offset[0]) | (unorm(p.offset[1]) << 16),
                 tail.len() as u32 | (win_shells << 16),

@@ -67,6 +67,18 @@
 //! the quadrature's own noise, which under Green's light is of the order of a whole percent
 //! (README "The sweep" has the table for six environments).
 //!
+//! # Steep directions (`bake.sweep_steep`)
+//! A direction whose ray moves less than `sweep_steep` texels sideways per shell
+//! (`|o_x| + |o_y|`, default ½) walks from every voxel to the top (to the transparent bottom
+//! going down), exactly the march's walk, and reads no shell. Those are the directions whose
+//! reads err most, and one way: a read's four corner rays start at voxel centres, and in fur of
+//! near-vertical hair columns the corner in the voxel's own column stays in it
+//! `min(f, 1 − f)/(2|o|)` shells longer than the true ray does (`f` the landing fraction), so
+//! the reads darken the dense voxels, the ones the image shows. Walking them exactly costs the
+//! default scene 13.7 density reads per voxel and direction instead of 12.7 (each walk ends at
+//! the exit face, in the shader too) and takes the sweep's image error under Green's light from
+//! above the march's to below it (README "The sweep"). 0 turns it off.
+//!
 //! Directions toward an opaque skin (`ω_z < 0`) are blocked (`T = 0`) and cost nothing.
 
 use glam::DVec3;
@@ -98,8 +110,37 @@ pub const DEFAULT_BUDGET: f64 = 8.0;
 /// the cap: 3.6·10⁻² of max |t| between the GPU and the CPU at absorption 10⁶).
 pub const DEPTH_CAP: f64 = 24.0;
 
-/// Most shells one walk spans.
+/// Most shells one walk spans between reads (a steep direction's walk to the top reads none).
 pub const MAX_STRIDE: usize = 16;
+
+/// The default of `bake.sweep_steep` (texels per shell): directions whose ray moves less than
+/// this sideways per shell walk to the top exactly (module note, "Steep directions").
+pub const DEFAULT_STEEP: f64 = 0.5;
+
+/// How the sweep walks: `bake.sweep_budget` and `bake.sweep_steep`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Walk {
+    /// Texel steps a walk between reads may take ([`stride`]).
+    pub budget: f64,
+    /// Directions moving less than this many texels sideways per shell walk to the top.
+    pub steep: f64,
+}
+
+impl Walk {
+    /// A walk of `budget` texel steps, steep directions at [`DEFAULT_STEEP`].
+    pub const fn budget(budget: f64) -> Walk {
+        Walk {
+            budget,
+            steep: DEFAULT_STEEP,
+        }
+    }
+}
+
+impl Default for Walk {
+    fn default() -> Walk {
+        Walk::budget(DEFAULT_BUDGET)
+    }
+}
 
 /// One piece of a pattern: the ray's length `len` (world units) inside the texel at
 /// `(dx, dy)` relative to the start voxel, `ds` shells on in the sweep's direction.
@@ -116,7 +157,8 @@ pub struct Piece {
 pub struct Pattern {
     /// Sweep order: `true` for `ω_z ≥ 0` (shells top down), `false` toward a transparent skin.
     pub up: bool,
-    /// Shells the walk spans before it reads a finished shell (`1 ..= MAX_STRIDE`).
+    /// Shells the walk spans before it reads a finished shell (`1 ..= MAX_STRIDE`), or the
+    /// shell count for a steep direction's walk to the top (`recurse` is then false).
     pub stride: usize,
     /// The pieces in walk order (`ds` never decreasing).
     pub pieces: Vec<Piece>,
@@ -181,28 +223,40 @@ fn shell_offset(texel: f64, spacing: f64, dir: DVec3) -> [f64; 2] {
 }
 
 /// What a pattern depends on besides the march and the direction: the lattice of
-/// `texel × texel × spacing` voxels, `shells` tall, and the walk budget (`bake.sweep_budget`).
+/// `texel × texel × spacing` voxels, `shells` tall, and the walk budget (`bake.sweep_budget`)
+/// and steep limit (`bake.sweep_steep`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lattice {
     pub texel: f64,
     pub spacing: f64,
     pub shells: usize,
     pub budget: f64,
+    pub steep: f64,
 }
 
 impl Lattice {
-    /// The lattice of `vol`, walked `budget` texel steps at a time.
-    pub fn of(vol: &DensityVolume, budget: f64) -> Lattice {
+    /// The lattice of `vol`, walked as `walk` says.
+    pub fn of(vol: &DensityVolume, walk: Walk) -> Lattice {
         Lattice {
             texel: vol.texel_size,
             spacing: vol.shell_spacing,
             shells: vol.shells,
-            budget,
+            budget: walk.budget,
+            steep: walk.steep,
         }
     }
 
-    /// The stride of `dir` on this lattice.
+    /// Whether `dir` is steep here: it walks to the exit face and reads no shell.
+    pub fn is_steep(&self, dir: DVec3) -> bool {
+        let o = shell_offset(self.texel, self.spacing, dir);
+        dir.z != 0.0 && o[0].abs() + o[1].abs() < self.steep
+    }
+
+    /// The stride of `dir` on this lattice: the shell count for a steep direction.
     fn stride_of(&self, dir: DVec3) -> usize {
+        if self.is_steep(dir) {
+            return self.shells.max(1);
+        }
         stride(
             shell_offset(self.texel, self.spacing, dir),
             self.shells,
@@ -242,7 +296,7 @@ fn window_at(
     m: usize,
     end: f64,
 ) -> Option<(usize, f64)> {
-    if !recurses(lattice.spacing, m, march, dir) {
+    if lattice.is_steep(dir) || !recurses(lattice.spacing, m, march, dir) {
         return None;
     }
     let j = (march.max_ray_length / end).floor();
@@ -278,7 +332,8 @@ impl Pattern {
         let o = shell_offset(texel, spacing, dir);
         let m = lattice.stride_of(dir);
         let end = walk_end(spacing, m, march, dir);
-        let recurse = recurses(spacing, m, march, dir);
+        // A steep direction's walk reaches the exit face (or `max_ray_length`) and reads none.
+        let recurse = !lattice.is_steep(dir) && recurses(spacing, m, march, dir);
         // The march stops a ray inside the volume when J whole strides reach a shell that
         // exists and `max_ray_length` ends before the top: then the tail from J strides on to
         // `max_ray_length` is walked too (same crossings, so the same pieces as the march's).
@@ -462,7 +517,7 @@ fn gcd(a: u64, b: u64) -> u64 {
 
 /// Checks the patterns of a bake fit [`MAX_PATTERN_PIECES`], before building any.
 pub fn check_patterns(vol: &DensityVolume, desc: &BakeDesc) -> Result<u64> {
-    let lattice = Lattice::of(vol, desc.sweep_budget);
+    let lattice = Lattice::of(vol, desc.walk());
     let total: u64 = desc
         .directions
         .iter()
@@ -539,17 +594,17 @@ fn read_depth(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) ->
     least - t.ln()
 }
 
-/// Transmittance of every voxel toward `dir` by the sweep with walks of at most `budget` texel
-/// steps. `out` gets `width · height · shells` values indexed like the volume.
+/// Transmittance of every voxel toward `dir` by the sweep walking as `walk` says. `out` gets
+/// `width · height · shells` values indexed like the volume.
 pub fn transmittance_all(
     vol: &DensityVolume,
     march: &MarchDesc,
-    budget: f64,
+    walk: Walk,
     dir: DVec3,
     out: &mut [f64],
 ) {
     let (w, h, n) = (vol.width, vol.height, vol.shells);
-    let Some(p) = Pattern::new(&Lattice::of(vol, budget), march, dir) else {
+    let Some(p) = Pattern::new(&Lattice::of(vol, walk), march, dir) else {
         out.iter_mut().for_each(|t| *t = 0.0);
         return;
     };
@@ -662,7 +717,7 @@ pub fn bake_cpu_sweep(
         if desc.march.skin == Skin::Opaque && d.z < 0.0 {
             continue; // blocked: T = 0 adds nothing
         }
-        transmittance_all(vol, &desc.march, desc.sweep_budget, *d, &mut tr);
+        transmittance_all(vol, &desc.march, desc.walk(), *d, &mut tr);
         basis.eval(*d, &mut y);
         y.iter_mut().for_each(|v| *v *= w);
         data.par_chunks_mut(k * 256)

@@ -1031,13 +1031,29 @@ fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
     let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
     let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
     let (mut exact, mut windows) = (0usize, 0usize);
-    let lattice = Lattice::of(vol, desc.sweep_budget);
+    let lattice = Lattice::of(vol, desc.walk());
+    let n = vol.shells;
     for d in &desc.directions {
         if let Some(p) = Pattern::new(&lattice, &desc.march, *d) {
-            *by_stride.entry(p.stride).or_default() += 1;
-            pieces += p.pieces.len();
+            if p.stride >= n {
+                to_top += 1;
+            } else {
+                *by_stride.entry(p.stride).or_default() += 1;
+            }
+            // The pieces each shell walks: up to the exit face, and a window's tail where
+            // the shell J m on exists (as the shader does).
+            for s in 0..n {
+                let inside = |q: &&furprt::bake::sweep::Piece| p.step(s, q.ds, n).is_some();
+                pieces += p.pieces.iter().filter(inside).count();
+                if let Some(win) = p
+                    .window
+                    .as_ref()
+                    .filter(|w| p.step(s, w.shells, n).is_some())
+                {
+                    pieces += win.tail.iter().filter(inside).count();
+                }
+            }
             walked += 1;
-            to_top += usize::from(p.stride >= vol.shells);
             let whole = |o: [f64; 2]| o.iter().all(|v| v.fract() == 0.0);
             exact += usize::from(
                 !p.recurse
@@ -1049,10 +1065,11 @@ fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
     }
     let strides: Vec<String> = by_stride.iter().map(|(m, n)| format!("{m}: {n}")).collect();
     println!(
-        "explain: sweep, budget {} texel steps: directions per stride (shells walked between reads) {{{}}}; {:.1} density reads per voxel and direction on average; {to_top} directions walk to the top",
+        "explain: sweep, budget {} texel steps: directions per stride (shells walked between reads) {{{}}}; {to_top} directions walk to the top and read no shell (the steep ones, moving under bake.sweep_steep = {} texels sideways per shell, and any whose stride spans the fur); {:.1} density reads per voxel and direction on average",
         desc.sweep_budget,
         strides.join(", "),
-        pieces as f64 / walked.max(1) as f64
+        desc.sweep_steep,
+        pieces as f64 / (walked * n).max(1) as f64
     );
     println!(
         "explain: sweep: {exact} of {walked} directions read only voxel centres (or never read a shell), so the sweep is the exact march along them; the other {} read bilinearly; {windows} directions have rays cut short inside the volume by bake.max_ray_length (handled by a truncation window, not left out)",

@@ -161,6 +161,9 @@ pub struct BakeSettings {
     pub tolerance: f64,
     pub method: BakeMethod,
     pub sweep_budget: f64,
+    /// Directions whose ray moves less than this many texels sideways per shell walk to the
+    /// top exactly in the sweep (`bake::sweep`, "Steep directions"); 0 walks none so.
+    pub sweep_steep: f64,
     /// Largest angle (degrees) a bake direction may move onto a lattice direction, one that
     /// crosses a whole number of texels in a whole number of shells within the sweep budget
     /// (`bake::sweep::snap_directions`); the sweep is exact along those. 0 keeps the Fibonacci
@@ -229,6 +232,7 @@ impl Default for BakeSettings {
             tolerance: 0.0,
             method: BakeMethod::March,
             sweep_budget: crate::bake::sweep::DEFAULT_BUDGET,
+            sweep_steep: crate::bake::sweep::DEFAULT_STEEP,
             snap_deg: 0.0,
         }
     }
@@ -296,6 +300,8 @@ pub mod limits {
     pub const MAX_RAY_LENGTH: f64 = 1e9;
     /// Texel steps of one sweep walk (`bake.sweep_budget`).
     pub const MAX_SWEEP_BUDGET: f64 = 1024.0;
+    /// Texels per shell below which a sweep direction walks to the top (`bake.sweep_steep`).
+    pub const MAX_SWEEP_STEEP: f64 = 1024.0;
     /// Degrees a bake direction may move onto the lattice (`bake.snap_deg`).
     pub const MAX_SNAP_DEG: f64 = 10.0;
     pub const MAX_CURVATURE: f64 = 1000.0;
@@ -382,6 +388,7 @@ impl Scene {
         c.positive("bake.max_ray_length", b.max_ray_length, MAX_RAY_LENGTH)?;
         c.real("bake.tolerance", b.tolerance, 0.0, 1.0)?;
         c.real("bake.sweep_budget", b.sweep_budget, 1.0, MAX_SWEEP_BUDGET)?;
+        c.real("bake.sweep_steep", b.sweep_steep, 0.0, MAX_SWEEP_STEEP)?;
         c.real("bake.snap_deg", b.snap_deg, 0.0, MAX_SNAP_DEG)?;
 
         let e = &self.environment;
