@@ -345,7 +345,8 @@ fn oversized_bakes_are_refused_before_allocating() {
 }
 
 /// Shells above the tallest hair are dropped, and dropping them changes no bit of the
-/// remaining shells' transfer (rays through empty voxels add exactly 0).
+/// remaining shells' transfer by march (rays through empty voxels add exactly 0), and little
+/// by sweep.
 #[test]
 fn empty_top_shells_are_dropped_without_changing_the_bake() {
     let mut scene = Scene::default();
@@ -370,6 +371,7 @@ fn empty_top_shells_are_dropped_without_changing_the_bake() {
     for skin in [Skin::Opaque, Skin::Transparent] {
         let mut d = BakeDesc::from_scene(&scene).unwrap();
         d.march.skin = skin;
+        d.method = BakeMethod::March;
         let (a, b) = (bake(&full, &d), bake(&trimmed, &d));
         assert!(
             b.data
@@ -378,6 +380,21 @@ fn empty_top_shells_are_dropped_without_changing_the_bake() {
                 .all(|(x, y)| x.to_bits() == y.to_bits()),
             "{skin:?}"
         );
+        // The sweep picks each direction's stride for the shells it has (`sweep::stride`
+        // counts the reads to the top), so the trimmed bake may read at other shells: close,
+        // not the same bits.
+        d.method = BakeMethod::Sweep;
+        let (a, b) = (bake(&full, &d), bake(&trimmed, &d));
+        let num: f64 = b
+            .data
+            .iter()
+            .zip(&a.data)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum();
+        let den: f64 = b.data.iter().map(|x| x * x).sum();
+        let rel = (num / den).sqrt();
+        eprintln!("{skin:?}: sweep, trimmed against full: relative RMS {rel:.2e}");
+        assert!(rel < 1e-2, "{skin:?}: {rel}");
     }
     // A volume with no hair at all keeps one shell.
     let mut empty = DensityVolume::filled(4, 4, 5, 1.0, 1.0, 0.0);

@@ -359,8 +359,8 @@ fn bake_explain_names_dropped_shells() {
     assert!(file.shells.len() < 5, "{} shells stored", file.shells.len());
 }
 
-/// `bake --explain` on a sweep scene lists its strides: every upward direction has one, and
-/// the counts add up to them.
+/// `bake --explain` on a sweep scene lists its strides: every upward direction has one or
+/// walks to the top (the steep ones), and the counts add up to them.
 #[test]
 fn bake_explain_lists_the_sweep_strides() {
     let dir = tempfile::tempdir().unwrap();
@@ -384,7 +384,14 @@ fn bake_explain_lists_the_sweep_strides() {
         .unwrap()
         .parse()
         .unwrap();
-    assert_eq!(total, dirs, "{line}"); // as many upward as downward directions
+    // The steep directions walk to the top and read no shell: counted on their own.
+    let to_top: usize = line
+        .split("; ")
+        .find_map(|part| part.split_once(" directions walk to the top"))
+        .and_then(|(n, _)| n.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(to_top > 0, "{line}");
+    assert_eq!(total + to_top, dirs, "{line}"); // as many upward as downward directions
 }
 
 /// `bake --explain` with `bake.snap_deg`: it says how far the directions moved, and more of

@@ -7,7 +7,7 @@
 //!
 //! Two methods compute the optical paths (`bake.method`): [`transmittance`](mod@transmittance), the paper's
 //! per-voxel march (exact, the baseline), and [`sweep`], which walks one pattern per direction
-//! per shell and reuses the shell before it (the fast approximation; the march is the default). [`cpu`] is the reference
+//! per shell and reuses the shell before it (the fast approximation, and the default). [`cpu`] is the reference
 //! implementation of both; every GPU path is tested against it.
 
 pub mod cpu;

@@ -43,12 +43,13 @@ pub enum Skin {
 pub enum BakeMethod {
     /// One shell at a time, top down: each voxel walks `m` shells (one traversal pattern per
     /// direction, shared by every voxel) and multiplies in the transmittance of the shell `m`
-    /// on, read bilinearly, and takes the march's ray-length cut through optical depths
-    /// (`bake::sweep`). About 8–10× faster than the march on lavapipe; the march itself along
-    /// lattice directions (`bake.snap_deg`), and close to it elsewhere (README "The sweep").
+    /// on, read bilinearly, and takes the march's ray-length cut through optical depths;
+    /// steep directions walk to the top (`bake::sweep`). The default: 8–9× faster than the
+    /// march on lavapipe, at the march's error on the default scene (README "The sweep"), and
+    /// the march itself along lattice directions (`bake.snap_deg`).
     Sweep,
     /// The paper's method: every voxel marches to the top on its own (`bake::transmittance`).
-    /// Exact; the default, and the baseline `furprt bench` compares against.
+    /// Exact, and the baseline `furprt bench` compares against.
     March,
 }
 
@@ -230,7 +231,7 @@ impl Default for BakeSettings {
             max_ray_length: 256.0,
             storage: Storage::F16,
             tolerance: 0.0,
-            method: BakeMethod::March,
+            method: BakeMethod::Sweep,
             sweep_budget: crate::bake::sweep::DEFAULT_BUDGET,
             sweep_steep: crate::bake::sweep::DEFAULT_STEEP,
             snap_deg: 0.0,
