@@ -191,6 +191,11 @@ enum Command {
         /// voxels × directions.
         #[arg(long)]
         scaling: bool,
+        /// Rounds of the two GPU bakes (the scene's method, then the other), alternating; each
+        /// method reports its median. One round bakes each once; more even out this machine's
+        /// drift, which a 9 s march and a 1 s sweep, baked once each, see differently.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
+        bake_rounds: u32,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -676,6 +681,7 @@ fn run(cli: Cli) -> Result<()> {
             width,
             height,
             scaling,
+            bake_rounds,
             gpu,
         } => bench(
             scene.as_deref(),
@@ -684,6 +690,7 @@ fn run(cli: Cli) -> Result<()> {
             width,
             height,
             scaling,
+            bake_rounds.max(1),
             &gpu,
         )?,
         Command::Probe {
@@ -1100,6 +1107,7 @@ fn bench(
     width: Option<u32>,
     height: Option<u32>,
     scaling: bool,
+    bake_rounds: u32,
     gpu: &GpuArgs,
 ) -> Result<()> {
     let dir = scene_dir(scene_path);
@@ -1124,7 +1132,7 @@ fn bench(
             .map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
         Ok((transfer, ms, peak))
     };
-    let (transfer, gpu_ms, peak_rss_mib) = measured(&desc)?;
+    let (transfer, first_ms, peak_rss_mib) = measured(&desc)?;
     // The bake's own data: density, the texture array (on lavapipe device memory is host
     // memory), and the f64 transfer returned to the caller.
     let k = transfer.num_coeffs() as u64;
@@ -1143,11 +1151,32 @@ fn bench(
         method: other,
         ..desc.clone()
     };
-    let (_, other_ms, other_rss) = measured(&other_desc)?;
-    let ((naive_ms, naive_rss), (sweep_ms, sweep_rss)) = match desc.method {
-        BakeMethod::March => ((gpu_ms, peak_rss_mib), (other_ms, other_rss)),
-        BakeMethod::Sweep => ((other_ms, other_rss), (gpu_ms, peak_rss_mib)),
-    };
+    let (_, other_first_ms, other_rss) = measured(&other_desc)?;
+    // Further rounds, alternating as the first did; the peak RSS stays the first round's.
+    let (mut own_rounds, mut other_rounds) = (vec![first_ms], vec![other_first_ms]);
+    for round in 1..bake_rounds {
+        eprintln!("bench: bake round {} of {bake_rounds} ...", round + 1);
+        own_rounds.push(measured(&desc)?.1);
+        other_rounds.push(measured(&other_desc)?.1);
+    }
+    let (gpu_ms, other_ms) = (median(own_rounds.clone()), median(other_rounds.clone()));
+    let ((naive_ms, naive_rss, naive_rounds), (sweep_ms, sweep_rss, sweep_rounds)) =
+        match desc.method {
+            BakeMethod::March => (
+                (gpu_ms, peak_rss_mib, &own_rounds),
+                (other_ms, other_rss, &other_rounds),
+            ),
+            BakeMethod::Sweep => (
+                (other_ms, other_rss, &other_rounds),
+                (gpu_ms, peak_rss_mib, &own_rounds),
+            ),
+        };
+    // Each round's own ratio (its two bakes ran back to back).
+    let round_speedups: Vec<f64> = naive_rounds
+        .iter()
+        .zip(sweep_rounds)
+        .map(|(n, s)| n / s)
+        .collect();
     let mut scale_rows = vec![];
     if scaling {
         for f in [0.5f64, 1.0, 2.0] {
@@ -1237,7 +1266,12 @@ fn bench(
             "naive_ms": naive_ms,
             "sweep_ms": sweep_ms,
             "sweep_speedup": naive_ms / sweep_ms,
+            "rounds": bake_rounds,
+            "naive_ms_rounds": naive_rounds,
+            "sweep_ms_rounds": sweep_rounds,
+            "sweep_speedup_rounds": round_speedups,
             "sweep_budget": desc.sweep_budget,
+            "sweep_steep": desc.sweep_steep,
             "cpu_ms": cpu_ms,
             "voxels": vol.voxels(),
             "directions": desc.directions.len(),
@@ -1277,6 +1311,13 @@ fn bench(
             "bake (gpu, sweep)     {sweep_ms:10.1} ms   (march / sweep = {:.2})",
             naive_ms / sweep_ms
         );
+        if bake_rounds > 1 {
+            let list: Vec<String> = round_speedups.iter().map(|r| format!("{r:.2}")).collect();
+            println!(
+                "bake rounds           {bake_rounds:10}      (medians above; march / sweep by round: {})",
+                list.join(", ")
+            );
+        }
         println!(
             "bake (cpu, 1 run)     {cpu_ms:10.1} ms   (cpu / gpu = {:.2})",
             cpu_ms / gpu_ms
