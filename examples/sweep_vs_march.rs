@@ -64,14 +64,14 @@ fn main() -> Result<()> {
             .iter()
             .filter_map(|d| Pattern::new(&lattice, &desc.march, *d))
             .collect();
-        let reads: usize = patterns
+        let reads: f64 = patterns
             .iter()
-            .map(|p| p.pieces.len() + p.window.as_ref().map_or(0, |w| w.tail.len()))
+            .map(|p| p.reads_per_voxel(vol.shells))
             .sum();
         println!(
             "budget {budget}: {:.3} % against the march, {:.1} density reads per voxel and direction",
             100.0 * (err / norm.max(f64::MIN_POSITIVE)).sqrt(),
-            reads as f64 / patterns.len().max(1) as f64
+            reads / patterns.len().max(1) as f64
         );
         if per_shell {
             let plane = vol.width * vol.height;

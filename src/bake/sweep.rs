@@ -416,6 +416,23 @@ impl Pattern {
         })
     }
 
+    /// Density reads per voxel, averaged over a volume of `shells`: each shell's walk up to the
+    /// exit face (where the GPU walk ends too), and a window's tail where the shell `J·m` on
+    /// exists.
+    pub fn reads_per_voxel(&self, shells: usize) -> f64 {
+        let mut reads = 0usize;
+        for s in 0..shells {
+            let inside = |q: &&Piece| self.step(s, q.ds, shells).is_some();
+            reads += self.pieces.iter().filter(inside).count();
+            if let Some(win) = &self.window {
+                if self.step(s, win.shells, shells).is_some() {
+                    reads += win.tail.iter().filter(inside).count();
+                }
+            }
+        }
+        reads as f64 / shells.max(1) as f64
+    }
+
     /// The shells in sweep order for a volume of `shells`.
     pub fn order(&self, shells: usize) -> impl Iterator<Item = usize> {
         let up = self.up;

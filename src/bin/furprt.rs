@@ -1036,7 +1036,7 @@ fn explain_snap(scene: &Scene, desc: &furprt::bake::BakeDesc) {
 fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
     use furprt::bake::sweep::{Lattice, Pattern};
     let mut by_stride = std::collections::BTreeMap::<usize, usize>::new();
-    let (mut pieces, mut walked, mut to_top) = (0usize, 0usize, 0usize);
+    let (mut reads, mut walked, mut to_top) = (0.0f64, 0usize, 0usize);
     let (mut exact, mut windows) = (0usize, 0usize);
     let lattice = Lattice::of(vol, desc.walk());
     let n = vol.shells;
@@ -1047,19 +1047,7 @@ fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
             } else {
                 *by_stride.entry(p.stride).or_default() += 1;
             }
-            // The pieces each shell walks: up to the exit face, and a window's tail where
-            // the shell J m on exists (as the shader does).
-            for s in 0..n {
-                let inside = |q: &&furprt::bake::sweep::Piece| p.step(s, q.ds, n).is_some();
-                pieces += p.pieces.iter().filter(inside).count();
-                if let Some(win) = p
-                    .window
-                    .as_ref()
-                    .filter(|w| p.step(s, w.shells, n).is_some())
-                {
-                    pieces += win.tail.iter().filter(inside).count();
-                }
-            }
+            reads += p.reads_per_voxel(n);
             walked += 1;
             let whole = |o: [f64; 2]| o.iter().all(|v| v.fract() == 0.0);
             exact += usize::from(
@@ -1076,7 +1064,7 @@ fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
         desc.sweep_budget,
         strides.join(", "),
         desc.sweep_steep,
-        pieces as f64 / (walked * n).max(1) as f64
+        reads / walked.max(1) as f64
     );
     println!(
         "explain: sweep: {exact} of {walked} directions read only voxel centres (or never read a shell), so the sweep is the exact march along them; the other {} read bilinearly; {windows} directions have rays cut short inside the volume by bake.max_ray_length (handled by a truncation window, not left out)",
