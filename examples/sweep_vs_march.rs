@@ -64,10 +64,7 @@ fn main() -> Result<()> {
             .iter()
             .filter_map(|d| Pattern::new(&lattice, &desc.march, *d))
             .collect();
-        let reads: f64 = patterns
-            .iter()
-            .map(|p| p.reads_per_voxel(vol.shells))
-            .sum();
+        let reads: f64 = patterns.iter().map(|p| p.reads_per_voxel(vol.shells)).sum();
         println!(
             "budget {budget}: {:.3} % against the march, {:.1} density reads per voxel and direction",
             100.0 * (err / norm.max(f64::MIN_POSITIVE)).sqrt(),

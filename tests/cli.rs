@@ -216,7 +216,8 @@ fn render_writes_png_and_exr_and_uses_the_cache() {
     assert_eq!((img.width, img.height), (64, 48));
 }
 
-/// `bench --json` prints one object with the documented fields.
+/// `bench --json` prints one object with the documented fields; with `--bake-rounds 3` each
+/// method's time is the median of its three rounds, and each round's ratio is its own.
 #[test]
 fn bench_json_has_the_documented_fields() {
     let dir = tempfile::tempdir().unwrap();
@@ -232,6 +233,8 @@ fn bench_json_has_the_documented_fields() {
             "64",
             "--height",
             "48",
+            "--bake-rounds",
+            "3",
             "--validate",
         ],
         &dir.path().join("cache"),
@@ -243,6 +246,33 @@ fn bench_json_has_the_documented_fields() {
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["device"].is_string() && v["scene"].is_string());
+    assert_eq!(v["bake"]["rounds"], 3);
+    let rounds = |k: &str| -> Vec<f64> {
+        v["bake"][k]
+            .as_array()
+            .unwrap_or_else(|| panic!("bake.{k}"))
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (naive, sweep, ratio) = (
+        rounds("naive_ms_rounds"),
+        rounds("sweep_ms_rounds"),
+        rounds("sweep_speedup_rounds"),
+    );
+    assert!(naive.len() == 3 && sweep.len() == 3 && ratio.len() == 3);
+    for i in 0..3 {
+        assert!((ratio[i] - naive[i] / sweep[i]).abs() < 1e-9 * ratio[i]);
+    }
+    let middle = |mut r: Vec<f64>| {
+        r.sort_by(f64::total_cmp);
+        r[1]
+    };
+    assert_eq!(v["bake"]["naive_ms"].as_f64().unwrap(), middle(naive));
+    assert_eq!(v["bake"]["sweep_ms"].as_f64().unwrap(), middle(sweep));
+    assert_eq!(v["bake"]["method"], "sweep"); // the default
+    assert_eq!(v["bake"]["ms"], v["bake"]["sweep_ms"]);
+    assert!(v["bake"]["sweep_steep"].as_f64().unwrap() > 0.0);
     for k in [
         "ms",
         "cpu_ms",
