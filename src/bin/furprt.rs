@@ -685,12 +685,14 @@ fn run(cli: Cli) -> Result<()> {
             gpu,
         } => bench(
             scene.as_deref(),
-            json,
-            frames.max(1),
-            width,
-            height,
-            scaling,
-            bake_rounds.max(1),
+            &BenchOpts {
+                json,
+                frames: frames.max(1),
+                width,
+                height,
+                scaling,
+                bake_rounds: bake_rounds.max(1),
+            },
             &gpu,
         )?,
         Command::Probe {
@@ -1086,18 +1088,28 @@ fn reset_peak_rss() {
 
 use furprt::accuracy::median;
 
-/// `furprt bench`: the GPU bake and the CPU bake of one scene, the environment projection,
-/// and the frame time of every mode, all in one run on one device.
-fn bench(
-    scene_path: Option<&Path>,
+/// What `furprt bench` measures and how it prints it.
+#[derive(Clone, Copy)]
+struct BenchOpts {
     json: bool,
     frames: u32,
     width: Option<u32>,
     height: Option<u32>,
     scaling: bool,
     bake_rounds: u32,
-    gpu: &GpuArgs,
-) -> Result<()> {
+}
+
+/// `furprt bench`: the GPU bake and the CPU bake of one scene, the environment projection,
+/// and the frame time of every mode, all in one run on one device.
+fn bench(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result<()> {
+    let BenchOpts {
+        json,
+        frames,
+        width,
+        height,
+        scaling,
+        bake_rounds,
+    } = *opts;
     let dir = scene_dir(scene_path);
     let scene = load_scene(scene_path)?;
     let (w, h) = (width.unwrap_or(1280), height.unwrap_or(1024));
