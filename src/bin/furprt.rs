@@ -176,26 +176,8 @@ enum Command {
     /// Measure the bake and the frame time of every render mode in one run.
     Bench {
         scene: Option<PathBuf>,
-        /// Print one JSON object instead of a table.
-        #[arg(long)]
-        json: bool,
-        /// Timed frames per mode (after 2 warm-up frames); the median is reported.
-        #[arg(long, default_value_t = 10)]
-        frames: u32,
-        #[arg(long)]
-        width: Option<u32>,
-        #[arg(long)]
-        height: Option<u32>,
-        /// Also bake the scene at half and double its size in every dimension (hair counts
-        /// scaled with the area) and report the log-log slope of bake time against
-        /// voxels × directions.
-        #[arg(long)]
-        scaling: bool,
-        /// Rounds of the two GPU bakes (the scene's method, then the other), alternating; each
-        /// method reports its median. One round bakes each once; more even out this machine's
-        /// drift, which a 9 s march and a 1 s sweep, baked once each, see differently.
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
-        bake_rounds: u32,
+        #[command(flatten)]
+        opts: BenchOpts,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -674,27 +656,7 @@ fn run(cli: Cli) -> Result<()> {
                 output.display()
             );
         }
-        Command::Bench {
-            scene,
-            json,
-            frames,
-            width,
-            height,
-            scaling,
-            bake_rounds,
-            gpu,
-        } => bench(
-            scene.as_deref(),
-            &BenchOpts {
-                json,
-                frames: frames.max(1),
-                width,
-                height,
-                scaling,
-                bake_rounds: bake_rounds.max(1),
-            },
-            &gpu,
-        )?,
+        Command::Bench { scene, opts, gpu } => bench(scene.as_deref(), &opts, &gpu)?,
         Command::Probe {
             output,
             width,
@@ -1089,13 +1051,27 @@ fn reset_peak_rss() {
 use furprt::accuracy::median;
 
 /// What `furprt bench` measures and how it prints it.
-#[derive(Clone, Copy)]
+#[derive(clap::Args, Clone, Copy, Debug)]
 struct BenchOpts {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
     json: bool,
+    /// Timed frames per mode (after 2 warm-up frames); the median is reported.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
     frames: u32,
+    #[arg(long)]
     width: Option<u32>,
+    #[arg(long)]
     height: Option<u32>,
+    /// Also bake the scene at half and double its size in every dimension (hair counts
+    /// scaled with the area) and report the log-log slope of bake time against
+    /// voxels × directions.
+    #[arg(long)]
     scaling: bool,
+    /// Rounds of the two GPU bakes (the scene's method, then the other), alternating; each
+    /// method reports its median. One round bakes each once; more even out this machine's
+    /// drift, which a 9 s march and a 1 s sweep, baked once each, see differently.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
     bake_rounds: u32,
 }
 
