@@ -329,11 +329,16 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             } else {
                 1
             };
+            // What makes a walk long: a steep direction walks the whole fur.
+            let walk_field = if !p.recurse && p.stride >= vol.shells {
+                "volume.shells (a steep direction walks to the top; bake.sweep_steep)"
+            } else {
+                "bake.max_ray_length / volume.texel_size, volume.shell_spacing"
+            };
             if let Some(cap) = cap {
                 if fixed + cost > cap {
                     return Err(Error::DeviceLimit {
-                        field: "bake.max_ray_length / volume.texel_size, volume.shell_spacing"
-                            .into(),
+                        field: walk_field.into(),
                         what: "loop iterations for one direction's pattern".into(),
                         needed: fixed + cost,
                         limit: "the driver's loop-iteration cap (llvmpipe)",
@@ -352,7 +357,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             }
             if p.pieces.len().max(tail.len()) >= 1 << 16 {
                 return Err(Error::DeviceLimit {
-                    field: "bake.max_ray_length / volume.texel_size".into(),
+                    field: walk_field.into(),
                     what: "sweep pattern pieces per direction".into(),
                     needed: p.pieces.len().max(tail.len()) as u64,
                     limit: "the sweep's direction header fields (16-bit count)",
@@ -363,7 +368,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
             let row_room = ubo_bytes.saturating_sub(align - 4) / 4;
             if n_pieces * PIECE_BYTES > ubo_bytes || k > row_room {
                 return Err(Error::DeviceLimit {
-                    field: "bake.max_ray_length / volume.texel_size, bake.bands".into(),
+                    field: format!("{walk_field}, bake.bands"),
                     what: "sweep pattern pieces per direction".into(),
                     needed: n_pieces,
                     limit: "maxUniformBufferRange (one window of pieces per batch)",
