@@ -1162,7 +1162,7 @@ impl GpuBake {
             push_constant_bytes: std::mem::size_of::<SweepPush>() as u32,
             specialization: spec,
         };
-        self.bake_pipeline = Some(ctx.create_compute_pipeline(&match self.method {
+        let main_desc = match self.method {
             BakeMethod::March => ComputePipelineDesc {
                 name: "furprt bake (march)",
                 spirv: match storage {
@@ -1174,13 +1174,30 @@ impl GpuBake {
                 specialization: &spec,
             },
             BakeMethod::Sweep => sweep_desc("furprt bake (sweep)", &sweep_spec),
-        })?);
+        };
+        let mut window_spec = sweep_spec;
+        window_spec[3] = 1;
         if sweep && self.batches.iter().any(|b| b.windows) {
-            let mut spec = sweep_spec;
-            spec[3] = 1;
-            self.window_pipeline = Some(
-                ctx.create_compute_pipeline(&sweep_desc("furprt bake (sweep, windows)", &spec))?,
-            );
+            // The two sweep pipelines compile on two threads: a driver that compiles at
+            // creation (llvmpipe: about 1.2 s of LLVM each with a cold shader cache) then takes
+            // the time of one. Pipeline creation is free-threaded (no pipeline cache here).
+            let window_desc = sweep_desc("furprt bake (sweep, windows)", &window_spec);
+            let (main, window) = std::thread::scope(|scope| {
+                let window = scope.spawn(|| ctx.create_compute_pipeline(&window_desc));
+                let main = ctx.create_compute_pipeline(&main_desc);
+                // A panic on the other thread is passed on as it was, not made here.
+                let window = window
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                (main, window)
+            });
+            // Each one created is kept, so `destroy` frees it whatever the other did.
+            let main = main.map(|p| self.bake_pipeline = Some(p));
+            let window = window.map(|p| self.window_pipeline = Some(p));
+            main?;
+            window?;
+        } else {
+            self.bake_pipeline = Some(ctx.create_compute_pipeline(&main_desc)?);
         }
 
         // The march's one set, or one per sweep batch; each set of either binds at most four
