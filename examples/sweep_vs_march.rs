@@ -5,10 +5,11 @@
 //! leave (`furprt accuracy` measures those).
 //!
 //! `cargo run --release --example sweep_vs_march -- [SCENE.toml] [BUDGETS] [--shells]
-//! [--directions] [--steep=X]` (`--steep` overrides the scene's `bake.sweep_steep`), e.g. `-- docs/accuracy-scene.toml 1,8,16` (`default` names the default
-//! scene); without arguments the default scene and 1,8,16,24, under the scene's own
-//! environment. `--shells` adds each shell's own relative RMSE (against that shell's RMS
-//! light): the reads compound down the fur, so the error grows toward the skin.
+//! [--directions] [--steep=X]` (`--steep` overrides the scene's `bake.sweep_steep`), e.g.
+//! `-- docs/accuracy-scene.toml 1,8,16` (`default` names the default scene); without
+//! arguments the default scene and 1,8,16,24, under the scene's own environment. `--shells`
+//! adds each shell's own relative RMSE (against that shell's RMS light): the reads compound
+//! down the fur, so the error grows toward the skin.
 //! `--directions` adds the transmittance itself by elevation: per band of `ω_z`, the RMS
 //! difference from the march's `T` over every voxel and direction of the band, the mean `T`,
 //! and the mean difference weighted by density (over the upward directions of the first
@@ -25,10 +26,11 @@ fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let per_shell = args.iter().any(|a| a == "--shells");
     let per_direction = args.iter().any(|a| a == "--directions");
-    let steep: Option<f64> = match args.iter().find_map(|a| a.strip_prefix("--steep=")) {
-        Some(v) => Some(v.parse().context("--steep=X")?),
-        None => None,
-    };
+    let steep: Option<f64> = args
+        .iter()
+        .find_map(|a| a.strip_prefix("--steep="))
+        .map(|v| v.parse().context("--steep=X"))
+        .transpose()?;
     args.retain(|a| a != "--shells" && a != "--directions" && !a.starts_with("--steep="));
     let (scene, dir) = match args.first().filter(|p| *p != "default") {
         Some(path) => {
@@ -53,9 +55,9 @@ fn main() -> Result<()> {
     let march = bake_cpu(&vol, &desc, &|_| {})?.light(&coeffs);
     let norm: f64 = march.iter().map(|v| v * v).sum();
     desc.method = BakeMethod::Sweep;
+    desc.sweep_steep = steep.unwrap_or(desc.sweep_steep);
     for budget in budgets {
         desc.sweep_budget = budget;
-        desc.sweep_steep = steep.unwrap_or(desc.sweep_steep);
         let light = bake_cpu(&vol, &desc, &|_| {})?.light(&coeffs);
         let err: f64 = light.iter().zip(&march).map(|(a, b)| (a - b).powi(2)).sum();
         let lattice = Lattice::of(&vol, desc.walk());

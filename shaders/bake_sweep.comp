@@ -318,8 +318,9 @@ void main() {
                                      : read_texels(read_plane, px, y, m_ox, m_oy, m_f, false);
             }
         }
-        if (!m_recurse && w_shells == 0u) {
-            // Nothing reads this direction's ring (a steep one's walk to the top).
+        if (!m_recurse) {
+            // Nothing reads this direction's ring (a steep one's walk to the top; a window
+            // needs a walk that reaches the shell m on, so it never comes without recurse).
         } else if (RING_QUADS) {
             uint at = (write_plane + y * rw + 4u * qx) >> 2;
             paths_out[at] = ring_v;
