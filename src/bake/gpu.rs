@@ -330,7 +330,7 @@ fn plan_sweep(ctx: &Context, vol: &DensityVolume, desc: &BakeDesc) -> Result<Swe
                 1
             };
             // What makes a walk long: a steep direction walks the whole fur.
-            let walk_field = if !p.recurse && p.stride >= vol.shells {
+            let walk_field = if p.spans_fur(vol.shells) {
                 "volume.shells (a steep direction walks to the top; bake.sweep_steep)"
             } else {
                 "bake.max_ray_length / volume.texel_size, volume.shell_spacing"

@@ -416,6 +416,12 @@ impl Pattern {
         })
     }
 
+    /// Whether the walk spans the whole fur of `shells` (a steep direction's, or a stride as
+    /// tall as the volume): then it reads no shell.
+    pub fn spans_fur(&self, shells: usize) -> bool {
+        self.stride >= shells
+    }
+
     /// Density reads per voxel, averaged over a volume of `shells`: each shell's walk up to the
     /// exit face (where the GPU walk ends too), and a window's tail where the shell `J·m` on
     /// exists.

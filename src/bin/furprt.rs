@@ -1006,7 +1006,7 @@ fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
     let n = vol.shells;
     for d in &desc.directions {
         if let Some(p) = Pattern::new(&lattice, &desc.march, *d) {
-            if p.stride >= n {
+            if p.spans_fur(n) {
                 to_top += 1;
             } else {
                 *by_stride.entry(p.stride).or_default() += 1;
@@ -1016,7 +1016,7 @@ fn explain_sweep(desc: &furprt::bake::BakeDesc, vol: &DensityVolume) {
             let whole = |o: [f64; 2]| o.iter().all(|v| v.fract() == 0.0);
             exact += usize::from(
                 !p.recurse
-                    || p.stride >= vol.shells
+                    || p.spans_fur(n)
                     || (whole(p.offset) && p.window.as_ref().is_none_or(|w| whole(w.offset))),
             );
             windows += usize::from(p.window.is_some());
