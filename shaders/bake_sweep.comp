@@ -28,6 +28,9 @@
 //   table) is made once, and a piece's four density values are four consecutive floats whose
 //   alignment (the piece offset mod 4) is the same for every quad, so they come in one or two
 //   vec4 fetches instead of four.
+// * Directions go in pairs: the K terms of two directions are added to the accumulators at
+//   once (acc += T_j Y_j + T_j+1 Y_j+1), so each accumulator, more than the registers hold,
+//   is loaded and stored once per pair (about 6 % of the sweep's time on llvmpipe).
 // * Batches: where one batch holds every direction the shell's texels are stored directly.
 //   Otherwise a batch that is not the first reads the f32 accumulator back and one that is not
 //   the last writes it.
@@ -223,6 +226,113 @@ vec4 read_texels(uint plane, uint px[TEXELS], uint y, uint ox, uint oy, vec2 f, 
     return interpolate(c[0], c[1], c[2], c[3], f, depth);
 }
 
+// a mod b for a < 2^22 and 0 < b, without an integer division: llvmpipe has no vector integer
+// division and runs one scalar division per lane even where every lane has the same a and b
+// (three of them per direction cost the sweep about 7 % on the default scene). The float
+// quotient is within one of the true one there, and the two corrections take it the rest.
+uint mod_small(uint a, uint b) {
+    int r = int(a) - int(uint(float(a) / float(b))) * int(b);
+    r += r < 0 ? int(b) : 0;
+    r -= r >= int(b) ? int(b) : 0;
+    return uint(r);
+}
+
+// a mod b for a < 2 b.
+uint wrap_slot(uint a, uint b) {
+    return a >= b ? a - b : a;
+}
+
+// Direction j of the batch for the quad: its transmittances tr (T along the direction, to the
+// top or the transparent bottom, as the march sees it), after writing its ring.
+void transmittance(uint j, uint own, int end, uint qx, uint y, uint px[TEXELS], bool live[TEXELS],
+                   uint rw, uint ring_plane, out float tr[TEXELS]) {
+    uint w = pc.dims.x;
+    uvec4 m = meta[2u * j];
+    uvec4 m2 = meta[2u * j + 1u];
+    uint m_first = m.x;
+    uint m_count = m.y & 0xffffu;
+    uint m_slot0 = m.y >> 16;
+    uint m_ox = m.z & 0xfffu;
+    uint m_oy = (m.z >> 12) & 0xfffu;
+    uint m_stride = (m.z >> 24) & 0x7fu;
+    bool m_recurse = (m.z >> 31) != 0u;
+    vec2 m_f = unpackUnorm2x16(m.w);
+    uint w_tail = m2.x & 0xffffu;
+    uint w_shells = m2.x >> 16;
+    uint w_ox = m2.y & 0xfffu;
+    uint w_oy = (m2.y >> 12) & 0xfffu;
+    vec2 w_f = unpackUnorm2x16(m2.z);
+    // The ring: shell s lives in slot s mod R, R = (the window's shells, else m) + 1;
+    // the shells m and J m on (s + n going up, s - n going down) are then in other slots.
+    // A direction that reads no shell (a steep one's walk to the top) has m = 0 in its
+    // header and one slot.
+    uint ring = max(m_stride, w_shells) + 1u;
+    bool up = pc.up != 0u;
+    uint slot = mod_small(pc.shell, ring);
+    uint write_plane = (m_slot0 + slot) * ring_plane;
+    bool read = m_recurse && (up ? pc.shell + m_stride < pc.dims.z : pc.shell >= m_stride);
+    uint read_plane = (m_slot0 + wrap_slot(up ? slot + m_stride : slot + ring - m_stride, ring)) * ring_plane;
+    bool wread = w_shells != 0u && (up ? pc.shell + w_shells < pc.dims.z : pc.shell >= w_shells);
+    uint win_plane = (m_slot0 + wrap_slot(up ? slot + w_shells : slot + ring - w_shells, ring)) * ring_plane;
+    // Optical depth to the top (or the transparent bottom), or its transmittance where the
+    // direction has no window: this walk's and the shell m on's.
+    const bool depth = WINDOWS;
+    vec4 tau = pc.absorption * walk(own, m_first, m_count, end);
+    vec4 ring_v;
+    if (depth) {
+        // Each stride adds at most DEPTH_CAP (src/bake/sweep.rs): the depths whose
+        // difference the window takes then stay small enough for f32.
+        ring_v = min(tau, vec4(DEPTH_CAP));
+        if (read) {
+            ring_v += RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, true)
+                                 : read_texels(read_plane, px, y, m_ox, m_oy, m_f, true);
+        }
+    } else {
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+            ring_v[t] = tau[t] == 0.0 ? 1.0 : exp(-tau[t]);
+        }
+        if (read) {
+            ring_v *= RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, false)
+                                 : read_texels(read_plane, px, y, m_ox, m_oy, m_f, false);
+        }
+    }
+    if (!m_recurse) {
+        // Nothing reads this direction's ring (a steep one's walk to the top; a window
+        // needs a walk that reaches the shell m on, so it never comes without recurse).
+    } else if (RING_QUADS) {
+        uint at = (write_plane + y * rw + 4u * qx) >> 2;
+        paths_out[at] = ring_v;
+        if (qx == 0u) {
+            paths_out[at + (w >> 2)] = ring_v; // the apron
+        }
+    } else {
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+            if (live[t]) {
+                uint at = write_plane + y * w + px[t];
+                paths_out[at >> 2][at & 3u] = ring_v[t];
+            }
+        }
+    }
+    if (depth) {
+        // The march stops the ray after J strides and the tail where the shell J m on
+        // exists: the J strides' depth (to the top, less the same from J strides on) and
+        // the tail past them.
+        vec4 seen = ring_v;
+        if (wread) {
+            vec4 beyond = RING_QUADS ? read_quads(win_plane, qx, y, w_ox, w_oy, w_f, true)
+                                     : read_texels(win_plane, px, y, w_ox, w_oy, w_f, true);
+            seen = max(seen - beyond, vec4(0.0)) + pc.absorption * walk(own, m_first + m_count, w_tail, end);
+        }
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+            tr[t] = seen[t] == 0.0 ? 1.0 : exp(-seen[t]);
+        }
+    } else {
+        [[unroll]] for (int t = 0; t < TEXELS; ++t) {
+            tr[t] = ring_v[t];
+        }
+    }
+}
+
 void main() {
     uint w = pc.dims.x, h = pc.dims.y;
     uint plane = w * h;
@@ -269,97 +379,25 @@ void main() {
             }
         }
     }
-    for (uint j = 0; j < pc.dir_count; ++j) {
-        uvec4 m = meta[2u * j];
-        uvec4 m2 = meta[2u * j + 1u];
-        uint m_first = m.x;
-        uint m_count = m.y & 0xffffu;
-        uint m_slot0 = m.y >> 16;
-        uint m_ox = m.z & 0xfffu;
-        uint m_oy = (m.z >> 12) & 0xfffu;
-        uint m_stride = (m.z >> 24) & 0x7fu;
-        bool m_recurse = (m.z >> 31) != 0u;
-        vec2 m_f = unpackUnorm2x16(m.w);
-        uint w_tail = m2.x & 0xffffu;
-        uint w_shells = m2.x >> 16;
-        uint w_ox = m2.y & 0xfffu;
-        uint w_oy = (m2.y >> 12) & 0xfffu;
-        vec2 w_f = unpackUnorm2x16(m2.z);
-        // The ring: shell s lives in slot s mod R, R = (the window's shells, else m) + 1;
-        // the shells m and J m on (s + n going up, s - n going down) are then in other slots.
-        // A direction that reads no shell (a steep one's walk to the top) has m = 0 in its
-        // header and one slot.
-        uint ring = max(m_stride, w_shells) + 1u;
-        bool up = pc.up != 0u;
-        uint write_plane = (m_slot0 + pc.shell % ring) * ring_plane;
-        bool read = m_recurse && (up ? pc.shell + m_stride < pc.dims.z : pc.shell >= m_stride);
-        uint read_plane = (m_slot0 + (up ? pc.shell + m_stride : pc.shell + ring - m_stride) % ring) * ring_plane;
-        bool wread = w_shells != 0u && (up ? pc.shell + w_shells < pc.dims.z : pc.shell >= w_shells);
-        uint win_plane = (m_slot0 + (up ? pc.shell + w_shells : pc.shell + ring - w_shells) % ring) * ring_plane;
-        // Optical depth to the top (or the transparent bottom), or its transmittance where the
-        // direction has no window: this walk's and the shell m on's.
-        const bool depth = WINDOWS;
-        vec4 tau = pc.absorption * walk(own, m_first, m_count, end);
-        vec4 ring_v;
-        if (depth) {
-            // Each stride adds at most DEPTH_CAP (src/bake/sweep.rs): the depths whose
-            // difference the window takes then stay small enough for f32.
-            ring_v = min(tau, vec4(DEPTH_CAP));
-            if (read) {
-                ring_v += RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, true)
-                                     : read_texels(read_plane, px, y, m_ox, m_oy, m_f, true);
-            }
+    for (uint j = 0; j < pc.dir_count; j += 2u) {
+        float t0[TEXELS], t1[TEXELS];
+        transmittance(j, own, end, qx, y, px, live, rw, ring_plane, t0);
+        bool two = j + 1u < pc.dir_count;
+        if (two) {
+            transmittance(j + 1u, own, end, qx, y, px, live, rw, ring_plane, t1);
         } else {
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                ring_v[t] = tau[t] == 0.0 ? 1.0 : exp(-tau[t]);
-            }
-            if (read) {
-                ring_v *= RING_QUADS ? read_quads(read_plane, qx, y, m_ox, m_oy, m_f, false)
-                                     : read_texels(read_plane, px, y, m_ox, m_oy, m_f, false);
+                t1[t] = 0.0;
             }
         }
-        if (!m_recurse) {
-            // Nothing reads this direction's ring (a steep one's walk to the top; a window
-            // needs a walk that reaches the shell m on, so it never comes without recurse).
-        } else if (RING_QUADS) {
-            uint at = (write_plane + y * rw + 4u * qx) >> 2;
-            paths_out[at] = ring_v;
-            if (qx == 0u) {
-                paths_out[at + (w >> 2)] = ring_v; // the apron
-            }
-        } else {
-            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                if (live[t]) {
-                    uint at = write_plane + y * w + px[t];
-                    paths_out[at >> 2][at & 3u] = ring_v[t];
-                }
-            }
-        }
-        float tr[TEXELS];
-        if (depth) {
-            // The march stops the ray after J strides and the tail where the shell J m on
-            // exists: the J strides' depth (to the top, less the same from J strides on) and
-            // the tail past them.
-            vec4 seen = ring_v;
-            if (wread) {
-                vec4 beyond = RING_QUADS ? read_quads(win_plane, qx, y, w_ox, w_oy, w_f, true)
-                                         : read_texels(win_plane, px, y, w_ox, w_oy, w_f, true);
-                seen = max(seen - beyond, vec4(0.0)) + pc.absorption * walk(own, m_first + m_count, w_tail, end);
-            }
-            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                tr[t] = seen[t] == 0.0 ? 1.0 : exp(-seen[t]);
-            }
-        } else {
-            [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                tr[t] = ring_v[t];
-            }
-        }
-        uint row = pc.row_base + j * uint(k);
+        uint row0 = pc.row_base + j * uint(k);
+        uint row1 = two ? row0 + uint(k) : row0;
         [[unroll]] for (int i = 0; i < k; ++i) {
-            uint at = row + uint(i);
-            float wy = ytab[at >> 2][at & 3u]; // w_d Y_i(d)
+            uint a0 = row0 + uint(i), a1 = row1 + uint(i);
+            float wy0 = ytab[a0 >> 2][a0 & 3u]; // w_d Y_i(d)
+            float wy1 = ytab[a1 >> 2][a1 & 3u];
             [[unroll]] for (int t = 0; t < TEXELS; ++t) {
-                acc[t][i] += tr[t] * wy;
+                acc[t][i] += t0[t] * wy0 + t1[t] * wy1;
             }
         }
     }
