@@ -44,7 +44,7 @@ pub enum BakeMethod {
     /// One shell at a time, top down: each voxel walks `m` shells (one traversal pattern per
     /// direction, shared by every voxel) and multiplies in the transmittance of the shell `m`
     /// on, read bilinearly, and takes the march's ray-length cut through optical depths;
-    /// steep directions walk to the top (`bake::sweep`). The default: about 8× faster than the
+    /// steep directions walk to the top (`bake::sweep`). The default: about 9× faster than the
     /// march on lavapipe, at the march's error on the default scene (README "The sweep"), and
     /// the march itself along lattice directions (`bake.snap_deg`).
     Sweep,
