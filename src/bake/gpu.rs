@@ -64,10 +64,12 @@
 //! accumulator, whichever is larger. On the default scene `furprt bench` measured 41.5 MiB
 //! (march) and 48.0 MiB (sweep) of peak RSS for 32.5 MiB of bake data, against 61 and 98 MiB
 //! before; the sweep's shader with paired directions now adds about 4.7 MiB of driver and
-//! compiler memory from its pipelines' creation on (56 MiB, README "Memory (P4)"). That assumes freed memory goes back to the system: after a first bake's large frees glibc raises its mmap threshold and keeps
-//! later frees in its heap, so a second sweep bake in one process peaked at 67.3 MiB (45.8 MiB
-//! with `malloc_trim(0)` after [`GpuBake::release_working`]). The host's allocator policy is
-//! the embedder's; furprt does not call `malloc_trim`.
+//! compiler memory from its pipelines' creation on (56 MiB, README "Memory (P4)"). That
+//! assumes freed memory goes back to the system: after a first bake's large frees glibc
+//! raises its mmap threshold and keeps later frees in its heap, so a second sweep bake in one
+//! process peaked at 67.3 MiB (45.8 MiB with `malloc_trim(0)` after
+//! [`GpuBake::release_working`]). The host's allocator policy is the embedder's; furprt does
+//! not call `malloc_trim`.
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
