@@ -16,7 +16,8 @@
 //! azimuth quadrant, which the set's quarter turns repeat).
 
 use anyhow::{Context as _, Result};
-use furprt::bake::sweep::{transmittance_all, Lattice, Pattern};
+use furprt::bake::cpu::transmittance_all;
+use furprt::bake::sweep::{Lattice, Pattern};
 use furprt::bake::{bake_cpu, transmittance, BakeDesc};
 use furprt::fur::DensityVolume;
 use furprt::scene::BakeMethod;

@@ -16,6 +16,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "sh.glsl"
+#include "transfer_layout.glsl"
 
 layout(local_size_x = 64) in;
 
@@ -30,7 +31,7 @@ layout(std430, set = 0, binding = 4) buffer Accumulator { float acc_buf[]; };
 // The coefficient count is a specialization constant: the accumulator holds exactly the
 // scene's K values (padded to whole texels) and every K loop has a constant trip count.
 layout(constant_id = 0) const int NUM_COEFFS = 25;
-const int LAYERS = (NUM_COEFFS + 3) / 4;
+const int LAYERS = TRANSFER_LAYERS(NUM_COEFFS);
 
 #define FLAG_FIRST_BATCH 1u
 #define FLAG_LAST_BATCH 2u
@@ -94,6 +95,6 @@ void main() {
     // Padding entries stay 0, so unused channels of the last layer store 0.
     [[unroll]] for (int j = 0; j < LAYERS; ++j) {
         vec4 texel = vec4(acc[4 * j], acc[4 * j + 1], acc[4 * j + 2], acc[4 * j + 3]);
-        imageStore(transfer_out, ivec3(voxel.x, voxel.y, voxel.z * uint(LAYERS) + uint(j)), texel);
+        imageStore(transfer_out, ivec3(voxel.x, voxel.y, transfer_layer(voxel.z, uint(LAYERS), uint(j))), texel);
     }
 }

@@ -42,12 +42,13 @@
 //   plane from every one this dispatch reads). On llvmpipe this halved the sweep's time: its
 //   storage-buffer loads are one masked scalar load per lane even where the address is the same
 //   for all lanes, while uniform-buffer loads at a uniform address are one scalar load, and
-//   texel fetches are gathers without the per-lane branches (README "The sweep"). Fetching a
+//   texel fetches are gathers without the per-lane branches (docs/sweep.md). Fetching a
 //   quad's values as vec4s (density always, rings where W is a multiple of 4) took off about a
 //   fifth more.
 // OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
+#include "transfer_layout.glsl"
 
 layout(local_size_x = 64) in;
 
@@ -90,7 +91,7 @@ layout(std430, set = 0, binding = 4) writeonly buffer RingsOut { vec4 paths_out[
 layout(set = 0, binding = 5, OUT_FORMAT) uniform writeonly image2DArray transfer_out;
 layout(std430, set = 0, binding = 6) buffer Accumulator { float acc_buf[]; };
 layout(set = 0, binding = 7) uniform samplerBuffer paths; // the same rings, read: rgba32f with RING_QUADS, else r32f
-const int LAYERS = (NUM_COEFFS + 3) / 4;
+const int LAYERS = TRANSFER_LAYERS(NUM_COEFFS);
 
 #define FLAG_FIRST_BATCH 1u
 #define FLAG_LAST_BATCH 2u
@@ -413,7 +414,7 @@ void main() {
         } else {
             [[unroll]] for (int j = 0; j < LAYERS; ++j) {
                 vec4 texel = vec4(acc[t][4 * j], acc[t][4 * j + 1], acc[t][4 * j + 2], acc[t][4 * j + 3]);
-                imageStore(transfer_out, ivec3(px[t], y, pc.shell * uint(LAYERS) + uint(j)), texel);
+                imageStore(transfer_out, ivec3(px[t], y, transfer_layer(pc.shell, uint(LAYERS), uint(j))), texel);
             }
         }
     }

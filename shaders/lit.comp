@@ -7,6 +7,7 @@
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
 #include "shell_io.glsl"
+#include "transfer_layout.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
@@ -24,9 +25,8 @@ void main() {
     }
     ivec2 p = ivec2(v.xy);
     float light = 0.0;
-    uint base = v.z * LAYERS;
     [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        light += dot(frame.e[j], texelFetch(transfer_tex, ivec3(p, int(base + j)), 0));
+        light += dot(frame.e[j], texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, j))), 0));
     }
     float density = texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
     imageStore(lit_out, ivec3(p, int(v.z)), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), density, 0.0, 0.0));

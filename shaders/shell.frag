@@ -11,6 +11,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
+#include "transfer_layout.glsl"
 
 layout(location = 0) in vec2 tile_uv;
 layout(location = 1) flat in uint shell;
@@ -30,9 +31,8 @@ void main() {
 #if MODE == MODE_FRAGMENT
     float alpha = texture(density_tex, vec3(tile_uv, float(shell))).r;
     float light = 0.0;
-    uint base = shell * LAYERS;
     [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        light += dot(frame.e[j], texture(transfer_tex, vec3(tile_uv, float(base + j))));
+        light += dot(frame.e[j], texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, LAYERS, j)))));
     }
 #elif MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(tile_uv, float(shell))).rg;

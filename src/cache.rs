@@ -8,9 +8,9 @@
 
 use std::path::PathBuf;
 
-use crate::bake::Transfer;
 use crate::error::Result;
 use crate::fur::DensityVolume;
+use crate::transfer::Transfer;
 use crate::Scene;
 
 /// The cache folder.

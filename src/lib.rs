@@ -12,8 +12,30 @@
 //! 4. [`light`]: environments and their SH projection (eq. 7); the light reaching a voxel is
 //!    `Σ e_i t_i`.
 //!
-//! [`scene`] describes a whole run (TOML), [`output`] writes the EXR bake and the PNG contact
-//! sheet. All library errors are [`Error`]; nothing here panics on user input.
+//! [`transfer`] is the bake→render contract: the coefficients and the texture-array layout
+//! the GPU bake writes and the renderer samples. [`scene`] describes a whole run (TOML),
+//! [`output`] writes the EXR bake and the PNG contact sheet, [`gpu`] is the Vulkan mechanics
+//! (no domain type), and [`accuracy`] and [`select`] measure the rest against ground truth.
+//! All library errors are [`Error`]; nothing here panics on user input.
+//!
+//! # Layers
+//! Modules are layered in the pipeline's order: each uses only the modules its row names
+//! (`tests/layering.rs` reads this table and every `crate::` path under `src/`, and within
+//! each folder the sibling modules form no cycle). See `docs/architecture.md`.
+//!
+//! | module | may use |
+//! |---|---|
+//! | `error`, `rng` | nothing |
+//! | `gpu` | `error` |
+//! | `scene`, `sh` | `error` |
+//! | `fur` | `error`, `rng`, `scene` |
+//! | `transfer` | `error`, `scene`, `fur` |
+//! | `output` | `error`, `scene`, `fur`, `transfer` |
+//! | `light` | `error`, `scene`, `sh`, `output` |
+//! | `bake` | `error`, `scene`, `fur`, `sh`, `transfer`, `gpu` |
+//! | `render` | `error`, `scene`, `fur`, `transfer`, `gpu` |
+//! | `cache` | `error`, `scene`, `fur`, `transfer`, `output` |
+//! | `select`, `accuracy`, `bench` | anything |
 //!
 //! ```
 //! use furprt::bake::{bake_cpu, BakeDesc};
@@ -46,6 +68,7 @@
 
 pub mod accuracy;
 pub mod bake;
+pub mod bench;
 pub mod cache;
 pub mod error;
 pub mod fur;
@@ -57,6 +80,12 @@ pub mod rng;
 pub mod scene;
 pub mod select;
 pub mod sh;
+pub mod transfer;
 
 pub use error::{Error, Result};
 pub use scene::Scene;
+
+/// The README's Rust example compiles (`cargo test --doc`).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

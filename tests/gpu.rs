@@ -5,13 +5,14 @@
 use std::f64::consts::PI;
 
 use ash::vk;
-use furprt::bake::gpu::{bake_gpu, eval_sh_table, texel_location, GpuBake};
+use furprt::bake::gpu::{bake_gpu, eval_sh_table, GpuBake};
 use furprt::bake::{bake_cpu, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::gpu::barrier::Access;
 use furprt::rng::Rng;
 use furprt::scene::{BakeMethod, Scene, Storage};
 use furprt::sh::{self, Basis};
+use furprt::transfer::texel_location;
 use glam::DVec3;
 
 mod common;
@@ -428,7 +429,7 @@ fn texture_array_layout() {
     assert_eq!(texel_location(0, 24, 25), (6, 0));
     assert_eq!(texel_location(31, 24, 25), (31 * 7 + 6, 0));
     assert_eq!(texel_location(2, 5, 9), (2 * 3 + 1, 1));
-    assert_eq!(furprt::bake::gpu::layers_per_shell(25) * 32, 224);
+    assert_eq!(furprt::transfer::layers_per_shell(25) * 32, 224);
 }
 
 /// Scenes beyond a device limit are refused before any allocation, naming the limit and field.

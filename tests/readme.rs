@@ -51,3 +51,41 @@ fn pictures_in_the_readme_exist() {
         }
     }
 }
+
+#[test]
+fn the_readme_scene_parses_and_the_readme_stays_small() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
+    assert!(
+        readme.len() <= 12 * 1024,
+        "README is {} bytes",
+        readme.len()
+    );
+    let start = readme.find("```toml\n").expect("README shows a scene") + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let scene = furprt::Scene::from_toml(&readme[start..end], "README").unwrap();
+    assert_eq!(scene.bake.bands, 6);
+    assert_eq!(
+        furprt::transfer::layers_per_shell(scene.num_coeffs()),
+        9,
+        "the comment's layer count"
+    );
+}
+
+#[test]
+fn every_docs_page_the_readme_links_exists() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let readme = std::fs::read_to_string(format!("{root}/README.md")).unwrap();
+    let mut pages = 0;
+    for part in readme.split("](").skip(1) {
+        let target = part.split(')').next().unwrap();
+        if target.starts_with("docs/") && target.ends_with(".md") {
+            assert!(
+                std::path::Path::new(&format!("{root}/{target}")).exists(),
+                "{target}"
+            );
+            pages += 1;
+        }
+    }
+    assert!(pages >= 10, "{pages} docs pages linked");
+}

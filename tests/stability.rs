@@ -1,4 +1,4 @@
-//! Stiff and extreme cases (the README's stability table): each result is checked finite and
+//! Stiff and extreme cases (docs/stability.md): each result is checked finite and
 //! against an independent answer (a closed form, an analytic slab, a conservation law).
 //! Run with `--nocapture` to see the measured figures.
 
@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 
 mod common;
 
-use furprt::bake::sweep::transmittance_all;
+use furprt::bake::cpu::transmittance_all;
 use furprt::bake::{bake_cpu, transmittance, BakeDesc, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::light::probe::{Probe, ProbeFormat};

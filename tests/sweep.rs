@@ -2,9 +2,8 @@
 //! reads of the neighbour shell) is exact, which includes every lattice direction
 //! (`bake.snap_deg`) and the march's ray-length cut (truncation windows), and close elsewhere.
 
-use furprt::bake::sweep::{
-    transmittance_all, Lattice, Pattern, Walk, DEFAULT_BUDGET, DEFAULT_STEEP,
-};
+use furprt::bake::cpu::transmittance_all;
+use furprt::bake::sweep::{Lattice, Pattern, Walk, DEFAULT_BUDGET, DEFAULT_STEEP};
 use furprt::bake::{transmittance, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::rng::Rng;

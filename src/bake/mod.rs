@@ -5,15 +5,28 @@
 //! ([`crate::light`]), the light reaching the voxel is `Σ e_i t_i(x)`; its ground truth,
 //! `∫ env(ω) T(x, ω) dω`, is integrated directly by [`light_ground_truth`].
 //!
-//! Two methods compute the optical paths (`bake.method`): [`transmittance`](mod@transmittance), the paper's
-//! per-voxel march (exact, the baseline), and [`sweep`], which walks one pattern per direction
-//! per shell and reuses the shell before it (the fast approximation, and the default). [`cpu`] is the reference
-//! implementation of both; every GPU path is tested against it.
+//! Split by method and by device:
+//! * methods (`bake.method`): [`transmittance`](mod@transmittance), the paper's per-voxel
+//!   march (exact, the baseline), and [`sweep`], which walks one pattern per direction per
+//!   shell and reuses the shell before it (the fast approximation, and the default);
+//! * devices: [`cpu`], the f64 reference of both methods, and [`gpu`], the compute-shader
+//!   bake, tested against it;
+//! * shared: [`desc`] (what a bake computes), [`check`] (the checks before allocating) and
+//!   [`truth`] (ground truth).
+//!
+//! Within `bake`, `cpu` and `gpu` use the method modules and the shared ones; the method
+//! modules use neither device (`tests/layering.rs`).
 
+pub mod check;
 pub mod cpu;
+pub mod desc;
 pub mod gpu;
 pub mod sweep;
 pub mod transmittance;
+pub mod truth;
 
-pub use cpu::{bake_cpu, light_ground_truth, light_ground_truths, BakeDesc, Transfer};
+pub use crate::transfer::Transfer;
+pub use cpu::bake_cpu;
+pub use desc::BakeDesc;
 pub use transmittance::{optical_path, transmittance, MarchDesc, RayEnd};
+pub use truth::{light_ground_truth, light_ground_truths};

@@ -50,12 +50,11 @@
 //! to the least corner so that deep voxels neither underflow nor lose the difference. Each
 //! stride adds at most [`DEPTH_CAP`] to those depths, so their f32 difference on the GPU keeps
 //! its precision through a dense layer (`e^{−24}` is no transmittance). Other
-//! directions keep transmittances, as before. A ray whose first stride is already longer than
+//! directions keep transmittances. A ray whose first stride is already longer than
 //! `max_ray_length` is walked to that length and stops, as the march does.
 //!
-//! (Before the windows, the sweep followed such rays to the top: it saw more fur than the
-//! march, up to 0.38 in `T` on the default scene's near-horizontal directions, and most of
-//! its excess light error on the default scene came from that, not from the reads.)
+//! Without the windows such a ray would see fur the march never reaches: up to 0.38 in `T`
+//! on the default scene's near-horizontal directions (docs/sweep.md).
 //!
 //! # Lattice directions (`bake.snap_deg`)
 //! A direction `(p·texel, q·texel, m·spacing)` with whole `p, q, m` crosses a whole number of
@@ -65,7 +64,7 @@
 //! the set's quarter-turn symmetry and equal weights. That changes the quadrature, not the
 //! transmittance: the march on the moved set differs from the march on the Fibonacci set by
 //! the quadrature's own noise, which under Green's light is of the order of a whole percent
-//! (README "The sweep" has the table for six environments).
+//! (docs/sweep.md has the table for six environments).
 //!
 //! # Steep directions (`bake.sweep_steep`)
 //! A direction whose ray moves less than `sweep_steep` texels sideways per shell
@@ -77,30 +76,23 @@
 //! the reads darken the dense voxels, the ones the image shows. Walking them exactly costs the
 //! default scene 13.7 density reads per voxel and direction instead of 12.7 (each walk ends at
 //! the exit face, in the shader too) and takes the sweep's image error under Green's light from
-//! above the march's to below it (README "The sweep"). 0 turns it off.
+//! above the march's to below it (docs/sweep.md). 0 turns it off.
 //!
 //! Directions toward an opaque skin (`ω_z < 0`) are blocked (`T = 0`) and cost nothing.
 
 use glam::DVec3;
-use rayon::prelude::*;
 
-use super::cpu::{check_bake, BakeDesc, Transfer};
 use super::transmittance::MarchDesc;
-use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::scene::Skin;
-use crate::sh::{self, Basis};
+use crate::sh;
 
 /// Pattern pieces (summed over directions) a bake may hold: 2²⁴ × 8 bytes on the GPU.
 pub const MAX_PATTERN_PIECES: u64 = 1 << 24;
 
-/// The default of `bake.sweep_budget`: the most texel steps the sweep walks per direction
-/// before it reads a finished shell (it takes the stride with the least smoothing among those
-/// within the budget; see the module note). Measured on the default scene (CPU, light under
-/// Green's environment against the march, `cargo run --release --example sweep_vs_march`):
-/// budget 1 (read every shell) 1.80 % relative RMSE, 8: 0.49 %, 16: 0.22 %, 24: 0.14 %, for
-/// 10.5, 13.0, 18.7 and 24.7 density reads per voxel and direction (truncation tails included).
-pub const DEFAULT_BUDGET: f64 = 8.0;
+pub use crate::scene::{
+    DEFAULT_SWEEP_BUDGET as DEFAULT_BUDGET, DEFAULT_SWEEP_STEEP as DEFAULT_STEEP,
+};
 
 /// The most optical depth one stride adds to a truncation window's ring
 /// (`bake_sweep.comp` has the same `DEPTH_CAP`): `e^{−24}` ≈ 4·10⁻¹¹ is no transmittance
@@ -112,10 +104,6 @@ pub const DEPTH_CAP: f64 = 24.0;
 
 /// Most shells one walk spans between reads (a steep direction's walk to the top reads none).
 pub const MAX_STRIDE: usize = 16;
-
-/// The default of `bake.sweep_steep` (texels per shell): directions whose ray moves less than
-/// this sideways per shell walk to the top exactly (module note, "Steep directions").
-pub const DEFAULT_STEEP: f64 = 0.5;
 
 /// How the sweep walks: `bake.sweep_budget` and `bake.sweep_steep`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -538,228 +526,49 @@ fn gcd(a: u64, b: u64) -> u64 {
     }
 }
 
-/// Checks the patterns of a bake fit [`MAX_PATTERN_PIECES`], before building any.
-pub fn check_patterns(vol: &DensityVolume, desc: &BakeDesc) -> Result<u64> {
-    let lattice = Lattice::of(vol, desc.walk());
-    let total: u64 = desc
-        .directions
-        .iter()
-        .map(|d| pieces_bound(&lattice, &desc.march, *d))
-        .fold(0u64, u64::saturating_add);
-    if total > MAX_PATTERN_PIECES {
-        return Err(Error::TooLarge {
-            what: "the sweep's traversal patterns",
-            field: "bake.max_ray_length / volume.texel_size × bake.directions".into(),
-            needed: total,
-            limit: MAX_PATTERN_PIECES,
-            unit: "pieces",
-        });
-    }
-    Ok(total)
+/// What the sweep does along a set of directions (`furprt bake --explain`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Directions per stride (shells walked between reads), of those that read a shell.
+    pub by_stride: std::collections::BTreeMap<usize, usize>,
+    /// Directions that walk to the top and read no shell (steep, or a stride spanning the fur).
+    pub to_top: usize,
+    /// Directions with a pattern (those an opaque skin does not block).
+    pub walked: usize,
+    /// Directions along which the sweep is the exact march: it reads only voxel centres
+    /// (whole-texel offsets, a window's too) or never reads a shell.
+    pub exact: usize,
+    /// Directions whose rays the march's length cut shortens inside the volume (a window).
+    pub windows: usize,
+    /// Density reads per voxel and direction, averaged over the walked directions.
+    pub reads_per_voxel: f64,
 }
 
-/// The four voxel centres around `(x, y) + o` (texels) in a periodic `w × h` plane,
-/// `(x0, y0), (x1, y0), (x0, y1), (x1, y1)`, and the fractional offsets `(fu, fv)`.
-fn corners(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> ([f64; 4], f64, f64) {
-    let (u, v) = (x as f64 + o[0], y as f64 + o[1]);
-    let (u0, v0) = (u.floor(), v.floor());
-    let wrap = |i: f64, n: usize| (i as i64).rem_euclid(n as i64) as usize;
-    let (x0, x1) = (wrap(u0, w), wrap(u0 + 1.0, w));
-    let (y0, y1) = (wrap(v0, h), wrap(v0 + 1.0, h));
-    let c = [
-        q[y0 * w + x0],
-        q[y0 * w + x1],
-        q[y1 * w + x0],
-        q[y1 * w + x1],
-    ];
-    (c, u - u0, v - v0)
-}
-
-/// Periodic bilinear read of a `w × h` plane of voxel-centre values at `(x, y) + o` (texels).
-fn bilinear(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
-    let (c, fu, fv) = corners(q, w, h, x, y, o);
-    // a + f·(b − a): exactly a where a = b (an unshadowed neighbourhood stays exactly 1).
-    let lerp = |a: f64, b: f64, f: f64| a + f * (b - a);
-    lerp(lerp(c[0], c[1], fu), lerp(c[2], c[3], fu), fv)
-}
-
-/// Optical depth `τ` at `(x, y) + o` (texels) of a periodic `w × h` plane of voxel-centre
-/// depths: the depth whose transmittance is the **bilinear interpolation of the
-/// transmittances** `e^{−τ}` of the four centres around it (the same read as [`bilinear`] on
-/// transmittances), computed relative to the least depth among the centres with weight, so
-/// it neither underflows nor loses the small differences of deep voxels. A whole-texel `o`
-/// reads one centre exactly.
-fn read_depth(q: &[f64], w: usize, h: usize, x: usize, y: usize, o: [f64; 2]) -> f64 {
-    let (c, fu, fv) = corners(q, w, h, x, y, o);
-    if fu == 0.0 && fv == 0.0 {
-        return c[0];
-    }
-    let has = [true, fu > 0.0, fv > 0.0, fu > 0.0 && fv > 0.0];
-    let least = c
-        .iter()
-        .zip(has)
-        .filter(|(_, h)| *h)
-        .fold(f64::INFINITY, |m, (v, _)| m.min(*v));
-    // Only corners with weight are used: one without may lie far below `least`.
-    let e = |i: usize| (least - c[i]).exp();
-    // a + f·(b − a): exactly a where a = b (an unshadowed neighbourhood stays exactly 0).
-    let row = |i: usize| {
-        if fu > 0.0 {
-            e(i) + fu * (e(i + 1) - e(i))
-        } else {
-            e(i)
+impl Summary {
+    /// Summarizes the patterns of `dirs` on `lattice` for a volume of `shells` shells.
+    pub fn of(lattice: &Lattice, march: &MarchDesc, dirs: &[DVec3], shells: usize) -> Summary {
+        let mut s = Summary::default();
+        let mut reads = 0.0;
+        let whole = |o: [f64; 2]| o.iter().all(|v| v.fract() == 0.0);
+        for d in dirs {
+            let Some(p) = Pattern::new(lattice, march, *d) else {
+                continue;
+            };
+            if p.spans_fur(shells) {
+                s.to_top += 1;
+            } else {
+                *s.by_stride.entry(p.stride).or_default() += 1;
+            }
+            reads += p.reads_per_voxel(shells);
+            s.walked += 1;
+            s.exact += usize::from(
+                !p.recurse
+                    || p.spans_fur(shells)
+                    || (whole(p.offset) && p.window.as_ref().is_none_or(|w| whole(w.offset))),
+            );
+            s.windows += usize::from(p.window.is_some());
         }
-    };
-    let mut t = row(0);
-    if fv > 0.0 {
-        t += fv * (row(2) - t);
+        s.reads_per_voxel = reads / s.walked.max(1) as f64;
+        s
     }
-    least - t.ln()
-}
-
-/// Transmittance of every voxel toward `dir` by the sweep walking as `walk` says. `out` gets
-/// `width · height · shells` values indexed like the volume.
-pub fn transmittance_all(
-    vol: &DensityVolume,
-    march: &MarchDesc,
-    walk: Walk,
-    dir: DVec3,
-    out: &mut [f64],
-) {
-    let (w, h, n) = (vol.width, vol.height, vol.shells);
-    let Some(p) = Pattern::new(&Lattice::of(vol, walk), march, dir) else {
-        out.iter_mut().for_each(|t| *t = 0.0);
-        return;
-    };
-    let plane = w * h;
-    // The ring the GPU keeps, here whole: per voxel centre the transmittance to the top (or
-    // the transparent bottom), which is then `out` itself, or, for a direction with a
-    // truncation window, the optical depth (absorption included), whose difference the window
-    // takes, in a volume of its own.
-    let depth = p.window.is_some();
-    let mut depths = vec![0.0f64; if depth { vol.voxels() } else { 0 }];
-    let path = |pieces: &[Piece], s: usize, x: usize, y: usize| {
-        let mut path = 0.0;
-        for q in pieces {
-            // Past the exit face the ray meets no fur.
-            let Some(z) = p.step(s, q.ds, n) else { break };
-            let xx = (x as i64 + q.dx).rem_euclid(w as i64) as usize;
-            let yy = (y as i64 + q.dy).rem_euclid(h as i64) as usize;
-            path += vol.data[z * plane + yy * w + xx] as f64 * q.len;
-        }
-        path
-    };
-    let transmittance = |path: f64| {
-        if path == 0.0 {
-            1.0
-        } else {
-            (-march.absorption * path).exp()
-        }
-    };
-    for s in p.order(n) {
-        // The shells read are done already (they lie `stride` and the window's shells back
-        // in sweep order).
-        let read = p.step(s, p.stride, n).filter(|_| p.recurse);
-        let window = p
-            .window
-            .as_ref()
-            .and_then(|win| p.step(s, win.shells, n).map(|r| (win, r)));
-        // Each shell's transmittances: into the ring itself, or beside the depths.
-        let (ring, outs) = if depth {
-            (&mut depths[..], Some(&mut out[s * plane..(s + 1) * plane]))
-        } else {
-            (&mut out[..], None)
-        };
-        let (done, cur) = if p.up {
-            let (lo, hi) = ring.split_at_mut((s + 1) * plane);
-            (hi as &[f64], &mut lo[s * plane..])
-        } else {
-            let (lo, hi) = ring.split_at_mut(s * plane);
-            (lo as &[f64], &mut hi[..plane])
-        };
-        // `done` holds the shells past s in sweep order; `at(r)` is shell r's plane in it.
-        let at = |r: usize| {
-            let i = if p.up { r - s - 1 } else { r };
-            &done[i * plane..(i + 1) * plane]
-        };
-        let out_rows: Vec<Option<&mut [f64]>> = match outs {
-            Some(o) => o.chunks_mut(w).map(Some).collect(),
-            None => (0..h).map(|_| None).collect(),
-        };
-        cur.par_chunks_mut(w)
-            .zip(out_rows)
-            .enumerate()
-            .for_each(|(y, (row, mut trow))| {
-                for (x, v) in row.iter_mut().enumerate() {
-                    let own = path(&p.pieces, s, x, y);
-                    if !depth {
-                        *v = transmittance(own);
-                        if let Some(r) = read {
-                            *v *= bilinear(at(r), w, h, x, y, p.offset);
-                        }
-                        continue;
-                    }
-                    *v = (march.absorption * own).min(DEPTH_CAP);
-                    if let Some(r) = read {
-                        *v += read_depth(at(r), w, h, x, y, p.offset);
-                    }
-                    // Where the march stops the ray inside the volume: the depth of the J
-                    // strides (to the top, less the same from J strides on) and the tail.
-                    let mut seen = *v;
-                    if let Some((win, r)) = window {
-                        seen -= read_depth(at(r), w, h, x, y, win.offset);
-                        seen = seen.max(0.0) + march.absorption * path(&win.tail, s, x, y);
-                    }
-                    if let Some(t) = trow.as_deref_mut() {
-                        t[x] = if seen == 0.0 { 1.0 } else { (-seen).exp() };
-                    }
-                }
-            });
-    }
-}
-
-/// The CPU bake by sweep: same output layout as [`super::bake_cpu`]. Each voxel sums its
-/// directions in order, so the bits do not depend on the thread count.
-pub fn bake_cpu_sweep(
-    vol: &DensityVolume,
-    desc: &BakeDesc,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Transfer> {
-    check_bake(vol, desc)?;
-    check_patterns(vol, desc)?;
-    let k = sh::num_coeffs(desc.bands);
-    let voxels = vol.voxels();
-    let basis = Basis::new(desc.bands);
-    let w = sh::directions::weight(desc.directions.len());
-    let mut data = vec![0.0f64; voxels * k];
-    let mut tr = vec![0.0f64; voxels];
-    let mut y = vec![0.0f64; k];
-    let n = desc.directions.len().max(1) as u64;
-    for (i, d) in desc.directions.iter().enumerate() {
-        progress((i as u64 + 1) * voxels as u64 / n);
-        if desc.march.skin == Skin::Opaque && d.z < 0.0 {
-            continue; // blocked: T = 0 adds nothing
-        }
-        transmittance_all(vol, &desc.march, desc.walk(), *d, &mut tr);
-        basis.eval(*d, &mut y);
-        y.iter_mut().for_each(|v| *v *= w);
-        data.par_chunks_mut(k * 256)
-            .zip(tr.par_chunks(256))
-            .for_each(|(acc, t)| {
-                for (a, t) in acc.chunks_exact_mut(k).zip(t) {
-                    if *t != 0.0 {
-                        for (ai, yi) in a.iter_mut().zip(&y) {
-                            *ai += t * yi;
-                        }
-                    }
-                }
-            });
-    }
-    Ok(Transfer {
-        width: vol.width,
-        height: vol.height,
-        shells: vol.shells,
-        bands: desc.bands,
-        data,
-    })
 }

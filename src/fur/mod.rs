@@ -1,9 +1,10 @@
 //! Step 1 of the paper: the fur volume.
 //!
 //! [`hairs`] places procedural hairs, [`coverage`] turns each cross-section into antialiased
-//! texel coverage, and [`volume`] combines them into the density volume that the bake reads.
+//! texel coverage ([`coverage_error`] measures the paper's approximations of it), and [`volume`] combines them into the density volume that the bake reads.
 
 pub mod coverage;
+pub mod coverage_error;
 pub mod hairs;
 pub mod volume;
 

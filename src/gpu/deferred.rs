@@ -16,18 +16,6 @@ pub trait Destroy {
     fn destroy(&mut self, ctx: &Context) -> Result<()>;
 }
 
-impl Destroy for crate::bake::gpu::GpuBake {
-    fn destroy(&mut self, ctx: &Context) -> Result<()> {
-        crate::bake::gpu::GpuBake::destroy(self, ctx)
-    }
-}
-
-impl Destroy for crate::render::shells::ShellRenderer {
-    fn destroy(&mut self, ctx: &Context) -> Result<()> {
-        crate::render::shells::ShellRenderer::destroy(self, ctx)
-    }
-}
-
 /// Objects waiting for the GPU to pass a host-chosen value.
 #[derive(Default)]
 pub struct Deferred {

@@ -211,16 +211,14 @@ impl Context {
         // SAFETY: a valid create info; sizes were checked against the device limits by callers.
         let raw = unsafe { d.create_image(&info, None) }.map_err(Error::vk("vkCreateImage"))?;
         let req = unsafe { d.get_image_memory_requirements(raw) };
-        // Images get their own VkDeviceMemory. Sub-allocated, a 16-bit texture array placed
-        // where a freed 32-bit one had been read back stale texels on lavapipe (Mesa 22.3.6);
-        // dedicated memory is also what drivers prefer for large images.
-        let allocation = match self.allocate(
-            desc.name,
-            req,
-            MemoryLocation::GpuOnly,
-            false,
-            AllocationScheme::DedicatedImage(raw),
-        ) {
+        // `Quirks::dedicated_images`: images get their own VkDeviceMemory.
+        let scheme = if self.quirks.dedicated_images {
+            AllocationScheme::DedicatedImage(raw)
+        } else {
+            AllocationScheme::GpuAllocatorManaged
+        };
+        let allocation = match self.allocate(desc.name, req, MemoryLocation::GpuOnly, false, scheme)
+        {
             Ok(a) => a,
             Err(e) => {
                 unsafe { d.destroy_image(raw, None) };

@@ -1,26 +1,31 @@
 //! Explicit Vulkan (ash + gpu-allocator), headless.
 //!
 //! * [`context`]: instance, device, queue, allocator, validation canary, one-shot submits.
+//! * [`device`]: what furprt needs of a device, the checks, and the device list.
 //! * [`memory`]: named buffers and images, each destroyed by its creator.
+//! * [`descriptors`]: descriptor pools sized from their sets, set allocation and writes.
 //! * [`barrier`]: (previous access → next access) barriers behind one helper.
 //! * [`pipeline`]: compute pipelines from embedded SPIR-V.
-//! * [`conv`]: the one place furprt's types map to Vulkan's.
+//! * [`quirks`]: every driver workaround, each with its reason.
 //! * [`shaders`]: the SPIR-V build.rs compiled from `shaders/`.
 //!
 //! No function here panics on a `vk::Result`: every failure maps to [`crate::Error`].
 
 pub mod barrier;
 pub mod context;
-pub mod conv;
 pub mod deferred;
+pub mod descriptors;
+pub mod device;
 pub mod memory;
 pub mod pipeline;
+pub mod quirks;
 pub mod shaders;
 
-#[cfg(feature = "loaded")]
-pub use context::list_devices;
-pub use context::{
-    check_host, required_device_extensions, required_device_features, required_queue_flags,
-    Context, ContextDesc, DeviceInfo, HostDesc,
-};
+pub use context::{check_host, Context, ContextDesc, HostDesc};
 pub use deferred::{Deferred, Destroy};
+#[cfg(feature = "loaded")]
+pub use device::list_devices;
+pub use device::{
+    required_device_extensions, required_device_features, required_queue_flags, DeviceInfo,
+};
+pub use quirks::Quirks;

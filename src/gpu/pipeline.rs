@@ -108,7 +108,28 @@ pub fn main_stage<'a>(
     }
 }
 
+/// SPIR-V bytes (any alignment) as the words Vulkan takes.
+fn spirv_words(name: &str, spirv: &[u8]) -> Result<Vec<u32>> {
+    ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| Error::Argument {
+        field: "SPIR-V",
+        value: name.to_string(),
+        allowed: format!("a valid SPIR-V module ({e})"),
+    })
+}
+
 impl Context {
+    /// A shader module from SPIR-V bytes: the one loader every pipeline uses. The caller
+    /// destroys it.
+    pub fn create_shader_module(&self, name: &str, spirv: &[u8]) -> Result<vk::ShaderModule> {
+        let words = spirv_words(name, spirv)?;
+        // SAFETY: a valid create info for this device; the words are whole SPIR-V words.
+        unsafe {
+            self.device
+                .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+        }
+        .map_err(Error::vk("vkCreateShaderModule"))
+    }
+
     pub fn create_compute_pipeline(
         &self,
         desc: &ComputePipelineDesc<'_>,
@@ -124,13 +145,8 @@ impl Context {
                 max: limit as u64,
             });
         }
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(desc.spirv)).map_err(|e| {
-            Error::Argument {
-                field: "SPIR-V",
-                value: desc.name.to_string(),
-                allowed: format!("a valid SPIR-V module ({e})"),
-            }
-        })?;
+        // The SPIR-V is checked before anything is created.
+        spirv_words(desc.name, desc.spirv)?;
         let bindings: Vec<_> = desc
             .bindings
             .iter()
@@ -167,16 +183,14 @@ impl Context {
                 return Err(Error::vk("vkCreatePipelineLayout")(e));
             }
         };
-        let module = match unsafe {
-            d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
-        } {
+        let module = match self.create_shader_module(desc.name, desc.spirv) {
             Ok(m) => m,
             Err(e) => {
                 unsafe {
                     d.destroy_pipeline_layout(layout, None);
                     d.destroy_descriptor_set_layout(set_layout, None);
                 }
-                return Err(Error::vk("vkCreateShaderModule")(e));
+                return Err(e);
             }
         };
         let spec = Specialization::new(desc.specialization);

@@ -15,9 +15,9 @@ use std::path::Path;
 
 use exr::prelude::*;
 
-use crate::bake::Transfer;
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
+use crate::transfer::Transfer;
 
 /// Channel name of coefficient `i` out of `k`.
 pub fn coeff_channel(i: usize, k: usize) -> String {

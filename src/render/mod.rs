@@ -17,14 +17,13 @@ use gpu_allocator::MemoryLocation;
 pub use camera::Camera;
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 
-use crate::bake::gpu::{layers_per_shell, texel_location};
-use crate::bake::Transfer;
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
-use crate::gpu::{conv, Context};
+use crate::gpu::Context;
 use crate::scene::Storage;
+use crate::transfer::{Transfer, TransferLayout};
 
 pub const COLOUR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -49,30 +48,6 @@ pub struct Offscreen {
     width: u32,
     height: u32,
     frame_index: usize,
-}
-
-/// Packs a CPU-side transfer into the texture-array layout (layer `s·L + i/4`, channel `i%4`).
-fn pack_transfer(t: &Transfer, storage: Storage) -> Vec<u8> {
-    let k = t.num_coeffs();
-    let lps = layers_per_shell(k);
-    let plane = t.width * t.height;
-    let texel = conv::transfer_texel_bytes(storage) as usize;
-    let mut out = vec![0u8; plane * t.shells * lps * texel];
-    for s in 0..t.shells {
-        for p in 0..plane {
-            for i in 0..k {
-                let (layer, c) = texel_location(s, i, k);
-                let v = t.data[(s * plane + p) * k + i] as f32;
-                let idx = (layer * plane + p) * 4 + c;
-                match storage {
-                    Storage::F16 => out[idx * 2..idx * 2 + 2]
-                        .copy_from_slice(&half::f16::from_f32(v).to_le_bytes()),
-                    Storage::F32 => out[idx * 4..idx * 4 + 4].copy_from_slice(&v.to_le_bytes()),
-                }
-            }
-        }
-    }
-    out
 }
 
 impl Offscreen {
@@ -127,8 +102,8 @@ impl Offscreen {
         storage: Storage,
         modes: &[Mode],
     ) -> Result<()> {
-        let k = t.num_coeffs();
-        let layers = (t.shells * layers_per_shell(k)) as u32;
+        let layout = TransferLayout::of(t, storage);
+        let layers = layout.layers() as u32;
         if layers > ctx.limits().max_image_array_layers {
             return Err(Error::DeviceLimit {
                 field: "volume.shells × ceil(bake.bands² / 4)".into(),
@@ -138,7 +113,7 @@ impl Offscreen {
                 max: ctx.limits().max_image_array_layers as u64,
             });
         }
-        let bytes = pack_transfer(t, storage);
+        let bytes = layout.pack(t);
         self.transfer_staging = Some(ctx.create_upload(
             "furprt transfer staging",
             vk::BufferUsageFlags::TRANSFER_SRC,
@@ -149,7 +124,7 @@ impl Offscreen {
             width: t.width as u32,
             height: t.height as u32,
             layers,
-            format: conv::transfer_format(storage),
+            format: layout.format(),
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             aspect: vk::ImageAspectFlags::COLOR,
         })?;

@@ -43,6 +43,8 @@ use ash::vk;
 use glam::Mat4;
 use gpu_allocator::MemoryLocation;
 
+use bytemuck::Zeroable;
+
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
@@ -53,24 +55,14 @@ use crate::gpu::{shaders, Context};
 /// Uniform slots, one per frame in flight.
 pub const FRAMES_IN_FLIGHT: usize = 3;
 
-/// How shell fragments reconstruct the light.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    Fragment,
-    Texture,
-    Floor,
-}
+pub use crate::scene::RenderMode as Mode;
 
-impl Mode {
-    pub const ALL: [Mode; 3] = [Mode::Fragment, Mode::Texture, Mode::Floor];
-
-    fn index(self) -> usize {
-        match self {
-            Mode::Fragment => 0,
-            Mode::Texture => 1,
-            Mode::Floor => 2,
-        }
+/// A mode's slot in per-mode tables.
+fn mode_index(mode: Mode) -> usize {
+    match mode {
+        Mode::Fragment => 0,
+        Mode::Texture => 1,
+        Mode::Floor => 2,
     }
 }
 
@@ -109,8 +101,9 @@ pub struct FrameDesc<'a> {
     pub frame_slot: usize,
 }
 
+/// `shell_io.glsl`'s push-constant block `Push` (std430, no padding).
 #[repr(C)]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct ShellPush {
     mvp: [f32; 16],
     tile_size: [f32; 2],
@@ -120,13 +113,31 @@ struct ShellPush {
     pad: [u32; 3],
 }
 
-/// Bytes of the `Frame` uniform block: `vec4 e[16]`, `vec4 fur`, `vec4 skin`.
-const FRAME_BYTES: u64 = 16 * 16 + 32;
-
-fn push_bytes<T: Copy>(v: &T) -> &[u8] {
-    // SAFETY: only used with the padding-free `#[repr(C)]` struct above.
-    unsafe { std::slice::from_raw_parts(v as *const T as *const u8, std::mem::size_of::<T>()) }
+/// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
+/// by 4), `vec4 fur_colour`, `vec4 skin_colour`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameUniform {
+    e: [f32; 64],
+    fur_colour: [f32; 4],
+    skin_colour: [f32; 4],
 }
+
+/// Bytes of the `Frame` uniform block.
+const FRAME_BYTES: u64 = std::mem::size_of::<FrameUniform>() as u64;
+
+// The GLSL blocks' sizes and offsets (`shaders/include/shell_io.glsl`).
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<ShellPush>() == 96);
+    assert!(offset_of!(ShellPush, tile_size) == 64);
+    assert!(offset_of!(ShellPush, half_extent) == 72);
+    assert!(offset_of!(ShellPush, shell_spacing) == 76);
+    assert!(offset_of!(ShellPush, is_skin) == 80);
+    assert!(size_of::<FrameUniform>() == 16 * 16 + 32);
+    assert!(offset_of!(FrameUniform, fur_colour) == 256);
+    assert!(offset_of!(FrameUniform, skin_colour) == 272);
+};
 
 pub struct ShellRenderer {
     density: Option<Image>,
@@ -240,7 +251,7 @@ impl ShellRenderer {
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             aspect: vk::ImageAspectFlags::COLOR,
         })?);
-        let texture = self.modes[Mode::Texture.index()];
+        let texture = self.modes[mode_index(Mode::Texture)];
         if texture {
             self.lit = Some(ctx.create_image(&ImageDesc {
                 name: "furprt lit array",
@@ -317,7 +328,7 @@ impl ShellRenderer {
         ctx.name(self.graphics_layout, "furprt shells layout");
 
         // The layer count specializes the shaders that loop over the transfer layers.
-        let layers = [crate::bake::gpu::layers_per_shell(desc.bands * desc.bands) as u32];
+        let layers = [crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
         self.skin_pipeline =
@@ -359,27 +370,15 @@ impl ShellRenderer {
         }
 
         let n = FRAMES_IN_FLIGHT as u32;
-        let sizes = [
-            vk::DescriptorPoolSize::default()
-                .ty(T::COMBINED_IMAGE_SAMPLER)
-                .descriptor_count(5 * n),
-            vk::DescriptorPoolSize::default()
-                .ty(T::UNIFORM_BUFFER)
-                .descriptor_count(2 * n),
-            vk::DescriptorPoolSize::default()
-                .ty(T::STORAGE_IMAGE)
-                .descriptor_count(n),
-        ];
-        self.pool = unsafe {
-            d.create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(2 * n)
-                    .pool_sizes(&sizes),
-                None,
-            )
-        }
-        .map_err(Error::vk("vkCreateDescriptorPool"))?;
-        ctx.name(self.pool, "furprt shells descriptors");
+        self.pool = ctx.create_descriptor_pool(
+            "furprt shells descriptors",
+            2 * n,
+            &[
+                (T::COMBINED_IMAGE_SAMPLER, 5 * n),
+                (T::UNIFORM_BUFFER, 2 * n),
+                (T::STORAGE_IMAGE, n),
+            ],
+        )?;
         let Some(density) = &self.density else {
             return Ok(());
         };
@@ -389,14 +388,7 @@ impl ShellRenderer {
             .map(|_| self.graphics_set_layout)
             .chain(lit.iter().flat_map(|(_, lp)| (0..n).map(|_| lp.set_layout)))
             .collect();
-        let sets = unsafe {
-            d.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default()
-                    .descriptor_pool(self.pool)
-                    .set_layouts(&layouts),
-            )
-        }
-        .map_err(Error::vk("vkAllocateDescriptorSets"))?;
+        let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
         self.graphics_sets = sets[..FRAMES_IN_FLIGHT].to_vec();
         self.lit_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
         let lit_view = lit.map(|(l, _)| l.view);
@@ -425,11 +417,7 @@ impl ShellRenderer {
                 ty: vk::DescriptorType,
                 info: &'a [vk::DescriptorImageInfo],
             ) -> vk::WriteDescriptorSet<'a> {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(binding)
-                    .descriptor_type(ty)
-                    .image_info(info)
+                crate::gpu::descriptors::write(set, binding, ty).image_info(info)
             }
             let frame_write = |set| {
                 vk::WriteDescriptorSet::default()
@@ -438,20 +426,18 @@ impl ShellRenderer {
                     .descriptor_type(T::UNIFORM_BUFFER)
                     .buffer_info(&i_frame)
             };
-            // Without texture mode no pipeline reads binding 2 (`lit_tex`); it holds the
-            // density array then, since lavapipe (Mesa 22.3) crashes drawing with a set that
-            // has an unwritten binding.
+            // Without texture mode no pipeline reads binding 2 (`lit_tex`); with
+            // `Quirks::write_every_binding` it holds the density array then.
             let mut writes = vec![
                 img(g, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
                 img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
-                img(
-                    g,
-                    2,
-                    T::COMBINED_IMAGE_SAMPLER,
-                    i_lit.as_ref().unwrap_or(&i_density),
-                ),
                 frame_write(g),
             ];
+            match (&i_lit, ctx.quirks.write_every_binding) {
+                (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
+                (None, true) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, &i_density)),
+                (None, false) => {}
+            }
             if let Some(i_storage) = &i_storage {
                 let l = self.lit_sets[slot];
                 ctx.name(l, "furprt lit set");
@@ -477,20 +463,7 @@ impl ShellRenderer {
         name: &str,
     ) -> Result<vk::Pipeline> {
         let d = &ctx.device;
-        let module = |spv: &[u8]| -> Result<vk::ShaderModule> {
-            let words = ash::util::read_spv(&mut std::io::Cursor::new(spv)).map_err(|e| {
-                Error::Argument {
-                    field: "SPIR-V",
-                    value: name.to_string(),
-                    allowed: format!("a valid SPIR-V module ({e})"),
-                }
-            })?;
-            // SAFETY: valid SPIR-V compiled by build.rs.
-            unsafe {
-                d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
-            }
-            .map_err(Error::vk("vkCreateShaderModule"))
-        };
+        let module = |spv: &[u8]| ctx.create_shader_module(name, spv);
         let vert = module(shaders::SHELL_VERT)?;
         let frag = match module(frag_spv) {
             Ok(f) => f,
@@ -579,12 +552,12 @@ impl ShellRenderer {
             });
         }
         let mode = frame.mode;
-        if self.modes[mode.index()] {
+        if self.modes[mode_index(mode)] {
             return Ok(());
         }
         let built: Vec<String> = Mode::ALL
             .iter()
-            .filter(|m| self.modes[m.index()])
+            .filter(|m| self.modes[mode_index(**m)])
             .map(|m| format!("{m:?}").to_lowercase())
             .collect();
         Err(Error::Argument {
@@ -647,20 +620,13 @@ impl ShellRenderer {
                 allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
             });
         }
-        let mut bytes = vec![0u8; FRAME_BYTES as usize];
-        for (i, e) in frame.env.iter().enumerate() {
-            bytes[i * 4..i * 4 + 4].copy_from_slice(&(*e as f32).to_le_bytes());
+        let mut u = FrameUniform::zeroed();
+        for (u, e) in u.e.iter_mut().zip(frame.env) {
+            *u = *e as f32;
         }
-        for (c, v) in frame
-            .fur_colour
-            .iter()
-            .chain(&frame.skin_colour)
-            .enumerate()
-        {
-            let off = 256 + (c / 3) * 16 + (c % 3) * 4;
-            bytes[off..off + 4].copy_from_slice(&v.to_le_bytes());
-        }
-        self.frames[frame.frame_slot].write(0, &bytes)?;
+        u.fur_colour[..3].copy_from_slice(&frame.fur_colour);
+        u.skin_colour[..3].copy_from_slice(&frame.skin_colour);
+        self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
         if frame.mode != Mode::Texture {
             return Ok(());
         }
@@ -769,15 +735,27 @@ impl ShellRenderer {
                 &[],
             );
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.skin_pipeline);
-            d.cmd_push_constants(cmd, self.graphics_layout, stages, 0, push_bytes(&push));
+            d.cmd_push_constants(
+                cmd,
+                self.graphics_layout,
+                stages,
+                0,
+                bytemuck::bytes_of(&push),
+            );
             d.cmd_draw(cmd, 6, 1, 0, 0);
             push.is_skin = 0;
             d.cmd_bind_pipeline(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.shell_pipelines[frame.mode.index()],
+                self.shell_pipelines[mode_index(frame.mode)],
             );
-            d.cmd_push_constants(cmd, self.graphics_layout, stages, 0, push_bytes(&push));
+            d.cmd_push_constants(
+                cmd,
+                self.graphics_layout,
+                stages,
+                0,
+                bytemuck::bytes_of(&push),
+            );
             d.cmd_draw(cmd, 6, self.dims[2], 0, 0);
         }
         Ok(())
@@ -803,15 +781,23 @@ impl ShellRenderer {
             }
             d.destroy_pipeline_layout(self.graphics_layout, None);
             d.destroy_descriptor_set_layout(self.graphics_set_layout, None);
-            d.destroy_descriptor_pool(self.pool, None);
             d.destroy_sampler(self.sampler, None);
         }
         self.skin_pipeline = vk::Pipeline::null();
         self.shell_pipelines = [vk::Pipeline::null(); 3];
         self.graphics_layout = vk::PipelineLayout::null();
         self.graphics_set_layout = vk::DescriptorSetLayout::null();
-        self.pool = vk::DescriptorPool::null();
+        ctx.destroy_descriptor_pool(std::mem::replace(
+            &mut self.pool,
+            vk::DescriptorPool::null(),
+        ));
         self.sampler = vk::Sampler::null();
         result
+    }
+}
+
+impl crate::gpu::Destroy for ShellRenderer {
+    fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        ShellRenderer::destroy(self, ctx)
     }
 }

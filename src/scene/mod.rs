@@ -45,12 +45,40 @@ pub enum BakeMethod {
     /// direction, shared by every voxel) and multiplies in the transmittance of the shell `m`
     /// on, read bilinearly, and takes the march's ray-length cut through optical depths;
     /// steep directions walk to the top (`bake::sweep`). The default: about 9× faster than the
-    /// march on lavapipe, at the march's error on the default scene (README "The sweep"), and
+    /// march on lavapipe, at the march's error on the default scene (docs/sweep.md), and
     /// the march itself along lattice directions (`bake.snap_deg`).
     Sweep,
     /// The paper's method: every voxel marches to the top on its own (`bake::transmittance`).
     /// Exact, and the baseline `furprt bench` compares against.
     March,
+}
+
+/// The default of `bake.sweep_budget`: the most texel steps the sweep walks per direction
+/// before it reads a finished shell (it takes the stride with the least smoothing among those
+/// within the budget; see `bake::sweep`). Measured on the default scene (CPU, light under
+/// Green's environment against the march, `cargo run --release --example sweep_vs_march`):
+/// budget 1 (read every shell) 1.80 % relative RMSE, 8: 0.49 %, 16: 0.22 %, 24: 0.14 %, for
+/// 10.5, 13.0, 18.7 and 24.7 density reads per voxel and direction (truncation tails included).
+pub const DEFAULT_SWEEP_BUDGET: f64 = 8.0;
+
+/// The default of `bake.sweep_steep` (texels per shell): directions whose ray moves less than
+/// this sideways per shell walk to the top exactly (`bake::sweep`, "Steep directions").
+pub const DEFAULT_SWEEP_STEEP: f64 = 0.5;
+
+/// How shell fragments reconstruct the light (`render.mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RenderMode {
+    /// The paper's: `Σ e_i t_i` per fragment over the shell's transfer layers.
+    Fragment,
+    /// Each voxel relit once per frame into a lit array; one fetch per fragment.
+    Texture,
+    /// One density fetch and a constant colour: the raster limit.
+    Floor,
+}
+
+impl RenderMode {
+    pub const ALL: [RenderMode; 3] = [RenderMode::Fragment, RenderMode::Texture, RenderMode::Floor];
 }
 
 /// Precision of the transfer texture array the GPU bake writes.
@@ -98,7 +126,7 @@ pub struct Scene {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
-    pub mode: crate::render::Mode,
+    pub mode: RenderMode,
     pub width: u32,
     pub height: u32,
     pub fur_colour: [f64; 3],
@@ -118,7 +146,7 @@ pub struct CameraDesc {
 impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
-            mode: crate::render::Mode::Texture,
+            mode: RenderMode::Texture,
             width: 1280,
             height: 1024,
             fur_colour: [0.85, 0.6, 0.36],
@@ -232,8 +260,8 @@ impl Default for BakeSettings {
             storage: Storage::F16,
             tolerance: 0.0,
             method: BakeMethod::Sweep,
-            sweep_budget: crate::bake::sweep::DEFAULT_BUDGET,
-            sweep_steep: crate::bake::sweep::DEFAULT_STEEP,
+            sweep_budget: DEFAULT_SWEEP_BUDGET,
+            sweep_steep: DEFAULT_SWEEP_STEEP,
             snap_deg: 0.0,
         }
     }

@@ -22,6 +22,12 @@
 //! unwindowed environment's, so a window's blur counts as error as much as the ringing it
 //! removes.
 
+pub mod plot;
+pub mod report;
+
+pub use plot::plot;
+pub use report::{csv, env_names, markdown, method_label, pareto, parse_csv};
+
 use glam::DVec3;
 
 use crate::bake::{self, BakeDesc, MarchDesc, Transfer};
@@ -88,7 +94,7 @@ impl Default for SweepDesc {
             storages: vec![Storage::F16, Storage::F32],
             coverages: vec![CoverageMode::Approximate, CoverageMode::Exact],
             methods: vec![BakeMethod::Sweep, BakeMethod::March],
-            sweep_budgets: vec![crate::bake::sweep::DEFAULT_BUDGET],
+            sweep_budgets: vec![crate::scene::DEFAULT_SWEEP_BUDGET],
             envs: vec![],
             windows: vec![ShWindow::None],
             width: 320,
@@ -376,190 +382,4 @@ pub fn sweep(
         }
     }
     Ok(rows)
-}
-
-/// Indices of the rows on the Pareto frontier of (cost, error): no other row is at most as
-/// costly and at most as wrong, and strictly better in one.
-pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
-    (0..points.len())
-        .filter(|&i| {
-            let (c, e) = points[i];
-            !points
-                .iter()
-                .any(|&(c2, e2)| c2 <= c && e2 <= e && (c2 < c || e2 < e))
-        })
-        .collect()
-}
-
-/// `March`, or `Sweep (budget)`.
-pub fn method_label(method: BakeMethod, budget: f64) -> String {
-    match method {
-        BakeMethod::March => "March".into(),
-        BakeMethod::Sweep => format!("Sweep ({budget})"),
-    }
-}
-
-/// The CSV of a sweep (header plus one line per row).
-pub fn csv(rows: &[Row]) -> String {
-    let mut out = String::from(
-        "env,bands,directions,storage,coverage,method,sweep_budget,window,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
-    );
-    for r in rows {
-        out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
-            r.env,
-            r.bands,
-            r.directions,
-            format!("{:?}", r.storage).to_lowercase(),
-            format!("{:?}", r.coverage).to_lowercase(),
-            format!("{:?}", r.method).to_lowercase(),
-            if r.method == BakeMethod::Sweep {
-                r.sweep_budget.to_string()
-            } else {
-                String::new()
-            },
-            r.window.name(),
-            r.bake_ms,
-            r.frame_ms,
-            r.frame_fragment_ms,
-            r.rel_rmse,
-            r.max_abs,
-            r.image_rel_rmse
-        ));
-    }
-    out
-}
-
-/// The environments of `rows`, each once, in first-seen order.
-pub fn env_names(rows: &[Row]) -> Vec<&str> {
-    let mut out: Vec<&str> = vec![];
-    for r in rows {
-        if !out.contains(&r.env.as_str()) {
-            out.push(&r.env);
-        }
-    }
-    out
-}
-
-/// A Markdown table per environment of its Pareto-optimal settings (bake time vs error).
-pub fn markdown(rows: &[Row]) -> String {
-    let mut out = String::new();
-    for env in env_names(rows) {
-        let sub: Vec<&Row> = rows.iter().filter(|r| r.env == env).collect();
-        let pts: Vec<(f64, f64)> = sub.iter().map(|r| (r.bake_ms, r.rel_rmse)).collect();
-        let mut front = pareto(&pts);
-        front.sort_by(|a, b| pts[*a].0.total_cmp(&pts[*b].0));
-        out.push_str(&format!(
-            "\n**{env}** (Pareto frontier of bake time vs voxel-light error, {} settings)\n\n",
-            sub.len()
-        ));
-        // The window column only where a window other than none was swept.
-        let windows = sub.iter().any(|r| r.window != ShWindow::None);
-        out.push_str(&format!(
-            "| bands | directions | storage | coverage | method |{} bake ms | frame ms (texture / fragment) | light rel. RMSE | max abs | image rel. RMSE |\n|---|---|---|---|---|{}---|---|---|---|---|\n",
-            if windows { " window |" } else { "" },
-            if windows { "---|" } else { "" },
-        ));
-        for i in front {
-            let r = sub[i];
-            out.push_str(&format!(
-                "| {} | {} | {:?} | {:?} | {} |{} {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
-                r.bands,
-                r.directions,
-                r.storage,
-                r.coverage,
-                method_label(r.method, r.sweep_budget),
-                if windows {
-                    format!(" {} |", r.window.name())
-                } else {
-                    String::new()
-                },
-                r.bake_ms,
-                r.frame_ms,
-                r.frame_fragment_ms,
-                r.rel_rmse,
-                r.max_abs,
-                r.image_rel_rmse
-            ));
-        }
-    }
-    out
-}
-
-/// A log-log scatter of (bake ms, relative RMSE) for one environment, frontier points in red
-/// joined by a line, others grey; axes span the data's decades (gridlines at powers of 10).
-pub fn plot(rows: &[Row], env: &str, width: u32, height: u32) -> image::RgbImage {
-    let pts: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r.env == env && r.bake_ms > 0.0 && r.rel_rmse > 0.0)
-        .map(|r| (r.bake_ms.log10(), r.rel_rmse.log10()))
-        .collect();
-    let mut img = image::RgbImage::from_pixel(width, height, image::Rgb([255, 255, 255]));
-    if pts.is_empty() {
-        return img;
-    }
-    let (x0, x1) = pts
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) = pts
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let (x0, x1, y0, y1) = (
-        x0.floor(),
-        x1.ceil().max(x0.floor() + 1.0),
-        y0.floor(),
-        y1.ceil().max(y0.floor() + 1.0),
-    );
-    let m = 30.0;
-    let to_px = |p: (f64, f64)| {
-        let u = m + (p.0 - x0) / (x1 - x0) * (width as f64 - 2.0 * m);
-        let v = height as f64 - m - (p.1 - y0) / (y1 - y0) * (height as f64 - 2.0 * m);
-        (u, v)
-    };
-    let put = |img: &mut image::RgbImage, x: f64, y: f64, c: [u8; 3]| {
-        if x >= 0.0 && y >= 0.0 && (x as u32) < width && (y as u32) < height {
-            img.put_pixel(x as u32, y as u32, image::Rgb(c));
-        }
-    };
-    for d in (x0 as i64)..=(x1 as i64) {
-        let (u, _) = to_px((d as f64, y0));
-        for v in (m as u32)..(height - m as u32) {
-            put(&mut img, u, v as f64, [220, 220, 220]);
-        }
-    }
-    for d in (y0 as i64)..=(y1 as i64) {
-        let (_, v) = to_px((x0, d as f64));
-        for u in (m as u32)..(width - m as u32) {
-            put(&mut img, u as f64, v, [220, 220, 220]);
-        }
-    }
-    let front = pareto(&pts);
-    let mut fpts: Vec<(f64, f64)> = front.iter().map(|i| to_px(pts[*i])).collect();
-    fpts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for w in fpts.windows(2) {
-        let steps = ((w[1].0 - w[0].0).abs().max((w[1].1 - w[0].1).abs()) as usize).max(1);
-        for s in 0..=steps {
-            let t = s as f64 / steps as f64;
-            put(
-                &mut img,
-                w[0].0 + t * (w[1].0 - w[0].0),
-                w[0].1 + t * (w[1].1 - w[0].1),
-                [220, 60, 40],
-            );
-        }
-    }
-    for (i, p) in pts.iter().enumerate() {
-        let (u, v) = to_px(*p);
-        let c = if front.contains(&i) {
-            [200, 30, 20]
-        } else {
-            [110, 110, 110]
-        };
-        for dy in -2i32..=2 {
-            for dx in -2i32..=2 {
-                put(&mut img, u + dx as f64, v + dy as f64, c);
-            }
-        }
-    }
-    img
 }

@@ -1,0 +1,121 @@
+//! What `furprt bench` measures, as library calls: a timed GPU bake with its peak resident
+//! memory, the scaled scenes of `--scaling` and their log-log slope, and the bake's own data
+//! size. The CLI only formats. Figures: `docs/performance.md`.
+
+use std::time::Instant;
+
+use crate::bake::{gpu::bake_gpu, BakeDesc};
+use crate::error::Result;
+use crate::fur::DensityVolume;
+use crate::gpu::Context;
+use crate::scene::{Scene, Storage};
+use crate::transfer::{self, Transfer};
+
+/// One GPU bake: its transfer, wall milliseconds, and peak resident memory above the resident
+/// size before it, in MiB (Linux only; `None` elsewhere).
+pub struct TimedBake {
+    pub transfer: Transfer,
+    pub ms: f64,
+    pub peak_rss_mib: Option<f64>,
+}
+
+/// Runs the standalone GPU bake once, timing it and measuring its peak resident memory.
+pub fn timed_gpu_bake(
+    ctx: &Context,
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+    storage: Storage,
+) -> Result<TimedBake> {
+    let before = rss_kib("VmRSS");
+    reset_peak_rss();
+    let t0 = Instant::now();
+    let transfer = bake_gpu(ctx, vol, desc, storage, &|_| {})?;
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let peak_rss_mib = rss_kib("VmHWM")
+        .zip(before)
+        .map(|(p, b)| p.saturating_sub(b) as f64 / 1024.0);
+    Ok(TimedBake {
+        transfer,
+        ms,
+        peak_rss_mib,
+    })
+}
+
+/// A `/proc/self/status` field in KiB (Linux), e.g. `VmRSS` or `VmHWM`.
+pub fn rss_kib(field: &str) -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with(field))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Resets the peak-RSS counter (`VmHWM`) where Linux allows it.
+pub fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// The bake's own data in MiB: the f32 density, the texture array, and the f64 transfer
+/// handed back (on lavapipe device memory is host memory, so all of it is resident).
+pub fn bake_data_mib(vol: &DensityVolume, bands: usize, storage: Storage) -> f64 {
+    let k = (bands * bands) as u64;
+    let layers = transfer::layers_per_shell(k as usize) as u64;
+    (vol.voxels() as u64 * (4 + layers * transfer::texel_bytes(storage) + k * 8)) as f64
+        / (1024.0 * 1024.0)
+}
+
+/// `scene` scaled by `f` in every dimension with the same fur height (shell spacing / f) and
+/// hair counts scaled with the area, validated like a scene file.
+pub fn scaled_scene(scene: &Scene, f: f64) -> Result<Scene> {
+    let mut s = scene.clone();
+    s.volume.width = ((scene.volume.width as f64 * f).round() as u32).max(1);
+    s.volume.height = ((scene.volume.height as f64 * f).round() as u32).max(1);
+    s.volume.shells = ((scene.volume.shells as f64 * f).round() as u32).max(1);
+    s.volume.shell_spacing = scene.volume.shell_spacing / f;
+    for l in &mut s.layers {
+        l.count = ((l.count as f64) * f * f).round() as u32;
+    }
+    s.validate("bench --scaling")?;
+    Ok(s)
+}
+
+/// The least-squares slope of `ln y` against `ln x` (`None` for fewer than two points or
+/// equal `x`).
+pub fn loglog_slope(points: &[(f64, f64)]) -> Option<f64> {
+    if points.len() < 2 {
+        return None;
+    }
+    let pts: Vec<(f64, f64)> = points.iter().map(|(x, y)| (x.ln(), y.ln())).collect();
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slope_of_a_power_law_is_its_exponent() {
+        let pts: Vec<(f64, f64)> = [1.0f64, 8.0, 64.0]
+            .iter()
+            .map(|x| (*x, 3.0 * x.powf(0.9)))
+            .collect();
+        assert!((loglog_slope(&pts).unwrap() - 0.9).abs() < 1e-12);
+        assert_eq!(loglog_slope(&pts[..1]), None);
+        assert_eq!(loglog_slope(&[(2.0, 1.0), (2.0, 5.0)]), None);
+    }
+
+    #[test]
+    fn a_scaled_scene_keeps_its_fur_height_and_density() {
+        let scene = Scene::from_toml("", "test").unwrap();
+        let s = scaled_scene(&scene, 2.0).unwrap();
+        let height = |s: &Scene| s.volume.shells as f64 * s.volume.shell_spacing;
+        assert_eq!(height(&s), height(&scene));
+        assert_eq!(s.volume.width, 2 * scene.volume.width);
+        for (a, b) in s.layers.iter().zip(&scene.layers) {
+            assert_eq!(a.count, 4 * b.count);
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! The options several commands share.
+
+use clap::ValueEnum;
+
+use furprt::render::Mode;
+use furprt::scene::Scene;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Device {
+    Cpu,
+    Gpu,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct GpuArgs {
+    /// Vulkan device to use: a case-insensitive part of its name (also `FURPRT_DEVICE`).
+    #[arg(long = "gpu", value_name = "NAME")]
+    pub name: Option<String>,
+    /// Enable the Khronos validation layer and synchronization validation.
+    #[arg(long)]
+    pub validate: bool,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct ViewArgs {
+    /// Image width (default: the scene's render.width).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (default: the scene's render.height).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Reconstruction mode (default: the scene's render.mode).
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeArg>,
+    /// Bake again instead of reading or writing the bake cache.
+    #[arg(long)]
+    pub no_cache: bool,
+    /// Camera position `x,y,z` in world units (default: the scene's camera.position).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub camera_position: Option<[f64; 3]>,
+    /// Camera target `x,y,z` (default: the scene's camera.target).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub camera_target: Option<[f64; 3]>,
+    /// Vertical field of view in degrees (default: the scene's camera.fov_deg).
+    #[arg(long)]
+    pub fov: Option<f64>,
+}
+
+/// `x,y,z` → three finite numbers.
+fn parse_vec3(s: &str) -> std::result::Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|e| format!("`{p}`: {e}")))
+        .collect::<std::result::Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("`{s}`: expected three finite numbers x,y,z")),
+    }
+}
+
+impl ViewArgs {
+    /// Applies the camera flags to the scene and checks the result like a scene file.
+    pub fn apply(&self, scene: &mut Scene) -> anyhow::Result<()> {
+        if let Some(p) = self.camera_position {
+            scene.camera.position = p;
+        }
+        if let Some(t) = self.camera_target {
+            scene.camera.target = t;
+        }
+        if let Some(f) = self.fov {
+            scene.camera.fov_deg = f;
+        }
+        scene.validate("command line")?;
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    Fragment,
+    Texture,
+    Floor,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Mode {
+        match m {
+            ModeArg::Fragment => Mode::Fragment,
+            ModeArg::Texture => Mode::Texture,
+            ModeArg::Floor => Mode::Floor,
+        }
+    }
+}

@@ -1,0 +1,270 @@
+//! `furprt bench`: every measurement of one scene in one run on one device, as ratios against
+//! baselines measured in the same run (the measurements are `furprt::bench`'s).
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+
+use furprt::accuracy::median;
+use furprt::bake::{self, BakeDesc, Transfer};
+use furprt::bench;
+use furprt::fur::DensityVolume;
+use furprt::light::Environment;
+use furprt::render::{self, Mode, Offscreen, SceneView};
+use furprt::scene::BakeMethod;
+use furprt::sh::Basis;
+
+use crate::args::GpuArgs;
+use crate::common::{context, fail_on_validation, load_scene, scene_dir};
+
+/// What `furprt bench` measures and how it prints it.
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct BenchOpts {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Timed frames per mode (after 2 warm-up frames); the median is reported.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    frames: u32,
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Also bake the scene at half and double its size in every dimension (hair counts
+    /// scaled with the area) and report the log-log slope of bake time against
+    /// voxels × directions.
+    #[arg(long)]
+    scaling: bool,
+    /// Rounds of the two GPU bakes (the scene's method, then the other), alternating; each
+    /// method reports its median. One round bakes each once; more even out this machine's
+    /// drift, which a 9 s march and a 1 s sweep, baked once each, see differently.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
+    bake_rounds: u32,
+}
+
+/// `furprt bench`: the GPU bake and the CPU bake of one scene, the environment projection,
+/// and the frame time of every mode, all in one run on one device.
+pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result<()> {
+    let BenchOpts {
+        json,
+        frames,
+        width,
+        height,
+        scaling,
+        bake_rounds,
+    } = *opts;
+    let dir = scene_dir(scene_path);
+    let scene = load_scene(scene_path)?;
+    let (w, h) = (width.unwrap_or(1280), height.unwrap_or(1024));
+    let ctx = context(gpu)?;
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene)?;
+    eprintln!("bench: gpu bake on {} ...", ctx.device_name);
+    // One GPU bake, its time and its peak resident memory above the resident size before it.
+    let measured = |desc: &BakeDesc| -> Result<(Transfer, f64, Option<f64>)> {
+        let b = bench::timed_gpu_bake(&ctx, &vol, desc, scene.bake.storage)?;
+        Ok((b.transfer, b.ms, b.peak_rss_mib))
+    };
+    let (transfer, first_ms, peak_rss_mib) = measured(&desc)?;
+    let data_mib = bench::bake_data_mib(&vol, desc.bands, scene.bake.storage);
+    // The other method in the same run: the paper's per-voxel march (the naive baseline) and
+    // the sweep, whichever the scene does not use.
+    let other = match desc.method {
+        BakeMethod::March => BakeMethod::Sweep,
+        BakeMethod::Sweep => BakeMethod::March,
+    };
+    eprintln!("bench: {other:?} gpu bake ...");
+    let other_desc = BakeDesc {
+        method: other,
+        ..desc.clone()
+    };
+    let (_, other_first_ms, other_rss) = measured(&other_desc)?;
+    // Further rounds, alternating as the first did; the peak RSS stays the first round's.
+    let (mut own_rounds, mut other_rounds) = (vec![first_ms], vec![other_first_ms]);
+    for round in 1..bake_rounds {
+        eprintln!("bench: bake round {} of {bake_rounds} ...", round + 1);
+        own_rounds.push(measured(&desc)?.1);
+        other_rounds.push(measured(&other_desc)?.1);
+    }
+    let (gpu_ms, other_ms) = (median(own_rounds.clone()), median(other_rounds.clone()));
+    let ((naive_ms, naive_rss, naive_rounds), (sweep_ms, sweep_rss, sweep_rounds)) =
+        match desc.method {
+            BakeMethod::March => (
+                (gpu_ms, peak_rss_mib, &own_rounds),
+                (other_ms, other_rss, &other_rounds),
+            ),
+            BakeMethod::Sweep => (
+                (other_ms, other_rss, &other_rounds),
+                (gpu_ms, peak_rss_mib, &own_rounds),
+            ),
+        };
+    // Each round's own ratio (its two bakes ran back to back).
+    let round_speedups: Vec<f64> = naive_rounds
+        .iter()
+        .zip(sweep_rounds)
+        .map(|(n, s)| n / s)
+        .collect();
+    let mut scale_rows = vec![];
+    if scaling {
+        for f in [0.5f64, 1.0, 2.0] {
+            let s = bench::scaled_scene(&scene, f)?;
+            let v = DensityVolume::from_scene(&s);
+            let d = BakeDesc::from_scene(&s)?;
+            eprintln!(
+                "bench: scaling bake {}×{}×{} ...",
+                v.width, v.height, v.shells
+            );
+            let t = Instant::now();
+            bake::gpu::bake_gpu(&ctx, &v, &d, s.bake.storage, &|_| {})?;
+            scale_rows.push((
+                [v.width, v.height, v.shells],
+                (v.voxels() * d.directions.len()) as f64,
+                t.elapsed().as_secs_f64() * 1e3,
+            ));
+        }
+    }
+    let slope = bench::loglog_slope(&scale_rows.iter().map(|r| (r.1, r.2)).collect::<Vec<_>>());
+    eprintln!("bench: cpu bake ...");
+    let t1 = Instant::now();
+    let _cpu = bake::bake_cpu(&vol, &desc, &|_| {})?;
+    let cpu_ms = t1.elapsed().as_secs_f64() * 1e3;
+
+    let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+    let basis = Basis::new(desc.bands);
+    let mut project = vec![];
+    for i in 0..21 {
+        let t = Instant::now();
+        let e = env
+            .rotated(render::light_rotation(i as f64))
+            .project(&basis, &desc.directions);
+        project.push(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(e);
+    }
+    let project_ms = median(project);
+    let e = env.project(&basis, &desc.directions);
+    let sv = SceneView::from_scene(&scene);
+    let mut off = Offscreen::new(&ctx, &vol, &transfer, scene.bake.storage, w, h, &Mode::ALL)?;
+    let mut times = std::collections::BTreeMap::new();
+    let result = (|| -> Result<()> {
+        for mode in Mode::ALL {
+            eprintln!("bench: {mode:?} mode, {frames} frames at {w}×{h} ...");
+            let mut ms = vec![];
+            for i in 0..frames + 2 {
+                let (t, _) = off.render(&ctx, &sv.frame(&e, mode, w, h), false)?;
+                if i >= 2 {
+                    ms.push(t);
+                }
+            }
+            times.insert(format!("{mode:?}").to_lowercase(), median(ms));
+        }
+        Ok(())
+    })();
+    let destroyed = off.destroy(&ctx);
+    result?;
+    destroyed?;
+    fail_on_validation(&ctx)?;
+    let scene_name = scene_path
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "<default>".into());
+    let out = serde_json::json!({
+        "device": ctx.device_name,
+        "scene": scene_name,
+        "bake": {
+            "ms": gpu_ms,
+            "method": format!("{:?}", desc.method).to_lowercase(),
+            "naive_ms": naive_ms,
+            "sweep_ms": sweep_ms,
+            "sweep_speedup": naive_ms / sweep_ms,
+            "rounds": bake_rounds,
+            "naive_ms_rounds": naive_rounds,
+            "sweep_ms_rounds": sweep_rounds,
+            "sweep_speedup_rounds": round_speedups,
+            "sweep_budget": desc.sweep_budget,
+            "sweep_steep": desc.sweep_steep,
+            "cpu_ms": cpu_ms,
+            "voxels": vol.voxels(),
+            "directions": desc.directions.len(),
+            "coefficients": transfer.num_coeffs(),
+            "storage": format!("{:?}", scene.bake.storage).to_lowercase(),
+            "peak_rss_mib": peak_rss_mib,
+            "naive_peak_rss_mib": naive_rss,
+            "sweep_peak_rss_mib": sweep_rss,
+            "data_mib": data_mib,
+            "scaling": scale_rows.iter().map(|r| serde_json::json!({"size": r.0, "marches": r.1, "ms": r.2})).collect::<Vec<_>>(),
+            "scaling_slope": slope,
+        },
+        "light": { "project_ms": project_ms },
+        "render": {
+            "width": w,
+            "height": h,
+            "shells": vol.shells,
+            "frames": frames,
+            "frame_ms": {
+                "texture": times.get("texture"),
+                "fragment": times.get("fragment"),
+                "floor": times.get("floor"),
+            },
+        },
+    });
+    if json {
+        println!("{out}");
+    } else {
+        let f = |k: &str| times.get(k).copied().unwrap_or(f64::NAN);
+        println!("device                {}", ctx.device_name);
+        println!("scene                 {scene_name}");
+        println!("bake (gpu)            {gpu_ms:10.1} ms   ({} voxels × {} directions × {} coefficients)", vol.voxels(), desc.directions.len(), transfer.num_coeffs());
+        println!(
+            "bake (gpu, march)     {naive_ms:10.1} ms   (the paper's per-voxel march: the naive baseline)"
+        );
+        println!(
+            "bake (gpu, sweep)     {sweep_ms:10.1} ms   (march / sweep = {:.2})",
+            naive_ms / sweep_ms
+        );
+        if bake_rounds > 1 {
+            let list: Vec<String> = round_speedups.iter().map(|r| format!("{r:.2}")).collect();
+            println!(
+                "bake rounds           {bake_rounds:10}      (medians above; march / sweep by round: {})",
+                list.join(", ")
+            );
+        }
+        println!(
+            "bake (cpu, 1 run)     {cpu_ms:10.1} ms   (cpu / gpu = {:.2})",
+            cpu_ms / gpu_ms
+        );
+        println!("env → SH (cpu)        {project_ms:10.3} ms per frame");
+        for (label, rss) in [("march", naive_rss), ("sweep", sweep_rss)] {
+            if let Some(p) = rss {
+                println!(
+                    "bake peak RSS, {label}  {p:10.1} MiB  (bake data {data_mib:.1} MiB, ratio {:.2})",
+                    p / data_mib
+                );
+            }
+        }
+        for r in &scale_rows {
+            println!(
+                "scaling bake {:>4}×{:<4}×{:<3} {:10.1} ms",
+                r.0[0], r.0[1], r.0[2], r.2
+            );
+        }
+        if let Some(s) = slope {
+            println!("scaling slope         {s:10.3}   (log bake time vs log voxels × directions)");
+        }
+        println!(
+            "frame, texture        {:10.1} ms   (median of {frames}, {w}×{h}, {} shells)",
+            f("texture"),
+            vol.shells
+        );
+        println!(
+            "frame, fragment       {:10.1} ms   (fragment / texture = {:.2})",
+            f("fragment"),
+            f("fragment") / f("texture")
+        );
+        println!(
+            "frame, floor          {:10.1} ms   (texture / floor = {:.2})",
+            f("floor"),
+            f("texture") / f("floor")
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,167 @@
+//! The furprt command line: it parses and formats; what it computes is the library's.
+//! One file per command group.
+
+mod args;
+mod bake;
+mod bench;
+mod common;
+mod measure;
+mod misc;
+mod render;
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+use crate::args::{GpuArgs, ViewArgs};
+use crate::bench::BenchOpts;
+
+#[derive(Parser)]
+#[command(
+    name = "furprt",
+    version,
+    about = "Real-time fur with precomputed radiance transfer"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the default scene (commented) or the resolved form of a scene file.
+    Scene {
+        /// Print the embedded default scene, with a comment on every field.
+        #[arg(long)]
+        print_default: bool,
+        /// A scene file to check and print in full.
+        scene: Option<PathBuf>,
+    },
+    /// Bake the density volume and SH transfer to a multi-layer OpenEXR file.
+    Bake(bake::BakeArgs),
+    /// List the Vulkan devices and what each lacks for furprt.
+    Devices,
+    /// Render the fur patch to a PNG (tone-mapped) or EXR (linear) image.
+    Render {
+        scene: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        view: ViewArgs,
+        /// Light rotation about the x axis in degrees (0: as in the scene).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        light_angle: f64,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+    /// Render the light rotating around the fur (the paper's Figure 5) to a GIF or a folder.
+    Animate {
+        scene: Option<PathBuf>,
+        /// Output .gif, or a folder for numbered PNG frames.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value_t = 24)]
+        frames: u32,
+        #[command(flatten)]
+        view: ViewArgs,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+    /// Measure the bake and the frame time of every render mode in one run.
+    Bench {
+        scene: Option<PathBuf>,
+        #[command(flatten)]
+        opts: BenchOpts,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+    /// Measure every approximation's error against ground truth with its cost, and write
+    /// results.csv, results.md and a plot per environment into DIR.
+    Accuracy(measure::AccuracyArgs),
+    /// Print how much of the scene's environment each SH band count keeps (energy fraction and
+    /// the relative L2 error of the projected environment).
+    EnvBands {
+        scene: Option<PathBuf>,
+        #[arg(long, default_value_t = 16)]
+        max_bands: usize,
+    },
+    /// Write furprt's generated, licence-clean sky probe (lat-long) as .hdr or .exr.
+    Probe {
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value_t = 128)]
+        width: usize,
+        #[arg(long, default_value_t = 64)]
+        height: usize,
+    },
+    /// Bake on the CPU and write a PNG contact sheet: each shell's density beside the light
+    /// reaching it under the scene's environment.
+    Sheet {
+        scene: Option<PathBuf>,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Pixels per texel.
+        #[arg(long, default_value_t = 2)]
+        scale: u32,
+    },
+    /// Measure the paper's coverage approximations (eq. 1 chord, eq. 2 wedge, and the
+    /// four-case texel coverage) against the exact areas.
+    CoverageError {
+        /// Samples per axis of the sweep.
+        #[arg(long, default_value_t = 400)]
+        steps: usize,
+    },
+}
+
+fn main() {
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("furprt: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Scene {
+            print_default,
+            scene,
+        } => misc::scene(print_default, scene),
+        Command::Bake(args) => bake::run(args),
+        Command::Devices => misc::devices(),
+        Command::Render {
+            scene,
+            output,
+            view,
+            light_angle,
+            gpu,
+        } => render::render(scene, output, view, light_angle, gpu),
+        Command::Animate {
+            scene,
+            output,
+            frames,
+            view,
+            gpu,
+        } => render::animate(scene, output, frames, view, gpu),
+        Command::Bench { scene, opts, gpu } => bench::run(scene.as_deref(), &opts, &gpu),
+        Command::Accuracy(args) => measure::accuracy(args),
+        Command::EnvBands { scene, max_bands } => measure::env_bands(scene, max_bands),
+        Command::Probe {
+            output,
+            width,
+            height,
+        } => misc::probe(output, width, height),
+        Command::Sheet {
+            scene,
+            output,
+            threads,
+            scale,
+        } => misc::sheet(scene, output, threads, scale),
+        Command::CoverageError { steps } => {
+            measure::coverage_error(steps.max(2));
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! `furprt render` and `furprt animate`: frames of a baked scene.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+
+use furprt::bake::BakeDesc;
+use furprt::light::Environment;
+use furprt::render::{self, Mode, Offscreen, SceneView};
+use furprt::sh::Basis;
+
+use crate::args::{GpuArgs, ViewArgs};
+use crate::common::{
+    check_output, fail_on_validation, load_scene, prepared, scene_dir, write_frame,
+};
+
+pub fn render(
+    scene: Option<PathBuf>,
+    output: PathBuf,
+    view: ViewArgs,
+    light_angle: f64,
+    gpu: GpuArgs,
+) -> Result<()> {
+    let dir = scene_dir(scene.as_deref());
+    let mut scene = load_scene(scene.as_deref())?;
+    view.apply(&mut scene)?;
+    check_output(&output)?;
+    let (w, h) = (
+        view.width.unwrap_or(scene.render.width),
+        view.height.unwrap_or(scene.render.height),
+    );
+    let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
+    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+    let env = Environment::from_desc(&scene.environment, dir.as_deref())?
+        .rotated(render::light_rotation(light_angle));
+    let desc = BakeDesc::from_scene(&scene)?;
+    let e = env.project(&Basis::new(desc.bands), &desc.directions);
+    let mut off = Offscreen::new(&ctx, &vol, &t, scene.bake.storage, w, h, &[mode])?;
+    let sv = SceneView::from_scene(&scene);
+    let result = off.render(&ctx, &sv.frame(&e, mode, w, h), true);
+    let destroyed = off.destroy(&ctx);
+    let (ms, frame) = result?;
+    destroyed?;
+    fail_on_validation(&ctx)?;
+    let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
+    write_frame(&output, &frame, scene.render.exposure as f32)?;
+    eprintln!(
+        "render: {w}×{h}, {mode:?} mode, {ms:.1} ms on {}; wrote {}",
+        ctx.device_name,
+        output.display()
+    );
+    Ok(())
+}
+
+pub fn animate(
+    scene: Option<PathBuf>,
+    output: PathBuf,
+    frames: u32,
+    view: ViewArgs,
+    gpu: GpuArgs,
+) -> Result<()> {
+    let dir = scene_dir(scene.as_deref());
+    let mut scene = load_scene(scene.as_deref())?;
+    view.apply(&mut scene)?;
+    let is_gif = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    if is_gif {
+        check_output(&output)?;
+    } else {
+        std::fs::create_dir_all(&output)
+            .with_context(|| format!("creating {}", output.display()))?;
+    }
+    if frames == 0 || frames > 10_000 {
+        bail!("--frames = {frames} is out of range; allowed: 1 ..= 10000");
+    }
+    let (w, h) = (view.width.unwrap_or(480), view.height.unwrap_or(384));
+    let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
+    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+    let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+    let desc = BakeDesc::from_scene(&scene)?;
+    let basis = Basis::new(desc.bands);
+    let sv = SceneView::from_scene(&scene);
+    let mut off = Offscreen::new(&ctx, &vol, &t, scene.bake.storage, w, h, &[mode])?;
+    let mut images = vec![];
+    let result = (|| -> Result<()> {
+        for i in 0..frames {
+            // The light swings from behind the patch over the top to the camera's side.
+            let angle = -90.0 + 180.0 * i as f64 / (frames.max(2) - 1) as f64;
+            let e = env
+                .rotated(render::light_rotation(angle))
+                .project(&basis, &desc.directions);
+            let (_, frame) = off.render(&ctx, &sv.frame(&e, mode, w, h), true)?;
+            let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
+            let img = render::tonemap(&frame, scene.render.exposure as f32);
+            if is_gif {
+                images.push(img);
+            } else {
+                let p = output.join(format!("frame{i:04}.png"));
+                furprt::output::sheet::write_sheet(&p, &img)?;
+            }
+        }
+        Ok(())
+    })();
+    let destroyed = off.destroy(&ctx);
+    result?;
+    destroyed?;
+    fail_on_validation(&ctx)?;
+    if is_gif {
+        furprt::output::write_atomic(&output, |tmp| {
+            let file = std::fs::File::create(tmp).map_err(|e| furprt::Error::io(tmp, e))?;
+            let mut enc = image::codecs::gif::GifEncoder::new_with_speed(file, 10);
+            let _ = enc.set_repeat(image::codecs::gif::Repeat::Infinite);
+            for img in images {
+                let rgba = image::DynamicImage::ImageRgb8(img).to_rgba8();
+                let frame =
+                    image::Frame::from_parts(rgba, 0, 0, image::Delay::from_numer_denom_ms(80, 1));
+                enc.encode_frame(frame).map_err(|e| furprt::Error::Image {
+                    path: output.clone(),
+                    message: e.to_string(),
+                })?;
+            }
+            Ok(())
+        })?;
+    }
+    eprintln!(
+        "animate: {frames} frames of {w}×{h}; wrote {}",
+        output.display()
+    );
+    Ok(())
+}
