@@ -34,16 +34,20 @@ const BINDINGS: &[vk::DescriptorType] = &[
 ];
 
 impl MarchPass {
-    /// The SH table's view, and the pipeline for `k` coefficients (only this K is compiled).
-    pub(super) fn create(
+    /// The SH table's texel view.
+    pub(super) fn create_view(&mut self, ctx: &Context, ytab: &Buffer) -> Result<()> {
+        self.ytab_view =
+            ctx.create_texel_view(ytab, vk::Format::R32_SFLOAT, "furprt march SH table view")?;
+        Ok(())
+    }
+
+    /// The pipeline for `k` coefficients (only this K is compiled).
+    pub(super) fn create_pipeline(
         &mut self,
         ctx: &Context,
-        ytab: &Buffer,
         k: usize,
         storage: Storage,
     ) -> Result<()> {
-        self.ytab_view =
-            ctx.create_texel_view(ytab, vk::Format::R32_SFLOAT, "furprt march SH table view")?;
         let spec = [k as u32];
         self.pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "furprt bake (march)",

@@ -316,17 +316,20 @@ impl GpuBake {
         let k = sh::num_coeffs(desc.bands);
         let sz = self.sizes;
         let sweep = plan.is_some();
+        // The plan and the staging bytes live until the end, as every allocation below is made
+        // beside them (the order and lifetimes shape glibc's heap and so the peak resident
+        // memory; docs/performance.md, "Memory").
         let bytes = self.staging_bytes(vol, desc, plan.as_ref());
-        drop(plan);
+        // Created in this order: the sweep's buffers, the upload, the shared buffers and their
+        // views, the accumulator, the image, then the pipelines.
+        if let Pass::Sweep(s) = &mut self.pass {
+            s.create_buffers(ctx, &sz)?;
+        }
         self.staging = Some(ctx.create_upload(
             "furprt bake staging",
             vk::BufferUsageFlags::TRANSFER_SRC,
             &bytes,
         )?);
-        drop(bytes);
-        if let Pass::Sweep(s) = &mut self.pass {
-            s.create(ctx, &sz, k, storage)?;
-        }
         let storage_dst = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         self.dirs = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt bake directions",
@@ -362,8 +365,9 @@ impl GpuBake {
         } else {
             ctx.create_texel_view(density, vk::Format::R32_SFLOAT, "furprt march density view")?
         };
-        if let Pass::March(m) = &mut self.pass {
-            m.create(ctx, ytab, k, storage)?;
+        match &mut self.pass {
+            Pass::March(m) => m.create_view(ctx, ytab)?,
+            Pass::Sweep(s) => s.create_view(ctx)?,
         }
         // Only a batched bake keeps partial sums between dispatches; otherwise a stub keeps the
         // descriptor valid.
@@ -395,6 +399,10 @@ impl GpuBake {
             specialization: &[],
         })?;
         let shp = self.sh_pipeline.insert(shp);
+        match &mut self.pass {
+            Pass::March(m) => m.create_pipeline(ctx, k, storage)?,
+            Pass::Sweep(s) => s.create_pipelines(ctx, k, storage)?,
+        }
 
         // The march's one set, or one per sweep batch; each set of either binds at most four
         // storage buffers, one storage image, three uniform buffers and two texel buffers.

@@ -68,14 +68,8 @@ impl SweepPass {
         }
     }
 
-    /// Its buffers (sized by `sz`), the rings' view, and its pipelines for `k` coefficients.
-    pub(super) fn create(
-        &mut self,
-        ctx: &Context,
-        sz: &BakeSizes,
-        k: usize,
-        storage: Storage,
-    ) -> Result<()> {
+    /// Its buffers, sized by `sz`.
+    pub(super) fn create_buffers(&mut self, ctx: &Context, sz: &BakeSizes) -> Result<()> {
         let uniform_dst = vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         self.meta = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt sweep directions",
@@ -96,14 +90,29 @@ impl SweepPass {
                 | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
             location: MemoryLocation::GpuOnly,
         })?;
-        let paths = self.paths.insert(paths);
+        self.paths = Some(paths);
+        Ok(())
+    }
+
+    /// The texel view the rings are read through (a quad at a time where W is a multiple of 4).
+    pub(super) fn create_view(&mut self, ctx: &Context) -> Result<()> {
+        let paths = self.paths.as_ref().ok_or_else(destroyed)?;
         let ring_format = if self.ring_quads {
             vk::Format::R32G32B32A32_SFLOAT
         } else {
             vk::Format::R32_SFLOAT
         };
         self.paths_view = ctx.create_texel_view(paths, ring_format, "furprt sweep rings view")?;
+        Ok(())
+    }
 
+    /// Its pipelines for `k` coefficients (the windowed one only where a batch has windows).
+    pub(super) fn create_pipelines(
+        &mut self,
+        ctx: &Context,
+        k: usize,
+        storage: Storage,
+    ) -> Result<()> {
         let spec = [
             k as u32,
             (self.ubo_bytes / 16) as u32,
