@@ -4,7 +4,7 @@
 
 use furprt::bake::cpu::transmittance_all;
 use furprt::bake::sweep::{Lattice, Pattern, Walk, DEFAULT_BUDGET, DEFAULT_STEEP};
-use furprt::bake::{transmittance, MarchDesc};
+use furprt::bake::{transmittance, BakeDesc, MarchDesc};
 use furprt::fur::DensityVolume;
 use furprt::rng::Rng;
 use furprt::scene::Skin;
@@ -421,4 +421,43 @@ fn steep_directions_walk_to_the_top_exactly() {
             .unwrap()
             .recurse
     );
+}
+
+/// `bake::sweep::Summary` (what `bake --explain` prints) counts every walked direction once:
+/// an opaque skin blocks exactly the directions below the horizon, each walked direction
+/// either walks to the top or has one stride, and snapping onto the lattice (which makes the
+/// sweep the exact march along a direction) never lowers the count of exact directions.
+#[test]
+fn the_sweep_summary_counts_each_walked_direction_once() {
+    let scene = furprt::Scene::from_toml("", "test").unwrap();
+    let vol = furprt::fur::DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene).unwrap();
+    let s = furprt::bake::sweep::Summary::of(
+        &Lattice::of(&vol, desc.walk()),
+        &desc.march,
+        &desc.directions,
+        vol.shells,
+    );
+    let up = desc.directions.iter().filter(|d| d.z > 0.0).count();
+    assert_eq!(s.walked, up);
+    assert_eq!(s.to_top + s.by_stride.values().sum::<usize>(), s.walked);
+    assert!(s.exact <= s.walked && s.to_top <= s.exact, "{s:?}");
+    assert!(s.reads_per_voxel > 1.0, "{s:?}");
+    let m0 = desc.snap_moves_deg();
+    // acos near 1 reads a few 1e-6 degrees for a direction that did not move.
+    let most = m0.iter().fold(0.0f64, |a, m| a.max(*m));
+    assert!(most < 1e-5, "no snapping moves nothing: {most}");
+
+    let snapped = furprt::Scene::from_toml("[bake]\nsnap_deg = 3.0\n", "test").unwrap();
+    let sdesc = BakeDesc::from_scene(&snapped).unwrap();
+    let moves = sdesc.snap_moves_deg();
+    assert!(moves.iter().any(|m| *m > 0.0));
+    assert!(moves.iter().all(|m| *m <= 3.0 + 1e-9), "{moves:?}");
+    let t = furprt::bake::sweep::Summary::of(
+        &Lattice::of(&vol, sdesc.walk()),
+        &sdesc.march,
+        &sdesc.directions,
+        vol.shells,
+    );
+    assert!(t.exact > s.exact, "snapped {t:?} against {s:?}");
 }
