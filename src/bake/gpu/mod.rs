@@ -61,15 +61,11 @@
 //! before the read-back, which copies a few shells at a time ([`READBACK_BYTES`]); the large
 //! buffers have memory of their own, so freeing them returns it (`gpu::memory`); and the
 //! sweep's direction batches keep their rings under `RING_TARGET_BYTES` (8 MiB) or half the
-//! accumulator, whichever is larger. On the default scene `furprt bench` measured 41.5 MiB
-//! (march) and 48.0 MiB (sweep) of peak RSS for 32.5 MiB of bake data, against 61 and 98 MiB
-//! before; the sweep's shader with paired directions now adds about 4.7 MiB of driver and
-//! compiler memory from its pipelines' creation on (docs/performance.md, "Memory"). That
-//! assumes freed memory goes back to the system: after a first bake's large frees glibc
-//! raises its mmap threshold and keeps later frees in its heap, so a second sweep bake in one
-//! process peaked at 67.3 MiB (45.8 MiB with `malloc_trim(0)` after
-//! [`GpuBake::release_working`]). The host's allocator policy is the embedder's; furprt does
-//! not call `malloc_trim`.
+//! accumulator, whichever is larger (figures: docs/performance.md, "Memory"). That assumes
+//! freed memory goes back to the system: after a first bake's large frees glibc raises its
+//! mmap threshold and keeps later frees in its heap, so a second bake in one process peaks
+//! higher unless the host calls `malloc_trim(0)` after [`GpuBake::release_working`]. The
+//! host's allocator policy is the embedder's; furprt does not call `malloc_trim`.
 
 mod abi;
 mod limits;

@@ -17,12 +17,8 @@ const MAX_PATH_BYTES: u64 = 64 << 20;
 /// The rings one batch should take, at least: a batch closes before its rings pass this or
 /// half the f32 accumulator, whichever is larger (a single direction may exceed it, up to
 /// [`MAX_PATH_BYTES`]). Smaller batches keep the bake's peak memory near its own data, for the
-/// price of more dispatches and accumulator round trips. Measured on lavapipe, same bits each:
-/// * default scene (accumulator 12.5 MiB, so 8 MiB): 7 batches instead of 2, chunk time
-///   0.962 and 0.957 s against 0.959 and 1.001 s (medians of 6 alternating runs, two rounds),
-///   peak RSS 48 instead of 63 MiB;
-/// * 128²×64 (accumulator 100 MiB, so 50 MiB): 6.86 s against 6.90 s with 64 MiB; a fixed
-///   8 MiB there took 9.0–9.7 s, the accumulator's round trips.
+/// price of more dispatches and accumulator round trips; the batching changes no bit of the
+/// transfer (docs/performance.md, "Memory").
 const RING_TARGET_BYTES: u64 = 8 << 20;
 /// Ring slots one batch may address (the direction header's 16-bit field).
 const MAX_RING_SLOTS: u64 = (1 << 16) - 1;
