@@ -89,3 +89,30 @@ fn every_docs_page_the_readme_links_exists() {
     }
     assert!(pages >= 10, "{pages} docs pages linked");
 }
+
+#[test]
+fn every_relative_link_in_docs_resolves() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let docs = std::path::Path::new(root).join("docs");
+    let mut links = 0;
+    for entry in std::fs::read_dir(&docs).unwrap().flatten() {
+        let page = entry.path();
+        if page.extension().is_none_or(|e| e != "md") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&page).unwrap();
+        for part in text.split("](").skip(1) {
+            let target = part.split(')').next().unwrap().split('#').next().unwrap();
+            if target.is_empty() || target.contains("://") || target.contains(' ') {
+                continue;
+            }
+            assert!(
+                docs.join(target).exists(),
+                "{}: {target} does not exist",
+                page.display()
+            );
+            links += 1;
+        }
+    }
+    assert!(links >= 20, "{links} links checked");
+}
