@@ -29,6 +29,7 @@
 
 pub mod directions;
 pub mod quadrature;
+pub mod rotation;
 
 use glam::DVec3;
 
