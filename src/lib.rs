@@ -29,6 +29,7 @@
 //! | `gpu` | `error` |
 //! | `scene`, `sh` | `error` |
 //! | `fur` | `error`, `rng`, `scene` |
+//! | `mesh` | `error` |
 //! | `transfer` | `error`, `scene`, `fur` |
 //! | `output` | `error`, `scene`, `fur`, `transfer` |
 //! | `light` | `error`, `scene`, `sh`, `output` |
@@ -74,6 +75,7 @@ pub mod error;
 pub mod fur;
 pub mod gpu;
 pub mod light;
+pub mod mesh;
 pub mod output;
 pub mod render;
 pub mod rng;

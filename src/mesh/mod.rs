@@ -1,0 +1,231 @@
+//! Triangle meshes the fur grows on: indexed positions, normals, tangents and UV0, and the two
+//! procedural meshes that need no file (a torus and a plane).
+//!
+//! # Frames
+//! Each vertex carries its surface frame: the normal `N`, the tangent `T` along `∂P/∂u` (so
+//! the fur tile's x axis follows the texture's u, as artists see it), and the handedness `w`
+//! (±1) with the bitangent `B = w·(N × T)` along `∂P/∂v`. The baked transfer lives in the
+//! tile's frame (z the skin normal, x and y the tile axes); a vertex's frame is where that
+//! tile is laid down, and `sh::rotation` turns the environment into it.
+//!
+//! # The procedural torus
+//! Major radius `R` (centre to tube centre), minor radius `r`, `u` once around the z axis and
+//! `v` once around the tube, both in `[0, 1]`: `P(u, v) = ((R + r cos 2πv) cos 2πu,
+//! (R + r cos 2πv) sin 2πu, r sin 2πv)`. Its outer half is curved positively and its inner half
+//! negatively, so it exercises both signs of Gaussian curvature. The seam vertices are
+//! duplicated (`u = 0` and `u = 1` at the same position, likewise `v`), so with a whole
+//! `uv_repeat` the repeated tile continues across the seam without a jump.
+
+use glam::{Vec2, Vec3, Vec4};
+
+use crate::error::{Error, Result};
+
+/// The most vertices a procedural mesh may have (its index type is `u32`).
+pub const MAX_VERTICES: u64 = 1 << 24;
+
+/// An indexed triangle mesh with one frame and one UV per vertex.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    /// Unit normals.
+    pub normals: Vec<Vec3>,
+    /// Unit tangents along `∂P/∂u` in xyz, the handedness `±1` in w.
+    pub tangents: Vec<Vec4>,
+    pub uvs: Vec<Vec2>,
+    /// Three per triangle, counter-clockwise seen from the side the normals point to.
+    pub indices: Vec<u32>,
+}
+
+fn grid_size(field: &'static str, value: u32, min: u32) -> Result<()> {
+    if value < min || u64::from(value) + 1 > 4096 {
+        return Err(Error::Argument {
+            field,
+            value: value.to_string(),
+            allowed: format!("{min} ..= 4095"),
+        });
+    }
+    Ok(())
+}
+
+/// Indices of a `(cols + 1) × (rows + 1)` vertex grid (row-major), two triangles per cell,
+/// counter-clockwise in (u, v).
+fn grid_indices(cols: u32, rows: u32) -> Vec<u32> {
+    let stride = cols + 1;
+    let mut out = Vec::with_capacity((cols * rows * 6) as usize);
+    for j in 0..rows {
+        for i in 0..cols {
+            let a = j * stride + i;
+            let (b, c, d) = (a + 1, a + stride, a + stride + 1);
+            out.extend_from_slice(&[a, b, d, a, d, c]);
+        }
+    }
+    out
+}
+
+impl Mesh {
+    /// The torus of the module note, `segments` cells around z and `rings` around the tube.
+    pub fn torus(major: f32, minor: f32, segments: u32, rings: u32) -> Result<Mesh> {
+        if !(major.is_finite() && minor.is_finite() && minor > 0.0 && major > minor) {
+            return Err(Error::Argument {
+                field: "torus radii",
+                value: format!("major {major}, minor {minor}"),
+                allowed: "finite, 0 < minor < major".into(),
+            });
+        }
+        grid_size("torus segments", segments, 3)?;
+        grid_size("torus rings", rings, 3)?;
+        let tau = std::f32::consts::TAU;
+        let mut m = Mesh::with_capacity((segments + 1) * (rings + 1));
+        for j in 0..=rings {
+            let v = j as f32 / rings as f32;
+            let (sv, cv) = (tau * v).sin_cos();
+            for i in 0..=segments {
+                let u = i as f32 / segments as f32;
+                let (su, cu) = (tau * u).sin_cos();
+                let ring = major + minor * cv;
+                m.positions
+                    .push(Vec3::new(ring * cu, ring * su, minor * sv));
+                m.normals.push(Vec3::new(cv * cu, cv * su, sv));
+                // ∂P/∂u ∝ (−sin 2πu, cos 2πu, 0); ∂P/∂v ∝ (−sin 2πv cos 2πu, −sin 2πv sin 2πu,
+                // cos 2πv) = N × T, so the handedness is +1.
+                m.tangents.push(Vec4::new(-su, cu, 0.0, 1.0));
+                m.uvs.push(Vec2::new(u, v));
+            }
+        }
+        m.indices = grid_indices(segments, rings);
+        Ok(m)
+    }
+
+    /// A flat square in z = 0 spanning `[−half_extent, half_extent]²`, `segments` cells a side,
+    /// u along +x and v along +y: the patch renderer's skin as a mesh.
+    pub fn plane(half_extent: f32, segments: u32) -> Result<Mesh> {
+        if !(half_extent.is_finite() && half_extent > 0.0) {
+            return Err(Error::Argument {
+                field: "plane half_extent",
+                value: half_extent.to_string(),
+                allowed: "finite, > 0".into(),
+            });
+        }
+        grid_size("plane segments", segments, 1)?;
+        let mut m = Mesh::with_capacity((segments + 1) * (segments + 1));
+        for j in 0..=segments {
+            let v = j as f32 / segments as f32;
+            for i in 0..=segments {
+                let u = i as f32 / segments as f32;
+                m.positions.push(Vec3::new(
+                    (2.0 * u - 1.0) * half_extent,
+                    (2.0 * v - 1.0) * half_extent,
+                    0.0,
+                ));
+                m.normals.push(Vec3::Z);
+                m.tangents.push(Vec4::new(1.0, 0.0, 0.0, 1.0));
+                m.uvs.push(Vec2::new(u, v));
+            }
+        }
+        m.indices = grid_indices(segments, segments);
+        Ok(m)
+    }
+
+    fn with_capacity(n: u32) -> Mesh {
+        let n = n as usize;
+        Mesh {
+            positions: Vec::with_capacity(n),
+            normals: Vec::with_capacity(n),
+            tangents: Vec::with_capacity(n),
+            uvs: Vec::with_capacity(n),
+            indices: vec![],
+        }
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Checks what every later stage assumes: the attribute arrays agree in length, every
+    /// value is finite, normals and tangents are unit, handedness is ±1, the indices form
+    /// whole triangles inside the vertex range, and the size is within [`MAX_VERTICES`].
+    /// `origin` names the mesh in the error.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        let n = self.positions.len();
+        let bad = |field: &str, value: String, allowed: &str| Error::SceneField {
+            origin: origin.to_string(),
+            field: field.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
+        if n as u64 > MAX_VERTICES || n == 0 {
+            return Err(bad(
+                "vertices",
+                n.to_string(),
+                &format!("1 ..= {MAX_VERTICES}"),
+            ));
+        }
+        for (field, len) in [
+            ("normals", self.normals.len()),
+            ("tangents", self.tangents.len()),
+            ("uvs", self.uvs.len()),
+        ] {
+            if len != n {
+                return Err(bad(
+                    field,
+                    format!("{len} values"),
+                    &format!("{n}, one per vertex"),
+                ));
+            }
+        }
+        let finite =
+            self.positions.iter().all(|p| p.is_finite()) && self.uvs.iter().all(|t| t.is_finite());
+        if !finite {
+            return Err(bad("positions / uvs", "NaN or Inf".into(), "finite values"));
+        }
+        let unit = |v: Vec3| (v.length() - 1.0).abs() < 1e-3;
+        if let Some(i) = self.normals.iter().position(|v| !unit(*v)) {
+            return Err(bad(
+                &format!("normals[{i}]"),
+                format!("{}", self.normals[i]),
+                "unit length",
+            ));
+        }
+        if let Some(i) = self
+            .tangents
+            .iter()
+            .position(|t| !unit(t.truncate()) || t.w.abs() != 1.0)
+        {
+            return Err(bad(
+                &format!("tangents[{i}]"),
+                format!("{}", self.tangents[i]),
+                "unit xyz and w = ±1",
+            ));
+        }
+        if self.indices.len() % 3 != 0 {
+            return Err(bad(
+                "indices",
+                format!("{} values", self.indices.len()),
+                "a multiple of 3",
+            ));
+        }
+        if let Some(i) = self.indices.iter().position(|&i| i as usize >= n) {
+            return Err(bad(
+                &format!("indices[{i}]"),
+                self.indices[i].to_string(),
+                &format!("0 ..< {n} (the vertex count)"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The sum of the triangles' areas.
+    pub fn area(&self) -> f64 {
+        self.indices
+            .chunks_exact(3)
+            .map(|t| {
+                let [a, b, c] = [0, 1, 2].map(|k| self.positions[t[k] as usize].as_dvec3());
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+}
