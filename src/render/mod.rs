@@ -8,6 +8,7 @@
 //!   (`D32`) target, renders frames, times them with GPU timestamps and reads pixels back.
 //! * [`tonemap`]: exposure and tone map for PNG output.
 
+mod abi;
 pub mod camera;
 pub mod shells;
 

@@ -43,8 +43,7 @@ use ash::vk;
 use glam::Mat4;
 use gpu_allocator::MemoryLocation;
 
-use bytemuck::Zeroable;
-
+use super::abi::{FrameUniform, ShellPush, FRAME_BYTES};
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
@@ -100,44 +99,6 @@ pub struct FrameDesc<'a> {
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
 }
-
-/// `shell_io.glsl`'s push-constant block `Push` (std430, no padding).
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ShellPush {
-    mvp: [f32; 16],
-    tile_size: [f32; 2],
-    half_extent: f32,
-    shell_spacing: f32,
-    is_skin: u32,
-    pad: [u32; 3],
-}
-
-/// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
-/// by 4), `vec4 fur_colour`, `vec4 skin_colour`.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct FrameUniform {
-    e: [f32; 64],
-    fur_colour: [f32; 4],
-    skin_colour: [f32; 4],
-}
-
-/// Bytes of the `Frame` uniform block.
-const FRAME_BYTES: u64 = std::mem::size_of::<FrameUniform>() as u64;
-
-// The GLSL blocks' sizes and offsets (`shaders/include/shell_io.glsl`).
-const _: () = {
-    use std::mem::{offset_of, size_of};
-    assert!(size_of::<ShellPush>() == 96);
-    assert!(offset_of!(ShellPush, tile_size) == 64);
-    assert!(offset_of!(ShellPush, half_extent) == 72);
-    assert!(offset_of!(ShellPush, shell_spacing) == 76);
-    assert!(offset_of!(ShellPush, is_skin) == 80);
-    assert!(size_of::<FrameUniform>() == 16 * 16 + 32);
-    assert!(offset_of!(FrameUniform, fur_colour) == 256);
-    assert!(offset_of!(FrameUniform, skin_colour) == 272);
-};
 
 pub struct ShellRenderer {
     density: Option<Image>,
@@ -620,12 +581,7 @@ impl ShellRenderer {
                 allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
             });
         }
-        let mut u = FrameUniform::zeroed();
-        for (u, e) in u.e.iter_mut().zip(frame.env) {
-            *u = *e as f32;
-        }
-        u.fur_colour[..3].copy_from_slice(&frame.fur_colour);
-        u.skin_colour[..3].copy_from_slice(&frame.skin_colour);
+        let u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour);
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
         if frame.mode != Mode::Texture {
             return Ok(());

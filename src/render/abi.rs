@@ -1,0 +1,56 @@
+//! The shell pipelines' ABI: the push constants and the per-frame uniform block of
+//! `shaders/include/shell_io.glsl`, mirrored with compile-time size and offset asserts.
+
+use bytemuck::{Pod, Zeroable};
+
+/// `shell_io.glsl`'s push-constant block `Push` (std430, no padding).
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub(super) struct ShellPush {
+    pub(super) mvp: [f32; 16],
+    pub(super) tile_size: [f32; 2],
+    pub(super) half_extent: f32,
+    pub(super) shell_spacing: f32,
+    pub(super) is_skin: u32,
+    pub(super) pad: [u32; 3],
+}
+
+/// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
+/// by 4), `vec4 fur_colour`, `vec4 skin_colour`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub(super) struct FrameUniform {
+    pub(super) e: [f32; 64],
+    pub(super) fur_colour: [f32; 4],
+    pub(super) skin_colour: [f32; 4],
+}
+
+/// Bytes of the `Frame` uniform block.
+pub(super) const FRAME_BYTES: u64 = std::mem::size_of::<FrameUniform>() as u64;
+
+// The GLSL blocks' sizes and offsets (`shaders/include/shell_io.glsl`).
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<ShellPush>() == 96);
+    assert!(offset_of!(ShellPush, tile_size) == 64);
+    assert!(offset_of!(ShellPush, half_extent) == 72);
+    assert!(offset_of!(ShellPush, shell_spacing) == 76);
+    assert!(offset_of!(ShellPush, is_skin) == 80);
+    assert!(size_of::<FrameUniform>() == 16 * 16 + 32);
+    assert!(offset_of!(FrameUniform, fur_colour) == 256);
+    assert!(offset_of!(FrameUniform, skin_colour) == 272);
+};
+
+impl FrameUniform {
+    /// The block for SH coefficients `env` (at most 64, packed by 4; the rest 0) and the two
+    /// linear colours.
+    pub(super) fn new(env: &[f64], fur: [f32; 3], skin: [f32; 3]) -> FrameUniform {
+        let mut u = FrameUniform::zeroed();
+        for (u, e) in u.e.iter_mut().zip(env) {
+            *u = *e as f32;
+        }
+        u.fur_colour[..3].copy_from_slice(&fur);
+        u.skin_colour[..3].copy_from_slice(&skin);
+        u
+    }
+}
