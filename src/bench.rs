@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
 use crate::scene::{Scene, Storage};
-use crate::transfer::{self, Transfer};
+use crate::transfer::{Transfer, TransferLayout};
 
 /// One GPU bake: its transfer, wall milliseconds, and peak resident memory above the resident
 /// size before it, in MiB (Linux only; `None` elsewhere).
@@ -56,10 +56,9 @@ pub fn reset_peak_rss() {
 /// The bake's own data in MiB: the f32 density, the texture array, and the f64 transfer
 /// handed back (on lavapipe device memory is host memory, so all of it is resident).
 pub fn bake_data_mib(vol: &DensityVolume, bands: usize, storage: Storage) -> f64 {
-    let k = (bands * bands) as u64;
-    let layers = transfer::layers_per_shell(k as usize) as u64;
-    (vol.voxels() as u64 * (4 + layers * transfer::texel_bytes(storage) + k * 8)) as f64
-        / (1024.0 * 1024.0)
+    let layout = TransferLayout::new([vol.width, vol.height, vol.shells], bands, storage);
+    let (voxels, k) = (vol.voxels() as u64, layout.coeffs as u64);
+    (voxels * (4 + k * 8) + layout.image_bytes()) as f64 / (1024.0 * 1024.0)
 }
 
 /// `scene` scaled by `f` in every dimension with the same fur height (shell spacing / f) and

@@ -30,7 +30,7 @@
 //! | `scene`, `sh` | `error` |
 //! | `fur` | `error`, `rng`, `scene` |
 //! | `mesh` | `error` |
-//! | `transfer` | `error`, `scene`, `fur` |
+//! | `transfer` | `error`, `scene`, `fur`, `sh` |
 //! | `output` | `error`, `scene`, `fur`, `transfer` |
 //! | `light` | `error`, `scene`, `sh`, `output` |
 //! | `bake` | `error`, `scene`, `fur`, `sh`, `transfer`, `gpu` |

@@ -16,6 +16,7 @@ use ash::vk;
 
 use crate::fur::DensityVolume;
 use crate::scene::Storage;
+use crate::sh;
 
 /// Coefficients per texel (RGBA).
 pub const CHANNELS: usize = 4;
@@ -75,7 +76,7 @@ impl Transfer {
         let k = self.num_coeffs();
         self.data
             .chunks_exact(k)
-            .map(|t| env_coeffs.iter().zip(t).map(|(a, b)| a * b).sum())
+            .map(|t| sh::dot(env_coeffs, t))
             .collect()
     }
 }

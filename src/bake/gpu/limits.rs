@@ -10,9 +10,9 @@ use crate::bake::desc::BakeDesc;
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::{shaders, Context};
-use crate::scene::{BakeMethod, Storage};
+use crate::scene::BakeMethod;
 use crate::sh;
-use crate::transfer::{self, TransferLayout};
+use crate::transfer::TransferLayout;
 
 /// An upper bound on the voxel steps of one ray of `desc` in `vol` (the march loop's count).
 pub(super) fn max_steps_per_ray(vol: &DensityVolume, desc: &BakeDesc) -> u64 {
@@ -53,13 +53,13 @@ pub(super) fn check_limits(
     ctx: &Context,
     vol: &DensityVolume,
     desc: &BakeDesc,
-    storage: Storage,
+    layout: &TransferLayout,
 ) -> Result<()> {
     let lim = ctx.limits();
     let k = sh::num_coeffs(desc.bands);
     let n = desc.directions.len() as u64;
     let voxels = vol.voxels() as u64;
-    let layers = transfer::layers_per_shell(k) as u64 * vol.shells as u64;
+    let layers = layout.layers() as u64;
     let over =
         |field: &str, what: &str, needed: u64, limit: &'static str, max: u64| -> Result<()> {
             if needed > max {
@@ -187,7 +187,7 @@ pub(super) fn check_limits(
         }
     }
 
-    let format = transfer::format(storage);
+    let format = layout.format();
     // SAFETY: as above.
     let fp = unsafe {
         ctx.instance
@@ -241,7 +241,7 @@ impl BakeSizes {
     pub(super) fn new(
         vol: &DensityVolume,
         desc: &BakeDesc,
-        storage: Storage,
+        layout: &TransferLayout,
         plan: Option<&SweepPlan>,
         dir_batch: u32,
     ) -> BakeSizes {
@@ -272,8 +272,7 @@ impl BakeSizes {
             sweep_meta: meta,
             sweep_pieces: pieces,
             sweep_paths: paths,
-            image: TransferLayout::new([vol.width, vol.height, vol.shells], desc.bands, storage)
-                .image_bytes(),
+            image: layout.image_bytes(),
         }
     }
 

@@ -89,8 +89,8 @@ use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::write;
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
-use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
-use crate::gpu::{shaders, Context, Destroy};
+use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::{Context, Destroy};
 use crate::scene::{BakeMethod, Skin, Storage};
 use crate::sh;
 use crate::transfer::{Transfer, TransferLayout};
@@ -137,6 +137,8 @@ pub struct GpuBake {
     voxels: u64,
     /// What every buffer and the image take (checked against the heap before allocation).
     sizes: BakeSizes,
+    /// The transfer image's layout (its size, K and precision).
+    layout: TransferLayout,
 }
 
 /// The method's own pass.
@@ -179,16 +181,17 @@ impl GpuBake {
         desc: &BakeDesc,
         storage: Storage,
     ) -> Result<GpuBake> {
-        check_limits(ctx, vol, desc, storage)?;
+        let layout = TransferLayout::new([vol.width, vol.height, vol.shells], desc.bands, storage);
+        check_limits(ctx, vol, desc, &layout)?;
         let plan = match desc.method {
             BakeMethod::Sweep => Some(plan_sweep(ctx, vol, desc)?),
             BakeMethod::March => None,
         };
         let dir_batch = direction_batch(ctx, vol, desc).unwrap_or(1);
-        let sizes = BakeSizes::new(vol, desc, storage, plan.as_ref(), dir_batch);
+        let sizes = BakeSizes::new(vol, desc, &layout, plan.as_ref(), dir_batch);
         check_memory(ctx, &sizes)?;
         let k = sh::num_coeffs(desc.bands);
-        let lps = crate::transfer::layers_per_shell(k);
+        let lps = layout.layers_per_shell();
         let voxels = vol.voxels() as u64;
         let n = desc.directions.len();
         let pass = match &plan {
@@ -214,6 +217,7 @@ impl GpuBake {
             image: None,
             pass,
             sizes,
+            layout,
             push: BakePush {
                 dims: [vol.width as u32, vol.height as u32, vol.shells as u32],
                 num_dirs: n as u32,
@@ -311,7 +315,7 @@ impl GpuBake {
     ) -> Result<()> {
         let k = sh::num_coeffs(desc.bands);
         let sz = self.sizes;
-        let sweep = plan.is_some();
+        let sweep = matches!(self.pass, Pass::Sweep(_));
         // The plan and the staging bytes live until the end, as every allocation below is made
         // beside them (the order and lifetimes shape glibc's heap and so the peak resident
         // memory; docs/performance.md, "Memory").
@@ -373,7 +377,7 @@ impl GpuBake {
             usage: vk::BufferUsageFlags::STORAGE_BUFFER,
             location: MemoryLocation::GpuOnly,
         })?);
-        let layout = TransferLayout::new([vol.width, vol.height, vol.shells], desc.bands, storage);
+        let layout = self.layout;
         self.image = Some(ctx.create_image(&ImageDesc {
             name: "furprt transfer array",
             width: vol.width as u32,
@@ -387,13 +391,7 @@ impl GpuBake {
         })?);
 
         use vk::DescriptorType as T;
-        let shp = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "furprt sh_table",
-            spirv: shaders::SH_TABLE,
-            bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
-            push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
-            specialization: &[],
-        })?;
+        let shp = sh_table::pipeline(ctx, "furprt sh_table")?;
         let shp = self.sh_pipeline.insert(shp);
         match &mut self.pass {
             Pass::March(m) => m.create_pipeline(ctx, k, storage)?,

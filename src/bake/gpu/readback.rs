@@ -7,8 +7,7 @@ use super::{destroyed, GpuBake};
 use crate::error::Result;
 use crate::gpu::memory::BufferDesc;
 use crate::gpu::Context;
-use crate::sh;
-use crate::transfer::{self, Transfer, TransferLayout};
+use crate::transfer::Transfer;
 
 /// The most bytes [`GpuBake::read_back`] copies per submission (whole shells; at least one).
 pub const READBACK_BYTES: u64 = 1 << 20;
@@ -20,12 +19,9 @@ impl GpuBake {
     /// `TRANSFER_SRC_OPTIMAL` after `record_finish(…, Access::TransferRead)`.
     pub fn read_back(&self, ctx: &Context) -> Result<Transfer> {
         let image = self.image.as_ref().ok_or_else(destroyed)?;
-        let (w, h) = (image.width as usize, image.height as usize);
-        let k = sh::num_coeffs(self.bands);
-        let lps = transfer::layers_per_shell(k);
-        let shells = image.layers as usize / lps;
-        let storage = transfer::storage_of(image.format).ok_or_else(destroyed)?;
-        let layout = TransferLayout::new([w, h, shells], self.bands, storage);
+        let layout = self.layout;
+        let (w, h, k, shells) = (layout.width, layout.height, layout.coeffs, layout.shells);
+        let lps = layout.layers_per_shell();
         let shell_bytes = (w * h * lps) as u64 * layout.texel_bytes();
         let group = (READBACK_BYTES / shell_bytes.max(1)).clamp(1, shells.max(1) as u64) as usize;
         let readback = ctx.create_buffer(&BufferDesc {

@@ -8,9 +8,22 @@ use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::write;
 use crate::gpu::memory::{Buffer, BufferDesc};
-use crate::gpu::pipeline::ComputePipelineDesc;
+use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 use crate::sh;
+
+/// `sh_table.comp`'s pipeline: the directions in, the weighted SH table out (two storage
+/// buffers), [`ShPush`] as push constants.
+pub(super) fn pipeline(ctx: &Context, name: &str) -> Result<ComputePipeline> {
+    use vk::DescriptorType as T;
+    ctx.create_compute_pipeline(&ComputePipelineDesc {
+        name,
+        spirv: shaders::SH_TABLE,
+        bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
+        push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
+        specialization: &[],
+    })
+}
 
 /// Runs `sh_table.comp` alone: `w·Y_i(d)` for each `(d, w)`, as the GPU computes it (row `j`
 /// holds direction `j`'s `bands²` values). This is how the tests hold the GLSL basis against
@@ -43,13 +56,7 @@ pub fn eval_sh_table(ctx: &Context, dirs: &[(glam::DVec3, f64)], bands: usize) -
         created.push(output);
         let output = &created[0];
         use vk::DescriptorType as T;
-        let p = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "furprt sh_table (test)",
-            spirv: shaders::SH_TABLE,
-            bindings: &[T::STORAGE_BUFFER, T::STORAGE_BUFFER],
-            push_constant_bytes: std::mem::size_of::<ShPush>() as u32,
-            specialization: &[],
-        })?;
+        let p = pipeline(ctx, "furprt sh_table (test)")?;
         let d = &ctx.device;
         let pool = match ctx.create_descriptor_pool(
             "furprt sh test descriptors",
