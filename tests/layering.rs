@@ -190,32 +190,12 @@ fn the_table_itself_has_no_cycle_and_gpu_knows_no_domain_module() {
     let table = table();
     let gpu = table["gpu"].clone().unwrap();
     assert_eq!(gpu, BTreeSet::from(["error".to_string()]));
-    // Depth-first over the allowed edges: a back edge is a cycle.
-    fn visit(
-        m: &str,
-        t: &BTreeMap<String, Option<BTreeSet<String>>>,
-        stack: &mut Vec<String>,
-        done: &mut BTreeSet<String>,
-    ) {
-        if done.contains(m) {
-            return;
-        }
-        assert!(
-            !stack.iter().any(|s| s == m),
-            "cycle in the table: {stack:?} → {m}"
-        );
-        stack.push(m.to_string());
-        if let Some(Some(uses)) = t.get(m) {
-            for u in uses {
-                visit(u, t, stack, done);
-            }
-        }
-        stack.pop();
-        done.insert(m.to_string());
-    }
-    let mut done = BTreeSet::new();
-    for m in table.keys() {
-        visit(m, &table, &mut vec![], &mut done);
+    let graph: BTreeMap<String, BTreeSet<String>> = table
+        .iter()
+        .map(|(m, uses)| (m.clone(), uses.clone().unwrap_or_default()))
+        .collect();
+    if let Some(cycle) = find_cycle(&graph) {
+        panic!("cycle in the table: {cycle:?}");
     }
 }
 
@@ -235,41 +215,45 @@ fn sibling_modules_use_each_other_without_cycles() {
             graph.entry(a).or_default().insert(b);
         }
     }
-    // Only modules that exist as graph nodes can close a cycle; report the first one found.
-    fn visit(
-        m: &Vec<String>,
-        g: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>,
-        stack: &mut Vec<Vec<String>>,
-        done: &mut BTreeSet<Vec<String>>,
-    ) {
-        if done.contains(m) {
-            return;
-        }
-        if let Some(i) = stack.iter().position(|s| s == m) {
-            panic!(
-                "sibling modules use each other: {:?}",
-                stack[i..]
-                    .iter()
-                    .chain([m])
-                    .map(|p| p.join("::"))
-                    .collect::<Vec<_>>()
-            );
-        }
-        stack.push(m.clone());
-        if let Some(next) = g.get(m) {
-            for n in next {
-                visit(n, g, stack, done);
-            }
-        }
-        stack.pop();
-        done.insert(m.clone());
-    }
-    let mut done = BTreeSet::new();
-    for m in graph.keys() {
-        visit(m, &graph, &mut vec![], &mut done);
+    if let Some(cycle) = find_cycle(&graph) {
+        let names: Vec<String> = cycle.iter().map(|p| p.join("::")).collect();
+        panic!("sibling modules use each other: {names:?}");
     }
     assert!(
         graph.contains_key(&vec!["bake".to_string(), "cpu".to_string()]),
         "the sibling graph sees bake::cpu: {graph:?}"
     );
+}
+
+/// A cycle of `graph` (its nodes in order, the first repeated at the end), if it has one:
+/// depth-first, a node met again on the current path closes a cycle.
+fn find_cycle<N: Ord + Clone>(graph: &BTreeMap<N, BTreeSet<N>>) -> Option<Vec<N>> {
+    fn visit<N: Ord + Clone>(
+        m: &N,
+        g: &BTreeMap<N, BTreeSet<N>>,
+        stack: &mut Vec<N>,
+        done: &mut BTreeSet<N>,
+    ) -> Option<Vec<N>> {
+        if done.contains(m) {
+            return None;
+        }
+        if let Some(i) = stack.iter().position(|s| s == m) {
+            let mut cycle = stack[i..].to_vec();
+            cycle.push(m.clone());
+            return Some(cycle);
+        }
+        stack.push(m.clone());
+        for n in g.get(m).into_iter().flatten() {
+            if let Some(c) = visit(n, g, stack, done) {
+                return Some(c);
+            }
+        }
+        stack.pop();
+        done.insert(m.clone());
+        None
+    }
+    let mut done = BTreeSet::new();
+    graph
+        .keys()
+        .find_map(|m| visit(m, graph, &mut vec![], &mut done))
 }

@@ -145,8 +145,6 @@ impl Context {
                 max: limit as u64,
             });
         }
-        // The SPIR-V is checked before anything is created.
-        spirv_words(desc.name, desc.spirv)?;
         let bindings: Vec<_> = desc
             .bindings
             .iter()
@@ -183,6 +181,7 @@ impl Context {
                 return Err(Error::vk("vkCreatePipelineLayout")(e));
             }
         };
+        // Invalid SPIR-V fails here, and the layouts made so far are destroyed again.
         let module = match self.create_shader_module(desc.name, desc.spirv) {
             Ok(m) => m,
             Err(e) => {

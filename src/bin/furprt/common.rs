@@ -117,6 +117,21 @@ pub fn bake_scene(
     Ok((vol, desc, transfer, secs))
 }
 
+/// The standalone GPU bake of `scene` with a progress bar; the transfer and the seconds.
+fn bake_with_bar(
+    ctx: &furprt::gpu::Context,
+    scene: &Scene,
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+) -> Result<(Transfer, f64)> {
+    let bar = progress_bar(vol.voxels() as u64, "baking (gpu)");
+    let t0 = Instant::now();
+    let t = bake::gpu::bake_gpu(ctx, vol, desc, scene.bake.storage, &|n| bar.set_position(n))?;
+    let secs = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    Ok((t, secs))
+}
+
 /// The GPU bake with a progress bar; returns the transfer, the bake seconds and the device.
 pub fn gpu_bake(
     scene: &Scene,
@@ -125,13 +140,7 @@ pub fn gpu_bake(
 ) -> Result<(Transfer, f64, String)> {
     let ctx = context(args)?;
     let desc = BakeDesc::from_scene(scene)?;
-    let bar = progress_bar(vol.voxels() as u64, "baking (gpu)");
-    let t0 = Instant::now();
-    let t = bake::gpu::bake_gpu(&ctx, vol, &desc, scene.bake.storage, &|n| {
-        bar.set_position(n)
-    })?;
-    let secs = t0.elapsed().as_secs_f64();
-    bar.finish_and_clear();
+    let (t, secs) = bake_with_bar(&ctx, scene, vol, &desc)?;
     eprintln!(
         "gpu bake: {} voxels × {} directions × {} coefficients in {secs:.2} s on {} ({:?} storage)",
         vol.voxels(),
@@ -164,17 +173,8 @@ pub fn prepared(
         }
     }
     let desc = BakeDesc::from_scene(scene)?;
-    let bar = progress_bar(vol.voxels() as u64, "baking (gpu)");
-    let t0 = Instant::now();
-    let t = bake::gpu::bake_gpu(&ctx, &vol, &desc, scene.bake.storage, &|n| {
-        bar.set_position(n)
-    })?;
-    bar.finish_and_clear();
-    eprintln!(
-        "gpu bake: {:.2} s on {}",
-        t0.elapsed().as_secs_f64(),
-        ctx.device_name
-    );
+    let (t, secs) = bake_with_bar(&ctx, scene, &vol, &desc)?;
+    eprintln!("gpu bake: {secs:.2} s on {}", ctx.device_name);
     if !no_cache {
         if let Err(e) = furprt::cache::store(scene, &vol, &t) {
             eprintln!("furprt: warning: the bake cache was not written: {e}");
