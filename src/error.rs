@@ -57,6 +57,17 @@ pub enum Error {
     #[error("{path}: image: {message}")]
     Image { path: PathBuf, message: String },
 
+    /// A glTF file cannot be used as a fur mesh: it does not parse, or a field of one of its
+    /// meshes is missing, out of range or not finite.
+    #[error("{path}: mesh `{mesh}`: {field}: {message}")]
+    Gltf {
+        path: PathBuf,
+        /// The glTF mesh's name (or `#index`), or `-` for the file as a whole.
+        mesh: String,
+        field: String,
+        message: String,
+    },
+
     /// A Vulkan call failed.
     #[error("Vulkan: {call} failed: {result}")]
     Vulkan {

@@ -16,6 +16,11 @@
 //! duplicated (`u = 0` and `u = 1` at the same position, likewise `v`), so with a whole
 //! `uv_repeat` the repeated tile continues across the seam without a jump.
 
+pub mod frames;
+mod gltf;
+
+pub use self::gltf::MAX_INDICES;
+
 use glam::{Vec2, Vec3, Vec4};
 
 use crate::error::{Error, Result};
