@@ -30,6 +30,58 @@ const SHADERS: &[Variant] = &[
     ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),
     ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),
     ("shell_floor", "shell.frag", &[("MODE", "MODE_FLOOR")]),
+    ("mesh_rotate", "mesh_rotate.comp", &[]),
+    // Mesh shells: the floor (and skin) without rotated light, and per-fragment
+    // reconstruction for each ceil(bands² / 4) of bands 1..=8 (interpolated arrays need a
+    // size known when compiling).
+    ("mesh_vert_l0", "mesh_shell.vert", &[("LAYERS", "0")]),
+    (
+        "mesh_floor",
+        "mesh_shell.frag",
+        &[("LAYERS", "0"), ("MODE", "MODE_FLOOR")],
+    ),
+    ("mesh_vert_l1", "mesh_shell.vert", &[("LAYERS", "1")]),
+    ("mesh_vert_l3", "mesh_shell.vert", &[("LAYERS", "3")]),
+    ("mesh_vert_l4", "mesh_shell.vert", &[("LAYERS", "4")]),
+    ("mesh_vert_l7", "mesh_shell.vert", &[("LAYERS", "7")]),
+    ("mesh_vert_l9", "mesh_shell.vert", &[("LAYERS", "9")]),
+    ("mesh_vert_l13", "mesh_shell.vert", &[("LAYERS", "13")]),
+    ("mesh_vert_l16", "mesh_shell.vert", &[("LAYERS", "16")]),
+    (
+        "mesh_fragment_l1",
+        "mesh_shell.frag",
+        &[("LAYERS", "1"), ("MODE", "MODE_FRAGMENT")],
+    ),
+    (
+        "mesh_fragment_l3",
+        "mesh_shell.frag",
+        &[("LAYERS", "3"), ("MODE", "MODE_FRAGMENT")],
+    ),
+    (
+        "mesh_fragment_l4",
+        "mesh_shell.frag",
+        &[("LAYERS", "4"), ("MODE", "MODE_FRAGMENT")],
+    ),
+    (
+        "mesh_fragment_l7",
+        "mesh_shell.frag",
+        &[("LAYERS", "7"), ("MODE", "MODE_FRAGMENT")],
+    ),
+    (
+        "mesh_fragment_l9",
+        "mesh_shell.frag",
+        &[("LAYERS", "9"), ("MODE", "MODE_FRAGMENT")],
+    ),
+    (
+        "mesh_fragment_l13",
+        "mesh_shell.frag",
+        &[("LAYERS", "13"), ("MODE", "MODE_FRAGMENT")],
+    ),
+    (
+        "mesh_fragment_l16",
+        "mesh_shell.frag",
+        &[("LAYERS", "16"), ("MODE", "MODE_FRAGMENT")],
+    ),
     // The host engine's own geometry in examples/embed.rs (not used by the library).
     ("host_plane_vert", "host/plane.vert", &[]),
     ("host_plane_frag", "host/plane.frag", &[]),

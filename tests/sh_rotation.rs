@@ -105,3 +105,26 @@ fn the_identity_is_the_identity_and_every_band_is_orthogonal() {
         }
     }
 }
+
+#[test]
+fn a_reflection_evaluates_at_the_reflected_direction() {
+    // Mirrored frames (handedness −1) give orthogonal maps of determinant −1.
+    let mut rng = Rng::new(11, 1);
+    let mut worst = 0.0f64;
+    for bands in 1..=8 {
+        let basis = Basis::new(bands);
+        for _ in 0..10 {
+            let mirror = DMat3::from_diagonal(DVec3::new(1.0, -1.0, 1.0));
+            let r = random_rotation(&mut rng) * mirror;
+            assert!(r.determinant() < 0.0);
+            let c: Vec<f64> = (0..bands * bands).map(|_| rng.range(-1.0, 1.0)).collect();
+            let rotated = Rotation::new(r, bands).apply(&c);
+            for _ in 0..10 {
+                let w = random_direction(&mut rng);
+                let want = eval(&basis, &c, r.transpose() * w);
+                worst = worst.max((eval(&basis, &rotated, w) - want).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-10, "worst {worst:e}");
+}

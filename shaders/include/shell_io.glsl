@@ -26,11 +26,13 @@ layout(push_constant) uniform Push {
 } pc;
 #endif
 
+#ifndef SHELL_IO_NO_FRAME
 // Per frame: SH coefficients of the environment, packed by 4 (K <= 64), and the colours.
 layout(set = 0, binding = 3) uniform Frame {
     vec4 e[16];
     vec4 fur_colour;
     vec4 skin_colour;
 } frame;
+#endif
 
 #endif

@@ -16,6 +16,7 @@ pub mod context;
 pub mod deferred;
 pub mod descriptors;
 pub mod device;
+pub mod graphics;
 pub mod memory;
 pub mod pipeline;
 pub mod quirks;

@@ -24,5 +24,38 @@ pub const SHELL_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell
 /// `shaders/shell.frag` with one density fetch and a constant colour (the raster floor).
 pub const SHELL_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_floor.spv"));
 
+/// `shaders/mesh_rotate.comp`: the environment rotated into each mesh vertex's frame.
+pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_rotate.spv"));
+/// `shaders/mesh_shell.frag` as the raster floor and the skin (no rotated light).
+pub const MESH_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_floor.spv"));
+
+/// `shaders/mesh_shell.vert` passing on `layers` vec4 of rotated light (0: none), and
+/// `mesh_shell.frag` dotting them with the transfer; `None` for a count no band count 1..=8
+/// gives (`ceil(bands² / 4)`).
+pub fn mesh_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])> {
+    macro_rules! pair {
+        ($l:literal) => {
+            (
+                include_bytes!(concat!(env!("OUT_DIR"), "/mesh_vert_l", $l, ".spv")) as &[u8],
+                include_bytes!(concat!(env!("OUT_DIR"), "/mesh_fragment_l", $l, ".spv")) as &[u8],
+            )
+        };
+    }
+    Some(match layers {
+        0 => (
+            include_bytes!(concat!(env!("OUT_DIR"), "/mesh_vert_l0.spv")) as &[u8],
+            MESH_FLOOR,
+        ),
+        1 => pair!("1"),
+        3 => pair!("3"),
+        4 => pair!("4"),
+        7 => pair!("7"),
+        9 => pair!("9"),
+        13 => pair!("13"),
+        16 => pair!("16"),
+        _ => return None,
+    })
+}
+
 /// The most SH bands the shaders support (`SH_MAX_BANDS` in `shaders/include/sh.glsl`).
 pub const MAX_BANDS: usize = 8;

@@ -1,7 +1,8 @@
 //! Step 4 of the paper: real-time reconstruction.
 //!
 //! * [`shells`]: the shell renderer that records into command buffers it is given (the part an
-//!   engine embeds).
+//!   engine embeds), on the flat patch.
+//! * [`mesh`]: the same fur over a triangle mesh, lit in each surface point's frame.
 //! * [`camera`]: view and projection.
 //! * [`Offscreen`]: the standalone, headless wrapper used by `furprt render`, `animate` and
 //!   `bench`: it uploads a baked transfer, owns a colour (`RGBA16F`, linear) and depth
@@ -10,12 +11,14 @@
 
 mod abi;
 pub mod camera;
+pub mod mesh;
 pub mod shells;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 pub use camera::Camera;
+pub use mesh::{MeshBuffers, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 
 use crate::error::{Error, Result};
@@ -23,6 +26,7 @@ use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::Context;
+use crate::mesh::Mesh;
 use crate::scene::Storage;
 use crate::transfer::{Transfer, TransferLayout};
 
@@ -37,11 +41,39 @@ pub struct Frame {
     pub rgba: Vec<f32>,
 }
 
+/// What an [`Offscreen`] draws: the flat patch, or fur over a mesh it uploaded.
+enum Technique {
+    Patch(Box<ShellRenderer>),
+    /// The renderer and the mesh it draws.
+    Mesh(Box<(MeshRenderer, MeshUpload)>),
+}
+
+/// The two points at which a frame's technique records (see `Offscreen::record_frame`).
+enum Phase {
+    Prepare,
+    Draw(vk::Extent2D),
+}
+
+fn wrong_surface(call: &'static str, wanted: &str) -> Error {
+    Error::Argument {
+        field: call,
+        value: "an Offscreen built on the other surface".into(),
+        allowed: format!("an Offscreen made with {wanted}"),
+    }
+}
+
+/// What an [`Offscreen`] builds the fur on.
+#[derive(Clone, Copy, Debug)]
+enum Surface<'a> {
+    Patch,
+    Mesh(&'a Mesh),
+}
+
 /// The standalone renderer: transfer array, shell renderer and its own render target.
 pub struct Offscreen {
     transfer: Option<Image>,
     transfer_staging: Option<Buffer>,
-    shells: Option<ShellRenderer>,
+    technique: Option<Technique>,
     colour: Option<Image>,
     depth: Option<Image>,
     readback: Option<Buffer>,
@@ -53,7 +85,7 @@ pub struct Offscreen {
 
 impl Offscreen {
     /// Uploads `transfer` (stored as `storage`) and `vol`, and creates a `width × height` target
-    /// and a shell renderer for `modes` (nothing is built for the others).
+    /// and a patch renderer for `modes` (nothing is built for the others).
     pub fn new(
         ctx: &Context,
         vol: &DensityVolume,
@@ -62,6 +94,48 @@ impl Offscreen {
         width: u32,
         height: u32,
         modes: &[Mode],
+    ) -> Result<Offscreen> {
+        Offscreen::build(
+            ctx,
+            vol,
+            transfer,
+            storage,
+            [width, height],
+            modes,
+            Surface::Patch,
+        )
+    }
+
+    /// As [`Offscreen::new`], `[width, height]` = `size`, drawing fur over `mesh` (uploaded
+    /// here, [`MeshUpload`]).
+    pub fn new_mesh(
+        ctx: &Context,
+        vol: &DensityVolume,
+        transfer: &Transfer,
+        storage: Storage,
+        size: [u32; 2],
+        modes: &[Mode],
+        mesh: &Mesh,
+    ) -> Result<Offscreen> {
+        Offscreen::build(
+            ctx,
+            vol,
+            transfer,
+            storage,
+            size,
+            modes,
+            Surface::Mesh(mesh),
+        )
+    }
+
+    fn build(
+        ctx: &Context,
+        vol: &DensityVolume,
+        transfer: &Transfer,
+        storage: Storage,
+        [width, height]: [u32; 2],
+        modes: &[Mode],
+        surface: Surface<'_>,
     ) -> Result<Offscreen> {
         let lim = ctx.limits();
         let max = lim.max_image_dimension2_d;
@@ -77,7 +151,7 @@ impl Offscreen {
         let mut o = Offscreen {
             transfer: None,
             transfer_staging: None,
-            shells: None,
+            technique: None,
             colour: None,
             depth: None,
             readback: None,
@@ -86,7 +160,7 @@ impl Offscreen {
             height,
             frame_index: 0,
         };
-        match o.create(ctx, vol, transfer, storage, modes) {
+        match o.create(ctx, vol, transfer, storage, modes, surface) {
             Ok(()) => Ok(o),
             Err(e) => {
                 let _ = o.destroy(ctx);
@@ -102,6 +176,7 @@ impl Offscreen {
         t: &Transfer,
         storage: Storage,
         modes: &[Mode],
+        surface: Surface<'_>,
     ) -> Result<()> {
         let layout = TransferLayout::of(t, storage);
         let layers = layout.layers() as u32;
@@ -166,19 +241,44 @@ impl Offscreen {
         }
         .map_err(Error::vk("vkCreateQueryPool"))?;
         ctx.name(self.queries, "furprt frame timestamps");
-        self.shells = Some(ShellRenderer::new(
-            ctx,
-            &ShellRendererDesc {
-                volume: vol,
-                transfer_view: view,
-                bands: t.bands,
-                colour_format: COLOUR_FORMAT,
-                depth_format: DEPTH_FORMAT,
-                modes,
-            },
-        )?);
-        let (Some(transfer), Some(staging), Some(shells)) =
-            (&self.transfer, &self.transfer_staging, &self.shells)
+        self.technique = Some(match surface {
+            Surface::Patch => Technique::Patch(Box::new(ShellRenderer::new(
+                ctx,
+                &ShellRendererDesc {
+                    volume: vol,
+                    transfer_view: view,
+                    bands: t.bands,
+                    colour_format: COLOUR_FORMAT,
+                    depth_format: DEPTH_FORMAT,
+                    modes,
+                },
+            )?)),
+            Surface::Mesh(mesh) => {
+                let mut upload = MeshUpload::new(ctx, mesh)?;
+                let r = MeshRenderer::new(
+                    ctx,
+                    &MeshRendererDesc {
+                        volume: vol,
+                        transfer_view: view,
+                        bands: t.bands,
+                        colour_format: COLOUR_FORMAT,
+                        depth_format: DEPTH_FORMAT,
+                        modes,
+                        layout: MeshUpload::LAYOUT,
+                        max_vertices: upload.vertex_count(),
+                    },
+                );
+                match r {
+                    Ok(r) => Technique::Mesh(Box::new((r, upload))),
+                    Err(e) => {
+                        let _ = upload.destroy(ctx);
+                        return Err(e);
+                    }
+                }
+            }
+        });
+        let (Some(transfer), Some(staging), Some(technique)) =
+            (&self.transfer, &self.transfer_staging, &self.technique)
         else {
             return Ok(());
         };
@@ -197,30 +297,121 @@ impl Offscreen {
                         Access::ShaderSampled,
                     )],
                 );
-                shells.record_upload(ctx, cmd)
+                match technique {
+                    Technique::Patch(s) => s.record_upload(ctx, cmd),
+                    Technique::Mesh(m) => m.0.record_upload(ctx, cmd),
+                }
             }
         })
     }
 
-    /// Renders one frame; returns the GPU time in milliseconds (timestamps around the frame's
-    /// commands) and, with `read`, the pixels.
+    /// The uploaded mesh's buffers, for a [`MeshFrameDesc`]; an error on the patch.
+    pub fn mesh_buffers(&self) -> Result<MeshBuffers> {
+        match &self.technique {
+            Some(Technique::Mesh(m)) => m.1.buffers(),
+            _ => Err(wrong_surface(
+                "Offscreen::mesh_buffers",
+                "Offscreen::new_mesh",
+            )),
+        }
+    }
+
+    /// The uploaded mesh, to rewrite between frames (animation); an error on the patch.
+    pub fn mesh_upload(&mut self) -> Result<&mut MeshUpload> {
+        match &mut self.technique {
+            Some(Technique::Mesh(m)) => Ok(&mut m.1),
+            _ => Err(wrong_surface(
+                "Offscreen::mesh_upload",
+                "Offscreen::new_mesh",
+            )),
+        }
+    }
+
+    /// The mesh renderer's rotated light after the last frame (see
+    /// [`MeshRenderer::read_rotated_light`]); an error on the patch.
+    pub fn rotated_light(&self, ctx: &Context) -> Result<Vec<f32>> {
+        match &self.technique {
+            Some(Technique::Mesh(m)) => m.0.read_rotated_light(ctx, m.1.vertex_count()),
+            _ => Err(wrong_surface(
+                "Offscreen::rotated_light",
+                "Offscreen::new_mesh",
+            )),
+        }
+    }
+
+    /// Renders one frame on the patch; returns the GPU time in milliseconds (timestamps around
+    /// the frame's commands) and, with `read`, the pixels.
     pub fn render(
         &mut self,
         ctx: &Context,
         frame: &FrameDesc<'_>,
         read: bool,
     ) -> Result<(f64, Option<Frame>)> {
-        let (w, h) = (self.width, self.height);
-        let slot = self.frame_index % FRAMES_IN_FLIGHT;
-        self.frame_index += 1;
         let frame = FrameDesc {
-            frame_slot: slot,
+            frame_slot: self.frame_index % FRAMES_IN_FLIGHT,
             ..frame.clone()
         };
+        self.record_frame(ctx, read, |t, cmd, phase| {
+            let Technique::Patch(s) = t else {
+                return Err(wrong_surface("Offscreen::render", "Offscreen::new"));
+            };
+            // SAFETY: `record_frame` calls the prepare phase outside and the draw phase inside
+            // its rendering, in one fresh command buffer.
+            unsafe {
+                match phase {
+                    Phase::Prepare => s.record_prepare(ctx, cmd, &frame),
+                    Phase::Draw(extent) => s.record_shells(ctx, cmd, extent, &frame),
+                }
+            }
+        })
+    }
+
+    /// Renders one frame of fur on the mesh; as [`Offscreen::render`]. `frame.mesh` is
+    /// normally [`Offscreen::mesh_buffers`].
+    pub fn render_mesh(
+        &mut self,
+        ctx: &Context,
+        frame: &MeshFrameDesc<'_>,
+        read: bool,
+    ) -> Result<(f64, Option<Frame>)> {
+        let frame = MeshFrameDesc {
+            frame_slot: self.frame_index % FRAMES_IN_FLIGHT,
+            ..frame.clone()
+        };
+        self.record_frame(ctx, read, |t, cmd, phase| {
+            let Technique::Mesh(m) = t else {
+                return Err(wrong_surface(
+                    "Offscreen::render_mesh",
+                    "Offscreen::new_mesh",
+                ));
+            };
+            // SAFETY: as in `render`.
+            unsafe {
+                match phase {
+                    Phase::Prepare => m.0.record_prepare(ctx, cmd, &frame),
+                    Phase::Draw(extent) => m.0.record_draw(ctx, cmd, extent, &frame),
+                }
+            }
+        })
+    }
+
+    /// Records and submits one frame: `record` is called with [`Phase::Prepare`] before the
+    /// rendering and with [`Phase::Draw`] inside it; returns the GPU time and the pixels.
+    fn record_frame(
+        &mut self,
+        ctx: &Context,
+        read: bool,
+        mut record: impl FnMut(&mut Technique, vk::CommandBuffer, Phase) -> Result<()>,
+    ) -> Result<(f64, Option<Frame>)> {
+        let (w, h) = (self.width, self.height);
+        self.frame_index += 1;
         let queries = self.queries;
-        let (Some(colour), Some(depth), Some(readback), Some(shells)) =
-            (&self.colour, &self.depth, &self.readback, &mut self.shells)
-        else {
+        let (Some(colour), Some(depth), Some(readback), Some(technique)) = (
+            &self.colour,
+            &self.depth,
+            &self.readback,
+            &mut self.technique,
+        ) else {
             return Err(Error::Argument {
                 field: "Offscreen",
                 value: "destroyed".into(),
@@ -237,7 +428,7 @@ impl Offscreen {
             unsafe {
                 d.cmd_reset_query_pool(cmd, queries, 0, 2);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
-                shells.record_prepare(ctx, cmd, &frame)?;
+                record(technique, cmd, Phase::Prepare)?;
                 barrier::record(
                     d,
                     cmd,
@@ -282,7 +473,7 @@ impl Offscreen {
                     .color_attachments(&colour_att)
                     .depth_attachment(&depth_att);
                 d.cmd_begin_rendering(cmd, &info);
-                let drawn = shells.record_shells(ctx, cmd, extent, &frame);
+                let drawn = record(technique, cmd, Phase::Draw(extent));
                 d.cmd_end_rendering(cmd);
                 drawn?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
@@ -341,8 +532,12 @@ impl Offscreen {
     /// Destroys everything this renderer created.
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let mut result = Ok(());
-        if let Some(mut s) = self.shells.take() {
-            result = result.and(s.destroy(ctx));
+        match self.technique.take() {
+            Some(Technique::Patch(mut s)) => result = result.and(s.destroy(ctx)),
+            Some(Technique::Mesh(mut m)) => {
+                result = result.and(m.0.destroy(ctx)).and(m.1.destroy(ctx));
+            }
+            None => {}
         }
         for i in [self.transfer.take(), self.colour.take(), self.depth.take()]
             .into_iter()

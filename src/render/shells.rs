@@ -47,8 +47,9 @@ use super::abi::{FrameUniform, ShellPush, FRAME_BYTES};
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
+use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
-use crate::gpu::pipeline::{main_stage, ComputePipeline, ComputePipelineDesc, Specialization};
+use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 
 /// Uniform slots, one per frame in flight.
@@ -254,39 +255,13 @@ impl ShellRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::UNIFORM_BUFFER, all),
         ];
-        let bindings: Vec<_> = gbind
-            .iter()
-            .enumerate()
-            .map(|(i, (t, s))| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(i as u32)
-                    .descriptor_type(*t)
-                    .descriptor_count(1)
-                    .stage_flags(*s)
-            })
-            .collect();
-        self.graphics_set_layout = unsafe {
-            d.create_descriptor_set_layout(
-                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
-                None,
-            )
-        }
-        .map_err(Error::vk("vkCreateDescriptorSetLayout"))?;
-        ctx.name(self.graphics_set_layout, "furprt shells set layout");
-        let ranges = [vk::PushConstantRange::default()
-            .stage_flags(all)
-            .size(std::mem::size_of::<ShellPush>() as u32)];
-        let set_layouts = [self.graphics_set_layout];
-        self.graphics_layout = unsafe {
-            d.create_pipeline_layout(
-                &vk::PipelineLayoutCreateInfo::default()
-                    .set_layouts(&set_layouts)
-                    .push_constant_ranges(&ranges),
-                None,
-            )
-        }
-        .map_err(Error::vk("vkCreatePipelineLayout"))?;
-        ctx.name(self.graphics_layout, "furprt shells layout");
+        self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
+        self.graphics_layout = ctx.create_pipeline_layout(
+            "furprt shells layout",
+            &[self.graphics_set_layout],
+            std::mem::size_of::<ShellPush>() as u32,
+            all,
+        )?;
 
         // The layer count specializes the shaders that loop over the transfer layers.
         let layers = [crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32];
@@ -423,75 +398,19 @@ impl ShellRenderer {
         blended: bool,
         name: &str,
     ) -> Result<vk::Pipeline> {
-        let d = &ctx.device;
-        let module = |spv: &[u8]| ctx.create_shader_module(name, spv);
-        let vert = module(shaders::SHELL_VERT)?;
-        let frag = match module(frag_spv) {
-            Ok(f) => f,
-            Err(e) => {
-                unsafe { d.destroy_shader_module(vert, None) };
-                return Err(e);
-            }
-        };
-        let spec = Specialization::new(frag_specialization);
-        let spec_info = spec.info();
-        let stages = [
-            main_stage(vk::ShaderStageFlags::VERTEX, vert, None),
-            main_stage(vk::ShaderStageFlags::FRAGMENT, frag, spec_info.as_ref()),
-        ];
-        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
-        let raster = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(vk::CullModeFlags::NONE)
-            .line_width(1.0);
-        let msaa = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(true)
-            .depth_write_enable(!blended)
-            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
-        let attachment = [vk::PipelineColorBlendAttachmentState::default()
-            .blend_enable(blended)
-            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
-            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-            .color_blend_op(vk::BlendOp::ADD)
-            .src_alpha_blend_factor(vk::BlendFactor::ONE)
-            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
-            .alpha_blend_op(vk::BlendOp::ADD)
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
-        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachment);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let formats = [desc.colour_format];
-        let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(&formats)
-            .depth_attachment_format(desc.depth_format);
-        let info = [vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&vertex_input)
-            .input_assembly_state(&assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&raster)
-            .multisample_state(&msaa)
-            .depth_stencil_state(&depth)
-            .color_blend_state(&blend)
-            .dynamic_state(&dynamic)
-            .layout(self.graphics_layout)
-            .push_next(&mut rendering)];
-        let created =
-            unsafe { d.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
-        unsafe {
-            d.destroy_shader_module(vert, None);
-            d.destroy_shader_module(frag, None);
-        }
-        let p = created.map_err(|(_, e)| Error::vk("vkCreateGraphicsPipelines")(e))?[0];
-        ctx.name(p, name);
-        Ok(p)
+        ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name,
+            vert: shaders::SHELL_VERT,
+            frag: frag_spv,
+            frag_specialization,
+            vertex_bindings: &[],
+            vertex_attributes: &[],
+            cull: vk::CullModeFlags::NONE,
+            blended,
+            colour_format: desc.colour_format,
+            depth_format: desc.depth_format,
+            layout: self.graphics_layout,
+        })
     }
 
     fn images(&self) -> Result<(&Image, &Buffer)> {
@@ -656,32 +575,7 @@ impl ShellRenderer {
         };
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
-            let viewport = frame.viewport.unwrap_or(vk::Viewport {
-                x: 0.0,
-                y: 0.0,
-                width: extent.width as f32,
-                height: extent.height as f32,
-                min_depth: 0.0,
-                max_depth: 1.0,
-            });
-            d.cmd_set_viewport(cmd, 0, &[viewport]);
-            let scissor = match frame.viewport {
-                None => vk::Rect2D {
-                    offset: vk::Offset2D::default(),
-                    extent,
-                },
-                Some(v) => vk::Rect2D {
-                    offset: vk::Offset2D {
-                        x: v.x.max(0.0) as i32,
-                        y: v.y.max(0.0) as i32,
-                    },
-                    extent: vk::Extent2D {
-                        width: v.width.max(0.0) as u32,
-                        height: v.height.max(0.0) as u32,
-                    },
-                },
-            };
-            d.cmd_set_scissor(cmd, 0, &[scissor]);
+            set_viewport(d, cmd, extent, frame.viewport);
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,

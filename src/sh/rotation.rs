@@ -23,6 +23,14 @@
 //! [`Rotation::apply`] turns the coefficients `c` of a function `f` into those of `f∘Rᵀ`, the
 //! function rotated by `R`: `Σ c'_i Y_i(ω) = Σ c_i Y_i(Rᵀ ω)`. A light that shone from `d`
 //! shines from `R d` after the rotation.
+//!
+//! # Reflections
+//! A mirrored surface frame (handedness −1) is orthogonal with determinant −1: `R = −Q` with
+//! `Q` a rotation. Since `Y_l(−ω) = (−1)^l Y_l(ω)`, its matrices are `Q`'s with odd bands
+//! negated.
+//!
+//! The GLSL twin is `shaders/include/sh_rotate.glsl` (same recurrence, same order of
+//! operations in f32), held to this file by `tests/mesh_render.rs`.
 
 use glam::DMat3;
 
@@ -40,8 +48,11 @@ fn at(mat: &[f64], l: i64, m: i64, n: i64) -> f64 {
 }
 
 impl Rotation {
-    /// The rotation `r` (orthonormal, determinant 1) for `bands` bands.
+    /// The orthogonal map `r` (a rotation, or with determinant −1 a reflection; see the module
+    /// note) for `bands` bands.
     pub fn new(r: DMat3, bands: usize) -> Rotation {
+        let improper = r.determinant() < 0.0;
+        let r = if improper { -r } else { r };
         // Band 1 in the phase-free basis ordered (y, z, x): r1[i][j] = R[axis(i)][axis(j)].
         let axis = [1usize, 2, 0];
         let entry = |row: usize, col: usize| r.col(col)[row];
@@ -76,7 +87,8 @@ impl Rotation {
                 let size = 2 * l + 1;
                 for m in -l..=l {
                     for n in -l..=l {
-                        if (m + n).rem_euclid(2) == 1 {
+                        let flip = (m + n).rem_euclid(2) == 1;
+                        if flip != (improper && l % 2 == 1) {
                             let i = ((m + l) * size + (n + l)) as usize;
                             mat[i] = -mat[i];
                         }

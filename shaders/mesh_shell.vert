@@ -1,0 +1,32 @@
+#version 450
+// The skin (pc.is_skin = 1) or shell s = gl_InstanceIndex of a mesh: the vertex moved along its
+// world normal to h (s + 1/2) / S. Tile coordinates are UV * repeat. With LAYERS > 0 (set by
+// build.rs) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
+// dot with the transfer: interpolated across the triangle like any attribute.
+#extension GL_GOOGLE_include_directive : require
+#include "mesh_io.glsl"
+
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 normal;
+layout(location = 2) in vec2 uv;
+
+layout(location = 0) out vec2 tile_uv;
+layout(location = 1) flat out uint shell;
+#if LAYERS > 0
+layout(location = 2) out vec4 env[LAYERS];
+layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
+#endif
+
+void main() {
+    vec3 N = normalize(mesh_normal_matrix() * normal);
+    float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * (float(gl_InstanceIndex) + 0.5) * mesh.fur.w;
+    vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
+    tile_uv = uv * mesh.fur.yz;
+    shell = uint(gl_InstanceIndex);
+#if LAYERS > 0
+    for (uint j = 0u; j < uint(LAYERS); ++j) {
+        env[j] = local_env[uint(gl_VertexIndex) * uint(LAYERS) + j];
+    }
+#endif
+    gl_Position = mesh.view_proj * vec4(p, 1.0);
+}

@@ -1,0 +1,47 @@
+//! The mesh pipelines' ABI: `shaders/include/mesh_io.glsl`'s uniform block and push constants,
+//! mirrored with compile-time size and offset asserts.
+
+use bytemuck::{Pod, Zeroable};
+
+/// `mesh_io.glsl`'s uniform block `MeshFrame` (std140).
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub(super) struct MeshUniform {
+    pub(super) model: [f32; 16],
+    pub(super) view_proj: [f32; 16],
+    /// Columns of the inverse transpose of the model's linear part (w unused).
+    pub(super) normal_cols: [[f32; 4]; 3],
+    pub(super) e: [f32; 64],
+    pub(super) fur_colour: [f32; 4],
+    pub(super) skin_colour: [f32; 4],
+    /// Fur height, uv repeat (2), 1 / shells.
+    pub(super) fur: [f32; 4],
+    /// Normal offset and stride, tangent offset and stride, in floats.
+    pub(super) frames: [u32; 4],
+    /// Vertices, shells, the model's handedness (±1 as i32), 0.
+    pub(super) counts: [u32; 4],
+}
+
+/// `mesh_io.glsl`'s push-constant block `MeshPush`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub(super) struct MeshPush {
+    pub(super) is_skin: u32,
+    pub(super) pad: [u32; 3],
+}
+
+pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as u64;
+
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<MeshUniform>() == 512);
+    assert!(offset_of!(MeshUniform, view_proj) == 64);
+    assert!(offset_of!(MeshUniform, normal_cols) == 128);
+    assert!(offset_of!(MeshUniform, e) == 176);
+    assert!(offset_of!(MeshUniform, fur_colour) == 432);
+    assert!(offset_of!(MeshUniform, skin_colour) == 448);
+    assert!(offset_of!(MeshUniform, fur) == 464);
+    assert!(offset_of!(MeshUniform, frames) == 480);
+    assert!(offset_of!(MeshUniform, counts) == 496);
+    assert!(size_of::<MeshPush>() == 16);
+};

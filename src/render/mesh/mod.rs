@@ -1,0 +1,850 @@
+//! Fur over a triangle mesh: the baked tile laid over the mesh's UV chart, lit in each surface
+//! point's own frame (docs/meshes.md).
+//!
+//! # Passes
+//! * **Rotation** (compute, once per frame, outside rendering): `mesh_rotate.comp` turns the
+//!   world environment's SH coefficients into every vertex's frame (`N`, `T`, `B = w·N × T`,
+//!   taken to the world by the model matrix), for any band count 1–8, into a buffer of
+//!   `ceil(K/4)` vec4 per vertex. Since a rotation is orthogonal, `dot(Rᵀe, t) = dot(e, R t)`:
+//!   rotating the light once per vertex lights the tile's transfer as if every voxel's
+//!   transfer had been turned onto the surface.
+//! * **Skin** (opaque, depth writes, back faces culled), then **shells**: one instanced
+//!   indexed draw, shell `s` at `P + N·h·(s + ½)/S`, tile coordinates `UV·repeat`, depth
+//!   tested without writes, back faces culled, blended `src·α + dst·(1 − α)`, innermost
+//!   first. Where ordering is exact: docs/meshes.md.
+//!
+//! # Modes
+//! * [`Mode::Fragment`]: the vertex's rotated light is interpolated to the fragment and dotted
+//!   with the shell's `ceil(K/4)` transfer layers.
+//! * [`Mode::Floor`]: one density fetch and a constant colour, the same shells: the raster
+//!   floor (no rotation pass).
+//! * [`Mode::Texture`] (one fetch per fragment on a mesh) is not built yet and is refused.
+//!
+//! # Recording contract (for embedding)
+//! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal and UV
+//!   streams are read as vertex attributes (`VERTEX_BUFFER` usage); the normal and tangent
+//!   streams are also read by the rotation pass as storage buffers (`STORAGE_BUFFER` usage,
+//!   offsets and strides multiples of 4). The host may rewrite any stream every frame
+//!   (skinning): its writes must be visible to `COMPUTE_SHADER` storage reads and
+//!   `VERTEX_ATTRIBUTE_INPUT` before [`MeshRenderer::record_prepare`].
+//! * [`MeshRenderer::record_upload`] once, as [`super::ShellRenderer::record_upload`]; the
+//!   transfer array must be `SHADER_READ_ONLY_OPTIMAL` with its writes visible to fragment
+//!   shaders.
+//! * [`MeshRenderer::record_prepare`] per frame, outside any render pass: it writes the frame
+//!   slot's uniforms and descriptors from the host first (so the slot must not be in use by a
+//!   frame in flight), then records the rotation pass and a barrier making its output visible
+//!   to vertex shaders.
+//! * [`MeshRenderer::record_draw`] inside the host's dynamic rendering (one colour and one
+//!   depth attachment of the formats given at creation). It sets viewport and scissor, binds
+//!   its pipelines, descriptor set, vertex and index buffers and leaves them bound; it
+//!   touches no image layout.
+
+mod abi;
+mod upload;
+
+use ash::vk;
+use glam::{Mat3, Mat4};
+use gpu_allocator::MemoryLocation;
+
+use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
+pub use self::upload::MeshUpload;
+use super::shells::{Mode, FRAMES_IN_FLIGHT};
+use crate::error::{Error, Result};
+use crate::fur::DensityVolume;
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::descriptors::write;
+use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
+use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
+use crate::gpu::{shaders, Context};
+use crate::transfer::layers_per_shell;
+
+/// The most SH bands the mesh path rotates.
+pub const MAX_MESH_BANDS: usize = shaders::MAX_BANDS;
+
+/// Byte strides of the host's vertex streams and its index type, fixed at creation (they are
+/// pipeline state).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VertexLayout {
+    /// `vec3` positions.
+    pub position_stride: u32,
+    /// `vec3` unit normals.
+    pub normal_stride: u32,
+    /// `vec4` tangents (xyz along ∂P/∂u, w the handedness ±1).
+    pub tangent_stride: u32,
+    /// `vec2` UV0.
+    pub uv_stride: u32,
+    pub index_type: vk::IndexType,
+}
+
+/// One vertex stream (or the indices): a buffer of the host's and the byte offset of element 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stream {
+    pub buffer: vk::Buffer,
+    pub offset: u64,
+}
+
+/// The host's mesh for one frame (see the recording contract).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshBuffers {
+    pub position: Stream,
+    pub normal: Stream,
+    pub tangent: Stream,
+    pub uv: Stream,
+    pub index: Stream,
+    pub vertex_count: u32,
+    pub index_count: u32,
+}
+
+/// Creation parameters of a [`MeshRenderer`].
+#[derive(Clone, Debug)]
+pub struct MeshRendererDesc<'a> {
+    pub volume: &'a DensityVolume,
+    /// The bake's transfer texture array (view over all layers).
+    pub transfer_view: vk::ImageView,
+    pub bands: usize,
+    pub colour_format: vk::Format,
+    pub depth_format: vk::Format,
+    /// The modes frames may use ([`Mode::Fragment`], [`Mode::Floor`]); nothing is built for
+    /// the others.
+    pub modes: &'a [Mode],
+    pub layout: VertexLayout,
+    /// The most vertices a frame's mesh may have (sizes the rotated-light buffer).
+    pub max_vertices: u32,
+}
+
+/// Per-frame parameters.
+#[derive(Clone, Debug)]
+pub struct MeshFrameDesc<'a> {
+    /// Mesh → the host's world.
+    pub model: Mat4,
+    /// World → view and view → clip (Vulkan clip space, depth 0..1).
+    pub view: Mat4,
+    pub proj: Mat4,
+    /// The viewport (and scissor); `None`: the whole `extent` of the draw call.
+    pub viewport: Option<vk::Viewport>,
+    pub mesh: MeshBuffers,
+    /// Fur height in world units.
+    pub fur_height: f32,
+    /// Tiles per unit of UV, along u and v.
+    pub uv_repeat: [f32; 2],
+    /// The world environment's SH coefficients (`bands²`).
+    pub env: &'a [f64],
+    pub fur_colour: [f32; 3],
+    pub skin_colour: [f32; 3],
+    pub mode: Mode,
+    /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
+    pub frame_slot: usize,
+}
+
+pub struct MeshRenderer {
+    density: Option<Image>,
+    staging: Option<Buffer>,
+    /// `ceil(K/4)` vec4 of rotated light per vertex.
+    local_light: Option<Buffer>,
+    frames: Vec<Buffer>,
+    sampler: vk::Sampler,
+    set_layout: vk::DescriptorSetLayout,
+    layout: vk::PipelineLayout,
+    skin_pipeline: vk::Pipeline,
+    /// Per mode (fragment, texture, floor); null where not built.
+    shell_pipelines: [vk::Pipeline; 3],
+    rotate: Option<ComputePipeline>,
+    pool: vk::DescriptorPool,
+    sets: Vec<vk::DescriptorSet>,
+    rotate_sets: Vec<vk::DescriptorSet>,
+    vertex_layout: VertexLayout,
+    max_vertices: u32,
+    shells: u32,
+    bands: usize,
+    modes: [bool; 3],
+}
+
+fn mode_index(mode: Mode) -> usize {
+    match mode {
+        Mode::Fragment => 0,
+        Mode::Texture => 1,
+        Mode::Floor => 2,
+    }
+}
+
+fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
+    [r, g, b, 1.0]
+}
+
+fn destroyed() -> Error {
+    Error::Argument {
+        field: "MeshRenderer",
+        value: "destroyed".into(),
+        allowed: "a renderer whose resources are alive".into(),
+    }
+}
+
+impl MeshRenderer {
+    pub fn new(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<MeshRenderer> {
+        if desc.modes.is_empty() {
+            return Err(Error::Argument {
+                field: "MeshRendererDesc::modes",
+                value: "none".into(),
+                allowed: "one or more of fragment, floor".into(),
+            });
+        }
+        if desc.modes.contains(&Mode::Texture) {
+            return Err(Error::Argument {
+                field: "render.mode",
+                value: "texture".into(),
+                allowed: "fragment or floor on a mesh (one fetch per fragment on meshes is not built yet)".into(),
+            });
+        }
+        if desc.bands == 0 || desc.bands > MAX_MESH_BANDS {
+            return Err(Error::Argument {
+                field: "bake.bands",
+                value: desc.bands.to_string(),
+                allowed: format!("1 ..= {MAX_MESH_BANDS} on a mesh (the rotation pass's limit)"),
+            });
+        }
+        let l = desc.layout;
+        for (field, stride, min) in [
+            ("VertexLayout::position_stride", l.position_stride, 12),
+            ("VertexLayout::normal_stride", l.normal_stride, 12),
+            ("VertexLayout::tangent_stride", l.tangent_stride, 16),
+            ("VertexLayout::uv_stride", l.uv_stride, 8),
+        ] {
+            let max = ctx.limits().max_vertex_input_binding_stride;
+            if stride < min || stride % 4 != 0 || stride > max {
+                return Err(Error::Argument {
+                    field,
+                    value: stride.to_string(),
+                    allowed: format!("a multiple of 4 in {min} ..= {max}"),
+                });
+            }
+        }
+        if !matches!(l.index_type, vk::IndexType::UINT16 | vk::IndexType::UINT32) {
+            return Err(Error::Argument {
+                field: "VertexLayout::index_type",
+                value: format!("{:?}", l.index_type),
+                allowed: "UINT16 or UINT32".into(),
+            });
+        }
+        let vol = desc.volume;
+        let layers = layers_per_shell(desc.bands * desc.bands) as u64;
+        let light_bytes = (desc.max_vertices.max(1) as u64) * layers * 16;
+        let max_range = ctx.limits().max_storage_buffer_range as u64;
+        if desc.max_vertices == 0 || light_bytes > max_range {
+            return Err(Error::DeviceLimit {
+                field: "MeshRendererDesc::max_vertices".into(),
+                what: format!(
+                    "{} vertices × {layers} vec4 of rotated light",
+                    desc.max_vertices
+                ),
+                needed: light_bytes,
+                limit: "maxStorageBufferRange",
+                max: max_range,
+            });
+        }
+        if vol.shells as u64 > ctx.limits().max_image_array_layers as u64 {
+            return Err(Error::DeviceLimit {
+                field: "volume.shells".into(),
+                what: "density array layers".into(),
+                needed: vol.shells as u64,
+                limit: "maxImageArrayLayers",
+                max: ctx.limits().max_image_array_layers as u64,
+            });
+        }
+        let mut r = MeshRenderer {
+            density: None,
+            staging: None,
+            local_light: None,
+            frames: vec![],
+            sampler: vk::Sampler::null(),
+            set_layout: vk::DescriptorSetLayout::null(),
+            layout: vk::PipelineLayout::null(),
+            skin_pipeline: vk::Pipeline::null(),
+            shell_pipelines: [vk::Pipeline::null(); 3],
+            rotate: None,
+            pool: vk::DescriptorPool::null(),
+            sets: vec![],
+            rotate_sets: vec![],
+            vertex_layout: l,
+            max_vertices: desc.max_vertices,
+            shells: vol.shells as u32,
+            bands: desc.bands,
+            modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
+        };
+        match r.create(ctx, desc, light_bytes) {
+            Ok(()) => Ok(r),
+            Err(e) => {
+                let _ = r.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn create(
+        &mut self,
+        ctx: &Context,
+        desc: &MeshRendererDesc<'_>,
+        light_bytes: u64,
+    ) -> Result<()> {
+        let d = &ctx.device;
+        let vol = desc.volume;
+        let bytes: Vec<u8> = vol
+            .data
+            .iter()
+            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+            .collect();
+        self.staging = Some(ctx.create_upload(
+            "furprt mesh density staging",
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            &bytes,
+        )?);
+        self.density = Some(ctx.create_image(&ImageDesc {
+            name: "furprt mesh density array",
+            width: vol.width as u32,
+            height: vol.height as u32,
+            layers: vol.shells as u32,
+            format: vk::Format::R16_SFLOAT,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            aspect: vk::ImageAspectFlags::COLOR,
+        })?);
+        let fragment = self.modes[mode_index(Mode::Fragment)];
+        self.local_light = Some(ctx.create_buffer(&BufferDesc {
+            name: "furprt mesh rotated light",
+            size: light_bytes,
+            usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+            location: MemoryLocation::GpuOnly,
+        })?);
+        for i in 0..FRAMES_IN_FLIGHT {
+            self.frames.push(ctx.create_buffer(&BufferDesc {
+                name: &format!("furprt mesh frame uniforms {i}"),
+                size: MESH_UNIFORM_BYTES,
+                usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            })?);
+        }
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::REPEAT)
+            .address_mode_v(vk::SamplerAddressMode::REPEAT)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY: a valid create info; kept in `self` at once, so `destroy` frees it.
+        self.sampler = unsafe { d.create_sampler(&sampler_info, None) }
+            .map_err(Error::vk("vkCreateSampler"))?;
+        ctx.name(self.sampler, "furprt mesh tile sampler (linear, repeat)");
+
+        use vk::DescriptorType as T;
+        use vk::ShaderStageFlags as S;
+        let vf = S::VERTEX | S::FRAGMENT;
+        self.set_layout = ctx.create_set_layout(
+            "furprt mesh shells set layout",
+            &[
+                (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+                (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+                (T::UNIFORM_BUFFER, vf),
+                (T::STORAGE_BUFFER, S::VERTEX),
+            ],
+        )?;
+        self.layout = ctx.create_pipeline_layout(
+            "furprt mesh shells layout",
+            &[self.set_layout],
+            std::mem::size_of::<MeshPush>() as u32,
+            vf,
+        )?;
+        let layers = layers_per_shell(self.bands * self.bands);
+        self.skin_pipeline = self.pipeline(ctx, desc, 0, false, "furprt mesh skin")?;
+        if fragment {
+            self.shell_pipelines[0] = self.pipeline(
+                ctx,
+                desc,
+                layers,
+                true,
+                "furprt mesh shells (fragment mode)",
+            )?;
+        }
+        if self.modes[mode_index(Mode::Floor)] {
+            self.shell_pipelines[2] =
+                self.pipeline(ctx, desc, 0, true, "furprt mesh shells (floor)")?;
+        }
+        if fragment {
+            self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name: "furprt mesh light rotation",
+                spirv: shaders::MESH_ROTATE,
+                bindings: &[
+                    T::STORAGE_BUFFER,
+                    T::STORAGE_BUFFER,
+                    T::UNIFORM_BUFFER,
+                    T::STORAGE_BUFFER,
+                ],
+                push_constant_bytes: 0,
+                specialization: &[self.bands as u32],
+            })?);
+        }
+        let n = FRAMES_IN_FLIGHT as u32;
+        self.pool = ctx.create_descriptor_pool(
+            "furprt mesh descriptors",
+            2 * n,
+            &[
+                (T::COMBINED_IMAGE_SAMPLER, 2 * n),
+                (T::UNIFORM_BUFFER, 2 * n),
+                (T::STORAGE_BUFFER, 4 * n),
+            ],
+        )?;
+        let layouts: Vec<_> = (0..n)
+            .map(|_| self.set_layout)
+            .chain(
+                self.rotate
+                    .iter()
+                    .flat_map(|p| (0..n).map(|_| p.set_layout)),
+            )
+            .collect();
+        let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
+        self.sets = sets[..FRAMES_IN_FLIGHT].to_vec();
+        self.rotate_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
+        let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
+            return Ok(());
+        };
+        let sampled = |view| {
+            [vk::DescriptorImageInfo::default()
+                .sampler(self.sampler)
+                .image_view(view)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+        };
+        let (i_density, i_transfer) = (sampled(density.view), sampled(desc.transfer_view));
+        let i_light = [vk::DescriptorBufferInfo::default()
+            .buffer(light.raw)
+            .range(vk::WHOLE_SIZE)];
+        for slot in 0..FRAMES_IN_FLIGHT {
+            let i_frame = [vk::DescriptorBufferInfo::default()
+                .buffer(self.frames[slot].raw)
+                .range(MESH_UNIFORM_BYTES)];
+            let g = self.sets[slot];
+            ctx.name(g, "furprt mesh shells set");
+            let mut writes = vec![
+                write(g, 0, T::COMBINED_IMAGE_SAMPLER).image_info(&i_density),
+                write(g, 1, T::COMBINED_IMAGE_SAMPLER).image_info(&i_transfer),
+                write(g, 2, T::UNIFORM_BUFFER).buffer_info(&i_frame),
+                write(g, 3, T::STORAGE_BUFFER).buffer_info(&i_light),
+            ];
+            // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
+            if let Some(&r) = self.rotate_sets.get(slot) {
+                ctx.name(r, "furprt mesh rotation set");
+                writes.extend([
+                    write(r, 2, T::UNIFORM_BUFFER).buffer_info(&i_frame),
+                    write(r, 3, T::STORAGE_BUFFER).buffer_info(&i_light),
+                ]);
+            }
+            // SAFETY: the sets are not in use; every info outlives the call.
+            unsafe { d.update_descriptor_sets(&writes, &[]) };
+        }
+        Ok(())
+    }
+
+    fn pipeline(
+        &self,
+        ctx: &Context,
+        desc: &MeshRendererDesc<'_>,
+        layers: usize,
+        blended: bool,
+        name: &str,
+    ) -> Result<vk::Pipeline> {
+        // `layers` comes from a band count in 1..=8 (checked in `new`) or is 0.
+        let (vert, frag) = shaders::mesh_shaders(layers).ok_or_else(|| Error::Argument {
+            field: "bake.bands",
+            value: self.bands.to_string(),
+            allowed: format!("1 ..= {MAX_MESH_BANDS}"),
+        })?;
+        let l = desc.layout;
+        let bindings = [l.position_stride, l.normal_stride, l.uv_stride]
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                vk::VertexInputBindingDescription::default()
+                    .binding(i as u32)
+                    .stride(*s)
+                    .input_rate(vk::VertexInputRate::VERTEX)
+            })
+            .collect::<Vec<_>>();
+        let f3 = vk::Format::R32G32B32_SFLOAT;
+        let attributes = [(0, f3), (1, f3), (2, vk::Format::R32G32_SFLOAT)].map(|(i, f)| {
+            vk::VertexInputAttributeDescription::default()
+                .location(i)
+                .binding(i)
+                .format(f)
+                .offset(0)
+        });
+        ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name,
+            vert,
+            frag,
+            frag_specialization: &[],
+            vertex_bindings: &bindings,
+            vertex_attributes: &attributes,
+            cull: vk::CullModeFlags::BACK,
+            blended,
+            colour_format: desc.colour_format,
+            depth_format: desc.depth_format,
+            layout: self.layout,
+        })
+    }
+
+    /// Refuses a frame this renderer cannot record (see [`super::ShellRenderer`]'s checks),
+    /// and a mesh it was not sized or laid out for.
+    fn check_frame(&self, frame: &MeshFrameDesc<'_>) -> Result<()> {
+        if self.density.is_none() {
+            return Err(destroyed());
+        }
+        if frame.frame_slot >= FRAMES_IN_FLIGHT {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::frame_slot",
+                value: frame.frame_slot.to_string(),
+                allowed: format!("0 ..= {}", FRAMES_IN_FLIGHT - 1),
+            });
+        }
+        if !self.modes[mode_index(frame.mode)] {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::mode",
+                value: format!("{:?}", frame.mode).to_lowercase(),
+                allowed: "a mode the renderer was built with (MeshRendererDesc::modes)".into(),
+            });
+        }
+        let k = self.bands * self.bands;
+        if frame.env.len() != k {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::env",
+                value: format!("{} coefficients", frame.env.len()),
+                allowed: format!("{k} (bands²)"),
+            });
+        }
+        let m = &frame.mesh;
+        if m.vertex_count == 0 || m.vertex_count > self.max_vertices {
+            return Err(Error::Argument {
+                field: "MeshBuffers::vertex_count",
+                value: m.vertex_count.to_string(),
+                allowed: format!(
+                    "1 ..= {} (MeshRendererDesc::max_vertices)",
+                    self.max_vertices
+                ),
+            });
+        }
+        if m.index_count % 3 != 0 {
+            return Err(Error::Argument {
+                field: "MeshBuffers::index_count",
+                value: m.index_count.to_string(),
+                allowed: "a multiple of 3 (a triangle list)".into(),
+            });
+        }
+        for (field, s) in [
+            ("MeshBuffers::normal.offset", m.normal),
+            ("MeshBuffers::tangent.offset", m.tangent),
+        ] {
+            if s.offset % 4 != 0 || s.offset / 4 > u32::MAX as u64 {
+                return Err(Error::Argument {
+                    field,
+                    value: s.offset.to_string(),
+                    allowed: "a multiple of 4 below 16 GiB (the rotation pass reads floats)".into(),
+                });
+            }
+        }
+        let height_ok = frame.fur_height.is_finite() && frame.fur_height >= 0.0;
+        if !height_ok || !frame.uv_repeat.iter().all(|r| r.is_finite() && *r > 0.0) {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::fur_height / uv_repeat",
+                value: format!("{} / {:?}", frame.fur_height, frame.uv_repeat),
+                allowed: "finite; height >= 0, repeat > 0".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Records the density upload (see the recording contract).
+    ///
+    /// # Safety
+    /// * `cmd` is a command buffer of `ctx.device` in the recording state, outside a render pass.
+    pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
+        let (Some(density), Some(staging)) = (&self.density, &self.staging) else {
+            return Err(destroyed());
+        };
+        let d = &ctx.device;
+        unsafe {
+            crate::gpu::memory::record_buffer_to_image(d, cmd, staging, density);
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[barrier::image(
+                    density.raw,
+                    Access::TransferWrite,
+                    Access::FragmentSampled,
+                )],
+            );
+        }
+        Ok(())
+    }
+
+    /// Writes the frame's uniforms and descriptors and, in fragment mode, records the rotation
+    /// pass.
+    ///
+    /// # Safety
+    /// * As for [`MeshRenderer::record_upload`], after it; `frame.frame_slot`'s uniforms and
+    ///   descriptor sets must not be in use by a frame still in flight; the host's buffers are
+    ///   alive and their writes visible (the recording contract).
+    pub unsafe fn record_prepare(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: &MeshFrameDesc<'_>,
+    ) -> Result<()> {
+        self.check_frame(frame)?;
+        let linear = Mat3::from_mat4(frame.model);
+        let det = linear.determinant();
+        if !(det.is_finite() && det.abs() > 1e-30) {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::model",
+                value: format!("determinant {det}"),
+                allowed: "an invertible, finite transform".into(),
+            });
+        }
+        let normal = linear.inverse().transpose();
+        let m = &frame.mesh;
+        let l = self.vertex_layout;
+        let mut u = MeshUniform {
+            model: frame.model.to_cols_array(),
+            view_proj: (frame.proj * frame.view).to_cols_array(),
+            normal_cols: [normal.x_axis, normal.y_axis, normal.z_axis]
+                .map(|c| c.extend(0.0).to_array()),
+            e: [0.0; 64],
+            fur_colour: rgba(frame.fur_colour),
+            skin_colour: rgba(frame.skin_colour),
+            fur: [
+                frame.fur_height,
+                frame.uv_repeat[0],
+                frame.uv_repeat[1],
+                1.0 / self.shells as f32,
+            ],
+            frames: [
+                (m.normal.offset / 4) as u32,
+                l.normal_stride / 4,
+                (m.tangent.offset / 4) as u32,
+                l.tangent_stride / 4,
+            ],
+            counts: [
+                m.vertex_count,
+                self.shells,
+                if det < 0.0 { -1i32 as u32 } else { 1 },
+                0,
+            ],
+        };
+        for (e, v) in u.e.iter_mut().zip(frame.env) {
+            *e = *v as f32;
+        }
+        self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
+        if frame.mode != Mode::Fragment {
+            return Ok(());
+        }
+        let (Some(rotate), Some(light)) = (&self.rotate, &self.local_light) else {
+            return Err(destroyed());
+        };
+        let d = &ctx.device;
+        let set = self.rotate_sets[frame.frame_slot];
+        let i_normal = [vk::DescriptorBufferInfo::default()
+            .buffer(m.normal.buffer)
+            .range(vk::WHOLE_SIZE)];
+        let i_tangent = [vk::DescriptorBufferInfo::default()
+            .buffer(m.tangent.buffer)
+            .range(vk::WHOLE_SIZE)];
+        use vk::DescriptorType as T;
+        unsafe {
+            d.update_descriptor_sets(
+                &[
+                    write(set, 0, T::STORAGE_BUFFER).buffer_info(&i_normal),
+                    write(set, 1, T::STORAGE_BUFFER).buffer_info(&i_tangent),
+                ],
+                &[],
+            );
+            // The previous frame's vertex shaders read the buffer this pass rewrites.
+            barrier::record(
+                d,
+                cmd,
+                &[barrier::buffer(
+                    light.raw,
+                    Access::VertexStorageRead,
+                    Access::ComputeWrite,
+                )],
+                &[],
+            );
+            rotate.record_dispatch(d, cmd, set, &[], [m.vertex_count.div_ceil(64), 1, 1]);
+            barrier::record(
+                d,
+                cmd,
+                &[barrier::buffer(
+                    light.raw,
+                    Access::ComputeWrite,
+                    Access::VertexStorageRead,
+                )],
+                &[],
+            );
+        }
+        Ok(())
+    }
+
+    /// Records the skin and shell draws into the host's active dynamic rendering (see the
+    /// recording contract).
+    ///
+    /// # Safety
+    /// * `cmd` is inside `vkCmdBeginRendering` with one colour attachment of the
+    ///   `colour_format` and a depth attachment of the `depth_format` given at creation;
+    /// * [`MeshRenderer::record_prepare`] was recorded for this frame, with the same
+    ///   `frame_slot` and mesh, earlier in the same command buffer and outside the rendering.
+    pub unsafe fn record_draw(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+        frame: &MeshFrameDesc<'_>,
+    ) -> Result<()> {
+        self.check_frame(frame)?;
+        let d = &ctx.device;
+        let m = &frame.mesh;
+        let vf = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        unsafe {
+            set_viewport(d, cmd, extent, frame.viewport);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &[self.sets[frame.frame_slot]],
+                &[],
+            );
+            d.cmd_bind_vertex_buffers(
+                cmd,
+                0,
+                &[m.position.buffer, m.normal.buffer, m.uv.buffer],
+                &[m.position.offset, m.normal.offset, m.uv.offset],
+            );
+            d.cmd_bind_index_buffer(
+                cmd,
+                m.index.buffer,
+                m.index.offset,
+                self.vertex_layout.index_type,
+            );
+            for (pipeline, is_skin, instances) in [
+                (self.skin_pipeline, 1, 1),
+                (self.shell_pipelines[mode_index(frame.mode)], 0, self.shells),
+            ] {
+                let push = MeshPush {
+                    is_skin,
+                    pad: [0; 3],
+                };
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw_indexed(cmd, m.index_count, instances, 0, 0, 0);
+            }
+        }
+        Ok(())
+    }
+
+    /// The rotated light of the first `vertices` vertices as the last rotation pass left it,
+    /// `ceil(K/4)·4` floats per vertex (zero past K): for tests and tools. Submits a copy and
+    /// waits.
+    pub fn read_rotated_light(&self, ctx: &Context, vertices: u32) -> Result<Vec<f32>> {
+        let light = self.local_light.as_ref().ok_or_else(destroyed)?;
+        let per = layers_per_shell(self.bands * self.bands) as u64 * 16;
+        let size = (vertices.min(self.max_vertices) as u64 * per).max(4);
+        let readback = ctx.create_buffer(&BufferDesc {
+            name: "furprt mesh rotated light readback",
+            size,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })?;
+        let copied = ctx.submit_and_wait("furprt mesh light readback", |cmd| {
+            let d = &ctx.device;
+            // SAFETY: a fresh command buffer; both buffers live until the wait ends.
+            unsafe {
+                barrier::record(
+                    d,
+                    cmd,
+                    &[barrier::buffer(
+                        light.raw,
+                        Access::VertexStorageRead,
+                        Access::TransferRead,
+                    )],
+                    &[],
+                );
+                d.cmd_copy_buffer(
+                    cmd,
+                    light.raw,
+                    readback.raw,
+                    &[vk::BufferCopy::default().size(size)],
+                );
+                barrier::record(
+                    d,
+                    cmd,
+                    &[barrier::buffer(
+                        readback.raw,
+                        Access::TransferWrite,
+                        Access::HostRead,
+                    )],
+                    &[],
+                );
+            }
+            Ok(())
+        });
+        let out = copied.and_then(|()| {
+            Ok(readback
+                .read()?
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect())
+        });
+        ctx.destroy_buffer(readback)?;
+        out
+    }
+
+    /// Destroys everything this renderer created (once the GPU is done with it).
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let d = &ctx.device;
+        let mut result = Ok(());
+        for b in [self.staging.take(), self.local_light.take()]
+            .into_iter()
+            .flatten()
+            .chain(self.frames.drain(..))
+        {
+            result = result.and(ctx.destroy_buffer(b));
+        }
+        if let Some(i) = self.density.take() {
+            result = result.and(ctx.destroy_image(i));
+        }
+        if let Some(p) = self.rotate.take() {
+            ctx.destroy_compute_pipeline(p);
+        }
+        // SAFETY: created by this renderer; null handles are ignored by Vulkan.
+        unsafe {
+            for p in std::iter::once(self.skin_pipeline).chain(self.shell_pipelines) {
+                d.destroy_pipeline(p, None);
+            }
+            d.destroy_pipeline_layout(self.layout, None);
+            d.destroy_descriptor_set_layout(self.set_layout, None);
+            d.destroy_sampler(self.sampler, None);
+        }
+        self.skin_pipeline = vk::Pipeline::null();
+        self.shell_pipelines = [vk::Pipeline::null(); 3];
+        self.layout = vk::PipelineLayout::null();
+        self.set_layout = vk::DescriptorSetLayout::null();
+        self.sampler = vk::Sampler::null();
+        ctx.destroy_descriptor_pool(std::mem::replace(
+            &mut self.pool,
+            vk::DescriptorPool::null(),
+        ));
+        result
+    }
+}
+
+impl crate::gpu::Destroy for MeshRenderer {
+    fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        MeshRenderer::destroy(self, ctx)
+    }
+}
