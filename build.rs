@@ -40,6 +40,12 @@ const SHADERS: &[Variant] = &[
         "mesh_shell.frag",
         &[("LAYERS", "0"), ("MODE", "MODE_FLOOR")],
     ),
+    (
+        "mesh_texture",
+        "mesh_shell.frag",
+        &[("LAYERS", "0"), ("MODE", "MODE_TEXTURE")],
+    ),
+    ("mesh_lit", "mesh_lit.comp", &[]),
     ("mesh_vert_l1", "mesh_shell.vert", &[("LAYERS", "1")]),
     ("mesh_vert_l3", "mesh_shell.vert", &[("LAYERS", "3")]),
     ("mesh_vert_l4", "mesh_shell.vert", &[("LAYERS", "4")]),

@@ -2,6 +2,7 @@
 // Mesh shell fragments (MODE and LAYERS set by build.rs):
 // * MODE_FRAGMENT: light = sum_j dot(env_j, transfer_j), env the vertex-rotated light
 //   interpolated to the fragment: LAYERS transfer fetches per fragment.
+// * MODE_TEXTURE: one fetch of the lit atlas (mesh_lit.comp) at the chart UV: (light, density).
 // * MODE_FLOOR: one density fetch and a constant colour (the raster floor); with
 //   pc.is_skin = 1, the opaque skin.
 // Output colour = fur albedo * light / (4 pi), alpha = density, as on the patch (shell.frag).
@@ -21,20 +22,27 @@ layout(location = 0) out vec4 colour;
 
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
+layout(set = 0, binding = 4) uniform sampler2DArray lit_tex;   // the lit atlas: rg = light, density
 
 void main() {
     if (pc.is_skin == 1u) {
         colour = vec4(mesh.skin_colour.rgb, 1.0);
         return;
     }
+#if MODE == MODE_TEXTURE
+    vec2 lit = texture(lit_tex, vec3(tile_uv / mesh.fur.yz, float(shell))).rg;
+    float alpha = lit.g;
+    float radiance = lit.r;
+#else
     float alpha = texture(density_tex, vec3(tile_uv, float(shell))).r;
+#endif
 #if MODE == MODE_FRAGMENT
     float light = 0.0;
     for (uint j = 0u; j < uint(LAYERS); ++j) {
         light += dot(env[j], texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j)))));
     }
     float radiance = light * INV_4PI;
-#else
+#elif MODE == MODE_FLOOR
     float radiance = 1.0;
 #endif
     colour = vec4(min(mesh.fur_colour.rgb * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);

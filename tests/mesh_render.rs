@@ -10,7 +10,7 @@ use furprt::bake::{bake_cpu, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
 use furprt::mesh::Mesh;
-use furprt::render::{Camera, Frame, MeshFrameDesc, Mode, Offscreen, SceneView};
+use furprt::render::{Camera, Frame, MeshFrameDesc, MeshSurface, Mode, Offscreen, SceneView};
 use furprt::scene::{Scene, Storage};
 use furprt::sh::rotation::Rotation;
 use furprt::sh::Basis;
@@ -123,6 +123,10 @@ fn frame_rotation(model: Mat4, n: Vec3, t: Vec4) -> DMat3 {
     DMat3::from_cols(tw, w * n.cross(tw), n).transpose()
 }
 
+fn on(mesh: &Mesh, uv_repeat: [f32; 2]) -> MeshSurface<'_> {
+    MeshSurface { mesh, uv_repeat }
+}
+
 fn top_camera(height: f32) -> (Mat4, Mat4) {
     let cam = Camera {
         position: Vec3::new(0.0, -0.001, height),
@@ -138,7 +142,6 @@ struct MeshShot<'a> {
     proj: Mat4,
     env: &'a [f64],
     fur_height: f32,
-    uv_repeat: [f32; 2],
     mode: Mode,
 }
 
@@ -150,7 +153,6 @@ fn shoot(ctx: &furprt::gpu::Context, off: &mut Offscreen, s: &MeshShot<'_>) -> F
         viewport: None,
         mesh: off.mesh_buffers().unwrap(),
         fur_height: s.fur_height,
-        uv_repeat: s.uv_repeat,
         env: s.env,
         fur_colour: [1.0, 0.8, 0.6],
         skin_colour: [0.1, 0.1, 0.1],
@@ -192,9 +194,16 @@ fn rotation_pass_matches(mesh: &Mesh, rng: &mut Xs) {
                 bands,
                 data: vec![0.0; k],
             };
-            let mut off =
-                Offscreen::new_mesh(ctx, &vol, &t, Storage::F32, [8, 8], &[Mode::Fragment], mesh)
-                    .unwrap();
+            let mut off = Offscreen::new_mesh(
+                ctx,
+                &vol,
+                &t,
+                Storage::F32,
+                [8, 8],
+                &[Mode::Fragment],
+                on(mesh, [1.0, 1.0]),
+            )
+            .unwrap();
             for model in models {
                 let env: Vec<f64> = (0..k).map(|_| rng.range(-1.0, 1.0)).collect();
                 let (view, proj) = top_camera(5.0);
@@ -204,7 +213,6 @@ fn rotation_pass_matches(mesh: &Mesh, rng: &mut Xs) {
                     proj,
                     env: &env,
                     fur_height: 0.1,
-                    uv_repeat: [1.0, 1.0],
                     mode: Mode::Fragment,
                 };
                 shoot(ctx, &mut off, &shot);
@@ -269,7 +277,7 @@ fn every_facet_shows_the_cpu_light_in_its_own_frame() {
                 Storage::F32,
                 [W, H],
                 &[Mode::Fragment],
-                &mesh,
+                on(&mesh, [1.0, 1.0]),
             )
             .unwrap();
             let shot = MeshShot {
@@ -278,7 +286,6 @@ fn every_facet_shows_the_cpu_light_in_its_own_frame() {
                 proj,
                 env: &env,
                 fur_height,
-                uv_repeat: [1.0, 1.0],
                 mode: Mode::Fragment,
             };
             let f = shoot(ctx, &mut off, &shot);
@@ -342,8 +349,9 @@ fn max_abs_diff(a: &Frame, b: &Frame) -> f32 {
 }
 
 /// The `plane` mesh (identity frames, the patch's extent, UV·repeat = the patch's tiles) draws
-/// the patch renderer's image in fragment and floor modes, to f16 noise: the same shells at
-/// the same heights, the same tile coordinates, the same light.
+/// the patch renderer's image in every mode, to f16 noise: the same shells at the same
+/// heights, the same tile coordinates, the same light (the lit atlas's texels are the lit
+/// array's, repeated).
 #[test]
 fn the_plane_mesh_draws_the_patch() {
     let scene = small_scene();
@@ -355,7 +363,7 @@ fn the_plane_mesh_draws_the_patch() {
     let sv = SceneView::from_scene(&scene);
     let plane = Mesh::plane(sv.half_extent, 8).unwrap();
     let repeat = scene.render.repeat as f32;
-    let modes = [Mode::Fragment, Mode::Floor];
+    let modes = [Mode::Fragment, Mode::Texture, Mode::Floor];
     let (patch, mesh) = with_gpu(|ctx| {
         let mut off = Offscreen::new(ctx, &vol, &t, scene.bake.storage, W, H, &modes).unwrap();
         let patch: Vec<Frame> = modes
@@ -368,8 +376,16 @@ fn the_plane_mesh_draws_the_patch() {
             })
             .collect();
         off.destroy(ctx).unwrap();
-        let mut off =
-            Offscreen::new_mesh(ctx, &vol, &t, scene.bake.storage, [W, H], &modes, &plane).unwrap();
+        let mut off = Offscreen::new_mesh(
+            ctx,
+            &vol,
+            &t,
+            scene.bake.storage,
+            [W, H],
+            &modes,
+            on(&plane, [repeat, repeat]),
+        )
+        .unwrap();
         let mesh: Vec<Frame> = modes
             .iter()
             .map(|m| {
@@ -379,7 +395,6 @@ fn the_plane_mesh_draws_the_patch() {
                     proj: sv.camera.proj(W as f32 / H as f32),
                     env: &env,
                     fur_height: scene.fur_height() as f32,
-                    uv_repeat: [repeat, repeat],
                     mode: *m,
                 };
                 shoot_coloured(ctx, &mut off, &shot, &sv)
@@ -414,7 +429,6 @@ fn shoot_coloured(
         viewport: None,
         mesh: off.mesh_buffers().unwrap(),
         fur_height: s.fur_height,
-        uv_repeat: s.uv_repeat,
         env: s.env,
         fur_colour: sv.fur_colour,
         skin_colour: sv.skin_colour,
@@ -425,7 +439,7 @@ fn shoot_coloured(
 }
 
 /// The torus with fur, seen from above, under `env`, with `model`, `view` and `proj`.
-fn torus_shots(env: &[Vec<f64>], model: &[Mat4], view: &[Mat4]) -> Vec<Frame> {
+fn torus_shots(mode: Mode, env: &[Vec<f64>], model: &[Mat4], view: &[Mat4]) -> Vec<Frame> {
     let scene = small_scene();
     let (vol, t) = baked(&scene);
     let torus = Mesh::torus(1.0, 0.4, 48, 24).unwrap();
@@ -437,8 +451,8 @@ fn torus_shots(env: &[Vec<f64>], model: &[Mat4], view: &[Mat4]) -> Vec<Frame> {
             &t,
             Storage::F16,
             [W, H],
-            &[Mode::Fragment],
-            &torus,
+            &[mode],
+            on(&torus, [12.0, 4.0]),
         )
         .unwrap();
         let out = (0..env.len())
@@ -449,8 +463,7 @@ fn torus_shots(env: &[Vec<f64>], model: &[Mat4], view: &[Mat4]) -> Vec<Frame> {
                     proj,
                     env: &env[i],
                     fur_height: 0.12,
-                    uv_repeat: [12.0, 4.0],
-                    mode: Mode::Fragment,
+                    mode,
                 };
                 shoot(ctx, &mut off, &shot)
             })
@@ -509,7 +522,12 @@ fn the_torus_is_brighter_on_the_side_the_light_comes_from() {
         )
     };
     let (view, _) = top_camera(4.5);
-    let f = torus_shots(&[lobe(1.0), lobe(-1.0)], &[Mat4::IDENTITY; 2], &[view; 2]);
+    let f = torus_shots(
+        Mode::Fragment,
+        &[lobe(1.0), lobe(-1.0)],
+        &[Mat4::IDENTITY; 2],
+        &[view; 2],
+    );
     let (pl, pr) = outer_halves(&f[0]);
     let (ml, mr) = outer_halves(&f[1]);
     eprintln!("lit from +x: left {pl}, right {pr}; from -x: left {ml}, right {mr}");
@@ -541,6 +559,7 @@ fn turning_mesh_light_and_camera_together_changes_nothing() {
     );
     let turned = Rotation::new(DMat3::from_quat(q), scene.bake.bands as usize).apply(&e);
     let f = torus_shots(
+        Mode::Fragment,
         &[e.clone(), turned.clone(), turned],
         &[Mat4::IDENTITY, qm, Mat4::IDENTITY],
         &[view, view * qm.inverse(), view],
@@ -556,4 +575,79 @@ fn turning_mesh_light_and_camera_together_changes_nothing() {
         light_only > 100.0 * same && light_only > 0.01 * mean,
         "light only: {light_only}"
     );
+}
+
+/// The lit atlas (one fetch per fragment) draws what per-fragment reconstruction draws, on the
+/// torus under a light from the side: it interpolates the rotated light linearly in UV where
+/// the fragments interpolate it in screen space, and stores light/4π in f16.
+#[test]
+fn the_lit_atlas_draws_what_fragment_reconstruction_draws() {
+    let scene = small_scene();
+    let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
+        DVec3::Z,
+        DVec3::new(0.7, -0.4, 0.5).normalize(),
+    ));
+    let e = env_coeffs(
+        &scene,
+        &Environment::Lobe {
+            intensity: 4.0,
+            sharpness: 4.0,
+            rotation: rot,
+        },
+    );
+    let (view, _) = top_camera(4.5);
+    let frag = &torus_shots(Mode::Fragment, std::slice::from_ref(&e), &[Mat4::IDENTITY], &[view])[0];
+    let tex = &torus_shots(Mode::Texture, &[e], &[Mat4::IDENTITY], &[view])[0];
+    let mean = frag.rgba.iter().sum::<f32>() / frag.rgba.len() as f32;
+    let (d_mean, d_max) = (mean_abs_diff(frag, tex), max_abs_diff(frag, tex));
+    eprintln!(
+        "lit atlas against fragment mode: mean {d_mean:e}, max {d_max:e}, image mean {mean:e}"
+    );
+    assert!(
+        d_mean < 1e-3 * mean && d_max < 0.01,
+        "mean difference {d_mean} of {mean}, max {d_max}"
+    );
+}
+
+/// A chart that reuses its UV space (every facet spans the whole square) cannot hold one light
+/// per atlas texel: texture mode refuses it with a typed error; fragment mode draws it.
+#[test]
+fn the_lit_atlas_refuses_a_chart_that_overlaps_itself() {
+    let mesh = facets(2, &mut Xs(5));
+    let scene = one_texel_scene(2);
+    let vol = DensityVolume::from_scene(&scene);
+    let t = Transfer {
+        width: 1,
+        height: 1,
+        shells: 1,
+        bands: 2,
+        data: vec![0.0; 4],
+    };
+    with_gpu(|ctx| {
+        let e = Offscreen::new_mesh(
+            ctx,
+            &vol,
+            &t,
+            Storage::F32,
+            [8, 8],
+            &[Mode::Texture],
+            on(&mesh, [16.0, 16.0]),
+        );
+        let msg = e.err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            msg.contains("MeshChart") && msg.contains("covered twice"),
+            "{msg}"
+        );
+        let mut ok = Offscreen::new_mesh(
+            ctx,
+            &vol,
+            &t,
+            Storage::F32,
+            [8, 8],
+            &[Mode::Fragment],
+            on(&mesh, [16.0, 16.0]),
+        )
+        .unwrap();
+        ok.destroy(ctx).unwrap();
+    });
 }

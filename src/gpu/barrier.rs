@@ -26,8 +26,8 @@ pub enum Access {
     /// Read by a compute shader as a uniform texel buffer and written by it as a storage
     /// buffer (the sweep's rings: one view to read, one binding to write).
     ComputeTexelReadStorageWrite,
-    /// Read by a vertex shader as a storage buffer.
-    VertexStorageRead,
+    /// Read as a storage buffer by vertex or compute shaders.
+    StorageRead,
     /// Sampled in a fragment shader (`SHADER_READ_ONLY_OPTIMAL`).
     FragmentSampled,
     /// Sampled in compute and fragment shaders (`SHADER_READ_ONLY_OPTIMAL`).
@@ -69,7 +69,11 @@ impl Access {
                 A::from_raw(A::SHADER_SAMPLED_READ.as_raw() | A::SHADER_STORAGE_WRITE.as_raw()),
                 L::GENERAL,
             ),
-            Access::VertexStorageRead => (S::VERTEX_SHADER, A::SHADER_STORAGE_READ, L::GENERAL),
+            Access::StorageRead => (
+                S::from_raw(S::VERTEX_SHADER.as_raw() | S::COMPUTE_SHADER.as_raw()),
+                A::SHADER_STORAGE_READ,
+                L::GENERAL,
+            ),
             Access::FragmentSampled => (
                 S::FRAGMENT_SHADER,
                 A::SHADER_SAMPLED_READ,

@@ -26,12 +26,16 @@ pub const SHELL_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_f
 
 /// `shaders/mesh_rotate.comp`: the environment rotated into each mesh vertex's frame.
 pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_rotate.spv"));
+/// `shaders/mesh_lit.comp`: the lit atlas, relit once per frame.
+pub const MESH_LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit.spv"));
+/// `shaders/mesh_shell.frag` reading the lit atlas (one fetch per fragment).
+pub const MESH_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_texture.spv"));
 /// `shaders/mesh_shell.frag` as the raster floor and the skin (no rotated light).
 pub const MESH_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_floor.spv"));
 
 /// `shaders/mesh_shell.vert` passing on `layers` vec4 of rotated light (0: none), and
-/// `mesh_shell.frag` dotting them with the transfer; `None` for a count no band count 1..=8
-/// gives (`ceil(bands² / 4)`).
+/// `mesh_shell.frag` dotting them with the transfer (0: the floor); `None` for a count no band
+/// count 1..=8 gives (`ceil(bands² / 4)`).
 pub fn mesh_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])> {
     macro_rules! pair {
         ($l:literal) => {

@@ -18,7 +18,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 pub use camera::Camera;
-pub use mesh::{MeshBuffers, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
+pub use mesh::{MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 
 use crate::error::{Error, Result};
@@ -66,7 +66,15 @@ fn wrong_surface(call: &'static str, wanted: &str) -> Error {
 #[derive(Clone, Copy, Debug)]
 enum Surface<'a> {
     Patch,
-    Mesh(&'a Mesh),
+    Mesh(MeshSurface<'a>),
+}
+
+/// A mesh to grow fur on ([`Offscreen::new_mesh`]).
+#[derive(Clone, Copy, Debug)]
+pub struct MeshSurface<'a> {
+    pub mesh: &'a Mesh,
+    /// Tiles per unit of UV, along u and v.
+    pub uv_repeat: [f32; 2],
 }
 
 /// The standalone renderer: transfer array, shell renderer and its own render target.
@@ -106,8 +114,8 @@ impl Offscreen {
         )
     }
 
-    /// As [`Offscreen::new`], `[width, height]` = `size`, drawing fur over `mesh` (uploaded
-    /// here, [`MeshUpload`]).
+    /// As [`Offscreen::new`], `[width, height]` = `size`, drawing fur over `surface.mesh`
+    /// (uploaded here, [`MeshUpload`]).
     pub fn new_mesh(
         ctx: &Context,
         vol: &DensityVolume,
@@ -115,17 +123,10 @@ impl Offscreen {
         storage: Storage,
         size: [u32; 2],
         modes: &[Mode],
-        mesh: &Mesh,
+        surface: MeshSurface<'_>,
     ) -> Result<Offscreen> {
-        Offscreen::build(
-            ctx,
-            vol,
-            transfer,
-            storage,
-            size,
-            modes,
-            Surface::Mesh(mesh),
-        )
+        let s = Surface::Mesh(surface);
+        Offscreen::build(ctx, vol, transfer, storage, size, modes, s)
     }
 
     fn build(
@@ -253,7 +254,7 @@ impl Offscreen {
                     modes,
                 },
             )?)),
-            Surface::Mesh(mesh) => {
+            Surface::Mesh(MeshSurface { mesh, uv_repeat }) => {
                 let mut upload = MeshUpload::new(ctx, mesh)?;
                 let r = MeshRenderer::new(
                     ctx,
@@ -266,6 +267,11 @@ impl Offscreen {
                         modes,
                         layout: MeshUpload::LAYOUT,
                         max_vertices: upload.vertex_count(),
+                        uv_repeat,
+                        chart: Some(MeshChart {
+                            uvs: &mesh.uvs,
+                            indices: &mesh.indices,
+                        }),
                     },
                 );
                 match r {

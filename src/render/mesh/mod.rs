@@ -18,7 +18,14 @@
 //!   with the shell's `ceil(K/4)` transfer layers.
 //! * [`Mode::Floor`]: one density fetch and a constant colour, the same shells: the raster
 //!   floor (no rotation pass).
-//! * [`Mode::Texture`] (one fetch per fragment on a mesh) is not built yet and is refused.
+//! * [`Mode::Texture`]: the **lit atlas**. Once per frame `mesh_lit.comp` relights every
+//!   texel of the mesh's UV chart and every shell (the texel's triangle's rotated light,
+//!   interpolated at its centre, dotted with the transfer at `UV·repeat`) into an `RG16F`
+//!   array (light/4π, density), so each shell fragment does one fetch and the fragments' cost
+//!   no longer depends on the SH order. The atlas has `ceil(tile × repeat)` texels a side, so
+//!   with a whole repeat its texels are the tile's; its map (which triangle covers which
+//!   texel) is built once from [`MeshChart`] (`atlas.rs`). It needs a chart that does not
+//!   reuse UV space.
 //!
 //! # Recording contract (for embedding)
 //! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal and UV
@@ -40,6 +47,8 @@
 //!   touches no image layout.
 
 mod abi;
+mod atlas;
+mod lit;
 mod upload;
 
 use ash::vk;
@@ -47,6 +56,7 @@ use glam::{Mat3, Mat4};
 use gpu_allocator::MemoryLocation;
 
 use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
+use self::lit::{LitAtlas, LitInputs};
 pub use self::upload::MeshUpload;
 use super::shells::{Mode, FRAMES_IN_FLIGHT};
 use crate::error::{Error, Result};
@@ -96,6 +106,17 @@ pub struct MeshBuffers {
     pub index_count: u32,
 }
 
+/// The mesh's UV chart on the CPU, which the lit atlas is mapped over ([`Mode::Texture`]):
+/// the host's UV0 and triangle indices (skinning moves neither).
+#[derive(Clone, Copy, Debug)]
+pub struct MeshChart<'a> {
+    pub uvs: &'a [glam::Vec2],
+    pub indices: &'a [u32],
+}
+
+/// The most texels a lit atlas may have a side.
+pub const MAX_ATLAS_SIDE: u32 = 8192;
+
 /// Creation parameters of a [`MeshRenderer`].
 #[derive(Clone, Debug)]
 pub struct MeshRendererDesc<'a> {
@@ -105,10 +126,13 @@ pub struct MeshRendererDesc<'a> {
     pub bands: usize,
     pub colour_format: vk::Format,
     pub depth_format: vk::Format,
-    /// The modes frames may use ([`Mode::Fragment`], [`Mode::Floor`]); nothing is built for
-    /// the others.
+    /// The modes frames may use; nothing is built for the others.
     pub modes: &'a [Mode],
     pub layout: VertexLayout,
+    /// Tiles per unit of UV, along u and v.
+    pub uv_repeat: [f32; 2],
+    /// The UV chart; needed for [`Mode::Texture`] only.
+    pub chart: Option<MeshChart<'a>>,
     /// The most vertices a frame's mesh may have (sizes the rotated-light buffer).
     pub max_vertices: u32,
 }
@@ -126,8 +150,6 @@ pub struct MeshFrameDesc<'a> {
     pub mesh: MeshBuffers,
     /// Fur height in world units.
     pub fur_height: f32,
-    /// Tiles per unit of UV, along u and v.
-    pub uv_repeat: [f32; 2],
     /// The world environment's SH coefficients (`bands²`).
     pub env: &'a [f64],
     pub fur_colour: [f32; 3],
@@ -150,9 +172,13 @@ pub struct MeshRenderer {
     /// Per mode (fragment, texture, floor); null where not built.
     shell_pipelines: [vk::Pipeline; 3],
     rotate: Option<ComputePipeline>,
+    /// Texture mode only.
+    atlas: Option<LitAtlas>,
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
     rotate_sets: Vec<vk::DescriptorSet>,
+    atlas_size: [u32; 2],
+    uv_repeat: [f32; 2],
     vertex_layout: VertexLayout,
     max_vertices: u32,
     shells: u32,
@@ -166,6 +192,53 @@ fn mode_index(mode: Mode) -> usize {
         Mode::Texture => 1,
         Mode::Floor => 2,
     }
+}
+
+/// The lit atlas's size, `ceil(tile × repeat)` a side, checked against the chart and the
+/// device.
+fn atlas_size(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<[u32; 2]> {
+    let Some(chart) = desc.chart else {
+        return Err(Error::Argument {
+            field: "MeshRendererDesc::chart",
+            value: "None".into(),
+            allowed: "the mesh's UVs and indices: texture mode maps its lit atlas over them".into(),
+        });
+    };
+    if let Some(i) = chart
+        .indices
+        .iter()
+        .position(|&i| i as usize >= chart.uvs.len())
+    {
+        return Err(Error::Argument {
+            field: "MeshChart::indices",
+            value: format!("indices[{i}] = {}", chart.indices[i]),
+            allowed: format!("0 ..< {} (the UV count)", chart.uvs.len()),
+        });
+    }
+    if !chart.uvs.iter().all(|t| t.is_finite()) {
+        return Err(Error::Argument {
+            field: "MeshChart::uvs",
+            value: "NaN or Inf".into(),
+            allowed: "finite UVs".into(),
+        });
+    }
+    let vol = desc.volume;
+    let side = |tile: usize, repeat: f32| (tile as f64 * repeat as f64).ceil().max(1.0);
+    let size = [
+        side(vol.width, desc.uv_repeat[0]),
+        side(vol.height, desc.uv_repeat[1]),
+    ];
+    let max = ctx.limits().max_image_dimension2_d.min(MAX_ATLAS_SIDE);
+    if size.iter().any(|s| *s > max as f64) {
+        return Err(Error::DeviceLimit {
+            field: "volume.width/height × mesh.uv_repeat".into(),
+            what: format!("a {}×{} lit atlas", size[0], size[1]),
+            needed: size[0].max(size[1]) as u64,
+            limit: "maxImageDimension2D (furprt caps it at 8192)",
+            max: max as u64,
+        });
+    }
+    Ok(size.map(|s| s as u32))
 }
 
 fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
@@ -187,13 +260,6 @@ impl MeshRenderer {
                 field: "MeshRendererDesc::modes",
                 value: "none".into(),
                 allowed: "one or more of fragment, floor".into(),
-            });
-        }
-        if desc.modes.contains(&Mode::Texture) {
-            return Err(Error::Argument {
-                field: "render.mode",
-                value: "texture".into(),
-                allowed: "fragment or floor on a mesh (one fetch per fragment on meshes is not built yet)".into(),
             });
         }
         if desc.bands == 0 || desc.bands > MAX_MESH_BANDS {
@@ -251,6 +317,23 @@ impl MeshRenderer {
                 max: ctx.limits().max_image_array_layers as u64,
             });
         }
+        if !desc
+            .uv_repeat
+            .iter()
+            .all(|r| r.is_finite() && *r > 0.0 && *r <= 1e4)
+        {
+            return Err(Error::Argument {
+                field: "mesh.uv_repeat",
+                value: format!("{:?}", desc.uv_repeat),
+                allowed: "finite, > 0 and <= 10000".into(),
+            });
+        }
+        let texture = desc.modes.contains(&Mode::Texture);
+        let atlas_size = if texture {
+            atlas_size(ctx, desc)?
+        } else {
+            [0, 0]
+        };
         let mut r = MeshRenderer {
             density: None,
             staging: None,
@@ -262,9 +345,12 @@ impl MeshRenderer {
             skin_pipeline: vk::Pipeline::null(),
             shell_pipelines: [vk::Pipeline::null(); 3],
             rotate: None,
+            atlas: None,
             pool: vk::DescriptorPool::null(),
             sets: vec![],
             rotate_sets: vec![],
+            atlas_size,
+            uv_repeat: desc.uv_repeat,
             vertex_layout: l,
             max_vertices: desc.max_vertices,
             shells: vol.shells as u32,
@@ -345,6 +431,7 @@ impl MeshRenderer {
                 (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
                 (T::UNIFORM_BUFFER, vf),
                 (T::STORAGE_BUFFER, S::VERTEX),
+                (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
             ],
         )?;
         self.layout = ctx.create_pipeline_layout(
@@ -354,21 +441,37 @@ impl MeshRenderer {
             vf,
         )?;
         let layers = layers_per_shell(self.bands * self.bands);
-        self.skin_pipeline = self.pipeline(ctx, desc, 0, false, "furprt mesh skin")?;
-        if fragment {
-            self.shell_pipelines[0] = self.pipeline(
-                ctx,
-                desc,
-                layers,
-                true,
+        // `layers` comes from a band count in 1..=8 (checked in `new`).
+        let (Some(floor), Some(with_light)) =
+            (shaders::mesh_shaders(0), shaders::mesh_shaders(layers))
+        else {
+            return Err(Error::Argument {
+                field: "bake.bands",
+                value: self.bands.to_string(),
+                allowed: format!("1 ..= {MAX_MESH_BANDS}"),
+            });
+        };
+        self.skin_pipeline = self.pipeline(ctx, desc, floor, false, "furprt mesh skin")?;
+        for (mode, shaders, name) in [
+            (
+                Mode::Fragment,
+                with_light,
                 "furprt mesh shells (fragment mode)",
-            )?;
+            ),
+            (
+                Mode::Texture,
+                (floor.0, shaders::MESH_TEXTURE),
+                "furprt mesh shells (lit atlas)",
+            ),
+            (Mode::Floor, floor, "furprt mesh shells (floor)"),
+        ] {
+            if self.modes[mode_index(mode)] {
+                self.shell_pipelines[mode_index(mode)] =
+                    self.pipeline(ctx, desc, shaders, true, name)?;
+            }
         }
-        if self.modes[mode_index(Mode::Floor)] {
-            self.shell_pipelines[2] =
-                self.pipeline(ctx, desc, 0, true, "furprt mesh shells (floor)")?;
-        }
-        if fragment {
+        let texture = self.modes[mode_index(Mode::Texture)];
+        if fragment || texture {
             self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt mesh light rotation",
                 spirv: shaders::MESH_ROTATE,
@@ -406,13 +509,34 @@ impl MeshRenderer {
         let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
             return Ok(());
         };
-        let sampled = |view| {
-            [vk::DescriptorImageInfo::default()
+        let tile = |view| {
+            vk::DescriptorImageInfo::default()
                 .sampler(self.sampler)
                 .image_view(view)
-                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
         };
-        let (i_density, i_transfer) = (sampled(density.view), sampled(desc.transfer_view));
+        if let (true, Some(chart)) = (texture, desc.chart) {
+            let frames: Vec<_> = self
+                .frames
+                .iter()
+                .map(|f| (f.raw, MESH_UNIFORM_BYTES))
+                .collect();
+            self.atlas = Some(LitAtlas::new(
+                ctx,
+                chart,
+                self.atlas_size,
+                self.shells,
+                self.bands,
+                &LitInputs {
+                    density: tile(density.view),
+                    transfer: tile(desc.transfer_view),
+                    frames: &frames,
+                    local_light: light.raw,
+                },
+            )?);
+        }
+        let i_lit = self.atlas.as_ref().and_then(|a| a.sampled()).map(|i| [i]);
+        let (i_density, i_transfer) = ([tile(density.view)], [tile(desc.transfer_view)]);
         let i_light = [vk::DescriptorBufferInfo::default()
             .buffer(light.raw)
             .range(vk::WHOLE_SIZE)];
@@ -428,6 +552,17 @@ impl MeshRenderer {
                 write(g, 2, T::UNIFORM_BUFFER).buffer_info(&i_frame),
                 write(g, 3, T::STORAGE_BUFFER).buffer_info(&i_light),
             ];
+            // Without texture mode no pipeline reads binding 4 (`lit_tex`); with
+            // `Quirks::write_every_binding` it holds the density array then.
+            match (&i_lit, ctx.quirks.write_every_binding) {
+                (Some(lit), _) => {
+                    writes.push(write(g, 4, T::COMBINED_IMAGE_SAMPLER).image_info(lit))
+                }
+                (None, true) => {
+                    writes.push(write(g, 4, T::COMBINED_IMAGE_SAMPLER).image_info(&i_density))
+                }
+                (None, false) => {}
+            }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
                 ctx.name(r, "furprt mesh rotation set");
@@ -446,16 +581,10 @@ impl MeshRenderer {
         &self,
         ctx: &Context,
         desc: &MeshRendererDesc<'_>,
-        layers: usize,
+        (vert, frag): (&[u8], &[u8]),
         blended: bool,
         name: &str,
     ) -> Result<vk::Pipeline> {
-        // `layers` comes from a band count in 1..=8 (checked in `new`) or is 0.
-        let (vert, frag) = shaders::mesh_shaders(layers).ok_or_else(|| Error::Argument {
-            field: "bake.bands",
-            value: self.bands.to_string(),
-            allowed: format!("1 ..= {MAX_MESH_BANDS}"),
-        })?;
         let l = desc.layout;
         let bindings = [l.position_stride, l.normal_stride, l.uv_stride]
             .iter()
@@ -549,11 +678,11 @@ impl MeshRenderer {
             }
         }
         let height_ok = frame.fur_height.is_finite() && frame.fur_height >= 0.0;
-        if !height_ok || !frame.uv_repeat.iter().all(|r| r.is_finite() && *r > 0.0) {
+        if !height_ok {
             return Err(Error::Argument {
-                field: "MeshFrameDesc::fur_height / uv_repeat",
-                value: format!("{} / {:?}", frame.fur_height, frame.uv_repeat),
-                allowed: "finite; height >= 0, repeat > 0".into(),
+                field: "MeshFrameDesc::fur_height",
+                value: frame.fur_height.to_string(),
+                allowed: "finite, >= 0".into(),
             });
         }
         Ok(())
@@ -580,12 +709,15 @@ impl MeshRenderer {
                     Access::FragmentSampled,
                 )],
             );
+            if let Some(a) = &self.atlas {
+                a.record_upload(d, cmd);
+            }
         }
         Ok(())
     }
 
-    /// Writes the frame's uniforms and descriptors and, in fragment mode, records the rotation
-    /// pass.
+    /// Writes the frame's uniforms and descriptors and, in fragment and texture modes, records
+    /// the rotation pass (and in texture mode the atlas's relighting).
     ///
     /// # Safety
     /// * As for [`MeshRenderer::record_upload`], after it; `frame.frame_slot`'s uniforms and
@@ -620,8 +752,8 @@ impl MeshRenderer {
             skin_colour: rgba(frame.skin_colour),
             fur: [
                 frame.fur_height,
-                frame.uv_repeat[0],
-                frame.uv_repeat[1],
+                self.uv_repeat[0],
+                self.uv_repeat[1],
                 1.0 / self.shells as f32,
             ],
             frames: [
@@ -641,7 +773,7 @@ impl MeshRenderer {
             *e = *v as f32;
         }
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
-        if frame.mode != Mode::Fragment {
+        if frame.mode == Mode::Floor {
             return Ok(());
         }
         let (Some(rotate), Some(light)) = (&self.rotate, &self.local_light) else {
@@ -664,13 +796,13 @@ impl MeshRenderer {
                 ],
                 &[],
             );
-            // The previous frame's vertex shaders read the buffer this pass rewrites.
+            // The previous frame's vertex shaders or atlas pass read the buffer rewritten here.
             barrier::record(
                 d,
                 cmd,
                 &[barrier::buffer(
                     light.raw,
-                    Access::VertexStorageRead,
+                    Access::StorageRead,
                     Access::ComputeWrite,
                 )],
                 &[],
@@ -682,12 +814,21 @@ impl MeshRenderer {
                 &[barrier::buffer(
                     light.raw,
                     Access::ComputeWrite,
-                    Access::VertexStorageRead,
+                    Access::StorageRead,
                 )],
                 &[],
             );
+            if frame.mode == Mode::Texture {
+                let atlas = self.atlas.as_ref().ok_or_else(destroyed)?;
+                atlas.record_relight(d, cmd, frame.frame_slot)?;
+            }
         }
         Ok(())
+    }
+
+    /// The lit atlas's size in texels (`[0, 0]` without texture mode).
+    pub fn atlas_size(&self) -> [u32; 2] {
+        self.atlas.as_ref().map_or([0, 0], |a| a.size())
     }
 
     /// Records the skin and shell draws into the host's active dynamic rendering (see the
@@ -769,7 +910,7 @@ impl MeshRenderer {
                     cmd,
                     &[barrier::buffer(
                         light.raw,
-                        Access::VertexStorageRead,
+                        Access::StorageRead,
                         Access::TransferRead,
                     )],
                     &[],
@@ -820,6 +961,9 @@ impl MeshRenderer {
         }
         if let Some(p) = self.rotate.take() {
             ctx.destroy_compute_pipeline(p);
+        }
+        if let Some(mut a) = self.atlas.take() {
+            result = result.and(a.destroy(ctx));
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {

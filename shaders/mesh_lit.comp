@@ -1,0 +1,59 @@
+#version 450
+// The lit atlas: once per frame, every texel of the mesh's UV chart and every shell relit,
+// light = sum_i e_i t_i with e the rotated light of the texel's triangle (mesh_rotate.comp)
+// interpolated at the texel's centre and t the tile's transfer at UV * repeat; stored as
+// (light / 4pi, density), so each shell fragment does one fetch (docs/meshes.md). One
+// invocation per texel walks all shells, reusing its interpolated light. BANDS is a
+// specialization constant.
+#extension GL_GOOGLE_include_directive : require
+#define SHELL_IO_NO_PUSH
+#define SHELL_IO_NO_FRAME
+#define MESH_IO_NO_PUSH
+#include "shell_io.glsl"
+#include "mesh_io.glsl"
+#include "transfer_layout.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(constant_id = 0) const int BANDS = 1;
+const uint LAYERS = TRANSFER_LAYERS(uint(BANDS * BANDS));
+
+struct AtlasTexel {
+    uvec4 v;    // the triangle's vertices; v.x = 0xffffffff: no triangle
+    vec4 bary;  // barycentrics of v.y and v.z
+};
+
+layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
+layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
+layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Map { AtlasTexel atlas[]; };
+layout(set = 0, binding = 5, rg16f) uniform writeonly image2DArray lit_out;
+
+void main() {
+    ivec3 size = imageSize(lit_out);
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (p.x >= size.x || p.y >= size.y) {
+        return;
+    }
+    AtlasTexel a = atlas[p.y * size.x + p.x];
+    if (a.v.x == 0xffffffffu) {
+        for (int s = 0; s < size.z; ++s) {
+            imageStore(lit_out, ivec3(p, s), vec4(0.0));
+        }
+        return;
+    }
+    float w0 = 1.0 - a.bary.x - a.bary.y;
+    vec4 e[16];
+    for (uint j = 0u; j < LAYERS; ++j) {
+        e[j] = w0 * local_env[a.v.x * LAYERS + j] + a.bary.x * local_env[a.v.y * LAYERS + j]
+             + a.bary.y * local_env[a.v.z * LAYERS + j];
+    }
+    vec2 tile_uv = (vec2(p) + 0.5) / vec2(size.xy) * mesh.fur.yz;
+    for (int s = 0; s < size.z; ++s) {
+        float light = 0.0;
+        for (uint j = 0u; j < LAYERS; ++j) {
+            light += dot(e[j], textureLod(transfer_tex, vec3(tile_uv, float(transfer_layer(uint(s), LAYERS, j))), 0.0));
+        }
+        float density = textureLod(density_tex, vec3(tile_uv, float(s)), 0.0).r;
+        imageStore(lit_out, ivec3(p, s), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), density, 0.0, 0.0));
+    }
+}
