@@ -1,13 +1,16 @@
 //! What `furprt bench` measures, as library calls: a timed GPU bake with its peak resident
-//! memory, the scaled scenes of `--scaling` and their log-log slope, and the bake's own data
-//! size. The CLI only formats. Figures: `docs/performance.md`.
+//! memory, the scaled scenes of `--scaling` and their log-log slope, the bake's own data
+//! size, and the frames of fur on a mesh (`--mesh`) in every mode and at 2 and 8 bands. The
+//! CLI only formats. Figures: `docs/performance.md`, `docs/meshes.md`.
 
 use std::time::Instant;
 
+use crate::accuracy::median;
 use crate::bake::{gpu::bake_gpu, BakeDesc};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
+use crate::render::{MeshSurface, MeshView, Mode, Offscreen};
 use crate::scene::{Scene, Storage};
 use crate::transfer::{Transfer, TransferLayout};
 
@@ -91,6 +94,114 @@ pub fn loglog_slope(points: &[(f64, f64)]) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
+/// `t` with `bands` bands: its coefficients cut off or padded with zeros. Frame times depend
+/// on the band count, not on the values, so this times any band count on one bake.
+pub fn with_bands(t: &Transfer, bands: usize) -> Transfer {
+    let (k_in, k_out) = (t.num_coeffs(), bands * bands);
+    let voxels = t.width * t.height * t.shells;
+    let mut data = vec![0.0; voxels * k_out];
+    for v in 0..voxels {
+        let n = k_in.min(k_out);
+        data[v * k_out..v * k_out + n].copy_from_slice(&t.data[v * k_in..v * k_in + n]);
+    }
+    Transfer {
+        bands,
+        data,
+        ..t.clone()
+    }
+}
+
+/// Frames of fur on a mesh ([`mesh_frames`]): median GPU milliseconds.
+#[derive(Clone, Debug)]
+pub struct MeshBench {
+    pub vertices: usize,
+    pub triangles: usize,
+    /// The lit atlas's size in texels.
+    pub atlas: [u32; 2],
+    /// Per band count (the scene's, 2 and 8): the frame in fragment, texture and floor mode.
+    pub frame_ms: Vec<(usize, [f64; 3])>,
+    /// The rotation pass alone (the pre-rendering work of a fragment-mode frame), at the
+    /// scene's band count.
+    pub rotation_ms: f64,
+    /// The rotation pass and the lit atlas's relighting (a texture-mode frame's), at the
+    /// scene's band count.
+    pub rotation_and_atlas_ms: f64,
+}
+
+/// Times `frames` frames (after 2 untimed) of `view`'s mesh at `size`, in fragment, texture and
+/// floor mode and at the scene's band count, 2 and 8 bands, alternating every configuration
+/// frame by frame (this machine's drift reaches all alike). `env(bands)` gives the light's
+/// coefficients.
+pub fn mesh_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &MeshView,
+    size: [u32; 2],
+    frames: u32,
+    env: &dyn Fn(usize) -> Result<Vec<f64>>,
+) -> Result<MeshBench> {
+    let mut band_counts = vec![transfer.bands];
+    band_counts.extend([2, 8].into_iter().filter(|b| *b != transfer.bands));
+    let surface = MeshSurface {
+        mesh: &view.mesh,
+        uv_repeat: view.uv_repeat,
+    };
+    let mut offs: Vec<(usize, Vec<f64>, Offscreen)> = vec![];
+    let built = (|| -> Result<()> {
+        for &b in &band_counts {
+            let t = with_bands(transfer, b);
+            let off = Offscreen::new_mesh(ctx, vol, &t, storage, size, &Mode::ALL, surface)?;
+            offs.push((b, env(b)?, off));
+        }
+        Ok(())
+    })();
+    let mut times = vec![[vec![], vec![], vec![]]; band_counts.len()];
+    let (mut rotation, mut both) = (vec![], vec![]);
+    let timed = built.and_then(|()| {
+        for round in 0..frames + 2 {
+            for (i, (_, e, off)) in offs.iter_mut().enumerate() {
+                for (m, mode) in [Mode::Fragment, Mode::Texture, Mode::Floor]
+                    .iter()
+                    .enumerate()
+                {
+                    let buffers = off.mesh_buffers()?;
+                    let f = view.frame(e, *mode, size, buffers, view.model);
+                    let (ms, _) = off.render_mesh(ctx, &f, false)?;
+                    if round >= 2 {
+                        times[i][m].push(ms);
+                        match (i, mode) {
+                            (0, Mode::Fragment) => rotation.push(off.last_prepare_ms()),
+                            (0, Mode::Texture) => both.push(off.last_prepare_ms()),
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    });
+    let atlas = offs.first().map_or([0, 0], |o| o.2.atlas_size());
+    let mut destroyed = Ok(());
+    for (_, _, mut off) in offs {
+        destroyed = destroyed.and(off.destroy(ctx));
+    }
+    timed?;
+    destroyed?;
+    Ok(MeshBench {
+        vertices: view.mesh.vertex_count(),
+        triangles: view.mesh.triangle_count(),
+        atlas,
+        frame_ms: band_counts
+            .iter()
+            .zip(times)
+            .map(|(b, [f, t, l])| (*b, [median(f), median(t), median(l)]))
+            .collect(),
+        rotation_ms: median(rotation),
+        rotation_and_atlas_ms: median(both),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,6 +215,21 @@ mod tests {
         assert!((loglog_slope(&pts).unwrap() - 0.9).abs() < 1e-12);
         assert_eq!(loglog_slope(&pts[..1]), None);
         assert_eq!(loglog_slope(&[(2.0, 1.0), (2.0, 5.0)]), None);
+    }
+
+    #[test]
+    fn with_bands_cuts_and_pads_every_voxel() {
+        let t = Transfer {
+            width: 1,
+            height: 2,
+            shells: 1,
+            bands: 2,
+            data: (0..8).map(f64::from).collect(),
+        };
+        assert_eq!(with_bands(&t, 1).data, vec![0.0, 4.0]);
+        let three = with_bands(&t, 3);
+        assert_eq!(&three.data[..5], &[0.0, 1.0, 2.0, 3.0, 0.0]);
+        assert_eq!(&three.data[9..13], &[4.0, 5.0, 6.0, 7.0]);
     }
 
     #[test]

@@ -596,7 +596,12 @@ fn the_lit_atlas_draws_what_fragment_reconstruction_draws() {
         },
     );
     let (view, _) = top_camera(4.5);
-    let frag = &torus_shots(Mode::Fragment, std::slice::from_ref(&e), &[Mat4::IDENTITY], &[view])[0];
+    let frag = &torus_shots(
+        Mode::Fragment,
+        std::slice::from_ref(&e),
+        &[Mat4::IDENTITY],
+        &[view],
+    )[0];
     let tex = &torus_shots(Mode::Texture, &[e], &[Mat4::IDENTITY], &[view])[0];
     let mean = frag.rgba.iter().sum::<f32>() / frag.rgba.len() as f32;
     let (d_mean, d_max) = (mean_abs_diff(frag, tex), max_abs_diff(frag, tex));

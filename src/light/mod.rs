@@ -49,9 +49,7 @@ pub enum Environment {
 impl Environment {
     /// The environment a scene describes; a probe path is taken relative to `base_dir`.
     pub fn from_desc(desc: &EnvironmentDesc, base_dir: Option<&Path>) -> Result<Self> {
-        let [rx, ry, rz] = desc.rotation_deg.map(f64::to_radians);
-        let rotation =
-            DMat3::from_rotation_z(rz) * DMat3::from_rotation_y(ry) * DMat3::from_rotation_x(rx);
+        let rotation = crate::scene::rotation_deg(desc.rotation_deg);
         let intensity = desc.intensity;
         let env = match desc.kind {
             EnvironmentKind::Constant => Environment::Constant(intensity),

@@ -8,11 +8,14 @@
 //!   `bench`: it uploads a baked transfer, owns a colour (`RGBA16F`, linear) and depth
 //!   (`D32`) target, renders frames, times them with GPU timestamps and reads pixels back.
 //! * [`tonemap`]: exposure and tone map for PNG output.
+//! * [`SceneView`], [`MeshView`]: what a scene file says about the camera, colours and
+//!   surface, as frame descriptions.
 
 mod abi;
 pub mod camera;
 pub mod mesh;
 pub mod shells;
+mod view;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -20,6 +23,7 @@ use gpu_allocator::MemoryLocation;
 pub use camera::Camera;
 pub use mesh::{MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
+pub use view::{light_rotation, MeshView, SceneView, SurfaceView};
 
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
@@ -89,6 +93,9 @@ pub struct Offscreen {
     width: u32,
     height: u32,
     frame_index: usize,
+    /// GPU milliseconds of the last frame's work before its rendering (uniforms, the mesh's
+    /// rotation pass and lit atlas, the patch's relighting).
+    prepare_ms: f64,
 }
 
 impl Offscreen {
@@ -160,6 +167,7 @@ impl Offscreen {
             width,
             height,
             frame_index: 0,
+            prepare_ms: 0.0,
         };
         match o.create(ctx, vol, transfer, storage, modes, surface) {
             Ok(()) => Ok(o),
@@ -236,7 +244,7 @@ impl Offscreen {
             ctx.device.create_query_pool(
                 &vk::QueryPoolCreateInfo::default()
                     .query_type(vk::QueryType::TIMESTAMP)
-                    .query_count(2),
+                    .query_count(3),
                 None,
             )
         }
@@ -330,6 +338,20 @@ impl Offscreen {
                 "Offscreen::mesh_upload",
                 "Offscreen::new_mesh",
             )),
+        }
+    }
+
+    /// GPU milliseconds of the last frame's work before its rendering: on a mesh, the rotation
+    /// pass (fragment mode) or the rotation pass and the lit atlas (texture mode).
+    pub fn last_prepare_ms(&self) -> f64 {
+        self.prepare_ms
+    }
+
+    /// The lit atlas's size in texels (`[0, 0]` on the patch or without texture mode).
+    pub fn atlas_size(&self) -> [u32; 2] {
+        match &self.technique {
+            Some(Technique::Mesh(m)) => m.0.atlas_size(),
+            _ => [0, 0],
         }
     }
 
@@ -432,9 +454,10 @@ impl Offscreen {
             let d = &ctx.device;
             // SAFETY: a fresh command buffer; every object is alive until the wait ends.
             unsafe {
-                d.cmd_reset_query_pool(cmd, queries, 0, 2);
+                d.cmd_reset_query_pool(cmd, queries, 0, 3);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
                 record(technique, cmd, Phase::Prepare)?;
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
                 barrier::record(
                     d,
                     cmd,
@@ -482,7 +505,7 @@ impl Offscreen {
                 let drawn = record(technique, cmd, Phase::Draw(extent));
                 d.cmd_end_rendering(cmd);
                 drawn?;
-                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
                 if read {
                     barrier::record(
                         d,
@@ -505,8 +528,8 @@ impl Offscreen {
             }
             Ok(())
         })?;
-        let mut stamps = [0u64; 2];
-        // SAFETY: both queries were written by the submission that just completed.
+        let mut stamps = [0u64; 3];
+        // SAFETY: the three queries were written by the submission that just completed.
         unsafe {
             ctx.device.get_query_pool_results(
                 queries,
@@ -516,8 +539,9 @@ impl Offscreen {
             )
         }
         .map_err(Error::vk("vkGetQueryPoolResults"))?;
-        let ms =
-            stamps[1].wrapping_sub(stamps[0]) as f64 * ctx.limits().timestamp_period as f64 * 1e-6;
+        let period = ctx.limits().timestamp_period as f64 * 1e-6;
+        let ms = stamps[2].wrapping_sub(stamps[0]) as f64 * period;
+        self.prepare_ms = stamps[1].wrapping_sub(stamps[0]) as f64 * period;
         let pixels = if read {
             let raw = readback.read()?;
             let rgba = raw
@@ -583,53 +607,4 @@ pub fn tonemap(frame: &Frame, exposure: f32) -> image::RgbImage {
             enc(frame.rgba[i + 2]),
         ])
     })
-}
-
-/// The camera, patch and colours of a scene, and the light angle convention.
-#[derive(Clone, Debug)]
-pub struct SceneView {
-    pub camera: Camera,
-    pub half_extent: f32,
-    pub fur_colour: [f32; 3],
-    pub skin_colour: [f32; 3],
-}
-
-impl SceneView {
-    pub fn from_scene(scene: &crate::Scene) -> SceneView {
-        let v = |a: [f64; 3]| glam::Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
-        let c = |a: [f64; 3]| a.map(|x| x as f32);
-        let tile = scene.volume.texel_size * scene.volume.width.max(scene.volume.height) as f64;
-        SceneView {
-            camera: Camera {
-                position: v(scene.camera.position),
-                target: v(scene.camera.target),
-                fov_deg: scene.camera.fov_deg as f32,
-            },
-            half_extent: (0.5 * scene.render.repeat * tile) as f32,
-            fur_colour: c(scene.render.fur_colour),
-            skin_colour: c(scene.render.skin_colour),
-        }
-    }
-
-    /// A frame of this view: `env` are the environment's SH coefficients.
-    pub fn frame<'a>(&self, env: &'a [f64], mode: Mode, width: u32, height: u32) -> FrameDesc<'a> {
-        FrameDesc {
-            model: glam::Mat4::IDENTITY,
-            view: self.camera.view(),
-            proj: self.camera.proj(width as f32 / height.max(1) as f32),
-            viewport: None,
-            half_extent: self.half_extent,
-            env,
-            fur_colour: self.fur_colour,
-            skin_colour: self.skin_colour,
-            mode,
-            frame_slot: 0,
-        }
-    }
-}
-
-/// `--light-angle`: the environment turned by `degrees` about the world x axis, so positive
-/// angles swing light from overhead toward the camera's side of the patch (−y) and down.
-pub fn light_rotation(degrees: f64) -> glam::DMat3 {
-    glam::DMat3::from_rotation_x(degrees.to_radians())
 }

@@ -119,7 +119,54 @@ pub struct Scene {
     pub environment: EnvironmentDesc,
     pub render: RenderSettings,
     pub camera: CameraDesc,
+    pub mesh: MeshSettings,
     pub layers: Vec<LayerDesc>,
+}
+
+/// What the fur grows on (`mesh.kind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshKind {
+    /// The flat tiled patch and its own renderer (the paper's setting).
+    Patch,
+    /// The patch as a mesh: its extent, tiles and fur height, through the mesh renderer.
+    Plane,
+    /// The built-in torus (`mesh::Mesh::torus`, radii 1 and 0.4).
+    Torus,
+    /// A glTF 2.0 file (`mesh.path`).
+    File,
+}
+
+/// The `[mesh]` table: the surface and how the tile is laid over it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MeshSettings {
+    pub kind: MeshKind,
+    /// A `.gltf` or `.glb` file, relative to the scene file's folder (`kind = "file"`).
+    pub path: String,
+    /// Fur height in the mesh's world units (torus and file).
+    pub fur_height: f64,
+    /// Tiles per unit of UV along u and v (torus and file).
+    pub uv_repeat: [f64; 2],
+    /// The mesh's rotation in degrees, applied as Rz·Ry·Rx (as `environment.rotation_deg`).
+    pub rotation_deg: [f64; 3],
+    /// Place the camera to frame the mesh (torus and file): it looks at the mesh's bounding
+    /// sphere from the direction of `camera.position − camera.target`, with the whole sphere
+    /// in view. Otherwise the camera is used as given.
+    pub frame_camera: bool,
+}
+
+impl Default for MeshSettings {
+    fn default() -> Self {
+        MeshSettings {
+            kind: MeshKind::Patch,
+            path: String::new(),
+            fur_height: 0.1,
+            uv_repeat: [16.0, 6.0],
+            rotation_deg: [0.0; 3],
+            frame_camera: true,
+        }
+    }
 }
 
 /// How shells are drawn.
@@ -231,6 +278,7 @@ impl Default for Scene {
             environment: EnvironmentDesc::default(),
             render: RenderSettings::default(),
             camera: CameraDesc::default(),
+            mesh: MeshSettings::default(),
             layers: vec![LayerDesc::undercoat(), LayerDesc::overcoat()],
         }
     }
@@ -309,6 +357,14 @@ impl LayerDesc {
             curvature: [0.0, 0.02],
         }
     }
+}
+
+/// The rotation `Rz·Ry·Rx` of angles `[x, y, z]` in degrees: the convention of
+/// `environment.rotation_deg` and `mesh.rotation_deg`.
+pub fn rotation_deg(angles: [f64; 3]) -> glam::DMat3 {
+    use glam::DMat3;
+    let [x, y, z] = angles.map(f64::to_radians);
+    DMat3::from_rotation_z(z) * DMat3::from_rotation_y(y) * DMat3::from_rotation_x(x)
 }
 
 /// Hard limits of scene values (also quoted in `default.toml`).
@@ -462,6 +518,27 @@ impl Scene {
                 "camera.position",
                 format!("{:?}", cam.position),
                 "a point other than camera.target".into(),
+            ));
+        }
+        let m = &self.mesh;
+        c.real("mesh.fur_height", m.fur_height, 0.0, MAX_SIZE)?;
+        for (i, r) in m.uv_repeat.iter().enumerate() {
+            if !r.is_finite() || *r <= 0.0 || *r > 1e4 {
+                return Err(c.field(
+                    &format!("mesh.uv_repeat[{i}]"),
+                    r,
+                    "finite, > 0 and <= 10000".into(),
+                ));
+            }
+        }
+        for (i, a) in m.rotation_deg.iter().enumerate() {
+            c.real(&format!("mesh.rotation_deg[{i}]"), *a, -1e6, 1e6)?;
+        }
+        if m.kind == MeshKind::File && m.path.is_empty() {
+            return Err(c.field(
+                "mesh.path",
+                "\"\"",
+                "a path to a .gltf or .glb file (mesh.kind = \"file\")".into(),
             ));
         }
         if self.layers.len() > MAX_LAYERS {

@@ -44,6 +44,10 @@ pub struct ViewArgs {
     /// Vertical field of view in degrees (default: the scene's camera.fov_deg).
     #[arg(long)]
     pub fov: Option<f64>,
+    /// What the fur grows on: `default` (the built-in torus), `plane`, `patch`, or a .gltf /
+    /// .glb file (default: the scene's mesh.kind).
+    #[arg(long, value_name = "default|plane|patch|FILE")]
+    pub mesh: Option<String>,
 }
 
 /// `x,y,z` → three finite numbers.
@@ -59,6 +63,20 @@ fn parse_vec3(s: &str) -> std::result::Result<[f64; 3], String> {
 }
 
 impl ViewArgs {
+    /// Only `--mesh` given (the rest as not given).
+    pub fn with_mesh(mesh: String) -> ViewArgs {
+        ViewArgs {
+            width: None,
+            height: None,
+            mode: None,
+            no_cache: false,
+            camera_position: None,
+            camera_target: None,
+            fov: None,
+            mesh: Some(mesh),
+        }
+    }
+
     /// Applies the camera flags to the scene and checks the result like a scene file.
     pub fn apply(&self, scene: &mut Scene) -> anyhow::Result<()> {
         if let Some(p) = self.camera_position {
@@ -69,6 +87,22 @@ impl ViewArgs {
         }
         if let Some(f) = self.fov {
             scene.camera.fov_deg = f;
+        }
+        if let Some(m) = &self.mesh {
+            use furprt::scene::MeshKind;
+            scene.mesh.kind = match m.as_str() {
+                "default" | "torus" => MeshKind::Torus,
+                "plane" => MeshKind::Plane,
+                "patch" => MeshKind::Patch,
+                file => {
+                    // A path on the command line is the caller's, relative to the working
+                    // folder (a scene file's is relative to its own folder).
+                    let p = std::path::absolute(file)
+                        .map_err(|e| anyhow::anyhow!("--mesh {file}: {e}"))?;
+                    scene.mesh.path = p.display().to_string();
+                    MeshKind::File
+                }
+            };
         }
         scene.validate("command line")?;
         Ok(())

@@ -11,7 +11,7 @@ use furprt::bake::{self, BakeDesc, Transfer};
 use furprt::bench;
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
-use furprt::render::{self, Mode, Offscreen, SceneView};
+use furprt::render::{self, MeshView, Mode, Offscreen, SceneView};
 use furprt::scene::BakeMethod;
 use furprt::sh::Basis;
 
@@ -19,7 +19,7 @@ use crate::args::GpuArgs;
 use crate::common::{context, fail_on_validation, load_scene, scene_dir};
 
 /// What `furprt bench` measures and how it prints it.
-#[derive(clap::Args, Clone, Copy, Debug)]
+#[derive(clap::Args, Clone, Debug)]
 pub struct BenchOpts {
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -41,6 +41,11 @@ pub struct BenchOpts {
     /// drift, which a 9 s march and a 1 s sweep, baked once each, see differently.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
     bake_rounds: u32,
+    /// Also time fur on a mesh (`default`: the built-in torus, `plane`, or a .gltf / .glb
+    /// file): every mode, the scene's band count, 2 and 8 bands, alternating frame by frame;
+    /// reported as `render.mesh`.
+    #[arg(long, value_name = "default|plane|FILE")]
+    mesh: Option<String>,
 }
 
 /// `furprt bench`: the GPU bake and the CPU bake of one scene, the environment projection,
@@ -53,9 +58,20 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         height,
         scaling,
         bake_rounds,
-    } = *opts;
+        ..
+    } = opts.clone();
     let dir = scene_dir(scene_path);
     let scene = load_scene(scene_path)?;
+    // The mesh of `--mesh`, read before any bake so that a bad file fails at once.
+    let mesh_view = match &opts.mesh {
+        None => None,
+        Some(m) => {
+            let mut s = scene.clone();
+            crate::args::ViewArgs::with_mesh(m.clone()).apply(&mut s)?;
+            let view = MeshView::from_scene(&s, dir.as_deref())?;
+            Some(view.ok_or_else(|| anyhow::anyhow!("--mesh {m}: not a mesh"))?)
+        }
+    };
     let (w, h) = (width.unwrap_or(1280), height.unwrap_or(1024));
     let ctx = context(gpu)?;
     let vol = DensityVolume::from_scene(&scene);
@@ -163,7 +179,28 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     let destroyed = off.destroy(&ctx);
     result?;
     destroyed?;
+    let mesh_bench = match &mesh_view {
+        None => None,
+        Some(view) => {
+            eprintln!("bench: mesh, 3 modes × {{scene's, 2, 8}} bands, {frames} frames each at {w}×{h} ...");
+            let env_for = |b: usize| -> furprt::Result<Vec<f64>> {
+                Ok(env.project(&Basis::new(b), &desc.directions))
+            };
+            Some(bench::mesh_frames(
+                &ctx,
+                &vol,
+                (&transfer, scene.bake.storage),
+                view,
+                [w, h],
+                frames,
+                &env_for,
+            )?)
+        }
+    };
     fail_on_validation(&ctx)?;
+    let mesh_json = mesh_bench
+        .as_ref()
+        .map(|m| mesh_json(m, opts.mesh.as_deref().unwrap_or("")));
     let scene_name = scene_path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| "<default>".into());
@@ -205,6 +242,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 "fragment": times.get("fragment"),
                 "floor": times.get("floor"),
             },
+            "mesh": mesh_json,
         },
     });
     if json {
@@ -265,6 +303,69 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             f("floor"),
             f("texture") / f("floor")
         );
+        if let Some(m) = &mesh_bench {
+            print_mesh(m);
+        }
     }
     Ok(())
+}
+
+/// The ratio the mesh bench's checks are stated in.
+fn ratio(a: f64, b: f64) -> f64 {
+    a / b
+}
+
+/// `render.mesh` of `furprt bench --json`: per band count the frame of each mode, the floor,
+/// the rotation pass alone and with the lit atlas, and the ratios of docs/meshes.md.
+fn mesh_json(m: &bench::MeshBench, mesh: &str) -> serde_json::Value {
+    let at = |b: usize| m.frame_ms.iter().find(|(n, _)| *n == b).map(|(_, t)| *t);
+    let (own_bands, own) = m.frame_ms[0];
+    let per_bands: serde_json::Map<String, serde_json::Value> = m
+        .frame_ms
+        .iter()
+        .map(|(b, [f, t, l])| {
+            (
+                b.to_string(),
+                serde_json::json!({"fragment": f, "texture": t, "floor": l}),
+            )
+        })
+        .collect();
+    let eight_over_two = |i: usize| at(8).zip(at(2)).map(|(e, t)| ratio(e[i], t[i]));
+    serde_json::json!({
+        "mesh": mesh,
+        "vertices": m.vertices,
+        "triangles": m.triangles,
+        "atlas": m.atlas,
+        "bands": own_bands,
+        "frame_ms": {"fragment": own[0], "texture": own[1], "floor": own[2]},
+        "frame_ms_by_bands": per_bands,
+        "rotation_ms": m.rotation_ms,
+        "rotation_and_atlas_ms": m.rotation_and_atlas_ms,
+        "ratios": {
+            "texture_over_floor": ratio(own[1], own[2]),
+            "fragment_over_floor": ratio(own[0], own[2]),
+            "texture_8_over_2_bands": eight_over_two(1),
+            "fragment_8_over_2_bands": eight_over_two(0),
+            "rotation_share_of_texture_frame": ratio(m.rotation_ms, own[1]),
+            "rotation_share_of_fragment_frame": ratio(m.rotation_ms, own[0]),
+        },
+    })
+}
+
+fn print_mesh(m: &bench::MeshBench) {
+    println!(
+        "mesh                  {} vertices, {} triangles, lit atlas {}×{}",
+        m.vertices, m.triangles, m.atlas[0], m.atlas[1]
+    );
+    for (b, [f, t, l]) in &m.frame_ms {
+        println!(
+            "mesh frame, {b} bands   texture {t:8.1} ms, fragment {f:8.1} ms, floor {l:8.1} ms   (texture / floor = {:.2}, fragment / floor = {:.2})",
+            ratio(*t, *l),
+            ratio(*f, *l)
+        );
+    }
+    println!(
+        "mesh rotation pass    {:10.2} ms   (with the lit atlas {:.2} ms)",
+        m.rotation_ms, m.rotation_and_atlas_ms
+    );
 }

@@ -42,7 +42,7 @@ enum Command {
     Bake(bake::BakeArgs),
     /// List the Vulkan devices and what each lacks for furprt.
     Devices,
-    /// Render the fur patch to a PNG (tone-mapped) or EXR (linear) image.
+    /// Render the fur (on the patch or a mesh) to a PNG (tone-mapped) or EXR (linear) image.
     Render {
         scene: Option<PathBuf>,
         #[arg(short, long)]
@@ -55,7 +55,8 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
-    /// Render the light rotating around the fur (the paper's Figure 5) to a GIF or a folder.
+    /// Render the light rotating around the fur (the paper's Figure 5), or a mesh turning
+    /// under it, to a GIF or a folder.
     Animate {
         scene: Option<PathBuf>,
         /// Output .gif, or a folder for numbered PNG frames.
@@ -63,6 +64,10 @@ enum Command {
         output: PathBuf,
         #[arg(long, default_value_t = 24)]
         frames: u32,
+        /// What turns: the light (over the top, −90° to 90°) or, on a mesh, the mesh (once
+        /// around the world z axis).
+        #[arg(long, value_enum, default_value_t = render::Turn::Light)]
+        turn: render::Turn,
         #[command(flatten)]
         view: ViewArgs,
         #[command(flatten)]
@@ -142,9 +147,10 @@ fn run(cli: Cli) -> Result<()> {
             scene,
             output,
             frames,
+            turn,
             view,
             gpu,
-        } => render::animate(scene, output, frames, view, gpu),
+        } => render::animate(scene, output, frames, turn, view, gpu),
         Command::Bench { scene, opts, gpu } => bench::run(scene.as_deref(), &opts, &gpu),
         Command::Accuracy(args) => measure::accuracy(args),
         Command::EnvBands { scene, max_bands } => measure::env_bands(scene, max_bands),

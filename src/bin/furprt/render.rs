@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 
 use furprt::bake::BakeDesc;
 use furprt::light::Environment;
-use furprt::render::{self, Mode, Offscreen, SceneView};
+use furprt::render::{self, Mode, SurfaceView};
 use furprt::sh::Basis;
 
 use crate::args::{GpuArgs, ViewArgs};
@@ -35,9 +35,9 @@ pub fn render(
         .rotated(render::light_rotation(light_angle));
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
-    let mut off = Offscreen::new(&ctx, &vol, &t, scene.bake.storage, w, h, &[mode])?;
-    let sv = SceneView::from_scene(&scene);
-    let result = off.render(&ctx, &sv.frame(&e, mode, w, h), true);
+    let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], &[mode])?;
+    let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let destroyed = off.destroy(&ctx);
     let (ms, frame) = result?;
     destroyed?;
@@ -52,10 +52,18 @@ pub fn render(
     Ok(())
 }
 
+/// What `furprt animate` turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Turn {
+    Light,
+    Mesh,
+}
+
 pub fn animate(
     scene: Option<PathBuf>,
     output: PathBuf,
     frames: u32,
+    turn: Turn,
     view: ViewArgs,
     gpu: GpuArgs,
 ) -> Result<()> {
@@ -81,17 +89,30 @@ pub fn animate(
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);
-    let sv = SceneView::from_scene(&scene);
-    let mut off = Offscreen::new(&ctx, &vol, &t, scene.bake.storage, w, h, &[mode])?;
+    let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+    if turn == Turn::Mesh && matches!(surface, SurfaceView::Patch(_)) {
+        bail!(
+            "--turn mesh needs a mesh (--mesh, or mesh.kind in the scene); the patch does not turn"
+        );
+    }
+    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], &[mode])?;
+    let still = env.project(&basis, &desc.directions);
     let mut images = vec![];
     let result = (|| -> Result<()> {
         for i in 0..frames {
-            // The light swings from behind the patch over the top to the camera's side.
-            let angle = -90.0 + 180.0 * i as f64 / (frames.max(2) - 1) as f64;
-            let e = env
-                .rotated(render::light_rotation(angle))
-                .project(&basis, &desc.directions);
-            let (_, frame) = off.render(&ctx, &sv.frame(&e, mode, w, h), true)?;
+            let (e, turn_deg) = match turn {
+                // The light swings from behind the patch over the top to the camera's side.
+                Turn::Light => {
+                    let angle = -90.0 + 180.0 * i as f64 / (frames.max(2) - 1) as f64;
+                    let e = env
+                        .rotated(render::light_rotation(angle))
+                        .project(&basis, &desc.directions);
+                    (e, 0.0)
+                }
+                // The mesh turns once around, under a still light.
+                Turn::Mesh => (still.clone(), 360.0 * i as f32 / frames as f32),
+            };
+            let (_, frame) = surface.render(&ctx, &mut off, &e, mode, [w, h], turn_deg)?;
             let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
             let img = render::tonemap(&frame, scene.render.exposure as f32);
             if is_gif {

@@ -1,0 +1,264 @@
+//! What a scene file says about viewing: the camera, the colours and the surface, turned into
+//! frame descriptions for the patch ([`SceneView`]) and for a mesh ([`MeshView`]), and the
+//! `--light-angle` convention.
+
+use glam::{DMat3, Mat4, Vec3};
+
+use super::camera::Camera;
+use super::mesh::{MeshBuffers, MeshFrameDesc};
+use super::shells::{FrameDesc, Mode};
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::scene::{rotation_deg, MeshKind, Scene};
+
+/// The camera, patch and colours of a scene, and the light angle convention.
+#[derive(Clone, Debug)]
+pub struct SceneView {
+    pub camera: Camera,
+    pub half_extent: f32,
+    pub fur_colour: [f32; 3],
+    pub skin_colour: [f32; 3],
+}
+
+impl SceneView {
+    pub fn from_scene(scene: &crate::Scene) -> SceneView {
+        let v = |a: [f64; 3]| glam::Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        let c = |a: [f64; 3]| a.map(|x| x as f32);
+        let tile = scene.volume.texel_size * scene.volume.width.max(scene.volume.height) as f64;
+        SceneView {
+            camera: Camera {
+                position: v(scene.camera.position),
+                target: v(scene.camera.target),
+                fov_deg: scene.camera.fov_deg as f32,
+            },
+            half_extent: (0.5 * scene.render.repeat * tile) as f32,
+            fur_colour: c(scene.render.fur_colour),
+            skin_colour: c(scene.render.skin_colour),
+        }
+    }
+
+    /// A frame of this view: `env` are the environment's SH coefficients.
+    pub fn frame<'a>(&self, env: &'a [f64], mode: Mode, width: u32, height: u32) -> FrameDesc<'a> {
+        FrameDesc {
+            model: glam::Mat4::IDENTITY,
+            view: self.camera.view(),
+            proj: self.camera.proj(width as f32 / height.max(1) as f32),
+            viewport: None,
+            half_extent: self.half_extent,
+            env,
+            fur_colour: self.fur_colour,
+            skin_colour: self.skin_colour,
+            mode,
+            frame_slot: 0,
+        }
+    }
+}
+
+/// `--light-angle`: the environment turned by `degrees` about the world x axis, so positive
+/// angles swing light from overhead toward the camera's side of the patch (−y) and down.
+pub fn light_rotation(degrees: f64) -> DMat3 {
+    DMat3::from_rotation_x(degrees.to_radians())
+}
+
+/// Segments of the built-in torus around z and around the tube.
+pub const TORUS_SEGMENTS: [u32; 2] = [96, 48];
+/// The built-in torus's radii (centre to tube centre, tube).
+pub const TORUS_RADII: [f32; 2] = [1.0, 0.4];
+
+/// A scene's mesh, tile layout, placement, camera and colours (`[mesh]`, `[camera]`,
+/// `[render]`).
+#[derive(Clone, Debug)]
+pub struct MeshView {
+    pub kind: MeshKind,
+    pub mesh: Mesh,
+    pub uv_repeat: [f32; 2],
+    pub fur_height: f32,
+    /// Mesh → world: `mesh.rotation_deg`.
+    pub model: Mat4,
+    pub camera: Camera,
+    pub fur_colour: [f32; 3],
+    pub skin_colour: [f32; 3],
+}
+
+impl MeshView {
+    /// The mesh of `scene` (`None` for the patch); a file is read relative to `base_dir`.
+    /// A plane takes the patch's extent, tiles, fur height and camera; a torus or a file
+    /// takes `[mesh]`'s, and with `mesh.frame_camera` a camera framing it.
+    pub fn from_scene(
+        scene: &Scene,
+        base_dir: Option<&std::path::Path>,
+    ) -> Result<Option<MeshView>> {
+        let patch = SceneView::from_scene(scene);
+        let m = &scene.mesh;
+        let repeat = m.uv_repeat.map(|r| r as f32);
+        let (mesh, uv_repeat, fur_height) = match m.kind {
+            MeshKind::Patch => return Ok(None),
+            MeshKind::Plane => {
+                let r = scene.render.repeat as f32;
+                (
+                    Mesh::plane(patch.half_extent, 16)?,
+                    [r, r],
+                    scene.fur_height() as f32,
+                )
+            }
+            MeshKind::Torus => {
+                let [big, small] = TORUS_RADII;
+                let [s, r] = TORUS_SEGMENTS;
+                (Mesh::torus(big, small, s, r)?, repeat, m.fur_height as f32)
+            }
+            MeshKind::File => {
+                let p = std::path::Path::new(&m.path);
+                let path = match base_dir {
+                    Some(b) if p.is_relative() => b.join(p),
+                    _ => p.to_path_buf(),
+                };
+                (Mesh::load_gltf(&path)?, repeat, m.fur_height as f32)
+            }
+        };
+        let rotation = rotation_deg(m.rotation_deg);
+        let model = Mat4::from_mat3(rotation.as_mat3());
+        let mut camera = patch.camera;
+        if m.frame_camera && m.kind != MeshKind::Plane {
+            camera = framing(&mesh, model, camera)?;
+        }
+        Ok(Some(MeshView {
+            kind: m.kind,
+            mesh,
+            uv_repeat,
+            fur_height,
+            model,
+            camera,
+            fur_colour: patch.fur_colour,
+            skin_colour: patch.skin_colour,
+        }))
+    }
+
+    /// A frame of this view over the uploaded `buffers`; `model` replaces the view's own
+    /// placement (an animation turns it).
+    pub fn frame<'a>(
+        &self,
+        env: &'a [f64],
+        mode: Mode,
+        [width, height]: [u32; 2],
+        mesh: MeshBuffers,
+        model: Mat4,
+    ) -> MeshFrameDesc<'a> {
+        MeshFrameDesc {
+            model,
+            view: self.camera.view(),
+            proj: self.camera.proj(width as f32 / height.max(1) as f32),
+            viewport: None,
+            mesh,
+            fur_height: self.fur_height,
+            env,
+            fur_colour: self.fur_colour,
+            skin_colour: self.skin_colour,
+            mode,
+            frame_slot: 0,
+        }
+    }
+}
+
+/// `camera` moved to look at the bounding sphere of `mesh` placed by `model` from the
+/// direction it looked from, at the distance where the sphere (and the fur on it, 10 %
+/// margin) fills the vertical field of view.
+fn framing(mesh: &Mesh, model: Mat4, camera: Camera) -> Result<Camera> {
+    let p: Vec<Vec3> = mesh
+        .positions
+        .iter()
+        .map(|p| model.transform_point3(*p))
+        .collect();
+    let (lo, hi) = p
+        .iter()
+        .fold((Vec3::MAX, Vec3::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+    let centre = 0.5 * (lo + hi);
+    let radius = p
+        .iter()
+        .map(|v| (*v - centre).length())
+        .fold(0.0f32, f32::max);
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(Error::Argument {
+            field: "mesh",
+            value: format!("bounding radius {radius}"),
+            allowed: "a mesh of some extent (to frame the camera; or mesh.frame_camera = false)"
+                .into(),
+        });
+    }
+    let dir = (camera.position - camera.target).normalize_or(Vec3::new(0.0, -0.6, 0.8));
+    let half = (0.5 * camera.fov_deg).to_radians();
+    let distance = 1.1 * radius / half.sin();
+    Ok(Camera {
+        position: centre + dir * distance,
+        target: centre,
+        fov_deg: camera.fov_deg,
+    })
+}
+
+/// What a scene draws: the patch or a mesh, ready to build an [`super::Offscreen`] for and to
+/// render frames of (the CLI's `render`, `animate` and `golden` paths share this).
+#[derive(Clone, Debug)]
+pub enum SurfaceView {
+    Patch(SceneView),
+    Mesh(MeshView),
+}
+
+impl SurfaceView {
+    /// `scene`'s surface (`mesh.kind`); a mesh file is read relative to `base_dir`.
+    pub fn from_scene(scene: &Scene, base_dir: Option<&std::path::Path>) -> Result<SurfaceView> {
+        Ok(match MeshView::from_scene(scene, base_dir)? {
+            Some(m) => SurfaceView::Mesh(m),
+            None => SurfaceView::Patch(SceneView::from_scene(scene)),
+        })
+    }
+
+    /// An offscreen renderer of this surface for `modes` at `size`.
+    pub fn offscreen(
+        &self,
+        ctx: &crate::gpu::Context,
+        vol: &crate::fur::DensityVolume,
+        transfer: &crate::transfer::Transfer,
+        storage: crate::scene::Storage,
+        size: [u32; 2],
+        modes: &[Mode],
+    ) -> Result<super::Offscreen> {
+        match self {
+            SurfaceView::Patch(_) => {
+                super::Offscreen::new(ctx, vol, transfer, storage, size[0], size[1], modes)
+            }
+            SurfaceView::Mesh(m) => super::Offscreen::new_mesh(
+                ctx,
+                vol,
+                transfer,
+                storage,
+                size,
+                modes,
+                super::MeshSurface {
+                    mesh: &m.mesh,
+                    uv_repeat: m.uv_repeat,
+                },
+            ),
+        }
+    }
+
+    /// Renders one frame of `env` in `mode`; a mesh is first turned by `turn_deg` about the
+    /// world z axis (an animation). Returns the GPU time and the pixels.
+    pub fn render(
+        &self,
+        ctx: &crate::gpu::Context,
+        off: &mut super::Offscreen,
+        env: &[f64],
+        mode: Mode,
+        size: [u32; 2],
+        turn_deg: f32,
+    ) -> Result<(f64, Option<super::Frame>)> {
+        let read = true;
+        match self {
+            SurfaceView::Patch(v) => off.render(ctx, &v.frame(env, mode, size[0], size[1]), read),
+            SurfaceView::Mesh(m) => {
+                let model = Mat4::from_rotation_z(turn_deg.to_radians()) * m.model;
+                let f = m.frame(env, mode, size, off.mesh_buffers()?, model);
+                off.render_mesh(ctx, &f, read)
+            }
+        }
+    }
+}
