@@ -452,3 +452,174 @@ fn bake_explain_counts_lattice_directions() {
     assert_eq!(walked, walked_snapped);
     assert!(snapped > plain, "{snapped} vs {plain} of {walked}");
 }
+
+/// `render --mesh` draws the built-in torus and the plane (every mode the mesh renderer has),
+/// `animate --turn mesh` turns it, and `bench --mesh` reports `render.mesh` with its fields.
+#[test]
+fn render_animate_and_bench_draw_fur_on_a_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let s = scene.to_str().unwrap();
+    for (mesh, mode) in [
+        ("default", "texture"),
+        ("default", "fragment"),
+        ("plane", "floor"),
+    ] {
+        let png = dir.path().join(format!("{mesh}-{mode}.png"));
+        let out = furprt_env(
+            &[
+                "render",
+                s,
+                "-o",
+                png.to_str().unwrap(),
+                "--mesh",
+                mesh,
+                "--mode",
+                mode,
+                "--width",
+                "64",
+                "--height",
+                "48",
+                "--validate",
+            ],
+            &cache,
+        );
+        assert!(
+            out.status.success(),
+            "{mesh} {mode}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (64, 48));
+    }
+    let folder = dir.path().join("turn");
+    let out = furprt_env(
+        &[
+            "animate",
+            s,
+            "-o",
+            folder.to_str().unwrap(),
+            "--mesh",
+            "default",
+            "--turn",
+            "mesh",
+            "--frames",
+            "2",
+            "--width",
+            "40",
+            "--height",
+            "32",
+            "--validate",
+        ],
+        &cache,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (a, b) = (folder.join("frame0000.png"), folder.join("frame0001.png"));
+    assert_ne!(
+        std::fs::read(a).unwrap(),
+        std::fs::read(b).unwrap(),
+        "the mesh turned"
+    );
+    let out = furprt_env(
+        &[
+            "bench",
+            s,
+            "--json",
+            "--frames",
+            "1",
+            "--width",
+            "48",
+            "--height",
+            "32",
+            "--mesh",
+            "default",
+            "--validate",
+        ],
+        &cache,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let m = &v["render"]["mesh"];
+    assert_eq!(m["vertices"], 97 * 49);
+    assert_eq!(m["bands"], 3);
+    for b in ["3", "2", "8"] {
+        for k in ["fragment", "texture", "floor"] {
+            assert!(
+                m["frame_ms_by_bands"][b][k].as_f64().unwrap() > 0.0,
+                "{b} bands, {k}"
+            );
+        }
+    }
+    assert!(m["rotation_ms"].as_f64().unwrap() > 0.0);
+    assert!(m["rotation_and_atlas_ms"].as_f64().unwrap() > m["rotation_ms"].as_f64().unwrap());
+    for k in [
+        "texture_over_floor",
+        "fragment_over_floor",
+        "texture_8_over_2_bands",
+        "rotation_share_of_texture_frame",
+    ] {
+        assert!(m["ratios"][k].as_f64().unwrap() > 0.0, "ratios.{k}");
+    }
+}
+
+/// Hostile meshes on the command line: a directory, a missing file, a truncated .glb and a
+/// turning patch each give one line on stderr, exit 1 and write nothing.
+#[test]
+fn hostile_meshes_give_one_line_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let s = scene.to_str().unwrap();
+    let png = dir.path().join("out.png");
+    let truncated = dir.path().join("cut.glb");
+    std::fs::write(&truncated, b"glTF\x02\x00\x00\x00\xff\x00\x00\x00JSON").unwrap();
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    for (mesh, want) in [
+        (sub.to_str().unwrap(), "is a directory"),
+        ("missing.glb", "missing.glb"),
+        (truncated.to_str().unwrap(), "cut.glb"),
+    ] {
+        let err = one_line_error(furprt_env(
+            &[
+                "render",
+                s,
+                "-o",
+                png.to_str().unwrap(),
+                "--mesh",
+                mesh,
+                "--width",
+                "32",
+                "--height",
+                "32",
+            ],
+            &cache,
+        ));
+        assert!(err.contains(want), "{mesh}: {err}");
+        assert!(!png.exists(), "{mesh}: output left behind");
+    }
+    let gif = dir.path().join("a.gif");
+    let err = one_line_error(furprt_env(
+        &[
+            "animate",
+            s,
+            "-o",
+            gif.to_str().unwrap(),
+            "--turn",
+            "mesh",
+            "--frames",
+            "2",
+        ],
+        &cache,
+    ));
+    assert!(err.contains("--turn mesh"), "{err}");
+    assert!(!gif.exists());
+}

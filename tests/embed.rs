@@ -86,6 +86,55 @@ fn host_engine_example_draws_fur_over_its_own_geometry() {
     assert!(!plane(img.get_pixel(mid.0, mid.1)));
 }
 
+/// `examples/embed_mesh.rs` (fur on the host's own torus buffers, the vertices rewritten and
+/// the model turned between its two frames) exits 0 under validation; both frames show the
+/// host's plane and fur, and the second differs from the first where the torus is.
+#[test]
+fn host_engine_example_draws_fur_on_its_own_animated_mesh() {
+    let exe = std::env::current_exe().unwrap();
+    let bin = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .unwrap()
+        .join("examples")
+        .join("embed_mesh");
+    assert!(bin.exists(), "{} (built by cargo test)", bin.display());
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("mesh.png");
+    let out = std::process::Command::new(&bin).arg(&png).output().unwrap();
+    assert!(
+        out.status.success(),
+        "embed_mesh failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let second = image::open(&png).unwrap().to_rgb8();
+    let first = image::open(dir.path().join("mesh-frame0.png"))
+        .unwrap()
+        .to_rgb8();
+    let fur = |p: &image::Rgb<u8>| p.0[0] as i32 > p.0[2] as i32 + 8;
+    let n = (second.width() * second.height()) as usize;
+    for img in [&first, &second] {
+        let fur_px = img.pixels().filter(|p| fur(p)).count();
+        assert!(fur_px > n / 10, "fur missing: {fur_px} of {n}");
+        let corner = img.get_pixel(2, img.height() - 3).0;
+        assert!(
+            corner[2] > corner[0] + 80,
+            "the host's plane in the corner: {corner:?}"
+        );
+    }
+    let changed = first
+        .pixels()
+        .zip(second.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+        .count();
+    eprintln!("embed_mesh: {changed} of {n} pixels changed between the frames");
+    assert!(
+        changed > n / 20,
+        "the animation moved too little: {changed} of {n}"
+    );
+}
+
 /// Everything a host lacks is reported at once, and nothing is created.
 #[test]
 fn host_requirements_are_checked_all_at_once() {

@@ -656,3 +656,28 @@ fn the_lit_atlas_refuses_a_chart_that_overlaps_itself() {
         ok.destroy(ctx).unwrap();
     });
 }
+
+/// Golden image of the default mesh (the built-in torus, `--mesh default`) on the small scene,
+/// in texture mode through the scene's own framing (tests/common/golden.rs; bless with
+/// tools/bless.sh).
+#[test]
+fn golden_default_mesh() {
+    let mut scene = small_scene();
+    scene.mesh.kind = furprt::scene::MeshKind::Torus;
+    let (vol, t) = baked(&scene);
+    let env = env_coeffs(
+        &scene,
+        &Environment::from_desc(&scene.environment, None).unwrap(),
+    );
+    let surface = furprt::render::SurfaceView::from_scene(&scene, None).unwrap();
+    let frame = with_gpu(|ctx| {
+        let mut off = surface
+            .offscreen(ctx, &vol, &t, scene.bake.storage, [W, H], &[Mode::Texture])
+            .unwrap();
+        let f = surface.render(ctx, &mut off, &env, Mode::Texture, [W, H], 0.0);
+        off.destroy(ctx).unwrap();
+        f.unwrap().1.unwrap()
+    });
+    let img = furprt::render::tonemap(&frame, scene.render.exposure as f32);
+    common::golden::check("mesh_torus", &img);
+}

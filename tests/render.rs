@@ -3,8 +3,6 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-
 use common::with_gpu;
 use furprt::bake::{bake_cpu, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
@@ -273,85 +271,16 @@ fn constant_light_reconstructs_the_white_furnace_value() {
     }
 }
 
-fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
-}
-
-/// Golden image of a small scene in texture mode. Metric: per-channel 8-bit difference after
-/// the tone map; passes when the mean is ≤ 1.0 and at most 0.5 % of channels differ by > 8.
-/// On failure `target/golden/<name>-actual.png` and `-difference.png` are written. Blessing
-/// is explicit: `FURPRT_BLESS=1 cargo test --release --test render golden` (tools/bless.sh).
+/// Golden image of a small scene in texture mode (tests/common/golden.rs has the metric;
+/// blessing is explicit: `tools/bless.sh`).
 #[test]
 fn golden_small_scene_texture_mode() {
     let (scene, vol, t, env) = small_baked(|_| {});
     let frame = &render(&scene, &vol, &t, &env, &[Mode::Texture])[0];
-    let actual = furprt::render::tonemap(frame, scene.render.exposure as f32);
-    let name = "small_texture";
-    let golden = golden_dir().join(format!("{name}.png"));
-    if std::env::var_os("FURPRT_BLESS").is_some() {
-        actual.save(&golden).unwrap();
-        eprintln!("blessed {}", golden.display());
-        return;
-    }
-    let out_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/golden");
-    let fail = |why: String, diff: Option<image::RgbImage>| -> ! {
-        std::fs::create_dir_all(&out_dir).unwrap();
-        actual
-            .save(out_dir.join(format!("{name}-actual.png")))
-            .unwrap();
-        if let Some(d) = diff {
-            d.save(out_dir.join(format!("{name}-difference.png")))
-                .unwrap();
-        }
-        panic!(
-            "{why}; wrote {}/{name}-actual.png (bless with tools/bless.sh)",
-            out_dir.display()
-        );
-    };
-    let Ok(expected) = image::open(&golden) else {
-        fail(format!("no golden image at {}", golden.display()), None);
-    };
-    let expected = expected.to_rgb8();
-    if expected.dimensions() != actual.dimensions() {
-        fail(
-            format!(
-                "size {:?} vs golden {:?}",
-                actual.dimensions(),
-                expected.dimensions()
-            ),
-            None,
-        );
-    }
-    let mut diff = image::RgbImage::new(W, H);
-    let (mut sum, mut big, mut n) = (0u64, 0u64, 0u64);
-    for (x, y, p) in actual.enumerate_pixels() {
-        let q = expected.get_pixel(x, y);
-        let mut dp = [0u8; 3];
-        for c in 0..3 {
-            let d = (p[c] as i32 - q[c] as i32).unsigned_abs();
-            sum += d as u64;
-            big += (d > 8) as u64;
-            n += 1;
-            dp[c] = (d * 8).min(255) as u8;
-        }
-        diff.put_pixel(x, y, image::Rgb(dp));
-    }
-    let mean = sum as f64 / n as f64;
-    let frac = big as f64 / n as f64;
-    eprintln!(
-        "golden {name}: mean diff {mean:.3}, {:.3} % over 8",
-        100.0 * frac
+    common::golden::check(
+        "small_texture",
+        &furprt::render::tonemap(frame, scene.render.exposure as f32),
     );
-    if mean > 1.0 || frac > 0.005 {
-        fail(
-            format!(
-                "differs from {}: mean {mean:.3}, {:.3} % of channels over 8",
-                golden.display(),
-                100.0 * frac
-            ),
-            Some(diff),
-        );
-    }
 }
 
 /// A probe, written by furprt as .hdr and .exr, loads back and lights the fur.

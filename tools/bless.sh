@@ -3,4 +3,4 @@
 # the tests themselves; review the new images before committing them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-FURPRT_BLESS=1 cargo test --release --test render golden -- --nocapture
+FURPRT_BLESS=1 cargo test --release --test render --test mesh_render golden -- --nocapture

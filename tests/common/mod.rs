@@ -2,6 +2,9 @@
 //! validation message (also those sent while the context is destroyed) and on live
 //! allocations at teardown.
 
+#[allow(dead_code)] // not every test binary compares golden images
+pub mod golden;
+
 use furprt::gpu::{Context, ContextDesc};
 
 #[allow(dead_code)] // not every test binary that shares this module touches the GPU

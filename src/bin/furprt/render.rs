@@ -30,12 +30,13 @@ pub fn render(
         view.height.unwrap_or(scene.render.height),
     );
     let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
+    // The mesh is read before the bake, so a bad file fails at once.
+    let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
     let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?
         .rotated(render::light_rotation(light_angle));
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
-    let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
     let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], &[mode])?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let destroyed = off.destroy(&ctx);
@@ -85,16 +86,16 @@ pub fn animate(
     }
     let (w, h) = (view.width.unwrap_or(480), view.height.unwrap_or(384));
     let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
-    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
-    let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
-    let desc = BakeDesc::from_scene(&scene)?;
-    let basis = Basis::new(desc.bands);
     let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
     if turn == Turn::Mesh && matches!(surface, SurfaceView::Patch(_)) {
         bail!(
             "--turn mesh needs a mesh (--mesh, or mesh.kind in the scene); the patch does not turn"
         );
     }
+    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+    let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+    let desc = BakeDesc::from_scene(&scene)?;
+    let basis = Basis::new(desc.bands);
     let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], &[mode])?;
     let still = env.project(&basis, &desc.directions);
     let mut images = vec![];

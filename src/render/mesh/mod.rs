@@ -35,8 +35,8 @@
 //!   (skinning): its writes must be visible to `COMPUTE_SHADER` storage reads and
 //!   `VERTEX_ATTRIBUTE_INPUT` before [`MeshRenderer::record_prepare`].
 //! * [`MeshRenderer::record_upload`] once, as [`super::ShellRenderer::record_upload`]; the
-//!   transfer array must be `SHADER_READ_ONLY_OPTIMAL` with its writes visible to fragment
-//!   shaders.
+//!   transfer array must be `SHADER_READ_ONLY_OPTIMAL` with its writes visible to compute and
+//!   fragment shaders (`GpuBake::record_finish(…, Access::ShaderSampled)`).
 //! * [`MeshRenderer::record_prepare`] per frame, outside any render pass: it writes the frame
 //!   slot's uniforms and descriptors from the host first (so the slot must not be in use by a
 //!   frame in flight), then records the rotation pass and a barrier making its output visible
@@ -703,10 +703,11 @@ impl MeshRenderer {
                 d,
                 cmd,
                 &[],
+                // The lit atlas's pass samples it in compute, the shells in fragment shaders.
                 &[barrier::image(
                     density.raw,
                     Access::TransferWrite,
-                    Access::FragmentSampled,
+                    Access::ShaderSampled,
                 )],
             );
             if let Some(a) = &self.atlas {
