@@ -8,7 +8,7 @@ fn golden_dir() -> PathBuf {
 
 /// Compares `actual` with `tests/golden/<name>.png`. Metric: per-channel 8-bit difference
 /// after the tone map; passes when the mean is ≤ 1.0 and at most 0.5 % of channels differ by
-/// > 8. On failure `target/golden/<name>-actual.png` and `-difference.png` are written.
+/// more than 8. On failure `target/golden/<name>-actual.png` and `-difference.png` are written.
 /// Blessing is explicit: `FURPRT_BLESS=1` (tools/bless.sh) overwrites the golden image.
 pub fn check(name: &str, actual: &image::RgbImage) {
     let golden = golden_dir().join(format!("{name}.png"));
