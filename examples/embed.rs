@@ -49,15 +49,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
     // ---- furprt adopts the host's objects. ----
     // SAFETY: `ctx` is dropped below, before the host finishes.
     let ctx = unsafe { host.adopt() }?;
-    let mut scene = furprt::Scene::default();
-    scene.volume.width = 32;
-    scene.volume.height = 32;
-    scene.volume.shells = 16;
-    scene.bake.directions = 256;
-    scene.bake.bands = 3;
-    for l in &mut scene.layers {
-        l.count /= 4;
-    }
+    let scene = host::small_fur_scene();
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene)?;
     let mut bake = GpuBake::new(&ctx, &vol, &desc, scene.bake.storage)?;

@@ -35,28 +35,33 @@ fn borrowed(ctx: &Context) -> HostDesc {
     }
 }
 
-/// `examples/embed.rs` runs on the device under the validation layer with synchronization
-/// validation, exits 0 (no message, no furprt allocation left, the host's allocations intact),
-/// and its frame shows both the host's checkered plane and the fur.
-#[test]
-fn host_engine_example_draws_fur_over_its_own_geometry() {
+/// Runs the example `name` (built by `cargo test`) with the output `png`; it must exit 0.
+fn run_example(name: &str, png: &std::path::Path) {
     let exe = std::env::current_exe().unwrap();
     let bin = exe
         .parent()
         .and_then(|deps| deps.parent())
         .unwrap()
         .join("examples")
-        .join("embed");
+        .join(name);
     assert!(bin.exists(), "{} (built by cargo test)", bin.display());
-    let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("embed.png");
-    let out = std::process::Command::new(&bin).arg(&png).output().unwrap();
+    let out = std::process::Command::new(&bin).arg(png).output().unwrap();
     assert!(
         out.status.success(),
-        "embed failed:\n{}{}",
+        "{name} failed:\n{}{}",
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// `examples/embed.rs` runs on the device under the validation layer with synchronization
+/// validation, exits 0 (no message, no furprt allocation left, the host's allocations intact),
+/// and its frame shows both the host's checkered plane and the fur.
+#[test]
+fn host_engine_example_draws_fur_over_its_own_geometry() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("embed.png");
+    run_example("embed", &png);
     let img = image::open(&png).unwrap().to_rgb8();
     // The host's plane: the two checker shades of its colour (0.2, 0.45, 0.9) × {1, 0.8}.
     let plane = |p: &image::Rgb<u8>| {
@@ -91,23 +96,9 @@ fn host_engine_example_draws_fur_over_its_own_geometry() {
 /// host's plane and fur, and the second differs from the first where the torus is.
 #[test]
 fn host_engine_example_draws_fur_on_its_own_animated_mesh() {
-    let exe = std::env::current_exe().unwrap();
-    let bin = exe
-        .parent()
-        .and_then(|deps| deps.parent())
-        .unwrap()
-        .join("examples")
-        .join("embed_mesh");
-    assert!(bin.exists(), "{} (built by cargo test)", bin.display());
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("mesh.png");
-    let out = std::process::Command::new(&bin).arg(&png).output().unwrap();
-    assert!(
-        out.status.success(),
-        "embed_mesh failed:\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_example("embed_mesh", &png);
     let second = image::open(&png).unwrap().to_rgb8();
     let first = image::open(dir.path().join("mesh-frame0.png"))
         .unwrap()

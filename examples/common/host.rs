@@ -39,6 +39,21 @@ pub unsafe extern "system" fn on_message(
     vk::FALSE
 }
 
+/// The examples' fur: the default scene's on a 32×32×16 tile with a quarter of the hairs,
+/// 3 bands and 256 directions (a small bake).
+pub fn small_fur_scene() -> furprt::Scene {
+    let mut scene = furprt::Scene::default();
+    scene.volume.width = 32;
+    scene.volume.height = 32;
+    scene.volume.shells = 16;
+    scene.bake.directions = 256;
+    scene.bake.bands = 3;
+    for l in &mut scene.layers {
+        l.count /= 4;
+    }
+    scene
+}
+
 /// The host's instance, device, queue and allocator.
 pub struct Host {
     pub entry: ash::Entry,

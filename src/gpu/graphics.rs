@@ -171,6 +171,30 @@ impl Context {
     }
 }
 
+impl Context {
+    /// A bilinear sampler of one mip level with `wrap` in u and v and clamping across layers:
+    /// what the shell renderers sample their tiles and arrays with. The caller destroys it.
+    pub fn create_linear_sampler(
+        &self,
+        name: &str,
+        wrap: vk::SamplerAddressMode,
+    ) -> Result<vk::Sampler> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(wrap)
+            .address_mode_v(wrap)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY: a valid create info for this device.
+        let s = unsafe { self.device.create_sampler(&info, None) }
+            .map_err(Error::vk("vkCreateSampler"))?;
+        self.name(s, name);
+        Ok(s)
+    }
+}
+
 /// Sets the viewport (`viewport`, else the whole `extent`) and the scissor to match.
 ///
 /// # Safety

@@ -14,6 +14,7 @@
 mod abi;
 pub mod camera;
 pub mod mesh;
+mod resources;
 pub mod shells;
 mod view;
 

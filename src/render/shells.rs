@@ -41,19 +41,18 @@
 
 use ash::vk;
 use glam::Mat4;
-use gpu_allocator::MemoryLocation;
 
 use super::abi::{FrameUniform, ShellPush, FRAME_BYTES};
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
-use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::memory::{Buffer, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 
-/// Uniform slots, one per frame in flight.
-pub const FRAMES_IN_FLIGHT: usize = 3;
+use super::resources;
+pub use super::resources::FRAMES_IN_FLIGHT;
 
 pub use crate::scene::RenderMode as Mode;
 
@@ -194,25 +193,9 @@ impl ShellRenderer {
         let d = &ctx.device;
         let vol = desc.volume;
         let [w, h, shells] = self.dims;
-        let bytes: Vec<u8> = vol
-            .data
-            .iter()
-            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
-            .collect();
-        self.staging = Some(ctx.create_upload(
-            "furprt density staging",
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            &bytes,
-        )?);
-        self.density = Some(ctx.create_image(&ImageDesc {
-            name: "furprt density array",
-            width: w,
-            height: h,
-            layers: shells,
-            format: vk::Format::R16_SFLOAT,
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-        })?);
+        let (staging, density) = resources::density_array(ctx, vol, "furprt density array")?;
+        self.staging = Some(staging);
+        self.density = Some(density);
         let texture = self.modes[mode_index(Mode::Texture)];
         if texture {
             self.lit = Some(ctx.create_image(&ImageDesc {
@@ -225,27 +208,13 @@ impl ShellRenderer {
                 aspect: vk::ImageAspectFlags::COLOR,
             })?);
         }
-        for i in 0..FRAMES_IN_FLIGHT {
-            self.frames.push(ctx.create_buffer(&BufferDesc {
-                name: &format!("furprt frame uniforms {i}"),
-                size: FRAME_BYTES,
-                usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
-                location: MemoryLocation::CpuToGpu,
-            })?);
-        }
-        let sampler_info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::REPEAT)
-            .address_mode_v(vk::SamplerAddressMode::REPEAT)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .max_lod(0.0);
-        // SAFETY (this function): valid create infos for this device; every handle is kept in
-        // `self` as soon as it exists, so `destroy` frees it if a later step fails.
-        self.sampler = unsafe { d.create_sampler(&sampler_info, None) }
-            .map_err(Error::vk("vkCreateSampler"))?;
-        ctx.name(self.sampler, "furprt tile sampler (linear, repeat)");
+        resources::frame_uniforms(ctx, "furprt frame uniforms", FRAME_BYTES, &mut self.frames)?;
+        // Every handle is kept in `self` as soon as it exists, so `destroy` frees it if a later
+        // step fails.
+        self.sampler = ctx.create_linear_sampler(
+            "furprt tile sampler (linear, repeat)",
+            vk::SamplerAddressMode::REPEAT,
+        )?;
 
         use vk::DescriptorType as T;
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;

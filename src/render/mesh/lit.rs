@@ -107,18 +107,10 @@ impl LitAtlas {
         // The atlas wraps as the tile does: right for periodic charts (the torus, the plane as
         // the patch draws it); a chart that touches its border elsewhere reads across it
         // within half a texel of it. Dilation fills the seams between islands.
-        let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::REPEAT)
-            .address_mode_v(vk::SamplerAddressMode::REPEAT)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .max_lod(0.0);
-        // SAFETY: a valid create info; kept in `self` at once, so `destroy` frees it.
-        self.sampler =
-            unsafe { d.create_sampler(&info, None) }.map_err(Error::vk("vkCreateSampler"))?;
-        ctx.name(self.sampler, "furprt lit atlas sampler (linear, repeat)");
+        self.sampler = ctx.create_linear_sampler(
+            "furprt lit atlas sampler (linear, repeat)",
+            vk::SamplerAddressMode::REPEAT,
+        )?;
         use vk::DescriptorType as T;
         let pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "furprt lit atlas relight",

@@ -58,13 +58,14 @@ use gpu_allocator::MemoryLocation;
 use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
 use self::lit::{LitAtlas, LitInputs};
 pub use self::upload::MeshUpload;
-use super::shells::{Mode, FRAMES_IN_FLIGHT};
+use super::resources::{self, FRAMES_IN_FLIGHT};
+use super::shells::Mode;
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::write;
 use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
-use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::memory::{Buffer, BufferDesc, Image};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 use crate::transfer::layers_per_shell;
@@ -374,25 +375,9 @@ impl MeshRenderer {
     ) -> Result<()> {
         let d = &ctx.device;
         let vol = desc.volume;
-        let bytes: Vec<u8> = vol
-            .data
-            .iter()
-            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
-            .collect();
-        self.staging = Some(ctx.create_upload(
-            "furprt mesh density staging",
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            &bytes,
-        )?);
-        self.density = Some(ctx.create_image(&ImageDesc {
-            name: "furprt mesh density array",
-            width: vol.width as u32,
-            height: vol.height as u32,
-            layers: vol.shells as u32,
-            format: vk::Format::R16_SFLOAT,
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-        })?);
+        let (staging, density) = resources::density_array(ctx, vol, "furprt mesh density array")?;
+        self.staging = Some(staging);
+        self.density = Some(density);
         let fragment = self.modes[mode_index(Mode::Fragment)];
         self.local_light = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt mesh rotated light",
@@ -400,26 +385,13 @@ impl MeshRenderer {
             usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
             location: MemoryLocation::GpuOnly,
         })?);
-        for i in 0..FRAMES_IN_FLIGHT {
-            self.frames.push(ctx.create_buffer(&BufferDesc {
-                name: &format!("furprt mesh frame uniforms {i}"),
-                size: MESH_UNIFORM_BYTES,
-                usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
-                location: MemoryLocation::CpuToGpu,
-            })?);
-        }
-        let sampler_info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::REPEAT)
-            .address_mode_v(vk::SamplerAddressMode::REPEAT)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .max_lod(0.0);
-        // SAFETY: a valid create info; kept in `self` at once, so `destroy` frees it.
-        self.sampler = unsafe { d.create_sampler(&sampler_info, None) }
-            .map_err(Error::vk("vkCreateSampler"))?;
-        ctx.name(self.sampler, "furprt mesh tile sampler (linear, repeat)");
+        let name = "furprt mesh frame uniforms";
+        resources::frame_uniforms(ctx, name, MESH_UNIFORM_BYTES, &mut self.frames)?;
+        // Kept in `self` at once, so `destroy` frees it.
+        self.sampler = ctx.create_linear_sampler(
+            "furprt mesh tile sampler (linear, repeat)",
+            vk::SamplerAddressMode::REPEAT,
+        )?;
 
         use vk::DescriptorType as T;
         use vk::ShaderStageFlags as S;

@@ -1,0 +1,67 @@
+//! What both shell renderers (the patch's and the mesh's) create alike: the density array
+//! they take alpha from, its staging buffer, and one uniform buffer per frame in flight.
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::Result;
+use crate::fur::DensityVolume;
+use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::Context;
+
+/// Uniform slots, one per frame in flight.
+pub const FRAMES_IN_FLIGHT: usize = 3;
+
+/// The density as `R16F`, one layer per shell, and the staging buffer it is copied from
+/// (`record_buffer_to_image` at upload; free the staging buffer with the renderer).
+pub(super) fn density_array(
+    ctx: &Context,
+    vol: &DensityVolume,
+    name: &str,
+) -> Result<(Buffer, Image)> {
+    let bytes: Vec<u8> = vol
+        .data
+        .iter()
+        .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+        .collect();
+    let staging = ctx.create_upload(
+        &format!("{name} staging"),
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        &bytes,
+    )?;
+    let image = ctx.create_image(&ImageDesc {
+        name,
+        width: vol.width as u32,
+        height: vol.height as u32,
+        layers: vol.shells as u32,
+        format: vk::Format::R16_SFLOAT,
+        usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        aspect: vk::ImageAspectFlags::COLOR,
+    });
+    match image {
+        Ok(i) => Ok((staging, i)),
+        Err(e) => {
+            let _ = ctx.destroy_buffer(staging);
+            Err(e)
+        }
+    }
+}
+
+/// One host-visible uniform buffer of `bytes` per frame in flight, pushed onto `out` as each
+/// is made (so the caller frees those made before a failure).
+pub(super) fn frame_uniforms(
+    ctx: &Context,
+    name: &str,
+    bytes: u64,
+    out: &mut Vec<Buffer>,
+) -> Result<()> {
+    for i in 0..FRAMES_IN_FLIGHT {
+        out.push(ctx.create_buffer(&BufferDesc {
+            name: &format!("{name} {i}"),
+            size: bytes,
+            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+            location: MemoryLocation::CpuToGpu,
+        })?);
+    }
+    Ok(())
+}
