@@ -4,10 +4,19 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::Context;
+
+/// The error of a call on a renderer (`what`) after its `destroy`.
+pub(super) fn destroyed(what: &'static str) -> Error {
+    Error::Argument {
+        field: what,
+        value: "destroyed".into(),
+        allowed: "a renderer whose resources are alive".into(),
+    }
+}
 
 /// Uniform slots, one per frame in flight.
 pub const FRAMES_IN_FLIGHT: usize = 3;

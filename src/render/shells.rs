@@ -56,15 +56,6 @@ pub use super::resources::FRAMES_IN_FLIGHT;
 
 pub use crate::scene::RenderMode as Mode;
 
-/// A mode's slot in per-mode tables.
-fn mode_index(mode: Mode) -> usize {
-    match mode {
-        Mode::Fragment => 0,
-        Mode::Texture => 1,
-        Mode::Floor => 2,
-    }
-}
-
 /// Creation parameters of a [`ShellRenderer`].
 #[derive(Clone, Debug)]
 pub struct ShellRendererDesc<'a> {
@@ -124,11 +115,7 @@ pub struct ShellRenderer {
 
 /// The error of a call on a renderer after [`ShellRenderer::destroy`].
 fn destroyed() -> Error {
-    Error::Argument {
-        field: "ShellRenderer",
-        value: "destroyed".into(),
-        allowed: "a renderer whose resources are alive".into(),
-    }
+    resources::destroyed("ShellRenderer")
 }
 
 impl ShellRenderer {
@@ -196,7 +183,7 @@ impl ShellRenderer {
         let (staging, density) = resources::density_array(ctx, vol, "furprt density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
-        let texture = self.modes[mode_index(Mode::Texture)];
+        let texture = self.modes[Mode::index(Mode::Texture)];
         if texture {
             self.lit = Some(ctx.create_image(&ImageDesc {
                 name: "furprt lit array",
@@ -401,12 +388,12 @@ impl ShellRenderer {
             });
         }
         let mode = frame.mode;
-        if self.modes[mode_index(mode)] {
+        if self.modes[Mode::index(mode)] {
             return Ok(());
         }
         let built: Vec<String> = Mode::ALL
             .iter()
-            .filter(|m| self.modes[mode_index(**m)])
+            .filter(|m| self.modes[Mode::index(**m)])
             .map(|m| format!("{m:?}").to_lowercase())
             .collect();
         Err(Error::Argument {
@@ -566,7 +553,7 @@ impl ShellRenderer {
             d.cmd_bind_pipeline(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.shell_pipelines[mode_index(frame.mode)],
+                self.shell_pipelines[Mode::index(frame.mode)],
             );
             d.cmd_push_constants(
                 cmd,

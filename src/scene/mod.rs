@@ -79,6 +79,15 @@ pub enum RenderMode {
 
 impl RenderMode {
     pub const ALL: [RenderMode; 3] = [RenderMode::Fragment, RenderMode::Texture, RenderMode::Floor];
+
+    /// The mode's slot in per-mode tables (its place in [`RenderMode::ALL`]).
+    pub fn index(self) -> usize {
+        match self {
+            RenderMode::Fragment => 0,
+            RenderMode::Texture => 1,
+            RenderMode::Floor => 2,
+        }
+    }
 }
 
 /// Precision of the transfer texture array the GPU bake writes.

@@ -187,14 +187,6 @@ pub struct MeshRenderer {
     modes: [bool; 3],
 }
 
-fn mode_index(mode: Mode) -> usize {
-    match mode {
-        Mode::Fragment => 0,
-        Mode::Texture => 1,
-        Mode::Floor => 2,
-    }
-}
-
 /// The lit atlas's size, `ceil(tile × repeat)` a side, checked against the chart and the
 /// device.
 fn atlas_size(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<[u32; 2]> {
@@ -247,11 +239,7 @@ fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
 }
 
 fn destroyed() -> Error {
-    Error::Argument {
-        field: "MeshRenderer",
-        value: "destroyed".into(),
-        allowed: "a renderer whose resources are alive".into(),
-    }
+    resources::destroyed("MeshRenderer")
 }
 
 impl MeshRenderer {
@@ -378,7 +366,7 @@ impl MeshRenderer {
         let (staging, density) = resources::density_array(ctx, vol, "furprt mesh density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
-        let fragment = self.modes[mode_index(Mode::Fragment)];
+        let fragment = self.modes[Mode::index(Mode::Fragment)];
         self.local_light = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt mesh rotated light",
             size: light_bytes,
@@ -437,12 +425,12 @@ impl MeshRenderer {
             ),
             (Mode::Floor, floor, "furprt mesh shells (floor)"),
         ] {
-            if self.modes[mode_index(mode)] {
-                self.shell_pipelines[mode_index(mode)] =
+            if self.modes[Mode::index(mode)] {
+                self.shell_pipelines[Mode::index(mode)] =
                     self.pipeline(ctx, desc, shaders, true, name)?;
             }
         }
-        let texture = self.modes[mode_index(Mode::Texture)];
+        let texture = self.modes[Mode::index(Mode::Texture)];
         if fragment || texture {
             self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt mesh light rotation",
@@ -604,7 +592,7 @@ impl MeshRenderer {
                 allowed: format!("0 ..= {}", FRAMES_IN_FLIGHT - 1),
             });
         }
-        if !self.modes[mode_index(frame.mode)] {
+        if !self.modes[Mode::index(frame.mode)] {
             return Err(Error::Argument {
                 field: "MeshFrameDesc::mode",
                 value: format!("{:?}", frame.mode).to_lowercase(),
@@ -847,7 +835,11 @@ impl MeshRenderer {
             );
             for (pipeline, is_skin, instances) in [
                 (self.skin_pipeline, 1, 1),
-                (self.shell_pipelines[mode_index(frame.mode)], 0, self.shells),
+                (
+                    self.shell_pipelines[Mode::index(frame.mode)],
+                    0,
+                    self.shells,
+                ),
             ] {
                 let push = MeshPush {
                     is_skin,
