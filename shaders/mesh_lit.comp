@@ -4,7 +4,9 @@
 // interpolated at the texel's centre and t the tile's transfer at UV * repeat; stored as
 // (light / 4pi, density), so each shell fragment does one fetch (docs/meshes.md). One
 // invocation per texel walks all shells, reusing its interpolated light. BANDS is a
-// specialization constant.
+// specialization constant; ALIGNED (1 when tile size x repeat is whole in u and v, so every
+// atlas texel centre is a tile texel centre) reads the tile with texelFetch instead of
+// bilinear samples that would land on texel centres anyway.
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
 #define SHELL_IO_NO_FRAME
@@ -15,6 +17,7 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(constant_id = 0) const int BANDS = 1;
+layout(constant_id = 1) const uint ALIGNED = 0u;
 const uint LAYERS = TRANSFER_LAYERS(uint(BANDS * BANDS));
 
 struct AtlasTexel {
@@ -48,12 +51,24 @@ void main() {
              + a.bary.y * local_env[a.v.z * LAYERS + j];
     }
     vec2 tile_uv = (vec2(p) + 0.5) / vec2(size.xy) * mesh.fur.yz;
+    ivec2 tile = textureSize(transfer_tex, 0).xy;
+    // The tile texel under this atlas texel (scalar remainders: llvmpipe has no vector
+    // integer division).
+    ivec2 q = ivec2(p.x % tile.x, p.y % tile.y);
     for (int s = 0; s < size.z; ++s) {
         float light = 0.0;
-        for (uint j = 0u; j < LAYERS; ++j) {
-            light += dot(e[j], textureLod(transfer_tex, vec3(tile_uv, float(transfer_layer(uint(s), LAYERS, j))), 0.0));
+        float density;
+        if (ALIGNED == 1u) {
+            for (uint j = 0u; j < LAYERS; ++j) {
+                light += dot(e[j], texelFetch(transfer_tex, ivec3(q, int(transfer_layer(uint(s), LAYERS, j))), 0));
+            }
+            density = texelFetch(density_tex, ivec3(q, s), 0).r;
+        } else {
+            for (uint j = 0u; j < LAYERS; ++j) {
+                light += dot(e[j], textureLod(transfer_tex, vec3(tile_uv, float(transfer_layer(uint(s), LAYERS, j))), 0.0));
+            }
+            density = textureLod(density_tex, vec3(tile_uv, float(s)), 0.0).r;
         }
-        float density = textureLod(density_tex, vec3(tile_uv, float(s)), 0.0).r;
         imageStore(lit_out, ivec3(p, s), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), density, 0.0, 0.0));
     }
 }

@@ -440,6 +440,17 @@ fn shoot_coloured(
 
 /// The torus with fur, seen from above, under `env`, with `model`, `view` and `proj`.
 fn torus_shots(mode: Mode, env: &[Vec<f64>], model: &[Mat4], view: &[Mat4]) -> Vec<Frame> {
+    torus_shots_at([12.0, 4.0], mode, env, model, view)
+}
+
+/// [`torus_shots`] with `uv_repeat`.
+fn torus_shots_at(
+    uv_repeat: [f32; 2],
+    mode: Mode,
+    env: &[Vec<f64>],
+    model: &[Mat4],
+    view: &[Mat4],
+) -> Vec<Frame> {
     let scene = small_scene();
     let (vol, t) = baked(&scene);
     let torus = Mesh::torus(1.0, 0.4, 48, 24).unwrap();
@@ -452,7 +463,7 @@ fn torus_shots(mode: Mode, env: &[Vec<f64>], model: &[Mat4], view: &[Mat4]) -> V
             Storage::F16,
             [W, H],
             &[mode],
-            on(&torus, [12.0, 4.0]),
+            on(&torus, uv_repeat),
         )
         .unwrap();
         let out = (0..env.len())
@@ -579,38 +590,44 @@ fn turning_mesh_light_and_camera_together_changes_nothing() {
 
 /// The lit atlas (one fetch per fragment) draws what per-fragment reconstruction draws, on the
 /// torus under a light from the side: it interpolates the rotated light linearly in UV where
-/// the fragments interpolate it in screen space, and stores light/4π in f16.
+/// the fragments interpolate it in screen space, and stores light/4π in f16. With a whole
+/// repeat its texels are the tile's (read with texelFetch); with a fractional one they are
+/// bilinear samples, sampled bilinearly again by the fragments, so they blur by up to a texel.
 #[test]
 fn the_lit_atlas_draws_what_fragment_reconstruction_draws() {
+    atlas_against_fragment([12.0, 4.0], 1e-3, 0.01);
+    atlas_against_fragment([12.3, 4.1], 0.02, 0.2);
+}
+
+fn atlas_against_fragment(repeat: [f32; 2], mean_bound: f32, max_bound: f32) {
     let scene = small_scene();
     let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
         DVec3::Z,
         DVec3::new(0.7, -0.4, 0.5).normalize(),
     ));
-    let e = env_coeffs(
-        &scene,
-        &Environment::Lobe {
-            intensity: 4.0,
-            sharpness: 4.0,
-            rotation: rot,
-        },
-    );
+    let lobe = Environment::Lobe {
+        intensity: 4.0,
+        sharpness: 4.0,
+        rotation: rot,
+    };
+    let e = env_coeffs(&scene, &lobe);
     let (view, _) = top_camera(4.5);
-    let frag = &torus_shots(
-        Mode::Fragment,
-        std::slice::from_ref(&e),
-        &[Mat4::IDENTITY],
-        &[view],
-    )[0];
-    let tex = &torus_shots(Mode::Texture, &[e], &[Mat4::IDENTITY], &[view])[0];
+    let one = |mode| {
+        torus_shots_at(
+            repeat,
+            mode,
+            std::slice::from_ref(&e),
+            &[Mat4::IDENTITY],
+            &[view],
+        )
+    };
+    let (frag, tex) = (&one(Mode::Fragment)[0], &one(Mode::Texture)[0]);
     let mean = frag.rgba.iter().sum::<f32>() / frag.rgba.len() as f32;
     let (d_mean, d_max) = (mean_abs_diff(frag, tex), max_abs_diff(frag, tex));
-    eprintln!(
-        "lit atlas against fragment mode: mean {d_mean:e}, max {d_max:e}, image mean {mean:e}"
-    );
+    eprintln!("repeat {repeat:?}: lit atlas against fragment mode: mean {d_mean:e}, max {d_max:e}, image mean {mean:e}");
     assert!(
-        d_mean < 1e-3 * mean && d_max < 0.01,
-        "mean difference {d_mean} of {mean}, max {d_max}"
+        d_mean < mean_bound * mean && d_max < max_bound,
+        "{repeat:?}: mean difference {d_mean} of {mean}, max {d_max}"
     );
 }
 

@@ -24,6 +24,8 @@ pub(super) struct LitInputs<'a> {
     /// Per frame slot: the uniform buffer and its size.
     pub(super) frames: &'a [(vk::Buffer, u64)],
     pub(super) local_light: vk::Buffer,
+    /// The atlas's texel centres are the tile's (tile size × repeat whole in u and v).
+    pub(super) aligned: bool,
 }
 
 pub(super) struct LitAtlas {
@@ -89,6 +91,7 @@ impl LitAtlas {
         bands: usize,
         inputs: &LitInputs<'_>,
     ) -> Result<()> {
+        let aligned = inputs.aligned;
         let d = &ctx.device;
         self.map = Some(ctx.create_upload(
             "furprt lit atlas map",
@@ -124,7 +127,7 @@ impl LitAtlas {
                 T::STORAGE_IMAGE,
             ],
             push_constant_bytes: 0,
-            specialization: &[bands as u32],
+            specialization: &[bands as u32, u32::from(aligned)],
         })?;
         let set_layout = pipeline.set_layout;
         self.pipeline = Some(pipeline);

@@ -492,6 +492,10 @@ impl MeshRenderer {
                     transfer: tile(desc.transfer_view),
                     frames: &frames,
                     local_light: light.raw,
+                    aligned: [vol.width, vol.height]
+                        .iter()
+                        .zip(self.uv_repeat)
+                        .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
                 },
             )?);
         }
