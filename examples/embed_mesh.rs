@@ -87,12 +87,8 @@ impl HostMesh {
         use vk::BufferUsageFlags as U;
         let n = m.vertex_count();
         let mut hm = HostMesh {
+            positions: buffer(n * 12, U::VERTEX_BUFFER, "host positions")?,
             // Read as vertex attributes and by furprt's rotation pass (storage).
-            positions: buffer(
-                n * 12,
-                U::VERTEX_BUFFER | U::STORAGE_BUFFER,
-                "host positions",
-            )?,
             frames: buffer(n * 28, U::VERTEX_BUFFER | U::STORAGE_BUFFER, "host frames")?,
             uvs: buffer(n * 8, U::VERTEX_BUFFER, "host uvs")?,
             indices: buffer(m.indices.len() * 2, U::INDEX_BUFFER, "host indices")?,

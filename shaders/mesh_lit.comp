@@ -30,7 +30,6 @@ layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Map { AtlasTexel atlas[]; };
 layout(set = 0, binding = 5, rg16f) uniform writeonly image2DArray lit_out;
-layout(std430, set = 0, binding = 6) readonly buffer Facing { uint facing[]; };
 
 void main() {
     ivec3 size = imageSize(lit_out);
@@ -39,11 +38,10 @@ void main() {
         return;
     }
     AtlasTexel a = atlas[p.y * size.x + p.x];
-    // No triangle here: nothing is drawn from this texel, which keeps the zeros it was
-    // cleared to at upload. A triangle turned away from the camera on all three corners: its
-    // shells are culled, so the texel keeps the light of the last frame that lit it (or the
-    // zeros); the FACING_COS margin keeps those within bilinear reach of a silhouette relit.
-    if (a.v.x == 0xffffffffu || (facing[a.v.x] | facing[a.v.y] | facing[a.v.z]) == 0u) {
+    if (a.v.x == 0xffffffffu) {
+        for (int s = 0; s < size.z; ++s) {
+            imageStore(lit_out, ivec3(p, s), vec4(0.0));
+        }
         return;
     }
     float w0 = 1.0 - a.bary.x - a.bary.y;

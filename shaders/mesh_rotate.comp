@@ -3,8 +3,7 @@
 // tangent T, bitangent B = w N x T, turned to the world by the model matrix), so that
 // sum_i e_local,i t_i is the light of the tile's transfer laid down at that vertex
 // (docs/meshes.md). Output: ceil(K/4) vec4 per vertex, zero past K. BANDS is a
-// specialization constant; the position, normal and tangent streams are the host's vertex
-// buffers. It also marks whether each vertex faces the camera (see FACING_COS).
+// specialization constant; the normal and tangent streams are the host's vertex buffers.
 #extension GL_GOOGLE_include_directive : require
 #define MESH_IO_NO_PUSH
 #include "mesh_io.glsl"
@@ -18,8 +17,6 @@ const uint LAYERS = TRANSFER_LAYERS(uint(BANDS * BANDS));
 layout(std430, set = 0, binding = 0) readonly buffer Normals { float normal_data[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Tangents { float tangent_data[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Local { vec4 local_env[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Positions { float position_data[]; };
-layout(std430, set = 0, binding = 5) writeonly buffer Facing { uint facing[]; };
 
 void main() {
     uint v = gl_GlobalInvocationID.x;
@@ -31,10 +28,6 @@ void main() {
     vec3 n = vec3(normal_data[no], normal_data[no + 1u], normal_data[no + 2u]);
     vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);
     vec3 N = normalize(mesh_normal_matrix() * n);
-    uint po = mesh.positions.x + v * mesh.positions.y;
-    vec3 P = (mesh.model * vec4(position_data[po], position_data[po + 1u], position_data[po + 2u], 1.0)).xyz;
-    vec3 to_eye = mesh.eye.xyz - P;
-    facing[v] = dot(N, to_eye) > FACING_COS * length(to_eye) ? 1u : 0u;
     vec3 T = mat3(mesh.model) * t.xyz;
     T = T - N * dot(N, T);
     float len = length(T);

@@ -595,21 +595,11 @@ fn turning_mesh_light_and_camera_together_changes_nothing() {
 /// bilinear samples, sampled bilinearly again by the fragments, so they blur by up to a texel.
 #[test]
 fn the_lit_atlas_draws_what_fragment_reconstruction_draws() {
-    let (top, _) = top_camera(4.5);
-    atlas_against_fragment([12.0, 4.0], top, 1e-3, 0.01);
-    atlas_against_fragment([12.3, 4.1], top, 0.02, 0.2);
-    // From the side, half the torus turns away: the atlas skips those triangles, and what
-    // shows (silhouettes included) is unchanged.
-    let side = Camera {
-        position: Vec3::new(0.3, -4.0, 1.2),
-        target: Vec3::ZERO,
-        fov_deg: 40.0,
-    }
-    .view();
-    atlas_against_fragment([12.0, 4.0], side, 1e-3, 0.02);
+    atlas_against_fragment([12.0, 4.0], 1e-3, 0.01);
+    atlas_against_fragment([12.3, 4.1], 0.02, 0.2);
 }
 
-fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bound: f32) {
+fn atlas_against_fragment(repeat: [f32; 2], mean_bound: f32, max_bound: f32) {
     let scene = small_scene();
     let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
         DVec3::Z,
@@ -621,6 +611,7 @@ fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bou
         rotation: rot,
     };
     let e = env_coeffs(&scene, &lobe);
+    let (view, _) = top_camera(4.5);
     let one = |mode| {
         torus_shots_at(
             repeat,
@@ -638,38 +629,6 @@ fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bou
         d_mean < mean_bound * mean && d_max < max_bound,
         "{repeat:?}: mean difference {d_mean} of {mean}, max {d_max}"
     );
-}
-
-/// The lit atlas relights only triangles facing the camera; the rest keep older light. Seen
-/// from above, then from the side (which relights other texels), then from above again, the
-/// last frame equals the first to the bit: no texel left from the side view is sampled.
-#[test]
-fn texels_the_atlas_skips_are_never_seen() {
-    let scene = small_scene();
-    let e = env_coeffs(
-        &scene,
-        &Environment::from_desc(&scene.environment, None).unwrap(),
-    );
-    let (top, _) = top_camera(4.5);
-    let side = Camera {
-        position: Vec3::new(0.3, -4.0, 1.2),
-        target: Vec3::ZERO,
-        fov_deg: 40.0,
-    }
-    .view();
-    let f = torus_shots(
-        Mode::Texture,
-        &[e.clone(), e.clone(), e],
-        &[Mat4::IDENTITY; 3],
-        &[top, side, top],
-    );
-    assert_ne!(f[0].rgba.len(), 0);
-    assert!(
-        f[0] == f[2],
-        "max difference {}",
-        max_abs_diff(&f[0], &f[2])
-    );
-    assert!(mean_abs_diff(&f[0], &f[1]) > 0.01, "the side view differs");
 }
 
 /// A chart that reuses its UV space (every facet spans the whole square) cannot hold one light

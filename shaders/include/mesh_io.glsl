@@ -13,14 +13,7 @@ layout(set = 0, binding = 2) uniform MeshFrame {
     vec4 fur;             // x: fur height (world units), yz: uv repeat, w: 1 / shells
     uvec4 frames;         // x, y: normal offset and stride; z, w: tangent's (in floats)
     uvec4 counts;         // x: vertices, y: shells, z: -1 if model mirrors else +1 (as int)
-    vec4 eye;             // xyz: the camera's world position
-    uvec4 positions;      // x, y: position offset and stride (in floats)
 } mesh;
-
-// A vertex counts as facing the camera when its normal is within this cosine of turning away:
-// the lit atlas skips triangles whose three vertices all face away (their shells are culled),
-// and the margin keeps the texels at silhouettes, which bilinear reads reach, relit.
-const float FACING_COS = -0.3;
 
 mat3 mesh_normal_matrix() {
     return mat3(mesh.normal_cols[0].xyz, mesh.normal_cols[1].xyz, mesh.normal_cols[2].xyz);

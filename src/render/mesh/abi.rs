@@ -20,10 +20,6 @@ pub(super) struct MeshUniform {
     pub(super) frames: [u32; 4],
     /// Vertices, shells, the model's handedness (±1 as i32), 0.
     pub(super) counts: [u32; 4],
-    /// The camera's world position (w unused).
-    pub(super) eye: [f32; 4],
-    /// Position offset and stride in floats, 0, 0.
-    pub(super) positions: [u32; 4],
 }
 
 /// `mesh_io.glsl`'s push-constant block `MeshPush`.
@@ -38,7 +34,7 @@ pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as
 
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<MeshUniform>() == 544);
+    assert!(size_of::<MeshUniform>() == 512);
     assert!(offset_of!(MeshUniform, view_proj) == 64);
     assert!(offset_of!(MeshUniform, normal_cols) == 128);
     assert!(offset_of!(MeshUniform, e) == 176);
@@ -47,7 +43,5 @@ const _: () = {
     assert!(offset_of!(MeshUniform, fur) == 464);
     assert!(offset_of!(MeshUniform, frames) == 480);
     assert!(offset_of!(MeshUniform, counts) == 496);
-    assert!(offset_of!(MeshUniform, eye) == 512);
-    assert!(offset_of!(MeshUniform, positions) == 528);
     assert!(size_of::<MeshPush>() == 16);
 };

@@ -24,8 +24,6 @@ pub(super) struct LitInputs<'a> {
     /// Per frame slot: the uniform buffer and its size.
     pub(super) frames: &'a [(vk::Buffer, u64)],
     pub(super) local_light: vk::Buffer,
-    /// Per vertex: whether it faces the camera (the rotation pass writes it).
-    pub(super) facing: vk::Buffer,
     /// The atlas's texel centres are the tile's (tile size × repeat whole in u and v).
     pub(super) aligned: bool,
 }
@@ -106,9 +104,7 @@ impl LitAtlas {
             height: self.size[1],
             layers: self.shells,
             format: vk::Format::R16G16_SFLOAT,
-            usage: vk::ImageUsageFlags::SAMPLED
-                | vk::ImageUsageFlags::STORAGE
-                | vk::ImageUsageFlags::TRANSFER_DST,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
             aspect: vk::ImageAspectFlags::COLOR,
         })?);
         // The atlas wraps as the tile does: right for periodic charts (the torus, the plane as
@@ -129,7 +125,6 @@ impl LitAtlas {
                 T::STORAGE_BUFFER,
                 T::STORAGE_BUFFER,
                 T::STORAGE_IMAGE,
-                T::STORAGE_BUFFER,
             ],
             push_constant_bytes: 0,
             specialization: &[bands as u32, u32::from(aligned)],
@@ -143,7 +138,7 @@ impl LitAtlas {
             &[
                 (T::COMBINED_IMAGE_SAMPLER, 2 * n),
                 (T::UNIFORM_BUFFER, n),
-                (T::STORAGE_BUFFER, 3 * n),
+                (T::STORAGE_BUFFER, 2 * n),
                 (T::STORAGE_IMAGE, n),
             ],
         )?;
@@ -158,9 +153,6 @@ impl LitAtlas {
             .range(vk::WHOLE_SIZE)];
         let i_map = [vk::DescriptorBufferInfo::default()
             .buffer(map.raw)
-            .range(vk::WHOLE_SIZE)];
-        let i_facing = [vk::DescriptorBufferInfo::default()
-            .buffer(inputs.facing)
             .range(vk::WHOLE_SIZE)];
         let i_out = [vk::DescriptorImageInfo::default()
             .image_view(image.view)
@@ -177,7 +169,6 @@ impl LitAtlas {
                 write(*set, 3, T::STORAGE_BUFFER).buffer_info(&i_light),
                 write(*set, 4, T::STORAGE_BUFFER).buffer_info(&i_map),
                 write(*set, 5, T::STORAGE_IMAGE).image_info(&i_out),
-                write(*set, 6, T::STORAGE_BUFFER).buffer_info(&i_facing),
             ];
             // SAFETY: the sets are not in use; every info outlives the call.
             unsafe { d.update_descriptor_sets(&writes, &[]) };
@@ -195,31 +186,15 @@ impl LitAtlas {
         })
     }
 
-    /// Clears the new atlas to zero (texels the relighting never writes keep it) and moves it
-    /// into `SHADER_READ_ONLY_OPTIMAL`.
+    /// Moves the new atlas into `SHADER_READ_ONLY_OPTIMAL` (its contents are undefined until
+    /// the first relight).
     ///
     /// # Safety
     /// * `cmd` is a command buffer of `d` in the recording state, outside a render pass.
     pub(super) unsafe fn record_upload(&self, d: &ash::Device, cmd: vk::CommandBuffer) {
         if let Some(i) = &self.image {
-            let range = vk::ImageSubresourceRange::default()
-                .aspect_mask(vk::ImageAspectFlags::COLOR)
-                .level_count(1)
-                .layer_count(vk::REMAINING_ARRAY_LAYERS);
-            let zero = vk::ClearColorValue { float32: [0.0; 4] };
-            unsafe {
-                let to_clear = barrier::image(i.raw, Access::Nothing, Access::TransferWrite);
-                barrier::record(d, cmd, &[], &[to_clear]);
-                d.cmd_clear_color_image(
-                    cmd,
-                    i.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &zero,
-                    &[range],
-                );
-                let to_read = barrier::image(i.raw, Access::TransferWrite, Access::FragmentSampled);
-                barrier::record(d, cmd, &[], &[to_read]);
-            }
+            let b = barrier::image(i.raw, Access::Nothing, Access::FragmentSampled);
+            unsafe { barrier::record(d, cmd, &[], &[b]) };
         }
     }
 

@@ -29,10 +29,9 @@
 //!
 //! # Recording contract (for embedding)
 //! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal and UV
-//!   streams are read as vertex attributes (`VERTEX_BUFFER` usage); the position, normal and
-//!   tangent streams are also read by the rotation pass as storage buffers (`STORAGE_BUFFER`
-//!   usage, offsets and strides multiples of 4; positions only to mark which vertices face the
-//!   camera, so the lit atlas can skip triangles turned away). The host may rewrite any stream every frame
+//!   streams are read as vertex attributes (`VERTEX_BUFFER` usage); the normal and tangent
+//!   streams are also read by the rotation pass as storage buffers (`STORAGE_BUFFER` usage,
+//!   offsets and strides multiples of 4). The host may rewrite any stream every frame
 //!   (skinning): its writes must be visible to `COMPUTE_SHADER` storage reads and
 //!   `VERTEX_ATTRIBUTE_INPUT` before [`MeshRenderer::record_prepare`].
 //! * [`MeshRenderer::record_upload`] once, as [`super::ShellRenderer::record_upload`]; the
@@ -166,8 +165,6 @@ pub struct MeshRenderer {
     staging: Option<Buffer>,
     /// `ceil(K/4)` vec4 of rotated light per vertex.
     local_light: Option<Buffer>,
-    /// Per vertex: 1 if it faces the camera (`FACING_COS` in mesh_io.glsl).
-    facing: Option<Buffer>,
     frames: Vec<Buffer>,
     sampler: vk::Sampler,
     set_layout: vk::DescriptorSetLayout,
@@ -330,7 +327,6 @@ impl MeshRenderer {
             density: None,
             staging: None,
             local_light: None,
-            facing: None,
             frames: vec![],
             sampler: vk::Sampler::null(),
             set_layout: vk::DescriptorSetLayout::null(),
@@ -375,12 +371,6 @@ impl MeshRenderer {
             name: "furprt mesh rotated light",
             size: light_bytes,
             usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            location: MemoryLocation::GpuOnly,
-        })?);
-        self.facing = Some(ctx.create_buffer(&BufferDesc {
-            name: "furprt mesh facing",
-            size: self.max_vertices.max(1) as u64 * 4,
-            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
             location: MemoryLocation::GpuOnly,
         })?);
         let name = "furprt mesh frame uniforms";
@@ -445,13 +435,10 @@ impl MeshRenderer {
             self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt mesh light rotation",
                 spirv: shaders::MESH_ROTATE,
-                // Normals, tangents, the frame, the rotated light, positions, facing.
                 bindings: &[
                     T::STORAGE_BUFFER,
                     T::STORAGE_BUFFER,
                     T::UNIFORM_BUFFER,
-                    T::STORAGE_BUFFER,
-                    T::STORAGE_BUFFER,
                     T::STORAGE_BUFFER,
                 ],
                 push_constant_bytes: 0,
@@ -463,11 +450,9 @@ impl MeshRenderer {
             "furprt mesh descriptors",
             2 * n,
             &[
-                // Per slot: the shells' set (three samplers, the frame, the rotated light) and
-                // the rotation's (the frame, five storage buffers).
-                (T::COMBINED_IMAGE_SAMPLER, 3 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 2 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_BUFFER, 6 * n),
+                (T::STORAGE_BUFFER, 4 * n),
             ],
         )?;
         let layouts: Vec<_> = (0..n)
@@ -481,14 +466,9 @@ impl MeshRenderer {
         let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
         self.sets = sets[..FRAMES_IN_FLIGHT].to_vec();
         self.rotate_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
-        let (Some(density), Some(light), Some(facing)) =
-            (&self.density, &self.local_light, &self.facing)
-        else {
+        let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
             return Ok(());
         };
-        let i_facing = [vk::DescriptorBufferInfo::default()
-            .buffer(facing.raw)
-            .range(vk::WHOLE_SIZE)];
         let tile = |view| {
             vk::DescriptorImageInfo::default()
                 .sampler(self.sampler)
@@ -512,7 +492,6 @@ impl MeshRenderer {
                     transfer: tile(desc.transfer_view),
                     frames: &frames,
                     local_light: light.raw,
-                    facing: facing.raw,
                     aligned: [vol.width, vol.height]
                         .iter()
                         .zip(self.uv_repeat)
@@ -548,14 +527,12 @@ impl MeshRenderer {
                 }
                 (None, false) => {}
             }
-            // The normal, tangent and position streams (bindings 0, 1, 4) are the host's:
-            // written per frame.
+            // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
                 ctx.name(r, "furprt mesh rotation set");
                 writes.extend([
                     write(r, 2, T::UNIFORM_BUFFER).buffer_info(&i_frame),
                     write(r, 3, T::STORAGE_BUFFER).buffer_info(&i_light),
-                    write(r, 5, T::STORAGE_BUFFER).buffer_info(&i_facing),
                 ]);
             }
             // SAFETY: the sets are not in use; every info outlives the call.
@@ -653,7 +630,6 @@ impl MeshRenderer {
             });
         }
         for (field, s) in [
-            ("MeshBuffers::position.offset", m.position),
             ("MeshBuffers::normal.offset", m.normal),
             ("MeshBuffers::tangent.offset", m.tangent),
         ] {
@@ -757,8 +733,6 @@ impl MeshRenderer {
                 if det < 0.0 { -1i32 as u32 } else { 1 },
                 0,
             ],
-            eye: frame.view.inverse().w_axis.to_array(),
-            positions: [(m.position.offset / 4) as u32, l.position_stride / 4, 0, 0],
         };
         for (e, v) in u.e.iter_mut().zip(frame.env) {
             *e = *v as f32;
@@ -767,9 +741,7 @@ impl MeshRenderer {
         if frame.mode == Mode::Floor {
             return Ok(());
         }
-        let (Some(rotate), Some(light), Some(facing)) =
-            (&self.rotate, &self.local_light, &self.facing)
-        else {
+        let (Some(rotate), Some(light)) = (&self.rotate, &self.local_light) else {
             return Err(destroyed());
         };
         let d = &ctx.device;
@@ -780,26 +752,37 @@ impl MeshRenderer {
         let i_tangent = [vk::DescriptorBufferInfo::default()
             .buffer(m.tangent.buffer)
             .range(vk::WHOLE_SIZE)];
-        let i_position = [vk::DescriptorBufferInfo::default()
-            .buffer(m.position.buffer)
-            .range(vk::WHOLE_SIZE)];
         use vk::DescriptorType as T;
-        let written = |prev, next| [light.raw, facing.raw].map(|b| barrier::buffer(b, prev, next));
         unsafe {
             d.update_descriptor_sets(
                 &[
                     write(set, 0, T::STORAGE_BUFFER).buffer_info(&i_normal),
                     write(set, 1, T::STORAGE_BUFFER).buffer_info(&i_tangent),
-                    write(set, 4, T::STORAGE_BUFFER).buffer_info(&i_position),
                 ],
                 &[],
             );
-            // The previous frame's vertex shaders or atlas pass read the buffers rewritten here.
-            let before = written(Access::StorageRead, Access::ComputeWrite);
-            barrier::record(d, cmd, &before, &[]);
+            // The previous frame's vertex shaders or atlas pass read the buffer rewritten here.
+            barrier::record(
+                d,
+                cmd,
+                &[barrier::buffer(
+                    light.raw,
+                    Access::StorageRead,
+                    Access::ComputeWrite,
+                )],
+                &[],
+            );
             rotate.record_dispatch(d, cmd, set, &[], [m.vertex_count.div_ceil(64), 1, 1]);
-            let after = written(Access::ComputeWrite, Access::StorageRead);
-            barrier::record(d, cmd, &after, &[]);
+            barrier::record(
+                d,
+                cmd,
+                &[barrier::buffer(
+                    light.raw,
+                    Access::ComputeWrite,
+                    Access::StorageRead,
+                )],
+                &[],
+            );
             if frame.mode == Mode::Texture {
                 let atlas = self.atlas.as_ref().ok_or_else(destroyed)?;
                 atlas.record_relight(d, cmd, frame.frame_slot)?;
@@ -935,14 +918,10 @@ impl MeshRenderer {
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let d = &ctx.device;
         let mut result = Ok(());
-        for b in [
-            self.staging.take(),
-            self.local_light.take(),
-            self.facing.take(),
-        ]
-        .into_iter()
-        .flatten()
-        .chain(self.frames.drain(..))
+        for b in [self.staging.take(), self.local_light.take()]
+            .into_iter()
+            .flatten()
+            .chain(self.frames.drain(..))
         {
             result = result.and(ctx.destroy_buffer(b));
         }
