@@ -504,7 +504,7 @@ fn render_animate_and_bench_draw_fur_on_a_mesh() {
             "--turn",
             "mesh",
             "--frames",
-            "2",
+            "3",
             "--width",
             "40",
             "--height",
@@ -519,11 +519,9 @@ fn render_animate_and_bench_draw_fur_on_a_mesh() {
         String::from_utf8_lossy(&out.stderr)
     );
     let (a, b) = (folder.join("frame0000.png"), folder.join("frame0001.png"));
-    assert_ne!(
-        std::fs::read(a).unwrap(),
-        std::fs::read(b).unwrap(),
-        "the mesh turned"
-    );
+    // A third of a turn (a half turn maps the 16 tiles around the torus onto themselves).
+    let same = std::fs::read(a).unwrap() == std::fs::read(b).unwrap();
+    assert!(!same, "the mesh turned between the frames");
     let out = furprt_env(
         &[
             "bench",

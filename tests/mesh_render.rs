@@ -595,11 +595,20 @@ fn turning_mesh_light_and_camera_together_changes_nothing() {
 /// bilinear samples, sampled bilinearly again by the fragments, so they blur by up to a texel.
 #[test]
 fn the_lit_atlas_draws_what_fragment_reconstruction_draws() {
-    atlas_against_fragment([12.0, 4.0], 1e-3, 0.01);
-    atlas_against_fragment([12.3, 4.1], 0.02, 0.2);
+    let (top, _) = top_camera(4.5);
+    atlas_against_fragment([12.0, 4.0], top, 1e-3, 0.01);
+    atlas_against_fragment([12.3, 4.1], top, 0.02, 0.2);
+    // From the side, silhouettes and the inner ring's folds included.
+    let side = Camera {
+        position: Vec3::new(0.3, -4.0, 1.2),
+        target: Vec3::ZERO,
+        fov_deg: 40.0,
+    }
+    .view();
+    atlas_against_fragment([12.0, 4.0], side, 1e-3, 0.02);
 }
 
-fn atlas_against_fragment(repeat: [f32; 2], mean_bound: f32, max_bound: f32) {
+fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bound: f32) {
     let scene = small_scene();
     let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
         DVec3::Z,
@@ -611,7 +620,6 @@ fn atlas_against_fragment(repeat: [f32; 2], mean_bound: f32, max_bound: f32) {
         rotation: rot,
     };
     let e = env_coeffs(&scene, &lobe);
-    let (view, _) = top_camera(4.5);
     let one = |mode| {
         torus_shots_at(
             repeat,
