@@ -145,7 +145,17 @@ struct MeshShot<'a> {
     mode: Mode,
 }
 
+/// Albedo (1, 0.8, 0.6) over a skin of 0.1.
 fn shoot(ctx: &furprt::gpu::Context, off: &mut Offscreen, s: &MeshShot<'_>) -> Frame {
+    shoot_in(ctx, off, s, [[1.0, 0.8, 0.6], [0.1; 3]])
+}
+
+fn shoot_in(
+    ctx: &furprt::gpu::Context,
+    off: &mut Offscreen,
+    s: &MeshShot<'_>,
+    [fur_colour, skin_colour]: [[f32; 3]; 2],
+) -> Frame {
     let frame = MeshFrameDesc {
         model: s.model,
         view: s.view,
@@ -154,8 +164,8 @@ fn shoot(ctx: &furprt::gpu::Context, off: &mut Offscreen, s: &MeshShot<'_>) -> F
         mesh: off.mesh_buffers().unwrap(),
         fur_height: s.fur_height,
         env: s.env,
-        fur_colour: [1.0, 0.8, 0.6],
-        skin_colour: [0.1, 0.1, 0.1],
+        fur_colour,
+        skin_colour,
         mode: s.mode,
         frame_slot: 0,
     };
@@ -397,7 +407,7 @@ fn the_plane_mesh_draws_the_patch() {
                     fur_height: scene.fur_height() as f32,
                     mode: *m,
                 };
-                shoot_coloured(ctx, &mut off, &shot, &sv)
+                shoot_in(ctx, &mut off, &shot, [sv.fur_colour, sv.skin_colour])
             })
             .collect();
         off.destroy(ctx).unwrap();
@@ -413,29 +423,6 @@ fn the_plane_mesh_draws_the_patch() {
             "{mode:?}: max {max}, mean {mean}"
         );
     }
-}
-
-/// [`shoot`] with the scene's colours.
-fn shoot_coloured(
-    ctx: &furprt::gpu::Context,
-    off: &mut Offscreen,
-    s: &MeshShot<'_>,
-    sv: &SceneView,
-) -> Frame {
-    let frame = MeshFrameDesc {
-        model: s.model,
-        view: s.view,
-        proj: s.proj,
-        viewport: None,
-        mesh: off.mesh_buffers().unwrap(),
-        fur_height: s.fur_height,
-        env: s.env,
-        fur_colour: sv.fur_colour,
-        skin_colour: sv.skin_colour,
-        mode: s.mode,
-        frame_slot: 0,
-    };
-    off.render_mesh(ctx, &frame, true).unwrap().1.unwrap()
 }
 
 /// The torus with fur, seen from above, under `env`, with `model`, `view` and `proj`.
