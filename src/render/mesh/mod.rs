@@ -48,20 +48,25 @@
 
 mod abi;
 mod atlas;
+mod desc;
 mod lit;
 mod upload;
 
 use ash::vk;
-use glam::{Mat3, Mat4};
+use glam::Mat3;
 use gpu_allocator::MemoryLocation;
 
 use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
+use self::desc::Checked;
+pub use self::desc::{
+    MeshBuffers, MeshChart, MeshFrameDesc, MeshRendererDesc, Stream, VertexLayout, MAX_ATLAS_SIDE,
+    MAX_MESH_BANDS,
+};
 use self::lit::{LitAtlas, LitInputs};
 pub use self::upload::MeshUpload;
 use super::resources::{self, FRAMES_IN_FLIGHT};
 use super::shells::Mode;
 use crate::error::{Error, Result};
-use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::write;
 use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
@@ -69,96 +74,6 @@ use crate::gpu::memory::{Buffer, BufferDesc, Image};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 use crate::transfer::layers_per_shell;
-
-/// The most SH bands the mesh path rotates.
-pub const MAX_MESH_BANDS: usize = shaders::MAX_BANDS;
-
-/// Byte strides of the host's vertex streams and its index type, fixed at creation (they are
-/// pipeline state).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct VertexLayout {
-    /// `vec3` positions.
-    pub position_stride: u32,
-    /// `vec3` unit normals.
-    pub normal_stride: u32,
-    /// `vec4` tangents (xyz along ∂P/∂u, w the handedness ±1).
-    pub tangent_stride: u32,
-    /// `vec2` UV0.
-    pub uv_stride: u32,
-    pub index_type: vk::IndexType,
-}
-
-/// One vertex stream (or the indices): a buffer of the host's and the byte offset of element 0.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Stream {
-    pub buffer: vk::Buffer,
-    pub offset: u64,
-}
-
-/// The host's mesh for one frame (see the recording contract).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MeshBuffers {
-    pub position: Stream,
-    pub normal: Stream,
-    pub tangent: Stream,
-    pub uv: Stream,
-    pub index: Stream,
-    pub vertex_count: u32,
-    pub index_count: u32,
-}
-
-/// The mesh's UV chart on the CPU, which the lit atlas is mapped over ([`Mode::Texture`]):
-/// the host's UV0 and triangle indices (skinning moves neither).
-#[derive(Clone, Copy, Debug)]
-pub struct MeshChart<'a> {
-    pub uvs: &'a [glam::Vec2],
-    pub indices: &'a [u32],
-}
-
-/// The most texels a lit atlas may have a side.
-pub const MAX_ATLAS_SIDE: u32 = 8192;
-
-/// Creation parameters of a [`MeshRenderer`].
-#[derive(Clone, Debug)]
-pub struct MeshRendererDesc<'a> {
-    pub volume: &'a DensityVolume,
-    /// The bake's transfer texture array (view over all layers).
-    pub transfer_view: vk::ImageView,
-    pub bands: usize,
-    pub colour_format: vk::Format,
-    pub depth_format: vk::Format,
-    /// The modes frames may use; nothing is built for the others.
-    pub modes: &'a [Mode],
-    pub layout: VertexLayout,
-    /// Tiles per unit of UV, along u and v.
-    pub uv_repeat: [f32; 2],
-    /// The UV chart; needed for [`Mode::Texture`] only.
-    pub chart: Option<MeshChart<'a>>,
-    /// The most vertices a frame's mesh may have (sizes the rotated-light buffer).
-    pub max_vertices: u32,
-}
-
-/// Per-frame parameters.
-#[derive(Clone, Debug)]
-pub struct MeshFrameDesc<'a> {
-    /// Mesh → the host's world.
-    pub model: Mat4,
-    /// World → view and view → clip (Vulkan clip space, depth 0..1).
-    pub view: Mat4,
-    pub proj: Mat4,
-    /// The viewport (and scissor); `None`: the whole `extent` of the draw call.
-    pub viewport: Option<vk::Viewport>,
-    pub mesh: MeshBuffers,
-    /// Fur height in world units.
-    pub fur_height: f32,
-    /// The world environment's SH coefficients (`bands²`).
-    pub env: &'a [f64],
-    pub fur_colour: [f32; 3],
-    pub skin_colour: [f32; 3],
-    pub mode: Mode,
-    /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
-    pub frame_slot: usize,
-}
 
 pub struct MeshRenderer {
     density: Option<Image>,
@@ -187,53 +102,6 @@ pub struct MeshRenderer {
     modes: [bool; 3],
 }
 
-/// The lit atlas's size, `ceil(tile × repeat)` a side, checked against the chart and the
-/// device.
-fn atlas_size(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<[u32; 2]> {
-    let Some(chart) = desc.chart else {
-        return Err(Error::Argument {
-            field: "MeshRendererDesc::chart",
-            value: "None".into(),
-            allowed: "the mesh's UVs and indices: texture mode maps its lit atlas over them".into(),
-        });
-    };
-    if let Some(i) = chart
-        .indices
-        .iter()
-        .position(|&i| i as usize >= chart.uvs.len())
-    {
-        return Err(Error::Argument {
-            field: "MeshChart::indices",
-            value: format!("indices[{i}] = {}", chart.indices[i]),
-            allowed: format!("0 ..< {} (the UV count)", chart.uvs.len()),
-        });
-    }
-    if !chart.uvs.iter().all(|t| t.is_finite()) {
-        return Err(Error::Argument {
-            field: "MeshChart::uvs",
-            value: "NaN or Inf".into(),
-            allowed: "finite UVs".into(),
-        });
-    }
-    let vol = desc.volume;
-    let side = |tile: usize, repeat: f32| (tile as f64 * repeat as f64).ceil().max(1.0);
-    let size = [
-        side(vol.width, desc.uv_repeat[0]),
-        side(vol.height, desc.uv_repeat[1]),
-    ];
-    let max = ctx.limits().max_image_dimension2_d.min(MAX_ATLAS_SIDE);
-    if size.iter().any(|s| *s > max as f64) {
-        return Err(Error::DeviceLimit {
-            field: "volume.width/height × mesh.uv_repeat".into(),
-            what: format!("a {}×{} lit atlas", size[0], size[1]),
-            needed: size[0].max(size[1]) as u64,
-            limit: "maxImageDimension2D (furprt caps it at 8192)",
-            max: max as u64,
-        });
-    }
-    Ok(size.map(|s| s as u32))
-}
-
 fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
     [r, g, b, 1.0]
 }
@@ -244,85 +112,11 @@ fn destroyed() -> Error {
 
 impl MeshRenderer {
     pub fn new(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<MeshRenderer> {
-        if desc.modes.is_empty() {
-            return Err(Error::Argument {
-                field: "MeshRendererDesc::modes",
-                value: "none".into(),
-                allowed: "one or more of fragment, floor".into(),
-            });
-        }
-        if desc.bands == 0 || desc.bands > MAX_MESH_BANDS {
-            return Err(Error::Argument {
-                field: "bake.bands",
-                value: desc.bands.to_string(),
-                allowed: format!("1 ..= {MAX_MESH_BANDS} on a mesh (the rotation pass's limit)"),
-            });
-        }
-        let l = desc.layout;
-        for (field, stride, min) in [
-            ("VertexLayout::position_stride", l.position_stride, 12),
-            ("VertexLayout::normal_stride", l.normal_stride, 12),
-            ("VertexLayout::tangent_stride", l.tangent_stride, 16),
-            ("VertexLayout::uv_stride", l.uv_stride, 8),
-        ] {
-            let max = ctx.limits().max_vertex_input_binding_stride;
-            if stride < min || stride % 4 != 0 || stride > max {
-                return Err(Error::Argument {
-                    field,
-                    value: stride.to_string(),
-                    allowed: format!("a multiple of 4 in {min} ..= {max}"),
-                });
-            }
-        }
-        if !matches!(l.index_type, vk::IndexType::UINT16 | vk::IndexType::UINT32) {
-            return Err(Error::Argument {
-                field: "VertexLayout::index_type",
-                value: format!("{:?}", l.index_type),
-                allowed: "UINT16 or UINT32".into(),
-            });
-        }
-        let vol = desc.volume;
-        let layers = layers_per_shell(desc.bands * desc.bands) as u64;
-        let light_bytes = (desc.max_vertices.max(1) as u64) * layers * 16;
-        let max_range = ctx.limits().max_storage_buffer_range as u64;
-        if desc.max_vertices == 0 || light_bytes > max_range {
-            return Err(Error::DeviceLimit {
-                field: "MeshRendererDesc::max_vertices".into(),
-                what: format!(
-                    "{} vertices × {layers} vec4 of rotated light",
-                    desc.max_vertices
-                ),
-                needed: light_bytes,
-                limit: "maxStorageBufferRange",
-                max: max_range,
-            });
-        }
-        if vol.shells as u64 > ctx.limits().max_image_array_layers as u64 {
-            return Err(Error::DeviceLimit {
-                field: "volume.shells".into(),
-                what: "density array layers".into(),
-                needed: vol.shells as u64,
-                limit: "maxImageArrayLayers",
-                max: ctx.limits().max_image_array_layers as u64,
-            });
-        }
-        if !desc
-            .uv_repeat
-            .iter()
-            .all(|r| r.is_finite() && *r > 0.0 && *r <= 1e4)
-        {
-            return Err(Error::Argument {
-                field: "mesh.uv_repeat",
-                value: format!("{:?}", desc.uv_repeat),
-                allowed: "finite, > 0 and <= 10000".into(),
-            });
-        }
-        let texture = desc.modes.contains(&Mode::Texture);
-        let atlas_size = if texture {
-            atlas_size(ctx, desc)?
-        } else {
-            [0, 0]
-        };
+        let Checked {
+            light_bytes,
+            atlas_size,
+        } = desc.check(ctx)?;
+        let (l, vol) = (desc.layout, desc.volume);
         let mut r = MeshRenderer {
             density: None,
             staging: None,
