@@ -44,7 +44,10 @@ pub struct MeshBuffers {
     pub tangent: Stream,
     pub uv: Stream,
     pub index: Stream,
+    /// Vertices in each stream. Every index must be below it: the vertex shader reads the
+    /// rotated light at `gl_VertexIndex`, which furprt cannot bounds-check for the host.
     pub vertex_count: u32,
+    /// Indices (three per triangle).
     pub index_count: u32,
 }
 
