@@ -62,7 +62,7 @@ pub struct MeshChart<'a> {
 /// The most texels a lit atlas may have a side.
 pub const MAX_ATLAS_SIDE: u32 = 8192;
 
-/// Creation parameters of a [`MeshRenderer`].
+/// Creation parameters of a [`super::MeshRenderer`].
 #[derive(Clone, Debug)]
 pub struct MeshRendererDesc<'a> {
     pub volume: &'a DensityVolume,
