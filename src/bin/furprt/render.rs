@@ -39,6 +39,7 @@ pub fn render(
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
     let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], &[mode])?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
+    let prepare_ms = off.last_prepare_ms();
     let destroyed = off.destroy(&ctx);
     let (ms, frame) = result?;
     destroyed?;
@@ -46,7 +47,8 @@ pub fn render(
     let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
     write_frame(&output, &frame, scene.render.exposure as f32)?;
     eprintln!(
-        "render: {w}×{h}, {mode:?} mode, {ms:.1} ms on {}; wrote {}",
+        "render: {w}×{h}, {mode:?} mode, {ms:.1} ms on {} ({prepare_ms:.1} ms of it before the \
+         rendering: uniforms, relighting, the mesh's rotation pass); wrote {}",
         ctx.device_name,
         output.display()
     );
