@@ -21,6 +21,18 @@ pub(super) fn destroyed(what: &'static str) -> Error {
 /// Uniform slots, one per frame in flight.
 pub const FRAMES_IN_FLIGHT: usize = 3;
 
+/// Refuses a uniform slot (`field`) outside `0..FRAMES_IN_FLIGHT`.
+pub(super) fn check_slot(field: &'static str, slot: usize) -> Result<()> {
+    if slot >= FRAMES_IN_FLIGHT {
+        return Err(Error::Argument {
+            field,
+            value: slot.to_string(),
+            allowed: format!("0 ..= {}", FRAMES_IN_FLIGHT - 1),
+        });
+    }
+    Ok(())
+}
+
 /// The density as `R16F`, one layer per shell, and the staging buffer it is copied from
 /// (`record_buffer_to_image` at upload; free the staging buffer with the renderer).
 pub(super) fn density_array(

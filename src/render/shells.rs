@@ -380,13 +380,7 @@ impl ShellRenderer {
     /// uniform slot out of range, or in a mode it did not build.
     fn check_frame(&self, frame: &FrameDesc<'_>) -> Result<()> {
         self.images()?;
-        if frame.frame_slot >= FRAMES_IN_FLIGHT {
-            return Err(Error::Argument {
-                field: "FrameDesc::frame_slot",
-                value: frame.frame_slot.to_string(),
-                allowed: format!("0 ..= {}", FRAMES_IN_FLIGHT - 1),
-            });
-        }
+        resources::check_slot("FrameDesc::frame_slot", frame.frame_slot)?;
         let mode = frame.mode;
         if self.modes[Mode::index(mode)] {
             return Ok(());
@@ -445,7 +439,8 @@ impl ShellRenderer {
     ) -> Result<()> {
         self.check_frame(frame)?;
         let k = self.bands * self.bands;
-        if frame.env.len() != k || frame.frame_slot >= FRAMES_IN_FLIGHT {
+        // `check_frame` has refused a slot out of range.
+        if frame.env.len() != k {
             return Err(Error::Argument {
                 field: "frame",
                 value: format!(

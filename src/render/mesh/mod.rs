@@ -383,13 +383,7 @@ impl MeshRenderer {
         if self.density.is_none() {
             return Err(destroyed());
         }
-        if frame.frame_slot >= FRAMES_IN_FLIGHT {
-            return Err(Error::Argument {
-                field: "MeshFrameDesc::frame_slot",
-                value: frame.frame_slot.to_string(),
-                allowed: format!("0 ..= {}", FRAMES_IN_FLIGHT - 1),
-            });
-        }
+        resources::check_slot("MeshFrameDesc::frame_slot", frame.frame_slot)?;
         if !self.modes[Mode::index(frame.mode)] {
             return Err(Error::Argument {
                 field: "MeshFrameDesc::mode",
