@@ -93,7 +93,6 @@ pub struct MeshRenderer {
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
     rotate_sets: Vec<vk::DescriptorSet>,
-    atlas_size: [u32; 2],
     uv_repeat: [f32; 2],
     vertex_layout: VertexLayout,
     max_vertices: u32,
@@ -112,10 +111,7 @@ fn destroyed() -> Error {
 
 impl MeshRenderer {
     pub fn new(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<MeshRenderer> {
-        let Checked {
-            light_bytes,
-            atlas_size,
-        } = desc.check(ctx)?;
+        let checked = desc.check(ctx)?;
         let (l, vol) = (desc.layout, desc.volume);
         let mut r = MeshRenderer {
             density: None,
@@ -132,7 +128,6 @@ impl MeshRenderer {
             pool: vk::DescriptorPool::null(),
             sets: vec![],
             rotate_sets: vec![],
-            atlas_size,
             uv_repeat: desc.uv_repeat,
             vertex_layout: l,
             max_vertices: desc.max_vertices,
@@ -140,7 +135,7 @@ impl MeshRenderer {
             bands: desc.bands,
             modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
         };
-        match r.create(ctx, desc, light_bytes) {
+        match r.create(ctx, desc, &checked) {
             Ok(()) => Ok(r),
             Err(e) => {
                 let _ = r.destroy(ctx);
@@ -153,7 +148,7 @@ impl MeshRenderer {
         &mut self,
         ctx: &Context,
         desc: &MeshRendererDesc<'_>,
-        light_bytes: u64,
+        checked: &Checked,
     ) -> Result<()> {
         let d = &ctx.device;
         let vol = desc.volume;
@@ -163,7 +158,7 @@ impl MeshRenderer {
         let fragment = self.modes[Mode::index(Mode::Fragment)];
         self.local_light = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt mesh rotated light",
-            size: light_bytes,
+            size: checked.light_bytes,
             usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
             location: MemoryLocation::GpuOnly,
         })?);
@@ -278,7 +273,7 @@ impl MeshRenderer {
             self.atlas = Some(LitAtlas::new(
                 ctx,
                 chart,
-                self.atlas_size,
+                checked.atlas_size,
                 self.shells,
                 self.bands,
                 &LitInputs {
