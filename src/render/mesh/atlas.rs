@@ -48,13 +48,21 @@ fn barycentric(t: [DVec2; 3], p: DVec2) -> Option<[f64; 3]> {
     Some([1.0 - w1 - w2, w1, w2])
 }
 
+/// A texel's triangle, its barycentrics at the texel's centre (outside `[0, 1]` for a dilated
+/// texel) and the smallest of them (how clearly inside the triangle the centre is).
+#[derive(Clone, Copy)]
+struct Claim {
+    t: u32,
+    b: [f64; 3],
+    min: f64,
+}
+
 /// Maps a `width × height` atlas over the chart `uvs` (UV `[0, 1]²`, texel `(x, y)` centred
 /// at `((x + ½)/width, (y + ½)/height)`) for the triangles `indices`.
 pub(super) fn build(uvs: &[Vec2], indices: &[u32], width: u32, height: u32) -> AtlasMap {
     let (w, h) = (width as usize, height as usize);
     let scale = DVec2::new(width as f64, height as f64);
-    // Per texel: the covering triangle and its smallest barycentric there.
-    let mut owner: Vec<Option<(u32, f64)>> = vec![None; w * h];
+    let mut owner: Vec<Option<Claim>> = vec![None; w * h];
     let mut overlapping = 0usize;
     let tri_uv = |t: usize| -> [DVec2; 3] {
         [0, 1, 2].map(|k| uvs[indices[3 * t + k] as usize].as_dvec2() * scale)
@@ -81,9 +89,15 @@ pub(super) fn build(uvs: &[Vec2], indices: &[u32], width: u32, height: u32) -> A
                 }
                 let cell = &mut owner[y * w + x];
                 match cell {
-                    None => *cell = Some((t as u32, min)),
-                    Some((_, other)) => {
-                        if min > 1e-3 && *other > 1e-3 {
+                    None => {
+                        *cell = Some(Claim {
+                            t: t as u32,
+                            b,
+                            min,
+                        })
+                    }
+                    Some(other) => {
+                        if min > 1e-3 && other.min > 1e-3 {
                             overlapping += 1;
                         }
                     }
@@ -119,25 +133,28 @@ pub(super) fn build(uvs: &[Vec2], indices: &[u32], width: u32, height: u32) -> A
                         .flatten()
                 })
                 .next();
-                if let Some((t, _)) = near {
-                    owner[y * w + x] = Some((t, -1.0));
+                if let Some(c) = near {
+                    // Extrapolated to this centre (the triangle has area).
+                    let p = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+                    let b = barycentric(tri_uv(c.t as usize), p).unwrap_or([1.0, 0.0, 0.0]);
+                    owner[y * w + x] = Some(Claim {
+                        t: c.t,
+                        b,
+                        min: -1.0,
+                    });
                 }
             }
         }
     }
     let texels = owner
         .iter()
-        .enumerate()
-        .map(|(i, o)| match o {
+        .map(|o| match o {
             None => AtlasTexel {
                 v: [UNCOVERED, 0, 0, 0],
                 bary: [0.0; 4],
             },
-            Some((t, _)) => {
+            Some(Claim { t, b, .. }) => {
                 let t = *t as usize;
-                let p = DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-                // Covered texels are inside; dilated ones extrapolate (the triangle has area).
-                let b = barycentric(tri_uv(t), p).unwrap_or([1.0, 0.0, 0.0]);
                 AtlasTexel {
                     v: [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2], 0],
                     bary: [b[1] as f32, b[2] as f32, 0.0, 0.0],
