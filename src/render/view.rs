@@ -251,13 +251,12 @@ impl SurfaceView {
         size: [u32; 2],
         turn_deg: f32,
     ) -> Result<(f64, Option<super::Frame>)> {
-        let read = true;
         match self {
-            SurfaceView::Patch(v) => off.render(ctx, &v.frame(env, mode, size[0], size[1]), read),
+            SurfaceView::Patch(v) => off.render(ctx, &v.frame(env, mode, size[0], size[1]), true),
             SurfaceView::Mesh(m) => {
                 let model = Mat4::from_rotation_z(turn_deg.to_radians()) * m.model;
                 let f = m.frame(env, mode, size, off.mesh_buffers()?, model);
-                off.render_mesh(ctx, &f, read)
+                off.render_mesh(ctx, &f, true)
             }
         }
     }
