@@ -32,14 +32,7 @@ const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
 
 fn main() -> Result<()> {
-    let out = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "embed.png".into());
-    let host = Host::new()?;
-    let result = run(&host, &out);
-    host.finish(result)?;
-    println!("embed: wrote {out}; 0 validation messages; furprt left 0 allocations");
-    Ok(())
+    host::run_example("embed", "embed.png", run)
 }
 
 fn run(host: &Host, out: &str) -> Result<()> {
@@ -148,16 +141,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
         bail!("deferred destruction ran early");
     }
     deferred.collect(&ctx, 1)?;
-    let live = ctx.live_allocations();
-    if !live.is_empty() {
-        bail!("furprt left allocations behind: {live:?}");
-    }
-    drop(ctx);
-    // SAFETY: the host's own pipeline, idle after the target's wait.
-    unsafe {
-        device.device_wait_idle()?;
-        device.destroy_pipeline(plane.0, None);
-        device.destroy_pipeline_layout(plane.1, None);
-    }
+    host::release(ctx)?;
+    host::destroy_plane(device, plane)?;
     target.destroy(host)
 }

@@ -14,7 +14,7 @@
 #[path = "common/host.rs"]
 mod host;
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::{Context as _, Result};
 use ash::vk;
 use furprt::bake::gpu::GpuBake;
 use furprt::bake::BakeDesc;
@@ -41,14 +41,7 @@ const HEIGHT: u32 = 240;
 const FRAME_STRIDE: u32 = 28;
 
 fn main() -> Result<()> {
-    let out = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "embed_mesh.png".into());
-    let host = Host::new()?;
-    let result = run(&host, &out);
-    host.finish(result)?;
-    println!("embed_mesh: wrote {out}; 0 validation messages; furprt left 0 allocations");
-    Ok(())
+    host::run_example("embed_mesh", "embed_mesh.png", run)
 }
 
 /// The host's own copy of a mesh: one buffer per stream, host-visible so it can animate them.
@@ -276,17 +269,8 @@ fn run(host: &Host, out: &str) -> Result<()> {
     deferred.retire(1, bake);
     deferred.retire(1, renderer);
     deferred.collect(&ctx, 1)?;
-    let live = ctx.live_allocations();
-    if !live.is_empty() {
-        bail!("furprt left allocations behind: {live:?}");
-    }
-    drop(ctx);
-    // SAFETY: the host's own objects, idle after the target's wait.
-    unsafe {
-        device.device_wait_idle()?;
-        device.destroy_pipeline(plane.0, None);
-        device.destroy_pipeline_layout(plane.1, None);
-    }
+    host::release(ctx)?;
+    host::destroy_plane(device, plane)?;
     mesh.destroy(host)?;
     target.destroy(host)
 }

@@ -54,6 +54,33 @@ pub fn small_fur_scene() -> furprt::Scene {
     scene
 }
 
+/// An example's `main`: the output path from the first argument (else `default_out`), a host,
+/// `run` on it, and the host's teardown and checks; `name` labels the last line.
+pub fn run_example(
+    name: &str,
+    default_out: &str,
+    run: impl FnOnce(&Host, &str) -> Result<()>,
+) -> Result<()> {
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| default_out.into());
+    let host = Host::new()?;
+    let result = run(&host, &out);
+    host.finish(result)?;
+    println!("{name}: wrote {out}; 0 validation messages; furprt left 0 allocations");
+    Ok(())
+}
+
+/// Drops furprt's adopted context after checking it left no allocation behind.
+pub fn release(ctx: Context) -> Result<()> {
+    let live = ctx.live_allocations();
+    if !live.is_empty() {
+        bail!("furprt left allocations behind: {live:?}");
+    }
+    drop(ctx);
+    Ok(())
+}
+
 /// The host's instance, device, queue and allocator.
 pub struct Host {
     pub entry: ash::Entry,
@@ -613,6 +640,20 @@ pub struct PlanePush {
     half_size: f32,
     height: f32,
     pad: [f32; 2],
+}
+
+/// Destroys the plane's pipeline and layout once the device is idle.
+pub fn destroy_plane(
+    device: &ash::Device,
+    (pipeline, layout): (vk::Pipeline, vk::PipelineLayout),
+) -> Result<()> {
+    // SAFETY: the host's own pipeline, no longer in use after the wait.
+    unsafe {
+        device.device_wait_idle()?;
+        device.destroy_pipeline(pipeline, None);
+        device.destroy_pipeline_layout(layout, None);
+    }
+    Ok(())
 }
 
 /// The host's own draw: a checkered ground plane at z = 0 (world → clip `view_proj`), over
