@@ -320,26 +320,17 @@ impl Offscreen {
         })
     }
 
-    /// The uploaded mesh's buffers, for a [`MeshFrameDesc`]; an error on the patch.
-    pub fn mesh_buffers(&self) -> Result<MeshBuffers> {
+    /// The mesh renderer and its mesh; for a call (`call`) only a mesh renderer answers.
+    fn mesh(&self, call: &'static str) -> Result<&(MeshRenderer, MeshUpload)> {
         match &self.technique {
-            Some(Technique::Mesh(m)) => m.1.buffers(),
-            _ => Err(wrong_surface(
-                "Offscreen::mesh_buffers",
-                "Offscreen::new_mesh",
-            )),
+            Some(Technique::Mesh(m)) => Ok(m),
+            _ => Err(wrong_surface(call, "Offscreen::new_mesh")),
         }
     }
 
-    /// The uploaded mesh, to rewrite between frames (animation); an error on the patch.
-    pub fn mesh_upload(&mut self) -> Result<&mut MeshUpload> {
-        match &mut self.technique {
-            Some(Technique::Mesh(m)) => Ok(&mut m.1),
-            _ => Err(wrong_surface(
-                "Offscreen::mesh_upload",
-                "Offscreen::new_mesh",
-            )),
-        }
+    /// The uploaded mesh's buffers, for a [`MeshFrameDesc`]; an error on the patch.
+    pub fn mesh_buffers(&self) -> Result<MeshBuffers> {
+        self.mesh("Offscreen::mesh_buffers")?.1.buffers()
     }
 
     /// GPU milliseconds of the last frame's work before its rendering: on a mesh, the rotation
@@ -359,13 +350,8 @@ impl Offscreen {
     /// The mesh renderer's rotated light after the last frame (see
     /// [`MeshRenderer::read_rotated_light`]); an error on the patch.
     pub fn rotated_light(&self, ctx: &Context) -> Result<Vec<f32>> {
-        match &self.technique {
-            Some(Technique::Mesh(m)) => m.0.read_rotated_light(ctx, m.1.vertex_count()),
-            _ => Err(wrong_surface(
-                "Offscreen::rotated_light",
-                "Offscreen::new_mesh",
-            )),
-        }
+        let (renderer, upload) = self.mesh("Offscreen::rotated_light")?;
+        renderer.read_rotated_light(ctx, upload.vertex_count())
     }
 
     /// Renders one frame on the patch; returns the GPU time in milliseconds (timestamps around

@@ -1,12 +1,12 @@
 //! A [`Mesh`] in GPU buffers of furprt's own, for the standalone renderer and tests: one
-//! interleaved, host-visible vertex buffer (position, normal, tangent, UV: 48 bytes a vertex,
-//! rewritable every frame) and a `u32` index buffer. A host engine passes its own buffers
+//! interleaved, host-visible vertex buffer (position, normal, tangent, UV: 48 bytes a vertex)
+//! and a `u32` index buffer. A host engine passes its own buffers
 //! instead ([`super::MeshBuffers`]).
 
 use ash::vk;
 
 use super::{MeshBuffers, Stream, VertexLayout};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::gpu::memory::Buffer;
 use crate::gpu::Context;
 use crate::mesh::Mesh;
@@ -75,21 +75,6 @@ impl MeshUpload {
                 Err(e)
             }
         }
-    }
-
-    /// Rewrites the vertices (the same count) from `mesh`: an animated mesh. The buffer must
-    /// not be in use by a frame in flight.
-    pub fn update(&mut self, mesh: &Mesh) -> Result<()> {
-        mesh.validate("mesh")?;
-        if mesh.vertex_count() as u32 != self.vertex_count {
-            return Err(Error::Argument {
-                field: "MeshUpload::update",
-                value: format!("{} vertices", mesh.vertex_count()),
-                allowed: format!("{} (the uploaded count)", self.vertex_count),
-            });
-        }
-        let v = self.vertices.as_mut().ok_or_else(super::destroyed)?;
-        v.write(0, &interleave(mesh))
     }
 
     pub fn vertex_count(&self) -> u32 {
