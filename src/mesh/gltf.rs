@@ -488,7 +488,6 @@ fn read_primitive(
         .iter()
         .map(|p| world.transform_point3(Vec3::from(*p)))
         .collect();
-    let local: Vec<u32> = indices;
     let normals_given = normals.is_some();
     let nrm: Vec<Vec3> = match normals {
         Some(ns) => {
@@ -502,7 +501,7 @@ fn read_primitive(
             }
             v
         }
-        None => frames::area_weighted_normals(&p, &local).map_err(|i| {
+        None => frames::area_weighted_normals(&p, &indices).map_err(|i| {
             cx.err(
                 mesh,
                 &at("NORMAL (computed)"),
@@ -526,7 +525,7 @@ fn read_primitive(
         // Filled by MikkTSpace once the whole mesh is joined.
         None => vec![Vec4::new(1.0, 0.0, 0.0, 1.0); n],
     };
-    out.indices.extend(local.iter().map(|i| i + base as u32));
+    out.indices.extend(indices.iter().map(|i| i + base as u32));
     out.positions.extend(p);
     out.normals.extend(nrm);
     out.tangents.extend(tan);
