@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::Context;
+use crate::scene::RenderMode;
 
 /// The error of a call on a renderer (`what`) after its `destroy`.
 pub(super) fn destroyed(what: &'static str) -> Error {
@@ -20,6 +21,32 @@ pub(super) fn destroyed(what: &'static str) -> Error {
 
 /// Uniform slots, one per frame in flight.
 pub const FRAMES_IN_FLIGHT: usize = 3;
+
+/// Refuses a frame in `mode` from a renderer that built only the modes marked in `built`
+/// (indexed by [`RenderMode::index`]); `field` and `desc` name the frame's and the creation
+/// description's fields.
+pub(super) fn check_mode(
+    (field, desc): (&'static str, &str),
+    built: &[bool; 3],
+    mode: RenderMode,
+) -> Result<()> {
+    if built[mode.index()] {
+        return Ok(());
+    }
+    let names: Vec<String> = RenderMode::ALL
+        .iter()
+        .filter(|m| built[m.index()])
+        .map(|m| format!("{m:?}").to_lowercase())
+        .collect();
+    Err(Error::Argument {
+        field,
+        value: format!("{mode:?}").to_lowercase(),
+        allowed: format!(
+            "a mode the renderer was built with ({desc}): {}",
+            names.join(", ")
+        ),
+    })
+}
 
 /// Refuses a uniform slot (`field`) outside `0..FRAMES_IN_FLIGHT`.
 pub(super) fn check_slot(field: &'static str, slot: usize) -> Result<()> {

@@ -381,23 +381,8 @@ impl ShellRenderer {
     fn check_frame(&self, frame: &FrameDesc<'_>) -> Result<()> {
         self.images()?;
         resources::check_slot("FrameDesc::frame_slot", frame.frame_slot)?;
-        let mode = frame.mode;
-        if self.modes[Mode::index(mode)] {
-            return Ok(());
-        }
-        let built: Vec<String> = Mode::ALL
-            .iter()
-            .filter(|m| self.modes[Mode::index(**m)])
-            .map(|m| format!("{m:?}").to_lowercase())
-            .collect();
-        Err(Error::Argument {
-            field: "FrameDesc::mode",
-            value: format!("{mode:?}").to_lowercase(),
-            allowed: format!(
-                "a mode the renderer was built with (ShellRendererDesc::modes): {}",
-                built.join(", ")
-            ),
-        })
+        let fields = ("FrameDesc::mode", "ShellRendererDesc::modes");
+        resources::check_mode(fields, &self.modes, frame.mode)
     }
 
     /// Records the density upload (see the recording contract).

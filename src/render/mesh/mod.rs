@@ -379,13 +379,8 @@ impl MeshRenderer {
             return Err(destroyed());
         }
         resources::check_slot("MeshFrameDesc::frame_slot", frame.frame_slot)?;
-        if !self.modes[Mode::index(frame.mode)] {
-            return Err(Error::Argument {
-                field: "MeshFrameDesc::mode",
-                value: format!("{:?}", frame.mode).to_lowercase(),
-                allowed: "a mode the renderer was built with (MeshRendererDesc::modes)".into(),
-            });
-        }
+        let fields = ("MeshFrameDesc::mode", "MeshRendererDesc::modes");
+        resources::check_mode(fields, &self.modes, frame.mode)?;
         let k = self.bands * self.bands;
         if frame.env.len() != k {
             return Err(Error::Argument {
