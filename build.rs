@@ -88,9 +88,12 @@ const SHADERS: &[Variant] = &[
         "mesh_shell.frag",
         &[("LAYERS", "16"), ("MODE", "MODE_FRAGMENT")],
     ),
-    // The host engine's own geometry in examples/embed.rs (not used by the library).
+    // The example host engine's own geometry (examples/embed.rs; not used by the library).
     ("host_plane_vert", "host/plane.vert", &[]),
     ("host_plane_frag", "host/plane.frag", &[]),
+    // `furprt view`'s tone map onto the window (the binary's, not the library's).
+    ("host_tonemap_vert", "host/tonemap.vert", &[]),
+    ("host_tonemap_frag", "host/tonemap.frag", &[]),
 ];
 
 fn main() {

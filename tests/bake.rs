@@ -416,3 +416,26 @@ fn band_energy_of_constant_and_green_light() {
     assert!(g.windows(2).all(|w| w[1] >= w[0] - 1e-12), "{g:?}");
     assert!(g[4] < 0.95 && g[7] > 0.95, "{g:?}");
 }
+
+/// The viewer's lower band counts: the first bands of a 5-band bake are a 2- and a 3-band bake
+/// of the same volume and directions (an orthonormal projection), and 0 or 6 bands are refused.
+#[test]
+fn first_bands_of_a_bake_are_the_bake_at_fewer_bands() {
+    let vol = symmetric_volume(6, 4, 17);
+    let five = bake(&vol, &desc(5, 128, Skin::Opaque, 0.8));
+    for b in [2, 3] {
+        let fewer = bake(&vol, &desc(b, 128, Skin::Opaque, 0.8));
+        let cut = five.first_bands(b).unwrap();
+        assert_eq!(cut.bands, b);
+        assert_eq!(cut.data.len(), fewer.data.len());
+        let worst = cut.max_abs_diff(&fewer);
+        assert!(
+            worst < 1e-12 * fewer.max_abs().max(1.0),
+            "{b} bands: {worst:e}"
+        );
+    }
+    for bad in [0, 6] {
+        let e = five.first_bands(bad).unwrap_err().to_string();
+        assert!(e.contains("1 ..= 5"), "{e}");
+    }
+}

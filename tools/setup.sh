@@ -9,11 +9,13 @@
 #   compiler from source (Debian 12's libshaderc is underlinked and cannot be linked);
 # * the Vulkan loader, Mesa's lavapipe (a CPU Vulkan 1.3 device) and the Khronos validation
 #   layers, which every GPU test runs under;
+# * Xvfb and xauth: the viewer's tests run `furprt view` on a virtual X server (and
+#   `xvfb-run` needs xauth);
 # * curl and certificates for rustup.
 set -euo pipefail
 
 packages=(ca-certificates curl build-essential pkg-config git cmake ninja-build python3
-  libvulkan1 mesa-vulkan-drivers vulkan-validationlayers)
+  libvulkan1 mesa-vulkan-drivers vulkan-validationlayers xvfb xauth)
 
 missing=()
 for p in "${packages[@]}"; do

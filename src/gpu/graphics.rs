@@ -234,3 +234,58 @@ pub unsafe fn set_viewport(
         device.cmd_set_scissor(cmd, 0, &[scissor]);
     }
 }
+
+/// Begins dynamic rendering over `extent` into `colour` (`COLOR_ATTACHMENT_OPTIMAL`, stored;
+/// cleared to `clear`, or with `None` its old contents not loaded) and, when given, `depth`
+/// (`DEPTH_ATTACHMENT_OPTIMAL`, cleared to 1, not stored).
+///
+/// # Safety
+/// * `cmd` is a command buffer of `device` in the recording state, outside a rendering.
+/// * The views are live, cover `extent` and are in the layouts named when the commands run.
+pub unsafe fn begin_rendering(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+    colour: vk::ImageView,
+    clear: Option<[f32; 4]>,
+    depth: Option<vk::ImageView>,
+) {
+    let colour_att = [vk::RenderingAttachmentInfo::default()
+        .image_view(colour)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(match clear {
+            Some(_) => vk::AttachmentLoadOp::CLEAR,
+            None => vk::AttachmentLoadOp::DONT_CARE,
+        })
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: clear.unwrap_or_default(),
+            },
+        })];
+    let depth_att = depth.map(|view| {
+        vk::RenderingAttachmentInfo::default()
+            .image_view(view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            })
+    });
+    let mut info = vk::RenderingInfo::default()
+        .render_area(vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        })
+        .layer_count(1)
+        .color_attachments(&colour_att);
+    if let Some(d) = &depth_att {
+        info = info.depth_attachment(d);
+    }
+    // SAFETY: the caller's contract.
+    unsafe { device.cmd_begin_rendering(cmd, &info) };
+}

@@ -16,24 +16,27 @@ pub mod camera;
 pub mod mesh;
 mod resources;
 pub mod shells;
+mod surface;
 mod view;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-pub use camera::Camera;
+pub use camera::{Camera, Orbit};
 pub use mesh::{MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
-pub use view::{light_rotation, MeshView, SceneView, SurfaceView};
+pub use surface::{
+    MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, TransferArray,
+};
+pub use view::{light_rotation, light_turn, MeshView, SceneView, SurfaceView};
 
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::Context;
-use crate::mesh::Mesh;
 use crate::scene::Storage;
-use crate::transfer::{Transfer, TransferLayout};
+use crate::transfer::Transfer;
 
 pub const COLOUR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -46,19 +49,6 @@ pub struct Frame {
     pub rgba: Vec<f32>,
 }
 
-/// What an [`Offscreen`] draws: the flat patch, or fur over a mesh it uploaded.
-enum Technique {
-    Patch(Box<ShellRenderer>),
-    /// The renderer and the mesh it draws.
-    Mesh(Box<(MeshRenderer, MeshUpload)>),
-}
-
-/// The two points at which a frame's technique records (see `Offscreen::record_frame`).
-enum Phase {
-    Prepare,
-    Draw(vk::Extent2D),
-}
-
 fn wrong_surface(call: &'static str, wanted: &str) -> Error {
     Error::Argument {
         field: call,
@@ -67,26 +57,10 @@ fn wrong_surface(call: &'static str, wanted: &str) -> Error {
     }
 }
 
-/// What an [`Offscreen`] builds the fur on.
-#[derive(Clone, Copy, Debug)]
-enum Surface<'a> {
-    Patch,
-    Mesh(MeshSurface<'a>),
-}
-
-/// A mesh to grow fur on ([`Offscreen::new_mesh`]).
-#[derive(Clone, Copy, Debug)]
-pub struct MeshSurface<'a> {
-    pub mesh: &'a Mesh,
-    /// Tiles per unit of UV, along u and v.
-    pub uv_repeat: [f32; 2],
-}
-
 /// The standalone renderer: transfer array, shell renderer and its own render target.
 pub struct Offscreen {
-    transfer: Option<Image>,
-    transfer_staging: Option<Buffer>,
-    technique: Option<Technique>,
+    transfer: Option<TransferArray>,
+    technique: Option<SurfaceRenderer>,
     colour: Option<Image>,
     depth: Option<Image>,
     readback: Option<Buffer>,
@@ -159,7 +133,6 @@ impl Offscreen {
         }
         let mut o = Offscreen {
             transfer: None,
-            transfer_staging: None,
             technique: None,
             colour: None,
             depth: None,
@@ -188,33 +161,8 @@ impl Offscreen {
         modes: &[Mode],
         surface: Surface<'_>,
     ) -> Result<()> {
-        let layout = TransferLayout::of(t, storage);
-        let layers = layout.layers() as u32;
-        if layers > ctx.limits().max_image_array_layers {
-            return Err(Error::DeviceLimit {
-                field: "volume.shells × ceil(bake.bands² / 4)".into(),
-                what: "texture-array layers".into(),
-                needed: layers as u64,
-                limit: "maxImageArrayLayers",
-                max: ctx.limits().max_image_array_layers as u64,
-            });
-        }
-        let bytes = layout.pack(t);
-        self.transfer_staging = Some(ctx.create_upload(
-            "furprt transfer staging",
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            &bytes,
-        )?);
-        let transfer = ctx.create_image(&ImageDesc {
-            name: "furprt transfer array",
-            width: t.width as u32,
-            height: t.height as u32,
-            layers,
-            format: layout.format(),
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-        })?;
-        let view = transfer.view;
+        let transfer = TransferArray::new(ctx, t, storage)?;
+        let view = transfer.view();
         self.transfer = Some(transfer);
         self.colour = Some(ctx.create_image(&ImageDesc {
             name: "furprt colour target",
@@ -251,10 +199,10 @@ impl Offscreen {
         }
         .map_err(Error::vk("vkCreateQueryPool"))?;
         ctx.name(self.queries, "furprt frame timestamps");
-        self.technique = Some(match surface {
-            Surface::Patch => Technique::Patch(Box::new(ShellRenderer::new(
-                ctx,
-                &ShellRendererDesc {
+        self.technique = Some(SurfaceRenderer::new(
+            ctx,
+            &SurfaceRendererDesc {
+                base: ShellRendererDesc {
                     volume: vol,
                     transfer_view: view,
                     bands: t.bands,
@@ -262,70 +210,32 @@ impl Offscreen {
                     depth_format: DEPTH_FORMAT,
                     modes,
                 },
-            )?)),
-            Surface::Mesh(MeshSurface { mesh, uv_repeat }) => {
-                let mut upload = MeshUpload::new(ctx, mesh)?;
-                let r = MeshRenderer::new(
-                    ctx,
-                    &MeshRendererDesc {
-                        volume: vol,
-                        transfer_view: view,
-                        bands: t.bands,
-                        colour_format: COLOUR_FORMAT,
-                        depth_format: DEPTH_FORMAT,
-                        modes,
-                        layout: MeshUpload::LAYOUT,
-                        max_vertices: upload.vertex_count(),
-                        uv_repeat,
-                        chart: Some(MeshChart {
-                            uvs: &mesh.uvs,
-                            indices: &mesh.indices,
-                        }),
-                    },
-                );
-                match r {
-                    Ok(r) => Technique::Mesh(Box::new((r, upload))),
-                    Err(e) => {
-                        let _ = upload.destroy(ctx);
-                        return Err(e);
-                    }
-                }
-            }
-        });
-        let (Some(transfer), Some(staging), Some(technique)) =
-            (&self.transfer, &self.transfer_staging, &self.technique)
-        else {
+                surface,
+            },
+        )?);
+        let (Some(transfer), Some(technique)) = (&self.transfer, &self.technique) else {
             return Ok(());
         };
         ctx.submit_and_wait("furprt render upload", |cmd| {
-            let d = &ctx.device;
             // SAFETY: a fresh command buffer; every object is alive until the wait ends.
             unsafe {
-                crate::gpu::memory::record_buffer_to_image(d, cmd, staging, transfer);
-                barrier::record(
-                    d,
-                    cmd,
-                    &[],
-                    &[barrier::image(
-                        transfer.raw,
-                        Access::TransferWrite,
-                        Access::ShaderSampled,
-                    )],
-                );
-                match technique {
-                    Technique::Patch(s) => s.record_upload(ctx, cmd),
-                    Technique::Mesh(m) => m.0.record_upload(ctx, cmd),
-                }
+                transfer.record_upload(ctx, cmd)?;
+                technique.record_upload(ctx, cmd)
             }
         })
     }
 
     /// The mesh renderer and its mesh; for a call (`call`) only a mesh renderer answers.
-    fn mesh(&self, call: &'static str) -> Result<&(MeshRenderer, MeshUpload)> {
-        match &self.technique {
-            Some(Technique::Mesh(m)) => Ok(m),
-            _ => Err(wrong_surface(call, "Offscreen::new_mesh")),
-        }
+    fn mesh(&self, call: &'static str) -> Result<(&MeshRenderer, &MeshUpload)> {
+        self.technique
+            .as_ref()
+            .and_then(SurfaceRenderer::mesh)
+            .ok_or_else(|| wrong_surface(call, "Offscreen::new_mesh"))
+    }
+
+    /// The renderer, for a [`SurfaceView::frame`] (`None` after [`Offscreen::destroy`]).
+    pub fn surface(&self) -> Option<&SurfaceRenderer> {
+        self.technique.as_ref()
     }
 
     /// The uploaded mesh's buffers, for a [`MeshFrameDesc`]; an error on the patch.
@@ -341,10 +251,8 @@ impl Offscreen {
 
     /// The lit atlas's size in texels (`[0, 0]` on the patch or without texture mode).
     pub fn atlas_size(&self) -> [u32; 2] {
-        match &self.technique {
-            Some(Technique::Mesh(m)) => m.0.atlas_size(),
-            _ => [0, 0],
-        }
+        self.mesh("Offscreen::atlas_size")
+            .map_or([0, 0], |m| m.0.atlas_size())
     }
 
     /// The mesh renderer's rotated light after the last frame (see
@@ -362,23 +270,7 @@ impl Offscreen {
         frame: &FrameDesc<'_>,
         read: bool,
     ) -> Result<(f64, Option<Frame>)> {
-        let frame = FrameDesc {
-            frame_slot: self.frame_index % FRAMES_IN_FLIGHT,
-            ..frame.clone()
-        };
-        self.record_frame(ctx, read, |t, cmd, phase| {
-            let Technique::Patch(s) = t else {
-                return Err(wrong_surface("Offscreen::render", "Offscreen::new"));
-            };
-            // SAFETY: `record_frame` calls the prepare phase outside and the draw phase inside
-            // its rendering, in one fresh command buffer.
-            unsafe {
-                match phase {
-                    Phase::Prepare => s.record_prepare(ctx, cmd, &frame),
-                    Phase::Draw(extent) => s.record_shells(ctx, cmd, extent, &frame),
-                }
-            }
-        })
+        self.render_surface(ctx, &SurfaceFrame::Patch(frame.clone()), read)
     }
 
     /// Renders one frame of fur on the mesh; as [`Offscreen::render`]. `frame.mesh` is
@@ -389,36 +281,19 @@ impl Offscreen {
         frame: &MeshFrameDesc<'_>,
         read: bool,
     ) -> Result<(f64, Option<Frame>)> {
-        let frame = MeshFrameDesc {
-            frame_slot: self.frame_index % FRAMES_IN_FLIGHT,
-            ..frame.clone()
-        };
-        self.record_frame(ctx, read, |t, cmd, phase| {
-            let Technique::Mesh(m) = t else {
-                return Err(wrong_surface(
-                    "Offscreen::render_mesh",
-                    "Offscreen::new_mesh",
-                ));
-            };
-            // SAFETY: as in `render`.
-            unsafe {
-                match phase {
-                    Phase::Prepare => m.0.record_prepare(ctx, cmd, &frame),
-                    Phase::Draw(extent) => m.0.record_draw(ctx, cmd, extent, &frame),
-                }
-            }
-        })
+        self.render_surface(ctx, &SurfaceFrame::Mesh(frame.clone()), read)
     }
 
-    /// Records and submits one frame: `record` is called with [`Phase::Prepare`] before the
-    /// rendering and with [`Phase::Draw`] inside it; returns the GPU time and the pixels.
-    fn record_frame(
+    /// Renders one frame of either surface (the frame's uniform slot is the Offscreen's own);
+    /// as [`Offscreen::render`].
+    pub fn render_surface(
         &mut self,
         ctx: &Context,
+        frame: &SurfaceFrame<'_>,
         read: bool,
-        mut record: impl FnMut(&mut Technique, vk::CommandBuffer, Phase) -> Result<()>,
     ) -> Result<(f64, Option<Frame>)> {
         let (w, h) = (self.width, self.height);
+        let frame = frame.with_slot(self.frame_index % FRAMES_IN_FLIGHT);
         self.frame_index += 1;
         let queries = self.queries;
         let (Some(colour), Some(depth), Some(readback), Some(technique)) = (
@@ -443,7 +318,7 @@ impl Offscreen {
             unsafe {
                 d.cmd_reset_query_pool(cmd, queries, 0, 3);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
-                record(technique, cmd, Phase::Prepare)?;
+                technique.record_prepare(ctx, cmd, &frame)?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
                 barrier::record(
                     d,
@@ -459,37 +334,15 @@ impl Offscreen {
                         ),
                     ],
                 );
-                let colour_att = [vk::RenderingAttachmentInfo::default()
-                    .image_view(colour.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue {
-                            float32: [0.0, 0.0, 0.0, 1.0],
-                        },
-                    })];
-                let depth_att = vk::RenderingAttachmentInfo::default()
-                    .image_view(depth.view)
-                    .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .clear_value(vk::ClearValue {
-                        depth_stencil: vk::ClearDepthStencilValue {
-                            depth: 1.0,
-                            stencil: 0,
-                        },
-                    });
-                let info = vk::RenderingInfo::default()
-                    .render_area(vk::Rect2D {
-                        offset: vk::Offset2D::default(),
-                        extent,
-                    })
-                    .layer_count(1)
-                    .color_attachments(&colour_att)
-                    .depth_attachment(&depth_att);
-                d.cmd_begin_rendering(cmd, &info);
-                let drawn = record(technique, cmd, Phase::Draw(extent));
+                crate::gpu::graphics::begin_rendering(
+                    d,
+                    cmd,
+                    extent,
+                    colour.view,
+                    Some([0.0, 0.0, 0.0, 1.0]),
+                    Some(depth.view),
+                );
+                let drawn = technique.record_draw(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
                 drawn?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
@@ -549,23 +402,19 @@ impl Offscreen {
     /// Destroys everything this renderer created.
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let mut result = Ok(());
-        match self.technique.take() {
-            Some(Technique::Patch(mut s)) => result = result.and(s.destroy(ctx)),
-            Some(Technique::Mesh(mut m)) => {
-                result = result.and(m.0.destroy(ctx)).and(m.1.destroy(ctx));
-            }
-            None => {}
+        if let Some(mut t) = self.technique.take() {
+            result = result.and(t.destroy(ctx));
         }
-        for i in [self.transfer.take(), self.colour.take(), self.depth.take()]
+        if let Some(mut t) = self.transfer.take() {
+            result = result.and(t.destroy(ctx));
+        }
+        for i in [self.colour.take(), self.depth.take()]
             .into_iter()
             .flatten()
         {
             result = result.and(ctx.destroy_image(i));
         }
-        for b in [self.transfer_staging.take(), self.readback.take()]
-            .into_iter()
-            .flatten()
-        {
+        if let Some(b) = self.readback.take() {
             result = result.and(ctx.destroy_buffer(b));
         }
         // SAFETY: created by this renderer (or null).

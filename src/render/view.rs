@@ -60,6 +60,12 @@ pub fn light_rotation(degrees: f64) -> DMat3 {
     DMat3::from_rotation_x(degrees.to_radians())
 }
 
+/// A light a viewer turns: `light_rotation(elevation_deg)`, then `azimuth_deg` about the
+/// world z axis (`Rz · Rx`).
+pub fn light_turn(azimuth_deg: f64, elevation_deg: f64) -> DMat3 {
+    DMat3::from_rotation_z(azimuth_deg.to_radians()) * light_rotation(elevation_deg)
+}
+
 /// Segments of the built-in torus around z and around the tube.
 pub const TORUS_SEGMENTS: [u32; 2] = [96, 48];
 /// The built-in torus's radii (centre to tube centre, tube).
@@ -240,6 +246,42 @@ impl SurfaceView {
         }
     }
 
+    /// The camera the frames use (the scene's, or the framing one on a mesh); a viewer moves it.
+    pub fn camera_mut(&mut self) -> &mut Camera {
+        match self {
+            SurfaceView::Patch(v) => &mut v.camera,
+            SurfaceView::Mesh(m) => &mut m.camera,
+        }
+    }
+
+    /// A frame of `env` in `mode` at `size` for `renderer` (built on this surface: a mesh's
+    /// frame takes its buffers); a mesh is first turned by `turn_deg` about the world z axis.
+    pub fn frame<'a>(
+        &self,
+        renderer: &super::SurfaceRenderer,
+        env: &'a [f64],
+        mode: Mode,
+        size: [u32; 2],
+        turn_deg: f32,
+    ) -> Result<super::SurfaceFrame<'a>> {
+        Ok(match (self, renderer.mesh()) {
+            (SurfaceView::Patch(v), None) => {
+                super::SurfaceFrame::Patch(v.frame(env, mode, size[0], size[1]))
+            }
+            (SurfaceView::Mesh(m), Some((_, upload))) => {
+                let model = Mat4::from_rotation_z(turn_deg.to_radians()) * m.model;
+                super::SurfaceFrame::Mesh(m.frame(env, mode, size, upload.buffers()?, model))
+            }
+            _ => {
+                return Err(Error::Argument {
+                    field: "SurfaceView::frame",
+                    value: "a renderer built on the other surface".into(),
+                    allowed: "the renderer of this view's surface".into(),
+                })
+            }
+        })
+    }
+
     /// Renders one frame of `env` in `mode`; a mesh is first turned by `turn_deg` about the
     /// world z axis (an animation). Returns the GPU time and the pixels.
     pub fn render(
@@ -251,13 +293,10 @@ impl SurfaceView {
         size: [u32; 2],
         turn_deg: f32,
     ) -> Result<(f64, Option<super::Frame>)> {
-        match self {
-            SurfaceView::Patch(v) => off.render(ctx, &v.frame(env, mode, size[0], size[1]), true),
-            SurfaceView::Mesh(m) => {
-                let model = Mat4::from_rotation_z(turn_deg.to_radians()) * m.model;
-                let f = m.frame(env, mode, size, off.mesh_buffers()?, model);
-                off.render_mesh(ctx, &f, true)
-            }
-        }
+        let renderer = off
+            .surface()
+            .ok_or_else(|| super::resources::destroyed("Offscreen"))?;
+        let frame = self.frame(renderer, env, mode, size, turn_deg)?;
+        off.render_surface(ctx, &frame, true)
     }
 }

@@ -71,6 +71,30 @@ impl Transfer {
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
     }
 
+    /// The first `bands` bands of every voxel's coefficients (`1 ..= self.bands`): the
+    /// projection is onto an orthonormal basis, so these are the coefficients a bake at
+    /// `bands` bands gives.
+    pub fn first_bands(&self, bands: usize) -> crate::error::Result<Transfer> {
+        if bands == 0 || bands > self.bands {
+            return Err(crate::error::Error::Argument {
+                field: "bands",
+                value: bands.to_string(),
+                allowed: format!("1 ..= {} (the bake's bands)", self.bands),
+            });
+        }
+        let (k, n) = (self.num_coeffs(), bands * bands);
+        Ok(Transfer {
+            bands,
+            data: self
+                .data
+                .chunks_exact(k)
+                .flat_map(|t| &t[..n])
+                .copied()
+                .collect(),
+            ..*self
+        })
+    }
+
     /// `Σ e_i t_i` for every voxel: the reconstructed light.
     pub fn light(&self, env_coeffs: &[f64]) -> Vec<f64> {
         let k = self.num_coeffs();

@@ -46,6 +46,30 @@ pub fn check(name: &str, actual: &image::RgbImage) {
             None,
         );
     }
+    let (mean, frac, diff) = difference(actual, &expected);
+    eprintln!(
+        "golden {name}: mean diff {mean:.3}, {:.3} % over 8",
+        100.0 * frac
+    );
+    if !within_tolerance(mean, frac) {
+        fail(
+            format!(
+                "differs from {}: mean {mean:.3}, {:.3} % of channels over 8",
+                golden.display(),
+                100.0 * frac
+            ),
+            Some(diff),
+        );
+    }
+}
+
+/// The golden metric of `actual` against `expected` (the same size): the mean per-channel
+/// 8-bit difference, the fraction of channels differing by more than 8, and a difference
+/// image (×8).
+pub fn difference(
+    actual: &image::RgbImage,
+    expected: &image::RgbImage,
+) -> (f64, f64, image::RgbImage) {
     let mut diff = image::RgbImage::new(actual.width(), actual.height());
     let (mut sum, mut big, mut n) = (0u64, 0u64, 0u64);
     for (x, y, p) in actual.enumerate_pixels() {
@@ -60,20 +84,14 @@ pub fn check(name: &str, actual: &image::RgbImage) {
         }
         diff.put_pixel(x, y, image::Rgb(dp));
     }
-    let mean = sum as f64 / n as f64;
-    let frac = big as f64 / n as f64;
-    eprintln!(
-        "golden {name}: mean diff {mean:.3}, {:.3} % over 8",
-        100.0 * frac
-    );
-    if mean > 1.0 || frac > 0.005 {
-        fail(
-            format!(
-                "differs from {}: mean {mean:.3}, {:.3} % of channels over 8",
-                golden.display(),
-                100.0 * frac
-            ),
-            Some(diff),
-        );
-    }
+    (
+        sum as f64 / n.max(1) as f64,
+        big as f64 / n.max(1) as f64,
+        diff,
+    )
+}
+
+/// The golden tolerance: a mean of at most 1.0 and at most 0.5 % of channels over 8.
+pub fn within_tolerance(mean: f64, frac_over_8: f64) -> bool {
+    mean <= 1.0 && frac_over_8 <= 0.005
 }

@@ -161,26 +161,38 @@ pub fn prepared(
 ) -> Result<(furprt::gpu::Context, DensityVolume, Transfer)> {
     let ctx = context(gpu)?;
     let vol = DensityVolume::from_scene(scene);
+    let t = transfer(&ctx, scene, &vol, no_cache)?;
+    Ok((ctx, vol, t))
+}
+
+/// The transfer of `scene` over `vol`: from the bake cache, else baked on `ctx`'s device with
+/// a progress bar (and stored in the cache, unless `no_cache`).
+pub fn transfer(
+    ctx: &furprt::gpu::Context,
+    scene: &Scene,
+    vol: &DensityVolume,
+    no_cache: bool,
+) -> Result<Transfer> {
     if !no_cache {
-        if let Some(t) = furprt::cache::load(scene, &vol) {
+        if let Some(t) = furprt::cache::load(scene, vol) {
             eprintln!(
                 "bake: from the cache ({})",
                 furprt::cache::path(scene)
                     .map(|p| p.display().to_string())
                     .unwrap_or_default()
             );
-            return Ok((ctx, vol, t));
+            return Ok(t);
         }
     }
     let desc = BakeDesc::from_scene(scene)?;
-    let (t, secs) = bake_with_bar(&ctx, scene, &vol, &desc)?;
+    let (t, secs) = bake_with_bar(ctx, scene, vol, &desc)?;
     eprintln!("gpu bake: {secs:.2} s on {}", ctx.device_name);
     if !no_cache {
-        if let Err(e) = furprt::cache::store(scene, &vol, &t) {
+        if let Err(e) = furprt::cache::store(scene, vol, &t) {
             eprintln!("furprt: warning: the bake cache was not written: {e}");
         }
     }
-    Ok((ctx, vol, t))
+    Ok(t)
 }
 
 pub fn fail_on_validation(ctx: &furprt::gpu::Context) -> Result<()> {

@@ -8,6 +8,7 @@ mod common;
 mod measure;
 mod misc;
 mod render;
+mod view;
 
 use std::path::PathBuf;
 
@@ -73,6 +74,10 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Open a window on the fur (on the patch or a mesh) and move the camera, the light, the
+    /// mode and the bands; or, with --frames, render N frames and exit (tests, benchmarks).
+    #[command(after_help = view::HELP)]
+    View(view::ViewCmd),
     /// Measure the bake and the frame time of every render mode in one run.
     Bench {
         scene: Option<PathBuf>,
@@ -151,6 +156,7 @@ fn run(cli: Cli) -> Result<()> {
             view,
             gpu,
         } => render::animate(scene, output, frames, turn, view, gpu),
+        Command::View(cmd) => view::run(cmd),
         Command::Bench { scene, opts, gpu } => bench::run(scene.as_deref(), &opts, &gpu),
         Command::Accuracy(args) => measure::accuracy(args),
         Command::EnvBands { scene, max_bands } => measure::env_bands(scene, max_bands),

@@ -1,0 +1,328 @@
+//! What the viewer shows: the scene, its surface, the bake, the band count and mode, the
+//! light, and furprt's renderer of them (a [`SurfaceRenderer`] over a [`TransferArray`]).
+//! Every change that rebuilds GPU objects is made with the device idle (the caller's
+//! contract) and builds the new objects before it frees the old, so a refused change leaves
+//! the view as it was.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use furprt::bake::{BakeDesc, Transfer};
+use furprt::fur::DensityVolume;
+use furprt::gpu::Context;
+use furprt::light::Environment;
+use furprt::render::{
+    self, Camera, Mode, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceView,
+    TransferArray,
+};
+use furprt::scene::{MeshKind, Scene};
+use furprt::sh::Basis;
+
+use crate::common::{load_scene, scene_dir, transfer};
+
+/// The GPU side of a view: the array and the renderer reading it.
+struct Gpu {
+    array: TransferArray,
+    renderer: SurfaceRenderer,
+    /// The modes the renderer was built with.
+    modes: Vec<Mode>,
+}
+
+impl Gpu {
+    fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let r = self.renderer.destroy(ctx);
+        self.array.destroy(ctx).and(r)?;
+        Ok(())
+    }
+}
+
+pub struct Content {
+    pub scene: Scene,
+    path: Option<PathBuf>,
+    pub surface: SurfaceView,
+    vol: DensityVolume,
+    /// The bake at `scene.bake.bands`.
+    baked: Transfer,
+    /// The bands shown (`1 ..= baked.bands`).
+    pub bands: usize,
+    pub mode: Mode,
+    env: Environment,
+    /// The light's turn: azimuth about z and elevation about x, degrees
+    /// ([`render::light_turn`]).
+    pub light: [f64; 2],
+    coeffs: Vec<f64>,
+    no_cache: bool,
+    gpu: Gpu,
+}
+
+/// Builds the array of the first `bands` bands of `baked` and a renderer of `surface` for
+/// every mode (texture mode left out, with a message, where the mesh refuses it), and uploads
+/// them.
+fn build(
+    ctx: &Context,
+    scene: &Scene,
+    vol: &DensityVolume,
+    surface: &SurfaceView,
+    baked: &Transfer,
+    bands: usize,
+) -> Result<Gpu> {
+    let t = baked.first_bands(bands)?;
+    let mut array = TransferArray::new(ctx, &t, scene.bake.storage)?;
+    let surf = match surface {
+        SurfaceView::Patch(_) => Surface::Patch,
+        SurfaceView::Mesh(m) => Surface::Mesh(render::MeshSurface {
+            mesh: &m.mesh,
+            uv_repeat: m.uv_repeat,
+        }),
+    };
+    let make = |modes: &[Mode]| {
+        SurfaceRenderer::new(
+            ctx,
+            &SurfaceRendererDesc {
+                base: render::ShellRendererDesc {
+                    volume: vol,
+                    transfer_view: array.view(),
+                    bands,
+                    colour_format: render::COLOUR_FORMAT,
+                    depth_format: render::DEPTH_FORMAT,
+                    modes,
+                },
+                surface: surf,
+            },
+        )
+    };
+    let mut modes = Mode::ALL.to_vec();
+    let renderer = match make(&modes) {
+        Ok(r) => Ok(r),
+        Err(e) if matches!(surface, SurfaceView::Mesh(_)) => {
+            eprintln!("furprt view: texture mode is off for this mesh: {e}");
+            modes.retain(|m| *m != Mode::Texture);
+            make(&modes)
+        }
+        Err(e) => Err(e),
+    };
+    let renderer = match renderer {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = array.destroy(ctx);
+            return Err(e.into());
+        }
+    };
+    let uploaded = ctx.submit_and_wait("furprt view upload", |cmd| {
+        // SAFETY: a fresh command buffer; both objects live until the wait ends.
+        unsafe {
+            array.record_upload(ctx, cmd)?;
+            renderer.record_upload(ctx, cmd)
+        }
+    });
+    let mut gpu = Gpu {
+        array,
+        renderer,
+        modes,
+    };
+    match uploaded {
+        Ok(()) => Ok(gpu),
+        Err(e) => {
+            let _ = gpu.destroy(ctx);
+            Err(e.into())
+        }
+    }
+}
+
+impl Content {
+    /// `scene` (read from `path`, or the default), baked (or from the cache) on `ctx`'s
+    /// device.
+    pub fn new(
+        ctx: &Context,
+        scene: Scene,
+        path: Option<&Path>,
+        mode: Option<Mode>,
+        no_cache: bool,
+    ) -> Result<Content> {
+        let dir = scene_dir(path);
+        let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+        let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+        let vol = DensityVolume::from_scene(&scene);
+        let baked = transfer(ctx, &scene, &vol, no_cache)?;
+        let bands = baked.bands;
+        let gpu = build(ctx, &scene, &vol, &surface, &baked, bands)?;
+        let mut c = Content {
+            mode: mode.unwrap_or(scene.render.mode),
+            scene,
+            path: path.map(Path::to_path_buf),
+            surface,
+            vol,
+            baked,
+            bands,
+            env,
+            light: [0.0, 0.0],
+            coeffs: vec![],
+            no_cache,
+            gpu,
+        };
+        if !c.gpu.modes.contains(&c.mode) {
+            c.mode = c.gpu.modes[0];
+        }
+        c.relight()?;
+        Ok(c)
+    }
+
+    /// The environment's coefficients for the light's turn, at the shown bands.
+    fn relight(&mut self) -> Result<()> {
+        let desc = BakeDesc::from_scene(&self.scene)?;
+        self.coeffs = self
+            .env
+            .rotated(render::light_turn(self.light[0], self.light[1]))
+            .project(&Basis::new(self.bands), &desc.directions);
+        Ok(())
+    }
+
+    pub fn turn_light(&mut self, d_azimuth: f64, d_elevation: f64) -> Result<()> {
+        self.light[0] = (self.light[0] + d_azimuth).rem_euclid(360.0);
+        self.light[1] = (self.light[1] + d_elevation).clamp(-180.0, 180.0);
+        self.relight()
+    }
+
+    /// The next mode the renderer was built with.
+    pub fn next_mode(&mut self) {
+        let modes = &self.gpu.modes;
+        let i = modes.iter().position(|m| *m == self.mode).unwrap_or(0);
+        self.mode = modes[(i + 1) % modes.len()];
+    }
+
+    /// Shows `bands` bands: the first bands of the bake, or (more than the bake has) a new
+    /// bake at `bands` from the cache or the GPU.
+    ///
+    /// The device must be idle.
+    pub fn set_bands(&mut self, ctx: &Context, bands: usize) -> Result<()> {
+        if bands == self.bands {
+            return Ok(());
+        }
+        if bands > self.baked.bands {
+            let mut scene = self.scene.clone();
+            scene.bake.bands = bands as u32;
+            scene.validate("the viewer's band count")?;
+            eprintln!(
+                "furprt view: {bands} bands is more than the bake's {}: baking",
+                self.baked.bands
+            );
+            let baked = transfer(ctx, &scene, &self.vol, self.no_cache)?;
+            let gpu = build(ctx, &scene, &self.vol, &self.surface, &baked, bands)?;
+            self.replace(ctx, gpu)?;
+            self.scene = scene;
+            self.baked = baked;
+        } else {
+            if bands == 0 {
+                bail!("0 bands: the fewest is 1");
+            }
+            let gpu = build(
+                ctx,
+                &self.scene,
+                &self.vol,
+                &self.surface,
+                &self.baked,
+                bands,
+            )?;
+            self.replace(ctx, gpu)?;
+        }
+        self.bands = bands;
+        self.relight()
+    }
+
+    fn replace(&mut self, ctx: &Context, gpu: Gpu) -> Result<()> {
+        let mut old = std::mem::replace(&mut self.gpu, gpu);
+        if !self.gpu.modes.contains(&self.mode) {
+            self.mode = self.gpu.modes[0];
+        }
+        old.destroy(ctx)
+    }
+
+    /// The next surface: patch → plane → torus → the scene's file, if it names one.
+    /// Returns the new surface's camera.
+    ///
+    /// The device must be idle.
+    pub fn next_mesh(&mut self, ctx: &Context) -> Result<Camera> {
+        let mut kinds = vec![MeshKind::Patch, MeshKind::Plane, MeshKind::Torus];
+        if !self.scene.mesh.path.is_empty() {
+            kinds.push(MeshKind::File);
+        }
+        let i = kinds
+            .iter()
+            .position(|k| *k == self.scene.mesh.kind)
+            .unwrap_or(0);
+        let mut scene = self.scene.clone();
+        scene.mesh.kind = kinds[(i + 1) % kinds.len()];
+        let dir = scene_dir(self.path.as_deref());
+        let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+        let gpu = build(ctx, &scene, &self.vol, &surface, &self.baked, self.bands)?;
+        self.replace(ctx, gpu)?;
+        self.scene = scene;
+        self.surface = surface;
+        Ok(*self.surface.camera_mut())
+    }
+
+    /// Reads the scene file again (the same command-line edits applied by `edit`); bakes only
+    /// when the bake's inputs changed, and then from the cache where it can. Returns the new
+    /// scene's camera.
+    ///
+    /// The device must be idle.
+    pub fn reload(
+        &mut self,
+        ctx: &Context,
+        edit: &dyn Fn(&mut Scene) -> Result<()>,
+    ) -> Result<Camera> {
+        let Some(path) = self.path.clone() else {
+            bail!("the default scene has no file to reload");
+        };
+        let mut scene = load_scene(Some(&path))?;
+        edit(&mut scene)?;
+        let dir = scene_dir(Some(&path));
+        let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+        let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
+        let same_bake = furprt::cache::key(&scene) == furprt::cache::key(&self.scene);
+        let (vol, baked) = if same_bake {
+            eprintln!("furprt view: reloaded; the bake's inputs are unchanged");
+            (self.vol.clone(), self.baked.clone())
+        } else {
+            let vol = DensityVolume::from_scene(&scene);
+            let t = transfer(ctx, &scene, &vol, self.no_cache)?;
+            (vol, t)
+        };
+        let bands = self.bands.min(baked.bands);
+        let gpu = build(ctx, &scene, &vol, &surface, &baked, bands)?;
+        self.replace(ctx, gpu)?;
+        self.scene = scene;
+        self.surface = surface;
+        self.env = env;
+        self.vol = vol;
+        self.baked = baked;
+        self.bands = bands;
+        self.relight()?;
+        Ok(*self.surface.camera_mut())
+    }
+
+    /// The exposure the tone map applies (`render.exposure`).
+    pub fn exposure(&self) -> f32 {
+        self.scene.render.exposure as f32
+    }
+
+    /// The renderer and this frame's description, seen through `camera`, at `size`, in
+    /// uniform slot `slot`.
+    pub fn frame(
+        &mut self,
+        camera: Camera,
+        size: [u32; 2],
+        slot: usize,
+    ) -> Result<(&mut SurfaceRenderer, SurfaceFrame<'_>)> {
+        *self.surface.camera_mut() = camera;
+        let f = self
+            .surface
+            .frame(&self.gpu.renderer, &self.coeffs, self.mode, size, 0.0)?
+            .with_slot(slot);
+        Ok((&mut self.gpu.renderer, f))
+    }
+
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        self.gpu.destroy(ctx)
+    }
+}

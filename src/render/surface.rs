@@ -1,0 +1,292 @@
+//! Either surface behind one record-only type: [`SurfaceRenderer`] is the patch's
+//! [`ShellRenderer`] or the mesh's [`MeshRenderer`] with the mesh it uploaded, and
+//! [`SurfaceFrame`] the matching frame description. [`TransferArray`] is a baked transfer
+//! uploaded as the texture array both read. [`super::Offscreen`] and the viewer
+//! (`furprt view`) are hosts of these; an engine that knows its surface uses the two renderers
+//! directly.
+
+use ash::vk;
+
+use super::mesh::{MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
+use super::shells::{FrameDesc, ShellRenderer, ShellRendererDesc};
+use crate::error::{Error, Result};
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::memory::{Buffer, Image, ImageDesc};
+use crate::gpu::Context;
+use crate::mesh::Mesh;
+use crate::scene::Storage;
+use crate::transfer::{Transfer, TransferLayout};
+
+/// What fur grows on.
+#[derive(Clone, Copy, Debug)]
+pub enum Surface<'a> {
+    /// The flat tiled patch ([`ShellRenderer`]).
+    Patch,
+    /// A mesh, uploaded by the renderer ([`MeshUpload`]).
+    Mesh(MeshSurface<'a>),
+}
+
+/// A mesh to grow fur on.
+#[derive(Clone, Copy, Debug)]
+pub struct MeshSurface<'a> {
+    pub mesh: &'a Mesh,
+    /// Tiles per unit of UV, along u and v.
+    pub uv_repeat: [f32; 2],
+}
+
+/// Creation parameters of a [`SurfaceRenderer`].
+#[derive(Clone, Debug)]
+pub struct SurfaceRendererDesc<'a> {
+    /// What either renderer is made from (the transfer view, e.g. [`TransferArray::view`]).
+    pub base: ShellRendererDesc<'a>,
+    pub surface: Surface<'a>,
+}
+
+/// A frame of either surface.
+#[derive(Clone, Debug)]
+pub enum SurfaceFrame<'a> {
+    Patch(FrameDesc<'a>),
+    Mesh(MeshFrameDesc<'a>),
+}
+
+impl<'a> SurfaceFrame<'a> {
+    /// The same frame in uniform slot `slot`.
+    pub fn with_slot(&self, slot: usize) -> SurfaceFrame<'a> {
+        match self {
+            SurfaceFrame::Patch(f) => SurfaceFrame::Patch(FrameDesc {
+                frame_slot: slot,
+                ..f.clone()
+            }),
+            SurfaceFrame::Mesh(f) => SurfaceFrame::Mesh(MeshFrameDesc {
+                frame_slot: slot,
+                ..f.clone()
+            }),
+        }
+    }
+}
+
+enum Technique {
+    Patch(Box<ShellRenderer>),
+    Mesh(Box<(MeshRenderer, MeshUpload)>),
+}
+
+/// The patch's or a mesh's renderer; its calls take the matching [`SurfaceFrame`] and refuse
+/// the other with an error.
+pub struct SurfaceRenderer {
+    technique: Technique,
+}
+
+fn wrong_surface(call: &'static str) -> Error {
+    Error::Argument {
+        field: call,
+        value: "a frame of the other surface".into(),
+        allowed: "a SurfaceFrame of the surface the renderer was built on".into(),
+    }
+}
+
+impl SurfaceRenderer {
+    pub fn new(ctx: &Context, desc: &SurfaceRendererDesc<'_>) -> Result<SurfaceRenderer> {
+        let b = &desc.base;
+        let technique = match desc.surface {
+            Surface::Patch => Technique::Patch(Box::new(ShellRenderer::new(ctx, b)?)),
+            Surface::Mesh(MeshSurface { mesh, uv_repeat }) => {
+                let mut upload = MeshUpload::new(ctx, mesh)?;
+                let r = MeshRenderer::new(
+                    ctx,
+                    &MeshRendererDesc {
+                        volume: b.volume,
+                        transfer_view: b.transfer_view,
+                        bands: b.bands,
+                        colour_format: b.colour_format,
+                        depth_format: b.depth_format,
+                        modes: b.modes,
+                        layout: MeshUpload::LAYOUT,
+                        max_vertices: upload.vertex_count(),
+                        uv_repeat,
+                        chart: Some(MeshChart {
+                            uvs: &mesh.uvs,
+                            indices: &mesh.indices,
+                        }),
+                    },
+                );
+                match r {
+                    Ok(r) => Technique::Mesh(Box::new((r, upload))),
+                    Err(e) => {
+                        let _ = upload.destroy(ctx);
+                        return Err(e);
+                    }
+                }
+            }
+        };
+        Ok(SurfaceRenderer { technique })
+    }
+
+    /// The mesh renderer and the mesh it uploaded; `None` on the patch.
+    pub fn mesh(&self) -> Option<(&MeshRenderer, &MeshUpload)> {
+        match &self.technique {
+            Technique::Mesh(m) => Some((&m.0, &m.1)),
+            Technique::Patch(_) => None,
+        }
+    }
+
+    /// Records the renderer's (and the mesh's) uploads.
+    ///
+    /// # Safety
+    /// * As for [`ShellRenderer::record_upload`] and [`MeshRenderer::record_upload`].
+    pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
+        // SAFETY: the caller's contract.
+        unsafe {
+            match &self.technique {
+                Technique::Patch(s) => s.record_upload(ctx, cmd),
+                Technique::Mesh(m) => m.0.record_upload(ctx, cmd),
+            }
+        }
+    }
+
+    /// Records the frame's work before its rendering.
+    ///
+    /// # Safety
+    /// * As for [`ShellRenderer::record_prepare`] and [`MeshRenderer::record_prepare`].
+    pub unsafe fn record_prepare(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: &SurfaceFrame<'_>,
+    ) -> Result<()> {
+        // SAFETY: the caller's contract.
+        unsafe {
+            match (&mut self.technique, frame) {
+                (Technique::Patch(s), SurfaceFrame::Patch(f)) => s.record_prepare(ctx, cmd, f),
+                (Technique::Mesh(m), SurfaceFrame::Mesh(f)) => m.0.record_prepare(ctx, cmd, f),
+                _ => Err(wrong_surface("SurfaceRenderer::record_prepare")),
+            }
+        }
+    }
+
+    /// Records the frame's draws inside the host's rendering.
+    ///
+    /// # Safety
+    /// * As for [`ShellRenderer::record_shells`] and [`MeshRenderer::record_draw`].
+    pub unsafe fn record_draw(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+        frame: &SurfaceFrame<'_>,
+    ) -> Result<()> {
+        // SAFETY: the caller's contract.
+        unsafe {
+            match (&self.technique, frame) {
+                (Technique::Patch(s), SurfaceFrame::Patch(f)) => {
+                    s.record_shells(ctx, cmd, extent, f)
+                }
+                (Technique::Mesh(m), SurfaceFrame::Mesh(f)) => m.0.record_draw(ctx, cmd, extent, f),
+                _ => Err(wrong_surface("SurfaceRenderer::record_draw")),
+            }
+        }
+    }
+
+    /// Destroys everything this renderer created (the mesh's buffers too).
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        match &mut self.technique {
+            Technique::Patch(s) => s.destroy(ctx),
+            Technique::Mesh(m) => m.0.destroy(ctx).and(m.1.destroy(ctx)),
+        }
+    }
+}
+
+/// A baked transfer as the texture array the renderers read ([`TransferLayout`]), and the
+/// staging buffer it is copied from.
+pub struct TransferArray {
+    image: Option<Image>,
+    staging: Option<Buffer>,
+}
+
+impl TransferArray {
+    /// Packs `t` as `storage` into a staging buffer and creates the array; refuses more layers
+    /// than the device's `maxImageArrayLayers`.
+    pub fn new(ctx: &Context, t: &Transfer, storage: Storage) -> Result<TransferArray> {
+        let layout = TransferLayout::of(t, storage);
+        let layers = layout.layers() as u32;
+        let max = ctx.limits().max_image_array_layers;
+        if layers > max {
+            return Err(Error::DeviceLimit {
+                field: "volume.shells × ceil(bake.bands² / 4)".into(),
+                what: "texture-array layers".into(),
+                needed: layers as u64,
+                limit: "maxImageArrayLayers",
+                max: max as u64,
+            });
+        }
+        let staging = ctx.create_upload(
+            "furprt transfer staging",
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            &layout.pack(t),
+        )?;
+        let image = ctx.create_image(&ImageDesc {
+            name: "furprt transfer array",
+            width: t.width as u32,
+            height: t.height as u32,
+            layers,
+            format: layout.format(),
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            aspect: vk::ImageAspectFlags::COLOR,
+        });
+        match image {
+            Ok(i) => Ok(TransferArray {
+                image: Some(i),
+                staging: Some(staging),
+            }),
+            Err(e) => {
+                let _ = ctx.destroy_buffer(staging);
+                Err(e)
+            }
+        }
+    }
+
+    /// The view over all layers (null after [`TransferArray::destroy`]).
+    pub fn view(&self) -> vk::ImageView {
+        self.image
+            .as_ref()
+            .map_or(vk::ImageView::null(), |i| i.view)
+    }
+
+    /// Records the copy from staging and the barrier to fragment and compute sampling.
+    ///
+    /// # Safety
+    /// * `cmd` is recording, outside a rendering, on `ctx`'s queue family; the array and its
+    ///   staging buffer stay alive until the command buffer completes.
+    pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
+        let (Some(image), Some(staging)) = (&self.image, &self.staging) else {
+            return Err(super::resources::destroyed("TransferArray"));
+        };
+        let d = &ctx.device;
+        // SAFETY: the caller's contract.
+        unsafe {
+            crate::gpu::memory::record_buffer_to_image(d, cmd, staging, image);
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[barrier::image(
+                    image.raw,
+                    Access::TransferWrite,
+                    Access::ShaderSampled,
+                )],
+            );
+        }
+        Ok(())
+    }
+
+    /// Frees the array and its staging buffer.
+    pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let mut result = Ok(());
+        if let Some(i) = self.image.take() {
+            result = result.and(ctx.destroy_image(i));
+        }
+        if let Some(b) = self.staging.take() {
+            result = result.and(ctx.destroy_buffer(b));
+        }
+        result
+    }
+}

@@ -1,0 +1,237 @@
+//! `furprt view` under Xvfb on the machine's Vulkan device (lavapipe in CI), validation on:
+//! its last frame against `furprt render` of the same scene, size and camera (the golden
+//! tolerance), on the patch and a mesh, at fewer and more bands than the bake's; a scripted
+//! resize; and the one-line error without a display. The viewer itself fails (non-zero exit)
+//! on any validation message or allocation left at exit.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use common::golden::{difference, within_tolerance};
+
+/// An Xvfb server on a display of its own, killed on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Xvfb {
+        static NEXT: AtomicU32 = AtomicU32::new(0);
+        let base = 200 + (std::process::id() % 100) * 20;
+        for _ in 0..20 {
+            let n = base + NEXT.fetch_add(1, Ordering::SeqCst);
+            let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+            if socket.exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+                continue;
+            }
+            let mut child = Command::new("Xvfb")
+                .args([
+                    &format!(":{n}"),
+                    "-screen",
+                    "0",
+                    "800x600x24",
+                    "-nolisten",
+                    "tcp",
+                ])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap_or_else(|e| {
+                    panic!("Xvfb: {e}; the window tests need it (tools/setup.sh; Debian: xvfb)")
+                });
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(10) {
+                if socket.exists() {
+                    return Xvfb {
+                        child,
+                        display: format!(":{n}"),
+                    };
+                }
+                if let Ok(Some(_)) = child.try_wait() {
+                    break; // the display was taken meanwhile: try the next one
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        panic!("no Xvfb display could be started");
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+const SCENE: &str = "[volume]\nwidth = 16\nheight = 16\nshells = 8\n\
+[bake]\nbands = 3\ndirections = 64\n\
+[render]\nwidth = 160\nheight = 120\nrepeat = 6.0\n\
+[camera]\nposition = [0.0, -40.0, 30.0]\ntarget = [0.0, 0.0, 0.0]\n\
+[[layers]]\ncount = 200\nbase_width = [0.5, 1.5]\nlength = [0.5, 1.0]\n";
+
+/// A folder with `scene.toml` (bands as given) and its own bake cache.
+fn scene_dir(bands: u32) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let text = SCENE.replace("bands = 3", &format!("bands = {bands}"));
+    std::fs::write(dir.path().join("scene.toml"), text).unwrap();
+    dir
+}
+
+fn furprt(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_furprt"));
+    c.args(args)
+        .current_dir(dir)
+        .env("FURPRT_CACHE", dir.join("cache"))
+        .env_remove("WAYLAND_DISPLAY");
+    match display {
+        Some(d) => c.env("DISPLAY", d),
+        None => c.env_remove("DISPLAY"),
+    };
+    c.output().unwrap()
+}
+
+fn ok(out: &Output, what: &str) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{what} failed:\n{err}");
+    assert!(!err.contains("validation"), "{what}:\n{err}");
+    err
+}
+
+/// `view` for 20 frames and `render` of `render_dir`'s scene with the same flags: the viewer's
+/// JSON accounts for every frame and its last frame is the render's, to the golden tolerance.
+fn view_matches_render(view_dir: &Path, render_dir: &Path, view_flags: &[&str], flags: &[&str]) {
+    let x = Xvfb::start();
+    let mut args = vec![
+        "view",
+        "scene.toml",
+        "--frames",
+        "20",
+        "--screenshot",
+        "view.png",
+        "--json",
+        "--validate",
+    ];
+    args.extend(view_flags);
+    args.extend(flags);
+    let out = furprt(view_dir, Some(&x.display), &args);
+    ok(&out, "view");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["frames"], 20);
+    assert_eq!(report["extent"], serde_json::json!([160, 120]));
+    let gpu = report["gpu_ms"].as_array().unwrap();
+    assert_eq!(gpu.len(), 20, "a GPU time per frame");
+    assert!(gpu.iter().all(|v| v.as_f64().is_some_and(|t| t > 0.0)));
+    assert_eq!(report["present_ms"].as_array().unwrap().len(), 19);
+
+    let mut args = vec!["render", "scene.toml", "-o", "render.png", "--validate"];
+    args.extend(flags);
+    ok(&furprt(render_dir, None, &args), "render");
+    let v = image::open(view_dir.join("view.png")).unwrap().to_rgb8();
+    let r = image::open(render_dir.join("render.png"))
+        .unwrap()
+        .to_rgb8();
+    assert_eq!(v.dimensions(), r.dimensions());
+    let (mean, frac, _) = difference(&v, &r);
+    eprintln!(
+        "view vs render {flags:?}: mean {mean:.3}, {:.3} % over 8",
+        100.0 * frac
+    );
+    assert!(within_tolerance(mean, frac), "mean {mean}, {frac} over 8");
+    // The check can fail: the render of another light differs beyond the tolerance.
+    let mut args = vec![
+        "render",
+        "scene.toml",
+        "-o",
+        "turned.png",
+        "--light-angle",
+        "150",
+    ];
+    args.extend(flags);
+    ok(&furprt(render_dir, None, &args), "render turned");
+    let t = image::open(render_dir.join("turned.png"))
+        .unwrap()
+        .to_rgb8();
+    let (mean, frac, _) = difference(&v, &t);
+    assert!(
+        !within_tolerance(mean, frac),
+        "a turned light passes: {mean} {frac}"
+    );
+}
+
+#[test]
+fn the_patch_in_the_window_is_the_rendered_patch() {
+    let d = scene_dir(3);
+    view_matches_render(d.path(), d.path(), &[], &[]);
+}
+
+#[test]
+fn the_torus_in_the_window_is_the_rendered_torus() {
+    let d = scene_dir(3);
+    view_matches_render(
+        d.path(),
+        d.path(),
+        &[],
+        &["--mesh", "default", "--mode", "fragment"],
+    );
+}
+
+/// Fewer bands than the bake's are its first bands; more bake again: both render as a scene
+/// baked at that band count.
+#[test]
+fn fewer_and_more_bands_than_the_bake_render_as_a_bake_at_that_count() {
+    let view = scene_dir(3);
+    for b in [2, 4] {
+        let render = scene_dir(b);
+        let arg = b.to_string();
+        view_matches_render(view.path(), render.path(), &["--bands", &arg], &[]);
+    }
+}
+
+#[test]
+fn a_resize_recreates_the_swapchain_silently() {
+    let d = scene_dir(3);
+    let x = Xvfb::start();
+    let out = furprt(
+        d.path(),
+        Some(&x.display),
+        &[
+            "view",
+            "scene.toml",
+            "--frames",
+            "16",
+            "--resize-at",
+            "4:200x150",
+            "--screenshot",
+            "after.png",
+            "--json",
+            "--validate",
+        ],
+    );
+    ok(&out, "view with a resize");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        report["swapchain_recreations"].as_u64().unwrap() >= 1,
+        "{report}"
+    );
+    assert_eq!(report["extent"], serde_json::json!([200, 150]));
+    let shot = image::open(d.path().join("after.png")).unwrap();
+    assert_eq!((shot.width(), shot.height()), (200, 150));
+}
+
+#[test]
+fn without_a_display_the_viewer_says_so_in_one_line() {
+    let d = scene_dir(3);
+    let out = furprt(d.path(), None, &["view", "scene.toml", "--frames", "1"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("DISPLAY") && err.contains("Xvfb"), "{err}");
+}
