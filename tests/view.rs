@@ -235,3 +235,114 @@ fn without_a_display_the_viewer_says_so_in_one_line() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("DISPLAY") && err.contains("Xvfb"), "{err}");
 }
+
+/// Scripted keys: R (the same file: no bake), G twice (patch → plane → torus) and M (texture →
+/// floor). The last frame is then `furprt render --mesh default --mode floor`, and neither the
+/// torus in texture mode nor the patch it started on.
+#[test]
+fn scripted_keys_switch_the_surface_and_modes_and_reload_without_a_bake() {
+    let d = scene_dir(3);
+    let x = Xvfb::start();
+    let out = furprt(
+        d.path(),
+        Some(&x.display),
+        &[
+            "view",
+            "scene.toml",
+            "--frames",
+            "12",
+            "--keys",
+            "2:r,3:g,4:g,5:m",
+            "--screenshot",
+            "keys.png",
+            "--validate",
+        ],
+    );
+    let err = ok(&out, "view with keys");
+    assert!(err.contains("the bake's inputs are unchanged"), "{err}");
+    assert_eq!(
+        err.matches("gpu bake").count(),
+        1,
+        "one bake, at the start:\n{err}"
+    );
+    let args = [
+        "render",
+        "scene.toml",
+        "--mesh",
+        "default",
+        "--mode",
+        "floor",
+        "-o",
+        "torus.png",
+        "--validate",
+    ];
+    ok(&furprt(d.path(), None, &args), "render torus");
+    let v = image::open(d.path().join("keys.png")).unwrap().to_rgb8();
+    let r = image::open(d.path().join("torus.png")).unwrap().to_rgb8();
+    let (mean, frac, _) = difference(&v, &r);
+    assert!(within_tolerance(mean, frac), "mean {mean}, {frac} over 8");
+    for (name, args) in [
+        ("patch", &["render", "scene.toml", "-o", "other.png"][..]),
+        (
+            "textured torus",
+            &[
+                "render",
+                "scene.toml",
+                "--mesh",
+                "default",
+                "-o",
+                "other.png",
+            ][..],
+        ),
+    ] {
+        ok(&furprt(d.path(), None, args), name);
+        let p = image::open(d.path().join("other.png")).unwrap().to_rgb8();
+        let (m, f, _) = difference(&v, &p);
+        eprintln!("keys: floor torus {mean:.3}, {name} {m:.3}");
+        assert!(!within_tolerance(m, f), "the {name} passes: {m}");
+    }
+}
+
+/// The light keys: six presses of ↑ turn the light by −30° about x, which is `furprt render
+/// --light-angle -30`; the unturned render differs.
+#[test]
+fn the_arrow_keys_turn_the_light_as_light_angle_does() {
+    let d = scene_dir(3);
+    let x = Xvfb::start();
+    let keys = "1:up,2:up,3:up,4:up,5:up,6:up";
+    let args = [
+        "view",
+        "scene.toml",
+        "--frames",
+        "8",
+        "--keys",
+        keys,
+        "--screenshot",
+        "up.png",
+        "--validate",
+    ];
+    ok(
+        &furprt(d.path(), Some(&x.display), &args),
+        "view with the light keys",
+    );
+    let v = image::open(d.path().join("up.png")).unwrap().to_rgb8();
+    for (angle, same) in [("-30", true), ("0", false)] {
+        let args = [
+            "render",
+            "scene.toml",
+            "-o",
+            "r.png",
+            "--light-angle",
+            angle,
+        ];
+        ok(&furprt(d.path(), None, &args), "render");
+        let r = image::open(d.path().join("r.png")).unwrap().to_rgb8();
+        let (m, f, _) = difference(&v, &r);
+        eprintln!("light keys vs --light-angle {angle}: mean {m:.3}");
+        assert_eq!(
+            within_tolerance(m, f),
+            same,
+            "--light-angle {angle}: {m} {f}"
+        );
+    }
+}

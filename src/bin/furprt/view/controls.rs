@@ -42,6 +42,20 @@ pub enum Action {
     Quit,
 }
 
+/// A key by name, for scripted presses (`--keys`): `left`, `right`, `up`, `down`, `escape`,
+/// `f1`, or the character itself.
+pub fn key_named(name: &str) -> Key {
+    match name.to_lowercase().as_str() {
+        "left" => Key::Named(NamedKey::ArrowLeft),
+        "right" => Key::Named(NamedKey::ArrowRight),
+        "up" => Key::Named(NamedKey::ArrowUp),
+        "down" => Key::Named(NamedKey::ArrowDown),
+        "escape" => Key::Named(NamedKey::Escape),
+        "f1" => Key::Named(NamedKey::F1),
+        _ => Key::Character(name.into()),
+    }
+}
+
 /// The action of a pressed key.
 pub fn key_action(key: &Key) -> Option<Action> {
     Some(match key {

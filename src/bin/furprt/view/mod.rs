@@ -61,8 +61,34 @@ pub struct ViewCmd {
     /// Resize the window before frame N to W×H (a scripted resize: `N:WxH`).
     #[arg(long, value_name = "N:WxH", value_parser = parse_resize)]
     resize_at: Option<(u32, [u32; 2])>,
+    /// Press keys before given frames (scripted controls: `N:KEY,…`, KEY a character of the
+    /// list below or left, right, up, down, escape, f1; e.g. `2:g,4:m,6:],7:up`).
+    #[arg(long, value_name = "N:KEY,…", value_parser = parse_keys)]
+    keys: Option<Keys>,
     #[command(flatten)]
     gpu: GpuArgs,
+}
+
+/// `--keys`: (frame, key) pairs.
+#[derive(Clone, Debug)]
+struct Keys(Vec<(u32, String)>);
+
+fn parse_keys(s: &str) -> std::result::Result<Keys, String> {
+    s.split(',')
+        .map(|item| {
+            let bad = || format!("`{item}`: expected N:KEY, e.g. 4:m");
+            let (n, key) = item.split_once(':').ok_or_else(bad)?;
+            let n = n.trim().parse().map_err(|_| bad())?;
+            let key = key.trim().to_string();
+            if controls::key_action(&controls::key_named(&key)).is_none() {
+                return Err(format!(
+                    "`{key}`: not a key of the viewer's (--help lists them)"
+                ));
+            }
+            Ok((n, key))
+        })
+        .collect::<std::result::Result<_, _>>()
+        .map(Keys)
 }
 
 fn parse_resize(s: &str) -> std::result::Result<(u32, [u32; 2]), String> {
@@ -216,6 +242,8 @@ struct Viewer {
     /// The swapchain must be recreated before the next frame.
     stale: bool,
     resized: bool,
+    /// The frames before which `--keys` were pressed.
+    pressed: Vec<u32>,
     frames: u32,
     shot: bool,
     shots: u32,
@@ -289,6 +317,7 @@ impl Viewer {
             mouse: Mouse::default(),
             stale: false,
             resized: false,
+            pressed: vec![],
             frames: 0,
             shot: false,
             shots: 0,
@@ -401,6 +430,23 @@ impl Viewer {
                 let _ = self.window.request_inner_size(PhysicalSize::new(w, h));
                 self.resized = true;
             }
+        }
+        for (n, key) in cmd.keys.iter().flat_map(|k| &k.0) {
+            if *n == self.frames && !self.pressed.contains(n) {
+                if let Some(a) = controls::key_action(&controls::key_named(key)) {
+                    if !self.act(cmd, a)? {
+                        return Ok(false);
+                    }
+                }
+            }
+        }
+        if cmd
+            .keys
+            .iter()
+            .flat_map(|k| &k.0)
+            .any(|(n, _)| *n == self.frames)
+        {
+            self.pressed.push(self.frames);
         }
         if self.stale || self.presenter.swapchain.is_none() {
             let s = self.window.inner_size();
