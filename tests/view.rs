@@ -346,3 +346,39 @@ fn the_arrow_keys_turn_the_light_as_light_angle_does() {
         );
     }
 }
+
+/// `--orbit 90`: the second frame's camera has turned 90° about the target (z up), from
+/// (0, −40, 30) to (40, 0, 30), as `furprt render --camera-position 40,0,30` draws it.
+#[test]
+fn orbit_turns_the_camera_about_its_target() {
+    let d = scene_dir(3);
+    let x = Xvfb::start();
+    let args = [
+        "view",
+        "scene.toml",
+        "--frames",
+        "2",
+        "--orbit",
+        "90",
+        "--screenshot",
+        "o.png",
+        "--validate",
+    ];
+    ok(&furprt(d.path(), Some(&x.display), &args), "view --orbit");
+    let v = image::open(d.path().join("o.png")).unwrap().to_rgb8();
+    for (position, same) in [("40,0,30", true), ("0,-40,30", false)] {
+        let args = [
+            "render",
+            "scene.toml",
+            "-o",
+            "r.png",
+            "--camera-position",
+            position,
+        ];
+        ok(&furprt(d.path(), None, &args), "render");
+        let r = image::open(d.path().join("r.png")).unwrap().to_rgb8();
+        let (m, f, _) = difference(&v, &r);
+        eprintln!("orbit vs camera {position}: mean {m:.3}");
+        assert_eq!(within_tolerance(m, f), same, "{position}: {m} {f}");
+    }
+}
