@@ -57,6 +57,8 @@ fn run(host: &Host, out: &str) -> Result<()> {
             depth_format: DEPTH,
             // The host draws texture mode only, so nothing is built for the others.
             modes: &[Mode::Texture],
+            // Every shell in every frame: no levels of detail to build.
+            lod_levels: 0,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;
@@ -97,6 +99,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
                 .map(|c| (c * scene.render.exposure) as f32),
             skin_colour: scene.render.skin_colour.map(|c| c as f32),
             mode: Mode::Texture,
+            lod: 0,
             frame_slot: frame_index as usize % furprt::render::shells::FRAMES_IN_FLIGHT,
         };
         target.submit(host, &mut |cmd| {

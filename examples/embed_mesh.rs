@@ -187,6 +187,8 @@ fn run(host: &Host, out: &str) -> Result<()> {
             depth_format: DEPTH,
             // The host draws the lit atlas only (one fetch per fragment).
             modes: &[Mode::Texture],
+            // Every shell in every frame: no levels of detail to build.
+            lod_levels: 0,
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,
@@ -234,6 +236,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
                 .map(|c| (c * scene.render.exposure) as f32),
             skin_colour: scene.render.skin_colour.map(|c| c as f32),
             mode: Mode::Texture,
+            lod: 0,
             frame_slot: frame_index as usize % FRAMES_IN_FLIGHT,
         };
         target.submit(host, &mut |cmd| {

@@ -12,9 +12,10 @@
 #include "shell_io.glsl"
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
+#include "lod.glsl"
 
 layout(location = 0) in vec2 tile_uv;
-layout(location = 1) flat in uint shell;
+layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
 #if LAYERS > 0
 layout(location = 2) in vec4 env[LAYERS];
 #endif
@@ -25,16 +26,19 @@ layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 layout(set = 0, binding = 4) uniform sampler2DArray lit_tex;   // the lit atlas: rg = light, density
 
 void main() {
+    LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, mesh.counts.y);
+    uint shell = l.light_shell;
+    uint alpha_layer = l.alpha_layer;
     if (pc.is_skin == 1u) {
         colour = vec4(mesh.skin_colour.rgb, 1.0);
         return;
     }
 #if MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(tile_uv / mesh.fur.yz, float(shell))).rg;
-    float alpha = lit.g;
+    float alpha = pc.lod_group == 1u ? lit.g : texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
     float radiance = lit.r;
 #else
-    float alpha = texture(density_tex, vec3(tile_uv, float(shell))).r;
+    float alpha = texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
 #endif
 #if MODE == MODE_FRAGMENT
     float light = 0.0;

@@ -1,17 +1,19 @@
 #version 450
 // The skin (pc.is_skin = 1) or shell s = gl_InstanceIndex of a mesh: the vertex moved along its
-// world normal to h (s + 1/2) / S. Tile coordinates are UV * repeat. With LAYERS > 0 (set by
+// world normal to h (s + 1/2) / S (at a level of detail, drawn shell j to its group's middle
+// height: lod.glsl). Tile coordinates are UV * repeat. With LAYERS > 0 (set by
 // build.rs) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
 // dot with the transfer: interpolated across the triangle like any attribute.
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
+#include "lod.glsl"
 
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec2 uv;
 
 layout(location = 0) out vec2 tile_uv;
-layout(location = 1) flat out uint shell;
+layout(location = 1) flat out uint drawn;    // the drawn shell j (lod.glsl; at level 0, s)
 #if LAYERS > 0
 layout(location = 2) out vec4 env[LAYERS];
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
@@ -19,10 +21,11 @@ layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; }
 
 void main() {
     vec3 N = normalize(mesh_normal_matrix() * normal);
-    float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * (float(gl_InstanceIndex) + 0.5) * mesh.fur.w;
+    LodShell l = lod_shell(uint(gl_InstanceIndex), pc.lod_group, pc.lod_offset, mesh.counts.y);
+    float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * l.height * mesh.fur.w;
     vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
     tile_uv = uv * mesh.fur.yz;
-    shell = uint(gl_InstanceIndex);
+    drawn = uint(gl_InstanceIndex);
 #if LAYERS > 0
     for (uint j = 0u; j < uint(LAYERS); ++j) {
         env[j] = local_env[uint(gl_VertexIndex) * uint(LAYERS) + j];

@@ -10,7 +10,7 @@ use crate::bake::{gpu::bake_gpu, BakeDesc};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
-use crate::render::{MeshSurface, MeshView, Mode, Offscreen};
+use crate::render::{MeshSurface, MeshView, Mode, Offscreen, Surface};
 use crate::scene::{Scene, Storage};
 use crate::transfer::{Transfer, TransferLayout};
 
@@ -111,6 +111,59 @@ pub fn with_bands(t: &Transfer, bands: usize) -> Transfer {
     }
 }
 
+/// The patch's frame at every level of detail ([`crate::render::lod`]): `(level, shells drawn,
+/// median GPU ms)` over `frames` frames (after 2 untimed) in `mode`, the levels alternating
+/// frame by frame.
+#[allow(clippy::too_many_arguments)]
+pub fn lod_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &crate::render::SceneView,
+    env: &[f64],
+    mode: Mode,
+    size: [u32; 2],
+    frames: u32,
+) -> Result<Vec<(u32, u32, f64)>> {
+    use crate::render::{lod, FrameDesc};
+    let levels = lod::MAX_LEVELS;
+    let mut off = Offscreen::new_surface(
+        ctx,
+        vol,
+        transfer,
+        storage,
+        size,
+        &[mode],
+        Surface::Patch,
+        levels,
+    )?;
+    let mut times = vec![vec![]; levels as usize + 1];
+    let timed = (|| -> Result<()> {
+        for round in 0..frames + 2 {
+            for (l, t) in times.iter_mut().enumerate() {
+                let f = FrameDesc {
+                    lod: l as u32,
+                    ..view.frame(env, mode, size[0], size[1])
+                };
+                let (ms, _) = off.render(ctx, &f, false)?;
+                if round >= 2 {
+                    t.push(ms);
+                }
+            }
+        }
+        Ok(())
+    })();
+    let destroyed = off.destroy(ctx);
+    timed?;
+    destroyed?;
+    let shells = vol.shells as u32;
+    Ok(times
+        .into_iter()
+        .enumerate()
+        .map(|(l, t)| (l as u32, lod::shells_at(l as u32, shells), median(t)))
+        .collect())
+}
+
 /// Frames of fur on a mesh ([`mesh_frames`]): median GPU milliseconds.
 #[derive(Clone, Debug)]
 pub struct MeshBench {
@@ -151,7 +204,16 @@ pub fn mesh_frames(
     let built = (|| -> Result<()> {
         for &b in &band_counts {
             let t = with_bands(transfer, b);
-            let off = Offscreen::new_mesh(ctx, vol, &t, storage, size, &Mode::ALL, surface)?;
+            let off = Offscreen::new_surface(
+                ctx,
+                vol,
+                &t,
+                storage,
+                size,
+                &Mode::ALL,
+                Surface::Mesh(surface),
+                view.lod.rule.max_level(),
+            )?;
             offs.push((b, env(b)?, off));
         }
         Ok(())

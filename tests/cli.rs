@@ -621,3 +621,46 @@ fn hostile_meshes_give_one_line_and_no_output() {
     assert!(err.contains("--turn mesh"), "{err}");
     assert!(!gif.exists());
 }
+
+/// `--lod`: a level draws (and differs from every shell), and a level past 3 is one line
+/// naming the field and the range, before any work.
+#[test]
+fn render_takes_a_level_of_detail_and_refuses_one_out_of_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let run = |lod: &str, name: &str| {
+        let out = dir.path().join(name);
+        let args = [
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--lod",
+            lod,
+            "--validate",
+        ];
+        (furprt_env(&args, &cache), out)
+    };
+    let (full, full_png) = run("0", "l0.png");
+    let (two, two_png) = run("2", "l2.png");
+    for o in [&full, &two] {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let a = image::open(&full_png).unwrap().to_rgb8();
+    let b = image::open(&two_png).unwrap().to_rgb8();
+    assert_ne!(a.as_raw(), b.as_raw(), "level 2 draws what level 0 does");
+    let (bad, png) = run("4", "l4.png");
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("render.lod.level") && err.contains("0 ..= 3"),
+        "{err}"
+    );
+    assert!(!png.exists());
+}

@@ -167,6 +167,7 @@ fn shoot_in(
         fur_colour,
         skin_colour,
         mode: s.mode,
+        lod: 0,
         frame_slot: 0,
     };
     off.render_mesh(ctx, &frame, true).unwrap().1.unwrap()

@@ -358,6 +358,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 colour_format: furprt::render::COLOUR_FORMAT,
                 depth_format: furprt::render::DEPTH_FORMAT,
                 modes: &Mode::ALL,
+                lod_levels: 0,
             },
         )
         .unwrap();

@@ -22,9 +22,9 @@ mat3 mesh_normal_matrix() {
 #ifndef MESH_IO_NO_PUSH
 layout(push_constant) uniform MeshPush {
     uint is_skin;         // 1: the skin at the surface, else the shells (one per instance)
+    uint lod_group;       // shells per drawn shell (lod.glsl; 1: every shell)
+    uint lod_offset;      // the density-array layer of the level's first combined opacity
     uint pad0;
-    uint pad1;
-    uint pad2;
 } pc;
 #endif
 

@@ -20,9 +20,9 @@ layout(push_constant) uniform Push {
     float half_extent;   // the patch spans [-half_extent, half_extent]^2
     float shell_spacing; // distance between shells
     uint is_skin;        // 1: draw the skin quad at z = 0 instead of shells
-    uint pad0;
-    uint pad1;
-    uint pad2;
+    uint lod_group;      // shells per drawn shell (lod.glsl; 1: every shell)
+    uint lod_offset;     // the density-array layer of the level's first combined opacity
+    uint shells;         // the volume's shells
 } pc;
 #endif
 

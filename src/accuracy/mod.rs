@@ -165,7 +165,11 @@ fn frames(
     desc: &SweepDesc,
     timed: u32,
 ) -> Result<(Vec<f32>, f64)> {
-    let frame = sv.frame(e, mode, desc.width, desc.height);
+    // Every shell: the sweep measures the light's error, not a level of detail's.
+    let frame = crate::render::FrameDesc {
+        lod: 0,
+        ..sv.frame(e, mode, desc.width, desc.height)
+    };
     let (_, first) = off.render(ctx, &frame, true)?;
     let mut times = vec![];
     for _ in 0..timed {

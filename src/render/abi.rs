@@ -12,7 +12,11 @@ pub(super) struct ShellPush {
     pub(super) half_extent: f32,
     pub(super) shell_spacing: f32,
     pub(super) is_skin: u32,
-    pub(super) pad: [u32; 3],
+    /// Shells per drawn shell, the level's first density layer, the volume's shells
+    /// (`lod.glsl`).
+    pub(super) lod_group: u32,
+    pub(super) lod_offset: u32,
+    pub(super) shells: u32,
 }
 
 /// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
@@ -36,6 +40,8 @@ const _: () = {
     assert!(offset_of!(ShellPush, half_extent) == 72);
     assert!(offset_of!(ShellPush, shell_spacing) == 76);
     assert!(offset_of!(ShellPush, is_skin) == 80);
+    assert!(offset_of!(ShellPush, lod_group) == 84);
+    assert!(offset_of!(ShellPush, shells) == 92);
     assert!(size_of::<FrameUniform>() == 16 * 16 + 32);
     assert!(offset_of!(FrameUniform, fur_colour) == 256);
     assert!(offset_of!(FrameUniform, skin_colour) == 272);

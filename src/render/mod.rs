@@ -13,6 +13,7 @@
 
 mod abi;
 pub mod camera;
+pub mod lod;
 pub mod mesh;
 mod resources;
 pub mod shells;
@@ -85,15 +86,8 @@ impl Offscreen {
         height: u32,
         modes: &[Mode],
     ) -> Result<Offscreen> {
-        Offscreen::build(
-            ctx,
-            vol,
-            transfer,
-            storage,
-            [width, height],
-            modes,
-            Surface::Patch,
-        )
+        let size = [width, height];
+        Offscreen::build(ctx, vol, transfer, storage, size, modes, Surface::Patch, 0)
     }
 
     /// As [`Offscreen::new`], `[width, height]` = `size`, drawing fur over `surface.mesh`
@@ -108,9 +102,28 @@ impl Offscreen {
         surface: MeshSurface<'_>,
     ) -> Result<Offscreen> {
         let s = Surface::Mesh(surface);
-        Offscreen::build(ctx, vol, transfer, storage, size, modes, s)
+        Offscreen::build(ctx, vol, transfer, storage, size, modes, s, 0)
     }
 
+    /// As [`Offscreen::new`] on either `surface`, with `lod_levels` levels of detail
+    /// ([`ShellRendererDesc::lod_levels`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_surface(
+        ctx: &Context,
+        vol: &DensityVolume,
+        transfer: &Transfer,
+        storage: Storage,
+        size: [u32; 2],
+        modes: &[Mode],
+        surface: Surface<'_>,
+        lod_levels: u32,
+    ) -> Result<Offscreen> {
+        Offscreen::build(
+            ctx, vol, transfer, storage, size, modes, surface, lod_levels,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn build(
         ctx: &Context,
         vol: &DensityVolume,
@@ -119,6 +132,7 @@ impl Offscreen {
         [width, height]: [u32; 2],
         modes: &[Mode],
         surface: Surface<'_>,
+        lod_levels: u32,
     ) -> Result<Offscreen> {
         let lim = ctx.limits();
         let max = lim.max_image_dimension2_d;
@@ -143,7 +157,7 @@ impl Offscreen {
             frame_index: 0,
             prepare_ms: 0.0,
         };
-        match o.create(ctx, vol, transfer, storage, modes, surface) {
+        match o.create(ctx, vol, transfer, storage, modes, surface, lod_levels) {
             Ok(()) => Ok(o),
             Err(e) => {
                 let _ = o.destroy(ctx);
@@ -152,6 +166,7 @@ impl Offscreen {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn create(
         &mut self,
         ctx: &Context,
@@ -160,6 +175,7 @@ impl Offscreen {
         storage: Storage,
         modes: &[Mode],
         surface: Surface<'_>,
+        lod_levels: u32,
     ) -> Result<()> {
         let transfer = TransferArray::new(ctx, t, storage)?;
         let view = transfer.view();
@@ -209,6 +225,7 @@ impl Offscreen {
                     colour_format: COLOUR_FORMAT,
                     depth_format: DEPTH_FORMAT,
                     modes,
+                    lod_levels,
                 },
                 surface,
             },

@@ -48,6 +48,31 @@ pub(super) fn check_mode(
     })
 }
 
+/// Refuses a level of detail (`field`) above the `built` levels (`desc` names the creation
+/// field).
+pub(super) fn check_lod((field, desc): (&'static str, &str), built: u32, level: u32) -> Result<()> {
+    if level > built {
+        return Err(Error::Argument {
+            field,
+            value: level.to_string(),
+            allowed: format!("0 ..= {built} (the levels the renderer was built with, {desc})"),
+        });
+    }
+    Ok(())
+}
+
+/// Refuses a renderer description's `lod_levels` (`field`) above [`super::lod::MAX_LEVELS`].
+pub(super) fn check_lod_levels(field: &'static str, levels: u32) -> Result<()> {
+    if levels > super::lod::MAX_LEVELS {
+        return Err(Error::Argument {
+            field,
+            value: levels.to_string(),
+            allowed: format!("0 ..= {}", super::lod::MAX_LEVELS),
+        });
+    }
+    Ok(())
+}
+
 /// Refuses a uniform slot (`field`) outside `0..FRAMES_IN_FLIGHT`.
 pub(super) fn check_slot(field: &'static str, slot: usize) -> Result<()> {
     if slot >= FRAMES_IN_FLIGHT {
@@ -60,18 +85,45 @@ pub(super) fn check_slot(field: &'static str, slot: usize) -> Result<()> {
     Ok(())
 }
 
-/// The density as `R16F`, one layer per shell, and the staging buffer it is copied from
+/// Refuses an array of more `layers` than the device's `maxImageArrayLayers`; `field` names
+/// what sets the count, `what` the array.
+pub(super) fn check_array_layers(
+    ctx: &Context,
+    field: &str,
+    what: &str,
+    layers: u32,
+) -> Result<()> {
+    let max = ctx.limits().max_image_array_layers;
+    if layers > max {
+        return Err(Error::DeviceLimit {
+            field: field.into(),
+            what: what.into(),
+            needed: layers as u64,
+            limit: "maxImageArrayLayers",
+            max: max as u64,
+        });
+    }
+    Ok(())
+}
+
+/// The density as `R16F`, one layer per shell, then the combined opacities of levels of
+/// detail `1 ..= lod_levels` ([`super::lod`]), and the staging buffer it is copied from
 /// (`record_buffer_to_image` at upload; free the staging buffer with the renderer).
 pub(super) fn density_array(
     ctx: &Context,
     vol: &DensityVolume,
+    lod_levels: u32,
     name: &str,
 ) -> Result<(Buffer, Image)> {
-    let bytes: Vec<u8> = vol
-        .data
-        .iter()
-        .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
-        .collect();
+    let shells = vol.shells as u32;
+    let layers = super::lod::layers(lod_levels, shells);
+    let field = "volume.shells and the levels of detail";
+    check_array_layers(ctx, field, "density array layers", layers)?;
+    let f16 = |v: &f32| half::f16::from_f32(*v).to_le_bytes();
+    let mut bytes: Vec<u8> = vol.data.iter().flat_map(f16).collect();
+    for level in 1..=lod_levels {
+        bytes.extend(super::lod::group_opacity(vol, level).iter().flat_map(f16));
+    }
     let staging = ctx.create_upload(
         &format!("{name} staging"),
         vk::BufferUsageFlags::TRANSFER_SRC,
@@ -81,7 +133,7 @@ pub(super) fn density_array(
         name,
         width: vol.width as u32,
         height: vol.height as u32,
-        layers: vol.shells as u32,
+        layers,
         format: vk::Format::R16_SFLOAT,
         usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         aspect: vk::ImageAspectFlags::COLOR,

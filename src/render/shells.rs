@@ -51,8 +51,8 @@ use crate::gpu::memory::{Buffer, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 
-use super::resources;
 pub use super::resources::FRAMES_IN_FLIGHT;
+use super::{lod, resources};
 
 pub use crate::scene::RenderMode as Mode;
 
@@ -67,6 +67,9 @@ pub struct ShellRendererDesc<'a> {
     pub depth_format: vk::Format,
     /// The modes frames may use (at least one); nothing is built for the others.
     pub modes: &'a [Mode],
+    /// Levels of detail frames may use, `0 ..= lod::MAX_LEVELS` (0: only every shell; each
+    /// level adds its combined opacities to the density array).
+    pub lod_levels: u32,
 }
 
 /// Per-frame parameters.
@@ -87,6 +90,9 @@ pub struct FrameDesc<'a> {
     pub fur_colour: [f32; 3],
     pub skin_colour: [f32; 3],
     pub mode: Mode,
+    /// The level of detail: draw `ceil(S / 2^lod)` shells (0: every shell; at most
+    /// [`ShellRendererDesc::lod_levels`]; [`super::lod`]).
+    pub lod: u32,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
 }
@@ -111,6 +117,8 @@ pub struct ShellRenderer {
     bands: usize,
     /// The modes built ([`ShellRendererDesc::modes`]).
     modes: [bool; 3],
+    /// The levels of detail built.
+    lod_levels: u32,
 }
 
 /// The error of a call on a renderer after [`ShellRenderer::destroy`].
@@ -135,6 +143,7 @@ impl ShellRenderer {
                 allowed: format!("1 ..= {}", shaders::MAX_BANDS),
             });
         }
+        resources::check_lod_levels("ShellRendererDesc::lod_levels", desc.lod_levels)?;
         if vol.shells as u64 > ctx.limits().max_image_array_layers as u64 {
             return Err(Error::DeviceLimit {
                 field: "volume.shells".into(),
@@ -166,6 +175,7 @@ impl ShellRenderer {
             shell_spacing: vol.shell_spacing as f32,
             bands: desc.bands,
             modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
+            lod_levels: desc.lod_levels,
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -180,7 +190,8 @@ impl ShellRenderer {
         let d = &ctx.device;
         let vol = desc.volume;
         let [w, h, shells] = self.dims;
-        let (staging, density) = resources::density_array(ctx, vol, "furprt density array")?;
+        let (staging, density) =
+            resources::density_array(ctx, vol, desc.lod_levels, "furprt density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
         let texture = self.modes[Mode::index(Mode::Texture)];
@@ -381,6 +392,8 @@ impl ShellRenderer {
     fn check_frame(&self, frame: &FrameDesc<'_>) -> Result<()> {
         self.images()?;
         resources::check_slot("FrameDesc::frame_slot", frame.frame_slot)?;
+        let fields = ("FrameDesc::lod", "ShellRendererDesc::lod_levels");
+        resources::check_lod(fields, self.lod_levels, frame.lod)?;
         let fields = ("FrameDesc::mode", "ShellRendererDesc::modes");
         resources::check_mode(fields, &self.modes, frame.mode)
     }
@@ -507,7 +520,9 @@ impl ShellRenderer {
             half_extent: frame.half_extent,
             shell_spacing: self.shell_spacing,
             is_skin: 1,
-            pad: [0; 3],
+            lod_group: lod::group(frame.lod),
+            lod_offset: lod::layer_offset(frame.lod, self.dims[2]),
+            shells: self.dims[2],
         };
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
@@ -542,7 +557,7 @@ impl ShellRenderer {
                 0,
                 bytemuck::bytes_of(&push),
             );
-            d.cmd_draw(cmd, 6, self.dims[2], 0, 0);
+            d.cmd_draw(cmd, 6, lod::shells_at(frame.lod, self.dims[2]), 0, 0);
         }
         Ok(())
     }

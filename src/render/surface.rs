@@ -100,6 +100,7 @@ impl SurfaceRenderer {
                         colour_format: b.colour_format,
                         depth_format: b.depth_format,
                         modes: b.modes,
+                        lod_levels: b.lod_levels,
                         layout: MeshUpload::LAYOUT,
                         max_vertices: upload.vertex_count(),
                         uv_repeat,
@@ -208,16 +209,8 @@ impl TransferArray {
     pub fn new(ctx: &Context, t: &Transfer, storage: Storage) -> Result<TransferArray> {
         let layout = TransferLayout::of(t, storage);
         let layers = layout.layers() as u32;
-        let max = ctx.limits().max_image_array_layers;
-        if layers > max {
-            return Err(Error::DeviceLimit {
-                field: "volume.shells × ceil(bake.bands² / 4)".into(),
-                what: "texture-array layers".into(),
-                needed: layers as u64,
-                limit: "maxImageArrayLayers",
-                max: max as u64,
-            });
-        }
+        let field = "volume.shells × ceil(bake.bands² / 4)";
+        super::resources::check_array_layers(ctx, field, "texture-array layers", layers)?;
         let staging = ctx.create_upload(
             "furprt transfer staging",
             vk::BufferUsageFlags::TRANSFER_SRC,

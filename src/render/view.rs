@@ -5,6 +5,7 @@
 use glam::{DMat3, Mat4, Vec3};
 
 use super::camera::Camera;
+use super::lod::LodRule;
 use super::mesh::{MeshBuffers, MeshFrameDesc};
 use super::shells::{FrameDesc, Mode};
 use crate::error::{Error, Result};
@@ -18,6 +19,24 @@ pub struct SceneView {
     pub half_extent: f32,
     pub fur_colour: [f32; 3],
     pub skin_colour: [f32; 3],
+    /// `[render.lod]`, with the fur's height and shell count it is applied to.
+    pub lod: LodView,
+}
+
+/// A scene's level-of-detail rule and what it is applied to.
+#[derive(Clone, Copy, Debug)]
+pub struct LodView {
+    pub rule: LodRule,
+    /// The fur's height in world units.
+    pub fur_height: f32,
+    pub shells: u32,
+}
+
+impl LodView {
+    /// The level for a frame through `camera` `height` pixels high.
+    pub fn level(&self, camera: &Camera, height: u32) -> u32 {
+        super::lod::level_for(&self.rule, self.fur_height, camera, height, self.shells)
+    }
 }
 
 impl SceneView {
@@ -34,6 +53,11 @@ impl SceneView {
             half_extent: (0.5 * scene.render.repeat * tile) as f32,
             fur_colour: c(scene.render.fur_colour),
             skin_colour: c(scene.render.skin_colour),
+            lod: LodView {
+                rule: LodRule::from_desc(&scene.render.lod),
+                fur_height: scene.fur_height() as f32,
+                shells: scene.volume.shells,
+            },
         }
     }
 
@@ -49,6 +73,7 @@ impl SceneView {
             fur_colour: self.fur_colour,
             skin_colour: self.skin_colour,
             mode,
+            lod: self.lod.level(&self.camera, height),
             frame_slot: 0,
         }
     }
@@ -84,6 +109,7 @@ pub struct MeshView {
     pub camera: Camera,
     pub fur_colour: [f32; 3],
     pub skin_colour: [f32; 3],
+    pub lod: LodView,
 }
 
 impl MeshView {
@@ -136,6 +162,10 @@ impl MeshView {
             camera,
             fur_colour: patch.fur_colour,
             skin_colour: patch.skin_colour,
+            lod: LodView {
+                fur_height,
+                ..patch.lod
+            },
         }))
     }
 
@@ -160,6 +190,7 @@ impl MeshView {
             fur_colour: self.fur_colour,
             skin_colour: self.skin_colour,
             mode,
+            lod: self.lod.level(&self.camera, height),
             frame_slot: 0,
         }
     }
@@ -203,6 +234,8 @@ fn framing(mesh: &Mesh, model: Mat4, camera: Camera) -> Result<Camera> {
 /// What a scene draws: the patch or a mesh, ready to build an [`super::Offscreen`] for and to
 /// render frames of (the CLI's `render`, `animate` and `golden` paths share this).
 #[derive(Clone, Debug)]
+// One per run or viewer: boxing the larger variant would save nothing that matters.
+#[allow(clippy::large_enum_variant)]
 pub enum SurfaceView {
     Patch(SceneView),
     Mesh(MeshView),
@@ -227,22 +260,34 @@ impl SurfaceView {
         size: [u32; 2],
         modes: &[Mode],
     ) -> Result<super::Offscreen> {
+        super::Offscreen::new_surface(
+            ctx,
+            vol,
+            transfer,
+            storage,
+            size,
+            modes,
+            self.surface(),
+            self.lod().rule.max_level(),
+        )
+    }
+
+    /// What a renderer of this view is built on.
+    pub fn surface(&self) -> super::Surface<'_> {
         match self {
-            SurfaceView::Patch(_) => {
-                super::Offscreen::new(ctx, vol, transfer, storage, size[0], size[1], modes)
-            }
-            SurfaceView::Mesh(m) => super::Offscreen::new_mesh(
-                ctx,
-                vol,
-                transfer,
-                storage,
-                size,
-                modes,
-                super::MeshSurface {
-                    mesh: &m.mesh,
-                    uv_repeat: m.uv_repeat,
-                },
-            ),
+            SurfaceView::Patch(_) => super::Surface::Patch,
+            SurfaceView::Mesh(m) => super::Surface::Mesh(super::MeshSurface {
+                mesh: &m.mesh,
+                uv_repeat: m.uv_repeat,
+            }),
+        }
+    }
+
+    /// The level-of-detail rule and what it applies to.
+    pub fn lod(&self) -> &LodView {
+        match self {
+            SurfaceView::Patch(v) => &v.lod,
+            SurfaceView::Mesh(m) => &m.lod,
         }
     }
 

@@ -189,6 +189,45 @@ pub struct RenderSettings {
     pub skin_colour: [f64; 3],
     pub exposure: f64,
     pub repeat: f64,
+    /// Shell level of detail (`[render.lod]`).
+    pub lod: LodDesc,
+}
+
+/// How a frame's shell level of detail is chosen (`render::lod`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LodKind {
+    /// Always `level`.
+    Fixed,
+    /// From the fur's projected height in pixels.
+    Pixels,
+}
+
+/// `[render.lod]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LodDesc {
+    pub rule: LodKind,
+    /// With `rule = "fixed"`: draw `ceil(shells / 2^level)` shells.
+    pub level: u32,
+    /// With `rule = "pixels"`: one shell per this many pixels of projected fur height.
+    pub pixels_per_shell: f64,
+    /// With `rule = "pixels"`: never fewer shells.
+    pub min_shells: u32,
+    /// With `rule = "pixels"`: the highest level.
+    pub max_level: u32,
+}
+
+impl Default for LodDesc {
+    fn default() -> Self {
+        LodDesc {
+            rule: LodKind::Fixed,
+            level: 0,
+            pixels_per_shell: 2.0,
+            min_shells: 8,
+            max_level: 2,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -209,6 +248,7 @@ impl Default for RenderSettings {
             skin_colour: [0.16, 0.1, 0.07],
             exposure: 6.0,
             repeat: 3.0,
+            lod: LodDesc::default(),
         }
     }
 }
@@ -512,6 +552,11 @@ impl Scene {
         }
         c.real("render.exposure", r.exposure, 0.0, 1e9)?;
         c.positive("render.repeat", r.repeat, 1e4)?;
+        // render::lod::MAX_LEVELS (the scene layer cannot name render).
+        c.int("render.lod.level", r.lod.level as u64, 0, 3)?;
+        c.int("render.lod.max_level", r.lod.max_level as u64, 0, 3)?;
+        c.positive("render.lod.pixels_per_shell", r.lod.pixels_per_shell, 1e4)?;
+        c.int("render.lod.min_shells", r.lod.min_shells as u64, 1, 4096)?;
         let cam = &self.camera;
         for (i, v) in cam.position.iter().chain(&cam.target).enumerate() {
             let field = if i < 3 {

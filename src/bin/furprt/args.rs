@@ -48,6 +48,10 @@ pub struct ViewArgs {
     /// .glb file (default: the scene's mesh.kind).
     #[arg(long, value_name = "default|plane|patch|FILE")]
     pub mesh: Option<String>,
+    /// Draw at this shell level of detail: ceil(shells / 2^LEVEL) shells, 0..=3 (default: the
+    /// scene's render.lod).
+    #[arg(long, value_name = "LEVEL")]
+    pub lod: Option<u32>,
 }
 
 /// `x,y,z` → three finite numbers.
@@ -74,6 +78,7 @@ impl ViewArgs {
             camera_target: None,
             fov: None,
             mesh: Some(mesh),
+            lod: None,
         }
     }
 
@@ -87,6 +92,10 @@ impl ViewArgs {
         }
         if let Some(f) = self.fov {
             scene.camera.fov_deg = f;
+        }
+        if let Some(l) = self.lod {
+            scene.render.lod.rule = furprt::scene::LodKind::Fixed;
+            scene.render.lod.level = l;
         }
         if let Some(m) = &self.mesh {
             use furprt::scene::MeshKind;

@@ -160,7 +160,16 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     let project_ms = median(project);
     let e = env.project(&basis, &desc.directions);
     let sv = SceneView::from_scene(&scene);
-    let mut off = Offscreen::new(&ctx, &vol, &transfer, scene.bake.storage, w, h, &Mode::ALL)?;
+    let mut off = Offscreen::new_surface(
+        &ctx,
+        &vol,
+        &transfer,
+        scene.bake.storage,
+        [w, h],
+        &Mode::ALL,
+        render::Surface::Patch,
+        sv.lod.rule.max_level(),
+    )?;
     let mut times = std::collections::BTreeMap::new();
     let result = (|| -> Result<()> {
         for mode in Mode::ALL {
@@ -179,6 +188,18 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     let destroyed = off.destroy(&ctx);
     result?;
     destroyed?;
+    let mode = scene.render.mode;
+    eprintln!("bench: levels of detail 0..=3, {mode:?} mode, {frames} frames each at {w}×{h} ...");
+    let lod = bench::lod_frames(
+        &ctx,
+        &vol,
+        (&transfer, scene.bake.storage),
+        &sv,
+        &e,
+        mode,
+        [w, h],
+        frames,
+    )?;
     let mesh_bench = match &mesh_view {
         None => None,
         Some(view) => {
@@ -242,6 +263,9 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 "fragment": times.get("fragment"),
                 "floor": times.get("floor"),
             },
+            "frame_ms_by_lod": lod.iter().map(|(level, shells, ms)| serde_json::json!({
+                "level": level, "shells": shells, "ms": ms, "mode": format!("{mode:?}").to_lowercase(),
+            })).collect::<Vec<_>>(),
             "mesh": mesh_json,
         },
     });
@@ -303,6 +327,13 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             f("floor"),
             f("texture") / f("floor")
         );
+        let full = lod.first().map_or(f64::NAN, |l| l.2);
+        for (level, shells, ms) in &lod {
+            println!(
+                "frame, lod {level} ({shells:>2} sh.) {ms:10.1} ms   (over level 0: {:.2}; {mode:?} mode)",
+                ms / full
+            );
+        }
         if let Some(m) = &mesh_bench {
             print_mesh(m);
         }

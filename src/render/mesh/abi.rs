@@ -27,7 +27,10 @@ pub(super) struct MeshUniform {
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub(super) struct MeshPush {
     pub(super) is_skin: u32,
-    pub(super) pad: [u32; 3],
+    /// Shells per drawn shell and the level's first density layer (`lod.glsl`).
+    pub(super) lod_group: u32,
+    pub(super) lod_offset: u32,
+    pub(super) pad: u32,
 }
 
 pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as u64;
@@ -44,4 +47,6 @@ const _: () = {
     assert!(offset_of!(MeshUniform, frames) == 480);
     assert!(offset_of!(MeshUniform, counts) == 496);
     assert!(size_of::<MeshPush>() == 16);
+    assert!(offset_of!(MeshPush, lod_group) == 4);
+    assert!(offset_of!(MeshPush, lod_offset) == 8);
 };

@@ -80,6 +80,8 @@ pub struct MeshRendererDesc<'a> {
     pub chart: Option<MeshChart<'a>>,
     /// The most vertices a frame's mesh may have (sizes the rotated-light buffer).
     pub max_vertices: u32,
+    /// Levels of detail frames may use, as [`super::super::ShellRendererDesc::lod_levels`].
+    pub lod_levels: u32,
 }
 
 /// Per-frame parameters.
@@ -100,6 +102,8 @@ pub struct MeshFrameDesc<'a> {
     pub fur_colour: [f32; 3],
     pub skin_colour: [f32; 3],
     pub mode: Mode,
+    /// The level of detail, as [`super::super::FrameDesc::lod`].
+    pub lod: u32,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
 }
@@ -114,6 +118,7 @@ pub(super) struct Checked {
 impl MeshRendererDesc<'_> {
     /// Checks every field against its range and the device's limits.
     pub(super) fn check(&self, ctx: &Context) -> Result<Checked> {
+        super::super::resources::check_lod_levels("MeshRendererDesc::lod_levels", self.lod_levels)?;
         if self.modes.is_empty() {
             return Err(Error::Argument {
                 field: "MeshRendererDesc::modes",

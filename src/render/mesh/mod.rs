@@ -64,6 +64,7 @@ pub use self::desc::{
 };
 use self::lit::{LitAtlas, LitInputs};
 pub use self::upload::MeshUpload;
+use super::lod;
 use super::resources::{self, FRAMES_IN_FLIGHT};
 use super::shells::Mode;
 use crate::error::{Error, Result};
@@ -99,6 +100,8 @@ pub struct MeshRenderer {
     shells: u32,
     bands: usize,
     modes: [bool; 3],
+    /// The levels of detail built.
+    lod_levels: u32,
 }
 
 fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
@@ -134,6 +137,7 @@ impl MeshRenderer {
             shells: vol.shells as u32,
             bands: desc.bands,
             modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
+            lod_levels: desc.lod_levels,
         };
         match r.create(ctx, desc, &checked) {
             Ok(()) => Ok(r),
@@ -152,7 +156,8 @@ impl MeshRenderer {
     ) -> Result<()> {
         let d = &ctx.device;
         let vol = desc.volume;
-        let (staging, density) = resources::density_array(ctx, vol, "furprt mesh density array")?;
+        let (staging, density) =
+            resources::density_array(ctx, vol, desc.lod_levels, "furprt mesh density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
         let fragment = self.modes[Mode::index(Mode::Fragment)];
@@ -381,6 +386,8 @@ impl MeshRenderer {
         resources::check_slot("MeshFrameDesc::frame_slot", frame.frame_slot)?;
         let fields = ("MeshFrameDesc::mode", "MeshRendererDesc::modes");
         resources::check_mode(fields, &self.modes, frame.mode)?;
+        let fields = ("MeshFrameDesc::lod", "MeshRendererDesc::lod_levels");
+        resources::check_lod(fields, self.lod_levels, frame.lod)?;
         let k = self.bands * self.bands;
         if frame.env.len() != k {
             return Err(Error::Argument {
@@ -620,12 +627,14 @@ impl MeshRenderer {
                 (
                     self.shell_pipelines[Mode::index(frame.mode)],
                     0,
-                    self.shells,
+                    lod::shells_at(frame.lod, self.shells),
                 ),
             ] {
                 let push = MeshPush {
                     is_skin,
-                    pad: [0; 3],
+                    lod_group: lod::group(frame.lod),
+                    lod_offset: lod::layer_offset(frame.lod, self.shells),
+                    pad: 0,
                 };
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));

@@ -12,7 +12,7 @@ use furprt::fur::DensityVolume;
 use furprt::gpu::Context;
 use furprt::light::Environment;
 use furprt::render::{
-    self, Camera, Mode, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceView,
+    self, Camera, Mode, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceView,
     TransferArray,
 };
 use furprt::scene::{MeshKind, Scene};
@@ -68,13 +68,7 @@ fn build(
 ) -> Result<Gpu> {
     let t = baked.first_bands(bands)?;
     let mut array = TransferArray::new(ctx, &t, scene.bake.storage)?;
-    let surf = match surface {
-        SurfaceView::Patch(_) => Surface::Patch,
-        SurfaceView::Mesh(m) => Surface::Mesh(render::MeshSurface {
-            mesh: &m.mesh,
-            uv_repeat: m.uv_repeat,
-        }),
-    };
+    let surf = surface.surface();
     let make = |modes: &[Mode]| {
         SurfaceRenderer::new(
             ctx,
@@ -86,6 +80,7 @@ fn build(
                     colour_format: render::COLOUR_FORMAT,
                     depth_format: render::DEPTH_FORMAT,
                     modes,
+                    lod_levels: surface.lod().rule.max_level(),
                 },
                 surface: surf,
             },

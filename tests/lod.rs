@@ -1,0 +1,184 @@
+//! Shell level of detail on the machine's Vulkan device (lavapipe in CI), validation on: the
+//! transmittance through the fur at every level against the CPU's exact product of (1 − α)
+//! along the column, the full count unchanged bit for bit, and the refusals.
+
+mod common;
+
+use common::with_gpu;
+use furprt::fur::DensityVolume;
+use furprt::render::{lod, FrameDesc, Mode, Offscreen, SceneView, Surface};
+use furprt::scene::{Scene, Storage};
+use furprt::transfer::Transfer;
+
+/// A scene over `vol`'s tile, `repeat` tiles across, seen from straight above by a camera
+/// `distance` away whose view is `view` world units high at the skin, with black fur over
+/// white skin: a pixel is then the transmittance Π (1 − α) along its ray, times 1.
+fn top_down(vol: &DensityVolume, repeat: f64, distance: f64, view: f64) -> Scene {
+    let mut s = Scene::default();
+    s.volume.width = vol.width as u32;
+    s.volume.height = vol.height as u32;
+    s.volume.shells = vol.shells as u32;
+    s.volume.texel_size = vol.texel_size;
+    s.volume.shell_spacing = vol.shell_spacing;
+    s.render.repeat = repeat;
+    s.render.fur_colour = [0.0; 3];
+    s.render.skin_colour = [1.0; 3];
+    s.camera.position = [0.0, -1e-6 * distance, distance];
+    s.camera.target = [0.0, 0.0, 0.0];
+    s.camera.fov_deg = 2.0 * (0.5 * view / distance).atan().to_degrees();
+    s
+}
+
+/// The frames of `vol` (lit by a 1-band transfer of `light`) at every level 0..=3, in `mode`,
+/// from a renderer built with all levels; and the level-0 frame of a renderer built with none.
+fn frames_by_level(
+    scene: &Scene,
+    vol: &DensityVolume,
+    light: Vec<f64>,
+    mode: Mode,
+    [w, h]: [u32; 2],
+) -> (Vec<Vec<f32>>, Vec<f32>) {
+    let t = Transfer::from_light(vol, light);
+    let sv = SceneView::from_scene(scene);
+    let e = [1.0];
+    with_gpu(|ctx| {
+        let size = [w, h];
+        let modes = [mode];
+        let mut all = Offscreen::new_surface(
+            ctx,
+            vol,
+            &t,
+            Storage::F32,
+            size,
+            &modes,
+            Surface::Patch,
+            lod::MAX_LEVELS,
+        )
+        .unwrap();
+        let levels = (0..=lod::MAX_LEVELS)
+            .map(|l| {
+                let f = FrameDesc {
+                    lod: l,
+                    ..sv.frame(&e, mode, w, h)
+                };
+                all.render(ctx, &f, true).unwrap().1.unwrap().rgba
+            })
+            .collect();
+        // A frame at a level the renderer was not built with is refused, by name.
+        let f = FrameDesc {
+            lod: lod::MAX_LEVELS + 1,
+            ..sv.frame(&e, mode, w, h)
+        };
+        let err = all.render(ctx, &f, false).unwrap_err().to_string();
+        assert!(
+            err.contains("FrameDesc::lod") && err.contains("0 ..= 3"),
+            "{err}"
+        );
+        all.destroy(ctx).unwrap();
+        let mut none = Offscreen::new(ctx, vol, &t, Storage::F32, w, h, &modes).unwrap();
+        let plain = none
+            .render(ctx, &sv.frame(&e, mode, w, h), true)
+            .unwrap()
+            .1
+            .unwrap()
+            .rgba;
+        none.destroy(ctx).unwrap();
+        (levels, plain)
+    })
+}
+
+/// The red channel of every pixel.
+fn red(rgba: &[f32]) -> Vec<f32> {
+    rgba.iter().step_by(4).copied().collect()
+}
+
+/// The most a pixel may lose to the RGBA16F target after `blends` blends over `t`: llvmpipe
+/// rounds f16 stores toward zero, one ulp (2⁻¹⁰ relative at most) per blend.
+fn f16_budget(blends: u32, t: f64) -> f64 {
+    (blends + 1) as f64 * 2f64.powi(-10) * t + 1e-4
+}
+
+/// Density constant over each shell and rising with height: every ray crosses every shell
+/// once, so each pixel is the closed form Π_s (1 − α_s), at 32, 16, 8 and 4 shells alike (to
+/// the f16 of the target and the combined opacities).
+#[test]
+fn every_level_keeps_the_closed_form_transmittance() {
+    let mut vol = DensityVolume::filled(8, 8, 32, 1.0, 0.5, 0.0);
+    let plane = 64;
+    for s in 0..32 {
+        let a = 0.02 + 0.04 * s as f32 / 31.0;
+        vol.data[s * plane..(s + 1) * plane].fill(a);
+    }
+    let exact: f64 = (0..32).map(|s| 1.0 - vol.data[s * plane] as f64).product();
+    // A patch wider than the view: every pixel sees fur.
+    let scene = top_down(&vol, 8.0, 120.0, 40.0);
+    let light = vec![1.0; vol.voxels()];
+    let (levels, _) = frames_by_level(&scene, &vol, light, Mode::Floor, [48, 48]);
+    for (l, f) in levels.iter().enumerate() {
+        let n = lod::shells_at(l as u32, 32);
+        let worst = red(f)
+            .iter()
+            .map(|p| (*p as f64 - exact).abs())
+            .fold(0.0, f64::max);
+        eprintln!("level {l} ({n} shells): exact {exact:.5}, worst difference {worst:.1e}");
+        assert!(worst <= f16_budget(n, exact), "level {l}: {worst}");
+    }
+}
+
+/// The default fur, seen so that every pixel's ray runs down one texel's column (a 32×32
+/// image of one 32×32 tile from 10⁶ units away): the pixels' transmittances are the tile's
+/// column products Π (1 − α), computed on the CPU from the volume, at 32, 16, 8 and 4 shells
+/// alike. Compared as sorted lists, so no pixel-to-texel map is assumed.
+#[test]
+fn every_level_keeps_every_columns_transmittance() {
+    let scene = common::small_fur(32, 32, 32, 4);
+    let vol = DensityVolume::from_scene(&scene);
+    let plane = vol.width * vol.height;
+    let mut exact: Vec<f64> = (0..plane)
+        .map(|t| {
+            (0..vol.shells)
+                .map(|s| 1.0 - vol.data[s * plane + t] as f64)
+                .product::<f64>()
+        })
+        .collect();
+    exact.sort_by(f64::total_cmp);
+    let view = vol.texel_size * vol.width as f64;
+    let scene = top_down(&vol, 1.0, 1e6, view);
+    let light = vec![1.0; vol.voxels()];
+    let (levels, _) = frames_by_level(&scene, &vol, light, Mode::Floor, [32, 32]);
+    for (l, f) in levels.iter().enumerate() {
+        let n = lod::shells_at(l as u32, 32);
+        let mut px: Vec<f64> = red(f).iter().map(|p| *p as f64).collect();
+        px.sort_by(f64::total_cmp);
+        let (worst, at) = px
+            .iter()
+            .zip(&exact)
+            .map(|(p, e)| ((p - e).abs() - f16_budget(n, *e), *e))
+            .fold((f64::MIN, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        eprintln!(
+            "level {l} ({n} shells): mean transmittance {:.4} vs exact {:.4}; worst excess over the f16 budget {worst:.1e} (at {at:.3})",
+            mean(&px),
+            mean(&exact)
+        );
+        assert!(worst <= 0.0, "level {l}: {worst} over the budget at {at}");
+    }
+}
+
+/// Level 0 of a renderer built with every level draws exactly what a renderer without levels
+/// draws, in every mode.
+#[test]
+fn the_full_count_is_todays_image_bit_for_bit() {
+    let scene = common::small_fur(16, 16, 12, 4);
+    let vol = DensityVolume::from_scene(&scene);
+    let light: Vec<f64> = (0..vol.voxels()).map(|i| 0.5 + (i % 7) as f64).collect();
+    for mode in Mode::ALL {
+        let scene = top_down(&vol, 4.0, 120.0, 40.0);
+        let (levels, plain) = frames_by_level(&scene, &vol, light.clone(), mode, [64, 48]);
+        assert!(
+            levels[0] == plain,
+            "{mode:?}: level 0 differs from no levels"
+        );
+        assert!(levels[1] != plain, "{mode:?}: level 1 draws the same image");
+    }
+}
