@@ -31,63 +31,7 @@ const SHADERS: &[Variant] = &[
     ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),
     ("shell_floor", "shell.frag", &[("MODE", "MODE_FLOOR")]),
     ("mesh_rotate", "mesh_rotate.comp", &[]),
-    // Mesh shells: the floor (and skin) without rotated light, and per-fragment
-    // reconstruction for each ceil(bands² / 4) of bands 1..=8 (interpolated arrays need a
-    // size known when compiling).
-    ("mesh_vert_l0", "mesh_shell.vert", &[("LAYERS", "0")]),
-    (
-        "mesh_floor",
-        "mesh_shell.frag",
-        &[("LAYERS", "0"), ("MODE", "MODE_FLOOR")],
-    ),
-    (
-        "mesh_texture",
-        "mesh_shell.frag",
-        &[("LAYERS", "0"), ("MODE", "MODE_TEXTURE")],
-    ),
     ("mesh_lit", "mesh_lit.comp", &[]),
-    ("mesh_vert_l1", "mesh_shell.vert", &[("LAYERS", "1")]),
-    ("mesh_vert_l3", "mesh_shell.vert", &[("LAYERS", "3")]),
-    ("mesh_vert_l4", "mesh_shell.vert", &[("LAYERS", "4")]),
-    ("mesh_vert_l7", "mesh_shell.vert", &[("LAYERS", "7")]),
-    ("mesh_vert_l9", "mesh_shell.vert", &[("LAYERS", "9")]),
-    ("mesh_vert_l13", "mesh_shell.vert", &[("LAYERS", "13")]),
-    ("mesh_vert_l16", "mesh_shell.vert", &[("LAYERS", "16")]),
-    (
-        "mesh_fragment_l1",
-        "mesh_shell.frag",
-        &[("LAYERS", "1"), ("MODE", "MODE_FRAGMENT")],
-    ),
-    (
-        "mesh_fragment_l3",
-        "mesh_shell.frag",
-        &[("LAYERS", "3"), ("MODE", "MODE_FRAGMENT")],
-    ),
-    (
-        "mesh_fragment_l4",
-        "mesh_shell.frag",
-        &[("LAYERS", "4"), ("MODE", "MODE_FRAGMENT")],
-    ),
-    (
-        "mesh_fragment_l7",
-        "mesh_shell.frag",
-        &[("LAYERS", "7"), ("MODE", "MODE_FRAGMENT")],
-    ),
-    (
-        "mesh_fragment_l9",
-        "mesh_shell.frag",
-        &[("LAYERS", "9"), ("MODE", "MODE_FRAGMENT")],
-    ),
-    (
-        "mesh_fragment_l13",
-        "mesh_shell.frag",
-        &[("LAYERS", "13"), ("MODE", "MODE_FRAGMENT")],
-    ),
-    (
-        "mesh_fragment_l16",
-        "mesh_shell.frag",
-        &[("LAYERS", "16"), ("MODE", "MODE_FRAGMENT")],
-    ),
     // The example host engine's own geometry (examples/embed.rs; not used by the library).
     ("host_plane_vert", "host/plane.vert", &[]),
     ("host_plane_frag", "host/plane.frag", &[]),
@@ -95,6 +39,50 @@ const SHADERS: &[Variant] = &[
     ("host_tonemap_vert", "host/tonemap.vert", &[]),
     ("host_tonemap_frag", "host/tonemap.frag", &[]),
 ];
+
+/// A variant as [`variants`] makes them: (output name, source file, macro definitions).
+type Owned = (String, &'static str, Vec<(&'static str, String)>);
+
+/// `ceil(bands² / 4)` for bands 1..=8: the mesh shaders that pass rotated light on are compiled
+/// once per count (interpolated arrays need a size known when compiling).
+const MESH_LAYERS: [u32; 7] = [1, 3, 4, 7, 9, 13, 16];
+
+/// Every variant: [`SHADERS`], then the mesh shells' and the fins' (`stem` `mesh` and
+/// `mesh_fin`): the vertex shader without rotated light (`_vert_l0`), the floor and skin
+/// (`_floor`), the lit atlas (`_texture`), and per layer count the vertex shader passing it on
+/// (`_vert_lN`) and the per-fragment reconstruction (`_fragment_lN`).
+fn variants() -> Vec<Owned> {
+    let mut v: Vec<_> = SHADERS
+        .iter()
+        .map(|(n, f, d)| {
+            let d = d.iter().map(|(k, v)| (*k, v.to_string())).collect();
+            (n.to_string(), *f, d)
+        })
+        .collect();
+    for (stem, vert, frag) in [
+        ("mesh", "mesh_shell.vert", "mesh_shell.frag"),
+        ("mesh_fin", "mesh_fin.vert", "mesh_fin.frag"),
+    ] {
+        let with = |layers: u32, mode: Option<&str>| {
+            let mut d = vec![("LAYERS", layers.to_string())];
+            d.extend(mode.map(|m| ("MODE", m.to_string())));
+            d
+        };
+        v.push((format!("{stem}_vert_l0"), vert, with(0, None)));
+        v.push((format!("{stem}_floor"), frag, with(0, Some("MODE_FLOOR"))));
+        v.push((
+            format!("{stem}_texture"),
+            frag,
+            with(0, Some("MODE_TEXTURE")),
+        ));
+        for l in MESH_LAYERS {
+            v.push((format!("{stem}_vert_l{l}"), vert, with(l, None)));
+            let mode = Some("MODE_FRAGMENT");
+            v.push((format!("{stem}_fragment_l{l}"), frag, with(l, mode)));
+        }
+    }
+    v
+}
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
@@ -116,7 +104,7 @@ fn main() {
 
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut failures = vec![];
-    for (name, file, defines) in SHADERS {
+    for (name, file, defines) in variants() {
         let path = shader_dir.join(file);
         let source = std::fs::read_to_string(&path).expect("shader source is readable");
         let mut options = shaderc::CompileOptions::new().expect("shaderc options");
@@ -127,7 +115,7 @@ fn main() {
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_warnings_as_errors();
         options.set_generate_debug_info();
-        for (k, v) in *defines {
+        for (k, v) in &defines {
             options.add_macro_definition(k, Some(v));
         }
         let inc = include_dir.clone();

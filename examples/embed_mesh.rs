@@ -187,8 +187,9 @@ fn run(host: &Host, out: &str) -> Result<()> {
             depth_format: DEPTH,
             // The host draws the lit atlas only (one fetch per fragment).
             modes: &[Mode::Texture],
-            // Every shell in every frame: no levels of detail to build.
+            // Every shell in every frame: no levels of detail to build; no fins.
             lod_levels: 0,
+            fins: None,
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,
@@ -237,6 +238,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             skin_colour: scene.render.skin_colour.map(|c| c as f32),
             mode: Mode::Texture,
             lod: 0,
+            fins: None,
             frame_slot: frame_index as usize % FRAMES_IN_FLIGHT,
         };
         target.submit(host, &mut |cmd| {

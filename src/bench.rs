@@ -179,6 +179,11 @@ pub struct MeshBench {
     /// The rotation pass and the lit atlas's relighting (a texture-mode frame's), at the
     /// scene's band count.
     pub rotation_and_atlas_ms: f64,
+    /// The frame of each mode with fins (the scene's fade, else 0.3), at the scene's band
+    /// count; the frames above have none.
+    pub fins_frame_ms: [f64; 3],
+    /// Fins drawn (the mesh's edges).
+    pub edges: usize,
 }
 
 /// Times `frames` frames (after 2 untimed) of `view`'s mesh at `size`, in fragment, texture and
@@ -199,7 +204,9 @@ pub fn mesh_frames(
     let surface = MeshSurface {
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
+        fins: true,
     };
+    let fade = view.fins.unwrap_or(0.3);
     let mut offs: Vec<(usize, Vec<f64>, Offscreen)> = vec![];
     let built = (|| -> Result<()> {
         for &b in &band_counts {
@@ -219,6 +226,7 @@ pub fn mesh_frames(
         Ok(())
     })();
     let mut times = vec![[vec![], vec![], vec![]]; band_counts.len()];
+    let mut with_fins = [vec![], vec![], vec![]];
     let (mut rotation, mut both) = (vec![], vec![]);
     let timed = built.and_then(|()| {
         for round in 0..frames + 2 {
@@ -228,8 +236,16 @@ pub fn mesh_frames(
                     .enumerate()
                 {
                     let buffers = off.mesh_buffers()?;
-                    let f = view.frame(e, *mode, size, buffers, view.model);
+                    let mut f = view.frame(e, *mode, size, buffers, view.model);
+                    f.fins = None;
                     let (ms, _) = off.render_mesh(ctx, &f, false)?;
+                    if i == 0 {
+                        f.fins = Some(fade);
+                        let (fin_ms, _) = off.render_mesh(ctx, &f, false)?;
+                        if round >= 2 {
+                            with_fins[m].push(fin_ms);
+                        }
+                    }
                     if round >= 2 {
                         times[i][m].push(ms);
                         match (i, mode) {
@@ -244,6 +260,7 @@ pub fn mesh_frames(
         Ok(())
     });
     let atlas = offs.first().map_or([0, 0], |o| o.2.atlas_size());
+    let offs_edges = crate::mesh::edges::edges(&view.mesh.positions, &view.mesh.indices).len();
     let mut destroyed = Ok(());
     for (_, _, mut off) in offs {
         destroyed = destroyed.and(off.destroy(ctx));
@@ -261,6 +278,8 @@ pub fn mesh_frames(
             .collect(),
         rotation_ms: median(rotation),
         rotation_and_atlas_ms: median(both),
+        fins_frame_ms: with_fins.map(median),
+        edges: offs_edges,
     })
 }
 

@@ -124,7 +124,11 @@ fn frame_rotation(model: Mat4, n: Vec3, t: Vec4) -> DMat3 {
 }
 
 fn on(mesh: &Mesh, uv_repeat: [f32; 2]) -> MeshSurface<'_> {
-    MeshSurface { mesh, uv_repeat }
+    MeshSurface {
+        mesh,
+        uv_repeat,
+        fins: false,
+    }
 }
 
 fn top_camera(height: f32) -> (Mat4, Mat4) {
@@ -168,6 +172,7 @@ fn shoot_in(
         skin_colour,
         mode: s.mode,
         lod: 0,
+        fins: None,
         frame_slot: 0,
     };
     off.render_mesh(ctx, &frame, true).unwrap().1.unwrap()

@@ -13,6 +13,8 @@ layout(set = 0, binding = 2) uniform MeshFrame {
     vec4 fur;             // x: fur height (world units), yz: uv repeat, w: 1 / shells
     uvec4 frames;         // x, y: normal offset and stride; z, w: tangent's (in floats)
     uvec4 counts;         // x: vertices, y: shells, z: -1 if model mirrors else +1 (as int)
+    vec4 eye;             // the eye in world space (the fins' view angle)
+    uvec4 streams;        // x, y: position offset and stride; z, w: UV's (in floats; fins)
 } mesh;
 
 mat3 mesh_normal_matrix() {
@@ -24,7 +26,7 @@ layout(push_constant) uniform MeshPush {
     uint is_skin;         // 1: the skin at the surface, else the shells (one per instance)
     uint lod_group;       // shells per drawn shell (lod.glsl; 1: every shell)
     uint lod_offset;      // the density-array layer of the level's first combined opacity
-    uint pad0;
+    float fin_fade;       // the fins' fade (mesh_fin.vert)
 } pc;
 #endif
 

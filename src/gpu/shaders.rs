@@ -30,35 +30,51 @@ pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_ro
 pub const MESH_LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit.spv"));
 /// `shaders/mesh_shell.frag` reading the lit atlas (one fetch per fragment).
 pub const MESH_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_texture.spv"));
-/// `shaders/mesh_shell.frag` as the raster floor and the skin (no rotated light).
-pub const MESH_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_floor.spv"));
+
+/// The vertex and fragment shader of a mesh pipeline family (`stem`: `mesh` for the shells,
+/// `mesh_fin` for the fins; build.rs names them) for `layers` vec4 of rotated light: 0 the floor
+/// (and skin), else the per-fragment reconstruction; `None` for a count no band count 1..=8
+/// gives (`ceil(bands² / 4)`).
+macro_rules! mesh_family {
+    ($layers:expr, $stem:literal) => {{
+        macro_rules! spv {
+            ($kind:literal, $l:literal) => {
+                include_bytes!(concat!(env!("OUT_DIR"), "/", $stem, $kind, $l, ".spv")) as &[u8]
+            };
+        }
+        macro_rules! pair {
+            ($l:literal) => {
+                (spv!("_vert_l", $l), spv!("_fragment_l", $l))
+            };
+        }
+        Some(match $layers {
+            0 => (spv!("_vert_l", "0"), spv!("_floor", "")),
+            1 => pair!("1"),
+            3 => pair!("3"),
+            4 => pair!("4"),
+            7 => pair!("7"),
+            9 => pair!("9"),
+            13 => pair!("13"),
+            16 => pair!("16"),
+            _ => return None,
+        })
+    }};
+}
 
 /// `shaders/mesh_shell.vert` passing on `layers` vec4 of rotated light (0: none), and
 /// `mesh_shell.frag` dotting them with the transfer (0: the floor); `None` for a count no band
 /// count 1..=8 gives (`ceil(bands² / 4)`).
 pub fn mesh_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])> {
-    macro_rules! pair {
-        ($l:literal) => {
-            (
-                include_bytes!(concat!(env!("OUT_DIR"), "/mesh_vert_l", $l, ".spv")) as &[u8],
-                include_bytes!(concat!(env!("OUT_DIR"), "/mesh_fragment_l", $l, ".spv")) as &[u8],
-            )
-        };
-    }
-    Some(match layers {
-        0 => (
-            include_bytes!(concat!(env!("OUT_DIR"), "/mesh_vert_l0.spv")) as &[u8],
-            MESH_FLOOR,
-        ),
-        1 => pair!("1"),
-        3 => pair!("3"),
-        4 => pair!("4"),
-        7 => pair!("7"),
-        9 => pair!("9"),
-        13 => pair!("13"),
-        16 => pair!("16"),
-        _ => return None,
-    })
+    mesh_family!(layers, "mesh")
+}
+
+/// `shaders/mesh_fin.frag` reading the lit atlas.
+pub const MESH_FIN_TEXTURE: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/mesh_fin_texture.spv"));
+
+/// `shaders/mesh_fin.vert` and `.frag` as [`mesh_shaders`] pairs the shells' (0: the floor).
+pub fn mesh_fin_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])> {
+    mesh_family!(layers, "mesh_fin")
 }
 
 /// The most SH bands the shaders support (`SH_MAX_BANDS` in `shaders/include/sh.glsl`).

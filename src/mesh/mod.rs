@@ -16,6 +16,7 @@
 //! duplicated (`u = 0` and `u = 1` at the same position, likewise `v`), so with a whole
 //! `uv_repeat` the repeated tile continues across the seam without a jump.
 
+pub mod edges;
 pub mod frames;
 mod gltf;
 

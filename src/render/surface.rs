@@ -32,6 +32,8 @@ pub struct MeshSurface<'a> {
     pub mesh: &'a Mesh,
     /// Tiles per unit of UV, along u and v.
     pub uv_repeat: [f32; 2],
+    /// Build fins on the mesh's edges (frames then choose, `MeshFrameDesc::fins`).
+    pub fins: bool,
 }
 
 /// Creation parameters of a [`SurfaceRenderer`].
@@ -89,7 +91,11 @@ impl SurfaceRenderer {
         let b = &desc.base;
         let technique = match desc.surface {
             Surface::Patch => Technique::Patch(Box::new(ShellRenderer::new(ctx, b)?)),
-            Surface::Mesh(MeshSurface { mesh, uv_repeat }) => {
+            Surface::Mesh(MeshSurface {
+                mesh,
+                uv_repeat,
+                fins,
+            }) => {
                 let mut upload = MeshUpload::new(ctx, mesh)?;
                 let r = MeshRenderer::new(
                     ctx,
@@ -101,6 +107,10 @@ impl SurfaceRenderer {
                         depth_format: b.depth_format,
                         modes: b.modes,
                         lod_levels: b.lod_levels,
+                        fins: fins.then_some(crate::render::mesh::MeshGeometry {
+                            positions: &mesh.positions,
+                            indices: &mesh.indices,
+                        }),
                         layout: MeshUpload::LAYOUT,
                         max_vertices: upload.vertex_count(),
                         uv_repeat,

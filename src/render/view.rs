@@ -110,6 +110,8 @@ pub struct MeshView {
     pub fur_colour: [f32; 3],
     pub skin_colour: [f32; 3],
     pub lod: LodView,
+    /// Fins and their fade (`render.fins`, `render.fin_fade`); `None`: none.
+    pub fins: Option<f32>,
 }
 
 impl MeshView {
@@ -166,6 +168,7 @@ impl MeshView {
                 fur_height,
                 ..patch.lod
             },
+            fins: scene.render.fins.then_some(scene.render.fin_fade as f32),
         }))
     }
 
@@ -191,6 +194,7 @@ impl MeshView {
             skin_colour: self.skin_colour,
             mode,
             lod: self.lod.level(&self.camera, height),
+            fins: self.fins,
             frame_slot: 0,
         }
     }
@@ -279,6 +283,7 @@ impl SurfaceView {
             SurfaceView::Mesh(m) => super::Surface::Mesh(super::MeshSurface {
                 mesh: &m.mesh,
                 uv_repeat: m.uv_repeat,
+                fins: m.fins.is_some(),
             }),
         }
     }

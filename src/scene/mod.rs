@@ -191,6 +191,11 @@ pub struct RenderSettings {
     pub repeat: f64,
     /// Shell level of detail (`[render.lod]`).
     pub lod: LodDesc,
+    /// Fins on a mesh's edges (the patch has none yet).
+    pub fins: bool,
+    /// The fins' fade: a fin is opaque at a silhouette and fades out as the nearer of its two
+    /// faces turns toward the eye, to 0 at this `|eye · N|`.
+    pub fin_fade: f64,
 }
 
 /// How a frame's shell level of detail is chosen (`render::lod`).
@@ -249,6 +254,8 @@ impl Default for RenderSettings {
             exposure: 6.0,
             repeat: 3.0,
             lod: LodDesc::default(),
+            fins: false,
+            fin_fade: 0.3,
         }
     }
 }
@@ -552,6 +559,7 @@ impl Scene {
         }
         c.real("render.exposure", r.exposure, 0.0, 1e9)?;
         c.positive("render.repeat", r.repeat, 1e4)?;
+        c.real("render.fin_fade", r.fin_fade, 0.0, 1.0)?;
         // render::lod::MAX_LEVELS (the scene layer cannot name render).
         c.int("render.lod.level", r.lod.level as u64, 0, 3)?;
         c.int("render.lod.max_level", r.lod.max_level as u64, 0, 3)?;

@@ -52,6 +52,15 @@ pub struct ViewArgs {
     /// scene's render.lod).
     #[arg(long, value_name = "LEVEL")]
     pub lod: Option<u32>,
+    /// Fins on a mesh's edges (default: the scene's render.fins).
+    #[arg(long, value_enum)]
+    pub fins: Option<OnOff>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
 }
 
 /// `x,y,z` → three finite numbers.
@@ -79,6 +88,7 @@ impl ViewArgs {
             fov: None,
             mesh: Some(mesh),
             lod: None,
+            fins: None,
         }
     }
 
@@ -92,6 +102,9 @@ impl ViewArgs {
         }
         if let Some(f) = self.fov {
             scene.camera.fov_deg = f;
+        }
+        if let Some(f) = self.fins {
+            scene.render.fins = f == OnOff::On;
         }
         if let Some(l) = self.lod {
             scene.render.lod.rule = furprt::scene::LodKind::Fixed;

@@ -372,7 +372,15 @@ fn mesh_json(m: &bench::MeshBench, mesh: &str) -> serde_json::Value {
         "frame_ms_by_bands": per_bands,
         "rotation_ms": m.rotation_ms,
         "rotation_and_atlas_ms": m.rotation_and_atlas_ms,
+        "edges": m.edges,
+        "fins_frame_ms": {
+            "fragment": m.fins_frame_ms[0],
+            "texture": m.fins_frame_ms[1],
+            "floor": m.fins_frame_ms[2],
+        },
         "ratios": {
+            "fins_share_of_texture_frame": ratio(m.fins_frame_ms[1] - own[1], m.fins_frame_ms[1]),
+            "fins_share_of_fragment_frame": ratio(m.fins_frame_ms[0] - own[0], m.fins_frame_ms[0]),
             "texture_over_floor": ratio(own[1], own[2]),
             "fragment_over_floor": ratio(own[0], own[2]),
             "texture_8_over_2_bands": eight_over_two(1),
@@ -395,6 +403,12 @@ fn print_mesh(m: &bench::MeshBench) {
             ratio(*f, *l)
         );
     }
+    let [ff, ft, fl] = m.fins_frame_ms;
+    println!(
+        "mesh frame with fins  texture {ft:8.1} ms, fragment {ff:8.1} ms, floor {fl:8.1} ms   ({} fins; their share of the texture frame {:.3})",
+        m.edges,
+        ratio(ft - m.frame_ms[0].1[1], ft)
+    );
     println!(
         "mesh rotation pass    {:10.2} ms   (with the lit atlas {:.2} ms)",
         m.rotation_ms, m.rotation_and_atlas_ms

@@ -20,6 +20,10 @@ pub(super) struct MeshUniform {
     pub(super) frames: [u32; 4],
     /// Vertices, shells, the model's handedness (±1 as i32), 0.
     pub(super) counts: [u32; 4],
+    /// The eye in world space (w unused): the fins' view angle.
+    pub(super) eye: [f32; 4],
+    /// Position offset and stride, UV offset and stride, in floats (the fins read them).
+    pub(super) streams: [u32; 4],
 }
 
 /// `mesh_io.glsl`'s push-constant block `MeshPush`.
@@ -30,14 +34,15 @@ pub(super) struct MeshPush {
     /// Shells per drawn shell and the level's first density layer (`lod.glsl`).
     pub(super) lod_group: u32,
     pub(super) lod_offset: u32,
-    pub(super) pad: u32,
+    /// The fins' fade (`fins::fin_opacity`).
+    pub(super) fin_fade: f32,
 }
 
 pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as u64;
 
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<MeshUniform>() == 512);
+    assert!(size_of::<MeshUniform>() == 544);
     assert!(offset_of!(MeshUniform, view_proj) == 64);
     assert!(offset_of!(MeshUniform, normal_cols) == 128);
     assert!(offset_of!(MeshUniform, e) == 176);
@@ -46,7 +51,10 @@ const _: () = {
     assert!(offset_of!(MeshUniform, fur) == 464);
     assert!(offset_of!(MeshUniform, frames) == 480);
     assert!(offset_of!(MeshUniform, counts) == 496);
+    assert!(offset_of!(MeshUniform, eye) == 512);
+    assert!(offset_of!(MeshUniform, streams) == 528);
     assert!(size_of::<MeshPush>() == 16);
     assert!(offset_of!(MeshPush, lod_group) == 4);
     assert!(offset_of!(MeshPush, lod_offset) == 8);
+    assert!(offset_of!(MeshPush, fin_fade) == 12);
 };

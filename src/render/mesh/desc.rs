@@ -82,6 +82,16 @@ pub struct MeshRendererDesc<'a> {
     pub max_vertices: u32,
     /// Levels of detail frames may use, as [`super::super::ShellRendererDesc::lod_levels`].
     pub lod_levels: u32,
+    /// The mesh on the CPU, to build fins on its edges ([`super::fins`]); `None`: no fins.
+    /// Frames with fins read the position and UV streams as storage buffers too.
+    pub fins: Option<MeshGeometry<'a>>,
+}
+
+/// A mesh's positions and triangle list on the CPU (the fins' edge adjacency).
+#[derive(Clone, Copy, Debug)]
+pub struct MeshGeometry<'a> {
+    pub positions: &'a [glam::Vec3],
+    pub indices: &'a [u32],
 }
 
 /// Per-frame parameters.
@@ -104,8 +114,115 @@ pub struct MeshFrameDesc<'a> {
     pub mode: Mode,
     /// The level of detail, as [`super::super::FrameDesc::lod`].
     pub lod: u32,
+    /// Fins, with this fade of `|eye · N|` (`0 ..= 1`; [`super::fins::fin_opacity`]); `None`:
+    /// none. Needs a renderer built with [`MeshRendererDesc::fins`].
+    pub fins: Option<f32>,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
+}
+
+/// What a renderer was built with, that its frames are checked against.
+pub(super) struct Built {
+    pub(super) modes: [bool; 3],
+    pub(super) lod_levels: u32,
+    pub(super) bands: usize,
+    pub(super) max_vertices: u32,
+    pub(super) fins: bool,
+    pub(super) layout: VertexLayout,
+}
+
+impl MeshFrameDesc<'_> {
+    /// Refuses a frame a renderer `built` so cannot record (the patch renderer's checks, and a
+    /// mesh it was not sized or laid out for).
+    pub(super) fn check(&self, built: &Built) -> Result<()> {
+        let frame = self;
+        super::super::resources::check_slot("MeshFrameDesc::frame_slot", frame.frame_slot)?;
+        let fields = ("MeshFrameDesc::mode", "MeshRendererDesc::modes");
+        super::super::resources::check_mode(fields, &built.modes, frame.mode)?;
+        let fields = ("MeshFrameDesc::lod", "MeshRendererDesc::lod_levels");
+        super::super::resources::check_lod(fields, built.lod_levels, frame.lod)?;
+        let k = built.bands * built.bands;
+        if frame.env.len() != k {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::env",
+                value: format!("{} coefficients", frame.env.len()),
+                allowed: format!("{k} (bands²)"),
+            });
+        }
+        let m = &frame.mesh;
+        if m.vertex_count == 0 || m.vertex_count > built.max_vertices {
+            return Err(Error::Argument {
+                field: "MeshBuffers::vertex_count",
+                value: m.vertex_count.to_string(),
+                allowed: format!(
+                    "1 ..= {} (MeshRendererDesc::max_vertices)",
+                    built.max_vertices
+                ),
+            });
+        }
+        if m.index_count % 3 != 0 {
+            return Err(Error::Argument {
+                field: "MeshBuffers::index_count",
+                value: m.index_count.to_string(),
+                allowed: "a multiple of 3 (a triangle list)".into(),
+            });
+        }
+        for (field, s) in [
+            ("MeshBuffers::normal.offset", m.normal),
+            ("MeshBuffers::tangent.offset", m.tangent),
+        ] {
+            if s.offset % 4 != 0 || s.offset / 4 > u32::MAX as u64 {
+                return Err(Error::Argument {
+                    field,
+                    value: s.offset.to_string(),
+                    allowed: "a multiple of 4 below 16 GiB (the rotation pass reads floats)".into(),
+                });
+            }
+        }
+        if let Some(fade) = frame.fins {
+            if !built.fins {
+                return Err(Error::Argument {
+                    field: "MeshFrameDesc::fins",
+                    value: format!("Some({fade})"),
+                    allowed: "None: the renderer was built without fins (MeshRendererDesc::fins)"
+                        .into(),
+                });
+            }
+            if !(fade.is_finite() && (0.0..=1.0).contains(&fade)) {
+                return Err(Error::Argument {
+                    field: "MeshFrameDesc::fins",
+                    value: fade.to_string(),
+                    allowed: "a fade in 0 ..= 1 (of |eye · N|)".into(),
+                });
+            }
+            let l = built.layout;
+            for (field, s, stride) in [
+                (
+                    "MeshBuffers::position.offset",
+                    m.position,
+                    l.position_stride,
+                ),
+                ("MeshBuffers::uv.offset", m.uv, l.uv_stride),
+            ] {
+                if s.offset % 4 != 0 || s.offset / 4 > u32::MAX as u64 || stride % 4 != 0 {
+                    return Err(Error::Argument {
+                        field,
+                        value: format!("offset {}, stride {stride}", s.offset),
+                        allowed: "multiples of 4 below 16 GiB (the fins read floats)".into(),
+                    });
+                }
+            }
+        }
+        let height_ok = frame.fur_height.is_finite() && frame.fur_height >= 0.0;
+        if !height_ok {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::fur_height",
+                value: frame.fur_height.to_string(),
+                allowed: "finite, >= 0".into(),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// What [`MeshRendererDesc::check`] derives: the rotated light's bytes and the lit atlas's

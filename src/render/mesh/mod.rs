@@ -49,6 +49,7 @@
 mod abi;
 mod atlas;
 mod desc;
+pub mod fins;
 mod lit;
 mod upload;
 
@@ -57,11 +58,12 @@ use glam::Mat3;
 use gpu_allocator::MemoryLocation;
 
 use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
-use self::desc::Checked;
+use self::desc::{Built, Checked};
 pub use self::desc::{
-    MeshBuffers, MeshChart, MeshFrameDesc, MeshRendererDesc, Stream, VertexLayout, MAX_ATLAS_SIDE,
-    MAX_MESH_BANDS,
+    MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream, VertexLayout,
+    MAX_ATLAS_SIDE, MAX_MESH_BANDS,
 };
+use self::fins::FinRecords;
 use self::lit::{LitAtlas, LitInputs};
 pub use self::upload::MeshUpload;
 use super::lod;
@@ -91,6 +93,9 @@ pub struct MeshRenderer {
     rotate: Option<ComputePipeline>,
     /// Texture mode only.
     atlas: Option<LitAtlas>,
+    /// With [`MeshRendererDesc::fins`]: the edge records and a fin pipeline per built mode.
+    fins: Option<FinRecords>,
+    fin_pipelines: [vk::Pipeline; 3],
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
     rotate_sets: Vec<vk::DescriptorSet>,
@@ -128,6 +133,8 @@ impl MeshRenderer {
             shell_pipelines: [vk::Pipeline::null(); 3],
             rotate: None,
             atlas: None,
+            fins: None,
+            fin_pipelines: [vk::Pipeline::null(); 3],
             pool: vk::DescriptorPool::null(),
             sets: vec![],
             rotate_sets: vec![],
@@ -178,16 +185,19 @@ impl MeshRenderer {
         use vk::DescriptorType as T;
         use vk::ShaderStageFlags as S;
         let vf = S::VERTEX | S::FRAGMENT;
-        self.set_layout = ctx.create_set_layout(
-            "furprt mesh shells set layout",
-            &[
-                (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-                (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-                (T::UNIFORM_BUFFER, vf),
-                (T::STORAGE_BUFFER, S::VERTEX),
-                (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            ],
-        )?;
+        let mut bindings = vec![
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            (T::UNIFORM_BUFFER, vf),
+            (T::STORAGE_BUFFER, S::VERTEX),
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+        ];
+        if let Some(g) = desc.fins {
+            self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
+            // The edge records, then the host's position, normal and UV streams (per frame).
+            bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 4]);
+        }
+        self.set_layout = ctx.create_set_layout("furprt mesh shells set layout", &bindings)?;
         self.layout = ctx.create_pipeline_layout(
             "furprt mesh shells layout",
             &[self.set_layout],
@@ -224,6 +234,32 @@ impl MeshRenderer {
                     self.pipeline(ctx, desc, shaders, true, name)?;
             }
         }
+        if self.fins.is_some() {
+            let (Some(floor), Some(with_light)) = (
+                shaders::mesh_fin_shaders(0),
+                shaders::mesh_fin_shaders(layers),
+            ) else {
+                return Err(destroyed());
+            };
+            for (mode, shaders, name) in [
+                (
+                    Mode::Fragment,
+                    with_light,
+                    "furprt mesh fins (fragment mode)",
+                ),
+                (
+                    Mode::Texture,
+                    (floor.0, shaders::MESH_FIN_TEXTURE),
+                    "furprt mesh fins (lit atlas)",
+                ),
+                (Mode::Floor, floor, "furprt mesh fins (floor)"),
+            ] {
+                if self.modes[Mode::index(mode)] {
+                    self.fin_pipelines[Mode::index(mode)] =
+                        self.fin_pipeline(ctx, desc, shaders, name)?;
+                }
+            }
+        }
         let texture = self.modes[Mode::index(Mode::Texture)];
         if fragment || texture {
             self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
@@ -246,7 +282,7 @@ impl MeshRenderer {
             &[
                 (T::COMBINED_IMAGE_SAMPLER, 2 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_BUFFER, 4 * n),
+                (T::STORAGE_BUFFER, 8 * n),
             ],
         )?;
         let layouts: Vec<_> = (0..n)
@@ -321,6 +357,15 @@ impl MeshRenderer {
                 }
                 (None, false) => {}
             }
+            // The fins' records; their streams (6, 7, 8) are the host's: written per frame.
+            let i_fins = self.fins.as_ref().map(|f| {
+                [vk::DescriptorBufferInfo::default()
+                    .buffer(f.buffer.raw)
+                    .range(vk::WHOLE_SIZE)]
+            });
+            if let Some(i) = &i_fins {
+                writes.push(write(g, 5, T::STORAGE_BUFFER).buffer_info(i));
+            }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
                 ctx.name(r, "furprt mesh rotation set");
@@ -377,64 +422,43 @@ impl MeshRenderer {
         })
     }
 
-    /// Refuses a frame this renderer cannot record (see [`super::ShellRenderer`]'s checks),
-    /// and a mesh it was not sized or laid out for.
+    /// A fin pipeline: no vertex input (the shader pulls the host's streams), both faces,
+    /// blended, depth-tested without writes.
+    fn fin_pipeline(
+        &self,
+        ctx: &Context,
+        desc: &MeshRendererDesc<'_>,
+        (vert, frag): (&[u8], &[u8]),
+        name: &str,
+    ) -> Result<vk::Pipeline> {
+        ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name,
+            vert,
+            frag,
+            frag_specialization: &[],
+            vertex_bindings: &[],
+            vertex_attributes: &[],
+            cull: vk::CullModeFlags::NONE,
+            blended: true,
+            colour_format: desc.colour_format,
+            depth_format: desc.depth_format,
+            layout: self.layout,
+        })
+    }
+
+    /// Refuses a frame this renderer cannot record (see [`MeshFrameDesc::check`]).
     fn check_frame(&self, frame: &MeshFrameDesc<'_>) -> Result<()> {
         if self.density.is_none() {
             return Err(destroyed());
         }
-        resources::check_slot("MeshFrameDesc::frame_slot", frame.frame_slot)?;
-        let fields = ("MeshFrameDesc::mode", "MeshRendererDesc::modes");
-        resources::check_mode(fields, &self.modes, frame.mode)?;
-        let fields = ("MeshFrameDesc::lod", "MeshRendererDesc::lod_levels");
-        resources::check_lod(fields, self.lod_levels, frame.lod)?;
-        let k = self.bands * self.bands;
-        if frame.env.len() != k {
-            return Err(Error::Argument {
-                field: "MeshFrameDesc::env",
-                value: format!("{} coefficients", frame.env.len()),
-                allowed: format!("{k} (bands²)"),
-            });
-        }
-        let m = &frame.mesh;
-        if m.vertex_count == 0 || m.vertex_count > self.max_vertices {
-            return Err(Error::Argument {
-                field: "MeshBuffers::vertex_count",
-                value: m.vertex_count.to_string(),
-                allowed: format!(
-                    "1 ..= {} (MeshRendererDesc::max_vertices)",
-                    self.max_vertices
-                ),
-            });
-        }
-        if m.index_count % 3 != 0 {
-            return Err(Error::Argument {
-                field: "MeshBuffers::index_count",
-                value: m.index_count.to_string(),
-                allowed: "a multiple of 3 (a triangle list)".into(),
-            });
-        }
-        for (field, s) in [
-            ("MeshBuffers::normal.offset", m.normal),
-            ("MeshBuffers::tangent.offset", m.tangent),
-        ] {
-            if s.offset % 4 != 0 || s.offset / 4 > u32::MAX as u64 {
-                return Err(Error::Argument {
-                    field,
-                    value: s.offset.to_string(),
-                    allowed: "a multiple of 4 below 16 GiB (the rotation pass reads floats)".into(),
-                });
-            }
-        }
-        let height_ok = frame.fur_height.is_finite() && frame.fur_height >= 0.0;
-        if !height_ok {
-            return Err(Error::Argument {
-                field: "MeshFrameDesc::fur_height",
-                value: frame.fur_height.to_string(),
-                allowed: "finite, >= 0".into(),
-            });
-        }
-        Ok(())
+        frame.check(&Built {
+            modes: self.modes,
+            lod_levels: self.lod_levels,
+            bands: self.bands,
+            max_vertices: self.max_vertices,
+            fins: self.fins.is_some(),
+            layout: self.vertex_layout,
+        })
     }
 
     /// Records the density upload (see the recording contract).
@@ -518,11 +542,39 @@ impl MeshRenderer {
                 if det < 0.0 { -1i32 as u32 } else { 1 },
                 0,
             ],
+            eye: frame.view.inverse().w_axis.to_array(),
+            streams: [
+                (m.position.offset / 4) as u32,
+                l.position_stride / 4,
+                (m.uv.offset / 4) as u32,
+                l.uv_stride / 4,
+            ],
         };
         for (e, v) in u.e.iter_mut().zip(frame.env) {
             *e = *v as f32;
         }
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
+        if frame.fins.is_some() {
+            let g = self.sets[frame.frame_slot];
+            let info = |s: Stream| {
+                [vk::DescriptorBufferInfo::default()
+                    .buffer(s.buffer)
+                    .range(vk::WHOLE_SIZE)]
+            };
+            let (p, n, uv) = (info(m.position), info(m.normal), info(m.uv));
+            use vk::DescriptorType as T;
+            // SAFETY: the slot's set is not in use (the caller's contract).
+            unsafe {
+                ctx.device.update_descriptor_sets(
+                    &[
+                        write(g, 6, T::STORAGE_BUFFER).buffer_info(&p),
+                        write(g, 7, T::STORAGE_BUFFER).buffer_info(&n),
+                        write(g, 8, T::STORAGE_BUFFER).buffer_info(&uv),
+                    ],
+                    &[],
+                )
+            };
+        }
         if frame.mode == Mode::Floor {
             return Ok(());
         }
@@ -634,11 +686,24 @@ impl MeshRenderer {
                     is_skin,
                     lod_group: lod::group(frame.lod),
                     lod_offset: lod::layer_offset(frame.lod, self.shells),
-                    pad: 0,
+                    fin_fade: 0.0,
                 };
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
                 d.cmd_draw_indexed(cmd, m.index_count, instances, 0, 0, 0);
+            }
+            // Fins last, over the shells (docs/fins-lod-shading.md).
+            if let (Some(fade), Some(f)) = (frame.fins, &self.fins) {
+                let push = MeshPush {
+                    is_skin: 0,
+                    lod_group: 1,
+                    lod_offset: 0,
+                    fin_fade: fade,
+                };
+                let pipeline = self.fin_pipelines[Mode::index(frame.mode)];
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6, f.count, 0, 0);
             }
         }
         Ok(())
@@ -705,7 +770,8 @@ impl MeshRenderer {
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let d = &ctx.device;
         let mut result = Ok(());
-        for b in [self.staging.take(), self.local_light.take()]
+        let fins = self.fins.take().map(|f| f.buffer);
+        for b in [self.staging.take(), self.local_light.take(), fins]
             .into_iter()
             .flatten()
             .chain(self.frames.drain(..))
@@ -723,7 +789,8 @@ impl MeshRenderer {
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {
-            for p in std::iter::once(self.skin_pipeline).chain(self.shell_pipelines) {
+            let pipelines = self.shell_pipelines.into_iter().chain(self.fin_pipelines);
+            for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
                 d.destroy_pipeline(p, None);
             }
             d.destroy_pipeline_layout(self.layout, None);
@@ -732,6 +799,7 @@ impl MeshRenderer {
         }
         self.skin_pipeline = vk::Pipeline::null();
         self.shell_pipelines = [vk::Pipeline::null(); 3];
+        self.fin_pipelines = [vk::Pipeline::null(); 3];
         self.layout = vk::PipelineLayout::null();
         self.set_layout = vk::DescriptorSetLayout::null();
         self.sampler = vk::Sampler::null();

@@ -1,0 +1,31 @@
+#version 450
+// Fin fragments (MODE and LAYERS set by build.rs): the fur volume's vertical slice under the
+// edge, shell s = floor(height * S), shaded like that shell's voxels (mesh_shade.glsl), its
+// alpha scaled by the fin's view-angle opacity (mesh_fin.vert).
+#extension GL_GOOGLE_include_directive : require
+#define SHELL_IO_NO_PUSH
+#define SHELL_IO_NO_FRAME
+#include "shell_io.glsl"
+#include "mesh_io.glsl"
+#include "transfer_layout.glsl"
+
+layout(location = 0) in vec2 tile_uv;
+layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
+layout(location = 2) flat in float opacity;
+#if LAYERS > 0
+layout(location = 3) in vec4 env[LAYERS];
+#endif
+layout(location = 0) out vec4 colour;
+
+layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
+layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
+layout(set = 0, binding = 4) uniform sampler2DArray lit_tex;
+
+#include "mesh_shade.glsl"
+
+void main() {
+    uint shells = mesh.counts.y;
+    uint s = min(uint(max(height, 0.0) * float(shells)), shells - 1u);
+    vec4 c = mesh_shade(tile_uv, s, s, false);
+    colour = vec4(c.rgb, c.a * opacity);
+}

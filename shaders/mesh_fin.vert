@@ -1,0 +1,73 @@
+#version 450
+// Fins: instance i is the quad on edge i (fins[i] = a, b, c0, c1: the edge, the third vertex of
+// its first face and of its second, or NO_FACE), standing along the vertex normals from the
+// skin to the fur height. Vertices are pulled from the host's streams (offsets and strides in
+// mesh.streams and mesh.frames), so a host's animated mesh moves its fins. The opacity comes
+// from the two faces' view angle (fin_opacity, twin of src/render/mesh/fins.rs); a fin of
+// opacity 0 is collapsed to a point (no fragments).
+#extension GL_GOOGLE_include_directive : require
+#include "mesh_io.glsl"
+
+layout(std430, set = 0, binding = 5) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 6) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 7) readonly buffer Normals { float normals[]; };
+layout(std430, set = 0, binding = 8) readonly buffer Uvs { float uvs[]; };
+#if LAYERS > 0
+layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
+layout(location = 3) out vec4 env[LAYERS];
+#endif
+layout(location = 0) out vec2 tile_uv;
+layout(location = 1) out float height;
+layout(location = 2) flat out float opacity;
+
+const uint NO_FACE = 0xffffffffu;
+
+vec3 world(uint v) {
+    uint o = mesh.streams.x + v * mesh.streams.y;
+    return (mesh.model * vec4(positions[o], positions[o + 1u], positions[o + 2u], 1.0)).xyz;
+}
+
+// eye . N of the face p0 p1 p2 (counter-clockwise front); a degenerate face faces the eye.
+float face_dot(vec3 e, vec3 p0, vec3 p1, vec3 p2) {
+    vec3 n = cross(p1 - p0, p2 - p0);
+    float len = length(n);
+    return len > 1e-30 ? dot(e, n) / len : 1.0;
+}
+
+// 1 at a silhouette (the faces' signs differ), else 1 - min |d| / fade, clamped to [0, 1];
+// a boundary edge uses its one face.
+float fin_opacity(float d0, float d1, bool boundary, float fade) {
+    if (!boundary && d0 * d1 <= 0.0) {
+        return 1.0;
+    }
+    float m = boundary ? abs(d0) : min(abs(d0), abs(d1));
+    return fade > 0.0 ? clamp(1.0 - m / fade, 0.0, 1.0) : (m == 0.0 ? 1.0 : 0.0);
+}
+
+void main() {
+    uvec4 f = fins[gl_InstanceIndex];
+    // Two triangles (0,1,2) (2,1,3) over the corners (along, up): (0,0) (1,0) (0,1) (1,1).
+    const uint order[6] = uint[](0u, 1u, 2u, 2u, 1u, 3u);
+    uint corner = order[gl_VertexIndex];
+    uint v = (corner & 1u) == 0u ? f.x : f.y;
+    float up = float(corner >> 1u);
+    vec3 pa = world(f.x);
+    vec3 pb = world(f.y);
+    vec3 e = normalize(mesh.eye.xyz - 0.5 * (pa + pb));
+    bool boundary = f.w == NO_FACE;
+    float d0 = face_dot(e, pa, pb, world(f.z));
+    float d1 = boundary ? 0.0 : face_dot(e, pb, pa, world(f.w));
+    opacity = fin_opacity(d0, d1, boundary, pc.fin_fade);
+    uint n = mesh.frames.x + v * mesh.frames.y;
+    vec3 N = normalize(mesh_normal_matrix() * vec3(normals[n], normals[n + 1u], normals[n + 2u]));
+    uint u = mesh.streams.z + v * mesh.streams.w;
+    tile_uv = vec2(uvs[u], uvs[u + 1u]) * mesh.fur.yz;
+    height = up;
+#if LAYERS > 0
+    for (uint j = 0u; j < uint(LAYERS); ++j) {
+        env[j] = local_env[v * uint(LAYERS) + j];
+    }
+#endif
+    vec3 p = (v == f.x ? pa : pb) + N * (up * mesh.fur.x);
+    gl_Position = opacity > 0.0 ? mesh.view_proj * vec4(p, 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
+}

@@ -1,0 +1,157 @@
+//! Fins on the machine's Vulkan device (lavapipe in CI), validation on: what a fin draws
+//! against the CPU's light and density of the voxels it shows, and no fin on face-on edges.
+
+mod common;
+
+use common::with_gpu;
+use furprt::fur::DensityVolume;
+use furprt::mesh::Mesh;
+use furprt::render::camera::Camera;
+use furprt::render::{Frame, MeshFrameDesc, MeshSurface, Mode, Offscreen, Surface};
+use furprt::scene::Storage;
+use furprt::transfer::Transfer;
+use glam::{Mat4, Vec3};
+
+const S: usize = 8;
+const SIZE: u32 = 60;
+/// The fur's height in world units over the 8×8 plane.
+const FUR: f32 = 4.0;
+
+/// Shell s: density 0.1 + 0.05 s and light 1 + s everywhere in the tile.
+fn shell_density(s: usize) -> f32 {
+    0.1 + 0.05 * s as f32
+}
+
+fn shell_light(s: usize) -> f64 {
+    1.0 + s as f64
+}
+
+fn volume() -> (DensityVolume, Transfer) {
+    let mut vol = DensityVolume::filled(8, 8, S, 1.0, 0.5, 0.0);
+    let plane = 64;
+    let mut light = vec![0.0; vol.voxels()];
+    for s in 0..S {
+        vol.data[s * plane..(s + 1) * plane].fill(shell_density(s));
+        light[s * plane..(s + 1) * plane].fill(shell_light(s));
+    }
+    let t = Transfer::from_light(&vol, light);
+    (vol, t)
+}
+
+/// A camera 10⁶ units away looking along +y at height FUR/2, its view 5 units high: the plane
+/// (z = 0) and every shell are edge-on, and the fins on the near and far edges and the
+/// diagonal face it. Pixel rows sit at z = −0.5 + (r + ½)/12, never on a shell's plane.
+fn edge_on() -> Camera {
+    let d = 1e6f32;
+    Camera {
+        position: Vec3::new(0.0, -d, 0.5 * FUR),
+        target: Vec3::new(0.0, 0.0, 0.5 * FUR),
+        fov_deg: 2.0 * (2.5 / d).atan().to_degrees(),
+    }
+}
+
+fn shoot(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh) -> Frame {
+    let (vol, t) = volume();
+    with_gpu(|ctx| {
+        let surface = Surface::Mesh(MeshSurface {
+            mesh,
+            uv_repeat: [1.0, 1.0],
+            fins: true,
+        });
+        let size = [SIZE, SIZE];
+        let mut off =
+            Offscreen::new_surface(ctx, &vol, &t, Storage::F32, size, &[mode], surface, 0).unwrap();
+        let frame = MeshFrameDesc {
+            model: Mat4::IDENTITY,
+            view: camera.view(),
+            proj: camera.proj(1.0),
+            viewport: None,
+            mesh: off.mesh_buffers().unwrap(),
+            fur_height: FUR,
+            env: &[1.0],
+            fur_colour: [1.0; 3],
+            skin_colour: [0.0; 3],
+            mode,
+            lod: 0,
+            fins,
+            frame_slot: 0,
+        };
+        let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
+        off.destroy(ctx).unwrap();
+        f
+    })
+}
+
+/// Seen edge-on, every pixel row at height z shows three fins (the near and far edges, the
+/// diagonal) at opacity 1 (to 7e-6), each the voxels of shell s = floor(z / FUR · S): colour
+/// L_s / 4π (floor: 1) and alpha α_s, so the pixel is c (1 − (1 − α)³), to f16 (three blends
+/// and the stored density). Fragment mode, the lit atlas and the floor alike.
+#[test]
+fn a_fin_draws_the_light_and_density_of_the_voxels_it_shows() {
+    let plane = Mesh::plane(4.0, 1).unwrap();
+    for mode in Mode::ALL {
+        let f = shoot(&edge_on(), mode, Some(0.3), &plane);
+        let mut worst = 0.0f64;
+        let mut rows = 0;
+        for r in 0..SIZE {
+            let z = -0.5 + (r as f64 + 0.5) / 12.0;
+            // Image rows run top-down.
+            let row = SIZE - 1 - r;
+            let px = &f.rgba[(row * SIZE * 4) as usize..((row + 1) * SIZE * 4) as usize];
+            let want = if (0.0..FUR as f64).contains(&z) {
+                let s = (z / FUR as f64 * S as f64).floor() as usize;
+                let c = match mode {
+                    Mode::Floor => 1.0,
+                    _ => shell_light(s) / (4.0 * std::f64::consts::PI),
+                };
+                rows += 1;
+                c * (1.0 - (1.0 - shell_density(s) as f64).powi(3))
+            } else {
+                0.0
+            };
+            for p in px.chunks_exact(4) {
+                let d = (p[0] as f64 - want).abs() / want.max(1e-3);
+                worst = worst.max(d);
+            }
+        }
+        eprintln!("{mode:?}: {rows} rows of fins, worst relative difference {worst:.1e}");
+        assert_eq!(rows, 48);
+        assert!(worst < 4.0 * 2f64.powi(-10), "{mode:?}: {worst}");
+        // Without fins nothing shows edge-on: the check can fail.
+        let bare = shoot(&edge_on(), mode, None, &plane);
+        assert!(bare.rgba.chunks_exact(4).all(|p| p[0] == 0.0));
+    }
+}
+
+/// Seen from above, every edge is face-on (|eye · N| ≈ 1 > the fade): the fins collapse and
+/// the image is the fins-off image, bit for bit; on the torus's silhouette they show.
+#[test]
+fn face_on_edges_get_no_fin_and_silhouettes_do() {
+    let plane = Mesh::plane(4.0, 4).unwrap();
+    let above = Camera {
+        position: Vec3::new(0.0, -0.01, 30.0),
+        target: Vec3::ZERO,
+        fov_deg: 30.0,
+    };
+    for mode in [Mode::Fragment, Mode::Floor] {
+        let on = shoot(&above, mode, Some(0.3), &plane);
+        let off = shoot(&above, mode, None, &plane);
+        assert!(on == off, "{mode:?}: fins drawn on face-on edges");
+    }
+    let torus = Mesh::torus(4.0, 1.6, 24, 12).unwrap();
+    let side = Camera {
+        position: Vec3::new(0.0, -30.0, 12.0),
+        target: Vec3::ZERO,
+        fov_deg: 40.0,
+    };
+    let on = shoot(&side, Mode::Floor, Some(0.3), &torus);
+    let off = shoot(&side, Mode::Floor, None, &torus);
+    let changed = on
+        .rgba
+        .chunks_exact(4)
+        .zip(off.rgba.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    eprintln!("torus: fins change {changed} of {} pixels", SIZE * SIZE);
+    assert!(changed > 20, "{changed}");
+}
