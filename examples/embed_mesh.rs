@@ -190,6 +190,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             // Every shell in every frame: no levels of detail to build; no fins.
             lod_levels: 0,
             fins: None,
+            maps: Default::default(),
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,

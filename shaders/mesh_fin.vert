@@ -8,10 +8,11 @@
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
 
-layout(std430, set = 0, binding = 5) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 6) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 7) readonly buffer Normals { float normals[]; };
-layout(std430, set = 0, binding = 8) readonly buffer Uvs { float uvs[]; };
+layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
+layout(std430, set = 0, binding = 8) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 9) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 10) readonly buffer Normals { float normals[]; };
+layout(std430, set = 0, binding = 11) readonly buffer Uvs { float uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(location = 3) out vec4 env[LAYERS];
@@ -61,13 +62,15 @@ void main() {
     uint n = mesh.frames.x + v * mesh.frames.y;
     vec3 N = normalize(mesh_normal_matrix() * vec3(normals[n], normals[n + 1u], normals[n + 2u]));
     uint u = mesh.streams.z + v * mesh.streams.w;
-    tile_uv = vec2(uvs[u], uvs[u + 1u]) * mesh.fur.yz;
+    vec2 uv = vec2(uvs[u], uvs[u + 1u]);
+    tile_uv = uv * mesh.fur.yz;
+    float len = textureLod(length_map, vec3(uv, 0.0), 0.0).r;
     height = up;
 #if LAYERS > 0
     for (uint j = 0u; j < uint(LAYERS); ++j) {
         env[j] = local_env[v * uint(LAYERS) + j];
     }
 #endif
-    vec3 p = (v == f.x ? pa : pb) + N * (up * mesh.fur.x);
+    vec3 p = (v == f.x ? pa : pb) + N * (up * mesh.fur.x * len);
     gl_Position = opacity > 0.0 ? mesh.view_proj * vec4(p, 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
 }

@@ -12,6 +12,8 @@ layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec2 uv;
 
+layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
+
 layout(location = 0) out vec2 tile_uv;
 layout(location = 1) flat out uint drawn;    // the drawn shell j (lod.glsl; at level 0, s)
 #if LAYERS > 0
@@ -22,7 +24,8 @@ layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; }
 void main() {
     vec3 N = normalize(mesh_normal_matrix() * normal);
     LodShell l = lod_shell(uint(gl_InstanceIndex), pc.lod_group, pc.lod_offset, mesh.counts.y);
-    float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * l.height * mesh.fur.w;
+    float len = textureLod(length_map, vec3(uv, 0.0), 0.0).r;
+    float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * len * l.height * mesh.fur.w;
     vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
     tile_uv = uv * mesh.fur.yz;
     drawn = uint(gl_InstanceIndex);

@@ -205,6 +205,7 @@ pub fn mesh_frames(
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
         fins: true,
+        maps: view.maps.surface(),
     };
     let fade = view.fins.unwrap_or(0.3);
     let mut offs: Vec<(usize, Vec<f64>, Offscreen)> = vec![];

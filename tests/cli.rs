@@ -664,3 +664,28 @@ fn render_takes_a_level_of_detail_and_refuses_one_out_of_range() {
     );
     assert!(!png.exists());
 }
+
+/// A mesh map that cannot be read is one line naming its path, before any bake.
+#[test]
+fn a_missing_map_is_one_line_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("maps.toml");
+    std::fs::write(
+        &scene,
+        format!("{SMALL}[mesh]\nkind = \"torus\"\nlength_map = \"no-such-map.png\"\n"),
+    )
+    .unwrap();
+    let out_png = dir.path().join("m.png");
+    let args = [
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out_png.to_str().unwrap(),
+    ];
+    let out = furprt_env(&args, &dir.path().join("cache"));
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("no-such-map.png"), "{err}");
+    assert!(!out_png.exists() && !dir.path().join("cache").exists());
+}

@@ -3,14 +3,13 @@
 
 mod common;
 
-use common::with_gpu;
+use common::{shoot_mesh, MeshShot};
 use furprt::fur::DensityVolume;
 use furprt::mesh::Mesh;
 use furprt::render::camera::Camera;
-use furprt::render::{Frame, MeshFrameDesc, MeshSurface, Mode, Offscreen, Surface};
-use furprt::scene::Storage;
+use furprt::render::{Frame, MeshSurface, Mode, Surface};
 use furprt::transfer::Transfer;
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 
 const S: usize = 8;
 const SIZE: u32 = 60;
@@ -52,34 +51,20 @@ fn edge_on() -> Camera {
 
 fn shoot(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh) -> Frame {
     let (vol, t) = volume();
-    with_gpu(|ctx| {
-        let surface = Surface::Mesh(MeshSurface {
-            mesh,
-            uv_repeat: [1.0, 1.0],
-            fins: true,
-        });
-        let size = [SIZE, SIZE];
-        let mut off =
-            Offscreen::new_surface(ctx, &vol, &t, Storage::F32, size, &[mode], surface, 0).unwrap();
-        let frame = MeshFrameDesc {
-            model: Mat4::IDENTITY,
-            view: camera.view(),
-            proj: camera.proj(1.0),
-            viewport: None,
-            mesh: off.mesh_buffers().unwrap(),
-            fur_height: FUR,
-            env: &[1.0],
-            fur_colour: [1.0; 3],
-            skin_colour: [0.0; 3],
-            mode,
-            lod: 0,
-            fins,
-            frame_slot: 0,
-        };
-        let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
-        off.destroy(ctx).unwrap();
-        f
-    })
+    let surface = Surface::Mesh(MeshSurface {
+        mesh,
+        uv_repeat: [1.0, 1.0],
+        fins: true,
+        maps: Default::default(),
+    });
+    let shot = MeshShot {
+        camera: *camera,
+        mode,
+        fur_height: FUR,
+        colours: [[1.0; 3], [0.0; 3]],
+        fins,
+    };
+    shoot_mesh(&vol, &t, surface, SIZE, &shot)
 }
 
 /// Seen edge-on, every pixel row at height z shows three fins (the near and far edges, the

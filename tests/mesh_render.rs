@@ -128,6 +128,7 @@ fn on(mesh: &Mesh, uv_repeat: [f32; 2]) -> MeshSurface<'_> {
         mesh,
         uv_repeat,
         fins: false,
+        maps: Default::default(),
     }
 }
 

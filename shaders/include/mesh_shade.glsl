@@ -8,8 +8,15 @@
 #ifndef FURPRT_MESH_SHADE_GLSL
 #define FURPRT_MESH_SHADE_GLSL
 
+// The maps over the UV chart (src/render/mesh/maps.rs): 1x1 white where none is given.
+layout(set = 0, binding = 5) uniform sampler2DArray length_map;
+layout(set = 0, binding = 6) uniform sampler2DArray density_map;
+layout(set = 0, binding = 7) uniform sampler2DArray colour_map;
+
 // The shaded fur at tile coordinates `tile_uv`, lit as shell `shell`, with alpha from density
-// layer `alpha_layer` (with `lod_alpha`; else the shell's own density).
+// layer `alpha_layer` (with `lod_alpha`; else the shell's own density), then the maps: alpha
+// times the density map, compressed by the length map L (1 - (1 - alpha)^L; skipped at L = 1,
+// so white maps change no bit), colour times the colour map.
 vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha) {
 #if MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(tile_uv / mesh.fur.yz, float(shell))).rg;
@@ -27,7 +34,14 @@ vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha) {
 #elif MODE == MODE_FLOOR
     float radiance = 1.0;
 #endif
-    return vec4(min(mesh.fur_colour.rgb * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
+    vec3 chart = vec3(tile_uv / mesh.fur.yz, 0.0);
+    float len = texture(length_map, chart).r;
+    alpha *= texture(density_map, chart).r;
+    if (len != 1.0) {
+        alpha = len > 0.0 ? 1.0 - pow(1.0 - alpha, len) : 0.0;
+    }
+    vec3 albedo = mesh.fur_colour.rgb * texture(colour_map, chart).rgb;
+    return vec4(min(albedo * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
 }
 
 #endif

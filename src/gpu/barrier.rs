@@ -32,6 +32,8 @@ pub enum Access {
     FragmentSampled,
     /// Sampled in compute and fragment shaders (`SHADER_READ_ONLY_OPTIMAL`).
     ShaderSampled,
+    /// Sampled in vertex, fragment and compute shaders (`SHADER_READ_ONLY_OPTIMAL`).
+    AnyShaderSampled,
     /// Written as a colour attachment.
     ColourAttachment,
     /// Read and written as a depth attachment (tests and writes).
@@ -81,6 +83,15 @@ impl Access {
             ),
             Access::ShaderSampled => (
                 S::from_raw(S::COMPUTE_SHADER.as_raw() | S::FRAGMENT_SHADER.as_raw()),
+                A::SHADER_SAMPLED_READ,
+                L::SHADER_READ_ONLY_OPTIMAL,
+            ),
+            Access::AnyShaderSampled => (
+                S::from_raw(
+                    S::VERTEX_SHADER.as_raw()
+                        | S::COMPUTE_SHADER.as_raw()
+                        | S::FRAGMENT_SHADER.as_raw(),
+                ),
                 A::SHADER_SAMPLED_READ,
                 L::SHADER_READ_ONLY_OPTIMAL,
             ),

@@ -24,12 +24,14 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 pub use camera::{Camera, Orbit};
-pub use mesh::{MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
+pub use mesh::{
+    MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload, SurfaceMaps,
+};
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 pub use surface::{
     MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, TransferArray,
 };
-pub use view::{light_rotation, light_turn, MeshView, SceneView, SurfaceView};
+pub use view::{light_rotation, light_turn, MeshMaps, MeshView, SceneView, SurfaceView};
 
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;

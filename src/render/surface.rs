@@ -34,6 +34,8 @@ pub struct MeshSurface<'a> {
     pub uv_repeat: [f32; 2],
     /// Build fins on the mesh's edges (frames then choose, `MeshFrameDesc::fins`).
     pub fins: bool,
+    /// Length, density and colour maps over its UVs.
+    pub maps: crate::render::mesh::SurfaceMaps<'a>,
 }
 
 /// Creation parameters of a [`SurfaceRenderer`].
@@ -95,6 +97,7 @@ impl SurfaceRenderer {
                 mesh,
                 uv_repeat,
                 fins,
+                maps,
             }) => {
                 let mut upload = MeshUpload::new(ctx, mesh)?;
                 let r = MeshRenderer::new(
@@ -111,6 +114,7 @@ impl SurfaceRenderer {
                             positions: &mesh.positions,
                             indices: &mesh.indices,
                         }),
+                        maps,
                         layout: MeshUpload::LAYOUT,
                         max_vertices: upload.vertex_count(),
                         uv_repeat,

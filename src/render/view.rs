@@ -112,6 +112,50 @@ pub struct MeshView {
     pub lod: LodView,
     /// Fins and their fade (`render.fins`, `render.fin_fade`); `None`: none.
     pub fins: Option<f32>,
+    /// `mesh.length_map`, `mesh.density_map`, `mesh.colour_map`, read.
+    pub maps: MeshMaps,
+}
+
+/// A mesh's maps, read from their files ([`super::SurfaceMaps`]).
+#[derive(Clone, Debug, Default)]
+pub struct MeshMaps {
+    pub length: Option<image::GrayImage>,
+    pub density: Option<image::GrayImage>,
+    pub colour: Option<image::RgbImage>,
+}
+
+impl MeshMaps {
+    /// The maps `scene` names, read relative to `base_dir`.
+    pub fn from_scene(scene: &Scene, base_dir: Option<&std::path::Path>) -> Result<MeshMaps> {
+        let m = &scene.mesh;
+        let open = |p: &str| -> Result<Option<image::DynamicImage>> {
+            if p.is_empty() {
+                return Ok(None);
+            }
+            let path = match base_dir {
+                Some(b) if std::path::Path::new(p).is_relative() => b.join(p),
+                _ => std::path::PathBuf::from(p),
+            };
+            image::open(&path).map(Some).map_err(|e| Error::Image {
+                path,
+                message: e.to_string(),
+            })
+        };
+        Ok(MeshMaps {
+            length: open(&m.length_map)?.map(|i| i.to_luma8()),
+            density: open(&m.density_map)?.map(|i| i.to_luma8()),
+            colour: open(&m.colour_map)?.map(|i| i.to_rgb8()),
+        })
+    }
+
+    /// The maps as a renderer takes them.
+    pub fn surface(&self) -> super::SurfaceMaps<'_> {
+        super::SurfaceMaps {
+            length: self.length.as_ref(),
+            density: self.density.as_ref(),
+            colour: self.colour.as_ref(),
+        }
+    }
 }
 
 impl MeshView {
@@ -169,6 +213,7 @@ impl MeshView {
                 ..patch.lod
             },
             fins: scene.render.fins.then_some(scene.render.fin_fade as f32),
+            maps: MeshMaps::from_scene(scene, base_dir)?,
         }))
     }
 
@@ -284,6 +329,7 @@ impl SurfaceView {
                 mesh: &m.mesh,
                 uv_repeat: m.uv_repeat,
                 fins: m.fins.is_some(),
+                maps: m.maps.surface(),
             }),
         }
     }

@@ -163,6 +163,12 @@ pub struct MeshSettings {
     /// sphere from the direction of `camera.position − camera.target`, with the whole sphere
     /// in view. Otherwise the camera is used as given.
     pub frame_camera: bool,
+    /// Maps over the mesh's UVs (image paths relative to the scene's folder; "" none):
+    /// fur length (red: scales the height, and the fur is compressed), density (red: scales
+    /// alpha) and colour (RGB, sRGB: multiplies the albedo).
+    pub length_map: String,
+    pub density_map: String,
+    pub colour_map: String,
 }
 
 impl Default for MeshSettings {
@@ -174,6 +180,9 @@ impl Default for MeshSettings {
             uv_repeat: [16.0, 6.0],
             rotation_deg: [0.0; 3],
             frame_camera: true,
+            length_map: String::new(),
+            density_map: String::new(),
+            colour_map: String::new(),
         }
     }
 }

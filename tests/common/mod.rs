@@ -41,3 +41,52 @@ pub fn small_fur(width: u32, height: u32, shells: u32, divisor: u32) -> furprt::
     }
     scene
 }
+
+/// One frame of fur on a mesh, as a host draws it: identity model, `camera` (square image),
+/// environment `[1]` (for 1-band transfers), no level of detail.
+#[allow(dead_code)]
+pub struct MeshShot {
+    pub camera: furprt::render::Camera,
+    pub mode: furprt::render::Mode,
+    pub fur_height: f32,
+    /// Fur and skin colour.
+    pub colours: [[f32; 3]; 2],
+    pub fins: Option<f32>,
+}
+
+/// Renders `shot` of `surface` over `vol` and `t` (f32 storage) at `size × size`, validation
+/// on, and frees everything.
+#[allow(dead_code)]
+pub fn shoot_mesh(
+    vol: &furprt::fur::DensityVolume,
+    t: &furprt::transfer::Transfer,
+    surface: furprt::render::Surface<'_>,
+    size: u32,
+    shot: &MeshShot,
+) -> furprt::render::Frame {
+    use furprt::render::{MeshFrameDesc, Offscreen};
+    with_gpu(|ctx| {
+        let mode = [shot.mode];
+        let storage = furprt::scene::Storage::F32;
+        let mut off =
+            Offscreen::new_surface(ctx, vol, t, storage, [size, size], &mode, surface, 0).unwrap();
+        let frame = MeshFrameDesc {
+            model: glam::Mat4::IDENTITY,
+            view: shot.camera.view(),
+            proj: shot.camera.proj(1.0),
+            viewport: None,
+            mesh: off.mesh_buffers().unwrap(),
+            fur_height: shot.fur_height,
+            env: &[1.0],
+            fur_colour: shot.colours[0],
+            skin_colour: shot.colours[1],
+            mode: shot.mode,
+            lod: 0,
+            fins: shot.fins,
+            frame_slot: 0,
+        };
+        let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
+        off.destroy(ctx).unwrap();
+        f
+    })
+}

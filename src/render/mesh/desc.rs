@@ -83,8 +83,10 @@ pub struct MeshRendererDesc<'a> {
     /// Levels of detail frames may use, as [`super::super::ShellRendererDesc::lod_levels`].
     pub lod_levels: u32,
     /// The mesh on the CPU, to build fins on its edges ([`super::fins`]); `None`: no fins.
-    /// Frames with fins read the position and UV streams as storage buffers too.
+    /// With fins, every frame reads the position and UV streams as storage buffers too.
     pub fins: Option<MeshGeometry<'a>>,
+    /// Length, density and colour maps over the UV chart ([`super::SurfaceMaps`]).
+    pub maps: super::SurfaceMaps<'a>,
 }
 
 /// A mesh's positions and triangle list on the CPU (the fins' edge adjacency).

@@ -51,6 +51,7 @@ mod atlas;
 mod desc;
 pub mod fins;
 mod lit;
+mod maps;
 mod upload;
 
 use ash::vk;
@@ -65,6 +66,8 @@ pub use self::desc::{
 };
 use self::fins::FinRecords;
 use self::lit::{LitAtlas, LitInputs};
+use self::maps::MapImages;
+pub use self::maps::SurfaceMaps;
 pub use self::upload::MeshUpload;
 use super::lod;
 use super::resources::{self, FRAMES_IN_FLIGHT};
@@ -96,6 +99,8 @@ pub struct MeshRenderer {
     /// With [`MeshRendererDesc::fins`]: the edge records and a fin pipeline per built mode.
     fins: Option<FinRecords>,
     fin_pipelines: [vk::Pipeline; 3],
+    /// Length, density and colour maps (1×1 white where none is given).
+    maps: Option<MapImages>,
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
     rotate_sets: Vec<vk::DescriptorSet>,
@@ -135,6 +140,7 @@ impl MeshRenderer {
             atlas: None,
             fins: None,
             fin_pipelines: [vk::Pipeline::null(); 3],
+            maps: None,
             pool: vk::DescriptorPool::null(),
             sets: vec![],
             rotate_sets: vec![],
@@ -191,7 +197,12 @@ impl MeshRenderer {
             (T::UNIFORM_BUFFER, vf),
             (T::STORAGE_BUFFER, S::VERTEX),
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            // The maps: length (the vertex shaders scale the height by it), density, colour.
+            (T::COMBINED_IMAGE_SAMPLER, vf),
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
         ];
+        self.maps = Some(MapImages::new(ctx, &desc.maps)?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
             // The edge records, then the host's position, normal and UV streams (per frame).
@@ -280,7 +291,7 @@ impl MeshRenderer {
             "furprt mesh descriptors",
             2 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 2 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 5 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_BUFFER, 8 * n),
             ],
@@ -357,14 +368,23 @@ impl MeshRenderer {
                 }
                 (None, false) => {}
             }
-            // The fins' records; their streams (6, 7, 8) are the host's: written per frame.
+            let i_maps: Vec<_> = self
+                .maps
+                .iter()
+                .flat_map(|m| m.views())
+                .map(|v| [tile(v)])
+                .collect();
+            for (b, i) in i_maps.iter().enumerate() {
+                writes.push(write(g, 5 + b as u32, T::COMBINED_IMAGE_SAMPLER).image_info(i));
+            }
+            // The fins' records; their streams (9, 10, 11) are the host's: written per frame.
             let i_fins = self.fins.as_ref().map(|f| {
                 [vk::DescriptorBufferInfo::default()
                     .buffer(f.buffer.raw)
                     .range(vk::WHOLE_SIZE)]
             });
             if let Some(i) = &i_fins {
-                writes.push(write(g, 5, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 8, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
@@ -486,6 +506,9 @@ impl MeshRenderer {
             if let Some(a) = &self.atlas {
                 a.record_upload(d, cmd);
             }
+            if let Some(m) = &self.maps {
+                m.record_upload(d, cmd);
+            }
         }
         Ok(())
     }
@@ -554,7 +577,8 @@ impl MeshRenderer {
             *e = *v as f32;
         }
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
-        if frame.fins.is_some() {
+        // Every frame, fins or not: every binding of a set is written (`Quirks`).
+        if self.fins.is_some() {
             let g = self.sets[frame.frame_slot];
             let info = |s: Stream| {
                 [vk::DescriptorBufferInfo::default()
@@ -567,9 +591,9 @@ impl MeshRenderer {
             unsafe {
                 ctx.device.update_descriptor_sets(
                     &[
-                        write(g, 6, T::STORAGE_BUFFER).buffer_info(&p),
-                        write(g, 7, T::STORAGE_BUFFER).buffer_info(&n),
-                        write(g, 8, T::STORAGE_BUFFER).buffer_info(&uv),
+                        write(g, 9, T::STORAGE_BUFFER).buffer_info(&p),
+                        write(g, 10, T::STORAGE_BUFFER).buffer_info(&n),
+                        write(g, 11, T::STORAGE_BUFFER).buffer_info(&uv),
                     ],
                     &[],
                 )
@@ -786,6 +810,9 @@ impl MeshRenderer {
         }
         if let Some(mut a) = self.atlas.take() {
             result = result.and(a.destroy(ctx));
+        }
+        if let Some(mut m) = self.maps.take() {
+            result = result.and(m.destroy(ctx));
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {

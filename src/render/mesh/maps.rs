@@ -1,0 +1,125 @@
+//! Maps over a mesh's UV chart: fur length, density and colour.
+//!
+//! * **Length** `L` (red channel, 0..1) scales the fur height at each vertex, and the fur is
+//!   compressed, not cut: each shell's optical depth scales with it, `α → 1 − (1 − α)^L`
+//!   (Beer–Lambert over the shorter path), so `L = 0` is bare skin and `L = 1` the fur as baked.
+//! * **Density** `D` (red channel, 0..1) scales alpha.
+//! * **Colour** (RGB, sRGB-encoded as image files are) multiplies the fur's albedo.
+//!
+//! A missing map is a 1×1 white texture: every factor is then exactly 1 and the image is the
+//! image without maps, bit for bit (the shaders skip the power at `L = 1`). The light stays the
+//! baked volume's: maps change what is drawn, not the transfer.
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::memory::{Buffer, Image, ImageDesc};
+use crate::gpu::Context;
+
+/// The maps a renderer is built with; `None`: none (a 1×1 white texture).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SurfaceMaps<'a> {
+    pub length: Option<&'a image::GrayImage>,
+    pub density: Option<&'a image::GrayImage>,
+    pub colour: Option<&'a image::RgbImage>,
+}
+
+/// The three maps on the GPU and their staging buffers.
+pub(super) struct MapImages {
+    images: Vec<Image>,
+    staging: Vec<Buffer>,
+}
+
+impl MapImages {
+    pub(super) fn new(ctx: &Context, maps: &SurfaceMaps<'_>) -> Result<MapImages> {
+        let mut out = MapImages {
+            images: vec![],
+            staging: vec![],
+        };
+        let grey = |m: Option<&image::GrayImage>| match m {
+            Some(i) => (i.width(), i.height(), i.as_raw().clone()),
+            None => (1, 1, vec![255]),
+        };
+        let colour = match maps.colour {
+            Some(i) => {
+                let rgba = image::DynamicImage::ImageRgb8(i.clone()).to_rgba8();
+                (rgba.width(), rgba.height(), rgba.into_raw())
+            }
+            None => (1, 1, vec![255; 4]),
+        };
+        let made = (|| -> Result<()> {
+            for (name, format, (w, h, texels)) in [
+                (
+                    "furprt mesh length map",
+                    vk::Format::R8_UNORM,
+                    grey(maps.length),
+                ),
+                (
+                    "furprt mesh density map",
+                    vk::Format::R8_UNORM,
+                    grey(maps.density),
+                ),
+                ("furprt mesh colour map", vk::Format::R8G8B8A8_SRGB, colour),
+            ] {
+                out.staging.push(ctx.create_upload(
+                    &format!("{name} staging"),
+                    vk::BufferUsageFlags::TRANSFER_SRC,
+                    &texels,
+                )?);
+                out.images.push(ctx.create_image(&ImageDesc {
+                    name,
+                    width: w,
+                    height: h,
+                    layers: 1,
+                    format,
+                    usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                })?);
+            }
+            Ok(())
+        })();
+        match made {
+            Ok(()) => Ok(out),
+            Err(e) => {
+                let _ = out.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// The views: length, density, colour.
+    pub(super) fn views(&self) -> Vec<vk::ImageView> {
+        self.images.iter().map(|i| i.view).collect()
+    }
+
+    /// Records the copies from staging and the barriers to shader reads.
+    ///
+    /// # Safety
+    /// * `cmd` is recording, outside a rendering; the images and buffers outlive it.
+    pub(super) unsafe fn record_upload(&self, d: &ash::Device, cmd: vk::CommandBuffer) {
+        // SAFETY: the caller's contract.
+        unsafe {
+            for (s, i) in self.staging.iter().zip(&self.images) {
+                crate::gpu::memory::record_buffer_to_image(d, cmd, s, i);
+            }
+            let to_read: Vec<_> = self
+                .images
+                .iter()
+                .map(|i| barrier::image(i.raw, Access::TransferWrite, Access::AnyShaderSampled))
+                .collect();
+            barrier::record(d, cmd, &[], &to_read);
+        }
+    }
+
+    pub(super) fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let mut r = Ok(());
+        for i in self.images.drain(..) {
+            r = r.and(ctx.destroy_image(i));
+        }
+        for b in self.staging.drain(..) {
+            r = r.and(ctx.destroy_buffer(b));
+        }
+        r
+    }
+}
