@@ -59,6 +59,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             modes: &[Mode::Texture],
             // Every shell in every frame: no levels of detail to build.
             lod_levels: 0,
+            tint: None,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;

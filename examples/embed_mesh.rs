@@ -191,6 +191,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             lod_levels: 0,
             fins: None,
             maps: Default::default(),
+            tint: None,
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,

@@ -9,10 +9,10 @@
 #include "mesh_io.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
-layout(std430, set = 0, binding = 8) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 9) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 10) readonly buffer Normals { float normals[]; };
-layout(std430, set = 0, binding = 11) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 9) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 10) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 11) readonly buffer Normals { float normals[]; };
+layout(std430, set = 0, binding = 12) readonly buffer Uvs { float uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(location = 3) out vec4 env[LAYERS];

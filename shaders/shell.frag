@@ -14,6 +14,7 @@
 #include "shell_io.glsl"
 #include "transfer_layout.glsl"
 #include "lod.glsl"
+#include "tint.glsl"
 
 layout(location = 0) in vec2 tile_uv;
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
@@ -22,6 +23,7 @@ layout(location = 0) out vec4 colour;
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;   // r: density per shell
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;  // the bake's texture array
 layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density
+layout(set = 0, binding = 4) uniform sampler2DArray tint_tex;      // rg: value, hue angle
 #if MODE == MODE_FRAGMENT
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
 #endif
@@ -51,5 +53,9 @@ void main() {
     float radiance = light * INV_4PI;
 #endif
     // Negative light (SH ringing) is clamped to 0; very bright light saturates at F16_MAX.
-    colour = vec4(min(frame.fur_colour.rgb * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
+    vec3 albedo = frame.fur_colour.rgb;
+    if (TINT) {
+        albedo = tint(texture(tint_tex, vec3(tile_uv, float(shell))).rg, albedo);
+    }
+    colour = vec4(min(albedo * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
 }

@@ -135,7 +135,10 @@ pub fn lod_frames(
         size,
         &[mode],
         Surface::Patch,
-        levels,
+        crate::render::OffscreenOptions {
+            lod_levels: levels,
+            tint: None,
+        },
     )?;
     let mut times = vec![vec![]; levels as usize + 1];
     let timed = (|| -> Result<()> {
@@ -220,7 +223,10 @@ pub fn mesh_frames(
                 size,
                 &Mode::ALL,
                 Surface::Mesh(surface),
-                view.lod.rule.max_level(),
+                crate::render::OffscreenOptions {
+                    lod_levels: view.lod.rule.max_level(),
+                    tint: None,
+                },
             )?;
             offs.push((b, env(b)?, off));
         }

@@ -52,7 +52,10 @@ fn frames_by_level(
             size,
             &modes,
             Surface::Patch,
-            lod::MAX_LEVELS,
+            furprt::render::OffscreenOptions {
+                lod_levels: lod::MAX_LEVELS,
+                tint: None,
+            },
         )
         .unwrap();
         let levels = (0..=lod::MAX_LEVELS)

@@ -691,7 +691,15 @@ fn golden_default_mesh() {
     let surface = furprt::render::SurfaceView::from_scene(&scene, None).unwrap();
     let frame = with_gpu(|ctx| {
         let mut off = surface
-            .offscreen(ctx, &vol, &t, scene.bake.storage, [W, H], &[Mode::Texture])
+            .offscreen(
+                ctx,
+                &vol,
+                &t,
+                scene.bake.storage,
+                [W, H],
+                &[Mode::Texture],
+                None,
+            )
             .unwrap();
         let f = surface.render(ctx, &mut off, &env, Mode::Texture, [W, H], 0.0);
         off.destroy(ctx).unwrap();

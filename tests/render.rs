@@ -359,6 +359,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 depth_format: furprt::render::DEPTH_FORMAT,
                 modes: &Mode::ALL,
                 lod_levels: 0,
+                tint: None,
             },
         )
         .unwrap();

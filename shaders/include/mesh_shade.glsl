@@ -12,6 +12,9 @@
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;
 layout(set = 0, binding = 6) uniform sampler2DArray density_map;
 layout(set = 0, binding = 7) uniform sampler2DArray colour_map;
+layout(set = 0, binding = 8) uniform sampler2DArray tint_tex;   // tint.glsl: value, hue angle
+
+#include "tint.glsl"
 
 // The shaded fur at tile coordinates `tile_uv`, lit as shell `shell`, with alpha from density
 // layer `alpha_layer` (with `lod_alpha`; else the shell's own density), then the maps: alpha
@@ -40,7 +43,11 @@ vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha) {
     if (len != 1.0) {
         alpha = len > 0.0 ? 1.0 - pow(1.0 - alpha, len) : 0.0;
     }
-    vec3 albedo = mesh.fur_colour.rgb * texture(colour_map, chart).rgb;
+    vec3 albedo = mesh.fur_colour.rgb;
+    if (TINT) {
+        albedo = tint(texture(tint_tex, vec3(tile_uv, float(shell))).rg, albedo);
+    }
+    albedo *= texture(colour_map, chart).rgb;
     return vec4(min(albedo * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
 }
 

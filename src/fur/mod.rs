@@ -6,6 +6,8 @@
 pub mod coverage;
 pub mod coverage_error;
 pub mod hairs;
+pub mod tint;
 pub mod volume;
 
+pub use tint::TintVolume;
 pub use volume::DensityVolume;

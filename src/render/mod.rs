@@ -60,6 +60,15 @@ fn wrong_surface(call: &'static str, wanted: &str) -> Error {
     }
 }
 
+/// What an [`Offscreen`] builds beyond its surface and modes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OffscreenOptions<'a> {
+    /// Levels of detail frames may use ([`ShellRendererDesc::lod_levels`]).
+    pub lod_levels: u32,
+    /// Per-hair colour variation ([`ShellRendererDesc::tint`]).
+    pub tint: Option<&'a crate::fur::TintVolume>,
+}
+
 /// The standalone renderer: transfer array, shell renderer and its own render target.
 pub struct Offscreen {
     transfer: Option<TransferArray>,
@@ -89,7 +98,8 @@ impl Offscreen {
         modes: &[Mode],
     ) -> Result<Offscreen> {
         let size = [width, height];
-        Offscreen::build(ctx, vol, transfer, storage, size, modes, Surface::Patch, 0)
+        let o = OffscreenOptions::default();
+        Offscreen::build(ctx, vol, transfer, storage, size, modes, Surface::Patch, o)
     }
 
     /// As [`Offscreen::new`], `[width, height]` = `size`, drawing fur over `surface.mesh`
@@ -104,11 +114,11 @@ impl Offscreen {
         surface: MeshSurface<'_>,
     ) -> Result<Offscreen> {
         let s = Surface::Mesh(surface);
-        Offscreen::build(ctx, vol, transfer, storage, size, modes, s, 0)
+        let o = OffscreenOptions::default();
+        Offscreen::build(ctx, vol, transfer, storage, size, modes, s, o)
     }
 
-    /// As [`Offscreen::new`] on either `surface`, with `lod_levels` levels of detail
-    /// ([`ShellRendererDesc::lod_levels`]).
+    /// As [`Offscreen::new`] on either `surface`, with `options` (levels of detail, tint).
     #[allow(clippy::too_many_arguments)]
     pub fn new_surface(
         ctx: &Context,
@@ -118,11 +128,9 @@ impl Offscreen {
         size: [u32; 2],
         modes: &[Mode],
         surface: Surface<'_>,
-        lod_levels: u32,
+        options: OffscreenOptions<'_>,
     ) -> Result<Offscreen> {
-        Offscreen::build(
-            ctx, vol, transfer, storage, size, modes, surface, lod_levels,
-        )
+        Offscreen::build(ctx, vol, transfer, storage, size, modes, surface, options)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -134,7 +142,7 @@ impl Offscreen {
         [width, height]: [u32; 2],
         modes: &[Mode],
         surface: Surface<'_>,
-        lod_levels: u32,
+        options: OffscreenOptions<'_>,
     ) -> Result<Offscreen> {
         let lim = ctx.limits();
         let max = lim.max_image_dimension2_d;
@@ -159,7 +167,7 @@ impl Offscreen {
             frame_index: 0,
             prepare_ms: 0.0,
         };
-        match o.create(ctx, vol, transfer, storage, modes, surface, lod_levels) {
+        match o.create(ctx, vol, transfer, storage, modes, surface, options) {
             Ok(()) => Ok(o),
             Err(e) => {
                 let _ = o.destroy(ctx);
@@ -177,7 +185,7 @@ impl Offscreen {
         storage: Storage,
         modes: &[Mode],
         surface: Surface<'_>,
-        lod_levels: u32,
+        options: OffscreenOptions<'_>,
     ) -> Result<()> {
         let transfer = TransferArray::new(ctx, t, storage)?;
         let view = transfer.view();
@@ -227,7 +235,8 @@ impl Offscreen {
                     colour_format: COLOUR_FORMAT,
                     depth_format: DEPTH_FORMAT,
                     modes,
-                    lod_levels,
+                    lod_levels: options.lod_levels,
+                    tint: options.tint,
                 },
                 surface,
             },

@@ -124,17 +124,30 @@ pub(super) fn density_array(
     for level in 1..=lod_levels {
         bytes.extend(super::lod::group_opacity(vol, level).iter().flat_map(f16));
     }
+    let size = [vol.width as u32, vol.height as u32, layers];
+    staged_array(ctx, name, size, vk::Format::R16_SFLOAT, &bytes)
+}
+
+/// A sampled `width × height × layers` array of `format` and the staging buffer holding its
+/// `bytes` (copied at upload); on failure nothing is left.
+fn staged_array(
+    ctx: &Context,
+    name: &str,
+    [width, height, layers]: [u32; 3],
+    format: vk::Format,
+    bytes: &[u8],
+) -> Result<(Buffer, Image)> {
     let staging = ctx.create_upload(
         &format!("{name} staging"),
         vk::BufferUsageFlags::TRANSFER_SRC,
-        &bytes,
+        bytes,
     )?;
     let image = ctx.create_image(&ImageDesc {
         name,
-        width: vol.width as u32,
-        height: vol.height as u32,
+        width,
+        height,
         layers,
-        format: vk::Format::R16_SFLOAT,
+        format,
         usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         aspect: vk::ImageAspectFlags::COLOR,
     });
@@ -144,6 +157,82 @@ pub(super) fn density_array(
             let _ = ctx.destroy_buffer(staging);
             Err(e)
         }
+    }
+}
+
+/// The per-voxel tint (`fur::tint`) as `RG16F`, one layer per shell, and its staging buffer;
+/// without one, a 1×1×1 array holding the identity `(1, 0)` (every binding of a set is written:
+/// `Quirks`; the shaders then skip the tint by a specialization constant).
+pub(super) struct TintArray {
+    pub(super) image: Option<Image>,
+    staging: Option<Buffer>,
+    /// A tint was given (the shaders' `TINT` constant).
+    pub(super) on: bool,
+}
+
+impl TintArray {
+    pub(super) fn new(
+        ctx: &Context,
+        tint: Option<&crate::fur::TintVolume>,
+        name: &str,
+    ) -> Result<TintArray> {
+        let (w, h, layers, texels) = match tint {
+            Some(t) => (t.width, t.height, t.shells, t.data.clone()),
+            None => (1, 1, 1, vec![[1.0, 0.0]]),
+        };
+        check_array_layers(ctx, "volume.shells", "tint array layers", layers as u32)?;
+        let bytes: Vec<u8> = texels
+            .iter()
+            .flatten()
+            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+            .collect();
+        let size = [w as u32, h as u32, layers as u32];
+        let (staging, image) = staged_array(ctx, name, size, vk::Format::R16G16_SFLOAT, &bytes)?;
+        Ok(TintArray {
+            image: Some(image),
+            staging: Some(staging),
+            on: tint.is_some(),
+        })
+    }
+
+    pub(super) fn view(&self) -> vk::ImageView {
+        self.image
+            .as_ref()
+            .map_or(vk::ImageView::null(), |i| i.view)
+    }
+
+    /// Records the copy and the barrier to fragment-shader reads.
+    ///
+    /// # Safety
+    /// * `cmd` is recording, outside a rendering; the array outlives it.
+    pub(super) unsafe fn record_upload(&self, d: &ash::Device, cmd: vk::CommandBuffer) {
+        if let (Some(i), Some(s)) = (&self.image, &self.staging) {
+            // SAFETY: the caller's contract.
+            unsafe {
+                crate::gpu::memory::record_buffer_to_image(d, cmd, s, i);
+                crate::gpu::barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[crate::gpu::barrier::image(
+                        i.raw,
+                        crate::gpu::barrier::Access::TransferWrite,
+                        crate::gpu::barrier::Access::FragmentSampled,
+                    )],
+                );
+            }
+        }
+    }
+
+    pub(super) fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let mut r = Ok(());
+        if let Some(i) = self.image.take() {
+            r = r.and(ctx.destroy_image(i));
+        }
+        if let Some(b) = self.staging.take() {
+            r = r.and(ctx.destroy_buffer(b));
+        }
+        r
     }
 }
 

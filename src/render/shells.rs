@@ -70,6 +70,8 @@ pub struct ShellRendererDesc<'a> {
     /// Levels of detail frames may use, `0 ..= lod::MAX_LEVELS` (0: only every shell; each
     /// level adds its combined opacities to the density array).
     pub lod_levels: u32,
+    /// Per-hair colour variation over the volume (`fur::TintVolume::from_scene`); `None`: none.
+    pub tint: Option<&'a crate::fur::TintVolume>,
 }
 
 /// Per-frame parameters.
@@ -119,6 +121,7 @@ pub struct ShellRenderer {
     modes: [bool; 3],
     /// The levels of detail built.
     lod_levels: u32,
+    tint: Option<resources::TintArray>,
 }
 
 /// The error of a call on a renderer after [`ShellRenderer::destroy`].
@@ -176,6 +179,7 @@ impl ShellRenderer {
             bands: desc.bands,
             modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
             lod_levels: desc.lod_levels,
+            tint: None,
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -194,6 +198,11 @@ impl ShellRenderer {
             resources::density_array(ctx, vol, desc.lod_levels, "furprt density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
+        self.tint = Some(resources::TintArray::new(
+            ctx,
+            desc.tint,
+            "furprt tint array",
+        )?);
         let texture = self.modes[Mode::index(Mode::Texture)];
         if texture {
             self.lit = Some(ctx.create_image(&ImageDesc {
@@ -221,6 +230,7 @@ impl ShellRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::UNIFORM_BUFFER, all),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
         ];
         self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
         self.graphics_layout = ctx.create_pipeline_layout(
@@ -231,7 +241,12 @@ impl ShellRenderer {
         )?;
 
         // The layer count specializes the shaders that loop over the transfer layers.
-        let layers = [crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32];
+        // And whether a tint is drawn (`tint.glsl`'s TINT, constant 1).
+        let on = self.tint.as_ref().is_some_and(|t| t.on) as u32;
+        let layers = [
+            crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32,
+            on,
+        ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
         self.skin_pipeline =
@@ -244,10 +259,10 @@ impl ShellRenderer {
             ),
             (
                 shaders::SHELL_TEXTURE,
-                &[][..],
+                &[0, on][..],
                 "furprt shells (texture mode)",
             ),
-            (shaders::SHELL_FLOOR, &[][..], "furprt shells (floor)"),
+            (shaders::SHELL_FLOOR, &[0, on][..], "furprt shells (floor)"),
         ]
         .into_iter()
         .enumerate()
@@ -268,7 +283,7 @@ impl ShellRenderer {
                     T::UNIFORM_BUFFER,
                 ],
                 push_constant_bytes: 0,
-                specialization: &layers,
+                specialization: &layers[..1],
             })?);
         }
 
@@ -277,7 +292,7 @@ impl ShellRenderer {
             "furprt shells descriptors",
             2 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 5 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 6 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_IMAGE, n),
             ],
@@ -302,6 +317,11 @@ impl ShellRenderer {
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
         };
         let (i_density, i_transfer) = (sampled(density.view), sampled(desc.transfer_view));
+        let i_tint = sampled(
+            self.tint
+                .as_ref()
+                .map_or(vk::ImageView::null(), |t| t.view()),
+        );
         let i_lit = lit_view.map(sampled);
         let i_storage = lit_view.map(|view| {
             [vk::DescriptorImageInfo::default()
@@ -335,6 +355,7 @@ impl ShellRenderer {
                 img(g, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
                 img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
                 frame_write(g),
+                img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
             ];
             match (&i_lit, ctx.quirks.write_every_binding) {
                 (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
@@ -420,6 +441,9 @@ impl ShellRenderer {
         unsafe {
             crate::gpu::memory::record_buffer_to_image(d, cmd, staging, density);
             barrier::record(d, cmd, &[], &images);
+            if let Some(t) = &self.tint {
+                t.record_upload(d, cmd);
+            }
         }
         Ok(())
     }
@@ -571,6 +595,9 @@ impl ShellRenderer {
         }
         for i in [self.density.take(), self.lit.take()].into_iter().flatten() {
             result = result.and(ctx.destroy_image(i));
+        }
+        if let Some(mut t) = self.tint.take() {
+            result = result.and(t.destroy(ctx));
         }
         if let Some(p) = self.lit_pipeline.take() {
             ctx.destroy_compute_pipeline(p);

@@ -110,6 +110,7 @@ impl SurfaceRenderer {
                         depth_format: b.depth_format,
                         modes: b.modes,
                         lod_levels: b.lod_levels,
+                        tint: b.tint,
                         fins: fins.then_some(crate::render::mesh::MeshGeometry {
                             positions: &mesh.positions,
                             indices: &mesh.indices,

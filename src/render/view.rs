@@ -299,7 +299,9 @@ impl SurfaceView {
         })
     }
 
-    /// An offscreen renderer of this surface for `modes` at `size`.
+    /// An offscreen renderer of this surface for `modes` at `size`, with the levels of detail
+    /// its rule can pick and the per-hair `tint`, if any.
+    #[allow(clippy::too_many_arguments)]
     pub fn offscreen(
         &self,
         ctx: &crate::gpu::Context,
@@ -308,7 +310,12 @@ impl SurfaceView {
         storage: crate::scene::Storage,
         size: [u32; 2],
         modes: &[Mode],
+        tint: Option<&crate::fur::TintVolume>,
     ) -> Result<super::Offscreen> {
+        let options = super::OffscreenOptions {
+            lod_levels: self.lod().rule.max_level(),
+            tint,
+        };
         super::Offscreen::new_surface(
             ctx,
             vol,
@@ -317,7 +324,7 @@ impl SurfaceView {
             size,
             modes,
             self.surface(),
-            self.lod().rule.max_level(),
+            options,
         )
     }
 

@@ -205,6 +205,10 @@ pub struct RenderSettings {
     /// The fins' fade: a fin is opaque at a silhouette and fades out as the nearer of its two
     /// faces turns toward the eye, to 0 at this `|eye · N|`.
     pub fin_fade: f64,
+    /// Per-hair colour variation (`fur::tint`): each hair's albedo scaled by `1 ± value_jitter`
+    /// and turned about grey by up to `± hue_jitter_deg`, seeded. 0 and 0: none.
+    pub value_jitter: f64,
+    pub hue_jitter_deg: f64,
 }
 
 /// How a frame's shell level of detail is chosen (`render::lod`).
@@ -265,6 +269,8 @@ impl Default for RenderSettings {
             lod: LodDesc::default(),
             fins: false,
             fin_fade: 0.3,
+            value_jitter: 0.0,
+            hue_jitter_deg: 0.0,
         }
     }
 }
@@ -569,6 +575,8 @@ impl Scene {
         c.real("render.exposure", r.exposure, 0.0, 1e9)?;
         c.positive("render.repeat", r.repeat, 1e4)?;
         c.real("render.fin_fade", r.fin_fade, 0.0, 1.0)?;
+        c.real("render.value_jitter", r.value_jitter, 0.0, 1.0)?;
+        c.real("render.hue_jitter_deg", r.hue_jitter_deg, 0.0, 180.0)?;
         // render::lod::MAX_LEVELS (the scene layer cannot name render).
         c.int("render.lod.level", r.lod.level as u64, 0, 3)?;
         c.int("render.lod.max_level", r.lod.max_level as u64, 0, 3)?;

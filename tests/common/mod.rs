@@ -64,12 +64,26 @@ pub fn shoot_mesh(
     size: u32,
     shot: &MeshShot,
 ) -> furprt::render::Frame {
+    shoot_mesh_with(vol, t, surface, size, shot, Default::default())
+}
+
+/// [`shoot_mesh`] with Offscreen `options` (a tint, levels of detail).
+#[allow(dead_code)]
+pub fn shoot_mesh_with(
+    vol: &furprt::fur::DensityVolume,
+    t: &furprt::transfer::Transfer,
+    surface: furprt::render::Surface<'_>,
+    size: u32,
+    shot: &MeshShot,
+    options: furprt::render::OffscreenOptions<'_>,
+) -> furprt::render::Frame {
     use furprt::render::{MeshFrameDesc, Offscreen};
     with_gpu(|ctx| {
         let mode = [shot.mode];
         let storage = furprt::scene::Storage::F32;
         let mut off =
-            Offscreen::new_surface(ctx, vol, t, storage, [size, size], &mode, surface, 0).unwrap();
+            Offscreen::new_surface(ctx, vol, t, storage, [size, size], &mode, surface, options)
+                .unwrap();
         let frame = MeshFrameDesc {
             model: glam::Mat4::IDENTITY,
             view: shot.camera.view(),

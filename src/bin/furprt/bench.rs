@@ -160,6 +160,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     let project_ms = median(project);
     let e = env.project(&basis, &desc.directions);
     let sv = SceneView::from_scene(&scene);
+    let tint = furprt::fur::TintVolume::from_scene(&scene, &vol);
     let mut off = Offscreen::new_surface(
         &ctx,
         &vol,
@@ -168,7 +169,10 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         [w, h],
         &Mode::ALL,
         render::Surface::Patch,
-        sv.lod.rule.max_level(),
+        render::OffscreenOptions {
+            lod_levels: sv.lod.rule.max_level(),
+            tint: tint.as_ref(),
+        },
     )?;
     let mut times = std::collections::BTreeMap::new();
     let result = (|| -> Result<()> {

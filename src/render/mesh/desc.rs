@@ -87,6 +87,8 @@ pub struct MeshRendererDesc<'a> {
     pub fins: Option<MeshGeometry<'a>>,
     /// Length, density and colour maps over the UV chart ([`super::SurfaceMaps`]).
     pub maps: super::SurfaceMaps<'a>,
+    /// Per-hair colour variation, as [`super::super::ShellRendererDesc::tint`].
+    pub tint: Option<&'a crate::fur::TintVolume>,
 }
 
 /// A mesh's positions and triangle list on the CPU (the fins' edge adjacency).

@@ -101,6 +101,7 @@ pub struct MeshRenderer {
     fin_pipelines: [vk::Pipeline; 3],
     /// Length, density and colour maps (1×1 white where none is given).
     maps: Option<MapImages>,
+    tint: Option<resources::TintArray>,
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
     rotate_sets: Vec<vk::DescriptorSet>,
@@ -141,6 +142,7 @@ impl MeshRenderer {
             fins: None,
             fin_pipelines: [vk::Pipeline::null(); 3],
             maps: None,
+            tint: None,
             pool: vk::DescriptorPool::null(),
             sets: vec![],
             rotate_sets: vec![],
@@ -201,8 +203,15 @@ impl MeshRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vf),
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            // The per-hair tint.
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
         ];
         self.maps = Some(MapImages::new(ctx, &desc.maps)?);
+        self.tint = Some(resources::TintArray::new(
+            ctx,
+            desc.tint,
+            "furprt mesh tint array",
+        )?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
             // The edge records, then the host's position, normal and UV streams (per frame).
@@ -291,7 +300,7 @@ impl MeshRenderer {
             "furprt mesh descriptors",
             2 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 5 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 6 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_BUFFER, 8 * n),
             ],
@@ -368,6 +377,11 @@ impl MeshRenderer {
                 }
                 (None, false) => {}
             }
+            let i_tint = [tile(
+                self.tint
+                    .as_ref()
+                    .map_or(vk::ImageView::null(), |t| t.view()),
+            )];
             let i_maps: Vec<_> = self
                 .maps
                 .iter()
@@ -377,14 +391,15 @@ impl MeshRenderer {
             for (b, i) in i_maps.iter().enumerate() {
                 writes.push(write(g, 5 + b as u32, T::COMBINED_IMAGE_SAMPLER).image_info(i));
             }
-            // The fins' records; their streams (9, 10, 11) are the host's: written per frame.
+            writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
+            // The fins' records; their streams (10, 11, 12) are the host's: written per frame.
             let i_fins = self.fins.as_ref().map(|f| {
                 [vk::DescriptorBufferInfo::default()
                     .buffer(f.buffer.raw)
                     .range(vk::WHOLE_SIZE)]
             });
             if let Some(i) = &i_fins {
-                writes.push(write(g, 8, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 9, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
@@ -431,7 +446,8 @@ impl MeshRenderer {
             name,
             vert,
             frag,
-            frag_specialization: &[],
+            // `tint.glsl`'s TINT (constant 1; constant 0 is unused by these shaders).
+            frag_specialization: &[0, self.tint.as_ref().is_some_and(|t| t.on) as u32],
             vertex_bindings: &bindings,
             vertex_attributes: &attributes,
             cull: vk::CullModeFlags::BACK,
@@ -455,7 +471,8 @@ impl MeshRenderer {
             name,
             vert,
             frag,
-            frag_specialization: &[],
+            // `tint.glsl`'s TINT (constant 1; constant 0 is unused by these shaders).
+            frag_specialization: &[0, self.tint.as_ref().is_some_and(|t| t.on) as u32],
             vertex_bindings: &[],
             vertex_attributes: &[],
             cull: vk::CullModeFlags::NONE,
@@ -508,6 +525,9 @@ impl MeshRenderer {
             }
             if let Some(m) = &self.maps {
                 m.record_upload(d, cmd);
+            }
+            if let Some(t) = &self.tint {
+                t.record_upload(d, cmd);
             }
         }
         Ok(())
@@ -591,9 +611,9 @@ impl MeshRenderer {
             unsafe {
                 ctx.device.update_descriptor_sets(
                     &[
-                        write(g, 9, T::STORAGE_BUFFER).buffer_info(&p),
-                        write(g, 10, T::STORAGE_BUFFER).buffer_info(&n),
-                        write(g, 11, T::STORAGE_BUFFER).buffer_info(&uv),
+                        write(g, 10, T::STORAGE_BUFFER).buffer_info(&p),
+                        write(g, 11, T::STORAGE_BUFFER).buffer_info(&n),
+                        write(g, 12, T::STORAGE_BUFFER).buffer_info(&uv),
                     ],
                     &[],
                 )
@@ -813,6 +833,9 @@ impl MeshRenderer {
         }
         if let Some(mut m) = self.maps.take() {
             result = result.and(m.destroy(ctx));
+        }
+        if let Some(mut t) = self.tint.take() {
+            result = result.and(t.destroy(ctx));
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {

@@ -67,6 +67,7 @@ fn build(
     bands: usize,
 ) -> Result<Gpu> {
     let t = baked.first_bands(bands)?;
+    let tint = furprt::fur::TintVolume::from_scene(scene, vol);
     let mut array = TransferArray::new(ctx, &t, scene.bake.storage)?;
     let surf = surface.surface();
     let make = |modes: &[Mode]| {
@@ -81,6 +82,7 @@ fn build(
                     depth_format: render::DEPTH_FORMAT,
                     modes,
                     lod_levels: surface.lod().rule.max_level(),
+                    tint: tint.as_ref(),
                 },
                 surface: surf,
             },
