@@ -325,25 +325,21 @@ fn the_arrow_keys_turn_the_light_as_light_angle_does() {
         &furprt(d.path(), Some(&x.display), &args),
         "view with the light keys",
     );
-    let v = image::open(d.path().join("up.png")).unwrap().to_rgb8();
-    for (angle, same) in [("-30", true), ("0", false)] {
-        let args = [
-            "render",
-            "scene.toml",
-            "-o",
-            "r.png",
-            "--light-angle",
-            angle,
-        ];
-        ok(&furprt(d.path(), None, &args), "render");
-        let r = image::open(d.path().join("r.png")).unwrap().to_rgb8();
+    let flag = "--light-angle";
+    matches_renders(d.path(), "up.png", flag, &[("-30", true), ("0", false)]);
+}
+
+/// The viewer's screenshot `shot` in `dir` against `furprt render` with `flag` set to each of
+/// `values`: within the golden tolerance exactly where `same` says.
+fn matches_renders(dir: &Path, shot: &str, flag: &str, values: &[(&str, bool)]) {
+    let v = image::open(dir.join(shot)).unwrap().to_rgb8();
+    for &(value, same) in values {
+        let args = ["render", "scene.toml", "-o", "r.png", flag, value];
+        ok(&furprt(dir, None, &args), "render");
+        let r = image::open(dir.join("r.png")).unwrap().to_rgb8();
         let (m, f, _) = difference(&v, &r);
-        eprintln!("light keys vs --light-angle {angle}: mean {m:.3}");
-        assert_eq!(
-            within_tolerance(m, f),
-            same,
-            "--light-angle {angle}: {m} {f}"
-        );
+        eprintln!("{shot} vs render {flag} {value}: mean {m:.3}");
+        assert_eq!(within_tolerance(m, f), same, "{flag} {value}: {m} {f}");
     }
 }
 
@@ -365,20 +361,11 @@ fn orbit_turns_the_camera_about_its_target() {
         "--validate",
     ];
     ok(&furprt(d.path(), Some(&x.display), &args), "view --orbit");
-    let v = image::open(d.path().join("o.png")).unwrap().to_rgb8();
-    for (position, same) in [("40,0,30", true), ("0,-40,30", false)] {
-        let args = [
-            "render",
-            "scene.toml",
-            "-o",
-            "r.png",
-            "--camera-position",
-            position,
-        ];
-        ok(&furprt(d.path(), None, &args), "render");
-        let r = image::open(d.path().join("r.png")).unwrap().to_rgb8();
-        let (m, f, _) = difference(&v, &r);
-        eprintln!("orbit vs camera {position}: mean {m:.3}");
-        assert_eq!(within_tolerance(m, f), same, "{position}: {m} {f}");
-    }
+    let flag = "--camera-position";
+    matches_renders(
+        d.path(),
+        "o.png",
+        flag,
+        &[("40,0,30", true), ("0,-40,30", false)],
+    );
 }
