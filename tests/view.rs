@@ -379,3 +379,24 @@ fn orbit_turns_the_camera_about_its_target() {
         &[("40,0,30", true), ("0,-40,30", false)],
     );
 }
+
+/// The L key: three presses (the scene's rule → 0 → 1 → 2) draw level 2, as `furprt render
+/// --lod 2` does, and not level 0.
+#[test]
+fn the_l_key_steps_through_the_levels_of_detail() {
+    let d = scene_dir(3);
+    let x = Xvfb::start();
+    let args = [
+        "view",
+        "scene.toml",
+        "--frames",
+        "6",
+        "--keys",
+        "1:l,2:l,3:l",
+        "--screenshot",
+        "lod.png",
+        "--validate",
+    ];
+    ok(&furprt(d.path(), Some(&x.display), &args), "view with L");
+    matches_renders(d.path(), "lod.png", "--lod", &[("2", true), ("0", false)]);
+}

@@ -67,6 +67,14 @@ impl<'a> SurfaceFrame<'a> {
             }),
         }
     }
+
+    /// The same frame at level of detail `lod`.
+    pub fn with_lod(&self, lod: u32) -> SurfaceFrame<'a> {
+        match self {
+            SurfaceFrame::Patch(f) => SurfaceFrame::Patch(FrameDesc { lod, ..f.clone() }),
+            SurfaceFrame::Mesh(f) => SurfaceFrame::Mesh(MeshFrameDesc { lod, ..f.clone() }),
+        }
+    }
 }
 
 enum Technique {

@@ -52,6 +52,8 @@ pub struct Content {
     pub light: [f64; 2],
     coeffs: Vec<f64>,
     no_cache: bool,
+    /// The L key's level of detail (`None`: the scene's rule).
+    pub lod: Option<u32>,
     gpu: Gpu,
 }
 
@@ -81,7 +83,8 @@ fn build(
                     colour_format: render::COLOUR_FORMAT,
                     depth_format: render::DEPTH_FORMAT,
                     modes,
-                    lod_levels: surface.lod().rule.max_level(),
+                    // Every level: the L key switches among them without a rebuild.
+                    lod_levels: render::lod::MAX_LEVELS,
                     tint: tint.as_ref(),
                 },
                 surface: surf,
@@ -155,6 +158,7 @@ impl Content {
             light: [0.0, 0.0],
             coeffs: vec![],
             no_cache,
+            lod: None,
             gpu,
         };
         if !c.gpu.modes.contains(&c.mode) {
@@ -178,6 +182,15 @@ impl Content {
         self.light[0] = (self.light[0] + d_azimuth).rem_euclid(360.0);
         self.light[1] = (self.light[1] + d_elevation).clamp(-180.0, 180.0);
         self.relight()
+    }
+
+    /// The next level of detail: the scene's rule, then 0, 1, … up to the last, then the rule.
+    pub fn next_lod(&mut self) {
+        self.lod = match self.lod {
+            None => Some(0),
+            Some(l) if l < render::lod::MAX_LEVELS => Some(l + 1),
+            Some(_) => None,
+        };
     }
 
     /// The next mode the renderer was built with.
@@ -312,10 +325,13 @@ impl Content {
         slot: usize,
     ) -> Result<(&mut SurfaceRenderer, SurfaceFrame<'_>)> {
         *self.surface.camera_mut() = camera;
-        let f = self
+        let mut f = self
             .surface
             .frame(&self.gpu.renderer, &self.coeffs, self.mode, size, 0.0)?
             .with_slot(slot);
+        if let Some(l) = self.lod {
+            f = f.with_lod(l);
+        }
         Ok((&mut self.gpu.renderer, f))
     }
 

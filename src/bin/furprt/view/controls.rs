@@ -14,6 +14,7 @@ Controls:
   M                    next render mode (fragment, texture, floor)
   [ and ]              one band fewer or more (more than the bake's bakes again)
   G                    next surface (patch, plane, torus, the scene's mesh file)
+  L                    next level of detail (the scene's rule, then 0 to 3: S to S/8 shells)
   R                    reload the scene file (bakes again only if its bake inputs changed)
   C                    back to the scene's camera
   P                    screenshot (--screenshot FILE, else furprt-view-N.png)
@@ -35,6 +36,7 @@ pub enum Action {
     /// One band more (+1) or fewer (−1).
     Bands(i32),
     NextMesh,
+    NextLod,
     Reload,
     ResetCamera,
     Screenshot,
@@ -70,6 +72,7 @@ pub fn key_action(key: &Key) -> Option<Action> {
             "[" => Action::Bands(-1),
             "]" => Action::Bands(1),
             "g" => Action::NextMesh,
+            "l" => Action::NextLod,
             "r" => Action::Reload,
             "c" => Action::ResetCamera,
             "p" => Action::Screenshot,
@@ -148,6 +151,7 @@ mod tests {
             ("]", Action::Bands(1)),
             ("[", Action::Bands(-1)),
             ("g", Action::NextMesh),
+            ("l", Action::NextLod),
             ("R", Action::Reload),
             ("p", Action::Screenshot),
             ("q", Action::Quit),

@@ -378,6 +378,10 @@ impl Viewer {
                 self.content.next_mode();
                 Ok(())
             }
+            Action::NextLod => {
+                self.content.next_lod();
+                Ok(())
+            }
             Action::Bands(d) => self.idle().and_then(|()| {
                 let b = (self.content.bands as i64 + d as i64).max(0) as usize;
                 self.content.set_bands(&self.ctx, b)
@@ -519,8 +523,12 @@ impl Viewer {
         }
         let gpu = self.presenter.gpu_ms.last().copied().unwrap_or(f64::NAN);
         let mode = format!("{:?}", self.content.mode).to_lowercase();
+        let lod = self
+            .content
+            .lod
+            .map_or("scene's lod".into(), |l| format!("lod {l}"));
         self.window.set_title(&format!(
-            "furprt view — {mode} · {} bands · GPU {gpu:.1} ms · {:.1} FPS · {}",
+            "furprt view — {mode} · {} bands · {lod} · GPU {gpu:.1} ms · {:.1} FPS · {}",
             self.content.bands,
             self.title_frames as f64 / dt,
             self.host.device_name
