@@ -52,6 +52,7 @@ mod desc;
 pub mod fins;
 mod lit;
 mod maps;
+mod pipelines;
 mod upload;
 
 use ash::vk;
@@ -68,6 +69,7 @@ use self::fins::FinRecords;
 use self::lit::{LitAtlas, LitInputs};
 use self::maps::MapImages;
 pub use self::maps::SurfaceMaps;
+use self::pipelines::{Family, Pipelines};
 pub use self::upload::MeshUpload;
 use super::lod;
 use super::resources::{self, FRAMES_IN_FLIGHT};
@@ -75,7 +77,7 @@ use super::shells::Mode;
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::write;
-use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
+use crate::gpu::graphics::set_viewport;
 use crate::gpu::memory::{Buffer, BufferDesc, Image};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
@@ -224,61 +226,20 @@ impl MeshRenderer {
             std::mem::size_of::<MeshPush>() as u32,
             vf,
         )?;
-        let layers = layers_per_shell(self.bands * self.bands);
-        // `layers` comes from a band count in 1..=8 (checked in `new`).
-        let (Some(floor), Some(with_light)) =
-            (shaders::mesh_shaders(0), shaders::mesh_shaders(layers))
-        else {
-            return Err(Error::Argument {
-                field: "bake.bands",
-                value: self.bands.to_string(),
-                allowed: format!("1 ..= {MAX_MESH_BANDS}"),
-            });
+        let tint = self.tint.as_ref().is_some_and(|t| t.on);
+        let p = Pipelines {
+            ctx,
+            desc,
+            layout: self.layout,
+            tint,
         };
-        self.skin_pipeline = self.pipeline(ctx, desc, floor, false, "furprt mesh skin")?;
-        for (mode, shaders, name) in [
-            (
-                Mode::Fragment,
-                with_light,
-                "furprt mesh shells (fragment mode)",
-            ),
-            (
-                Mode::Texture,
-                (floor.0, shaders::MESH_TEXTURE),
-                "furprt mesh shells (lit atlas)",
-            ),
-            (Mode::Floor, floor, "furprt mesh shells (floor)"),
-        ] {
-            if self.modes[Mode::index(mode)] {
-                self.shell_pipelines[Mode::index(mode)] =
-                    self.pipeline(ctx, desc, shaders, true, name)?;
-            }
-        }
+        let layers = layers_per_shell(self.bands * self.bands);
+        let shells = p.family(Family::Shells, layers, self.bands)?;
+        self.skin_pipeline = p.skin(shells.floor)?;
+        p.per_mode(&shells, &self.modes, &mut self.shell_pipelines)?;
         if self.fins.is_some() {
-            let (Some(floor), Some(with_light)) = (
-                shaders::mesh_fin_shaders(0),
-                shaders::mesh_fin_shaders(layers),
-            ) else {
-                return Err(destroyed());
-            };
-            for (mode, shaders, name) in [
-                (
-                    Mode::Fragment,
-                    with_light,
-                    "furprt mesh fins (fragment mode)",
-                ),
-                (
-                    Mode::Texture,
-                    (floor.0, shaders::MESH_FIN_TEXTURE),
-                    "furprt mesh fins (lit atlas)",
-                ),
-                (Mode::Floor, floor, "furprt mesh fins (floor)"),
-            ] {
-                if self.modes[Mode::index(mode)] {
-                    self.fin_pipelines[Mode::index(mode)] =
-                        self.fin_pipeline(ctx, desc, shaders, name)?;
-                }
-            }
+            let fins = p.family(Family::Fins, layers, self.bands)?;
+            p.per_mode(&fins, &self.modes, &mut self.fin_pipelines)?;
         }
         let texture = self.modes[Mode::index(Mode::Texture)];
         if fragment || texture {
@@ -413,74 +374,6 @@ impl MeshRenderer {
             unsafe { d.update_descriptor_sets(&writes, &[]) };
         }
         Ok(())
-    }
-
-    fn pipeline(
-        &self,
-        ctx: &Context,
-        desc: &MeshRendererDesc<'_>,
-        (vert, frag): (&[u8], &[u8]),
-        blended: bool,
-        name: &str,
-    ) -> Result<vk::Pipeline> {
-        let l = desc.layout;
-        let bindings = [l.position_stride, l.normal_stride, l.uv_stride]
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                vk::VertexInputBindingDescription::default()
-                    .binding(i as u32)
-                    .stride(*s)
-                    .input_rate(vk::VertexInputRate::VERTEX)
-            })
-            .collect::<Vec<_>>();
-        let f3 = vk::Format::R32G32B32_SFLOAT;
-        let attributes = [(0, f3), (1, f3), (2, vk::Format::R32G32_SFLOAT)].map(|(i, f)| {
-            vk::VertexInputAttributeDescription::default()
-                .location(i)
-                .binding(i)
-                .format(f)
-                .offset(0)
-        });
-        ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
-            name,
-            vert,
-            frag,
-            // `tint.glsl`'s TINT (constant 1; constant 0 is unused by these shaders).
-            frag_specialization: &[0, self.tint.as_ref().is_some_and(|t| t.on) as u32],
-            vertex_bindings: &bindings,
-            vertex_attributes: &attributes,
-            cull: vk::CullModeFlags::BACK,
-            blended,
-            colour_format: desc.colour_format,
-            depth_format: desc.depth_format,
-            layout: self.layout,
-        })
-    }
-
-    /// A fin pipeline: no vertex input (the shader pulls the host's streams), both faces,
-    /// blended, depth-tested without writes.
-    fn fin_pipeline(
-        &self,
-        ctx: &Context,
-        desc: &MeshRendererDesc<'_>,
-        (vert, frag): (&[u8], &[u8]),
-        name: &str,
-    ) -> Result<vk::Pipeline> {
-        ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
-            name,
-            vert,
-            frag,
-            // `tint.glsl`'s TINT (constant 1; constant 0 is unused by these shaders).
-            frag_specialization: &[0, self.tint.as_ref().is_some_and(|t| t.on) as u32],
-            vertex_bindings: &[],
-            vertex_attributes: &[],
-            cull: vk::CullModeFlags::NONE,
-            blended: true,
-            colour_format: desc.colour_format,
-            depth_format: desc.depth_format,
-            layout: self.layout,
-        })
     }
 
     /// Refuses a frame this renderer cannot record (see [`MeshFrameDesc::check`]).

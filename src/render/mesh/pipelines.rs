@@ -1,0 +1,137 @@
+//! The mesh renderer's graphics pipelines: the skin, and per built mode the shells and (with
+//! fins) the fins. Shells and fins come in the same families of shaders (build.rs): the floor
+//! (no rotated light), the lit atlas, and per-fragment reconstruction for the band count's
+//! `ceil(K/4)` layers; only their vertex input and rasterization differ.
+
+use ash::vk;
+
+use super::desc::{MeshRendererDesc, MAX_MESH_BANDS};
+use super::Mode;
+use crate::error::{Error, Result};
+use crate::gpu::graphics::GraphicsPipelineDesc;
+use crate::gpu::{shaders, Context};
+
+/// Which draws a family of shaders is for.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Family {
+    /// Indexed draws of the host's vertex streams, back faces culled.
+    Shells,
+    /// Edge quads whose vertex shader pulls the host's streams, both faces.
+    Fins,
+}
+
+/// A family's (vertex, fragment) pairs: the floor, the lit atlas, per-fragment light.
+pub(super) struct Shaders {
+    family: Family,
+    pub(super) floor: (&'static [u8], &'static [u8]),
+    texture: (&'static [u8], &'static [u8]),
+    fragment: (&'static [u8], &'static [u8]),
+}
+
+/// What every pipeline of a renderer shares.
+pub(super) struct Pipelines<'a> {
+    pub(super) ctx: &'a Context,
+    pub(super) desc: &'a MeshRendererDesc<'a>,
+    pub(super) layout: vk::PipelineLayout,
+    /// `tint.glsl`'s TINT (specialization constant 1).
+    pub(super) tint: bool,
+}
+
+impl Pipelines<'_> {
+    /// `family`'s shaders for `layers` layers of rotated light (from `bands`, for the error).
+    pub(super) fn family(&self, family: Family, layers: usize, bands: usize) -> Result<Shaders> {
+        let (pick, texture): (fn(usize) -> _, _) = match family {
+            Family::Shells => (shaders::mesh_shaders, shaders::MESH_TEXTURE),
+            Family::Fins => (shaders::mesh_fin_shaders, shaders::MESH_FIN_TEXTURE),
+        };
+        let (Some(floor), Some(fragment)) = (pick(0), pick(layers)) else {
+            return Err(Error::Argument {
+                field: "bake.bands",
+                value: bands.to_string(),
+                allowed: format!("1 ..= {MAX_MESH_BANDS}"),
+            });
+        };
+        Ok(Shaders {
+            family,
+            floor,
+            texture: (floor.0, texture),
+            fragment,
+        })
+    }
+
+    /// The opaque skin (the floor shaders' skin path), with depth writes.
+    pub(super) fn skin(&self, floor: (&[u8], &[u8])) -> Result<vk::Pipeline> {
+        self.create(Family::Shells, floor, false, "furprt mesh skin")
+    }
+
+    /// A blended pipeline of `s` for every mode marked in `built`, into `out` (by
+    /// [`Mode::index`]; null where not built).
+    pub(super) fn per_mode(
+        &self,
+        s: &Shaders,
+        built: &[bool; 3],
+        out: &mut [vk::Pipeline; 3],
+    ) -> Result<()> {
+        let what = match s.family {
+            Family::Shells => "shells",
+            Family::Fins => "fins",
+        };
+        for (mode, pair, how) in [
+            (Mode::Fragment, s.fragment, "fragment mode"),
+            (Mode::Texture, s.texture, "lit atlas"),
+            (Mode::Floor, s.floor, "floor"),
+        ] {
+            if built[mode.index()] {
+                let name = format!("furprt mesh {what} ({how})");
+                out[mode.index()] = self.create(s.family, pair, true, &name)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn create(
+        &self,
+        family: Family,
+        (vert, frag): (&[u8], &[u8]),
+        blended: bool,
+        name: &str,
+    ) -> Result<vk::Pipeline> {
+        let l = self.desc.layout;
+        let bindings: Vec<_> = [l.position_stride, l.normal_stride, l.uv_stride]
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                vk::VertexInputBindingDescription::default()
+                    .binding(i as u32)
+                    .stride(*s)
+                    .input_rate(vk::VertexInputRate::VERTEX)
+            })
+            .collect();
+        let f3 = vk::Format::R32G32B32_SFLOAT;
+        let attributes = [(0, f3), (1, f3), (2, vk::Format::R32G32_SFLOAT)].map(|(i, f)| {
+            vk::VertexInputAttributeDescription::default()
+                .location(i)
+                .binding(i)
+                .format(f)
+                .offset(0)
+        });
+        let (vertex_bindings, vertex_attributes, cull) = match family {
+            Family::Shells => (&bindings[..], &attributes[..], vk::CullModeFlags::BACK),
+            Family::Fins => (&[][..], &[][..], vk::CullModeFlags::NONE),
+        };
+        self.ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name,
+            vert,
+            frag,
+            // `tint.glsl`'s TINT (constant 1; constant 0 is unused by these shaders).
+            frag_specialization: &[0, self.tint as u32],
+            vertex_bindings,
+            vertex_attributes,
+            cull,
+            blended,
+            colour_format: self.desc.colour_format,
+            depth_format: self.desc.depth_format,
+            layout: self.layout,
+        })
+    }
+}
