@@ -97,9 +97,8 @@ impl Offscreen {
         height: u32,
         modes: &[Mode],
     ) -> Result<Offscreen> {
-        let size = [width, height];
-        let o = OffscreenOptions::default();
-        Offscreen::build(ctx, vol, transfer, storage, size, modes, Surface::Patch, o)
+        let (size, o) = ([width, height], OffscreenOptions::default());
+        Offscreen::new_surface(ctx, vol, transfer, storage, size, modes, Surface::Patch, o)
     }
 
     /// As [`Offscreen::new`], `[width, height]` = `size`, drawing fur over `surface.mesh`
@@ -113,9 +112,8 @@ impl Offscreen {
         modes: &[Mode],
         surface: MeshSurface<'_>,
     ) -> Result<Offscreen> {
-        let s = Surface::Mesh(surface);
-        let o = OffscreenOptions::default();
-        Offscreen::build(ctx, vol, transfer, storage, size, modes, s, o)
+        let (s, o) = (Surface::Mesh(surface), OffscreenOptions::default());
+        Offscreen::new_surface(ctx, vol, transfer, storage, size, modes, s, o)
     }
 
     /// As [`Offscreen::new`] on either `surface`, with `options` (levels of detail, tint).
@@ -130,20 +128,7 @@ impl Offscreen {
         surface: Surface<'_>,
         options: OffscreenOptions<'_>,
     ) -> Result<Offscreen> {
-        Offscreen::build(ctx, vol, transfer, storage, size, modes, surface, options)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn build(
-        ctx: &Context,
-        vol: &DensityVolume,
-        transfer: &Transfer,
-        storage: Storage,
-        [width, height]: [u32; 2],
-        modes: &[Mode],
-        surface: Surface<'_>,
-        options: OffscreenOptions<'_>,
-    ) -> Result<Offscreen> {
+        let [width, height] = size;
         let lim = ctx.limits();
         let max = lim.max_image_dimension2_d;
         if width == 0 || height == 0 || width > max || height > max {

@@ -315,6 +315,22 @@ impl MeshRenderer {
         let i_light = [vk::DescriptorBufferInfo::default()
             .buffer(light.raw)
             .range(vk::WHOLE_SIZE)];
+        let i_maps: Vec<_> = self
+            .maps
+            .iter()
+            .flat_map(|m| m.views())
+            .map(|v| [tile(v)])
+            .collect();
+        let i_tint = [tile(
+            self.tint
+                .as_ref()
+                .map_or(vk::ImageView::null(), |t| t.view()),
+        )];
+        let i_fins = self.fins.as_ref().map(|f| {
+            [vk::DescriptorBufferInfo::default()
+                .buffer(f.buffer.raw)
+                .range(vk::WHOLE_SIZE)]
+        });
         for slot in 0..FRAMES_IN_FLIGHT {
             let i_frame = [vk::DescriptorBufferInfo::default()
                 .buffer(self.frames[slot].raw)
@@ -338,27 +354,11 @@ impl MeshRenderer {
                 }
                 (None, false) => {}
             }
-            let i_tint = [tile(
-                self.tint
-                    .as_ref()
-                    .map_or(vk::ImageView::null(), |t| t.view()),
-            )];
-            let i_maps: Vec<_> = self
-                .maps
-                .iter()
-                .flat_map(|m| m.views())
-                .map(|v| [tile(v)])
-                .collect();
             for (b, i) in i_maps.iter().enumerate() {
                 writes.push(write(g, 5 + b as u32, T::COMBINED_IMAGE_SAMPLER).image_info(i));
             }
             writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
             // The fins' records; their streams (10, 11, 12) are the host's: written per frame.
-            let i_fins = self.fins.as_ref().map(|f| {
-                [vk::DescriptorBufferInfo::default()
-                    .buffer(f.buffer.raw)
-                    .range(vk::WHOLE_SIZE)]
-            });
             if let Some(i) = &i_fins {
                 writes.push(write(g, 9, T::STORAGE_BUFFER).buffer_info(i));
             }
