@@ -267,7 +267,11 @@ pub fn mesh_frames(
         Ok(())
     });
     let atlas = offs.first().map_or([0, 0], |o| o.2.atlas_size());
-    let offs_edges = crate::mesh::edges::edges(&view.mesh.positions, &view.mesh.indices).len();
+    let fins = offs
+        .first()
+        .and_then(|o| o.2.surface())
+        .and_then(|s| s.mesh())
+        .map_or(0, |(r, _)| r.fin_count() as usize);
     let mut destroyed = Ok(());
     for (_, _, mut off) in offs {
         destroyed = destroyed.and(off.destroy(ctx));
@@ -286,7 +290,7 @@ pub fn mesh_frames(
         rotation_ms: median(rotation),
         rotation_and_atlas_ms: median(both),
         fins_frame_ms: with_fins.map(median),
-        edges: offs_edges,
+        edges: fins,
     })
 }
 

@@ -565,6 +565,11 @@ impl MeshRenderer {
         Ok(())
     }
 
+    /// The fins built (the mesh's edges; 0 without [`MeshRendererDesc::fins`]).
+    pub fn fin_count(&self) -> u32 {
+        self.fins.as_ref().map_or(0, |f| f.count)
+    }
+
     /// The lit atlas's size in texels (`[0, 0]` without texture mode).
     pub fn atlas_size(&self) -> [u32; 2] {
         self.atlas.as_ref().map_or([0, 0], |a| a.size())

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use furprt::bake::{BakeDesc, Transfer};
-use furprt::fur::DensityVolume;
+use furprt::fur::{DensityVolume, TintVolume};
 use furprt::gpu::Context;
 use furprt::light::Environment;
 use furprt::render::{
@@ -41,6 +41,8 @@ pub struct Content {
     path: Option<PathBuf>,
     pub surface: SurfaceView,
     vol: DensityVolume,
+    /// The per-hair tint of `scene` over `vol` (`render.value_jitter`, `hue_jitter_deg`).
+    tint: Option<TintVolume>,
     /// The bake at `scene.bake.bands`.
     baked: Transfer,
     /// The bands shown (`1 ..= baked.bands`).
@@ -60,16 +62,17 @@ pub struct Content {
 /// Builds the array of the first `bands` bands of `baked` and a renderer of `surface` for
 /// every mode (texture mode left out, with a message, where the mesh refuses it), and uploads
 /// them.
+#[allow(clippy::too_many_arguments)]
 fn build(
     ctx: &Context,
     scene: &Scene,
     vol: &DensityVolume,
+    tint: Option<&TintVolume>,
     surface: &SurfaceView,
     baked: &Transfer,
     bands: usize,
 ) -> Result<Gpu> {
     let t = baked.first_bands(bands)?;
-    let tint = furprt::fur::TintVolume::from_scene(scene, vol);
     let mut array = TransferArray::new(ctx, &t, scene.bake.storage)?;
     let surf = surface.surface();
     let make = |modes: &[Mode]| {
@@ -85,7 +88,7 @@ fn build(
                     modes,
                     // Every level: the L key switches among them without a rebuild.
                     lod_levels: render::lod::MAX_LEVELS,
-                    tint: tint.as_ref(),
+                    tint,
                 },
                 surface: surf,
             },
@@ -145,13 +148,15 @@ impl Content {
         let vol = DensityVolume::from_scene(&scene);
         let baked = transfer(ctx, &scene, &vol, no_cache)?;
         let bands = baked.bands;
-        let gpu = build(ctx, &scene, &vol, &surface, &baked, bands)?;
+        let tint = TintVolume::from_scene(&scene, &vol);
+        let gpu = build(ctx, &scene, &vol, tint.as_ref(), &surface, &baked, bands)?;
         let mut c = Content {
             mode: mode.unwrap_or(scene.render.mode),
             scene,
             path: path.map(Path::to_path_buf),
             surface,
             vol,
+            tint,
             baked,
             bands,
             env,
@@ -217,7 +222,8 @@ impl Content {
                 self.baked.bands
             );
             let baked = transfer(ctx, &scene, &self.vol, self.no_cache)?;
-            let gpu = build(ctx, &scene, &self.vol, &self.surface, &baked, bands)?;
+            let tint = self.tint.as_ref();
+            let gpu = build(ctx, &scene, &self.vol, tint, &self.surface, &baked, bands)?;
             self.replace(ctx, gpu)?;
             self.scene = scene;
             self.baked = baked;
@@ -229,6 +235,7 @@ impl Content {
                 ctx,
                 &self.scene,
                 &self.vol,
+                self.tint.as_ref(),
                 &self.surface,
                 &self.baked,
                 bands,
@@ -264,7 +271,16 @@ impl Content {
         scene.mesh.kind = kinds[(i + 1) % kinds.len()];
         let dir = scene_dir(self.path.as_deref());
         let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
-        let gpu = build(ctx, &scene, &self.vol, &surface, &self.baked, self.bands)?;
+        let tint = self.tint.as_ref();
+        let gpu = build(
+            ctx,
+            &scene,
+            &self.vol,
+            tint,
+            &surface,
+            &self.baked,
+            self.bands,
+        )?;
         self.replace(ctx, gpu)?;
         self.scene = scene;
         self.surface = surface;
@@ -299,12 +315,16 @@ impl Content {
             (vol, t)
         };
         let bands = self.bands.min(baked.bands);
-        let gpu = build(ctx, &scene, &vol, &surface, &baked, bands)?;
+        // The tint's fields are the render table's, so a reload reads them even when the bake
+        // is the same.
+        let tint = TintVolume::from_scene(&scene, &vol);
+        let gpu = build(ctx, &scene, &vol, tint.as_ref(), &surface, &baked, bands)?;
         self.replace(ctx, gpu)?;
         self.scene = scene;
         self.surface = surface;
         self.env = env;
         self.vol = vol;
+        self.tint = tint;
         self.baked = baked;
         self.bands = bands;
         self.relight()?;
