@@ -130,7 +130,7 @@ pub(super) fn density_array(
 
 /// A sampled `width × height × layers` array of `format` and the staging buffer holding its
 /// `bytes` (copied at upload); on failure nothing is left.
-fn staged_array(
+pub(super) fn staged_array(
     ctx: &Context,
     name: &str,
     [width, height, layers]: [u32; 3],
@@ -176,9 +176,10 @@ impl TintArray {
         tint: Option<&crate::fur::TintVolume>,
         name: &str,
     ) -> Result<TintArray> {
+        let identity = [[1.0f32, 0.0]];
         let (w, h, layers, texels) = match tint {
-            Some(t) => (t.width, t.height, t.shells, t.data.clone()),
-            None => (1, 1, 1, vec![[1.0, 0.0]]),
+            Some(t) => (t.width, t.height, t.shells, &t.data[..]),
+            None => (1, 1, 1, &identity[..]),
         };
         check_array_layers(ctx, "volume.shells", "tint array layers", layers as u32)?;
         let bytes: Vec<u8> = texels

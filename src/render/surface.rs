@@ -11,7 +11,7 @@ use super::mesh::{MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, Mesh
 use super::shells::{FrameDesc, ShellRenderer, ShellRendererDesc};
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
-use crate::gpu::memory::{Buffer, Image, ImageDesc};
+use crate::gpu::memory::{Buffer, Image};
 use crate::gpu::Context;
 use crate::mesh::Mesh;
 use crate::scene::Storage;
@@ -234,30 +234,14 @@ impl TransferArray {
         let layers = layout.layers() as u32;
         let field = "volume.shells × ceil(bake.bands² / 4)";
         super::resources::check_array_layers(ctx, field, "texture-array layers", layers)?;
-        let staging = ctx.create_upload(
-            "furprt transfer staging",
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            &layout.pack(t),
-        )?;
-        let image = ctx.create_image(&ImageDesc {
-            name: "furprt transfer array",
-            width: t.width as u32,
-            height: t.height as u32,
-            layers,
-            format: layout.format(),
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-        });
-        match image {
-            Ok(i) => Ok(TransferArray {
-                image: Some(i),
-                staging: Some(staging),
-            }),
-            Err(e) => {
-                let _ = ctx.destroy_buffer(staging);
-                Err(e)
-            }
-        }
+        let size = [t.width as u32, t.height as u32, layers];
+        let name = "furprt transfer array";
+        let (staging, image) =
+            super::resources::staged_array(ctx, name, size, layout.format(), &layout.pack(t))?;
+        Ok(TransferArray {
+            image: Some(image),
+            staging: Some(staging),
+        })
     }
 
     /// The view over all layers (null after [`TransferArray::destroy`]).

@@ -10,11 +10,13 @@
 //! image without maps, bit for bit (the shaders skip the power at `L = 1`). The light stays the
 //! baked volume's: maps change what is drawn, not the transfer.
 
+use std::borrow::Cow;
+
 use ash::vk;
 
 use crate::error::Result;
 use crate::gpu::barrier::{self, Access};
-use crate::gpu::memory::{Buffer, Image, ImageDesc};
+use crate::gpu::memory::{Buffer, Image};
 use crate::gpu::Context;
 
 /// The maps a renderer is built with; `None`: none (a 1×1 white texture).
@@ -37,16 +39,18 @@ impl MapImages {
             images: vec![],
             staging: vec![],
         };
-        let grey = |m: Option<&image::GrayImage>| match m {
-            Some(i) => (i.width(), i.height(), i.as_raw().clone()),
-            None => (1, 1, vec![255]),
-        };
+        fn grey(m: Option<&image::GrayImage>) -> (u32, u32, Cow<'_, [u8]>) {
+            match m {
+                Some(i) => (i.width(), i.height(), Cow::Borrowed(i.as_raw().as_slice())),
+                None => (1, 1, Cow::Owned(vec![255])),
+            }
+        }
         let colour = match maps.colour {
             Some(i) => {
                 let rgba = image::DynamicImage::ImageRgb8(i.clone()).to_rgba8();
-                (rgba.width(), rgba.height(), rgba.into_raw())
+                (rgba.width(), rgba.height(), Cow::Owned(rgba.into_raw()))
             }
-            None => (1, 1, vec![255; 4]),
+            None => (1, 1, Cow::Owned(vec![255; 4])),
         };
         let made = (|| -> Result<()> {
             for (name, format, (w, h, texels)) in [
@@ -62,20 +66,10 @@ impl MapImages {
                 ),
                 ("furprt mesh colour map", vk::Format::R8G8B8A8_SRGB, colour),
             ] {
-                out.staging.push(ctx.create_upload(
-                    &format!("{name} staging"),
-                    vk::BufferUsageFlags::TRANSFER_SRC,
-                    &texels,
-                )?);
-                out.images.push(ctx.create_image(&ImageDesc {
-                    name,
-                    width: w,
-                    height: h,
-                    layers: 1,
-                    format,
-                    usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                    aspect: vk::ImageAspectFlags::COLOR,
-                })?);
+                let (staging, image) =
+                    super::super::resources::staged_array(ctx, name, [w, h, 1], format, &texels)?;
+                out.staging.push(staging);
+                out.images.push(image);
             }
             Ok(())
         })();
