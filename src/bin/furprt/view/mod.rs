@@ -242,8 +242,9 @@ struct Viewer {
     /// The swapchain must be recreated before the next frame.
     stale: bool,
     resized: bool,
-    /// The frames before which `--keys` were pressed.
-    pressed: Vec<u32>,
+    /// The last frame whose `--keys` were pressed (a frame may be tried again when the
+    /// swapchain was out of date).
+    keyed: Option<u32>,
     frames: u32,
     shot: bool,
     shots: u32,
@@ -317,7 +318,7 @@ impl Viewer {
             mouse: Mouse::default(),
             stale: false,
             resized: false,
-            pressed: vec![],
+            keyed: None,
             frames: 0,
             shot: false,
             shots: 0,
@@ -435,22 +436,21 @@ impl Viewer {
                 self.resized = true;
             }
         }
-        for (n, key) in cmd.keys.iter().flat_map(|k| &k.0) {
-            if *n == self.frames && !self.pressed.contains(n) {
+        let frame = self.frames;
+        if self.keyed != Some(frame) {
+            self.keyed = Some(frame);
+            for (_, key) in cmd
+                .keys
+                .iter()
+                .flat_map(|k| &k.0)
+                .filter(|(n, _)| *n == frame)
+            {
                 if let Some(a) = controls::key_action(&controls::key_named(key)) {
                     if !self.act(cmd, a)? {
                         return Ok(false);
                     }
                 }
             }
-        }
-        if cmd
-            .keys
-            .iter()
-            .flat_map(|k| &k.0)
-            .any(|(n, _)| *n == self.frames)
-        {
-            self.pressed.push(self.frames);
         }
         if self.stale || self.presenter.swapchain.is_none() {
             let s = self.window.inner_size();
