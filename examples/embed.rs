@@ -60,6 +60,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             // Every shell in every frame: no levels of detail to build.
             lod_levels: 0,
             tint: None,
+            tangents: None,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;
@@ -101,6 +102,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             skin_colour: scene.render.skin_colour.map(|c| c as f32),
             mode: Mode::Texture,
             lod: 0,
+            specular: None,
             frame_slot: frame_index as usize % furprt::render::shells::FRAMES_IN_FLIGHT,
         };
         target.submit(host, &mut |cmd| {

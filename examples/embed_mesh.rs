@@ -192,6 +192,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             fins: None,
             maps: Default::default(),
             tint: None,
+            tangents: None,
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,
@@ -241,6 +242,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             mode: Mode::Texture,
             lod: 0,
             fins: None,
+            specular: None,
             frame_slot: frame_index as usize % FRAMES_IN_FLIGHT,
         };
         target.submit(host, &mut |cmd| {

@@ -1,13 +1,18 @@
 #version 450
 // Texture-space relighting: once per voxel per frame, light = sum_i e_i t_i from the transfer
-// texture array, stored as (light / 4pi, density) in the lit texture array.
-// 64 x 64 x 32 texels are shaded instead of pixels x shells, and the fragment cost no longer
-// depends on the SH order. The layer count ceil(K/4) is a specialization constant (LAYERS).
+// texture array, stored as (light / 4pi, density) in the lit texture array; with SPECULAR
+// (strand.glsl), (light / 4pi, S) with S = sum_i (E Y_i(d)) t_i / 4pi, the strand highlight's
+// light. 64 x 64 x 32 texels are shaded instead of pixels x shells, and the fragment cost no
+// longer depends on the SH order. The layer count ceil(K/4) is a specialization constant
+// (LAYERS). At a level of detail (lod.glsl; push constant lod_group = k > 1) invocation z
+// relights only drawn shell z's light shell, the one layer its fragments read.
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
 #include "shell_io.glsl"
 #include "transfer_layout.glsl"
+#include "strand.glsl"
+#include "lod.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
@@ -16,18 +21,28 @@ layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
 
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
+layout(push_constant) uniform LitPush {
+    uint lod_group;   // shells per drawn shell (1: every shell)
+} lp;
 
 void main() {
-    uvec3 v = gl_GlobalInvocationID;
+    uvec3 id = gl_GlobalInvocationID;
     uvec3 dims = uvec3(imageSize(lit_out));
-    if (v.x >= dims.x || v.y >= dims.y || v.z >= dims.z) {
+    if (id.x >= dims.x || id.y >= dims.y || id.z * lp.lod_group >= dims.z) {
         return;
     }
+    uvec3 v = uvec3(id.xy, lod_shell(id.z, lp.lod_group, 0u, dims.z).light_shell);
     ivec2 p = ivec2(v.xy);
     float light = 0.0;
+    float shadowed = 0.0;
     [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        light += dot(frame.e[j], texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, j))), 0));
+        vec4 t = texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, j))), 0);
+        light += dot(frame.e[j], t);
+        if (SPECULAR) {
+            shadowed += dot(frame.ye[j], t);
+        }
     }
-    float density = texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
-    imageStore(lit_out, ivec3(p, int(v.z)), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), density, 0.0, 0.0));
+    float g = SPECULAR ? clamp(shadowed * INV_4PI, -F16_MAX, F16_MAX)
+                       : texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
+    imageStore(lit_out, ivec3(p, int(v.z)), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), g, 0.0, 0.0));
 }

@@ -3,6 +3,7 @@
 // edge, shell s = floor(height * S), shaded like that shell's voxels (mesh_shade.glsl), its
 // alpha scaled by the fin's view-angle opacity (mesh_fin.vert).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #define SHELL_IO_NO_PUSH
 #define SHELL_IO_NO_FRAME
 #include "shell_io.glsl"
@@ -12,8 +13,10 @@
 layout(location = 0) in vec2 tile_uv;
 layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
 layout(location = 2) flat in float opacity;
+layout(location = 3) in vec3 spec_l;
+layout(location = 4) in vec3 spec_v;
 #if LAYERS > 0
-layout(location = 3) in vec4 env[LAYERS];
+layout(location = 5) in vec4 env[LAYERS];
 #endif
 layout(location = 0) out vec4 colour;
 
@@ -26,6 +29,6 @@ layout(set = 0, binding = 4) uniform sampler2DArray lit_tex;
 void main() {
     uint shells = mesh.counts.y;
     uint s = min(uint(max(height, 0.0) * float(shells)), shells - 1u);
-    vec4 c = mesh_shade(tile_uv, s, s, false);
+    vec4 c = mesh_shade(tile_uv, s, s, false, spec_l, spec_v);
     colour = vec4(c.rgb, c.a * opacity);
 }

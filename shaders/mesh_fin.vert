@@ -4,22 +4,27 @@
 // skin to the fur height. Vertices are pulled from the host's streams (offsets and strides in
 // mesh.streams and mesh.frames), so a host's animated mesh moves its fins. The opacity comes
 // from the two faces' view angle (fin_opacity, twin of src/render/mesh/fins.rs); a fin of
-// opacity 0 is collapsed to a point (no fragments).
+// opacity 0 is collapsed to a point (no fragments). With SPECULAR, the strand highlight's light
+// and view directions in the vertex's surface frame, as mesh_shell.vert passes them.
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
+#include "strand.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
-layout(std430, set = 0, binding = 9) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 10) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 11) readonly buffer Normals { float normals[]; };
-layout(std430, set = 0, binding = 12) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
+layout(std430, set = 0, binding = 11) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 12) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 13) readonly buffer Normals { float normals[]; };
+layout(std430, set = 0, binding = 14) readonly buffer Uvs { float uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
-layout(location = 3) out vec4 env[LAYERS];
+layout(location = 5) out vec4 env[LAYERS];
 #endif
 layout(location = 0) out vec2 tile_uv;
 layout(location = 1) out float height;
 layout(location = 2) flat out float opacity;
+layout(location = 3) out vec3 spec_l;
+layout(location = 4) out vec3 spec_v;
 
 const uint NO_FACE = 0xffffffffu;
 
@@ -60,7 +65,8 @@ void main() {
     float d1 = boundary ? 0.0 : face_dot(e, pb, pa, world(f.w));
     opacity = fin_opacity(d0, d1, boundary, pc.fin_fade);
     uint n = mesh.frames.x + v * mesh.frames.y;
-    vec3 N = normalize(mesh_normal_matrix() * vec3(normals[n], normals[n + 1u], normals[n + 2u]));
+    vec3 normal = vec3(normals[n], normals[n + 1u], normals[n + 2u]);
+    vec3 N = normalize(mesh_normal_matrix() * normal);
     uint u = mesh.streams.z + v * mesh.streams.w;
     vec2 uv = vec2(uvs[u], uvs[u + 1u]);
     tile_uv = uv * mesh.fur.yz;
@@ -72,5 +78,14 @@ void main() {
     }
 #endif
     vec3 p = (v == f.x ? pa : pb) + N * (up * mesh.fur.x * len);
+    spec_l = vec3(0.0);
+    spec_v = vec3(0.0);
+    if (SPECULAR) {
+        uint to = mesh.frames.z + v * mesh.frames.w;
+        vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);
+        mat3 local = transpose(surface_frame(normal, t));
+        spec_l = local * mesh.light.xyz;
+        spec_v = local * (mesh.eye.xyz - p);
+    }
     gl_Position = opacity > 0.0 ? mesh.view_proj * vec4(p, 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
 }

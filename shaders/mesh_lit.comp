@@ -6,7 +6,11 @@
 // invocation per texel walks all shells, reusing its interpolated light. BANDS is a
 // specialization constant; ALIGNED (1 when tile size x repeat is whole in u and v, so every
 // atlas texel centre is a tile texel centre) reads the tile with texelFetch instead of
-// bilinear samples that would land on texel centres anyway.
+// bilinear samples that would land on texel centres anyway. With SPECULAR (strand.glsl), g holds
+// the strand highlight's light S = E / 4pi * sum_i Y_i(d) t_i instead of the density, d the
+// direction of the interpolated rotated light's first band (sh/dominant.rs). At a level of
+// detail (lod.glsl; push constant lod_group = k > 1) only the drawn shells' light shells are
+// relit, the layers their fragments read.
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
 #define SHELL_IO_NO_FRAME
@@ -14,11 +18,17 @@
 #include "shell_io.glsl"
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
+#include "strand.glsl"
+#include "sh.glsl"
+#include "lod.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(constant_id = 0) const int BANDS = 1;
 layout(constant_id = 1) const uint ALIGNED = 0u;
 const uint LAYERS = TRANSFER_LAYERS(uint(BANDS * BANDS));
+layout(push_constant) uniform AtlasPush {
+    uint lod_group;   // shells per drawn shell (1: every shell)
+} ap;
 
 struct AtlasTexel {
     uvec4 v;    // the triangle's vertices; v.x = 0xffffffff: no triangle
@@ -55,20 +65,40 @@ void main() {
     // The tile texel under this atlas texel (scalar remainders: llvmpipe has no vector
     // integer division).
     ivec2 q = ivec2(p.x % tile.x, p.y % tile.y);
-    for (int s = 0; s < size.z; ++s) {
+    // The highlight's E Y_i(d) / 4pi (zero without SPECULAR or without a first band).
+    float y[SH_MAX_COEFFS];
+    for (int i = 0; i < SH_MAX_COEFFS; ++i) {
+        y[i] = 0.0;
+    }
+    vec3 d = vec3(-e[0].w, -e[0].y, e[0].z);
+    if (SPECULAR && dot(d, d) > 0.0) {
+        sh_eval(normalize(d), BANDS, y);
+        for (int i = 0; i < BANDS * BANDS; ++i) {
+            y[i] *= mesh.light.w;
+        }
+    }
+    for (uint j = 0u; j * ap.lod_group < uint(size.z); ++j) {
+        int s = int(lod_shell(j, ap.lod_group, 0u, uint(size.z)).light_shell);
         float light = 0.0;
+        float shadowed = 0.0;
         float density;
-        if (ALIGNED == 1u) {
-            for (uint j = 0u; j < LAYERS; ++j) {
-                light += dot(e[j], texelFetch(transfer_tex, ivec3(q, int(transfer_layer(uint(s), LAYERS, j))), 0));
+        for (uint j = 0u; j < LAYERS; ++j) {
+            vec4 t = ALIGNED == 1u
+                ? texelFetch(transfer_tex, ivec3(q, int(transfer_layer(uint(s), LAYERS, j))), 0)
+                : textureLod(transfer_tex, vec3(tile_uv, float(transfer_layer(uint(s), LAYERS, j))), 0.0);
+            light += dot(e[j], t);
+            if (SPECULAR) {
+                uint b = 4u * j;
+                shadowed += dot(vec4(y[b], y[b + 1u], y[b + 2u], y[b + 3u]), t);
             }
+        }
+        if (SPECULAR) {
+            density = shadowed;
+        } else if (ALIGNED == 1u) {
             density = texelFetch(density_tex, ivec3(q, s), 0).r;
         } else {
-            for (uint j = 0u; j < LAYERS; ++j) {
-                light += dot(e[j], textureLod(transfer_tex, vec3(tile_uv, float(transfer_layer(uint(s), LAYERS, j))), 0.0));
-            }
             density = textureLod(density_tex, vec3(tile_uv, float(s)), 0.0).r;
         }
-        imageStore(lit_out, ivec3(p, s), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), density, 0.0, 0.0));
+        imageStore(lit_out, ivec3(p, s), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), clamp(density, -F16_MAX, F16_MAX), 0.0, 0.0));
     }
 }

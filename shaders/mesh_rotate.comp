@@ -1,6 +1,6 @@
 #version 450
-// Once per frame: the world environment rotated into every vertex's surface frame (normal N,
-// tangent T, bitangent B = w N x T, turned to the world by the model matrix), so that
+// Once per frame: the world environment rotated into every vertex's surface frame
+// (surface_frame in mesh_io.glsl: normal N, tangent T, bitangent B = w N x T), so that
 // sum_i e_local,i t_i is the light of the tile's transfer laid down at that vertex
 // (docs/meshes.md). Output: ceil(K/4) vec4 per vertex, zero past K. BANDS is a
 // specialization constant; the normal and tangent streams are the host's vertex buffers.
@@ -27,17 +27,8 @@ void main() {
     uint to = mesh.frames.z + v * mesh.frames.w;
     vec3 n = vec3(normal_data[no], normal_data[no + 1u], normal_data[no + 2u]);
     vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);
-    vec3 N = normalize(mesh_normal_matrix() * n);
-    vec3 T = mat3(mesh.model) * t.xyz;
-    T = T - N * dot(N, T);
-    float len = length(T);
-    // A tangent parallel to the normal: any unit vector across it (the fur's turn is then
-    // arbitrary, its light still upright).
-    T = len > 1e-12 ? T / len : normalize(abs(N.x) < 0.9 ? cross(N, vec3(1, 0, 0)) : cross(N, vec3(0, 1, 0)));
-    float w = (t.w < 0.0 ? -1.0 : 1.0) * float(int(mesh.counts.z));
-    vec3 B = w * cross(N, T);
     // Local direction = F^T world with F = [T B N]: rotate the light by F^T.
-    mat3 R = transpose(mat3(T, B, N));
+    mat3 R = transpose(surface_frame(n, t));
     float c[SH_MAX_COEFFS];
     for (int i = 0; i < SH_MAX_COEFFS; ++i) {
         c[i] = i < BANDS * BANDS ? mesh.e[i >> 2][i & 3] : 0.0;

@@ -2,6 +2,7 @@
 // Mesh shell fragments (MODE and LAYERS set by build.rs), shaded by mesh_shade.glsl; with
 // pc.is_skin = 1 (the floor variant), the opaque skin.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #define SHELL_IO_NO_PUSH
 #define SHELL_IO_NO_FRAME
 #include "shell_io.glsl"
@@ -11,8 +12,10 @@
 
 layout(location = 0) in vec2 tile_uv;
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
+layout(location = 2) in vec3 spec_l;
+layout(location = 3) in vec3 spec_v;
 #if LAYERS > 0
-layout(location = 2) in vec4 env[LAYERS];
+layout(location = 4) in vec4 env[LAYERS];
 #endif
 layout(location = 0) out vec4 colour;
 
@@ -28,5 +31,5 @@ void main() {
         return;
     }
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, mesh.counts.y);
-    colour = mesh_shade(tile_uv, l.light_shell, l.alpha_layer, pc.lod_group != 1u);
+    colour = mesh_shade(tile_uv, l.light_shell, l.alpha_layer, pc.lod_group != 1u, spec_l, spec_v);
 }

@@ -3,21 +3,27 @@
 // world normal to h (s + 1/2) / S (at a level of detail, drawn shell j to its group's middle
 // height: lod.glsl). Tile coordinates are UV * repeat. With LAYERS > 0 (set by
 // build.rs) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
-// dot with the transfer: interpolated across the triangle like any attribute.
+// dot with the transfer: interpolated across the triangle like any attribute. With SPECULAR
+// (strand.glsl) the strand highlight's light and view directions in the vertex's surface frame
+// (surface_frame, from the host's tangent stream) are passed on too.
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
 #include "lod.glsl"
+#include "strand.glsl"
 
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec2 uv;
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
+layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
 
 layout(location = 0) out vec2 tile_uv;
 layout(location = 1) flat out uint drawn;    // the drawn shell j (lod.glsl; at level 0, s)
+layout(location = 2) out vec3 spec_l;        // toward the dominant light, surface frame
+layout(location = 3) out vec3 spec_v;        // toward the eye (unnormalised), surface frame
 #if LAYERS > 0
-layout(location = 2) out vec4 env[LAYERS];
+layout(location = 4) out vec4 env[LAYERS];
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 #endif
 
@@ -29,6 +35,15 @@ void main() {
     vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
     tile_uv = uv * mesh.fur.yz;
     drawn = uint(gl_InstanceIndex);
+    spec_l = vec3(0.0);
+    spec_v = vec3(0.0);
+    if (SPECULAR) {
+        uint to = mesh.frames.z + uint(gl_VertexIndex) * mesh.frames.w;
+        vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);
+        mat3 local = transpose(surface_frame(normal, t));
+        spec_l = local * mesh.light.xyz;
+        spec_v = local * (mesh.eye.xyz - p);
+    }
 #if LAYERS > 0
     for (uint j = 0u; j < uint(LAYERS); ++j) {
         env[j] = local_env[uint(gl_VertexIndex) * uint(LAYERS) + j];

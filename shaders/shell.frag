@@ -8,22 +8,27 @@
 //   this frame.
 // * MODE_FLOOR: the raster floor: one density fetch and a constant colour.
 // Output colour = fur albedo * light / (4 pi) (see shell_io.glsl), alpha = density (at a level of
-// detail, the group's combined opacity: lod.glsl).
+// detail, the group's combined opacity: lod.glsl). With SPECULAR, plus the strand highlight
+// (strand.glsl): its light S = sum_i (E Y_i(d)) t_i / 4pi in the same loop (fragment), the lit
+// texture's g (texture; the density is then fetched), or E / 4pi unshadowed (floor).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
 #include "transfer_layout.glsl"
 #include "lod.glsl"
 #include "tint.glsl"
+#include "strand.glsl"
 
 layout(location = 0) in vec2 tile_uv;
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
+layout(location = 2) in vec3 patch_pos;
 layout(location = 0) out vec4 colour;
 
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;   // r: density per shell
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;  // the bake's texture array
-layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density
+layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density (or S)
 layout(set = 0, binding = 4) uniform sampler2DArray tint_tex;      // rg: value, hue angle
+layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the hairs' mean tangent
 #if MODE == MODE_FRAGMENT
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
 #endif
@@ -38,24 +43,39 @@ void main() {
 #if MODE == MODE_FRAGMENT
     float alpha = texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
     float light = 0.0;
+    float shadowed = 0.0;
     [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        light += dot(frame.e[j], texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, LAYERS, j)))));
+        vec4 t = texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, LAYERS, j))));
+        light += dot(frame.e[j], t);
+        if (SPECULAR) {
+            shadowed += dot(frame.ye[j], t);
+        }
     }
+    float radiance = light * INV_4PI;
+    float spec_light = shadowed * INV_4PI;
 #elif MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(tile_uv, float(shell))).rg;
     float radiance = lit.r;
-    float alpha = pc.lod_group == 1u ? lit.g : texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
+    // With SPECULAR the lit texture's g is S, not the density.
+    float alpha = pc.lod_group == 1u && !SPECULAR ? lit.g : texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
+    float spec_light = lit.g;
 #else
     float alpha = texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
     float radiance = 1.0;
-#endif
-#if MODE == MODE_FRAGMENT
-    float radiance = light * INV_4PI;
+    float spec_light = frame.light.w;
 #endif
     // Negative light (SH ringing) is clamped to 0; very bright light saturates at F16_MAX.
     vec3 albedo = frame.fur_colour.rgb;
     if (TINT) {
         albedo = tint(texture(tint_tex, vec3(tile_uv, float(shell))).rg, albedo);
     }
-    colour = vec4(min(albedo * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
+    vec3 c = albedo * clamp(radiance, 0.0, F16_MAX);
+    // Empty voxels (most of the upper shells) draw nothing: no highlight to compute.
+    if (SPECULAR && alpha > 0.0) {
+        vec3 t = texture(tangent_tex, vec3(tile_uv, float(shell))).xyz;
+        vec3 v = normalize(frame.eye.xyz - patch_pos);
+        float lobe = strand(t, frame.light.xyz, v, frame.strand.x, frame.specular.a);
+        c += frame.specular.rgb * (clamp(spec_light, 0.0, F16_MAX) * lobe);
+    }
+    colour = vec4(min(c, vec3(F16_MAX)), alpha);
 }

@@ -8,6 +8,7 @@
 
 layout(location = 0) out vec2 tile_uv;       // tile coordinates (repeat every 1.0)
 layout(location = 1) flat out uint drawn;    // the drawn shell j (lod.glsl; at level 0, s)
+layout(location = 2) out vec3 patch_pos;     // the strand highlight's view vector (strand.glsl)
 
 void main() {
     // Two triangles: (0,1,2) (2,1,3) over the corners of [-1, 1]^2.
@@ -18,5 +19,6 @@ void main() {
     float z = pc.is_skin == 1u ? 0.0 : l.height * pc.shell_spacing;
     tile_uv = c / pc.tile_size;
     drawn = uint(gl_InstanceIndex);
+    patch_pos = vec3(c, z);
     gl_Position = pc.mvp * vec4(c, z, 1.0);
 }

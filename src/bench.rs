@@ -138,6 +138,7 @@ pub fn lod_frames(
         crate::render::OffscreenOptions {
             lod_levels: levels,
             tint: None,
+            tangents: None,
         },
     )?;
     let mut times = vec![vec![]; levels as usize + 1];
@@ -146,6 +147,7 @@ pub fn lod_frames(
             for (l, t) in times.iter_mut().enumerate() {
                 let f = FrameDesc {
                     lod: l as u32,
+                    specular: None,
                     ..view.frame(env, mode, size[0], size[1])
                 };
                 let (ms, _) = off.render(ctx, &f, false)?;
@@ -165,6 +167,74 @@ pub fn lod_frames(
         .enumerate()
         .map(|(l, t)| (l as u32, lod::shells_at(l as u32, shells), median(t)))
         .collect())
+}
+
+/// Frames without and with the strand highlight ([`crate::render::specular`]) on `view`'s
+/// surface, per mode (fragment, texture, floor): `(off, on)` median GPU ms over `frames`
+/// frames (after 2 untimed). "Off" is a renderer built without tangents (today's pipelines),
+/// "on" one built with `scene`'s hair tangents drawing `scene`'s `[render.specular]` (turned
+/// on); the two alternate frame by frame.
+#[allow(clippy::too_many_arguments)]
+pub fn specular_frames(
+    ctx: &Context,
+    scene: &crate::Scene,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &crate::render::SurfaceView,
+    env: &[f64],
+    size: [u32; 2],
+    frames: u32,
+) -> Result<[(f64, f64); 3]> {
+    use crate::fur::{TangentVolume, VoxelExtras};
+    use crate::render::{Specular, SurfaceView};
+    let mut desc = scene.render.specular.clone();
+    desc.enabled = true;
+    let spec = Specular::from_desc(&desc);
+    let extras = VoxelExtras {
+        tint: None,
+        tangents: Some(TangentVolume::from_scene(scene, vol)),
+    };
+    let mut views = [view.clone(), view.clone()];
+    for (v, s) in views.iter_mut().zip([None, spec]) {
+        match v {
+            SurfaceView::Patch(p) => p.specular = s,
+            SurfaceView::Mesh(m) => m.specular = s,
+        }
+    }
+    let mut offs = vec![];
+    let built = (|| -> Result<()> {
+        for extras in [VoxelExtras::default(), extras] {
+            offs.push(view.offscreen(ctx, vol, transfer, storage, size, &Mode::ALL, &extras)?);
+        }
+        Ok(())
+    })();
+    let mut times = [[vec![], vec![]], [vec![], vec![]], [vec![], vec![]]];
+    let timed = built.and_then(|()| {
+        for round in 0..frames + 2 {
+            for (m, mode) in Mode::ALL.iter().enumerate() {
+                for (k, (v, off)) in views.iter().zip(offs.iter_mut()).enumerate() {
+                    let renderer = off.surface().ok_or_else(|| crate::error::Error::Argument {
+                        field: "Offscreen",
+                        value: "destroyed".into(),
+                        allowed: "a live renderer".into(),
+                    })?;
+                    let f = v.frame(renderer, env, *mode, size, 0.0)?.with_lod(0);
+                    let (ms, _) = off.render_surface(ctx, &f, false)?;
+                    if round >= 2 {
+                        times[m][k].push(ms);
+                    }
+                }
+            }
+        }
+        Ok(())
+    });
+    let mut destroyed = Ok(());
+    for mut o in offs {
+        destroyed = destroyed.and(o.destroy(ctx));
+    }
+    timed?;
+    destroyed?;
+    Ok(times.map(|[off, on]| (median(off), median(on))))
 }
 
 /// Frames of fur on a mesh ([`mesh_frames`]): median GPU milliseconds.
@@ -226,6 +296,7 @@ pub fn mesh_frames(
                 crate::render::OffscreenOptions {
                     lod_levels: view.lod.rule.max_level(),
                     tint: None,
+                    tangents: None,
                 },
             )?;
             offs.push((b, env(b)?, off));

@@ -557,6 +557,15 @@ fn render_animate_and_bench_draw_fur_on_a_mesh() {
         }
     }
     assert!(m["rotation_ms"].as_f64().unwrap() > 0.0);
+    // The strand highlight off and on, on the patch and the mesh, every mode.
+    for surface in ["patch", "mesh"] {
+        for k in ["fragment", "texture", "floor"] {
+            let r = &v["render"]["specular_frame_ms"][surface][k];
+            let (off, on) = (r["off"].as_f64().unwrap(), r["on"].as_f64().unwrap());
+            assert!(off > 0.0 && on > 0.0, "{surface} {k}");
+            assert!((r["on_over_off"].as_f64().unwrap() - on / off).abs() < 1e-9 * on / off);
+        }
+    }
     assert!(m["rotation_and_atlas_ms"].as_f64().unwrap() > m["rotation_ms"].as_f64().unwrap());
     for k in [
         "texture_over_floor",

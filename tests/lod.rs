@@ -55,6 +55,7 @@ fn frames_by_level(
             furprt::render::OffscreenOptions {
                 lod_levels: lod::MAX_LEVELS,
                 tint: None,
+                tangents: None,
             },
         )
         .unwrap();
@@ -183,5 +184,104 @@ fn the_full_count_is_todays_image_bit_for_bit() {
             "{mode:?}: level 0 differs from no levels"
         );
         assert!(levels[1] != plain, "{mode:?}: level 1 draws the same image");
+    }
+}
+
+/// At every level texture mode relights only the shells the level reads (the light shells):
+/// its frame equals fragment mode's, which reads the transfer itself, on the patch and on a
+/// plane mesh, for a light that differs on every shell (1 + s) under white fur. Each frame is
+/// the first of a new renderer, so no earlier frame's light can stand in for a missing one.
+#[test]
+fn texture_mode_relights_the_shells_a_level_reads() {
+    use furprt::mesh::Mesh;
+    use furprt::render::{MeshFrameDesc, MeshSurface};
+    let vol = DensityVolume::filled(8, 8, 12, 1.0, 1.0, 0.15);
+    let plane = vol.width * vol.height;
+    let light: Vec<f64> = (0..vol.voxels())
+        .map(|i| 1.0 + (i / plane) as f64)
+        .collect();
+    let t = Transfer::from_light(&vol, light);
+    let mut scene = Scene::default();
+    scene.render.fur_colour = [1.0; 3];
+    scene.render.skin_colour = [0.0; 3];
+    let sv = SceneView::from_scene(&scene);
+    let quad = Mesh::plane(sv.half_extent, 2).unwrap();
+    let size = [48, 40];
+    let shoot = |on_mesh: bool, mode: Mode, level: u32| {
+        with_gpu(|ctx| {
+            let surface = if on_mesh {
+                Surface::Mesh(MeshSurface {
+                    mesh: &quad,
+                    uv_repeat: [scene.render.repeat as f32; 2],
+                    fins: false,
+                    maps: Default::default(),
+                })
+            } else {
+                Surface::Patch
+            };
+            let options = furprt::render::OffscreenOptions {
+                lod_levels: lod::MAX_LEVELS,
+                tint: None,
+                tangents: None,
+            };
+            let mut off = Offscreen::new_surface(
+                ctx,
+                &vol,
+                &t,
+                Storage::F32,
+                size,
+                &[mode],
+                surface,
+                options,
+            )
+            .unwrap();
+            let frame = if on_mesh {
+                let f = MeshFrameDesc {
+                    model: glam::Mat4::IDENTITY,
+                    view: sv.camera.view(),
+                    proj: sv.camera.proj(size[0] as f32 / size[1] as f32),
+                    viewport: None,
+                    mesh: off.mesh_buffers().unwrap(),
+                    fur_height: (vol.shells as f64 * vol.shell_spacing) as f32,
+                    env: &[1.0],
+                    fur_colour: sv.fur_colour,
+                    skin_colour: sv.skin_colour,
+                    mode,
+                    lod: level,
+                    fins: None,
+                    specular: None,
+                    frame_slot: 0,
+                };
+                off.render_mesh(ctx, &f, true)
+            } else {
+                let f = FrameDesc {
+                    lod: level,
+                    ..sv.frame(&[1.0], mode, size[0], size[1])
+                };
+                off.render(ctx, &f, true)
+            };
+            off.destroy(ctx).unwrap();
+            frame.unwrap().1.unwrap().rgba
+        })
+    };
+    for on_mesh in [false, true] {
+        for level in 1..=lod::MAX_LEVELS {
+            let (a, b) = (
+                shoot(on_mesh, Mode::Texture, level),
+                shoot(on_mesh, Mode::Fragment, level),
+            );
+            let worst = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs() / y.abs().max(1e-2))
+                .fold(0.0f32, f32::max);
+            let lit = b.iter().step_by(4).filter(|v| **v > 0.05).count();
+            println!(
+                "level {level} ({}): texture against fragment, worst relative {worst:.1e}",
+                if on_mesh { "plane" } else { "patch" }
+            );
+            assert!(lit > a.len() / 8, "the fur is lit");
+            assert!(worst < 4.0 * 2f32.powi(-10), "level {level}: {worst}");
+        }
     }
 }

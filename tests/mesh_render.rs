@@ -174,6 +174,7 @@ fn shoot_in(
         mode: s.mode,
         lod: 0,
         fins: None,
+        specular: None,
         frame_slot: 0,
     };
     off.render_mesh(ctx, &frame, true).unwrap().1.unwrap()
@@ -698,7 +699,7 @@ fn golden_default_mesh() {
                 scene.bake.storage,
                 [W, H],
                 &[Mode::Texture],
-                None,
+                &Default::default(),
             )
             .unwrap();
         let f = surface.render(ctx, &mut off, &env, Mode::Texture, [W, H], 0.0);

@@ -360,6 +360,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 modes: &Mode::ALL,
                 lod_levels: 0,
                 tint: None,
+                tangents: None,
             },
         )
         .unwrap();

@@ -42,6 +42,7 @@ fn patch(scene: &Scene, vol: &DensityVolume, tint: Option<&TintVolume>, albedo: 
         let options = OffscreenOptions {
             lod_levels: 0,
             tint,
+            tangents: None,
         };
         let mut off = Offscreen::new_surface(
             ctx,
@@ -105,6 +106,7 @@ fn the_gpu_tint_is_the_rust_tint() {
         let options = OffscreenOptions {
             lod_levels: 0,
             tint,
+            tangents: None,
         };
         shoot_mesh_with(&vol, &t, surface, SIZE, &shot, options)
     };

@@ -12,13 +12,34 @@ layout(set = 0, binding = 2) uniform MeshFrame {
     vec4 skin_colour;
     vec4 fur;             // x: fur height (world units), yz: uv repeat, w: 1 / shells
     uvec4 frames;         // x, y: normal offset and stride; z, w: tangent's (in floats)
-    uvec4 counts;         // x: vertices, y: shells, z: -1 if model mirrors else +1 (as int)
-    vec4 eye;             // the eye in world space (the fins' view angle)
+    uvec4 counts;         // x: vertices, y: shells, z: -1 if model mirrors else +1 (as int),
+                          // w: bands
+    vec4 eye;             // the eye in world space (the fins' view angle, the highlight's)
     uvec4 streams;        // x, y: position offset and stride; z, w: UV's (in floats; fins)
+    vec4 light;           // the strand highlight (strand.glsl): xyz the dominant light's
+                          // direction (world), w its E / 4pi
+    vec4 specular;        // rgb: the highlight's colour (0: none), a: the exponent p
+    vec4 strand;          // x: the tangent's shift toward the normal
 } mesh;
 
 mat3 mesh_normal_matrix() {
     return mat3(mesh.normal_cols[0].xyz, mesh.normal_cols[1].xyz, mesh.normal_cols[2].xyz);
+}
+
+// The surface frame [T B N] in world space of a vertex with mesh-space normal n and tangent t
+// (w: the bitangent's sign): N by the normal matrix, T by the model turned and made
+// perpendicular to N, B = w N x T (w also flipped by a mirroring model). The fur's tile frame
+// (x, y, z) lies along (T, B, N) (docs/meshes.md).
+mat3 surface_frame(vec3 n, vec4 t) {
+    vec3 N = normalize(mesh_normal_matrix() * n);
+    vec3 T = mat3(mesh.model) * t.xyz;
+    T = T - N * dot(N, T);
+    float len = length(T);
+    // A tangent parallel to the normal: any unit vector across it (the fur's turn is then
+    // arbitrary, its light still upright).
+    T = len > 1e-12 ? T / len : normalize(abs(N.x) < 0.9 ? cross(N, vec3(1, 0, 0)) : cross(N, vec3(0, 1, 0)));
+    float w = (t.w < 0.0 ? -1.0 : 1.0) * float(int(mesh.counts.z));
+    return mat3(T, w * cross(N, T), N);
 }
 
 #ifndef MESH_IO_NO_PUSH

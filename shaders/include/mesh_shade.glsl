@@ -5,6 +5,9 @@
 // * MODE_FRAGMENT: light = sum_j dot(env_j, transfer_j): LAYERS transfer fetches.
 // * MODE_TEXTURE: one fetch of the lit atlas (mesh_lit.comp) at the chart UV: (light, density).
 // * MODE_FLOOR: one density fetch and a constant colour (the raster floor).
+// With SPECULAR (strand.glsl), plus the strand highlight from the interpolated surface-frame
+// light and view directions: its light S = E / 4pi * sum_i Y_i(l) t_i (fragment: Y evaluated per
+// fragment), the lit atlas's g (texture; the density is then fetched), or E / 4pi (floor).
 #ifndef FURPRT_MESH_SHADE_GLSL
 #define FURPRT_MESH_SHADE_GLSL
 
@@ -13,29 +16,75 @@ layout(set = 0, binding = 5) uniform sampler2DArray length_map;
 layout(set = 0, binding = 6) uniform sampler2DArray density_map;
 layout(set = 0, binding = 7) uniform sampler2DArray colour_map;
 layout(set = 0, binding = 8) uniform sampler2DArray tint_tex;   // tint.glsl: value, hue angle
+layout(set = 0, binding = 9) uniform sampler2DArray tangent_tex; // xyz: the hairs' mean tangent
 
 #include "tint.glsl"
+#include "strand.glsl"
+#include "sh.glsl"
+
+#if MODE == MODE_FRAGMENT
+// The most bands LAYERS transfer layers hold (bands^2 <= 4 LAYERS): the highlight's Y(d) is
+// evaluated to this compile-time count (so its loops unroll and y is indexed by constants),
+// then zeroed past the frame's bands^2 (mesh.counts.w).
+#if LAYERS >= 16
+#define LAYER_BANDS 8
+#elif LAYERS >= 13
+#define LAYER_BANDS 7
+#elif LAYERS >= 9
+#define LAYER_BANDS 6
+#elif LAYERS >= 7
+#define LAYER_BANDS 5
+#elif LAYERS >= 4
+#define LAYER_BANDS 4
+#elif LAYERS >= 3
+#define LAYER_BANDS 3
+#else
+#define LAYER_BANDS 2
+#endif
+#endif
 
 // The shaded fur at tile coordinates `tile_uv`, lit as shell `shell`, with alpha from density
 // layer `alpha_layer` (with `lod_alpha`; else the shell's own density), then the maps: alpha
 // times the density map, compressed by the length map L (1 - (1 - alpha)^L; skipped at L = 1,
 // so white maps change no bit), colour times the colour map.
-vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha) {
+vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha, vec3 spec_l, vec3 spec_v) {
 #if MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(tile_uv / mesh.fur.yz, float(shell))).rg;
-    float alpha = lod_alpha ? texture(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
+    // With SPECULAR the atlas's g is S, not the density.
+    float alpha = lod_alpha || SPECULAR ? texture(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
     float radiance = lit.r;
+    float spec_light = lit.g;
 #else
     float alpha = texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
 #endif
 #if MODE == MODE_FRAGMENT
+    float y[SH_MAX_COEFFS];
+    [[unroll]] for (int i = 0; i < SH_MAX_COEFFS; ++i) {
+        y[i] = 0.0;
+    }
+    // Empty voxels (most of the upper shells) draw nothing: no highlight to compute.
+    if (SPECULAR && alpha > 0.0 && dot(spec_l, spec_l) > 0.0) {
+        sh_eval(normalize(spec_l), LAYER_BANDS, y);
+        int k = int(mesh.counts.w * mesh.counts.w);
+        [[unroll]] for (int i = 0; i < LAYER_BANDS * LAYER_BANDS; ++i) {
+            y[i] = i < k ? y[i] : 0.0;
+        }
+    }
     float light = 0.0;
-    for (uint j = 0u; j < uint(LAYERS); ++j) {
-        light += dot(env[j], texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j)))));
+    float shadowed = 0.0;
+    [[unroll]] for (uint j = 0u; j < uint(LAYERS); ++j) {
+        vec4 t = texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j))));
+        light += dot(env[j], t);
+        if (SPECULAR) {
+            uint b = 4u * j;
+            shadowed += dot(vec4(y[b], y[b + 1u], y[b + 2u], y[b + 3u]), t);
+        }
     }
     float radiance = light * INV_4PI;
+    float spec_light = mesh.light.w * shadowed;
 #elif MODE == MODE_FLOOR
     float radiance = 1.0;
+    float spec_light = mesh.light.w;
 #endif
     vec3 chart = vec3(tile_uv / mesh.fur.yz, 0.0);
     float len = texture(length_map, chart).r;
@@ -48,7 +97,13 @@ vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha) {
         albedo = tint(texture(tint_tex, vec3(tile_uv, float(shell))).rg, albedo);
     }
     albedo *= texture(colour_map, chart).rgb;
-    return vec4(min(albedo * clamp(radiance, 0.0, F16_MAX), vec3(F16_MAX)), alpha);
+    vec3 c = albedo * clamp(radiance, 0.0, F16_MAX);
+    if (SPECULAR && alpha > 0.0 && dot(spec_l, spec_l) > 0.0 && dot(spec_v, spec_v) > 0.0) {
+        vec3 t = texture(tangent_tex, vec3(tile_uv, float(shell))).xyz;
+        float lobe = strand(t, normalize(spec_l), normalize(spec_v), mesh.strand.x, mesh.specular.a);
+        c += mesh.specular.rgb * (clamp(spec_light, 0.0, F16_MAX) * lobe);
+    }
+    return vec4(min(c, vec3(F16_MAX)), alpha);
 }
 
 #endif

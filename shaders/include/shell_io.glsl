@@ -27,11 +27,17 @@ layout(push_constant) uniform Push {
 #endif
 
 #ifndef SHELL_IO_NO_FRAME
-// Per frame: SH coefficients of the environment, packed by 4 (K <= 64), and the colours.
+// Per frame: SH coefficients of the environment, packed by 4 (K <= 64), the colours, and the
+// strand highlight's terms (strand.glsl; src/render/specular.rs).
 layout(set = 0, binding = 3) uniform Frame {
     vec4 e[16];
     vec4 fur_colour;
     vec4 skin_colour;
+    vec4 ye[16];         // E Y_i(d): the dominant light's coefficients, packed by 4
+    vec4 light;          // xyz: its direction d in patch space, w: E / 4pi
+    vec4 eye;            // xyz: the eye in patch space
+    vec4 specular;       // rgb: the highlight's colour (0: none), a: the exponent p
+    vec4 strand;         // x: the tangent's shift toward the normal
 } frame;
 #endif
 

@@ -165,9 +165,11 @@ fn frames(
     desc: &SweepDesc,
     timed: u32,
 ) -> Result<(Vec<f32>, f64)> {
-    // Every shell: the sweep measures the light's error, not a level of detail's.
+    // Every shell and no highlight: the sweep measures the light's error, not a level of
+    // detail's or the highlight's.
     let frame = crate::render::FrameDesc {
         lod: 0,
+        specular: None,
         ..sv.frame(e, mode, desc.width, desc.height)
     };
     let (_, first) = off.render(ctx, &frame, true)?;

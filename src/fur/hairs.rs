@@ -45,6 +45,17 @@ impl Hair {
             0.5 * width,
         ))
     }
+
+    /// The unit tangent (growth direction) at height `z` (world units), in the tile's frame
+    /// (`x`, `y` along the texels, `z` the skin normal): the derivative of the centre,
+    /// `(κ z · dir, 1)`, normalised. It does not depend on the texel size.
+    #[inline]
+    pub fn tangent(&self, z: f64) -> [f64; 3] {
+        let s = self.curvature * z;
+        let (x, y) = (s * self.curl_dir[0], s * self.curl_dir[1]);
+        let n = (x * x + y * y + 1.0).sqrt();
+        [x / n, y / n, 1.0 / n]
+    }
 }
 
 /// All hairs of a layer, deterministically from `(seed, layer_index)`.

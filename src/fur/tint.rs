@@ -120,13 +120,7 @@ mod tests {
 
     #[test]
     fn tints_are_seeded_weighted_means_and_absent_without_variation() {
-        let mut scene = Scene::default();
-        scene.volume.width = 16;
-        scene.volume.height = 16;
-        scene.volume.shells = 8;
-        for l in &mut scene.layers {
-            l.count /= 20;
-        }
+        let mut scene = crate::fur::small_test_scene();
         let vol = DensityVolume::from_scene(&scene);
         assert!(TintVolume::from_scene(&scene, &vol).is_none());
         scene.render.value_jitter = 0.3;

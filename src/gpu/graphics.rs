@@ -15,8 +15,9 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Vertex and fragment SPIR-V (any alignment).
     pub vert: &'a [u8],
     pub frag: &'a [u8],
-    /// Specialization constants `constant_id = 0, 1, …` of the fragment stage.
-    pub frag_specialization: &'a [u32],
+    /// Specialization constants `constant_id = 0, 1, …` of both stages (a stage that declares
+    /// no constant of an id ignores it).
+    pub specialization: &'a [u32],
     pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
     pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
     /// Faces culled; front faces wind counter-clockwise in the framebuffer.
@@ -104,10 +105,10 @@ impl Context {
                 return Err(e);
             }
         };
-        let spec = Specialization::new(desc.frag_specialization);
+        let spec = Specialization::new(desc.specialization);
         let spec_info = spec.info();
         let stages = [
-            main_stage(vk::ShaderStageFlags::VERTEX, vert, None),
+            main_stage(vk::ShaderStageFlags::VERTEX, vert, spec_info.as_ref()),
             main_stage(vk::ShaderStageFlags::FRAGMENT, frag, spec_info.as_ref()),
         ];
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()

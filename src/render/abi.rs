@@ -20,13 +20,24 @@ pub(super) struct ShellPush {
 }
 
 /// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
-/// by 4), `vec4 fur_colour`, `vec4 skin_colour`.
+/// by 4), `vec4 fur_colour`, `vec4 skin_colour`, then the strand highlight's terms
+/// (`super::specular`).
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub(super) struct FrameUniform {
     pub(super) e: [f32; 64],
     pub(super) fur_colour: [f32; 4],
     pub(super) skin_colour: [f32; 4],
+    /// `E Y_i(d)`, the dominant light's coefficients.
+    pub(super) ye: [f32; 64],
+    /// Its direction (patch space) and `E / 4π`.
+    pub(super) light: [f32; 4],
+    /// The eye in patch space.
+    pub(super) eye: [f32; 4],
+    /// The highlight's colour (0: none) and exponent.
+    pub(super) specular: [f32; 4],
+    /// The tangent's shift, then 0.
+    pub(super) strand: [f32; 4],
 }
 
 /// Bytes of the `Frame` uniform block.
@@ -42,9 +53,14 @@ const _: () = {
     assert!(offset_of!(ShellPush, is_skin) == 80);
     assert!(offset_of!(ShellPush, lod_group) == 84);
     assert!(offset_of!(ShellPush, shells) == 92);
-    assert!(size_of::<FrameUniform>() == 16 * 16 + 32);
+    assert!(size_of::<FrameUniform>() == 2 * 16 * 16 + 6 * 16);
     assert!(offset_of!(FrameUniform, fur_colour) == 256);
     assert!(offset_of!(FrameUniform, skin_colour) == 272);
+    assert!(offset_of!(FrameUniform, ye) == 288);
+    assert!(offset_of!(FrameUniform, light) == 544);
+    assert!(offset_of!(FrameUniform, eye) == 560);
+    assert!(offset_of!(FrameUniform, specular) == 576);
+    assert!(offset_of!(FrameUniform, strand) == 592);
 };
 
 impl FrameUniform {
@@ -58,5 +74,22 @@ impl FrameUniform {
         u.fur_colour[..3].copy_from_slice(&fur);
         u.skin_colour[..3].copy_from_slice(&skin);
         u
+    }
+
+    /// With the strand highlight `spec` for a patch-space `eye` (`None`: the colour stays 0).
+    pub(super) fn with_specular(
+        mut self,
+        env: &[f64],
+        eye: [f32; 4],
+        spec: Option<&super::Specular>,
+    ) -> FrameUniform {
+        let Some(s) = spec else {
+            return self;
+        };
+        (self.ye, self.light) = super::specular::light_terms(env);
+        self.eye = eye;
+        self.specular = [s.colour[0], s.colour[1], s.colour[2], s.exponent];
+        self.strand = [s.shift, 0.0, 0.0, 0.0];
+        self
     }
 }

@@ -17,6 +17,7 @@ pub mod lod;
 pub mod mesh;
 mod resources;
 pub mod shells;
+pub mod specular;
 mod surface;
 mod view;
 
@@ -28,6 +29,7 @@ pub use mesh::{
     MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload, SurfaceMaps,
 };
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
+pub use specular::Specular;
 pub use surface::{
     MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, TransferArray,
 };
@@ -67,6 +69,19 @@ pub struct OffscreenOptions<'a> {
     pub lod_levels: u32,
     /// Per-hair colour variation ([`ShellRendererDesc::tint`]).
     pub tint: Option<&'a crate::fur::TintVolume>,
+    /// Hair tangents for the strand highlight ([`ShellRendererDesc::tangents`]).
+    pub tangents: Option<&'a crate::fur::TangentVolume>,
+}
+
+impl<'a> OffscreenOptions<'a> {
+    /// `lod_levels` and what `extras` hold.
+    pub fn new(lod_levels: u32, extras: &'a crate::fur::VoxelExtras) -> OffscreenOptions<'a> {
+        OffscreenOptions {
+            lod_levels,
+            tint: extras.tint.as_ref(),
+            tangents: extras.tangents.as_ref(),
+        }
+    }
 }
 
 /// The standalone renderer: transfer array, shell renderer and its own render target.
@@ -222,6 +237,7 @@ impl Offscreen {
                     modes,
                     lod_levels: options.lod_levels,
                     tint: options.tint,
+                    tangents: options.tangents,
                 },
                 surface,
             },

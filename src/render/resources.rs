@@ -73,6 +73,18 @@ pub(super) fn check_lod_levels(field: &'static str, levels: u32) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a frame's highlight on a renderer built without tangents.
+pub(super) fn check_specular(field: &'static str, built: bool, asked: bool) -> Result<()> {
+    if asked && !built {
+        return Err(Error::Argument {
+            field,
+            value: "a highlight".into(),
+            allowed: "None: the renderer was built without tangents (its desc's `tangents`)".into(),
+        });
+    }
+    Ok(())
+}
+
 /// Refuses a uniform slot (`field`) outside `0..FRAMES_IN_FLIGHT`.
 pub(super) fn check_slot(field: &'static str, slot: usize) -> Result<()> {
     if slot >= FRAMES_IN_FLIGHT {
@@ -160,39 +172,76 @@ pub(super) fn staged_array(
     }
 }
 
-/// The per-voxel tint (`fur::tint`) as `RG16F`, one layer per shell, and its staging buffer;
-/// without one, a 1×1×1 array holding the identity `(1, 0)` (every binding of a set is written:
-/// `Quirks`; the shaders then skip the tint by a specialization constant).
-pub(super) struct TintArray {
+/// An optional per-voxel array beside the density (the tint, `fur::tint`, as `RG16F`; the hair
+/// tangents, `fur::tangent`, as `RGBA16F`), one layer per shell, and its staging buffer;
+/// without one, a 1×1×1 array holding the neutral texel (every binding of a set is written:
+/// `Quirks`; the shaders then skip it by a specialization constant).
+pub(super) struct VoxelArray {
     pub(super) image: Option<Image>,
     staging: Option<Buffer>,
-    /// A tint was given (the shaders' `TINT` constant).
+    /// Data was given (the shaders' `TINT` or `SPECULAR` constant).
     pub(super) on: bool,
 }
 
-impl TintArray {
-    pub(super) fn new(
+impl VoxelArray {
+    /// `RG16F` `(value, angle)`; neutral `(1, 0)`.
+    pub(super) fn tint(
         ctx: &Context,
         tint: Option<&crate::fur::TintVolume>,
         name: &str,
-    ) -> Result<TintArray> {
-        let identity = [[1.0f32, 0.0]];
-        let (w, h, layers, texels) = match tint {
-            Some(t) => (t.width, t.height, t.shells, &t.data[..]),
-            None => (1, 1, 1, &identity[..]),
-        };
-        check_array_layers(ctx, "volume.shells", "tint array layers", layers as u32)?;
+    ) -> Result<VoxelArray> {
+        let data = tint.map(|t| ([t.width, t.height, t.shells], t.data.as_flattened()));
+        Self::new(ctx, name, vk::Format::R16G16_SFLOAT, 2, data, &[1.0, 0.0])
+    }
+
+    /// `RGBA16F` `(t_x, t_y, t_z, 0)`; neutral the normal.
+    pub(super) fn tangents(
+        ctx: &Context,
+        tangents: Option<&crate::fur::TangentVolume>,
+        name: &str,
+    ) -> Result<VoxelArray> {
+        let padded: Option<Vec<f32>> = tangents.map(|t| {
+            t.data
+                .iter()
+                .flat_map(|v| [v[0], v[1], v[2], 0.0])
+                .collect()
+        });
+        let data = tangents
+            .zip(padded.as_deref())
+            .map(|(t, p)| ([t.width, t.height, t.shells], p));
+        let neutral = [0.0, 0.0, 1.0, 0.0];
+        Self::new(
+            ctx,
+            name,
+            vk::Format::R16G16B16A16_SFLOAT,
+            4,
+            data,
+            &neutral,
+        )
+    }
+
+    /// `components` f32 per texel of `data` (size, texels), or the one `neutral` texel.
+    fn new(
+        ctx: &Context,
+        name: &str,
+        format: vk::Format,
+        components: usize,
+        data: Option<([usize; 3], &[f32])>,
+        neutral: &[f32],
+    ) -> Result<VoxelArray> {
+        let ([w, h, layers], texels) = data.unwrap_or(([1, 1, 1], neutral));
+        debug_assert_eq!(texels.len(), w * h * layers * components);
+        check_array_layers(ctx, "volume.shells", "voxel array layers", layers as u32)?;
         let bytes: Vec<u8> = texels
             .iter()
-            .flatten()
             .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
             .collect();
         let size = [w as u32, h as u32, layers as u32];
-        let (staging, image) = staged_array(ctx, name, size, vk::Format::R16G16_SFLOAT, &bytes)?;
-        Ok(TintArray {
+        let (staging, image) = staged_array(ctx, name, size, format, &bytes)?;
+        Ok(VoxelArray {
             image: Some(image),
             staging: Some(staging),
-            on: tint.is_some(),
+            on: data.is_some(),
         })
     }
 

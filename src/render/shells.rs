@@ -72,6 +72,10 @@ pub struct ShellRendererDesc<'a> {
     pub lod_levels: u32,
     /// Per-hair colour variation over the volume (`fur::TintVolume::from_scene`); `None`: none.
     pub tint: Option<&'a crate::fur::TintVolume>,
+    /// The hairs' tangents over the volume (`fur::TangentVolume::from_scene`), which the strand
+    /// highlight needs ([`super::specular`]); `None`: frames draw none, and the pipelines are
+    /// the plain ones.
+    pub tangents: Option<&'a crate::fur::TangentVolume>,
 }
 
 /// Per-frame parameters.
@@ -95,6 +99,8 @@ pub struct FrameDesc<'a> {
     /// The level of detail: draw `ceil(S / 2^lod)` shells (0: every shell; at most
     /// [`ShellRendererDesc::lod_levels`]; [`super::lod`]).
     pub lod: u32,
+    /// The strand highlight ([`super::specular`]; needs [`ShellRendererDesc::tangents`]).
+    pub specular: Option<super::Specular>,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
 }
@@ -121,7 +127,8 @@ pub struct ShellRenderer {
     modes: [bool; 3],
     /// The levels of detail built.
     lod_levels: u32,
-    tint: Option<resources::TintArray>,
+    tint: Option<resources::VoxelArray>,
+    tangents: Option<resources::VoxelArray>,
 }
 
 /// The error of a call on a renderer after [`ShellRenderer::destroy`].
@@ -180,6 +187,7 @@ impl ShellRenderer {
             modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
             lod_levels: desc.lod_levels,
             tint: None,
+            tangents: None,
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -198,10 +206,15 @@ impl ShellRenderer {
             resources::density_array(ctx, vol, desc.lod_levels, "furprt density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
-        self.tint = Some(resources::TintArray::new(
+        self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
             "furprt tint array",
+        )?);
+        self.tangents = Some(resources::VoxelArray::tangents(
+            ctx,
+            desc.tangents,
+            "furprt tangent array",
         )?);
         let texture = self.modes[Mode::index(Mode::Texture)];
         if texture {
@@ -231,6 +244,7 @@ impl ShellRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::UNIFORM_BUFFER, all),
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
         ];
         self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
         self.graphics_layout = ctx.create_pipeline_layout(
@@ -240,12 +254,15 @@ impl ShellRenderer {
             all,
         )?;
 
-        // The layer count specializes the shaders that loop over the transfer layers.
-        // And whether a tint is drawn (`tint.glsl`'s TINT, constant 1).
+        // The layer count specializes the shaders that loop over the transfer layers (constant
+        // 0); then whether a tint is drawn (`tint.glsl`'s TINT, 1) and a highlight
+        // (`strand.glsl`'s SPECULAR, 2).
         let on = self.tint.as_ref().is_some_and(|t| t.on) as u32;
+        let spec = self.tangents.as_ref().is_some_and(|t| t.on) as u32;
         let layers = [
             crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32,
             on,
+            spec,
         ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
@@ -259,10 +276,14 @@ impl ShellRenderer {
             ),
             (
                 shaders::SHELL_TEXTURE,
-                &[0, on][..],
+                &[0, on, spec][..],
                 "furprt shells (texture mode)",
             ),
-            (shaders::SHELL_FLOOR, &[0, on][..], "furprt shells (floor)"),
+            (
+                shaders::SHELL_FLOOR,
+                &[0, on, spec][..],
+                "furprt shells (floor)",
+            ),
         ]
         .into_iter()
         .enumerate()
@@ -282,8 +303,9 @@ impl ShellRenderer {
                     T::STORAGE_IMAGE,
                     T::UNIFORM_BUFFER,
                 ],
-                push_constant_bytes: 0,
-                specialization: &layers[..1],
+                // The level's group size (`lod.glsl`).
+                push_constant_bytes: 4,
+                specialization: &[layers[0], 0, spec],
             })?);
         }
 
@@ -292,7 +314,7 @@ impl ShellRenderer {
             "furprt shells descriptors",
             2 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 6 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 7 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_IMAGE, n),
             ],
@@ -319,6 +341,11 @@ impl ShellRenderer {
         let (i_density, i_transfer) = (sampled(density.view), sampled(desc.transfer_view));
         let i_tint = sampled(
             self.tint
+                .as_ref()
+                .map_or(vk::ImageView::null(), |t| t.view()),
+        );
+        let i_tangents = sampled(
+            self.tangents
                 .as_ref()
                 .map_or(vk::ImageView::null(), |t| t.view()),
         );
@@ -356,6 +383,7 @@ impl ShellRenderer {
                 img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
                 frame_write(g),
                 img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
+                img(g, 5, T::COMBINED_IMAGE_SAMPLER, &i_tangents),
             ];
             match (&i_lit, ctx.quirks.write_every_binding) {
                 (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
@@ -382,7 +410,7 @@ impl ShellRenderer {
         ctx: &Context,
         desc: &ShellRendererDesc<'_>,
         frag_spv: &[u8],
-        frag_specialization: &[u32],
+        specialization: &[u32],
         blended: bool,
         name: &str,
     ) -> Result<vk::Pipeline> {
@@ -390,7 +418,7 @@ impl ShellRenderer {
             name,
             vert: shaders::SHELL_VERT,
             frag: frag_spv,
-            frag_specialization,
+            specialization,
             vertex_bindings: &[],
             vertex_attributes: &[],
             cull: vk::CullModeFlags::NONE,
@@ -416,7 +444,9 @@ impl ShellRenderer {
         let fields = ("FrameDesc::lod", "ShellRendererDesc::lod_levels");
         resources::check_lod(fields, self.lod_levels, frame.lod)?;
         let fields = ("FrameDesc::mode", "ShellRendererDesc::modes");
-        resources::check_mode(fields, &self.modes, frame.mode)
+        resources::check_mode(fields, &self.modes, frame.mode)?;
+        let built = self.tangents.as_ref().is_some_and(|t| t.on);
+        resources::check_specular("FrameDesc::specular", built, frame.specular.is_some())
     }
 
     /// Records the density upload (see the recording contract).
@@ -441,7 +471,7 @@ impl ShellRenderer {
         unsafe {
             crate::gpu::memory::record_buffer_to_image(d, cmd, staging, density);
             barrier::record(d, cmd, &[], &images);
-            if let Some(t) = &self.tint {
+            for t in self.tint.iter().chain(&self.tangents) {
                 t.record_upload(d, cmd);
             }
         }
@@ -473,7 +503,12 @@ impl ShellRenderer {
                 allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
             });
         }
-        let u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour);
+        let eye = super::specular::eye_in(frame.view * frame.model);
+        let u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour).with_specular(
+            frame.env,
+            eye,
+            frame.specular.as_ref(),
+        );
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
         if frame.mode != Mode::Texture {
             return Ok(());
@@ -499,8 +534,12 @@ impl ShellRenderer {
                 d,
                 cmd,
                 self.lit_sets[frame.frame_slot],
-                &[],
-                [w.div_ceil(8), h.div_ceil(8), shells],
+                &lod::group(frame.lod).to_le_bytes(),
+                [
+                    w.div_ceil(8),
+                    h.div_ceil(8),
+                    lod::shells_at(frame.lod, shells),
+                ],
             );
             barrier::record(
                 d,
@@ -596,7 +635,7 @@ impl ShellRenderer {
         for i in [self.density.take(), self.lit.take()].into_iter().flatten() {
             result = result.and(ctx.destroy_image(i));
         }
-        if let Some(mut t) = self.tint.take() {
+        for mut t in self.tint.take().into_iter().chain(self.tangents.take()) {
             result = result.and(t.destroy(ctx));
         }
         if let Some(p) = self.lit_pipeline.take() {

@@ -119,6 +119,7 @@ impl SurfaceRenderer {
                         modes: b.modes,
                         lod_levels: b.lod_levels,
                         tint: b.tint,
+                        tangents: b.tangents,
                         fins: fins.then_some(crate::render::mesh::MeshGeometry {
                             positions: &mesh.positions,
                             indices: &mesh.indices,

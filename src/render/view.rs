@@ -21,6 +21,8 @@ pub struct SceneView {
     pub skin_colour: [f32; 3],
     /// `[render.lod]`, with the fur's height and shell count it is applied to.
     pub lod: LodView,
+    /// `[render.specular]`; `None`: off.
+    pub specular: Option<super::Specular>,
 }
 
 /// A scene's level-of-detail rule and what it is applied to.
@@ -58,6 +60,7 @@ impl SceneView {
                 fur_height: scene.fur_height() as f32,
                 shells: scene.volume.shells,
             },
+            specular: super::Specular::from_desc(&scene.render.specular),
         }
     }
 
@@ -74,6 +77,7 @@ impl SceneView {
             skin_colour: self.skin_colour,
             mode,
             lod: self.lod.level(&self.camera, height),
+            specular: self.specular,
             frame_slot: 0,
         }
     }
@@ -114,6 +118,8 @@ pub struct MeshView {
     pub fins: Option<f32>,
     /// `mesh.length_map`, `mesh.density_map`, `mesh.colour_map`, read.
     pub maps: MeshMaps,
+    /// `[render.specular]`; `None`: off.
+    pub specular: Option<super::Specular>,
 }
 
 /// A mesh's maps, read from their files ([`super::SurfaceMaps`]).
@@ -214,6 +220,7 @@ impl MeshView {
             },
             fins: scene.render.fins.then_some(scene.render.fin_fade as f32),
             maps: MeshMaps::from_scene(scene, base_dir)?,
+            specular: patch.specular,
         }))
     }
 
@@ -240,6 +247,7 @@ impl MeshView {
             mode,
             lod: self.lod.level(&self.camera, height),
             fins: self.fins,
+            specular: self.specular,
             frame_slot: 0,
         }
     }
@@ -300,7 +308,7 @@ impl SurfaceView {
     }
 
     /// An offscreen renderer of this surface for `modes` at `size`, with the levels of detail
-    /// its rule can pick and the per-hair `tint`, if any.
+    /// its rule can pick and the scene's `extras` (tint, tangents), if any.
     #[allow(clippy::too_many_arguments)]
     pub fn offscreen(
         &self,
@@ -310,12 +318,9 @@ impl SurfaceView {
         storage: crate::scene::Storage,
         size: [u32; 2],
         modes: &[Mode],
-        tint: Option<&crate::fur::TintVolume>,
+        extras: &crate::fur::VoxelExtras,
     ) -> Result<super::Offscreen> {
-        let options = super::OffscreenOptions {
-            lod_levels: self.lod().rule.max_level(),
-            tint,
-        };
+        let options = super::OffscreenOptions::new(self.lod().rule.max_level(), extras);
         super::Offscreen::new_surface(
             ctx,
             vol,

@@ -209,6 +209,34 @@ pub struct RenderSettings {
     /// and turned about grey by up to `± hue_jitter_deg`, seeded. 0 and 0: none.
     pub value_jitter: f64,
     pub hue_jitter_deg: f64,
+    /// A strand highlight (`[render.specular]`).
+    pub specular: SpecularDesc,
+}
+
+/// `[render.specular]`: a Kajiya–Kay highlight along each voxel's hair tangent, lit by the
+/// environment's dominant direction and shadowed by the transfer (`render::specular`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpecularDesc {
+    /// Off by default: the paper's albedo × light.
+    pub enabled: bool,
+    /// The highlight's colour (linear, like `render.fur_colour`); it scales the light.
+    pub colour: [f64; 3],
+    /// The lobe's exponent `p` in `sin(T, H)^p`.
+    pub exponent: f64,
+    /// The tangent tilted toward the skin normal, `T' = normalize(T + shift N)`.
+    pub shift: f64,
+}
+
+impl Default for SpecularDesc {
+    fn default() -> Self {
+        SpecularDesc {
+            enabled: false,
+            colour: [0.3, 0.3, 0.3],
+            exponent: 60.0,
+            shift: 0.0,
+        }
+    }
 }
 
 /// How a frame's shell level of detail is chosen (`render::lod`).
@@ -271,6 +299,7 @@ impl Default for RenderSettings {
             fin_fade: 0.3,
             value_jitter: 0.0,
             hue_jitter_deg: 0.0,
+            specular: SpecularDesc::default(),
         }
     }
 }
@@ -567,6 +596,7 @@ impl Scene {
         for (name, col) in [
             ("render.fur_colour", r.fur_colour),
             ("render.skin_colour", r.skin_colour),
+            ("render.specular.colour", r.specular.colour),
         ] {
             for (i, v) in col.iter().enumerate() {
                 c.real(&format!("{name}[{i}]"), *v, 0.0, 1e3)?;
@@ -577,6 +607,8 @@ impl Scene {
         c.real("render.fin_fade", r.fin_fade, 0.0, 1.0)?;
         c.real("render.value_jitter", r.value_jitter, 0.0, 1.0)?;
         c.real("render.hue_jitter_deg", r.hue_jitter_deg, 0.0, 180.0)?;
+        c.real("render.specular.exponent", r.specular.exponent, 1.0, 1e4)?;
+        c.real("render.specular.shift", r.specular.shift, -1.0, 1.0)?;
         // render::lod::MAX_LEVELS (the scene layer cannot name render).
         c.int("render.lod.level", r.lod.level as u64, 0, 3)?;
         c.int("render.lod.max_level", r.lod.max_level as u64, 0, 3)?;

@@ -28,6 +28,7 @@
 //! The GLSL twin of this module (arriving with the GPU bake) is tested against it.
 
 pub mod directions;
+pub mod dominant;
 pub mod quadrature;
 pub mod rotation;
 

@@ -97,6 +97,7 @@ pub fn shoot_mesh_with(
             mode: shot.mode,
             lod: 0,
             fins: shot.fins,
+            specular: None,
             frame_slot: 0,
         };
         let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();

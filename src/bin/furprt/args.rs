@@ -55,6 +55,9 @@ pub struct ViewArgs {
     /// Fins on a mesh's edges (default: the scene's render.fins).
     #[arg(long, value_enum)]
     pub fins: Option<OnOff>,
+    /// The strand highlight (default: the scene's render.specular.enabled).
+    #[arg(long, value_enum)]
+    pub specular: Option<OnOff>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -89,6 +92,7 @@ impl ViewArgs {
             mesh: Some(mesh),
             lod: None,
             fins: None,
+            specular: None,
         }
     }
 
@@ -105,6 +109,9 @@ impl ViewArgs {
         }
         if let Some(f) = self.fins {
             scene.render.fins = f == OnOff::On;
+        }
+        if let Some(s) = self.specular {
+            scene.render.specular.enabled = s == OnOff::On;
         }
         if let Some(l) = self.lod {
             scene.render.lod.rule = furprt::scene::LodKind::Fixed;

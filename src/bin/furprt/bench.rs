@@ -160,7 +160,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     let project_ms = median(project);
     let e = env.project(&basis, &desc.directions);
     let sv = SceneView::from_scene(&scene);
-    let tint = furprt::fur::TintVolume::from_scene(&scene, &vol);
+    let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
     let mut off = Offscreen::new_surface(
         &ctx,
         &vol,
@@ -169,10 +169,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         [w, h],
         &Mode::ALL,
         render::Surface::Patch,
-        render::OffscreenOptions {
-            lod_levels: sv.lod.rule.max_level(),
-            tint: tint.as_ref(),
-        },
+        render::OffscreenOptions::new(sv.lod.rule.max_level(), &extras),
     )?;
     let mut times = std::collections::BTreeMap::new();
     let result = (|| -> Result<()> {
@@ -222,6 +219,37 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             )?)
         }
     };
+    eprintln!(
+        "bench: the strand highlight off and on, 3 modes, {frames} frames each at {w}×{h} ..."
+    );
+    let mut surfaces = vec![("patch", render::SurfaceView::Patch(sv.clone()))];
+    if let Some(v) = &mesh_view {
+        surfaces.push(("mesh", render::SurfaceView::Mesh(v.clone())));
+    }
+    let mut specular = serde_json::Map::new();
+    let mut specular_rows = vec![];
+    for (name, view) in &surfaces {
+        let t = bench::specular_frames(
+            &ctx,
+            &scene,
+            &vol,
+            (&transfer, scene.bake.storage),
+            view,
+            &e,
+            [w, h],
+            frames,
+        )?;
+        let mut per_mode = serde_json::Map::new();
+        for (mode, (off, on)) in Mode::ALL.iter().zip(t) {
+            let key = format!("{mode:?}").to_lowercase();
+            per_mode.insert(
+                key.clone(),
+                serde_json::json!({ "off": off, "on": on, "on_over_off": on / off }),
+            );
+            specular_rows.push((*name, key, off, on));
+        }
+        specular.insert(name.to_string(), per_mode.into());
+    }
     fail_on_validation(&ctx)?;
     let mesh_json = mesh_bench
         .as_ref()
@@ -271,6 +299,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 "level": level, "shells": shells, "ms": ms, "mode": format!("{mode:?}").to_lowercase(),
             })).collect::<Vec<_>>(),
             "mesh": mesh_json,
+            "specular_frame_ms": specular,
         },
     });
     if json {
@@ -340,6 +369,12 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
         if let Some(m) = &mesh_bench {
             print_mesh(m);
+        }
+        for (surface, mode, off, on) in &specular_rows {
+            println!(
+                "highlight, {surface:<5} {mode:<8} {off:8.1} ms off, {on:8.1} ms on   (on / off = {:.2})",
+                on / off
+            );
         }
     }
     Ok(())

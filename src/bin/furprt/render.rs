@@ -37,9 +37,9 @@ pub fn render(
         .rotated(render::light_rotation(light_angle));
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
-    let tint = furprt::fur::TintVolume::from_scene(&scene, &vol);
-    let (modes, tint) = (&[mode], tint.as_ref());
-    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], modes, tint)?;
+    let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
+    let (modes, extras) = (&[mode], &extras);
+    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], modes, extras)?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let prepare_ms = off.last_prepare_ms();
     let destroyed = off.destroy(&ctx);
@@ -100,9 +100,9 @@ pub fn animate(
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);
-    let tint = furprt::fur::TintVolume::from_scene(&scene, &vol);
-    let (modes, tint) = (&[mode], tint.as_ref());
-    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], modes, tint)?;
+    let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
+    let (modes, extras) = (&[mode], &extras);
+    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], modes, extras)?;
     let still = env.project(&basis, &desc.directions);
     let mut images = vec![];
     let result = (|| -> Result<()> {

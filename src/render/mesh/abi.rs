@@ -18,12 +18,17 @@ pub(super) struct MeshUniform {
     pub(super) fur: [f32; 4],
     /// Normal offset and stride, tangent offset and stride, in floats.
     pub(super) frames: [u32; 4],
-    /// Vertices, shells, the model's handedness (±1 as i32), 0.
+    /// Vertices, shells, the model's handedness (±1 as i32), bands.
     pub(super) counts: [u32; 4],
     /// The eye in world space (w unused): the fins' view angle.
     pub(super) eye: [f32; 4],
     /// Position offset and stride, UV offset and stride, in floats (the fins read them).
     pub(super) streams: [u32; 4],
+    /// The strand highlight (`super::super::specular`): the dominant light's world direction
+    /// and `E / 4π`, the colour (0: none) and exponent, the tangent's shift.
+    pub(super) light: [f32; 4],
+    pub(super) specular: [f32; 4],
+    pub(super) strand: [f32; 4],
 }
 
 /// `mesh_io.glsl`'s push-constant block `MeshPush`.
@@ -42,7 +47,7 @@ pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as
 
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<MeshUniform>() == 544);
+    assert!(size_of::<MeshUniform>() == 592);
     assert!(offset_of!(MeshUniform, view_proj) == 64);
     assert!(offset_of!(MeshUniform, normal_cols) == 128);
     assert!(offset_of!(MeshUniform, e) == 176);
@@ -53,6 +58,9 @@ const _: () = {
     assert!(offset_of!(MeshUniform, counts) == 496);
     assert!(offset_of!(MeshUniform, eye) == 512);
     assert!(offset_of!(MeshUniform, streams) == 528);
+    assert!(offset_of!(MeshUniform, light) == 544);
+    assert!(offset_of!(MeshUniform, specular) == 560);
+    assert!(offset_of!(MeshUniform, strand) == 576);
     assert!(size_of::<MeshPush>() == 16);
     assert!(offset_of!(MeshPush, lod_group) == 4);
     assert!(offset_of!(MeshPush, lod_offset) == 8);

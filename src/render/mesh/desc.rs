@@ -89,6 +89,10 @@ pub struct MeshRendererDesc<'a> {
     pub maps: super::SurfaceMaps<'a>,
     /// Per-hair colour variation, as [`super::super::ShellRendererDesc::tint`].
     pub tint: Option<&'a crate::fur::TintVolume>,
+    /// Hair tangents for the strand highlight, as
+    /// [`super::super::ShellRendererDesc::tangents`]; with them every frame's vertex shaders
+    /// read the tangent stream as a storage buffer too.
+    pub tangents: Option<&'a crate::fur::TangentVolume>,
 }
 
 /// A mesh's positions and triangle list on the CPU (the fins' edge adjacency).
@@ -121,6 +125,8 @@ pub struct MeshFrameDesc<'a> {
     /// Fins, with this fade of `|eye · N|` (`0 ..= 1`; [`super::fins::fin_opacity`]); `None`:
     /// none. Needs a renderer built with [`MeshRendererDesc::fins`].
     pub fins: Option<f32>,
+    /// The strand highlight (needs [`MeshRendererDesc::tangents`]).
+    pub specular: Option<super::super::Specular>,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
 }
@@ -132,6 +138,7 @@ pub(super) struct Built {
     pub(super) bands: usize,
     pub(super) max_vertices: u32,
     pub(super) fins: bool,
+    pub(super) specular: bool,
     pub(super) layout: VertexLayout,
 }
 
@@ -145,6 +152,8 @@ impl MeshFrameDesc<'_> {
         super::super::resources::check_mode(fields, &built.modes, frame.mode)?;
         let fields = ("MeshFrameDesc::lod", "MeshRendererDesc::lod_levels");
         super::super::resources::check_lod(fields, built.lod_levels, frame.lod)?;
+        let field = "MeshFrameDesc::specular";
+        super::super::resources::check_specular(field, built.specular, frame.specular.is_some())?;
         let k = built.bands * built.bands;
         if frame.env.len() != k {
             return Err(Error::Argument {

@@ -26,6 +26,8 @@ pub(super) struct LitInputs<'a> {
     pub(super) local_light: vk::Buffer,
     /// The atlas's texel centres are the tile's (tile size × repeat whole in u and v).
     pub(super) aligned: bool,
+    /// `strand.glsl`'s SPECULAR: store the highlight's light instead of the density.
+    pub(super) specular: bool,
 }
 
 pub(super) struct LitAtlas {
@@ -126,8 +128,9 @@ impl LitAtlas {
                 T::STORAGE_BUFFER,
                 T::STORAGE_IMAGE,
             ],
-            push_constant_bytes: 0,
-            specialization: &[bands as u32, u32::from(aligned)],
+            // The level's group size (`lod.glsl`).
+            push_constant_bytes: 4,
+            specialization: &[bands as u32, u32::from(aligned), u32::from(inputs.specular)],
         })?;
         let set_layout = pipeline.set_layout;
         self.pipeline = Some(pipeline);
@@ -198,8 +201,10 @@ impl LitAtlas {
         }
     }
 
-    /// Relights the atlas for frame slot `slot`; the rotated light must be visible to compute
-    /// shaders. Leaves the atlas `SHADER_READ_ONLY_OPTIMAL`, visible to fragment shaders.
+    /// Relights the atlas for frame slot `slot` at level of detail `lod` (only the layers that
+    /// level's fragments read: `lod.glsl`'s light shells); the rotated light must be visible to
+    /// compute shaders. Leaves the atlas `SHADER_READ_ONLY_OPTIMAL`, visible to fragment
+    /// shaders.
     ///
     /// # Safety
     /// * As for [`LitAtlas::record_upload`], after it; the slot's uniforms are written.
@@ -208,6 +213,7 @@ impl LitAtlas {
         d: &ash::Device,
         cmd: vk::CommandBuffer,
         slot: usize,
+        lod: u32,
     ) -> Result<()> {
         let (Some(image), Some(p)) = (&self.image, &self.pipeline) else {
             return Err(super::destroyed());
@@ -220,7 +226,7 @@ impl LitAtlas {
                 d,
                 cmd,
                 self.sets[slot],
-                &[],
+                &crate::render::lod::group(lod).to_le_bytes(),
                 [w.div_ceil(8), h.div_ceil(8), 1],
             );
             let to_read = barrier::image(image.raw, Access::ComputeWrite, Access::FragmentSampled);

@@ -31,9 +31,11 @@
 //! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal and UV
 //!   streams are read as vertex attributes (`VERTEX_BUFFER` usage); the normal and tangent
 //!   streams are also read by the rotation pass as storage buffers (`STORAGE_BUFFER` usage,
-//!   offsets and strides multiples of 4). The host may rewrite any stream every frame
-//!   (skinning): its writes must be visible to `COMPUTE_SHADER` storage reads and
-//!   `VERTEX_ATTRIBUTE_INPUT` before [`MeshRenderer::record_prepare`].
+//!   offsets and strides multiples of 4), and with fins or the strand highlight by the vertex
+//!   shaders too (positions, normals and UVs for fins, the tangents for the highlight). The
+//!   host may rewrite any stream every frame (skinning): its writes must be visible to
+//!   `COMPUTE_SHADER` and `VERTEX_SHADER` storage reads and `VERTEX_ATTRIBUTE_INPUT` before
+//!   [`MeshRenderer::record_prepare`].
 //! * [`MeshRenderer::record_upload`] once, as [`super::ShellRenderer::record_upload`]; the
 //!   transfer array must be `SHADER_READ_ONLY_OPTIMAL` with its writes visible to compute and
 //!   fragment shaders (`GpuBake::record_finish(…, Access::ShaderSampled)`).
@@ -103,7 +105,8 @@ pub struct MeshRenderer {
     fin_pipelines: [vk::Pipeline; 3],
     /// Length, density and colour maps (1×1 white where none is given).
     maps: Option<MapImages>,
-    tint: Option<resources::TintArray>,
+    tint: Option<resources::VoxelArray>,
+    tangents: Option<resources::VoxelArray>,
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
     rotate_sets: Vec<vk::DescriptorSet>,
@@ -145,6 +148,7 @@ impl MeshRenderer {
             fin_pipelines: [vk::Pipeline::null(); 3],
             maps: None,
             tint: None,
+            tangents: None,
             pool: vk::DescriptorPool::null(),
             sets: vec![],
             rotate_sets: vec![],
@@ -205,14 +209,22 @@ impl MeshRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vf),
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            // The per-hair tint.
+            // The per-hair tint, the hair tangents, and the host's tangent stream (per frame;
+            // the vertex shaders read it with a highlight).
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
+            (T::STORAGE_BUFFER, S::VERTEX),
         ];
         self.maps = Some(MapImages::new(ctx, &desc.maps)?);
-        self.tint = Some(resources::TintArray::new(
+        self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
             "furprt mesh tint array",
+        )?);
+        self.tangents = Some(resources::VoxelArray::tangents(
+            ctx,
+            desc.tangents,
+            "furprt mesh tangent array",
         )?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
@@ -227,11 +239,13 @@ impl MeshRenderer {
             vf,
         )?;
         let tint = self.tint.as_ref().is_some_and(|t| t.on);
+        let specular = self.tangents.as_ref().is_some_and(|t| t.on);
         let p = Pipelines {
             ctx,
             desc,
             layout: self.layout,
             tint,
+            specular,
         };
         let layers = layers_per_shell(self.bands * self.bands);
         let shells = p.family(Family::Shells, layers, self.bands)?;
@@ -261,9 +275,9 @@ impl MeshRenderer {
             "furprt mesh descriptors",
             2 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 6 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 8 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_BUFFER, 8 * n),
+                (T::STORAGE_BUFFER, 10 * n),
             ],
         )?;
         let layouts: Vec<_> = (0..n)
@@ -307,6 +321,7 @@ impl MeshRenderer {
                         .iter()
                         .zip(self.uv_repeat)
                         .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
+                    specular,
                 },
             )?);
         }
@@ -323,6 +338,11 @@ impl MeshRenderer {
             .collect();
         let i_tint = [tile(
             self.tint
+                .as_ref()
+                .map_or(vk::ImageView::null(), |t| t.view()),
+        )];
+        let i_tangents = [tile(
+            self.tangents
                 .as_ref()
                 .map_or(vk::ImageView::null(), |t| t.view()),
         )];
@@ -358,9 +378,11 @@ impl MeshRenderer {
                 writes.push(write(g, 5 + b as u32, T::COMBINED_IMAGE_SAMPLER).image_info(i));
             }
             writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
-            // The fins' records; their streams (10, 11, 12) are the host's: written per frame.
+            writes.push(write(g, 9, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tangents));
+            // The tangent stream (10) is the host's, written per frame; so are the fins'
+            // streams (12, 13, 14) after their records.
             if let Some(i) = &i_fins {
-                writes.push(write(g, 9, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 11, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
@@ -387,6 +409,7 @@ impl MeshRenderer {
             bands: self.bands,
             max_vertices: self.max_vertices,
             fins: self.fins.is_some(),
+            specular: self.tangents.as_ref().is_some_and(|t| t.on),
             layout: self.vertex_layout,
         })
     }
@@ -419,7 +442,7 @@ impl MeshRenderer {
             if let Some(m) = &self.maps {
                 m.record_upload(d, cmd);
             }
-            if let Some(t) = &self.tint {
+            for t in self.tint.iter().chain(&self.tangents) {
                 t.record_upload(d, cmd);
             }
         }
@@ -476,7 +499,7 @@ impl MeshRenderer {
                 m.vertex_count,
                 self.shells,
                 if det < 0.0 { -1i32 as u32 } else { 1 },
-                0,
+                self.bands as u32,
             ],
             eye: frame.view.inverse().w_axis.to_array(),
             streams: [
@@ -485,32 +508,45 @@ impl MeshRenderer {
                 (m.uv.offset / 4) as u32,
                 l.uv_stride / 4,
             ],
+            light: [0.0, 0.0, 1.0, 0.0],
+            specular: [0.0; 4],
+            strand: [0.0; 4],
         };
         for (e, v) in u.e.iter_mut().zip(frame.env) {
             *e = *v as f32;
         }
+        if let Some(s) = &frame.specular {
+            u.light = super::specular::light_terms(frame.env).1;
+            u.specular = [s.colour[0], s.colour[1], s.colour[2], s.exponent];
+            u.strand = [s.shift, 0.0, 0.0, 0.0];
+        }
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
-        // Every frame, fins or not: every binding of a set is written (`Quirks`).
-        if self.fins.is_some() {
+        // Every frame, fins or not, highlight or not: every binding of a set is written
+        // (`Quirks`).
+        {
             let g = self.sets[frame.frame_slot];
             let info = |s: Stream| {
                 [vk::DescriptorBufferInfo::default()
                     .buffer(s.buffer)
                     .range(vk::WHOLE_SIZE)]
             };
-            let (p, n, uv) = (info(m.position), info(m.normal), info(m.uv));
+            let (p, n, uv, t) = (
+                info(m.position),
+                info(m.normal),
+                info(m.uv),
+                info(m.tangent),
+            );
             use vk::DescriptorType as T;
+            let mut writes = vec![write(g, 10, T::STORAGE_BUFFER).buffer_info(&t)];
+            if self.fins.is_some() {
+                writes.extend([
+                    write(g, 12, T::STORAGE_BUFFER).buffer_info(&p),
+                    write(g, 13, T::STORAGE_BUFFER).buffer_info(&n),
+                    write(g, 14, T::STORAGE_BUFFER).buffer_info(&uv),
+                ]);
+            }
             // SAFETY: the slot's set is not in use (the caller's contract).
-            unsafe {
-                ctx.device.update_descriptor_sets(
-                    &[
-                        write(g, 10, T::STORAGE_BUFFER).buffer_info(&p),
-                        write(g, 11, T::STORAGE_BUFFER).buffer_info(&n),
-                        write(g, 12, T::STORAGE_BUFFER).buffer_info(&uv),
-                    ],
-                    &[],
-                )
-            };
+            unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
         }
         if frame.mode == Mode::Floor {
             return Ok(());
@@ -559,7 +595,7 @@ impl MeshRenderer {
             );
             if frame.mode == Mode::Texture {
                 let atlas = self.atlas.as_ref().ok_or_else(destroyed)?;
-                atlas.record_relight(d, cmd, frame.frame_slot)?;
+                atlas.record_relight(d, cmd, frame.frame_slot, frame.lod)?;
             }
         }
         Ok(())
@@ -732,7 +768,7 @@ impl MeshRenderer {
         if let Some(mut m) = self.maps.take() {
             result = result.and(m.destroy(ctx));
         }
-        if let Some(mut t) = self.tint.take() {
+        for mut t in self.tint.take().into_iter().chain(self.tangents.take()) {
             result = result.and(t.destroy(ctx));
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.

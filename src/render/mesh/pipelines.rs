@@ -35,6 +35,8 @@ pub(super) struct Pipelines<'a> {
     pub(super) layout: vk::PipelineLayout,
     /// `tint.glsl`'s TINT (specialization constant 1).
     pub(super) tint: bool,
+    /// `strand.glsl`'s SPECULAR (specialization constant 2).
+    pub(super) specular: bool,
 }
 
 impl Pipelines<'_> {
@@ -123,8 +125,9 @@ impl Pipelines<'_> {
             name,
             vert,
             frag,
-            // `tint.glsl`'s TINT (constant 1; constant 0 is unused by these shaders).
-            frag_specialization: &[0, self.tint as u32],
+            // `tint.glsl`'s TINT (constant 1) and `strand.glsl`'s SPECULAR (2); constant 0 is
+            // unused by these shaders.
+            specialization: &[0, self.tint as u32, self.specular as u32],
             vertex_bindings,
             vertex_attributes,
             cull,

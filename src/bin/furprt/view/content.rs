@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use furprt::bake::{BakeDesc, Transfer};
-use furprt::fur::{DensityVolume, TintVolume};
+use furprt::fur::{DensityVolume, VoxelExtras};
 use furprt::gpu::Context;
 use furprt::light::Environment;
 use furprt::render::{
@@ -41,8 +41,9 @@ pub struct Content {
     path: Option<PathBuf>,
     pub surface: SurfaceView,
     vol: DensityVolume,
-    /// The per-hair tint of `scene` over `vol` (`render.value_jitter`, `hue_jitter_deg`).
-    tint: Option<TintVolume>,
+    /// The tint and tangents of `scene` over `vol` (`render.value_jitter`, `hue_jitter_deg`,
+    /// `render.specular`).
+    extras: VoxelExtras,
     /// The bake at `scene.bake.bands`.
     baked: Transfer,
     /// The bands shown (`1 ..= baked.bands`).
@@ -67,7 +68,7 @@ fn build(
     ctx: &Context,
     scene: &Scene,
     vol: &DensityVolume,
-    tint: Option<&TintVolume>,
+    extras: &VoxelExtras,
     surface: &SurfaceView,
     baked: &Transfer,
     bands: usize,
@@ -88,7 +89,8 @@ fn build(
                     modes,
                     // Every level: the L key switches among them without a rebuild.
                     lod_levels: render::lod::MAX_LEVELS,
-                    tint,
+                    tint: extras.tint.as_ref(),
+                    tangents: extras.tangents.as_ref(),
                 },
                 surface: surf,
             },
@@ -148,15 +150,15 @@ impl Content {
         let vol = DensityVolume::from_scene(&scene);
         let baked = transfer(ctx, &scene, &vol, no_cache)?;
         let bands = baked.bands;
-        let tint = TintVolume::from_scene(&scene, &vol);
-        let gpu = build(ctx, &scene, &vol, tint.as_ref(), &surface, &baked, bands)?;
+        let extras = VoxelExtras::from_scene(&scene, &vol);
+        let gpu = build(ctx, &scene, &vol, &extras, &surface, &baked, bands)?;
         let mut c = Content {
             mode: mode.unwrap_or(scene.render.mode),
             scene,
             path: path.map(Path::to_path_buf),
             surface,
             vol,
-            tint,
+            extras,
             baked,
             bands,
             env,
@@ -222,8 +224,8 @@ impl Content {
                 self.baked.bands
             );
             let baked = transfer(ctx, &scene, &self.vol, self.no_cache)?;
-            let tint = self.tint.as_ref();
-            let gpu = build(ctx, &scene, &self.vol, tint, &self.surface, &baked, bands)?;
+            let extras = &self.extras;
+            let gpu = build(ctx, &scene, &self.vol, extras, &self.surface, &baked, bands)?;
             self.replace(ctx, gpu)?;
             self.scene = scene;
             self.baked = baked;
@@ -235,7 +237,7 @@ impl Content {
                 ctx,
                 &self.scene,
                 &self.vol,
-                self.tint.as_ref(),
+                &self.extras,
                 &self.surface,
                 &self.baked,
                 bands,
@@ -271,12 +273,11 @@ impl Content {
         scene.mesh.kind = kinds[(i + 1) % kinds.len()];
         let dir = scene_dir(self.path.as_deref());
         let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
-        let tint = self.tint.as_ref();
         let gpu = build(
             ctx,
             &scene,
             &self.vol,
-            tint,
+            &self.extras,
             &surface,
             &self.baked,
             self.bands,
@@ -315,16 +316,16 @@ impl Content {
             (vol, t)
         };
         let bands = self.bands.min(baked.bands);
-        // The tint's fields are the render table's, so a reload reads them even when the bake
+        // The extras' fields are the render table's, so a reload reads them even when the bake
         // is the same.
-        let tint = TintVolume::from_scene(&scene, &vol);
-        let gpu = build(ctx, &scene, &vol, tint.as_ref(), &surface, &baked, bands)?;
+        let extras = VoxelExtras::from_scene(&scene, &vol);
+        let gpu = build(ctx, &scene, &vol, &extras, &surface, &baked, bands)?;
         self.replace(ctx, gpu)?;
         self.scene = scene;
         self.surface = surface;
         self.env = env;
         self.vol = vol;
-        self.tint = tint;
+        self.extras = extras;
         self.baked = baked;
         self.bands = bands;
         self.relight()?;

@@ -321,7 +321,7 @@ impl Presenter {
                 name: "furprt view tone map",
                 vert: TONEMAP_VERT,
                 frag: TONEMAP_FRAG,
-                frag_specialization: &[u32::from(!key.1)],
+                specialization: &[u32::from(!key.1)],
                 vertex_bindings: &[],
                 vertex_attributes: &[],
                 cull: vk::CullModeFlags::NONE,
