@@ -35,6 +35,7 @@
 //! | `light` | `error`, `scene`, `sh`, `output` |
 //! | `bake` | `error`, `scene`, `fur`, `sh`, `transfer`, `gpu` |
 //! | `render` | `error`, `scene`, `fur`, `sh`, `mesh`, `transfer`, `gpu` |
+//! | `compress` | `error`, `rng`, `transfer` |
 //! | `cache` | `error`, `scene`, `fur`, `transfer`, `output` |
 //! | `select`, `accuracy`, `bench` | anything |
 //!
@@ -71,6 +72,7 @@ pub mod accuracy;
 pub mod bake;
 pub mod bench;
 pub mod cache;
+pub mod compress;
 pub mod error;
 pub mod fur;
 pub mod gpu;

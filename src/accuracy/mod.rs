@@ -138,7 +138,9 @@ pub fn environments() -> Result<Vec<(String, Environment)>> {
     ])
 }
 
-fn rel_rmse(a: &[f64], truth: &[f64]) -> f64 {
+/// `‖a − truth‖ / ‖truth‖` (the absolute RMS norm where `truth` is all 0): the voxel light's
+/// error measure.
+pub fn rel_rmse(a: &[f64], truth: &[f64]) -> f64 {
     let num: f64 = a.iter().zip(truth).map(|(x, y)| (x - y).powi(2)).sum();
     let den: f64 = truth.iter().map(|y| y * y).sum();
     if den == 0.0 {
