@@ -61,6 +61,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             lod_levels: 0,
             tint: None,
             tangents: None,
+            compressed: None,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;

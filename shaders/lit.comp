@@ -5,7 +5,10 @@
 // light. 64 x 64 x 32 texels are shaded instead of pixels x shells, and the fragment cost no
 // longer depends on the SH order. The layer count ceil(K/4) is a specialization constant
 // (LAYERS). At a level of detail (lod.glsl; push constant lod_group = k > 1) invocation z
-// relights only drawn shell z's light shell, the one layer its fragments read.
+// relights only drawn shell z's light shell, the one layer its fragments read. With COMPRESSED
+// (constant 3; src/compress/) the array holds per voxel its cluster id (layer 0, x) and M
+// weights, and the light is the same dot product against the cluster's projections
+// cluster_e (m.e, b_1.e, ...; the host writes them each frame), the id's slot counting 1.
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
@@ -21,6 +24,8 @@ layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
 
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
+layout(constant_id = 3) const bool COMPRESSED = false;
+layout(std430, set = 0, binding = 4) readonly buffer Clusters { vec4 cluster_e[]; };
 layout(push_constant) uniform LitPush {
     uint lod_group;   // shells per drawn shell (1: every shell)
 } lp;
@@ -35,9 +40,17 @@ void main() {
     ivec2 p = ivec2(v.xy);
     float light = 0.0;
     float shadowed = 0.0;
+    // The shell's first layer, fetched once: with COMPRESSED its x is the cluster id.
+    vec4 first = texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, 0u))), 0);
+    uint cluster = COMPRESSED ? uint(first.x + 0.5) : 0u;
     [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        vec4 t = texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, j))), 0);
-        light += dot(frame.e[j], t);
+        vec4 t = j == 0u ? first : texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, j))), 0);
+        vec4 e = frame.e[j];
+        if (COMPRESSED) {
+            e = cluster_e[cluster * LAYERS + j];
+            t.x = j == 0u ? 1.0 : t.x;
+        }
+        light += dot(e, t);
         if (SPECULAR) {
             shadowed += dot(frame.ye[j], t);
         }

@@ -139,6 +139,7 @@ pub fn lod_frames(
             lod_levels: levels,
             tint: None,
             tangents: None,
+            compressed: None,
         },
     )?;
     let mut times = vec![vec![]; levels as usize + 1];
@@ -167,6 +168,106 @@ pub fn lod_frames(
         .enumerate()
         .map(|(l, t)| (l as u32, lod::shells_at(l as u32, shells), median(t)))
         .collect())
+}
+
+/// Destroys every renderer of a bench, the first error kept.
+fn destroy_all(ctx: &Context, offs: Vec<Offscreen>) -> Result<()> {
+    let mut r = Ok(());
+    for mut o in offs {
+        r = r.and(o.destroy(ctx));
+    }
+    r
+}
+
+/// The patch's texture-mode frame drawing a compressed transfer against the plain one it
+/// replaces ([`compressed_frames`]): median GPU ms.
+#[derive(Clone, Debug)]
+pub struct CompressedBench {
+    /// The plain transfer's bands and frame.
+    pub plain_bands: usize,
+    pub plain_ms: f64,
+    /// The compressed transfer's source bands, clusters, weights and frame.
+    pub bands: usize,
+    pub clusters: usize,
+    pub weights: usize,
+    pub cpca_ms: f64,
+    /// The GPU bake of the source bands and the CPU compression, wall ms.
+    pub bake_ms: f64,
+    pub compress_ms: f64,
+}
+
+/// Bakes `scene` at `bands` on the GPU, compresses it by `cpca` on the CPU, and times
+/// `frames` texture-mode frames of the patch (after 2 untimed) of the compressed form against
+/// the plain `transfer`, alternating frame by frame. `env(bands)` gives the light.
+#[allow(clippy::too_many_arguments)]
+pub fn compressed_frames(
+    ctx: &Context,
+    scene: &Scene,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    (bands, cpca): (usize, &crate::compress::CpcaDesc),
+    view: &crate::render::SceneView,
+    env: &dyn Fn(usize) -> Result<Vec<f64>>,
+    size: [u32; 2],
+    frames: u32,
+) -> Result<CompressedBench> {
+    let mut s = scene.clone();
+    s.bake.bands = bands as u32;
+    let desc = BakeDesc::from_scene(&s)?;
+    let t0 = Instant::now();
+    let source = bake_gpu(ctx, vol, &desc, storage, &|_| {})?;
+    let bake_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t0 = Instant::now();
+    let c = crate::compress::compress(&source, cpca)?;
+    let compress_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let envs = [env(transfer.bands)?, env(bands)?];
+    let mut offs = vec![];
+    let built = (|| -> Result<()> {
+        for (t, compressed) in [(transfer, None), (&source, Some(&c))] {
+            let options = crate::render::OffscreenOptions {
+                lod_levels: 0,
+                tint: None,
+                tangents: None,
+                compressed,
+            };
+            let (modes, patch) = (&[Mode::Texture], Surface::Patch);
+            offs.push(Offscreen::new_surface(
+                ctx, vol, t, storage, size, modes, patch, options,
+            )?);
+        }
+        Ok(())
+    })();
+    let mut times = [vec![], vec![]];
+    let timed = built.and_then(|()| {
+        for round in 0..frames + 2 {
+            for (k, off) in offs.iter_mut().enumerate() {
+                let f = crate::render::FrameDesc {
+                    lod: 0,
+                    specular: None,
+                    ..view.frame(&envs[k], Mode::Texture, size[0], size[1])
+                };
+                let (ms, _) = off.render(ctx, &f, false)?;
+                if round >= 2 {
+                    times[k].push(ms);
+                }
+            }
+        }
+        Ok(())
+    });
+    let destroyed = destroy_all(ctx, offs);
+    timed?;
+    destroyed?;
+    let [plain, cpca_t] = times;
+    Ok(CompressedBench {
+        plain_bands: transfer.bands,
+        plain_ms: median(plain),
+        bands,
+        clusters: c.clusters,
+        weights: c.weights,
+        cpca_ms: median(cpca_t),
+        bake_ms,
+        compress_ms,
+    })
 }
 
 /// Frames without and with the strand highlight ([`crate::render::specular`]) on `view`'s
@@ -228,10 +329,7 @@ pub fn specular_frames(
         }
         Ok(())
     });
-    let mut destroyed = Ok(());
-    for mut o in offs {
-        destroyed = destroyed.and(o.destroy(ctx));
-    }
+    let destroyed = destroy_all(ctx, offs);
     timed?;
     destroyed?;
     Ok(times.map(|[off, on]| (median(off), median(on))))
@@ -297,6 +395,7 @@ pub fn mesh_frames(
                     lod_levels: view.lod.rule.max_level(),
                     tint: None,
                     tangents: None,
+                    compressed: None,
                 },
             )?;
             offs.push((b, env(b)?, off));

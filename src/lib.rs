@@ -34,7 +34,7 @@
 //! | `output` | `error`, `scene`, `fur`, `transfer` |
 //! | `light` | `error`, `scene`, `sh`, `output` |
 //! | `bake` | `error`, `scene`, `fur`, `sh`, `transfer`, `gpu` |
-//! | `render` | `error`, `scene`, `fur`, `sh`, `mesh`, `transfer`, `gpu` |
+//! | `render` | `error`, `scene`, `fur`, `sh`, `mesh`, `transfer`, `compress`, `gpu` |
 //! | `compress` | `error`, `rng`, `transfer` |
 //! | `cache` | `error`, `scene`, `fur`, `transfer`, `output` |
 //! | `select`, `accuracy`, `bench` | anything |

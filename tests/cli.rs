@@ -294,6 +294,16 @@ fn bench_json_has_the_documented_fields() {
     assert_eq!(v["render"]["width"], 64);
     assert_eq!(v["render"]["height"], 48);
     assert_eq!(v["render"]["shells"], 5);
+    // The compressed transfer against the plain one, in the same run.
+    let c = &v["render"]["compressed_frame_ms"];
+    assert_eq!(c["plain"]["bands"], 3);
+    assert_eq!(c["cpca"]["values_per_voxel"], 25);
+    let (plain, cpca) = (
+        c["plain"]["ms"].as_f64().unwrap(),
+        c["cpca"]["ms"].as_f64().unwrap(),
+    );
+    assert!(plain > 0.0 && cpca > 0.0);
+    assert!((c["cpca_over_plain"].as_f64().unwrap() - cpca / plain).abs() < 1e-9 * cpca / plain);
     for k in ["texture", "fragment", "floor"] {
         assert!(
             v["render"]["frame_ms"][k].as_f64().unwrap() > 0.0,

@@ -71,3 +71,105 @@ fn eight_bands_in_25_values_beat_five_bands() {
     }
     assert!(at_25 < plain[0], "{at_25} against 5 bands' {}", plain[0]);
 }
+
+/// The GPU's reconstruction (texture mode: per voxel the cluster's projections dotted with the
+/// stored id and weights) against the CPU's: a renderer of the compressed form draws what a
+/// renderer of the CPU reconstruction draws, to the lit array's f16; at every level of detail
+/// and in f16 and f32 storage. A compressed transfer is refused with fragment mode.
+#[test]
+fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
+    use furprt::render::{lod, FrameDesc, Mode, Offscreen, OffscreenOptions, SceneView, Surface};
+    use furprt::scene::Storage;
+    let mut scene = common::small_fur(16, 16, 8, 8);
+    scene.bake.bands = 4;
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene).unwrap();
+    let t = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+    let c = compress(
+        &t,
+        &CpcaDesc {
+            clusters: 5,
+            weights: 6,
+            iterations: 20,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    let r = c.reconstruct();
+    let env = Environment::Green {
+        intensity: 1.0,
+        rotation: glam::DMat3::from_rotation_x(0.4),
+    };
+    let e = env.project(&Basis::new(4), &desc.directions);
+    let mut sv = SceneView::from_scene(&scene);
+    sv.fur_colour = [1.0; 3];
+    let size = [40, 32];
+    let shoot = |compressed: Option<&furprt::compress::Compressed>, storage, level| {
+        common::with_gpu(|ctx| {
+            let options = OffscreenOptions {
+                lod_levels: lod::MAX_LEVELS,
+                tint: None,
+                tangents: None,
+                compressed,
+            };
+            let transfer = if compressed.is_some() { &t } else { &r };
+            let mut off = Offscreen::new_surface(
+                ctx,
+                &vol,
+                transfer,
+                storage,
+                size,
+                &[Mode::Texture],
+                Surface::Patch,
+                options,
+            )
+            .unwrap();
+            let f = FrameDesc {
+                lod: level,
+                ..sv.frame(&e, Mode::Texture, size[0], size[1])
+            };
+            let frame = off.render(ctx, &f, true);
+            off.destroy(ctx).unwrap();
+            frame.unwrap().1.unwrap().rgba
+        })
+    };
+    for storage in [Storage::F32, Storage::F16] {
+        for level in [0, 2] {
+            let (a, b) = (shoot(Some(&c), storage, level), shoot(None, storage, level));
+            let worst = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs() / y.abs().max(1e-2))
+                .fold(0.0f32, f32::max);
+            println!("{storage:?}, level {level}: compressed against reconstructed, worst relative {worst:.1e}");
+            let bound = if storage == Storage::F32 { 2e-3 } else { 1e-2 };
+            assert!(worst < bound, "{storage:?} level {level}: {worst}");
+        }
+    }
+    let err = common::with_gpu(|ctx| {
+        let options = OffscreenOptions {
+            lod_levels: 0,
+            tint: None,
+            tangents: None,
+            compressed: Some(&c),
+        };
+        let modes = [Mode::Fragment];
+        Offscreen::new_surface(
+            ctx,
+            &vol,
+            &t,
+            Storage::F32,
+            size,
+            &modes,
+            Surface::Patch,
+            options,
+        )
+        .err()
+        .map(|e| e.to_string())
+    });
+    let err = err.expect("refused");
+    assert!(
+        err.contains("ShellRendererDesc::compressed") && err.contains("fragment"),
+        "{err}"
+    );
+}

@@ -56,6 +56,7 @@ fn frames_by_level(
                 lod_levels: lod::MAX_LEVELS,
                 tint: None,
                 tangents: None,
+                compressed: None,
             },
         )
         .unwrap();
@@ -223,6 +224,7 @@ fn texture_mode_relights_the_shells_a_level_reads() {
                 lod_levels: lod::MAX_LEVELS,
                 tint: None,
                 tangents: None,
+                compressed: None,
             };
             let mut off = Offscreen::new_surface(
                 ctx,

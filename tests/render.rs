@@ -361,6 +361,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 lod_levels: 0,
                 tint: None,
                 tangents: None,
+                compressed: None,
             },
         )
         .unwrap();

@@ -107,6 +107,7 @@ fn shoot(
         lod_levels: 0,
         tint: None,
         tangents,
+        compressed: None,
     };
     let cam = camera();
     with_gpu(|ctx| {

@@ -43,6 +43,7 @@ fn patch(scene: &Scene, vol: &DensityVolume, tint: Option<&TintVolume>, albedo: 
             lod_levels: 0,
             tint,
             tangents: None,
+            compressed: None,
         };
         let mut off = Offscreen::new_surface(
             ctx,
@@ -107,6 +108,7 @@ fn the_gpu_tint_is_the_rust_tint() {
             lod_levels: 0,
             tint,
             tangents: None,
+            compressed: None,
         };
         shoot_mesh_with(&vol, &t, surface, SIZE, &shot, options)
     };

@@ -52,12 +52,52 @@ pub struct Compressed {
     pub bands: usize,
     pub clusters: usize,
     pub weights: usize,
-    /// Per cluster `(M + 1)·K` values: the mean, then the `M` unit basis vectors.
-    pub table: Vec<f64>,
+    /// Per cluster its mean and `M` unit basis vectors.
+    pub table: ClusterTable,
     /// Per voxel (in [`crate::fur::DensityVolume::index`] order) its cluster.
     pub ids: Vec<u32>,
     /// Per voxel its `M` weights.
     pub w: Vec<f64>,
+}
+
+/// The clusters' means and bases: per cluster `(M + 1)·K` values, the mean and then the `M`
+/// unit basis vectors. What a renderer keeps to project each frame's environment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClusterTable {
+    pub clusters: usize,
+    pub weights: usize,
+    /// `K`.
+    pub coeffs: usize,
+    pub data: Vec<f64>,
+}
+
+impl ClusterTable {
+    /// Cluster `c`'s mean (`j = 0`) or basis vector `j` (`1 ..= M`).
+    pub fn row(&self, c: usize, j: usize) -> &[f64] {
+        let k = self.coeffs;
+        let at = (c * (self.weights + 1) + j) * k;
+        &self.data[at..at + k]
+    }
+
+    /// vec4s per cluster in [`ClusterTable::projections`]: `ceil((M + 1)/4)`.
+    pub fn vec4s(&self) -> usize {
+        (self.weights + 1).div_ceil(4)
+    }
+
+    /// The table against coefficients `e`: per cluster its `M + 1` projections
+    /// `(m_c·e, b_c1·e, …)`, padded with zeros to whole vec4s, cluster after cluster. The
+    /// shaders dot them with the stored vec4s, the id's slot counting 1.
+    pub fn projections(&self, e: &[f64]) -> Vec<f32> {
+        let per = self.vec4s() * 4;
+        let mut out = vec![0.0f32; self.clusters * per];
+        for c in 0..self.clusters {
+            for j in 0..=self.weights {
+                let p: f64 = self.row(c, j).iter().zip(e).map(|(x, y)| x * y).sum();
+                out[c * per + j] = p as f32;
+            }
+        }
+        out
+    }
 }
 
 impl Compressed {
@@ -71,11 +111,17 @@ impl Compressed {
         self.weights + 1
     }
 
-    /// Cluster `c`'s mean and basis vector `j` (`j = 0` the mean, `1 ..= M` the basis).
-    fn row(&self, c: usize, j: usize) -> &[f64] {
-        let k = self.num_coeffs();
-        let at = (c * (self.weights + 1) + j) * k;
-        &self.table[at..at + k]
+    /// The stored form, `M + 1` values per voxel in voxel order: the cluster id, then the `M`
+    /// weights (the texture array's "coefficients", `transfer::TransferLayout` with
+    /// `coeffs = M + 1`).
+    pub fn stored(&self) -> Vec<f64> {
+        let m = self.weights;
+        let mut out = Vec::with_capacity(self.ids.len() * (m + 1));
+        for (v, id) in self.ids.iter().enumerate() {
+            out.push(*id as f64);
+            out.extend_from_slice(&self.w[v * m..(v + 1) * m]);
+        }
+        out
     }
 
     /// The reconstructed transfer `m_c + Σ_j w_j b_cj` of every voxel.
@@ -84,10 +130,10 @@ impl Compressed {
         let mut data = vec![0.0; self.ids.len() * k];
         data.par_chunks_mut(k).enumerate().for_each(|(v, out)| {
             let c = self.ids[v] as usize;
-            out.copy_from_slice(self.row(c, 0));
+            out.copy_from_slice(self.table.row(c, 0));
             for j in 0..m {
                 let w = self.w[v * m + j];
-                for (o, b) in out.iter_mut().zip(self.row(c, j + 1)) {
+                for (o, b) in out.iter_mut().zip(self.table.row(c, j + 1)) {
                     *o += w * b;
                 }
             }
@@ -108,7 +154,7 @@ impl Compressed {
         let dot = |a: &[f64]| a.iter().zip(e).map(|(x, y)| x * y).sum::<f64>();
         let proj: Vec<f64> = (0..self.clusters)
             .flat_map(|c| (0..=m).map(move |j| (c, j)))
-            .map(|(c, j)| dot(self.row(c, j)))
+            .map(|(c, j)| dot(self.table.row(c, j)))
             .collect();
         (0..self.ids.len())
             .map(|v| {
@@ -204,7 +250,12 @@ pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
         bands: t.bands,
         clusters: c,
         weights: m,
-        table: vec![0.0; c * (m + 1) * k],
+        table: ClusterTable {
+            clusters: c,
+            weights: m,
+            coeffs: k,
+            data: vec![0.0; c * (m + 1) * k],
+        },
         ids: vec![0; n],
         w: vec![0.0; n * m],
     };
@@ -247,7 +298,7 @@ pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
     for (id, list) in members.iter().enumerate() {
         let mean = &centres[id * k..(id + 1) * k];
         let base = id * (m + 1) * k;
-        out.table[base..base + k].copy_from_slice(mean);
+        out.table.data[base..base + k].copy_from_slice(mean);
         if list.is_empty() || m == 0 {
             continue;
         }
@@ -280,7 +331,7 @@ pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
                 .max_by(|a, b| col[*a].abs().total_cmp(&col[*b].abs()).then(b.cmp(a)))
                 .unwrap_or(0);
             let sign = if col[lead] < 0.0 { -1.0 } else { 1.0 };
-            let row = &mut out.table[base + (j + 1) * k..base + (j + 2) * k];
+            let row = &mut out.table.data[base + (j + 1) * k..base + (j + 2) * k];
             for (r, x) in row.iter_mut().zip(col.iter()) {
                 *r = sign * x;
             }
@@ -288,9 +339,9 @@ pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
     }
     for (v, &id) in ids.iter().enumerate() {
         out.ids[v] = id as u32;
-        let mean = out.row(id, 0).to_vec();
+        let mean = out.table.row(id, 0).to_vec();
         for j in 0..m {
-            let b = out.row(id, j + 1);
+            let b = out.table.row(id, j + 1);
             out.w[v * m + j] = voxels[v]
                 .iter()
                 .zip(&mean)
@@ -347,6 +398,43 @@ mod tests {
     }
 
     #[test]
+    fn the_stored_values_and_projections_give_the_light() {
+        let t = random(50, 3, 8);
+        let c = compress(&t, &desc(3, 5)).unwrap();
+        let e: Vec<f64> = (0..9).map(|i| 0.2 * i as f64 - 0.7).collect();
+        let (stored, proj) = (c.stored(), c.table.projections(&e));
+        for (v, want) in c.light(&e).iter().enumerate() {
+            let s = &stored[v * 6..(v + 1) * 6];
+            let p = &proj[s[0] as usize * 8..][..8];
+            // The shaders' dot product: the id's slot counts 1.
+            let got: f64 = (0..6)
+                .map(|j| if j == 0 { 1.0 } else { s[j] } * p[j] as f64)
+                .sum();
+            assert!(
+                (got - want).abs() < 1e-5 * want.abs().max(1.0),
+                "{got} {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_white_furnace_holds_after_compression() {
+        // An open voxel's transfer is √(4π) δ_i0; a constant environment L has e = L √(4π) δ_i0,
+        // so every voxel's light is 4π L.
+        let mut t = random(32, 3, 9);
+        for v in t.data.chunks_exact_mut(9) {
+            v.fill(0.0);
+            v[0] = (4.0 * std::f64::consts::PI).sqrt();
+        }
+        let c = compress(&t, &desc(4, 3)).unwrap();
+        let mut e = vec![0.0; 9];
+        e[0] = 2.0 * (4.0 * std::f64::consts::PI).sqrt();
+        for l in c.light(&e) {
+            assert!((l - 8.0 * std::f64::consts::PI).abs() < 1e-12, "{l}");
+        }
+    }
+
+    #[test]
     fn the_error_falls_as_the_weights_grow() {
         let t = random(400, 3, 3);
         let mut last = f64::INFINITY;
@@ -396,7 +484,7 @@ mod tests {
             ..random(64, 3, 7)
         };
         let c = compress(&empty, &desc(3, 2)).unwrap();
-        assert!(c.table.iter().chain(&c.w).all(|v| v.is_finite()));
+        assert!(c.table.data.iter().chain(&c.w).all(|v| v.is_finite()));
         assert_eq!(c.reconstruct().max_abs_diff(&empty), 0.0);
         // Refusals name the field.
         let err = compress(&one, &desc(1, 5)).unwrap_err().to_string();

@@ -71,6 +71,9 @@ pub struct OffscreenOptions<'a> {
     pub tint: Option<&'a crate::fur::TintVolume>,
     /// Hair tangents for the strand highlight ([`ShellRendererDesc::tangents`]).
     pub tangents: Option<&'a crate::fur::TangentVolume>,
+    /// Draw this compressed form of the transfer instead ([`ShellRendererDesc::compressed`];
+    /// the transfer given then only sizes the renderer).
+    pub compressed: Option<&'a crate::compress::Compressed>,
 }
 
 impl<'a> OffscreenOptions<'a> {
@@ -80,6 +83,7 @@ impl<'a> OffscreenOptions<'a> {
             lod_levels,
             tint: extras.tint.as_ref(),
             tangents: extras.tangents.as_ref(),
+            compressed: None,
         }
     }
 }
@@ -187,7 +191,10 @@ impl Offscreen {
         surface: Surface<'_>,
         options: OffscreenOptions<'_>,
     ) -> Result<()> {
-        let transfer = TransferArray::new(ctx, t, storage)?;
+        let transfer = match options.compressed {
+            Some(c) => TransferArray::compressed(ctx, c, storage)?,
+            None => TransferArray::new(ctx, t, storage)?,
+        };
         let view = transfer.view();
         self.transfer = Some(transfer);
         self.colour = Some(ctx.create_image(&ImageDesc {
@@ -238,6 +245,7 @@ impl Offscreen {
                     lod_levels: options.lod_levels,
                     tint: options.tint,
                     tangents: options.tangents,
+                    compressed: options.compressed,
                 },
                 surface,
             },

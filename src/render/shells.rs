@@ -47,9 +47,10 @@ use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
-use crate::gpu::memory::{Buffer, Image, ImageDesc};
+use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
+use gpu_allocator::MemoryLocation;
 
 pub use super::resources::FRAMES_IN_FLIGHT;
 use super::{lod, resources};
@@ -76,6 +77,11 @@ pub struct ShellRendererDesc<'a> {
     /// highlight needs ([`super::specular`]); `None`: frames draw none, and the pipelines are
     /// the plain ones.
     pub tangents: Option<&'a crate::fur::TangentVolume>,
+    /// The transfer in clustered-PCA form (`compress`): `transfer_view` is then its stored
+    /// form ([`super::TransferArray::compressed`]), relit per voxel in texture mode from the
+    /// cluster table projected each frame. Texture and floor modes only (a fragment cannot
+    /// filter cluster ids), and no highlight.
+    pub compressed: Option<&'a crate::compress::Compressed>,
 }
 
 /// Per-frame parameters.
@@ -129,6 +135,39 @@ pub struct ShellRenderer {
     lod_levels: u32,
     tint: Option<resources::VoxelArray>,
     tangents: Option<resources::VoxelArray>,
+    /// The cluster table of a compressed transfer, and per frame slot the buffer its
+    /// projections go to (a 16-byte placeholder without compression: every binding is
+    /// written, `Quirks`).
+    clusters: Option<crate::compress::ClusterTable>,
+    cluster_buffers: Vec<Buffer>,
+}
+
+/// Refuses a compressed transfer the renderer cannot draw: of other bands, with fragment mode
+/// or a highlight.
+fn check_compressed(desc: &ShellRendererDesc<'_>, c: &crate::compress::Compressed) -> Result<()> {
+    let field = "ShellRendererDesc::compressed";
+    if c.bands != desc.bands {
+        return Err(Error::Argument {
+            field,
+            value: format!("{} bands", c.bands),
+            allowed: format!("the renderer's {} bands", desc.bands),
+        });
+    }
+    if desc.modes.contains(&Mode::Fragment) {
+        return Err(Error::Argument {
+            field,
+            value: "with fragment mode".into(),
+            allowed: "texture and floor modes (a fragment cannot filter cluster ids)".into(),
+        });
+    }
+    if desc.tangents.is_some() {
+        return Err(Error::Argument {
+            field,
+            value: "with tangents (the highlight)".into(),
+            allowed: "no highlight on a compressed transfer".into(),
+        });
+    }
+    Ok(())
 }
 
 /// The error of a call on a renderer after [`ShellRenderer::destroy`].
@@ -154,6 +193,9 @@ impl ShellRenderer {
             });
         }
         resources::check_lod_levels("ShellRendererDesc::lod_levels", desc.lod_levels)?;
+        if let Some(c) = desc.compressed {
+            check_compressed(desc, c)?;
+        }
         if vol.shells as u64 > ctx.limits().max_image_array_layers as u64 {
             return Err(Error::DeviceLimit {
                 field: "volume.shells".into(),
@@ -188,6 +230,8 @@ impl ShellRenderer {
             lod_levels: desc.lod_levels,
             tint: None,
             tangents: None,
+            clusters: desc.compressed.map(|c| c.table.clone()),
+            cluster_buffers: vec![],
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -259,11 +303,10 @@ impl ShellRenderer {
         // (`strand.glsl`'s SPECULAR, 2).
         let on = self.tint.as_ref().is_some_and(|t| t.on) as u32;
         let spec = self.tangents.as_ref().is_some_and(|t| t.on) as u32;
-        let layers = [
-            crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32,
-            on,
-            spec,
-        ];
+        let stored = desc
+            .compressed
+            .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
+        let layers = [crate::transfer::layers_per_shell(stored) as u32, on, spec];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
         self.skin_pipeline =
@@ -294,6 +337,7 @@ impl ShellRenderer {
             }
         }
         if texture {
+            let compressed = self.clusters.is_some() as u32;
             self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt lit",
                 spirv: shaders::LIT,
@@ -302,11 +346,25 @@ impl ShellRenderer {
                     T::COMBINED_IMAGE_SAMPLER,
                     T::STORAGE_IMAGE,
                     T::UNIFORM_BUFFER,
+                    T::STORAGE_BUFFER,
                 ],
                 // The level's group size (`lod.glsl`).
                 push_constant_bytes: 4,
-                specialization: &[layers[0], 0, spec],
+                // LAYERS, (TINT), SPECULAR, COMPRESSED.
+                specialization: &[layers[0], 0, spec, compressed],
             })?);
+            let bytes = self
+                .clusters
+                .as_ref()
+                .map_or(16, |c| (c.clusters * c.vec4s() * 16) as u64);
+            for i in 0..FRAMES_IN_FLIGHT {
+                self.cluster_buffers.push(ctx.create_buffer(&BufferDesc {
+                    name: &format!("furprt cluster projections {i}"),
+                    size: bytes,
+                    usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                    location: MemoryLocation::CpuToGpu,
+                })?);
+            }
         }
 
         let n = FRAMES_IN_FLIGHT as u32;
@@ -317,6 +375,7 @@ impl ShellRenderer {
                 (T::COMBINED_IMAGE_SAMPLER, 7 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_IMAGE, n),
+                (T::STORAGE_BUFFER, n),
             ],
         )?;
         let Some(density) = &self.density else {
@@ -359,6 +418,13 @@ impl ShellRenderer {
             let i_frame = [vk::DescriptorBufferInfo::default()
                 .buffer(self.frames[slot].raw)
                 .range(vk::WHOLE_SIZE)];
+            let i_clusters = [vk::DescriptorBufferInfo::default()
+                .buffer(
+                    self.cluster_buffers
+                        .get(slot)
+                        .map_or(vk::Buffer::null(), |b| b.raw),
+                )
+                .range(vk::WHOLE_SIZE)];
             let g = self.graphics_sets[slot];
             ctx.name(g, "furprt shells set");
             fn img<'a>(
@@ -398,6 +464,8 @@ impl ShellRenderer {
                     img(l, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
                     img(l, 2, T::STORAGE_IMAGE, i_storage),
                     frame_write(l),
+                    crate::gpu::descriptors::write(l, 4, T::STORAGE_BUFFER)
+                        .buffer_info(&i_clusters),
                 ]);
             }
             unsafe { d.update_descriptor_sets(&writes, &[]) };
@@ -512,6 +580,10 @@ impl ShellRenderer {
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
         if frame.mode != Mode::Texture {
             return Ok(());
+        }
+        if let Some(c) = &self.clusters {
+            let p = c.projections(frame.env);
+            self.cluster_buffers[frame.frame_slot].write(0, bytemuck::cast_slice(&p))?;
         }
         // Texture mode was built (checked above), so these are gone only after `destroy`.
         let (Some(lit), Some(lp)) = (&self.lit, &self.lit_pipeline) else {
@@ -629,7 +701,8 @@ impl ShellRenderer {
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let d = &ctx.device;
         let mut result = Ok(());
-        for b in self.staging.take().into_iter().chain(self.frames.drain(..)) {
+        let buffers = self.staging.take().into_iter().chain(self.frames.drain(..));
+        for b in buffers.chain(self.cluster_buffers.drain(..)) {
             result = result.and(ctx.destroy_buffer(b));
         }
         for i in [self.density.take(), self.lit.take()].into_iter().flatten() {

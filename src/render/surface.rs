@@ -9,6 +9,7 @@ use ash::vk;
 
 use super::mesh::{MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload};
 use super::shells::{FrameDesc, ShellRenderer, ShellRendererDesc};
+use crate::compress::Compressed;
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::memory::{Buffer, Image};
@@ -16,6 +17,10 @@ use crate::gpu::Context;
 use crate::mesh::Mesh;
 use crate::scene::Storage;
 use crate::transfer::{Transfer, TransferLayout};
+
+/// The most clusters a compressed transfer may have in f16 storage (integers are exact in f16
+/// up to 2048).
+pub const MAX_F16_CLUSTERS: usize = 2048;
 
 /// What fur grows on.
 #[derive(Clone, Copy, Debug)]
@@ -101,6 +106,15 @@ impl SurfaceRenderer {
         let b = &desc.base;
         let technique = match desc.surface {
             Surface::Patch => Technique::Patch(Box::new(ShellRenderer::new(ctx, b)?)),
+            Surface::Mesh(_) if b.compressed.is_some() => {
+                return Err(Error::Argument {
+                    field: "ShellRendererDesc::compressed",
+                    value: "a compressed transfer on a mesh".into(),
+                    allowed:
+                        "None on a mesh: compression renders on the patch (docs/compression.md)"
+                            .into(),
+                })
+            }
             Surface::Mesh(MeshSurface {
                 mesh,
                 uv_repeat,
@@ -232,13 +246,44 @@ impl TransferArray {
     /// than the device's `maxImageArrayLayers`.
     pub fn new(ctx: &Context, t: &Transfer, storage: Storage) -> Result<TransferArray> {
         let layout = TransferLayout::of(t, storage);
-        let layers = layout.layers() as u32;
         let field = "volume.shells × ceil(bake.bands² / 4)";
+        Self::from_bytes(ctx, &layout, field, &layout.pack(t))
+    }
+
+    /// The stored form of a compressed transfer (`Compressed::stored`: per voxel its cluster
+    /// id and `M` weights, as `M + 1` coefficients of the same layout). With f16 storage the
+    /// ids must be exact in f16: at most 2048 clusters.
+    pub fn compressed(ctx: &Context, c: &Compressed, storage: Storage) -> Result<TransferArray> {
+        if storage == Storage::F16 && c.clusters > MAX_F16_CLUSTERS {
+            return Err(Error::Argument {
+                field: "bake.clusters",
+                value: c.clusters.to_string(),
+                allowed: format!("1 ..= {MAX_F16_CLUSTERS} with f16 storage (ids are f16)"),
+            });
+        }
+        let layout = TransferLayout {
+            width: c.width,
+            height: c.height,
+            shells: c.shells,
+            coeffs: c.values_per_voxel(),
+            storage,
+        };
+        let field = "volume.shells × ceil((bake.weights + 1) / 4)";
+        Self::from_bytes(ctx, &layout, field, &layout.pack_values(&c.stored()))
+    }
+
+    fn from_bytes(
+        ctx: &Context,
+        layout: &TransferLayout,
+        field: &'static str,
+        bytes: &[u8],
+    ) -> Result<TransferArray> {
+        let layers = layout.layers() as u32;
         super::resources::check_array_layers(ctx, field, "texture-array layers", layers)?;
-        let size = [t.width as u32, t.height as u32, layers];
+        let size = [layout.width as u32, layout.height as u32, layers];
         let name = "furprt transfer array";
         let (staging, image) =
-            super::resources::staged_array(ctx, name, size, layout.format(), &layout.pack(t))?;
+            super::resources::staged_array(ctx, name, size, layout.format(), bytes)?;
         Ok(TransferArray {
             image: Some(image),
             staging: Some(staging),

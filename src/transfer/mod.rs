@@ -186,6 +186,12 @@ impl TransferLayout {
     /// Packs `t` (of this layout's size and `K`) into the image's bytes, layer after layer,
     /// little-endian; unused channels are 0. f16 rounds to nearest even.
     pub fn pack(&self, t: &Transfer) -> Vec<u8> {
+        self.pack_values(&t.data)
+    }
+
+    /// [`TransferLayout::pack`] of any `coeffs` values per voxel, voxel-major (the compressed
+    /// form's cluster id and weights, `compress::Compressed::stored`).
+    pub fn pack_values(&self, data: &[f64]) -> Vec<u8> {
         let k = self.coeffs;
         let plane = self.plane();
         let texel = self.texel_bytes() as usize;
@@ -194,7 +200,7 @@ impl TransferLayout {
             for p in 0..plane {
                 for i in 0..k {
                     let (layer, c) = self.texel_location(s, i);
-                    let v = t.data[(s * plane + p) * k + i] as f32;
+                    let v = data[(s * plane + p) * k + i] as f32;
                     let idx = (layer * plane + p) * CHANNELS + c;
                     match self.storage {
                         Storage::F16 => out[idx * 2..idx * 2 + 2]

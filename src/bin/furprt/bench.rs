@@ -250,6 +250,27 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
         specular.insert(name.to_string(), per_mode.into());
     }
+    eprintln!("bench: the compressed transfer (8 bands, CPCA 16 × 24) against {} bands, texture mode, {frames} frames each at {w}×{h} ...", transfer.bands);
+    let env_for = |b: usize| -> furprt::Result<Vec<f64>> {
+        Ok(env.project(&Basis::new(b), &desc.directions))
+    };
+    let cpca = furprt::compress::CpcaDesc {
+        clusters: 16,
+        weights: 24,
+        iterations: 20,
+        seed: scene.seed,
+    };
+    let cb = bench::compressed_frames(
+        &ctx,
+        &scene,
+        &vol,
+        (&transfer, scene.bake.storage),
+        (8, &cpca),
+        &sv,
+        &env_for,
+        [w, h],
+        frames,
+    )?;
     fail_on_validation(&ctx)?;
     let mesh_json = mesh_bench
         .as_ref()
@@ -300,6 +321,13 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             })).collect::<Vec<_>>(),
             "mesh": mesh_json,
             "specular_frame_ms": specular,
+            "compressed_frame_ms": {
+                "plain": { "bands": cb.plain_bands, "values_per_voxel": cb.plain_bands * cb.plain_bands, "ms": cb.plain_ms },
+                "cpca": { "bands": cb.bands, "clusters": cb.clusters, "weights": cb.weights, "values_per_voxel": cb.weights + 1, "ms": cb.cpca_ms },
+                "cpca_over_plain": cb.cpca_ms / cb.plain_ms,
+                "bake_ms": cb.bake_ms,
+                "compress_ms": cb.compress_ms,
+            },
         },
     });
     if json {
@@ -370,6 +398,17 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         if let Some(m) = &mesh_bench {
             print_mesh(m);
         }
+        println!(
+            "compressed, texture  {:8.1} ms ({} bands), {:8.1} ms (CPCA {} × {} of {} bands; over plain {:.2}; compressed in {:.1} s)",
+            cb.plain_ms,
+            cb.plain_bands,
+            cb.cpca_ms,
+            cb.clusters,
+            cb.weights,
+            cb.bands,
+            cb.cpca_ms / cb.plain_ms,
+            cb.compress_ms / 1e3
+        );
         for (surface, mode, off, on) in &specular_rows {
             println!(
                 "highlight, {surface:<5} {mode:<8} {off:8.1} ms off, {on:8.1} ms on   (on / off = {:.2})",

@@ -91,6 +91,7 @@ fn build(
                     lod_levels: render::lod::MAX_LEVELS,
                     tint: extras.tint.as_ref(),
                     tangents: extras.tangents.as_ref(),
+                    compressed: None,
                 },
                 surface: surf,
             },
