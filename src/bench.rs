@@ -305,7 +305,8 @@ pub fn specular_frames(
     let mut offs = vec![];
     let built = (|| -> Result<()> {
         for extras in [VoxelExtras::default(), extras] {
-            offs.push(view.offscreen(ctx, vol, transfer, storage, size, &Mode::ALL, &extras)?);
+            let modes = &Mode::ALL;
+            offs.push(view.offscreen(ctx, vol, transfer, storage, size, modes, &extras, None)?);
         }
         Ok(())
     })();

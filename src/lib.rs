@@ -35,7 +35,7 @@
 //! | `light` | `error`, `scene`, `sh`, `output` |
 //! | `bake` | `error`, `scene`, `fur`, `sh`, `transfer`, `gpu` |
 //! | `render` | `error`, `scene`, `fur`, `sh`, `mesh`, `transfer`, `compress`, `gpu` |
-//! | `compress` | `error`, `rng`, `transfer` |
+//! | `compress` | `error`, `rng`, `scene`, `transfer` |
 //! | `cache` | `error`, `scene`, `fur`, `transfer`, `output` |
 //! | `select`, `accuracy`, `bench` | anything |
 //!

@@ -708,3 +708,89 @@ fn a_missing_map_is_one_line_naming_the_file() {
     assert!(err.contains("no-such-map.png"), "{err}");
     assert!(!out_png.exists() && !dir.path().join("cache").exists());
 }
+
+/// `[compress] method = "cpca"` renders the compressed transfer: a texture-mode image close to
+/// the plain one (the same bake, compressed to 4 weights of 9) but not the same; with every
+/// weight and one cluster it is the plain image to the f16 target; fragment mode is refused
+/// in one line naming the field.
+#[test]
+fn render_draws_the_compressed_transfer() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let render = |extra: &str, name: &str, mode: &str| {
+        let scene = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, format!("{SMALL}{extra}")).unwrap();
+        let exr = dir.path().join(format!("{name}.exr"));
+        let out = furprt_env(
+            &[
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                exr.to_str().unwrap(),
+                "--mode",
+                mode,
+                "--width",
+                "48",
+                "--height",
+                "40",
+                "--validate",
+            ],
+            &cache,
+        );
+        (out, exr)
+    };
+    let image = |p: &Path| furprt::light::Probe::load(p).unwrap().data;
+    let (out, plain) = render("", "plain", "texture");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cpca = "[compress]\nmethod = \"cpca\"\nclusters = 4\nweights = 4\n";
+    let (out, small) = render(cpca, "cpca", "texture");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("from the cache"));
+    let full = "[compress]\nmethod = \"cpca\"\nclusters = 1\nweights = 9\n";
+    let (out, lossless) = render(full, "full", "texture");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (p, s, l) = (image(&plain), image(&small), image(&lossless));
+    let rel = |a: &[f32], b: &[f32]| {
+        let num: f32 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum();
+        (num / b.iter().map(|y| y * y).sum::<f32>()).sqrt()
+    };
+    println!(
+        "4 weights: {:.2e} from the plain image; 9 weights: {:.2e}",
+        rel(&s, &p),
+        rel(&l, &p)
+    );
+    assert!(rel(&s, &p) > 0.0 && rel(&s, &p) < 0.1, "{}", rel(&s, &p));
+    assert!(rel(&l, &p) < 2e-3, "{}", rel(&l, &p));
+    let (out, refused) = render(cpca, "fragment", "fragment");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("compress.method") && err.lines().count() <= 2,
+        "{err}"
+    );
+    assert!(!refused.exists(), "no partial output");
+    // More weights than the bands' coefficients: one line naming the field and the range.
+    let (out, _) = render(
+        "[compress]\nmethod = \"cpca\"\nweights = 10\n",
+        "bad",
+        "texture",
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        err.contains("compress.weights = 10") && err.contains("0 ..= 9"),
+        "{err}"
+    );
+}

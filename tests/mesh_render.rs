@@ -700,6 +700,7 @@ fn golden_default_mesh() {
                 [W, H],
                 &[Mode::Texture],
                 &Default::default(),
+                None,
             )
             .unwrap();
         let f = surface.render(ctx, &mut off, &env, Mode::Texture, [W, H], 0.0);

@@ -100,6 +100,20 @@ impl ClusterTable {
     }
 }
 
+impl CpcaDesc {
+    /// A scene's `[compress]`, or `None` when it asks for none (20 iterations at most, the
+    /// scene's seed).
+    pub fn from_scene(scene: &crate::scene::Scene) -> Option<CpcaDesc> {
+        let c = &scene.compress;
+        (c.method == crate::scene::CompressMethod::Cpca).then_some(CpcaDesc {
+            clusters: c.clusters as usize,
+            weights: c.weights as usize,
+            iterations: 20,
+            seed: scene.seed,
+        })
+    }
+}
+
 impl Compressed {
     /// `K = bands²`.
     pub fn num_coeffs(&self) -> usize {

@@ -308,7 +308,8 @@ impl SurfaceView {
     }
 
     /// An offscreen renderer of this surface for `modes` at `size`, with the levels of detail
-    /// its rule can pick and the scene's `extras` (tint, tangents), if any.
+    /// its rule can pick, the scene's `extras` (tint, tangents), if any, and the transfer's
+    /// `compressed` form to draw instead of it, if any.
     #[allow(clippy::too_many_arguments)]
     pub fn offscreen(
         &self,
@@ -319,8 +320,12 @@ impl SurfaceView {
         size: [u32; 2],
         modes: &[Mode],
         extras: &crate::fur::VoxelExtras,
+        compressed: Option<&crate::compress::Compressed>,
     ) -> Result<super::Offscreen> {
-        let options = super::OffscreenOptions::new(self.lod().rule.max_level(), extras);
+        let options = super::OffscreenOptions {
+            compressed,
+            ..super::OffscreenOptions::new(self.lod().rule.max_level(), extras)
+        };
         super::Offscreen::new_surface(
             ctx,
             vol,

@@ -129,7 +129,40 @@ pub struct Scene {
     pub render: RenderSettings,
     pub camera: CameraDesc,
     pub mesh: MeshSettings,
+    pub compress: CompressDesc,
     pub layers: Vec<LayerDesc>,
+}
+
+/// `[compress]`: clustered PCA of the transfer after the bake (`compress`,
+/// docs/compression.md). Not a bake input: the bake cache holds across its changes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CompressDesc {
+    pub method: CompressMethod,
+    /// `C`, the clusters.
+    pub clusters: u32,
+    /// `M`, the weights per voxel (at most `bake.bands²`).
+    pub weights: u32,
+}
+
+/// `compress.method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CompressMethod {
+    /// The bake's coefficients as they are.
+    None,
+    /// k-means, then per-cluster principal components.
+    Cpca,
+}
+
+impl Default for CompressDesc {
+    fn default() -> Self {
+        CompressDesc {
+            method: CompressMethod::None,
+            clusters: 16,
+            weights: 24,
+        }
+    }
 }
 
 /// What the fur grows on (`mesh.kind`).
@@ -379,6 +412,7 @@ impl Default for Scene {
             render: RenderSettings::default(),
             camera: CameraDesc::default(),
             mesh: MeshSettings::default(),
+            compress: CompressDesc::default(),
             layers: vec![LayerDesc::undercoat(), LayerDesc::overcoat()],
         }
     }
@@ -575,6 +609,13 @@ impl Scene {
         c.real("bake.sweep_budget", b.sweep_budget, 1.0, MAX_SWEEP_BUDGET)?;
         c.real("bake.sweep_steep", b.sweep_steep, 0.0, MAX_SWEEP_STEEP)?;
         c.real("bake.snap_deg", b.snap_deg, 0.0, MAX_SNAP_DEG)?;
+        // render::MAX_F16_CLUSTERS (ids are f16 in the default storage).
+        c.int("compress.clusters", self.compress.clusters as u64, 1, 2048)?;
+        // Checked against the bands only when compressing (the default 24 suits 5 bands up).
+        if self.compress.method == CompressMethod::Cpca {
+            let k = b.bands as u64 * b.bands as u64;
+            c.int("compress.weights", self.compress.weights as u64, 0, k)?;
+        }
 
         let e = &self.environment;
         c.real("environment.intensity", e.intensity, 0.0, MAX_INTENSITY)?;

@@ -38,8 +38,10 @@ pub fn render(
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
     let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
-    let (modes, extras) = (&[mode], &extras);
-    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], modes, extras)?;
+    let compressed = compressed(&scene, &t, mode)?;
+    let (modes, extras, c) = (&[mode], &extras, compressed.as_ref());
+    let storage = scene.bake.storage;
+    let mut off = surface.offscreen(&ctx, &vol, &t, storage, [w, h], modes, extras, c)?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let prepare_ms = off.last_prepare_ms();
     let destroyed = off.destroy(&ctx);
@@ -101,8 +103,10 @@ pub fn animate(
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);
     let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
-    let (modes, extras) = (&[mode], &extras);
-    let mut off = surface.offscreen(&ctx, &vol, &t, scene.bake.storage, [w, h], modes, extras)?;
+    let compressed = compressed(&scene, &t, mode)?;
+    let (modes, extras, c) = (&[mode], &extras, compressed.as_ref());
+    let storage = scene.bake.storage;
+    let mut off = surface.offscreen(&ctx, &vol, &t, storage, [w, h], modes, extras, c)?;
     let still = env.project(&basis, &desc.directions);
     let mut images = vec![];
     let result = (|| -> Result<()> {
@@ -157,4 +161,23 @@ pub fn animate(
         output.display()
     );
     Ok(())
+}
+
+/// The scene's `[compress]` form of `t`, if it asks for one.
+fn compressed(
+    scene: &furprt::Scene,
+    t: &furprt::transfer::Transfer,
+    mode: Mode,
+) -> Result<Option<furprt::compress::Compressed>> {
+    let Some(desc) = furprt::compress::CpcaDesc::from_scene(scene) else {
+        return Ok(None);
+    };
+    if mode == Mode::Fragment {
+        bail!("compress.method = \"cpca\" draws in texture or floor mode, not fragment mode (a fragment cannot filter cluster ids; docs/compression.md)");
+    }
+    eprintln!(
+        "compressing: {} clusters × {} weights ...",
+        desc.clusters, desc.weights
+    );
+    Ok(Some(furprt::compress::compress(t, &desc)?))
 }
