@@ -57,30 +57,42 @@ fn main() -> Result<()> {
     let Some((t, e)) = eight else {
         return Ok(());
     };
+    let mut runs: Vec<(usize, usize, usize)> = vec![];
     for clusters in [16, 64, 256] {
         for weights in [8, 16, 24, 31] {
-            eprintln!("CPCA {clusters} × {weights} ...");
-            let start = Instant::now();
-            let c = compress(
-                &t,
-                &CpcaDesc {
-                    clusters,
-                    weights,
-                    iterations: 20,
-                    seed: scene.seed,
-                },
-            )?;
-            let took = ms(start);
-            let start = Instant::now();
-            let light = c.light(&e);
-            let frame = ms(start);
-            println!(
-                "| 8 bands, CPCA {clusters} × {weights} | {} | {:.4} | {:.1} s | {frame:.1} ms |",
-                c.values_per_voxel(),
-                rel_rmse(&light, &truth),
-                took / 1e3
-            );
+            runs.push((clusters, weights, 0));
         }
+    }
+    // Sloan's iterative CPCA (5 rounds) against k-means then PCA.
+    for clusters in [16, 64] {
+        for weights in [8, 24] {
+            runs.push((clusters, weights, 5));
+        }
+    }
+    for (clusters, weights, refine) in runs {
+        eprintln!("CPCA {clusters} × {weights}, {refine} rounds of refinement ...");
+        let start = Instant::now();
+        let c = compress(
+            &t,
+            &CpcaDesc {
+                clusters,
+                weights,
+                iterations: 20,
+                refine,
+                seed: scene.seed,
+            },
+        )?;
+        let took = ms(start);
+        let start = Instant::now();
+        let light = c.light(&e);
+        let frame = ms(start);
+        let how = if refine > 0 { ", refined" } else { "" };
+        println!(
+            "| 8 bands, CPCA {clusters} × {weights}{how} | {} | {:.4} | {:.1} s | {frame:.1} ms |",
+            c.values_per_voxel(),
+            rel_rmse(&light, &truth),
+            took / 1e3
+        );
     }
     Ok(())
 }

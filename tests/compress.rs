@@ -53,6 +53,7 @@ fn eight_bands_in_25_values_beat_five_bands() {
                 clusters,
                 weights,
                 iterations: 20,
+                refine: 0,
                 seed: 1,
             },
         )
@@ -91,6 +92,7 @@ fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
             clusters: 5,
             weights: 6,
             iterations: 20,
+            refine: 0,
             seed: 3,
         },
     )

@@ -15,6 +15,10 @@
 //! `C (M + 1)` dot products of length `K` (the cluster table against `e`), per voxel `M + 1`
 //! multiply-adds instead of `K` ([`Compressed::light`]).
 //!
+//! Optionally (`CpcaDesc::refine`) Sloan's iterative CPCA follows: every voxel moves to the
+//! cluster whose mean and basis reconstruct it best, and the clusters are fitted again; the
+//! total reconstruction error never rises.
+//!
 //! With `C = 1` and `M = K` the basis is complete and the reconstruction exact; the error falls
 //! as `M` grows (each added component removes its eigenvalue's share of the cluster's
 //! variance).
@@ -40,6 +44,10 @@ pub struct CpcaDesc {
     pub weights: usize,
     /// Lloyd's iterations at most (they stop early once no voxel changes cluster).
     pub iterations: usize,
+    /// Rounds of Sloan's iterative CPCA after k-means then PCA (0: none): every voxel moves to
+    /// the cluster whose mean and basis reconstruct it best, and each cluster's mean and basis
+    /// are fitted again; they stop early once no voxel moves.
+    pub refine: usize,
     pub seed: u64,
 }
 
@@ -109,6 +117,7 @@ impl CpcaDesc {
             clusters: c.clusters as usize,
             weights: c.weights as usize,
             iterations: 20,
+            refine: 0,
             seed: scene.seed,
         })
     }
@@ -252,67 +261,19 @@ fn starts(t: &Transfer, c: usize, rng: &mut Rng) -> Vec<f64> {
     centres
 }
 
-/// Compresses `t` into `desc.clusters` clusters of `desc.weights` principal components.
-pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
-    check(t, desc)?;
-    let (k, m, c) = (t.num_coeffs(), desc.weights, desc.clusters);
-    let n = t.data.len() / k.max(1);
-    let mut out = Compressed {
-        width: t.width,
-        height: t.height,
-        shells: t.shells,
-        bands: t.bands,
-        clusters: c,
-        weights: m,
-        table: ClusterTable {
-            clusters: c,
-            weights: m,
-            coeffs: k,
-            data: vec![0.0; c * (m + 1) * k],
-        },
-        ids: vec![0; n],
-        w: vec![0.0; n * m],
-    };
-    if n == 0 || k == 0 {
-        return Ok(out);
-    }
-    let voxels: Vec<&[f64]> = t.data.chunks_exact(k).collect();
-    let mut rng = Rng::new(desc.seed, 0x63_70_63_61); // "cpca"
-    let mut centres = starts(t, c, &mut rng);
-    let mut ids: Vec<usize> = vec![usize::MAX; n];
-    for _ in 0..desc.iterations.max(1) {
-        let next: Vec<usize> = voxels.par_iter().map(|x| nearest(x, &centres, k)).collect();
-        let changed = next != ids;
-        ids = next;
-        // New means, summed in voxel order; an empty cluster keeps its centre.
-        let mut sums = vec![0.0; c * k];
-        let mut counts = vec![0usize; c];
-        for (x, &id) in voxels.iter().zip(&ids) {
-            counts[id] += 1;
-            for (s, v) in sums[id * k..(id + 1) * k].iter_mut().zip(x.iter()) {
-                *s += v;
-            }
-        }
-        for (id, count) in counts.iter().enumerate() {
-            if *count > 0 {
-                for i in 0..k {
-                    centres[id * k + i] = sums[id * k + i] / *count as f64;
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    // Per cluster: the covariance's leading eigenvectors, and every member's weights.
+/// Each cluster's mean (from `means`) and the `M` leading eigenvectors of its members'
+/// covariance, into `table`; an empty cluster gets its mean and a zero basis.
+fn fit(voxels: &[&[f64]], ids: &[usize], means: &[f64], table: &mut ClusterTable) {
+    let (c, k, m) = (table.clusters, table.coeffs, table.weights);
+    table.data.fill(0.0);
     let mut members = vec![vec![]; c];
     for (v, &id) in ids.iter().enumerate() {
         members[id].push(v);
     }
     for (id, list) in members.iter().enumerate() {
-        let mean = &centres[id * k..(id + 1) * k];
+        let mean = &means[id * k..(id + 1) * k];
         let base = id * (m + 1) * k;
-        out.table.data[base..base + k].copy_from_slice(mean);
+        table.data[base..base + k].copy_from_slice(mean);
         if list.is_empty() || m == 0 {
             continue;
         }
@@ -345,12 +306,101 @@ pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
                 .max_by(|a, b| col[*a].abs().total_cmp(&col[*b].abs()).then(b.cmp(a)))
                 .unwrap_or(0);
             let sign = if col[lead] < 0.0 { -1.0 } else { 1.0 };
-            let row = &mut out.table.data[base + (j + 1) * k..base + (j + 2) * k];
+            let row = &mut table.data[base + (j + 1) * k..base + (j + 2) * k];
             for (r, x) in row.iter_mut().zip(col.iter()) {
                 *r = sign * x;
             }
         }
     }
+}
+
+/// Each cluster's mean over its members, summed in voxel order; an empty cluster keeps its
+/// row of `means`.
+fn update_means(voxels: &[&[f64]], ids: &[usize], means: &mut [f64], c: usize, k: usize) {
+    let mut sums = vec![0.0; c * k];
+    let mut counts = vec![0usize; c];
+    for (x, &id) in voxels.iter().zip(ids) {
+        counts[id] += 1;
+        for (s, v) in sums[id * k..(id + 1) * k].iter_mut().zip(x.iter()) {
+            *s += v;
+        }
+    }
+    for (id, count) in counts.iter().enumerate() {
+        if *count > 0 {
+            for i in 0..k {
+                means[id * k + i] = sums[id * k + i] / *count as f64;
+            }
+        }
+    }
+}
+
+/// The cluster whose mean and basis reconstruct `x` best: the least residual
+/// `|x − m|² − Σ_j (b_j · (x − m))²`; ties to the lower id.
+fn best_subspace(x: &[f64], table: &ClusterTable) -> usize {
+    let mut best = (f64::INFINITY, 0);
+    for c in 0..table.clusters {
+        let d: Vec<f64> = x.iter().zip(table.row(c, 0)).map(|(a, b)| a - b).collect();
+        let mut r: f64 = d.iter().map(|v| v * v).sum();
+        for j in 1..=table.weights {
+            let p: f64 = d.iter().zip(table.row(c, j)).map(|(a, b)| a * b).sum();
+            r -= p * p;
+        }
+        if r < best.0 {
+            best = (r, c);
+        }
+    }
+    best.1
+}
+
+/// Compresses `t` into `desc.clusters` clusters of `desc.weights` principal components.
+pub fn compress(t: &Transfer, desc: &CpcaDesc) -> Result<Compressed> {
+    check(t, desc)?;
+    let (k, m, c) = (t.num_coeffs(), desc.weights, desc.clusters);
+    let n = t.data.len() / k.max(1);
+    let mut out = Compressed {
+        width: t.width,
+        height: t.height,
+        shells: t.shells,
+        bands: t.bands,
+        clusters: c,
+        weights: m,
+        table: ClusterTable {
+            clusters: c,
+            weights: m,
+            coeffs: k,
+            data: vec![0.0; c * (m + 1) * k],
+        },
+        ids: vec![0; n],
+        w: vec![0.0; n * m],
+    };
+    if n == 0 || k == 0 {
+        return Ok(out);
+    }
+    let voxels: Vec<&[f64]> = t.data.chunks_exact(k).collect();
+    let mut rng = Rng::new(desc.seed, 0x63_70_63_61); // "cpca"
+    let mut centres = starts(t, c, &mut rng);
+    let mut ids: Vec<usize> = vec![usize::MAX; n];
+    for _ in 0..desc.iterations.max(1) {
+        let next: Vec<usize> = voxels.par_iter().map(|x| nearest(x, &centres, k)).collect();
+        let changed = next != ids;
+        ids = next;
+        update_means(&voxels, &ids, &mut centres, c, k);
+        if !changed {
+            break;
+        }
+    }
+    fit(&voxels, &ids, &centres, &mut out.table);
+    for _ in 0..desc.refine {
+        let table = &out.table;
+        let next: Vec<usize> = voxels.par_iter().map(|x| best_subspace(x, table)).collect();
+        if next == ids {
+            break;
+        }
+        ids = next;
+        update_means(&voxels, &ids, &mut centres, c, k);
+        fit(&voxels, &ids, &centres, &mut out.table);
+    }
+    // Every member's weights.
     for (v, &id) in ids.iter().enumerate() {
         out.ids[v] = id as u32;
         let mean = out.table.row(id, 0).to_vec();
@@ -388,8 +438,36 @@ mod tests {
             clusters,
             weights,
             iterations: 20,
+            refine: 0,
             seed: 7,
         }
+    }
+
+    #[test]
+    fn sloans_refinement_never_raises_the_error() {
+        let t = random(400, 3, 10);
+        let err = |refine| {
+            let c = compress(
+                &t,
+                &CpcaDesc {
+                    refine,
+                    ..desc(6, 2)
+                },
+            )
+            .unwrap();
+            let r = c.reconstruct();
+            r.data
+                .iter()
+                .zip(&t.data)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+        };
+        let (plain, refined) = (err(0), err(5));
+        assert!(refined <= plain * (1.0 + 1e-12), "{refined} after {plain}");
+        assert!(
+            refined < plain,
+            "it moves some voxel on random data: {refined} {plain}"
+        );
     }
 
     #[test]

@@ -258,6 +258,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         clusters: 16,
         weights: 24,
         iterations: 20,
+        refine: 0,
         seed: scene.seed,
     };
     let cb = bench::compressed_frames(
