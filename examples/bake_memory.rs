@@ -30,6 +30,7 @@ fn main() -> Result<()> {
     let ctx = furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
         validation: false,
         device_name: None,
+        pipeline_cache: None,
     })?;
     let vol = DensityVolume::from_scene(&scene);
     let desc = BakeDesc::from_scene(&scene)?;

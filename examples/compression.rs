@@ -2,7 +2,8 @@
 //! voxel light's relative RMSE under Green's light against the ground truth `furprt accuracy`
 //! uses (the exact march over 16384 directions, no SH), with the values stored per voxel and
 //! the CPU times of the compression and of one frame's light. A Markdown table on stdout
-//! (docs/compression.md).
+//! (docs/compression.md). Then whether a band count per shell would store less at the same
+//! error (module note in [`per_shell`]).
 //!
 //! `cargo run --release --example compression -- [SCENE.toml]`
 
@@ -57,6 +58,7 @@ fn main() -> Result<()> {
     let Some((t, e)) = eight else {
         return Ok(());
     };
+    per_shell(&t, &e, &truth);
     let mut runs: Vec<(usize, usize, usize)> = vec![];
     for clusters in [16, 64, 256] {
         for weights in [8, 16, 24, 31] {
@@ -95,4 +97,82 @@ fn main() -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Per-shell band counts against one count for all: each shell `s` (`n_s` voxels) may use its
+/// own `b_s ≤ 8` (the first `b_s²` coefficients of the 8-band bake) at a cost of
+/// `4·ceil(b_s²/4)` stored values per voxel (whole layers, what a frame fetches). For each
+/// Lagrange multiplier `λ` every shell picks the `b` minimising its squared light error plus
+/// `λ n_s 4 ceil(b²/4)`, which traces the best per-shell frontier of (values per voxel, light
+/// error); printed against the one-count frontier at the errors of 3 to 8 bands for all.
+fn per_shell(t: &furprt::bake::Transfer, e: &[f64], truth: &[f64]) {
+    let k = t.num_coeffs();
+    let plane = t.width * t.height;
+    let den: f64 = truth.iter().map(|g| g * g).sum();
+    let cost = |b: usize| 4 * (b * b).div_ceil(4);
+    // err[s][b - 1]: shell s's squared error at b bands.
+    let err: Vec<Vec<f64>> = (0..t.shells)
+        .map(|s| {
+            (1..=t.bands)
+                .map(|b| {
+                    let kb = b * b;
+                    (0..plane)
+                        .map(|p| {
+                            let v = s * plane + p;
+                            let tv = &t.data[v * k..v * k + kb];
+                            let l: f64 = tv.iter().zip(e).map(|(x, y)| x * y).sum();
+                            (l - truth[v]).powi(2)
+                        })
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    let global = |b: usize| (err.iter().map(|r| r[b - 1]).sum::<f64>() / den).sqrt();
+    // The per-shell frontier: (values per voxel, rel. RMSE, bands per shell).
+    let mut front: Vec<(f64, f64, Vec<usize>)> = vec![];
+    let mut lambda = 1e-12;
+    while lambda < 1e6 {
+        let pick: Vec<usize> = err
+            .iter()
+            .map(|r| {
+                (1..=t.bands)
+                    .min_by(|&a, &b| {
+                        let f = |b: usize| r[b - 1] / den + lambda * cost(b) as f64;
+                        f(a).total_cmp(&f(b))
+                    })
+                    .unwrap_or(t.bands)
+            })
+            .collect();
+        let values = pick.iter().map(|&b| cost(b)).sum::<usize>() as f64 / t.shells as f64;
+        let e2: f64 = pick.iter().zip(&err).map(|(&b, r)| r[b - 1]).sum();
+        front.push((values, (e2 / den).sqrt(), pick));
+        lambda *= 1.25;
+    }
+    println!();
+    println!("| bands for all | values per voxel | light rel. RMSE | per-shell bands at no more error | values per voxel |");
+    println!("|---|---|---|---|---|");
+    for b in 3..=t.bands {
+        let g = global(b);
+        let best = front
+            .iter()
+            .filter(|f| f.1 <= g * (1.0 + 1e-9))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((values, _, pick)) = best {
+            let mut counts = vec![0; t.bands + 1];
+            for &b in pick {
+                counts[b] += 1;
+            }
+            let list: Vec<String> = (1..=t.bands)
+                .filter(|&b| counts[b] > 0)
+                .map(|b| format!("{} × {b}", counts[b]))
+                .collect();
+            println!(
+                "| {b} | {} | {g:.4} | {} shells | {values:.1} ({:.0} %) |",
+                cost(b),
+                list.join(", "),
+                100.0 * values / cost(b) as f64
+            );
+        }
+    }
 }

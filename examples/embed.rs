@@ -8,7 +8,8 @@
 //! slots. Retired furprt objects go through `Deferred`, collected once the host's fence shows
 //! the GPU is done. `examples/embed_mesh.rs` does the same with fur on the host's own mesh.
 //!
-//! `cargo run --release --example embed -- [OUT.png]` writes the frame (default `embed.png`)
+//! `cargo run --release --example embed -- [OUT.png] [--reverse-z] [--msaa N]` writes the
+//! frame (default `embed.png`), drawn with the host's reverse-Z and N samples when asked,
 //! and exits 0 only if the validation layer reported nothing of warning level or above, furprt
 //! left no allocation behind, and the host's own allocations were untouched.
 
@@ -26,7 +27,7 @@ use furprt::light::Environment;
 use furprt::render::shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc};
 use furprt::sh::Basis;
 use glam::{Mat4, Vec3};
-use host::{draw_plane, plane_pipeline, record_frame, Host, Target, COLOUR, DEPTH};
+use host::{draw_plane, plane_pipeline, record_frame, Host, Target};
 
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
@@ -35,10 +36,10 @@ fn main() -> Result<()> {
     host::run_example("embed", "embed.png", run)
 }
 
-fn run(host: &Host, out: &str) -> Result<()> {
+fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
     let device = &host.device;
-    let target = Target::new(host, WIDTH, HEIGHT)?;
-    let plane = plane_pipeline(device)?;
+    let target = Target::new(host, WIDTH, HEIGHT, conventions)?;
+    let plane = plane_pipeline(device, conventions)?;
     // ---- furprt adopts the host's objects. ----
     // SAFETY: `ctx` is dropped below, before the host finishes.
     let ctx = unsafe { host.adopt() }?;
@@ -53,8 +54,8 @@ fn run(host: &Host, out: &str) -> Result<()> {
             volume: &vol,
             transfer_view: image.view,
             bands: desc.bands,
-            colour_format: COLOUR,
-            depth_format: DEPTH,
+            // The host's attachments: its depth convention and sample count.
+            target: conventions.target(),
             // The host draws texture mode only, so nothing is built for the others.
             modes: &[Mode::Texture],
             // Every shell in every frame: no levels of detail to build.
@@ -84,7 +85,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
         let frame = FrameDesc {
             model,
             view: camera.view(),
-            proj: camera.proj(WIDTH as f32 / HEIGHT as f32),
+            proj: conventions.proj(camera.proj(WIDTH as f32 / HEIGHT as f32)),
             viewport: Some(vk::Viewport {
                 x: 0.0,
                 y: 0.0,

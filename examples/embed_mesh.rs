@@ -31,8 +31,7 @@ use furprt::sh::Basis;
 use glam::{Mat4, Vec3};
 use gpu_allocator::MemoryLocation;
 use host::{
-    destroy_buffer, draw_plane, host_buffer, plane_pipeline, record_frame, Host, HostBuffer,
-    Target, COLOUR, DEPTH,
+    destroy_buffer, draw_plane, host_buffer, plane_pipeline, record_frame, Host, HostBuffer, Target,
 };
 
 const WIDTH: u32 = 320;
@@ -164,10 +163,10 @@ fn rippled(base: &Mesh, amount: f32) -> Mesh {
     m
 }
 
-fn run(host: &Host, out: &str) -> Result<()> {
+fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
     let device = &host.device;
-    let target = Target::new(host, WIDTH, HEIGHT)?;
-    let plane = plane_pipeline(device)?;
+    let target = Target::new(host, WIDTH, HEIGHT, conventions)?;
+    let plane = plane_pipeline(device, conventions)?;
     // SAFETY: `ctx` is dropped below, before the host finishes.
     let ctx = unsafe { host.adopt() }?;
     let scene = host::small_fur_scene();
@@ -183,8 +182,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
             volume: &vol,
             transfer_view: image.view,
             bands: desc.bands,
-            colour_format: COLOUR,
-            depth_format: DEPTH,
+            target: conventions.target(),
             // The host draws the lit atlas only (one fetch per fragment).
             modes: &[Mode::Texture],
             // Every shell in every frame: no levels of detail to build; no fins.
@@ -228,7 +226,7 @@ fn run(host: &Host, out: &str) -> Result<()> {
         let frame = MeshFrameDesc {
             model,
             view: camera.view(),
-            proj: camera.proj(WIDTH as f32 / HEIGHT as f32),
+            proj: conventions.proj(camera.proj(WIDTH as f32 / HEIGHT as f32)),
             viewport: None,
             mesh: mesh.buffers(),
             fur_height: 0.1,

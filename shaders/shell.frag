@@ -11,6 +11,12 @@
 // detail, the group's combined opacity: lod.glsl). With SPECULAR, plus the strand highlight
 // (strand.glsl): its light S = sum_i (E Y_i(d)) t_i / 4pi in the same loop (fragment), the lit
 // texture's g (texture; the density is then fetched), or E / 4pi unshadowed (floor).
+// With COMPRESSED (constant 3, fragment mode; src/compress/) the transfer array holds per voxel
+// a cluster id and M weights, which cannot be filtered: the fragment fetches the four texels
+// the bilinear filter would blend, lights each exactly as lit.comp does (the cluster's
+// projections cluster_e against the stored values, the id's slot counting 1), and blends the
+// four lights with the filter's weights. The light is linear in the transfer, so this is the
+// bilinear filter of the reconstructed transfer, lit.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
@@ -31,6 +37,36 @@ layout(set = 0, binding = 4) uniform sampler2DArray tint_tex;      // rg: value,
 layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the hairs' mean tangent
 #if MODE == MODE_FRAGMENT
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
+layout(constant_id = 3) const bool COMPRESSED = false;
+layout(std430, set = 0, binding = 6) readonly buffer Clusters { vec4 cluster_e[]; };
+
+// The light of texel p of shell s of the compressed form (the repeat wrap already applied).
+float compressed_light(ivec2 p, uint s) {
+    vec4 first = texelFetch(transfer_tex, ivec3(p, int(transfer_layer(s, LAYERS, 0u))), 0);
+    uint cluster = uint(first.x + 0.5);
+    first.x = 1.0;
+    float light = 0.0;
+    [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
+        vec4 t = j == 0u ? first : texelFetch(transfer_tex, ivec3(p, int(transfer_layer(s, LAYERS, j))), 0);
+        light += dot(cluster_e[cluster * LAYERS + j], t);
+    }
+    return light;
+}
+
+// The bilinear filter (repeat wrap, texel centres at half-integers) of compressed_light. The
+// wrap is done in float: llvmpipe has no vector integer division.
+float compressed_bilinear(vec2 uv, uint s) {
+    vec2 size = vec2(textureSize(transfer_tex, 0).xy);
+    vec2 p = uv * size - 0.5;
+    vec2 b = floor(p);
+    vec2 f = p - b;
+    vec2 lo = b - size * floor(b / size);
+    vec2 hi = lo + 1.0;
+    hi -= size * vec2(greaterThanEqual(hi, size));
+    ivec2 a = ivec2(lo), c = ivec2(hi);
+    return mix(mix(compressed_light(a, s), compressed_light(ivec2(c.x, a.y), s), f.x),
+               mix(compressed_light(ivec2(a.x, c.y), s), compressed_light(c, s), f.x), f.y);
+}
 #endif
 void main() {
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, pc.shells);
@@ -44,11 +80,15 @@ void main() {
     float alpha = texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
     float light = 0.0;
     float shadowed = 0.0;
-    [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        vec4 t = texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, LAYERS, j))));
-        light += dot(frame.e[j], t);
-        if (SPECULAR) {
-            shadowed += dot(frame.ye[j], t);
+    if (COMPRESSED) {
+        light = compressed_bilinear(tile_uv, shell);
+    } else {
+        [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
+            vec4 t = texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, LAYERS, j))));
+            light += dot(frame.e[j], t);
+            if (SPECULAR) {
+                shadowed += dot(frame.ye[j], t);
+            }
         }
     }
     float radiance = light * INV_4PI;

@@ -140,6 +140,7 @@ pub fn lod_frames(
             tint: None,
             tangents: None,
             compressed: None,
+            ..Default::default()
         },
     )?;
     let mut times = vec![vec![]; levels as usize + 1];
@@ -183,22 +184,25 @@ fn destroy_all(ctx: &Context, offs: Vec<Offscreen>) -> Result<()> {
 /// replaces ([`compressed_frames`]): median GPU ms.
 #[derive(Clone, Debug)]
 pub struct CompressedBench {
-    /// The plain transfer's bands and frame.
+    /// The plain transfer's bands and frame (texture mode, then fragment mode).
     pub plain_bands: usize,
     pub plain_ms: f64,
+    pub plain_fragment_ms: f64,
     /// The compressed transfer's source bands, clusters, weights and frame.
     pub bands: usize,
     pub clusters: usize,
     pub weights: usize,
     pub cpca_ms: f64,
+    pub cpca_fragment_ms: f64,
     /// The GPU bake of the source bands and the CPU compression, wall ms.
     pub bake_ms: f64,
     pub compress_ms: f64,
 }
 
 /// Bakes `scene` at `bands` on the GPU, compresses it by `cpca` on the CPU, and times
-/// `frames` texture-mode frames of the patch (after 2 untimed) of the compressed form against
-/// the plain `transfer`, alternating frame by frame. `env(bands)` gives the light.
+/// `frames` frames of the patch (after 2 untimed) of the compressed form against the plain
+/// `transfer` in texture and in fragment mode, alternating frame by frame. `env(bands)` gives
+/// the light.
 #[allow(clippy::too_many_arguments)]
 pub fn compressed_frames(
     ctx: &Context,
@@ -229,26 +233,30 @@ pub fn compressed_frames(
                 tint: None,
                 tangents: None,
                 compressed,
+                ..Default::default()
             };
-            let (modes, patch) = (&[Mode::Texture], Surface::Patch);
+            let (modes, patch) = (&[Mode::Texture, Mode::Fragment], Surface::Patch);
             offs.push(Offscreen::new_surface(
                 ctx, vol, t, storage, size, modes, patch, options,
             )?);
         }
         Ok(())
     })();
-    let mut times = [vec![], vec![]];
+    // times[mode][form]: texture, fragment × plain, compressed.
+    let mut times = [[vec![], vec![]], [vec![], vec![]]];
     let timed = built.and_then(|()| {
         for round in 0..frames + 2 {
-            for (k, off) in offs.iter_mut().enumerate() {
-                let f = crate::render::FrameDesc {
-                    lod: 0,
-                    specular: None,
-                    ..view.frame(&envs[k], Mode::Texture, size[0], size[1])
-                };
-                let (ms, _) = off.render(ctx, &f, false)?;
-                if round >= 2 {
-                    times[k].push(ms);
+            for (m, mode) in [Mode::Texture, Mode::Fragment].into_iter().enumerate() {
+                for (k, off) in offs.iter_mut().enumerate() {
+                    let f = crate::render::FrameDesc {
+                        lod: 0,
+                        specular: None,
+                        ..view.frame(&envs[k], mode, size[0], size[1])
+                    };
+                    let (ms, _) = off.render(ctx, &f, false)?;
+                    if round >= 2 {
+                        times[m][k].push(ms);
+                    }
                 }
             }
         }
@@ -257,14 +265,16 @@ pub fn compressed_frames(
     let destroyed = destroy_all(ctx, offs);
     timed?;
     destroyed?;
-    let [plain, cpca_t] = times;
+    let [[plain, cpca_t], [plain_f, cpca_f]] = times;
     Ok(CompressedBench {
         plain_bands: transfer.bands,
         plain_ms: median(plain),
+        plain_fragment_ms: median(plain_f),
         bands,
         clusters: c.clusters,
         weights: c.weights,
         cpca_ms: median(cpca_t),
+        cpca_fragment_ms: median(cpca_f),
         bake_ms,
         compress_ms,
     })
@@ -306,7 +316,8 @@ pub fn specular_frames(
     let built = (|| -> Result<()> {
         for extras in [VoxelExtras::default(), extras] {
             let modes = &Mode::ALL;
-            offs.push(view.offscreen(ctx, vol, transfer, storage, size, modes, &extras, None)?);
+            let options = crate::render::OffscreenOptions::new(0, &extras);
+            offs.push(view.offscreen(ctx, (vol, transfer, storage), size, modes, options)?);
         }
         Ok(())
     })();
@@ -397,6 +408,7 @@ pub fn mesh_frames(
                     tint: None,
                     tangents: None,
                     compressed: None,
+                    ..Default::default()
                 },
             )?;
             offs.push((b, env(b)?, off));
@@ -506,4 +518,68 @@ mod tests {
             assert_eq!(a.count, 4 * b.count);
         }
     }
+}
+
+/// furprt's start on a fresh context, without and with a warm pipeline cache
+/// ([`pipeline_start`]): median milliseconds, and the cache's size.
+#[derive(Clone, Debug)]
+pub struct PipelineStart {
+    pub cold_ms: f64,
+    pub warm_ms: f64,
+    pub cache_bytes: usize,
+    pub rounds: u32,
+    /// Validation messages the fresh contexts received (with validation on).
+    pub validation: Vec<String>,
+}
+
+/// Times `start` (creating furprt's objects for a scene, pipelines most of it; e.g.
+/// [`scene_start`]) on a fresh context with an empty pipeline cache (cold), then on another
+/// seeded with the cold one's data (warm), `rounds` times alternating; medians. `new_context`
+/// makes a context whose cache is seeded with the bytes it is given. A driver's own shader
+/// cache (Mesa's disk cache) also warms the cold start; docs/performance.md says how to turn
+/// it off.
+pub fn pipeline_start(
+    new_context: &dyn Fn(Vec<u8>) -> Result<Context>,
+    start: &dyn Fn(&Context) -> Result<()>,
+    rounds: u32,
+) -> Result<PipelineStart> {
+    let (mut cold, mut warm, mut bytes, mut validation) = (vec![], vec![], 0, vec![]);
+    for _ in 0..rounds.max(1) {
+        let data = {
+            let ctx = new_context(vec![])?;
+            let t0 = Instant::now();
+            start(&ctx)?;
+            cold.push(t0.elapsed().as_secs_f64() * 1e3);
+            validation.extend(ctx.take_validation_messages());
+            ctx.pipeline_cache_data()?
+        };
+        bytes = data.len();
+        let ctx = new_context(data)?;
+        let t0 = Instant::now();
+        start(&ctx)?;
+        warm.push(t0.elapsed().as_secs_f64() * 1e3);
+        validation.extend(ctx.take_validation_messages());
+    }
+    Ok(PipelineStart {
+        cold_ms: median(cold),
+        warm_ms: median(warm),
+        cache_bytes: bytes,
+        rounds: rounds.max(1),
+        validation,
+    })
+}
+
+/// A scene's start for [`pipeline_start`]: the GPU bake's objects (`GpuBake::new`) and an
+/// offscreen patch renderer of every mode over `transfer` (uploads included), then their
+/// destruction.
+pub fn scene_start(
+    ctx: &Context,
+    vol: &DensityVolume,
+    desc: &BakeDesc,
+    (transfer, storage): (&Transfer, Storage),
+) -> Result<()> {
+    let mut bake = crate::bake::gpu::GpuBake::new(ctx, vol, desc, storage)?;
+    bake.destroy(ctx)?;
+    let mut off = Offscreen::new(ctx, vol, transfer, storage, 64, 64, &Mode::ALL)?;
+    off.destroy(ctx)
 }

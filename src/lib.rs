@@ -31,11 +31,11 @@
 //! | `fur` | `error`, `rng`, `scene` |
 //! | `mesh` | `error` |
 //! | `transfer` | `error`, `scene`, `fur`, `sh` |
-//! | `output` | `error`, `scene`, `fur`, `transfer` |
+//! | `compress` | `error`, `rng`, `scene`, `transfer` |
+//! | `output` | `error`, `scene`, `fur`, `transfer`, `compress` |
 //! | `light` | `error`, `scene`, `sh`, `output` |
 //! | `bake` | `error`, `scene`, `fur`, `sh`, `transfer`, `gpu` |
 //! | `render` | `error`, `scene`, `fur`, `sh`, `mesh`, `transfer`, `compress`, `gpu` |
-//! | `compress` | `error`, `rng`, `scene`, `transfer` |
 //! | `cache` | `error`, `scene`, `fur`, `transfer`, `output` |
 //! | `select`, `accuracy`, `bench` | anything |
 //!

@@ -10,12 +10,22 @@
 //! tolerance leaves room for its 2⁻¹⁰ relative rounding (tolerance ≥ 0.005), else f32.
 //! The predicted error is the pilot's; the full volume's can differ (the pilot loses the tile's
 //! periodicity).
+//!
+//! # Compression
+//! With `compress.method = "auto"` the 8-band pilot bakes are also compressed
+//! ([`crate::compress`], `compress.clusters` clusters) with `M` = 3, 7, …, 23 weights (`M + 1`
+//! values fill whole 4-channel layers), and measured the same way. A frame reads and multiplies
+//! a voxel's texture layers, so where a compressed candidate meets the tolerance in fewer layers
+//! than the plain choice, the one with the fewest layers (then the fewest directions) wins; the
+//! bake then has 8 bands and `[compress]` becomes `cpca` with that `M`. Else the plain choice
+//! stands and `[compress]` becomes `none`.
 
 use crate::bake::{self, BakeDesc, MarchDesc};
+use crate::compress::{compress, CpcaDesc};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::light::Environment;
-use crate::scene::{Scene, Storage};
+use crate::scene::{CompressMethod, Scene, Storage};
 use crate::sh::{self, Basis};
 
 /// What [`select`] chose.
@@ -28,7 +38,13 @@ pub struct Selection {
     pub predicted_rel_rmse: f64,
     /// False when no candidate met the tolerance (the most accurate one is chosen then).
     pub meets_tolerance: bool,
+    /// With `compress.method = "auto"`: `Some((clusters, weights))` when a compressed form
+    /// won (module note, "Compression").
+    pub compression: Option<(u32, u32)>,
 }
+
+/// The weight counts a compressed candidate is measured at: `M + 1` fills whole layers.
+const WEIGHTS: [usize; 6] = [3, 7, 11, 15, 19, 23];
 
 const DIRECTIONS: [usize; 4] = [64, 256, 1024, 4096];
 const MAX_BANDS: usize = 8;
@@ -67,6 +83,8 @@ pub fn select(
     let den: f64 = truth.iter().map(|t| t * t).sum::<f64>().max(1e-300);
     let basis = Basis::new(MAX_BANDS);
     let mut candidates = vec![]; // (cost, rel_rmse, bands, directions)
+    let mut compressed = vec![]; // (layers, directions, rel_rmse, weights)
+    let auto = scene.compress.method == CompressMethod::Auto;
     for n in DIRECTIONS {
         let desc = BakeDesc {
             bands: MAX_BANDS,
@@ -90,6 +108,24 @@ pub fn select(
             let cost = n as f64 * (1.0 + k as f64 / 16.0);
             candidates.push((cost, (num / den).sqrt(), b, n));
         }
+        for m in WEIGHTS.into_iter().filter(|_| auto) {
+            let desc = CpcaDesc {
+                clusters: scene.compress.clusters as usize,
+                weights: m,
+                iterations: 20,
+                refine: 0,
+                seed: scene.seed,
+            };
+            let c = compress(&t, &desc)?;
+            let num: f64 = c
+                .light(&e)
+                .iter()
+                .zip(&truth)
+                .map(|(l, g)| (l - g).powi(2))
+                .sum();
+            let layers = crate::transfer::layers_per_shell(m + 1);
+            compressed.push((layers, n, (num / den).sqrt(), m));
+        }
     }
     let storage = if tolerance >= 0.005 {
         Storage::F16
@@ -110,16 +146,33 @@ pub fn select(
             false,
         ),
     };
+    let plain_layers = crate::transfer::layers_per_shell(chosen.2 * chosen.2);
+    let smaller = compressed
+        .iter()
+        .filter(|c| c.2 <= tolerance && (c.0 < plain_layers || !meets))
+        .min_by_key(|c| (c.0, c.1));
+    if let Some(&(_, n, err, m)) = smaller {
+        return Ok(Selection {
+            bands: MAX_BANDS as u32,
+            directions: n as u32,
+            storage,
+            predicted_rel_rmse: err,
+            meets_tolerance: true,
+            compression: Some((scene.compress.clusters, m as u32)),
+        });
+    }
     Ok(Selection {
         bands: chosen.2 as u32,
         directions: chosen.3 as u32,
         storage,
         predicted_rel_rmse: chosen.1,
         meets_tolerance: meets,
+        compression: None,
     })
 }
 
-/// Applies a tolerance-driven selection to `scene` (when `bake.tolerance > 0`), returning it.
+/// Applies a tolerance-driven selection to `scene` (when `bake.tolerance > 0`), returning it;
+/// `compress.method = "auto"` becomes `cpca` or `none`.
 pub fn apply(
     scene: &mut Scene,
     vol: &DensityVolume,
@@ -132,5 +185,14 @@ pub fn apply(
     scene.bake.bands = s.bands;
     scene.bake.directions = s.directions;
     scene.bake.storage = s.storage;
+    if scene.compress.method == CompressMethod::Auto {
+        scene.compress.method = match s.compression {
+            Some((_, weights)) => {
+                scene.compress.weights = weights;
+                CompressMethod::Cpca
+            }
+            None => CompressMethod::None,
+        };
+    }
     Ok(Some(s))
 }

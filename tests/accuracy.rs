@@ -34,6 +34,7 @@ fn tiny_sweep_measures_every_environment_and_window_and_more_bands_help() {
         width: 64,
         height: 48,
         frames: 1,
+        ..Default::default()
     };
     let rows = with_gpu(|ctx| sweep(ctx, &scene, &desc, &|_| {}).unwrap());
     let envs = furprt::accuracy::environments().unwrap();
@@ -137,10 +138,104 @@ fn tiny_sweep_measures_every_environment_and_window_and_more_bands_help() {
     let md = markdown(&rows);
     assert_eq!(
         md.matches("**green**").count(),
-        1,
-        "one table per environment"
+        2,
+        "two tables per environment (bake and frame frontiers)"
     );
     assert_eq!(furprt::accuracy::env_names(&rows).len(), envs.len());
+}
+
+/// Compression as an axis: every bake also in each clustered-PCA form with fewer stored values
+/// than its coefficients, drawn by the compressed renderer in both modes; the stored sizes are
+/// the layouts' (counted here by hand); the CSV carries the form and reads back.
+#[test]
+fn tiny_sweep_measures_compressed_forms() {
+    use furprt::accuracy::Compression;
+    let scene = Scene::from_toml(
+        "[volume]\nwidth = 12\nheight = 12\nshells = 6\n[[layers]]\ncount = 150\nbase_width = [0.3, 0.9]\nlength = [0.3, 1.0]\n",
+        "tiny",
+    )
+    .unwrap();
+    let desc = SweepDesc {
+        bands: vec![4],
+        directions: vec![64],
+        storages: vec![Storage::F16],
+        coverages: vec![CoverageMode::Exact],
+        methods: vec![BakeMethod::Sweep],
+        envs: vec!["green".into(), "constant".into()],
+        compress: vec![Compression::None, Compression::Cpca],
+        clusters: vec![1, 4],
+        // 15 and 16 weights store no fewer values than the 16 coefficients: left out.
+        weights: vec![3, 8, 15, 16],
+        width: 64,
+        height: 48,
+        frames: 1,
+        ..Default::default()
+    };
+    let rows = with_gpu(|ctx| sweep(ctx, &scene, &desc, &|_| {}).unwrap());
+    // Per environment: the plain form and 2 cluster counts × 2 weight counts.
+    assert_eq!(rows.len(), 2 * 5);
+    let plain = |env: &str| {
+        rows.iter()
+            .find(|r| r.env == env && r.compression == Compression::None)
+            .unwrap()
+    };
+    for r in &rows {
+        assert!(r.rel_rmse.is_finite() && r.image_rel_rmse.is_finite());
+        assert!(r.frame_ms > 0.0 && r.frame_fragment_ms > 0.0);
+        // 4 bands: 16 f16 coefficients in 4 layers of 4 channels (32 bytes); 3 weights and
+        // the id fill one layer (8 bytes), 8 weights and the id three (24 bytes).
+        let (values, bytes) = match (r.compression, r.weights) {
+            (Compression::None, _) => (16, 32),
+            (Compression::Cpca, 3) => (4, 8),
+            (Compression::Cpca, 8) => (9, 24),
+            other => panic!("unexpected form {other:?}"),
+        };
+        assert_eq!((r.values_per_voxel, r.bytes_per_voxel), (values, bytes));
+        if r.compression == Compression::Cpca {
+            // The same bake, plus the compression.
+            assert!(r.bake_ms > plain(&r.env).bake_ms);
+            assert!([1, 4].contains(&r.clusters));
+        }
+    }
+    let text = csv(&rows);
+    for col in [
+        "compression",
+        "clusters",
+        "weights",
+        "values_per_voxel",
+        "bytes_per_voxel",
+    ] {
+        assert!(text.lines().next().unwrap().split(',').any(|c| c == col));
+    }
+    let back = furprt::accuracy::parse_csv(&text, "test").unwrap();
+    let form = |r: &furprt::accuracy::Row| {
+        (
+            r.compression,
+            r.clusters,
+            r.weights,
+            r.values_per_voxel,
+            r.bytes_per_voxel,
+        )
+    };
+    assert_eq!(
+        back.iter().map(form).collect::<Vec<_>>(),
+        rows.iter().map(form).collect::<Vec<_>>()
+    );
+    assert!(markdown(&rows).contains("4 bands, CPCA 4 × 8"));
+}
+
+/// A results.csv written before compression was an axis reads back as plain rows.
+#[test]
+fn a_csv_without_compression_columns_reads_as_plain() {
+    use furprt::accuracy::Compression;
+    let text = "env,bands,directions,storage,coverage,method,sweep_budget,window,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n\
+                green,5,1024,f16,approximate,sweep,8,none,10,2,3,0.05,0.1,0.04\n";
+    let rows = furprt::accuracy::parse_csv(text, "old").unwrap();
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    assert_eq!(r.compression, Compression::None);
+    // 25 f16 coefficients in 7 layers of 4 channels.
+    assert_eq!((r.values_per_voxel, r.bytes_per_voxel), (25, 56));
 }
 
 #[test]

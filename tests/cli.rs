@@ -294,6 +294,12 @@ fn bench_json_has_the_documented_fields() {
     assert_eq!(v["render"]["width"], 64);
     assert_eq!(v["render"]["height"], 48);
     assert_eq!(v["render"]["shells"], 5);
+    // The start, cold and with a warm pipeline cache, in the same run.
+    let s = &v["render"]["start_ms"];
+    let (cold, warm) = (s["cold"].as_f64().unwrap(), s["warm"].as_f64().unwrap());
+    assert!(cold > 0.0 && warm > 0.0);
+    assert!((s["warm_over_cold"].as_f64().unwrap() - warm / cold).abs() < 1e-9 * warm / cold);
+    assert!(s["cache_bytes"].as_u64().unwrap() >= 32);
     // The compressed transfer against the plain one, in the same run.
     let c = &v["render"]["compressed_frame_ms"];
     assert_eq!(c["plain"]["bands"], 3);
@@ -304,6 +310,13 @@ fn bench_json_has_the_documented_fields() {
     );
     assert!(plain > 0.0 && cpca > 0.0);
     assert!((c["cpca_over_plain"].as_f64().unwrap() - cpca / plain).abs() < 1e-9 * cpca / plain);
+    let (plain_f, cpca_f) = (
+        c["plain"]["fragment_ms"].as_f64().unwrap(),
+        c["cpca"]["fragment_ms"].as_f64().unwrap(),
+    );
+    assert!(plain_f > 0.0 && cpca_f > 0.0);
+    let ratio = c["fragment_cpca_over_plain"].as_f64().unwrap();
+    assert!((ratio - cpca_f / plain_f).abs() < 1e-9 * ratio);
     for k in ["texture", "fragment", "floor"] {
         assert!(
             v["render"]["frame_ms"][k].as_f64().unwrap() > 0.0,
@@ -711,8 +724,8 @@ fn a_missing_map_is_one_line_naming_the_file() {
 
 /// `[compress] method = "cpca"` renders the compressed transfer: a texture-mode image close to
 /// the plain one (the same bake, compressed to 4 weights of 9) but not the same; with every
-/// weight and one cluster it is the plain image to the f16 target; fragment mode is refused
-/// in one line naming the field.
+/// weight and one cluster it is the plain image to the f16 target; fragment mode draws what
+/// texture mode does; too many weights are refused in one line naming the field.
 #[test]
 fn render_draws_the_compressed_transfer() {
     let dir = tempfile::tempdir().unwrap();
@@ -773,14 +786,17 @@ fn render_draws_the_compressed_transfer() {
     );
     assert!(rel(&s, &p) > 0.0 && rel(&s, &p) < 0.1, "{}", rel(&s, &p));
     assert!(rel(&l, &p) < 2e-3, "{}", rel(&l, &p));
-    let (out, refused) = render(cpca, "fragment", "fragment");
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+    // Fragment mode lights the four texels it blends: the bilinear filter of the lit texels
+    // that texture mode samples, to f16 noise.
+    let (out, fragment) = render(cpca, "fragment", "fragment");
     assert!(
-        err.contains("compress.method") && err.lines().count() <= 2,
-        "{err}"
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    assert!(!refused.exists(), "no partial output");
+    let f = image(&fragment);
+    println!("fragment against texture mode: {:.2e}", rel(&f, &s));
+    assert!(rel(&f, &s) < 5e-3, "{}", rel(&f, &s));
     // More weights than the bands' coefficients: one line naming the field and the range.
     let (out, _) = render(
         "[compress]\nmethod = \"cpca\"\nweights = 10\n",
@@ -793,4 +809,60 @@ fn render_draws_the_compressed_transfer() {
         err.contains("compress.weights = 10") && err.contains("0 ..= 9"),
         "{err}"
     );
+}
+
+/// A scene with `[compress] method = "cpca"` bakes to the compressed layout: the file holds the
+/// library's compression of the same bake (ids exact, weights and table as f32), reads back to
+/// the same light to f32 rounding, is the same bytes when written again, and is refused by the
+/// plain reader by name.
+#[test]
+fn bake_with_compression_writes_the_compressed_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("{SMALL}[compress]\nmethod = \"cpca\"\nclusters = 3\nweights = 4\n");
+    let scene_path = dir.path().join("c.toml");
+    std::fs::write(&scene_path, &text).unwrap();
+    let paths = [dir.path().join("c0.exr"), dir.path().join("c1.exr")];
+    for exr in &paths {
+        let out = furprt(&[
+            "bake",
+            scene_path.to_str().unwrap(),
+            "--device",
+            "cpu",
+            "-o",
+            exr.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert!(std::fs::read(&paths[0]).unwrap() == std::fs::read(&paths[1]).unwrap());
+    let file = furprt::output::exr::read_compressed(&paths[0]).unwrap();
+    let scene = Scene::from_toml(&text, "c").unwrap();
+    let vol = DensityVolume::from_scene(&scene);
+    let t = bake_cpu(&vol, &BakeDesc::from_scene(&scene).unwrap(), &|_| {}).unwrap();
+    let desc = furprt::compress::CpcaDesc::from_scene(&scene).unwrap();
+    let c = furprt::compress::compress(&t, &desc).unwrap();
+    let back = &file.compressed;
+    assert_eq!(
+        (back.width, back.height, back.shells, back.bands),
+        (12, 9, 5, 3)
+    );
+    assert_eq!((back.clusters, back.weights), (3, 4));
+    assert_eq!(back.ids, c.ids);
+    let f32s = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<_>>();
+    assert_eq!(f32s(&back.w), f32s(&c.w));
+    assert_eq!(f32s(&back.table.data), f32s(&c.table.data));
+    for (s, d) in file.density.iter().enumerate() {
+        assert_eq!(d.as_slice(), vol.shell(s));
+    }
+    let e: Vec<f64> = (0..9).map(|i| 1.0 / (1.0 + i as f64)).collect();
+    let (a, b) = (back.light(&e), c.light(&e));
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-6 * scale, "{x} vs {y}");
+    }
+    let err = read_bake(&paths[0]).unwrap_err().to_string();
+    assert!(err.contains("read_compressed"), "{err}");
 }

@@ -73,10 +73,11 @@ fn eight_bands_in_25_values_beat_five_bands() {
     assert!(at_25 < plain[0], "{at_25} against 5 bands' {}", plain[0]);
 }
 
-/// The GPU's reconstruction (texture mode: per voxel the cluster's projections dotted with the
-/// stored id and weights) against the CPU's: a renderer of the compressed form draws what a
-/// renderer of the CPU reconstruction draws, to the lit array's f16; at every level of detail
-/// and in f16 and f32 storage. A compressed transfer is refused with fragment mode.
+/// The GPU's reconstruction against the CPU's: a renderer of the compressed form draws what a
+/// renderer of the CPU reconstruction draws, in texture mode (per voxel the cluster's
+/// projections dotted with the stored id and weights; to the lit array's f16) and in fragment
+/// mode (four texels lit and blended per fragment, against the bilinear filter of the
+/// reconstructed coefficients); at two levels of detail and in f16 and f32 storage.
 #[test]
 fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
     use furprt::render::{lod, FrameDesc, Mode, Offscreen, OffscreenOptions, SceneView, Surface};
@@ -106,13 +107,14 @@ fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
     let mut sv = SceneView::from_scene(&scene);
     sv.fur_colour = [1.0; 3];
     let size = [40, 32];
-    let shoot = |compressed: Option<&furprt::compress::Compressed>, storage, level| {
+    let shoot = |compressed: Option<&furprt::compress::Compressed>, storage, level, mode| {
         common::with_gpu(|ctx| {
             let options = OffscreenOptions {
                 lod_levels: lod::MAX_LEVELS,
                 tint: None,
                 tangents: None,
                 compressed,
+                ..Default::default()
             };
             let transfer = if compressed.is_some() { &t } else { &r };
             let mut off = Offscreen::new_surface(
@@ -121,57 +123,36 @@ fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
                 transfer,
                 storage,
                 size,
-                &[Mode::Texture],
+                &[mode],
                 Surface::Patch,
                 options,
             )
             .unwrap();
             let f = FrameDesc {
                 lod: level,
-                ..sv.frame(&e, Mode::Texture, size[0], size[1])
+                ..sv.frame(&e, mode, size[0], size[1])
             };
             let frame = off.render(ctx, &f, true);
             off.destroy(ctx).unwrap();
             frame.unwrap().1.unwrap().rgba
         })
     };
-    for storage in [Storage::F32, Storage::F16] {
-        for level in [0, 2] {
-            let (a, b) = (shoot(Some(&c), storage, level), shoot(None, storage, level));
-            let worst = a
-                .iter()
-                .zip(&b)
-                .map(|(x, y)| (x - y).abs() / y.abs().max(1e-2))
-                .fold(0.0f32, f32::max);
-            println!("{storage:?}, level {level}: compressed against reconstructed, worst relative {worst:.1e}");
-            let bound = if storage == Storage::F32 { 2e-3 } else { 1e-2 };
-            assert!(worst < bound, "{storage:?} level {level}: {worst}");
-        }
+    for (mode, storage, level) in [Mode::Texture, Mode::Fragment]
+        .into_iter()
+        .flat_map(|m| [Storage::F32, Storage::F16].map(|s| (m, s)))
+        .flat_map(|(m, s)| [0, 2].map(|l| (m, s, l)))
+    {
+        let (a, b) = (
+            shoot(Some(&c), storage, level, mode),
+            shoot(None, storage, level, mode),
+        );
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs() / y.abs().max(1e-2))
+            .fold(0.0f32, f32::max);
+        println!("{mode:?}, {storage:?}, level {level}: compressed against reconstructed, worst relative {worst:.1e}");
+        let bound = if storage == Storage::F32 { 2e-3 } else { 1e-2 };
+        assert!(worst < bound, "{mode:?} {storage:?} level {level}: {worst}");
     }
-    let err = common::with_gpu(|ctx| {
-        let options = OffscreenOptions {
-            lod_levels: 0,
-            tint: None,
-            tangents: None,
-            compressed: Some(&c),
-        };
-        let modes = [Mode::Fragment];
-        Offscreen::new_surface(
-            ctx,
-            &vol,
-            &t,
-            Storage::F32,
-            size,
-            &modes,
-            Surface::Patch,
-            options,
-        )
-        .err()
-        .map(|e| e.to_string())
-    });
-    let err = err.expect("refused");
-    assert!(
-        err.contains("ShellRendererDesc::compressed") && err.contains("fragment"),
-        "{err}"
-    );
 }

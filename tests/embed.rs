@@ -32,11 +32,18 @@ fn borrowed(ctx: &Context) -> HostDesc {
         debug_utils: true,
         enabled_features: furprt::gpu::required_device_features(),
         enabled_extensions: vec![],
+        // The host's cache is the context's own: furprt uses it and does not destroy it.
+        pipeline_cache: ctx.pipeline_cache(),
     }
 }
 
 /// Runs the example `name` (built by `cargo test`) with the output `png`; it must exit 0.
 fn run_example(name: &str, png: &std::path::Path) {
+    run_example_with(name, png, &[]);
+}
+
+/// [`run_example`] with flags after the output path.
+fn run_example_with(name: &str, png: &std::path::Path, flags: &[&str]) {
     let exe = std::env::current_exe().unwrap();
     let bin = exe
         .parent()
@@ -45,7 +52,11 @@ fn run_example(name: &str, png: &std::path::Path) {
         .join("examples")
         .join(name);
     assert!(bin.exists(), "{} (built by cargo test)", bin.display());
-    let out = std::process::Command::new(&bin).arg(png).output().unwrap();
+    let out = std::process::Command::new(&bin)
+        .arg(png)
+        .args(flags)
+        .output()
+        .unwrap();
     assert!(
         out.status.success(),
         "{name} failed:\n{}{}",
@@ -89,6 +100,53 @@ fn host_engine_example_draws_fur_over_its_own_geometry() {
     // The patch's middle is fur, not plane.
     let mid = (img.width() / 2, img.height() / 2);
     assert!(!plane(img.get_pixel(mid.0, mid.1)));
+}
+
+/// The host draws with reverse-Z and 4 samples (`--reverse-z --msaa 4`: its own pipeline
+/// compares GREATER into a depth cleared to 0, its projection is reverse-Z, it resolves), and
+/// furprt, told so at creation, draws the same frame: close to the forward, single-sampled one
+/// everywhere (mean 8-bit difference) and equal but for edges (few pixels far off).
+#[test]
+fn host_engine_example_with_reverse_z_and_msaa_draws_the_same_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let (plain, conv) = (dir.path().join("plain.png"), dir.path().join("conv.png"));
+    run_example("embed", &plain);
+    run_example_with("embed", &conv, &["--reverse-z", "--msaa", "4"]);
+    let (a, b) = (
+        image::open(&plain).unwrap().to_rgb8(),
+        image::open(&conv).unwrap().to_rgb8(),
+    );
+    let n = (a.width() * a.height()) as usize;
+    let diffs: Vec<u8> = a
+        .pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| {
+            p.0.iter()
+                .zip(q.0)
+                .map(|(x, y)| x.abs_diff(y))
+                .max()
+                .unwrap()
+        })
+        .collect();
+    let mean = diffs.iter().map(|d| *d as f64).sum::<f64>() / n as f64;
+    let far = diffs.iter().filter(|d| **d > 48).count();
+    eprintln!("embed, reverse-Z and 4× MSAA against forward 1×: mean {mean:.2}, {far} of {n} pixels over 48");
+    assert!(mean < 3.0, "{mean}");
+    assert!(far < n / 50, "{far} of {n}");
+    // A bad flag is refused.
+    let exe = std::env::current_exe().unwrap();
+    let bin = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .unwrap()
+        .join("examples")
+        .join("embed");
+    let out = std::process::Command::new(&bin)
+        .arg(dir.path().join("x.png"))
+        .arg("--msaa")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
 }
 
 /// `examples/embed_mesh.rs` (fur on the host's own torus buffers, the vertices rewritten and

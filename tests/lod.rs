@@ -57,6 +57,7 @@ fn frames_by_level(
                 tint: None,
                 tangents: None,
                 compressed: None,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -225,6 +226,7 @@ fn texture_mode_relights_the_shells_a_level_reads() {
                 tint: None,
                 tangents: None,
                 compressed: None,
+                ..Default::default()
             };
             let mut off = Offscreen::new_surface(
                 ctx,

@@ -694,13 +694,10 @@ fn golden_default_mesh() {
         let mut off = surface
             .offscreen(
                 ctx,
-                &vol,
-                &t,
-                scene.bake.storage,
+                (&vol, &t, scene.bake.storage),
                 [W, H],
                 &[Mode::Texture],
-                &Default::default(),
-                None,
+                Default::default(),
             )
             .unwrap();
         let f = surface.render(ctx, &mut off, &env, Mode::Texture, [W, H], 0.0);

@@ -347,6 +347,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 format: vk::Format::R16G16B16A16_SFLOAT,
                 usage: vk::ImageUsageFlags::SAMPLED,
                 aspect: vk::ImageAspectFlags::COLOR,
+                samples: vk::SampleCountFlags::TYPE_1,
             })
             .unwrap();
         let mut shells = ShellRenderer::new(
@@ -355,8 +356,10 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 volume: &vol,
                 transfer_view: transfer.view,
                 bands,
-                colour_format: furprt::render::COLOUR_FORMAT,
-                depth_format: furprt::render::DEPTH_FORMAT,
+                target: furprt::gpu::graphics::TargetDesc::new(
+                    furprt::render::COLOUR_FORMAT,
+                    furprt::render::DEPTH_FORMAT,
+                ),
                 modes: &Mode::ALL,
                 lod_levels: 0,
                 tint: None,

@@ -51,3 +51,62 @@ fn tight_tolerances_keep_f32_and_zero_tolerance_changes_nothing() {
         (chosen.bands, chosen.directions)
     );
 }
+
+/// `compress.method = "auto"`: under a sharp lobe, where plain SH needs many bands to meet a
+/// tight tolerance, an 8-band bake compressed to fewer texture layers meets it and is chosen;
+/// the scene then compresses with 8 bands and the chosen weights. Under a constant
+/// environment one plain band (one layer) already meets it, and no compression is chosen.
+#[test]
+fn auto_compression_is_chosen_where_it_stores_fewer_layers() {
+    use furprt::scene::CompressMethod;
+    let layers = |k: u32| k.div_ceil(4);
+    for (kind, tolerance) in [
+        (EnvironmentKind::Lobe, 0.05),
+        (EnvironmentKind::Constant, 0.01),
+    ] {
+        let mut s = scene(kind);
+        s.bake.tolerance = tolerance;
+        let vol = DensityVolume::from_scene(&s);
+        let env = Environment::from_desc(&s.environment, None).unwrap();
+        let plain = select(&s, &vol, &env, tolerance).unwrap();
+        s.compress.method = CompressMethod::Auto;
+        s.validate("auto").unwrap();
+        let auto = select(&s, &vol, &env, tolerance).unwrap();
+        eprintln!("{kind:?} at {tolerance}: plain {plain:?}\n  auto {auto:?}");
+        assert_eq!(plain.compression, None);
+        match kind {
+            EnvironmentKind::Lobe => {
+                let (clusters, weights) = auto.compression.expect("compression chosen");
+                assert_eq!((auto.bands, clusters), (8, s.compress.clusters));
+                assert!(auto.predicted_rel_rmse <= tolerance);
+                assert!(
+                    layers(weights + 1) < layers(plain.bands * plain.bands)
+                        || !plain.meets_tolerance
+                );
+                apply(&mut s, &vol, &env).unwrap();
+                assert_eq!(
+                    (s.compress.method, s.compress.weights, s.bake.bands),
+                    (CompressMethod::Cpca, weights, 8)
+                );
+                s.validate("applied").unwrap();
+            }
+            _ => {
+                assert_eq!(auto, plain);
+                apply(&mut s, &vol, &env).unwrap();
+                assert_eq!(s.compress.method, CompressMethod::None);
+            }
+        }
+    }
+}
+
+/// "auto" is chosen by the tolerance, so without one it is refused by name.
+#[test]
+fn auto_compression_needs_a_tolerance() {
+    let err = furprt::Scene::from_toml("[compress]\nmethod = \"auto\"\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("compress.method") && err.contains("bake.tolerance"),
+        "{err}"
+    );
+}

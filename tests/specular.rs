@@ -108,6 +108,7 @@ fn shoot(
         tint: None,
         tangents,
         compressed: None,
+        ..Default::default()
     };
     let cam = camera();
     with_gpu(|ctx| {

@@ -44,6 +44,7 @@ fn patch(scene: &Scene, vol: &DensityVolume, tint: Option<&TintVolume>, albedo: 
             tint,
             tangents: None,
             compressed: None,
+            ..Default::default()
         };
         let mut off = Offscreen::new_surface(
             ctx,
@@ -109,6 +110,7 @@ fn the_gpu_tint_is_the_rust_tint() {
             tint,
             tangents: None,
             compressed: None,
+            ..Default::default()
         };
         shoot_mesh_with(&vol, &t, surface, SIZE, &shot, options)
     };

@@ -193,6 +193,32 @@ fn the_torus_in_the_window_is_the_rendered_torus() {
     );
 }
 
+/// `--reverse-z` and `--msaa 4`: with reverse-Z alone the window shows what `furprt render`
+/// draws with forward depth; with both, it draws into a 4× multisampled target it resolves
+/// before the tone map and shows what `furprt render --reverse-z --msaa 4` (the Offscreen's
+/// own resolve) draws; each to the golden tolerance. (Against the one-sample render the
+/// antialiased edges differ beyond it: mean 0.23, 0.8 % of pixels over 8.)
+#[test]
+fn reverse_z_and_msaa_in_the_window_draw_the_rendered_patch() {
+    let d = scene_dir(3);
+    view_matches_render(d.path(), d.path(), &["--reverse-z"], &[]);
+    view_matches_render(d.path(), d.path(), &[], &["--reverse-z", "--msaa", "4"]);
+}
+
+/// A scene with `[compress]`: the window draws the compressed transfer as `furprt render` does,
+/// in fragment mode (four texels lit per fragment) and texture mode.
+#[test]
+fn a_compressed_transfer_in_the_window_is_the_rendered_one() {
+    let d = scene_dir(3);
+    let path = d.path().join("scene.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = format!("{text}[compress]\nmethod = \"cpca\"\nclusters = 4\nweights = 3\n");
+    std::fs::write(&path, text).unwrap();
+    for mode in ["fragment", "texture"] {
+        view_matches_render(d.path(), d.path(), &[], &["--mode", mode]);
+    }
+}
+
 /// Fewer bands than the bake's are its first bands; more bake again: both render as a scene
 /// baked at that band count.
 #[test]

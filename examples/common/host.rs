@@ -59,16 +59,70 @@ pub fn small_fur_scene() -> furprt::Scene {
 pub fn run_example(
     name: &str,
     default_out: &str,
-    run: impl FnOnce(&Host, &str) -> Result<()>,
+    run: impl FnOnce(&Host, &str, Conventions) -> Result<()>,
 ) -> Result<()> {
-    let out = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| default_out.into());
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let out = args.first().cloned().unwrap_or_else(|| default_out.into());
+    let conventions = Conventions::parse(args.get(1..).unwrap_or_default())?;
     let host = Host::new()?;
-    let result = run(&host, &out);
+    let result = run(&host, &out, conventions);
     host.finish(result)?;
     println!("{name}: wrote {out}; 0 validation messages; furprt left 0 allocations");
     Ok(())
+}
+
+/// The host's own depth convention and sample count, from the flags after the output path:
+/// `--reverse-z` (compare GREATER, depth cleared to 0, a reverse-Z projection) and `--msaa N`.
+#[derive(Clone, Copy, Debug)]
+pub struct Conventions {
+    pub reverse_z: bool,
+    pub samples: vk::SampleCountFlags,
+}
+
+impl Conventions {
+    fn parse(args: &[String]) -> Result<Conventions> {
+        let mut c = Conventions {
+            reverse_z: false,
+            samples: vk::SampleCountFlags::TYPE_1,
+        };
+        let mut it = args.iter();
+        while let Some(a) = it.next() {
+            match a.as_str() {
+                "--reverse-z" => c.reverse_z = true,
+                "--msaa" => {
+                    let n: u32 = it
+                        .next()
+                        .and_then(|n| n.parse().ok())
+                        .context("--msaa needs a sample count: 1, 2, 4 or 8")?;
+                    c.samples = vk::SampleCountFlags::from_raw(n);
+                }
+                other => bail!("unknown argument {other:?} (allowed: --reverse-z, --msaa N)"),
+            }
+        }
+        Ok(c)
+    }
+
+    /// furprt's view of the host's attachments.
+    pub fn target(&self) -> furprt::render::TargetDesc {
+        furprt::render::TargetDesc {
+            depth: if self.reverse_z {
+                furprt::render::DepthConvention::Reverse
+            } else {
+                furprt::render::DepthConvention::Forward
+            },
+            samples: self.samples,
+            ..furprt::render::TargetDesc::new(COLOUR, DEPTH)
+        }
+    }
+
+    /// The host's projection: forward, or followed by `z' = w − z` for reverse-Z.
+    pub fn proj(&self, forward: glam::Mat4) -> glam::Mat4 {
+        if self.reverse_z {
+            furprt::render::reverse_z() * forward
+        } else {
+            forward
+        }
+    }
 }
 
 /// Drops furprt's adopted context after checking it left no allocation behind.
@@ -199,6 +253,7 @@ impl Host {
                 debug_utils: true,
                 enabled_features: furprt::gpu::required_device_features(),
                 enabled_extensions: vec![],
+                pipeline_cache: vk::PipelineCache::null(),
             })
         }?)
     }
@@ -248,8 +303,11 @@ pub struct HostImage {
 
 /// The host's render target, readback buffer, command buffer and fence.
 pub struct Target {
+    /// The single-sampled image read back; with MSAA `msaa` is drawn and resolved into it.
     pub colour: HostImage,
+    pub msaa: Option<HostImage>,
     pub depth: HostImage,
+    pub conventions: Conventions,
     pub readback: HostBuffer,
     pub pool: vk::CommandPool,
     pub cmd: vk::CommandBuffer,
@@ -259,8 +317,9 @@ pub struct Target {
 }
 
 impl Target {
-    pub fn new(host: &Host, width: u32, height: u32) -> Result<Target> {
+    pub fn new(host: &Host, width: u32, height: u32, conventions: Conventions) -> Result<Target> {
         let (device, allocator) = (&host.device, &host.allocator);
+        let samples = conventions.samples;
         let colour = host_image(
             device,
             [width, height],
@@ -269,7 +328,22 @@ impl Target {
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
             "host colour",
+            vk::SampleCountFlags::TYPE_1,
         )?;
+        let msaa = if samples == vk::SampleCountFlags::TYPE_1 {
+            None
+        } else {
+            Some(host_image(
+                device,
+                [width, height],
+                allocator,
+                COLOUR,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                vk::ImageAspectFlags::COLOR,
+                "host colour (multisampled)",
+                samples,
+            )?)
+        };
         let depth = host_image(
             device,
             [width, height],
@@ -278,6 +352,7 @@ impl Target {
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             vk::ImageAspectFlags::DEPTH,
             "host depth",
+            samples,
         )?;
         let bytes = (width * height * 4) as u64;
         let readback = host_buffer(
@@ -307,7 +382,9 @@ impl Target {
         let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }?;
         Ok(Target {
             colour,
+            msaa,
             depth,
+            conventions,
             readback,
             pool,
             cmd,
@@ -376,7 +453,10 @@ impl Target {
             device.destroy_fence(self.fence, None);
             device.destroy_command_pool(self.pool, None);
         }
-        for img in [self.colour, self.depth] {
+        for img in [Some(self.colour), self.msaa, Some(self.depth)]
+            .into_iter()
+            .flatten()
+        {
             unsafe {
                 device.destroy_image_view(img.view, None);
                 device.destroy_image(img.image, None);
@@ -421,7 +501,22 @@ pub unsafe fn record_frame(
             .level_count(1)
             .layer_count(1)
     };
-    let to_attachments = [
+    let to_colour = |image| {
+        vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_READ)
+            .dst_stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
+            .dst_access_mask(
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
+            )
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .image(image)
+            .subresource_range(range(vk::ImageAspectFlags::COLOR))
+    };
+    let msaa = target.msaa.as_ref();
+    let mut to_attachments = vec![
+        to_colour(colour.image),
         vk::ImageMemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::ALL_TRANSFER)
             .src_access_mask(vk::AccessFlags2::TRANSFER_READ)
@@ -449,13 +544,14 @@ pub unsafe fn record_frame(
             .image(depth.image)
             .subresource_range(range(vk::ImageAspectFlags::DEPTH)),
     ];
+    to_attachments.extend(msaa.map(|m| to_colour(m.image)));
     unsafe {
         device.cmd_pipeline_barrier2(
             cmd,
             &vk::DependencyInfo::default().image_memory_barriers(&to_attachments),
         );
-        let colour_att = [vk::RenderingAttachmentInfo::default()
-            .image_view(colour.view)
+        let mut colour_att = [vk::RenderingAttachmentInfo::default()
+            .image_view(msaa.map_or(colour.view, |m| m.view))
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
@@ -471,10 +567,22 @@ pub unsafe fn record_frame(
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
             .clear_value(vk::ClearValue {
                 depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
+                    // The far plane: 0 with reverse-Z.
+                    depth: if target.conventions.reverse_z {
+                        0.0
+                    } else {
+                        1.0
+                    },
                     stencil: 0,
                 },
             });
+        if msaa.is_some() {
+            // The host's resolve: the samples averaged into the image it reads back.
+            colour_att[0] = colour_att[0]
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(colour.view)
+                .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+        }
         let extent = vk::Extent2D { width, height };
         device.cmd_begin_rendering(
             cmd,
@@ -536,6 +644,7 @@ pub unsafe fn record_frame(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 pub fn host_image(
     device: &ash::Device,
     [width, height]: [u32; 2],
@@ -544,6 +653,7 @@ pub fn host_image(
     usage: vk::ImageUsageFlags,
     aspect: vk::ImageAspectFlags,
     name: &str,
+    samples: vk::SampleCountFlags,
 ) -> Result<HostImage> {
     let info = vk::ImageCreateInfo::default()
         .image_type(vk::ImageType::TYPE_2D)
@@ -555,7 +665,7 @@ pub fn host_image(
         })
         .mip_levels(1)
         .array_layers(1)
-        .samples(vk::SampleCountFlags::TYPE_1)
+        .samples(samples)
         .tiling(vk::ImageTiling::OPTIMAL)
         .usage(usage);
     // SAFETY: valid create info; bound to a fresh allocation below.
@@ -712,7 +822,10 @@ pub fn draw_plane(
     }
 }
 
-pub fn plane_pipeline(device: &ash::Device) -> Result<(vk::Pipeline, vk::PipelineLayout)> {
+pub fn plane_pipeline(
+    device: &ash::Device,
+    conventions: Conventions,
+) -> Result<(vk::Pipeline, vk::PipelineLayout)> {
     let vert = ash::util::read_spv(&mut std::io::Cursor::new(
         &include_bytes!(concat!(env!("OUT_DIR"), "/host_plane_vert.spv"))[..],
     ))?;
@@ -755,11 +868,15 @@ pub fn plane_pipeline(device: &ash::Device) -> Result<(vk::Pipeline, vk::Pipelin
             .cull_mode(vk::CullModeFlags::NONE)
             .line_width(1.0);
         let ms = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            .rasterization_samples(conventions.samples);
         let ds = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
             .depth_write_enable(true)
-            .depth_compare_op(vk::CompareOp::LESS);
+            .depth_compare_op(if conventions.reverse_z {
+                vk::CompareOp::GREATER
+            } else {
+                vk::CompareOp::LESS
+            });
         let blend_att = [vk::PipelineColorBlendAttachmentState::default()
             .color_write_mask(vk::ColorComponentFlags::RGBA)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);

@@ -21,23 +21,58 @@
 //! draw, so its rows share their setting's bake and frame times; the ground truth is the
 //! unwindowed environment's, so a window's blur counts as error as much as the ringing it
 //! removes.
+//!
+//! # Compression
+//! One more axis, [`SweepDesc::compress`]: each bake is also measured in clustered-PCA form
+//! ([`crate::compress`]) at every [`SweepDesc::clusters`] × [`SweepDesc::weights`] with fewer
+//! stored values than the plain coefficients (`M + 1 < K`). A compressed row's bake time is the
+//! bake plus the compression, its frame times are those of the renderer drawing the stored form,
+//! its light is [`crate::compress::Compressed::light`], and its memory the stored form's
+//! texture ([`Row::bytes_per_voxel`]).
 
 pub mod plot;
 pub mod report;
 
 pub use plot::plot;
-pub use report::{csv, env_names, markdown, method_label, pareto, parse_csv};
+pub use report::{csv, env_names, form_label, markdown, method_label, pareto, parse_csv};
 
 use glam::DVec3;
 
 use crate::bake::{self, BakeDesc, MarchDesc, Transfer};
+use crate::compress::{Compressed, CpcaDesc};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
 use crate::light::Environment;
-use crate::render::{Mode, Offscreen, SceneView};
+use crate::render::{Mode, Offscreen, OffscreenOptions, SceneView, Surface};
 use crate::scene::{BakeMethod, CoverageMode, Scene, ShWindow, Storage};
 use crate::sh::{self, Basis};
+
+/// A row's transfer form (`results.csv`'s `compression`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compression {
+    /// The bake's coefficients.
+    None,
+    /// Clustered PCA ([`crate::compress`]).
+    Cpca,
+}
+
+impl Compression {
+    /// `none` or `cpca`, as in a scene's `compress.method` and `--compress`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::None => "none",
+            Compression::Cpca => "cpca",
+        }
+    }
+
+    /// The form named `name`.
+    pub fn from_name(name: &str) -> Option<Compression> {
+        [Compression::None, Compression::Cpca]
+            .into_iter()
+            .find(|c| c.name() == name)
+    }
+}
 
 /// Directions of the ground truth.
 pub const GROUND_TRUTH_DIRECTIONS: usize = 16384;
@@ -55,6 +90,17 @@ pub struct Row {
     pub sweep_budget: f64,
     /// The SH window on the environment's coefficients (module note, "SH windowing").
     pub window: ShWindow,
+    /// The transfer's form (module note, "Compression"): `None`, or `Cpca` with `clusters`
+    /// and `weights` (both 0 for `None`).
+    pub compression: Compression,
+    pub clusters: usize,
+    pub weights: usize,
+    /// Values the texture array stores per voxel: `bands²`, or `weights + 1`.
+    pub values_per_voxel: usize,
+    /// The texture array's bytes per voxel: whole 4-channel layers of the storage format
+    /// (the per-cluster projections, `C·ceil((M + 1)/4)` vec4s per frame, are not counted).
+    pub bytes_per_voxel: usize,
+    /// The bake's wall time, plus the compression's for a compressed row.
     pub bake_ms: f64,
     /// Texture mode (the default).
     pub frame_ms: f64,
@@ -79,6 +125,11 @@ pub struct SweepDesc {
     pub envs: Vec<String>,
     /// SH windows each bake is lit with, each its own row (module note, "SH windowing").
     pub windows: Vec<ShWindow>,
+    /// Forms each bake is measured in (module note, "Compression").
+    pub compress: Vec<Compression>,
+    /// Cluster counts `C` and weight counts `M` of the compressed forms.
+    pub clusters: Vec<usize>,
+    pub weights: Vec<usize>,
     /// Render size for frame times and image errors.
     pub width: u32,
     pub height: u32,
@@ -97,6 +148,9 @@ impl Default for SweepDesc {
             sweep_budgets: vec![crate::scene::DEFAULT_SWEEP_BUDGET],
             envs: vec![],
             windows: vec![ShWindow::None],
+            compress: vec![Compression::None],
+            clusters: vec![16],
+            weights: vec![8, 16, 24],
             width: 320,
             height: 256,
             frames: 3,
@@ -150,6 +204,16 @@ pub fn rel_rmse(a: &[f64], truth: &[f64]) -> f64 {
     }
 }
 
+/// The texture array's bytes per voxel for `values` stored values: whole layers of
+/// [`crate::transfer::CHANNELS`] channels of `storage`.
+pub fn bytes_per_voxel(values: usize, storage: Storage) -> usize {
+    let channel = match storage {
+        Storage::F16 => 2,
+        Storage::F32 => 4,
+    };
+    crate::transfer::layers_per_shell(values) * crate::transfer::CHANNELS * channel
+}
+
 /// The median (upper middle for even counts) of timings; NaN when there are none.
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -182,15 +246,22 @@ fn frames(
     Ok((first.map(|f| f.rgba).unwrap_or_default(), median(times)))
 }
 
-/// Runs `f` with an offscreen renderer of `t` for `modes`, destroying it afterwards.
+/// Runs `f` with an offscreen renderer of `t` (or of its `compressed` form) for `modes`,
+/// destroying it afterwards.
 fn with_offscreen<T>(
     ctx: &Context,
-    (vol, t, storage): (&DensityVolume, &Transfer, Storage),
+    (vol, t, storage, compressed): (&DensityVolume, &Transfer, Storage, Option<&Compressed>),
     modes: &[Mode],
     desc: &SweepDesc,
     f: impl FnOnce(&mut Offscreen) -> Result<T>,
 ) -> Result<T> {
-    let mut off = Offscreen::new(ctx, vol, t, storage, desc.width, desc.height, modes)?;
+    let options = OffscreenOptions {
+        compressed,
+        ..Default::default()
+    };
+    let size = [desc.width, desc.height];
+    let mut off =
+        Offscreen::new_surface(ctx, vol, t, storage, size, modes, Surface::Patch, options)?;
     let result = f(&mut off);
     let destroyed = off.destroy(ctx);
     let r = result?;
@@ -216,6 +287,47 @@ pub fn ground_truth_lights(
         .map(|(_, env)| move |d| env.radiance(d))
         .collect();
     bake::light_ground_truths(vol, march, &radiances, &rule)
+}
+
+/// One form a bake is measured in: the plain coefficients, or a compressed form and the time
+/// its compression took.
+struct Form {
+    compressed: Option<Compressed>,
+    compress_ms: f64,
+}
+
+/// The forms of `t` that `desc` asks for: the plain one (with [`Compression::None`]) and
+/// each clusters × weights with fewer stored values than `t`'s coefficients.
+fn forms(t: &Transfer, desc: &SweepDesc, seed: u64, progress: &dyn Fn(&str)) -> Result<Vec<Form>> {
+    let mut out = vec![];
+    for &method in &desc.compress {
+        if method == Compression::None {
+            out.push(Form {
+                compressed: None,
+                compress_ms: 0.0,
+            });
+            continue;
+        }
+        for &clusters in &desc.clusters {
+            for &weights in desc.weights.iter().filter(|&&m| m + 1 < t.num_coeffs()) {
+                progress(&format!("compress: CPCA {clusters} × {weights}"));
+                let t0 = std::time::Instant::now();
+                let cpca = CpcaDesc {
+                    clusters,
+                    weights,
+                    iterations: 20,
+                    refine: 0,
+                    seed,
+                };
+                let compressed = crate::compress::compress(t, &cpca)?;
+                out.push(Form {
+                    compressed: Some(compressed),
+                    compress_ms: t0.elapsed().as_secs_f64() * 1e3,
+                });
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Runs the sweep on `scene` (its volume per coverage mode). `progress` gets a line per step.
@@ -262,7 +374,7 @@ pub fn sweep(
         let sv = SceneView::from_scene(&reference);
         let (img, _) = with_offscreen(
             ctx,
-            (&ref_vol, &t, Storage::F32),
+            (&ref_vol, &t, Storage::F32, None),
             &[Mode::Texture],
             desc,
             |off| frames(ctx, off, &sv, &[1.0], Mode::Texture, desc, 0),
@@ -331,59 +443,87 @@ pub fn sweep(
                             })
                         })
                         .collect();
-                    // Frame times under the timing environment, unwindowed (a window changes
-                    // no work).
-                    let timing = &projected[timing_env];
-                    let (images, frame_ms, frame_fragment_ms) = with_offscreen(
-                        ctx,
-                        (&vol, &t, storage),
-                        &[Mode::Texture, Mode::Fragment],
-                        desc,
-                        |off| {
-                            // Frame times under Green's light; one read-back image per
-                            // environment and window.
-                            let (_, tex) =
-                                frames(ctx, off, &sv, timing, Mode::Texture, desc, desc.frames)?;
-                            let (_, frag) =
-                                frames(ctx, off, &sv, timing, Mode::Fragment, desc, desc.frames)?;
-                            let mut images = vec![];
-                            for (_, _, e) in &lights {
-                                images.push(frames(ctx, off, &sv, e, Mode::Texture, desc, 0)?.0);
-                            }
-                            Ok((images, tex, frag))
-                        },
-                    )?;
-                    for ((i, window, e), img) in lights.iter().zip(&images) {
-                        let (name, (truth, truth_img)) = (&envs[*i].0, &truths[*i]);
-                        let light = t.light(e);
-                        let common = light.len().min(truth.len());
-                        let max_abs = light[..common]
-                            .iter()
-                            .zip(&truth[..common])
-                            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-                        // RGB only: alpha is 1 everywhere and would swamp the comparison.
-                        let rgb = |px: &[f32]| -> Vec<f64> {
-                            px.chunks_exact(4)
-                                .flat_map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-                                .collect()
-                        };
-                        let (img64, truth64) = (rgb(img), rgb(truth_img));
-                        rows.push(Row {
-                            env: name.clone(),
-                            bands,
-                            directions: n,
-                            storage,
-                            coverage,
-                            method,
-                            sweep_budget: budget,
-                            window: *window,
-                            bake_ms,
-                            frame_ms,
-                            frame_fragment_ms,
-                            rel_rmse: rel_rmse(&light[..common], &truth[..common]),
-                            max_abs,
-                            image_rel_rmse: rel_rmse(&img64, &truth64),
-                        });
+                    for form in forms(&t, desc, scene.seed, progress)? {
+                        let c = form.compressed.as_ref();
+                        // Frame times under the timing environment, unwindowed (a window
+                        // changes no work); one read-back image per environment and window.
+                        let (images, frame_ms, frame_fragment_ms) = with_offscreen(
+                            ctx,
+                            (&vol, &t, storage, c),
+                            &[Mode::Texture, Mode::Fragment],
+                            desc,
+                            |off| {
+                                let timing = &projected[timing_env];
+                                let (_, tex) = frames(
+                                    ctx,
+                                    off,
+                                    &sv,
+                                    timing,
+                                    Mode::Texture,
+                                    desc,
+                                    desc.frames,
+                                )?;
+                                let (_, frag) = frames(
+                                    ctx,
+                                    off,
+                                    &sv,
+                                    timing,
+                                    Mode::Fragment,
+                                    desc,
+                                    desc.frames,
+                                )?;
+                                let mut images = vec![];
+                                for (_, _, e) in &lights {
+                                    images
+                                        .push(frames(ctx, off, &sv, e, Mode::Texture, desc, 0)?.0);
+                                }
+                                Ok((images, tex, frag))
+                            },
+                        )?;
+                        let values = c.map_or(t.num_coeffs(), |c| c.values_per_voxel());
+                        for ((i, window, e), img) in lights.iter().zip(&images) {
+                            let (name, (truth, truth_img)) = (&envs[*i].0, &truths[*i]);
+                            let light = match c {
+                                Some(c) => c.light(e),
+                                None => t.light(e),
+                            };
+                            let common = light.len().min(truth.len());
+                            let max_abs = light[..common]
+                                .iter()
+                                .zip(&truth[..common])
+                                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                            // RGB only: alpha is 1 everywhere and would swamp the comparison.
+                            let rgb = |px: &[f32]| -> Vec<f64> {
+                                px.chunks_exact(4)
+                                    .flat_map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+                                    .collect()
+                            };
+                            let (img64, truth64) = (rgb(img), rgb(truth_img));
+                            rows.push(Row {
+                                env: name.clone(),
+                                bands,
+                                directions: n,
+                                storage,
+                                coverage,
+                                method,
+                                sweep_budget: budget,
+                                window: *window,
+                                compression: match c {
+                                    Some(_) => Compression::Cpca,
+                                    None => Compression::None,
+                                },
+                                clusters: c.map_or(0, |c| c.clusters),
+                                weights: c.map_or(0, |c| c.weights),
+                                values_per_voxel: values,
+                                bytes_per_voxel: bytes_per_voxel(values, storage),
+                                bake_ms: bake_ms + form.compress_ms,
+                                frame_ms,
+                                frame_fragment_ms,
+                                rel_rmse: rel_rmse(&light[..common], &truth[..common]),
+                                max_abs,
+                                image_rel_rmse: rel_rmse(&img64, &truth64),
+                            });
+                        }
                     }
                 }
             }

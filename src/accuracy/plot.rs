@@ -1,7 +1,7 @@
 //! The error-against-run-time plot of one environment: two log-log panels, relative RMSE of
 //! the voxel light against the GPU bake time and against the texture-mode frame time, every
-//! setting in grey, the Pareto frontier in red with each of its points labelled by its
-//! setting. Drawn with plotters' bitmap backend and an embedded DejaVu Sans subset
+//! setting in grey (compressed ones as blue triangles), the Pareto frontier in red with each
+//! of its points labelled by its setting. Drawn with plotters' bitmap backend and an embedded DejaVu Sans subset
 //! (`src/accuracy/font/`, Bitstream Vera licence), so the pixels do not depend on the fonts
 //! a machine has.
 
@@ -41,14 +41,19 @@ impl Cost {
     }
 }
 
-/// A frontier point's label: bands, directions, method (and window where there is one).
+/// A frontier point's label: bands (and the compression), directions, method (and window where
+/// there is one).
 fn label(r: &Row) -> String {
     let window = match r.window.name() {
         "none" => String::new(),
         w => format!(", {w}"),
     };
+    let form = match r.compression {
+        super::Compression::None => String::new(),
+        super::Compression::Cpca => format!(" cpca {}x{}", r.clusters, r.weights),
+    };
     format!(
-        "{}b {}d {}{window}",
+        "{}b{form} {}d {}{window}",
         r.bands,
         r.directions,
         method_label(r.method, r.sweep_budget).to_lowercase()
@@ -154,14 +159,29 @@ fn panel(
         .map_err(plot_error)?;
     let grey = RGBColor(140, 140, 140);
     let red = RGBColor(200, 30, 20);
+    let blue = RGBColor(40, 90, 200);
+    let plain = |r: &&&Row| r.compression == super::Compression::None;
     chart
         .draw_series(
             sub.iter()
+                .filter(plain)
                 .map(|r| Circle::new((cost.of(r), r.rel_rmse), 2, grey.filled())),
         )
         .map_err(plot_error)?
         .label("setting (bands, directions, storage, coverage, method, window)")
         .legend(move |(x, y)| Circle::new((x, y), 3, grey.filled()));
+    // Compressed settings, where the sweep has them: their own marker.
+    if sub.iter().any(|r| !plain(&r)) {
+        chart
+            .draw_series(
+                sub.iter()
+                    .filter(|r| !plain(r))
+                    .map(|r| TriangleMarker::new((cost.of(r), r.rel_rmse), 4, blue.filled())),
+            )
+            .map_err(plot_error)?
+            .label("compressed setting (CPCA of those bands: clusters × weights)")
+            .legend(move |(x, y)| TriangleMarker::new((x, y), 4, blue.filled()));
+    }
     let line: Vec<(f64, f64)> = front
         .iter()
         .map(|i| (cost.of(sub[*i]), sub[*i].rel_rmse))

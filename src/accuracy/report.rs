@@ -1,7 +1,7 @@
 //! The accuracy sweep's outputs: the CSV (and reading it back), the Markdown frontier tables,
 //! and the Pareto frontier they share.
 
-use super::Row;
+use super::{Compression, Row};
 use crate::error::{Error, Result};
 use crate::light::ShWindow;
 use crate::scene::{BakeMethod, CoverageMode, Storage};
@@ -27,14 +27,22 @@ pub fn method_label(method: BakeMethod, budget: f64) -> String {
     }
 }
 
+/// The transfer's form: `5 bands`, or `8 bands, CPCA 16 × 24`.
+pub fn form_label(r: &Row) -> String {
+    match r.compression {
+        Compression::None => format!("{} bands", r.bands),
+        Compression::Cpca => format!("{} bands, CPCA {} × {}", r.bands, r.clusters, r.weights),
+    }
+}
+
 /// The CSV of a sweep (header plus one line per row).
 pub fn csv(rows: &[Row]) -> String {
     let mut out = String::from(
-        "env,bands,directions,storage,coverage,method,sweep_budget,window,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
+        "env,bands,directions,storage,coverage,method,sweep_budget,window,compression,clusters,weights,values_per_voxel,bytes_per_voxel,bake_ms,frame_ms,frame_fragment_ms,rel_rmse,max_abs,image_rel_rmse\n",
     );
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.6e},{:.6e},{:.6e}\n",
             r.env,
             r.bands,
             r.directions,
@@ -47,6 +55,11 @@ pub fn csv(rows: &[Row]) -> String {
                 String::new()
             },
             r.window.name(),
+            r.compression.name(),
+            r.clusters,
+            r.weights,
+            r.values_per_voxel,
+            r.bytes_per_voxel,
             r.bake_ms,
             r.frame_ms,
             r.frame_fragment_ms,
@@ -69,45 +82,79 @@ pub fn env_names(rows: &[Row]) -> Vec<&str> {
     out
 }
 
-/// A Markdown table per environment of its Pareto-optimal settings (bake time vs error).
+/// Two Markdown tables per environment of its Pareto-optimal settings: bake time against
+/// error, and texture-mode frame time against error with the memory each stores.
 pub fn markdown(rows: &[Row]) -> String {
     let mut out = String::new();
     for env in env_names(rows) {
         let sub: Vec<&Row> = rows.iter().filter(|r| r.env == env).collect();
-        let pts: Vec<(f64, f64)> = sub.iter().map(|r| (r.bake_ms, r.rel_rmse)).collect();
-        let mut front = pareto(&pts);
-        front.sort_by(|a, b| pts[*a].0.total_cmp(&pts[*b].0));
+        let front = |cost: &dyn Fn(&Row) -> f64| {
+            let pts: Vec<(f64, f64)> = sub.iter().map(|r| (cost(r), r.rel_rmse)).collect();
+            let mut front = pareto(&pts);
+            front.sort_by(|a, b| pts[*a].0.total_cmp(&pts[*b].0));
+            front
+        };
         out.push_str(&format!(
             "\n**{env}** (Pareto frontier of bake time vs voxel-light error, {} settings)\n\n",
             sub.len()
         ));
         // The window column only where a window other than none was swept.
         let windows = sub.iter().any(|r| r.window != ShWindow::None);
+        let window = |r: &Row| {
+            if windows {
+                format!(" {} |", r.window.name())
+            } else {
+                String::new()
+            }
+        };
         out.push_str(&format!(
-            "| bands | directions | storage | coverage | method |{} bake ms | frame ms (texture / fragment) | light rel. RMSE | max abs | image rel. RMSE |\n|---|---|---|---|---|{}---|---|---|---|---|\n",
+            "| transfer | directions | storage | coverage | method |{} bake ms | frame ms (texture / fragment) | light rel. RMSE | max abs | image rel. RMSE |\n|---|---|---|---|---|{}---|---|---|---|---|\n",
             if windows { " window |" } else { "" },
             if windows { "---|" } else { "" },
         ));
-        for i in front {
-            let r = sub[i];
-            out.push_str(&format!(
-                "| {} | {} | {:?} | {:?} | {} |{} {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
-                r.bands,
+        // The setting's cells, shared by both tables.
+        let setting = |r: &Row| {
+            format!(
+                "| {} | {} | {:?} | {:?} | {} |{}",
+                form_label(r),
                 r.directions,
                 r.storage,
                 r.coverage,
                 method_label(r.method, r.sweep_budget),
-                if windows {
-                    format!(" {} |", r.window.name())
-                } else {
-                    String::new()
-                },
+                window(r),
+            )
+        };
+        for i in front(&|r| r.bake_ms) {
+            let r = sub[i];
+            out.push_str(&format!(
+                "{} {:.0} | {:.1} / {:.1} | {:.4} | {:.4} | {:.4} |\n",
+                setting(r),
                 r.bake_ms,
                 r.frame_ms,
                 r.frame_fragment_ms,
                 r.rel_rmse,
                 r.max_abs,
                 r.image_rel_rmse
+            ));
+        }
+        out.push_str(&format!(
+            "\n**{env}** (Pareto frontier of texture-mode frame time vs voxel-light error, with the memory stored)\n\n"
+        ));
+        out.push_str(&format!(
+            "| transfer | directions | storage | coverage | method |{} values / voxel | bytes / voxel | frame ms (texture / fragment) | light rel. RMSE |\n|---|---|---|---|---|{}---|---|---|---|\n",
+            if windows { " window |" } else { "" },
+            if windows { "---|" } else { "" },
+        ));
+        for i in front(&|r| r.frame_ms) {
+            let r = sub[i];
+            out.push_str(&format!(
+                "{} {} | {} | {:.1} / {:.1} | {:.4} |\n",
+                setting(r),
+                r.values_per_voxel,
+                r.bytes_per_voxel,
+                r.frame_ms,
+                r.frame_fragment_ms,
+                r.rel_rmse,
             ));
         }
     }
@@ -147,6 +194,8 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Row>> {
         at.insert(n, col(n).ok_or_else(|| bad(1, n, "missing column"))?);
     }
     let window_at = col("window");
+    // Older sweeps have no compression columns: their rows are plain.
+    let compression_at = ["compression", "clusters", "weights"].map(col);
     let mut rows = vec![];
     for (i, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
         let no = i + 2;
@@ -179,9 +228,24 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Row>> {
             None => ShWindow::None,
             Some(w) => ShWindow::from_name(w).ok_or_else(|| bad(no, "window", w))?,
         };
+        let opt = |c: Option<usize>, name: &str| -> Result<usize> {
+            match c.and_then(|c| f.get(c).copied()) {
+                None => Ok(0),
+                Some(v) => v.parse::<usize>().map_err(|_| bad(no, name, v)),
+            }
+        };
+        let compression = match compression_at[0].and_then(|c| f.get(c).copied()) {
+            None => Compression::None,
+            Some(v) => Compression::from_name(v).ok_or_else(|| bad(no, "compression", v))?,
+        };
+        let (bands, weights) = (count("bands")?, opt(compression_at[2], "weights")?);
+        let values = match compression {
+            Compression::None => bands * bands,
+            Compression::Cpca => weights + 1,
+        };
         rows.push(Row {
             env: get("env").to_string(),
-            bands: count("bands")?,
+            bands,
             directions: count("directions")?,
             storage,
             coverage,
@@ -192,6 +256,11 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<Row>> {
                 0.0
             },
             window,
+            compression,
+            clusters: opt(compression_at[1], "clusters")?,
+            weights,
+            values_per_voxel: values,
+            bytes_per_voxel: super::bytes_per_voxel(values, storage),
             bake_ms: num("bake_ms")?,
             frame_ms: num("frame_ms")?,
             frame_fragment_ms: num("frame_fragment_ms")?,

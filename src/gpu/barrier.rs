@@ -166,6 +166,59 @@ pub fn image_aspect(
         )
 }
 
+/// A queue-family ownership transfer of a resource: from the family that used it last to the
+/// family that uses it next (docs/embedding.md, "Async compute").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct QueueTransfer {
+    pub from: u32,
+    pub to: u32,
+}
+
+impl QueueTransfer {
+    /// Whether the families differ (equal families transfer nothing).
+    pub fn transfers(self) -> bool {
+        self.from != self.to
+    }
+}
+
+/// The release half of `transfer` for `raw` (recorded on a queue of `transfer.from`): waits
+/// for `prev`, performs the layout change to `next`'s, gives up ownership. With equal
+/// families it is the whole barrier (`prev → next`), as [`image`](fn@image).
+pub fn release(
+    raw: vk::Image,
+    prev: Access,
+    next: Access,
+    transfer: QueueTransfer,
+) -> vk::ImageMemoryBarrier2<'static> {
+    let b = image(raw, prev, next);
+    if !transfer.transfers() {
+        return b;
+    }
+    // The destination scope of a release is ignored: nothing runs after it on this queue.
+    b.dst_stage_mask(vk::PipelineStageFlags2::NONE)
+        .dst_access_mask(vk::AccessFlags2::NONE)
+        .src_queue_family_index(transfer.from)
+        .dst_queue_family_index(transfer.to)
+}
+
+/// The acquire half of `transfer` for `raw` (recorded on a queue of `transfer.to`, after a
+/// semaphore the release's submission signals): the same layout change, then `next` may use
+/// it. With equal families: `None`, since the release did it all.
+pub fn acquire(
+    raw: vk::Image,
+    prev: Access,
+    next: Access,
+    transfer: QueueTransfer,
+) -> Option<vk::ImageMemoryBarrier2<'static>> {
+    transfer.transfers().then(|| {
+        image(raw, prev, next)
+            .src_stage_mask(vk::PipelineStageFlags2::NONE)
+            .src_access_mask(vk::AccessFlags2::NONE)
+            .src_queue_family_index(transfer.from)
+            .dst_queue_family_index(transfer.to)
+    })
+}
+
 /// Records one `vkCmdPipelineBarrier2` with the given barriers.
 ///
 /// # Safety

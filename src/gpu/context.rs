@@ -57,6 +57,10 @@ pub struct ContextDesc {
     /// Pick the device whose name contains this (case-insensitive). `None`: `FURPRT_DEVICE`,
     /// else the best device by type.
     pub device_name: Option<String>,
+    /// Create a pipeline cache for every pipeline, seeded with this data (what
+    /// [`Context::pipeline_cache_data`] returned before; empty, or data of another device or
+    /// driver, starts it empty). `None`: no cache.
+    pub pipeline_cache: Option<Vec<u8>>,
 }
 
 /// The messenger's canary: messages of warning level or above. Shared, so a test can keep
@@ -97,6 +101,10 @@ pub struct HostDesc {
     pub enabled_features: vk::PhysicalDeviceVulkan13Features<'static>,
     /// The device extensions the host enabled, checked against [`required_device_extensions`].
     pub enabled_extensions: Vec<CString>,
+    /// The host's pipeline cache, used for every pipeline furprt creates and never destroyed
+    /// by it; null: none. It must be created without `EXTERNALLY_SYNCHRONIZED` (furprt's
+    /// constructors may create two pipelines at once on two threads).
+    pub pipeline_cache: vk::PipelineCache,
 }
 
 pub struct Context {
@@ -123,6 +131,9 @@ pub struct Context {
     command_pool: vk::CommandPool,
     /// The pool and the queue are externally synchronised objects: one submission at a time.
     submit_lock: Mutex<()>,
+    /// Every pipeline's cache (null: none), and whether this context created it.
+    pub(crate) pipeline_cache: vk::PipelineCache,
+    owns_pipeline_cache: bool,
 }
 
 #[cfg(feature = "loaded")]
@@ -385,6 +396,7 @@ impl Context {
                 .iter()
                 .map(|c| CString::from(*c))
                 .collect(),
+            pipeline_cache: vk::PipelineCache::null(),
         };
         Context::assemble(
             host,
@@ -393,6 +405,7 @@ impl Context {
                 debug_instance,
                 messenger,
                 canary,
+                pipeline_cache: desc.pipeline_cache.clone(),
             },
         )
     }
@@ -435,6 +448,7 @@ impl Context {
                 debug_instance,
                 messenger: vk::DebugUtilsMessengerEXT::null(),
                 canary: Arc::new(Mutex::new(Vec::new())),
+                pipeline_cache: None,
             },
         )
     }
@@ -450,6 +464,7 @@ impl Context {
             queue_family,
             queue_index,
             allocator,
+            pipeline_cache: host_cache,
             ..
         } = host;
         let fail = |e: Error, own: &Owned| {
@@ -514,6 +529,28 @@ impl Context {
                 return Err(fail(Error::vk("vkCreateCommandPool")(e), &owned));
             }
         };
+        // The host's cache, else one of our own seeded with data this device and driver wrote.
+        let (pipeline_cache, owns_pipeline_cache) = match (&owned.pipeline_cache, host_cache) {
+            (_, c) if c != vk::PipelineCache::null() => (c, false),
+            (None, _) => (vk::PipelineCache::null(), false),
+            (Some(data), _) => {
+                let seed: &[u8] = if cache_header_matches(data, &properties) {
+                    data
+                } else {
+                    &[]
+                };
+                let info = vk::PipelineCacheCreateInfo::default().initial_data(seed);
+                // SAFETY: a valid create info; `seed` is empty or a header this device wrote.
+                match unsafe { device.create_pipeline_cache(&info, None) } {
+                    Ok(c) => (c, true),
+                    Err(e) => {
+                        unsafe { device.destroy_command_pool(command_pool, None) };
+                        drop(allocator_into_drop(allocator));
+                        return Err(fail(Error::vk("vkCreatePipelineCache")(e), &owned));
+                    }
+                }
+            }
+        };
         let debug_device = owned
             .debug_instance
             .as_ref()
@@ -538,6 +575,8 @@ impl Context {
             canary: owned.canary,
             command_pool,
             submit_lock: Mutex::new(()),
+            pipeline_cache,
+            owns_pipeline_cache,
         };
         if ctx.owns_device {
             ctx.name(ctx.device.handle(), "furprt device");
@@ -622,6 +661,23 @@ impl Context {
         self.owns_device
     }
 
+    /// The pipeline cache every pipeline furprt creates goes through (null: none).
+    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+        self.pipeline_cache
+    }
+
+    /// The pipeline cache's data, to seed [`ContextDesc::pipeline_cache`] next time (empty
+    /// without a cache).
+    pub fn pipeline_cache_data(&self) -> Result<Vec<u8>> {
+        if self.pipeline_cache == vk::PipelineCache::null() {
+            return Ok(vec![]);
+        }
+        // SAFETY: the context's cache; furprt creates pipelines only in constructors that
+        // take `&Context` on the caller's thread, and the host synchronises its own cache.
+        unsafe { self.device.get_pipeline_cache_data(self.pipeline_cache) }
+            .map_err(Error::vk("vkGetPipelineCacheData"))
+    }
+
     /// Records with `record` into a fresh primary command buffer, submits it and waits.
     pub fn submit_and_wait(
         &self,
@@ -685,6 +741,10 @@ impl Drop for Context {
         unsafe {
             let _ = self.device.device_wait_idle();
             self.device.destroy_command_pool(self.command_pool, None);
+            if self.owns_pipeline_cache {
+                self.device
+                    .destroy_pipeline_cache(self.pipeline_cache, None);
+            }
             // An own allocator frees its blocks (and reports leaks) before the device goes.
             if let AllocatorSlot::Own(a) = &mut self.allocator {
                 ManuallyDrop::drop(&mut **a);
@@ -711,6 +771,26 @@ struct Owned {
     debug_instance: Option<ash::ext::debug_utils::Instance>,
     messenger: vk::DebugUtilsMessengerEXT,
     canary: Arc<Canary>,
+    /// [`ContextDesc::pipeline_cache`].
+    pipeline_cache: Option<Vec<u8>>,
+}
+
+/// Whether `data` starts with a version-one pipeline-cache header of this device and driver
+/// (`VkPipelineCacheHeaderVersionOne`: header length 32, version 1, vendor and device IDs,
+/// `pipelineCacheUUID`). Vulkan takes initial data only as a previous
+/// `vkGetPipelineCacheData` gave it, so a file from another machine, a truncated file or
+/// another program's is not passed on.
+fn cache_header_matches(data: &[u8], p: &vk::PhysicalDeviceProperties) -> bool {
+    let word = |i: usize| {
+        data.get(4 * i..4 * i + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    data.len() >= 32
+        && word(0) == Some(32)
+        && word(1) == Some(vk::PipelineCacheHeaderVersion::ONE.as_raw() as u32)
+        && word(2) == Some(p.vendor_id)
+        && word(3) == Some(p.device_id)
+        && data[16..32] == p.pipeline_cache_uuid
 }
 
 /// Drops an allocator slot: an own allocator is freed, a host one only released.

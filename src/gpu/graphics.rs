@@ -1,12 +1,143 @@
 //! Graphics pipelines for dynamic rendering (one colour and one depth attachment, viewport
 //! and scissor dynamic), and the descriptor-set and pipeline layouts the graphics passes
 //! share. Blending, when on, is `src·α + dst·(1 − α)` (premultiplied destination alpha).
+//!
+//! The attachments a pipeline draws into are the host's: [`TargetDesc`] states their formats,
+//! the depth convention (forward: compare `LESS_OR_EQUAL`, cleared to 1; reverse-Z:
+//! `GREATER_OR_EQUAL`, cleared to 0), the sample count and whether blended draws use alpha to
+//! coverage instead of blending. [`TargetDesc::check`] tests it against the device before
+//! anything is created.
 
 use ash::vk;
 
 use super::context::Context;
 use super::pipeline::{main_stage, Specialization};
 use crate::error::{Error, Result};
+
+/// Which way depth grows away from the eye (docs/embedding.md, "Conventions").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DepthConvention {
+    /// Near 0, far 1: compare `LESS_OR_EQUAL`, depth cleared to 1.
+    #[default]
+    Forward,
+    /// Near 1, far 0 (reverse-Z): compare `GREATER_OR_EQUAL`, depth cleared to 0.
+    Reverse,
+}
+
+impl DepthConvention {
+    /// The compare op of a depth test that keeps the nearer fragment (or an equal one).
+    pub fn compare_op(self) -> vk::CompareOp {
+        match self {
+            DepthConvention::Forward => vk::CompareOp::LESS_OR_EQUAL,
+            DepthConvention::Reverse => vk::CompareOp::GREATER_OR_EQUAL,
+        }
+    }
+
+    /// The depth the attachment is cleared to: the far plane.
+    pub fn far(self) -> f32 {
+        match self {
+            DepthConvention::Forward => 1.0,
+            DepthConvention::Reverse => 0.0,
+        }
+    }
+}
+
+/// The attachments a host's rendering gives furprt's draws (module note).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TargetDesc {
+    /// A colour format the device can blend into (`COLOR_ATTACHMENT_BLEND`).
+    pub colour_format: vk::Format,
+    /// A depth format (`DEPTH_STENCIL_ATTACHMENT`, with a depth aspect).
+    pub depth_format: vk::Format,
+    pub depth: DepthConvention,
+    /// Samples per pixel of both attachments (the host resolves).
+    pub samples: vk::SampleCountFlags,
+    /// Blended draws write coverage from alpha (alpha to coverage, with MSAA) instead of
+    /// blending; opaque draws are unchanged.
+    pub alpha_to_coverage: bool,
+}
+
+impl TargetDesc {
+    /// One sample, forward depth, blending, and these formats.
+    pub fn new(colour_format: vk::Format, depth_format: vk::Format) -> TargetDesc {
+        TargetDesc {
+            colour_format,
+            depth_format,
+            depth: DepthConvention::Forward,
+            samples: vk::SampleCountFlags::TYPE_1,
+            alpha_to_coverage: false,
+        }
+    }
+
+    /// Refuses a target the device cannot draw into, naming the format and what it lacks or
+    /// the sample count and the device's counts: a colour format without optimal-tiling
+    /// `COLOR_ATTACHMENT_BLEND`, a depth format without `DEPTH_STENCIL_ATTACHMENT` or without
+    /// a depth aspect, a sample count that is not one power of two the device supports for
+    /// both formats' attachments, alpha to coverage without MSAA.
+    pub fn check(&self, ctx: &Context) -> Result<()> {
+        let features = |f: vk::Format| unsafe {
+            // SAFETY: the context's own instance and physical device.
+            ctx.instance
+                .get_physical_device_format_properties(ctx.physical_device, f)
+                .optimal_tiling_features
+        };
+        let lacks = |what: String| Error::Unsupported {
+            device: ctx.device_name.clone(),
+            missing: vec![what],
+        };
+        let colour = features(self.colour_format);
+        if !colour.contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND) {
+            return Err(lacks(format!(
+                "TargetDesc::colour_format {:?} as a blended colour attachment (COLOR_ATTACHMENT_BLEND; it has {colour:?})",
+                self.colour_format
+            )));
+        }
+        let depth = features(self.depth_format);
+        if !has_depth(self.depth_format)
+            || !depth.contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+        {
+            return Err(lacks(format!(
+                "TargetDesc::depth_format {:?} as a depth attachment (DEPTH_STENCIL_ATTACHMENT with a depth aspect; it has {depth:?})",
+                self.depth_format
+            )));
+        }
+        let l = ctx.limits();
+        let supported = l.framebuffer_color_sample_counts & l.framebuffer_depth_sample_counts;
+        let n = self.samples.as_raw();
+        if n.count_ones() != 1 || !supported.contains(self.samples) {
+            let counts: Vec<String> = (0..7)
+                .map(|b| 1u32 << b)
+                .filter(|c| supported.contains(vk::SampleCountFlags::from_raw(*c)))
+                .map(|c| c.to_string())
+                .collect();
+            return Err(lacks(format!(
+                "TargetDesc::samples = {n}: the device draws {} samples per pixel into both attachments (framebufferColorSampleCounts & framebufferDepthSampleCounts)",
+                counts.join(", ")
+            )));
+        }
+        if self.alpha_to_coverage && n == 1 {
+            return Err(Error::Argument {
+                field: "TargetDesc::alpha_to_coverage",
+                value: "with 1 sample".into(),
+                allowed: "alpha to coverage with 2 or more samples".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Whether `f` has a depth aspect.
+fn has_depth(f: vk::Format) -> bool {
+    matches!(
+        f,
+        vk::Format::D16_UNORM
+            | vk::Format::X8_D24_UNORM_PACK32
+            | vk::Format::D32_SFLOAT
+            | vk::Format::D16_UNORM_S8_UINT
+            | vk::Format::D24_UNORM_S8_UINT
+            | vk::Format::D32_SFLOAT_S8_UINT
+    )
+}
 
 /// Creation parameters of a graphics pipeline.
 #[derive(Clone, Debug)]
@@ -22,10 +153,11 @@ pub struct GraphicsPipelineDesc<'a> {
     pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
     /// Faces culled; front faces wind counter-clockwise in the framebuffer.
     pub cull: vk::CullModeFlags,
-    /// Blend and test depth without writing it; otherwise opaque with depth writes.
+    /// Blend (or with [`TargetDesc::alpha_to_coverage`], write coverage from alpha) and test
+    /// depth without writing it; otherwise opaque with depth writes.
     pub blended: bool,
-    pub colour_format: vk::Format,
-    pub depth_format: vk::Format,
+    /// The attachments, the depth test and the samples.
+    pub target: TargetDesc,
     pub layout: vk::PipelineLayout,
 }
 
@@ -124,14 +256,17 @@ impl Context {
             .cull_mode(desc.cull)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
+        let t = &desc.target;
+        let coverage = desc.blended && t.alpha_to_coverage;
         let msaa = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            .rasterization_samples(t.samples)
+            .alpha_to_coverage_enable(coverage);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(true)
             .depth_write_enable(!desc.blended)
-            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+            .depth_compare_op(t.depth.compare_op());
         let attachment = [vk::PipelineColorBlendAttachmentState::default()
-            .blend_enable(desc.blended)
+            .blend_enable(desc.blended && !coverage)
             .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
             .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
             .color_blend_op(vk::BlendOp::ADD)
@@ -142,10 +277,10 @@ impl Context {
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachment);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let formats = [desc.colour_format];
+        let formats = [t.colour_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&formats)
-            .depth_attachment_format(desc.depth_format);
+            .depth_attachment_format(t.depth_format);
         let info = [vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)
@@ -160,8 +295,7 @@ impl Context {
             .push_next(&mut rendering)];
         // SAFETY: every pointer in `info` lives until the call returns; the modules are
         // destroyed after creation, which Vulkan allows.
-        let created =
-            unsafe { d.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) };
+        let created = unsafe { d.create_graphics_pipelines(self.pipeline_cache, &info, None) };
         unsafe {
             d.destroy_shader_module(vert, None);
             d.destroy_shader_module(frag, None);
@@ -238,7 +372,9 @@ pub unsafe fn set_viewport(
 
 /// Begins dynamic rendering over `extent` into `colour` (`COLOR_ATTACHMENT_OPTIMAL`, stored;
 /// cleared to `clear`, or with `None` its old contents not loaded) and, when given, `depth`
-/// (`DEPTH_ATTACHMENT_OPTIMAL`, cleared to 1, not stored).
+/// (`DEPTH_ATTACHMENT_OPTIMAL`, cleared to its convention's far plane, not stored). With
+/// `resolve`, the (multisampled) colour is averaged into that single-sampled view
+/// (`COLOR_ATTACHMENT_OPTIMAL`) at the end.
 ///
 /// # Safety
 /// * `cmd` is a command buffer of `device` in the recording state, outside a rendering.
@@ -249,9 +385,10 @@ pub unsafe fn begin_rendering(
     extent: vk::Extent2D,
     colour: vk::ImageView,
     clear: Option<[f32; 4]>,
-    depth: Option<vk::ImageView>,
+    depth: Option<(vk::ImageView, DepthConvention)>,
+    resolve: Option<vk::ImageView>,
 ) {
-    let colour_att = [vk::RenderingAttachmentInfo::default()
+    let mut colour_att = [vk::RenderingAttachmentInfo::default()
         .image_view(colour)
         .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
         .load_op(match clear {
@@ -264,7 +401,13 @@ pub unsafe fn begin_rendering(
                 float32: clear.unwrap_or_default(),
             },
         })];
-    let depth_att = depth.map(|view| {
+    if let Some(r) = resolve {
+        colour_att[0] = colour_att[0]
+            .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+            .resolve_image_view(r)
+            .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+    }
+    let depth_att = depth.map(|(view, convention)| {
         vk::RenderingAttachmentInfo::default()
             .image_view(view)
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
@@ -272,7 +415,7 @@ pub unsafe fn begin_rendering(
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
             .clear_value(vk::ClearValue {
                 depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
+                    depth: convention.far(),
                     stencil: 0,
                 },
             })

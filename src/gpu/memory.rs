@@ -46,6 +46,8 @@ pub struct ImageDesc<'a> {
     pub usage: vk::ImageUsageFlags,
     /// `COLOR`, or `DEPTH` for depth formats.
     pub aspect: vk::ImageAspectFlags,
+    /// Samples per texel (`TYPE_1` but for multisampled attachments).
+    pub samples: vk::SampleCountFlags,
 }
 
 pub struct Image {
@@ -203,7 +205,7 @@ impl Context {
             })
             .mip_levels(1)
             .array_layers(desc.layers)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(desc.samples)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)

@@ -198,7 +198,7 @@ impl Context {
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout)];
-        let created = unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        let created = unsafe { d.create_compute_pipelines(self.pipeline_cache, &info, None) };
         // SAFETY: the module is only needed during pipeline creation.
         unsafe { d.destroy_shader_module(module, None) };
         let raw = match created {

@@ -24,6 +24,7 @@ mod view;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+pub use crate::gpu::graphics::{DepthConvention, TargetDesc};
 pub use camera::{Camera, Orbit};
 pub use mesh::{
     MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload, SurfaceMaps,
@@ -74,6 +75,24 @@ pub struct OffscreenOptions<'a> {
     /// Draw this compressed form of the transfer instead ([`ShellRendererDesc::compressed`];
     /// the transfer given then only sizes the renderer).
     pub compressed: Option<&'a crate::compress::Compressed>,
+    /// The depth convention of the target (reverse-Z: the frames' projections are followed
+    /// by [`reverse_z`], as a reverse-Z host's would be built).
+    pub depth: DepthConvention,
+    /// Samples per pixel of the target (empty: 1), resolved into the image read back.
+    pub samples: vk::SampleCountFlags,
+    /// Shells and fins write coverage from alpha instead of blending (with 2 or more samples).
+    pub alpha_to_coverage: bool,
+}
+
+/// The clip-space change from forward depth to reverse-Z: `z' = w − z`, so NDC depth
+/// `d' = 1 − d` (near 1, far 0). Applied after a forward projection it gives the reverse-Z one.
+pub fn reverse_z() -> glam::Mat4 {
+    glam::Mat4::from_cols(
+        glam::Vec4::X,
+        glam::Vec4::Y,
+        glam::Vec4::new(0.0, 0.0, -1.0, 0.0),
+        glam::Vec4::new(0.0, 0.0, 1.0, 1.0),
+    )
 }
 
 impl<'a> OffscreenOptions<'a> {
@@ -83,7 +102,21 @@ impl<'a> OffscreenOptions<'a> {
             lod_levels,
             tint: extras.tint.as_ref(),
             tangents: extras.tangents.as_ref(),
-            compressed: None,
+            ..Default::default()
+        }
+    }
+
+    /// The target these options state, with furprt's formats.
+    pub fn target(&self) -> TargetDesc {
+        TargetDesc {
+            depth: self.depth,
+            samples: if self.samples.is_empty() {
+                vk::SampleCountFlags::TYPE_1
+            } else {
+                self.samples
+            },
+            alpha_to_coverage: self.alpha_to_coverage,
+            ..TargetDesc::new(COLOUR_FORMAT, DEPTH_FORMAT)
         }
     }
 }
@@ -92,8 +125,11 @@ impl<'a> OffscreenOptions<'a> {
 pub struct Offscreen {
     transfer: Option<TransferArray>,
     technique: Option<SurfaceRenderer>,
+    /// The single-sampled image read back, and with MSAA the multisampled one resolved into it.
     colour: Option<Image>,
+    msaa: Option<Image>,
     depth: Option<Image>,
+    target: TargetDesc,
     readback: Option<Buffer>,
     queries: vk::QueryPool,
     width: u32,
@@ -163,7 +199,9 @@ impl Offscreen {
             transfer: None,
             technique: None,
             colour: None,
+            msaa: None,
             depth: None,
+            target: options.target(),
             readback: None,
             queries: vk::QueryPool::null(),
             width,
@@ -191,6 +229,9 @@ impl Offscreen {
         surface: Surface<'_>,
         options: OffscreenOptions<'_>,
     ) -> Result<()> {
+        // Before anything is allocated.
+        self.target.check(ctx)?;
+        let samples = self.target.samples;
         let transfer = match options.compressed {
             Some(c) => TransferArray::compressed(ctx, c, storage)?,
             None => TransferArray::new(ctx, t, storage)?,
@@ -205,7 +246,20 @@ impl Offscreen {
             format: COLOUR_FORMAT,
             usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             aspect: vk::ImageAspectFlags::COLOR,
+            samples: vk::SampleCountFlags::TYPE_1,
         })?);
+        if samples != vk::SampleCountFlags::TYPE_1 {
+            self.msaa = Some(ctx.create_image(&ImageDesc {
+                name: "furprt colour target (multisampled)",
+                width: self.width,
+                height: self.height,
+                layers: 1,
+                format: COLOUR_FORMAT,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                aspect: vk::ImageAspectFlags::COLOR,
+                samples,
+            })?);
+        }
         self.depth = Some(ctx.create_image(&ImageDesc {
             name: "furprt depth target",
             width: self.width,
@@ -214,6 +268,7 @@ impl Offscreen {
             format: DEPTH_FORMAT,
             usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             aspect: vk::ImageAspectFlags::DEPTH,
+            samples,
         })?);
         self.readback = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt colour readback",
@@ -239,8 +294,7 @@ impl Offscreen {
                     volume: vol,
                     transfer_view: view,
                     bands: t.bands,
-                    colour_format: COLOUR_FORMAT,
-                    depth_format: DEPTH_FORMAT,
+                    target: self.target,
                     modes,
                     lod_levels: options.lod_levels,
                     tint: options.tint,
@@ -330,7 +384,11 @@ impl Offscreen {
         read: bool,
     ) -> Result<(f64, Option<Frame>)> {
         let (w, h) = (self.width, self.height);
-        let frame = frame.with_slot(self.frame_index % FRAMES_IN_FLIGHT);
+        let mut frame = frame.with_slot(self.frame_index % FRAMES_IN_FLIGHT);
+        if self.target.depth == DepthConvention::Reverse {
+            frame = frame.with_clip(reverse_z());
+        }
+        let (msaa, convention) = (self.msaa.as_ref(), self.target.depth);
         self.frame_index += 1;
         let queries = self.queries;
         let (Some(colour), Some(depth), Some(readback), Some(technique)) = (
@@ -363,6 +421,11 @@ impl Offscreen {
                     &[],
                     &[
                         barrier::image(colour.raw, Access::Nothing, Access::ColourAttachment),
+                        barrier::image(
+                            msaa.map_or(colour.raw, |m| m.raw),
+                            Access::Nothing,
+                            Access::ColourAttachment,
+                        ),
                         barrier::image_aspect(
                             depth.raw,
                             Access::Nothing,
@@ -371,13 +434,15 @@ impl Offscreen {
                         ),
                     ],
                 );
+                // With MSAA the multisampled image is drawn and resolved into `colour`.
                 crate::gpu::graphics::begin_rendering(
                     d,
                     cmd,
                     extent,
-                    colour.view,
+                    msaa.map_or(colour.view, |m| m.view),
                     Some([0.0, 0.0, 0.0, 1.0]),
-                    Some(depth.view),
+                    Some((depth.view, convention)),
+                    msaa.map(|_| colour.view),
                 );
                 let drawn = technique.record_draw(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
@@ -445,7 +510,7 @@ impl Offscreen {
         if let Some(mut t) = self.transfer.take() {
             result = result.and(t.destroy(ctx));
         }
-        for i in [self.colour.take(), self.depth.take()]
+        for i in [self.colour.take(), self.msaa.take(), self.depth.take()]
             .into_iter()
             .flatten()
         {

@@ -162,6 +162,7 @@ pub(super) fn staged_array(
         format,
         usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         aspect: vk::ImageAspectFlags::COLOR,
+        samples: vk::SampleCountFlags::TYPE_1,
     });
     match image {
         Ok(i) => Ok((staging, i)),

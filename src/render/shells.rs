@@ -46,7 +46,7 @@ use super::abi::{FrameUniform, ShellPush, FRAME_BYTES};
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
-use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc};
+use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc, TargetDesc};
 use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
@@ -64,8 +64,9 @@ pub struct ShellRendererDesc<'a> {
     /// The bake's transfer texture array (view over all layers).
     pub transfer_view: vk::ImageView,
     pub bands: usize,
-    pub colour_format: vk::Format,
-    pub depth_format: vk::Format,
+    /// The host's attachments: formats, depth convention, samples, alpha to coverage
+    /// (checked at creation, [`TargetDesc::check`]).
+    pub target: TargetDesc,
     /// The modes frames may use (at least one); nothing is built for the others.
     pub modes: &'a [Mode],
     /// Levels of detail frames may use, `0 ..= lod::MAX_LEVELS` (0: only every shell; each
@@ -78,9 +79,9 @@ pub struct ShellRendererDesc<'a> {
     /// the plain ones.
     pub tangents: Option<&'a crate::fur::TangentVolume>,
     /// The transfer in clustered-PCA form (`compress`): `transfer_view` is then its stored
-    /// form ([`super::TransferArray::compressed`]), relit per voxel in texture mode from the
-    /// cluster table projected each frame. Texture and floor modes only (a fragment cannot
-    /// filter cluster ids), and no highlight.
+    /// form ([`super::TransferArray::compressed`]), lit from the cluster table projected each
+    /// frame: per voxel in texture mode, per fragment from the four texels the bilinear filter
+    /// would blend in fragment mode (cluster ids cannot be filtered). No highlight.
     pub compressed: Option<&'a crate::compress::Compressed>,
 }
 
@@ -142,8 +143,7 @@ pub struct ShellRenderer {
     cluster_buffers: Vec<Buffer>,
 }
 
-/// Refuses a compressed transfer the renderer cannot draw: of other bands, with fragment mode
-/// or a highlight.
+/// Refuses a compressed transfer the renderer cannot draw: of other bands, or with a highlight.
 fn check_compressed(desc: &ShellRendererDesc<'_>, c: &crate::compress::Compressed) -> Result<()> {
     let field = "ShellRendererDesc::compressed";
     if c.bands != desc.bands {
@@ -151,13 +151,6 @@ fn check_compressed(desc: &ShellRendererDesc<'_>, c: &crate::compress::Compresse
             field,
             value: format!("{} bands", c.bands),
             allowed: format!("the renderer's {} bands", desc.bands),
-        });
-    }
-    if desc.modes.contains(&Mode::Fragment) {
-        return Err(Error::Argument {
-            field,
-            value: "with fragment mode".into(),
-            allowed: "texture and floor modes (a fragment cannot filter cluster ids)".into(),
         });
     }
     if desc.tangents.is_some() {
@@ -193,6 +186,7 @@ impl ShellRenderer {
             });
         }
         resources::check_lod_levels("ShellRendererDesc::lod_levels", desc.lod_levels)?;
+        desc.target.check(ctx)?;
         if let Some(c) = desc.compressed {
             check_compressed(desc, c)?;
         }
@@ -270,6 +264,7 @@ impl ShellRenderer {
                 format: vk::Format::R16G16_SFLOAT,
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
                 aspect: vk::ImageAspectFlags::COLOR,
+                samples: vk::SampleCountFlags::TYPE_1,
             })?);
         }
         resources::frame_uniforms(ctx, "furprt frame uniforms", FRAME_BYTES, &mut self.frames)?;
@@ -289,6 +284,7 @@ impl ShellRenderer {
             (T::UNIFORM_BUFFER, all),
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
         ];
         self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
         self.graphics_layout = ctx.create_pipeline_layout(
@@ -306,7 +302,14 @@ impl ShellRenderer {
         let stored = desc
             .compressed
             .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
-        let layers = [crate::transfer::layers_per_shell(stored) as u32, on, spec];
+        let compressed = self.clusters.is_some() as u32;
+        // LAYERS, TINT, SPECULAR, COMPRESSED (fragment mode and lit.comp).
+        let layers = [
+            crate::transfer::layers_per_shell(stored) as u32,
+            on,
+            spec,
+            compressed,
+        ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
         self.skin_pipeline =
@@ -337,7 +340,6 @@ impl ShellRenderer {
             }
         }
         if texture {
-            let compressed = self.clusters.is_some() as u32;
             self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt lit",
                 spirv: shaders::LIT,
@@ -353,18 +355,19 @@ impl ShellRenderer {
                 // LAYERS, (TINT), SPECULAR, COMPRESSED.
                 specialization: &[layers[0], 0, spec, compressed],
             })?);
-            let bytes = self
-                .clusters
-                .as_ref()
-                .map_or(16, |c| (c.clusters * c.vec4s() * 16) as u64);
-            for i in 0..FRAMES_IN_FLIGHT {
-                self.cluster_buffers.push(ctx.create_buffer(&BufferDesc {
-                    name: &format!("furprt cluster projections {i}"),
-                    size: bytes,
-                    usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                    location: MemoryLocation::CpuToGpu,
-                })?);
-            }
+        }
+        // The per-frame cluster projections, read by lit.comp and by fragment mode's shader.
+        let bytes = self
+            .clusters
+            .as_ref()
+            .map_or(16, |c| (c.clusters * c.vec4s() * 16) as u64);
+        for i in 0..FRAMES_IN_FLIGHT {
+            self.cluster_buffers.push(ctx.create_buffer(&BufferDesc {
+                name: &format!("furprt cluster projections {i}"),
+                size: bytes,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            })?);
         }
 
         let n = FRAMES_IN_FLIGHT as u32;
@@ -375,7 +378,7 @@ impl ShellRenderer {
                 (T::COMBINED_IMAGE_SAMPLER, 7 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_IMAGE, n),
-                (T::STORAGE_BUFFER, n),
+                (T::STORAGE_BUFFER, 2 * n),
             ],
         )?;
         let Some(density) = &self.density else {
@@ -419,11 +422,7 @@ impl ShellRenderer {
                 .buffer(self.frames[slot].raw)
                 .range(vk::WHOLE_SIZE)];
             let i_clusters = [vk::DescriptorBufferInfo::default()
-                .buffer(
-                    self.cluster_buffers
-                        .get(slot)
-                        .map_or(vk::Buffer::null(), |b| b.raw),
-                )
+                .buffer(self.cluster_buffers[slot].raw)
                 .range(vk::WHOLE_SIZE)];
             let g = self.graphics_sets[slot];
             ctx.name(g, "furprt shells set");
@@ -450,6 +449,7 @@ impl ShellRenderer {
                 frame_write(g),
                 img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
                 img(g, 5, T::COMBINED_IMAGE_SAMPLER, &i_tangents),
+                crate::gpu::descriptors::write(g, 6, T::STORAGE_BUFFER).buffer_info(&i_clusters),
             ];
             match (&i_lit, ctx.quirks.write_every_binding) {
                 (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
@@ -491,8 +491,7 @@ impl ShellRenderer {
             vertex_attributes: &[],
             cull: vk::CullModeFlags::NONE,
             blended,
-            colour_format: desc.colour_format,
-            depth_format: desc.depth_format,
+            target: desc.target,
             layout: self.graphics_layout,
         })
     }
@@ -578,12 +577,12 @@ impl ShellRenderer {
             frame.specular.as_ref(),
         );
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
-        if frame.mode != Mode::Texture {
-            return Ok(());
-        }
-        if let Some(c) = &self.clusters {
+        if let (Some(c), Mode::Texture | Mode::Fragment) = (&self.clusters, frame.mode) {
             let p = c.projections(frame.env);
             self.cluster_buffers[frame.frame_slot].write(0, bytemuck::cast_slice(&p))?;
+        }
+        if frame.mode != Mode::Texture {
+            return Ok(());
         }
         // Texture mode was built (checked above), so these are gone only after `destroy`.
         let (Some(lit), Some(lp)) = (&self.lit, &self.lit_pipeline) else {
@@ -636,8 +635,8 @@ impl ShellRenderer {
     ///
     /// # Safety
     /// * `cmd` is inside `vkCmdBeginRendering` with one colour attachment of the
-    ///   `colour_format` and a depth attachment of the `depth_format` given at creation
-    ///   (depth compare `LESS`, cleared to 1.0);
+    ///   `target.colour_format` and a depth attachment of its `depth_format`, both of its
+    ///   `samples`, the depth cleared to its convention's far plane (`DepthConvention::far`);
     /// * [`ShellRenderer::record_prepare`] was recorded for this frame, with the same
     ///   `frame_slot`, earlier in the same command buffer and outside the rendering.
     pub unsafe fn record_shells(

@@ -73,6 +73,21 @@ impl<'a> SurfaceFrame<'a> {
         }
     }
 
+    /// The same frame with its projection followed by `clip` (a clip-space change, e.g.
+    /// [`super::reverse_z`]).
+    pub fn with_clip(&self, clip: glam::Mat4) -> SurfaceFrame<'a> {
+        match self {
+            SurfaceFrame::Patch(f) => SurfaceFrame::Patch(FrameDesc {
+                proj: clip * f.proj,
+                ..f.clone()
+            }),
+            SurfaceFrame::Mesh(f) => SurfaceFrame::Mesh(MeshFrameDesc {
+                proj: clip * f.proj,
+                ..f.clone()
+            }),
+        }
+    }
+
     /// The same frame at level of detail `lod`.
     pub fn with_lod(&self, lod: u32) -> SurfaceFrame<'a> {
         match self {
@@ -128,8 +143,7 @@ impl SurfaceRenderer {
                         volume: b.volume,
                         transfer_view: b.transfer_view,
                         bands: b.bands,
-                        colour_format: b.colour_format,
-                        depth_format: b.depth_format,
+                        target: b.target,
                         modes: b.modes,
                         lod_levels: b.lod_levels,
                         tint: b.tint,

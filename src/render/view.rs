@@ -308,23 +308,23 @@ impl SurfaceView {
     }
 
     /// An offscreen renderer of this surface for `modes` at `size`, with the levels of detail
-    /// its rule can pick, the scene's `extras` (tint, tangents), if any, and the transfer's
-    /// `compressed` form to draw instead of it, if any.
-    #[allow(clippy::too_many_arguments)]
+    /// its rule can pick (replacing `options.lod_levels`) and the rest of `options` (the
+    /// scene's tint and tangents, a compressed form, the target's conventions).
     pub fn offscreen(
         &self,
         ctx: &crate::gpu::Context,
-        vol: &crate::fur::DensityVolume,
-        transfer: &crate::transfer::Transfer,
-        storage: crate::scene::Storage,
+        (vol, transfer, storage): (
+            &crate::fur::DensityVolume,
+            &crate::transfer::Transfer,
+            crate::scene::Storage,
+        ),
         size: [u32; 2],
         modes: &[Mode],
-        extras: &crate::fur::VoxelExtras,
-        compressed: Option<&crate::compress::Compressed>,
+        options: super::OffscreenOptions<'_>,
     ) -> Result<super::Offscreen> {
         let options = super::OffscreenOptions {
-            compressed,
-            ..super::OffscreenOptions::new(self.lod().rule.max_level(), extras)
+            lod_levels: self.lod().rule.max_level(),
+            ..options
         };
         super::Offscreen::new_surface(
             ctx,

@@ -153,6 +153,10 @@ pub enum CompressMethod {
     None,
     /// k-means, then per-cluster principal components.
     Cpca,
+    /// Chosen with the bake by `bake.tolerance` (`select`): CPCA of an 8-band bake, with the
+    /// fewest weights that meet the tolerance, where that stores fewer texture layers than
+    /// the cheapest plain setting that meets it; else none.
+    Auto,
 }
 
 impl Default for CompressDesc {
@@ -615,6 +619,13 @@ impl Scene {
         if self.compress.method == CompressMethod::Cpca {
             let k = b.bands as u64 * b.bands as u64;
             c.int("compress.weights", self.compress.weights as u64, 0, k)?;
+        }
+        if self.compress.method == CompressMethod::Auto && b.tolerance <= 0.0 {
+            return Err(c.field(
+                "compress.method",
+                "\"auto\"",
+                "\"auto\" only with bake.tolerance > 0 (it is chosen by the tolerance); else \"none\" or \"cpca\"".into(),
+            ));
         }
 
         let e = &self.environment;

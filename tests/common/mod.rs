@@ -9,9 +9,16 @@ use furprt::gpu::{Context, ContextDesc};
 
 #[allow(dead_code)] // not every test binary that shares this module touches the GPU
 pub fn with_gpu<T>(f: impl FnOnce(&Context) -> T) -> T {
+    with_gpu_cache(None, f)
+}
+
+/// [`with_gpu`] with a pipeline cache seeded with `cache` (`ContextDesc::pipeline_cache`).
+#[allow(dead_code)]
+pub fn with_gpu_cache<T>(cache: Option<Vec<u8>>, f: impl FnOnce(&Context) -> T) -> T {
     let ctx = Context::new(&ContextDesc {
         validation: true,
         device_name: None,
+        pipeline_cache: cache,
     })
     .unwrap_or_else(|e| panic!("a Vulkan device with validation (run tools/setup.sh): {e}"));
     let canary = ctx.canary();

@@ -135,7 +135,8 @@ impl SweepPass {
         if self.batches.iter().any(|b| b.windows) {
             // The two pipelines compile on two threads: a driver that compiles at creation
             // (llvmpipe: about 1.2 s of LLVM each with a cold shader cache) then takes the
-            // time of one. Pipeline creation is free-threaded (no pipeline cache here).
+            // time of one. Pipeline creation is free-threaded, and so is the context's pipeline
+            // cache (created without EXTERNALLY_SYNCHRONIZED; a host's must be too).
             let window_desc = desc("furprt bake (sweep, windows)", &window_spec);
             let (main, window) = std::thread::scope(|scope| {
                 let window = scope.spawn(|| ctx.create_compute_pipeline(&window_desc));

@@ -58,6 +58,13 @@ pub struct ViewArgs {
     /// The strand highlight (default: the scene's render.specular.enabled).
     #[arg(long, value_enum)]
     pub specular: Option<OnOff>,
+    /// Draw with reverse-Z (depth compare GREATER_OR_EQUAL, cleared to 0, a reverse-Z
+    /// projection), as many engines do; the image is the same.
+    #[arg(long)]
+    pub reverse_z: bool,
+    /// Samples per pixel (1, 2, 4, 8: what the device has), resolved before the tone map.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub msaa: u32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -93,6 +100,24 @@ impl ViewArgs {
             lod: None,
             fins: None,
             specular: None,
+            reverse_z: false,
+            msaa: 1,
+        }
+    }
+
+    /// The target conventions `--reverse-z` and `--msaa` state (furprt's formats).
+    pub fn target(&self) -> furprt::render::TargetDesc {
+        furprt::render::TargetDesc {
+            depth: if self.reverse_z {
+                furprt::render::DepthConvention::Reverse
+            } else {
+                furprt::render::DepthConvention::Forward
+            },
+            samples: ash::vk::SampleCountFlags::from_raw(self.msaa),
+            ..furprt::render::TargetDesc::new(
+                furprt::render::COLOUR_FORMAT,
+                furprt::render::DEPTH_FORMAT,
+            )
         }
     }
 

@@ -82,7 +82,18 @@ pub fn run(a: BakeArgs) -> Result<()> {
         }
     };
     if let Some(o) = &output {
-        output::exr::write_bake(o, &vol, &transfer)?;
+        // A scene with `[compress]` gets the compressed layout (docs/transfer.md).
+        match furprt::compress::CpcaDesc::from_scene(&scene) {
+            Some(desc) => {
+                eprintln!(
+                    "compressing: {} clusters × {} weights ...",
+                    desc.clusters, desc.weights
+                );
+                let c = furprt::compress::compress(&transfer, &desc)?;
+                output::exr::write_compressed(o, &vol, &c)?;
+            }
+            None => output::exr::write_bake(o, &vol, &transfer)?,
+        }
         eprintln!("wrote {}", o.display());
     }
     Ok(())
@@ -109,11 +120,20 @@ fn explain_bake(scene: &Scene) {
         println!("explain: every shell holds hair; all {asked} are baked");
     }
     let k = scene.num_coeffs();
-    println!(
-        "explain: {} bands ({k} coefficients) in {} texture layers per shell",
-        scene.bake.bands,
-        furprt::transfer::layers_per_shell(k)
-    );
+    match furprt::compress::CpcaDesc::from_scene(scene) {
+        Some(c) => println!(
+            "explain: {} bands ({k} coefficients) compressed to a cluster id and {} weights (CPCA, {} clusters) in {} texture layers per shell",
+            scene.bake.bands,
+            c.weights,
+            c.clusters,
+            furprt::transfer::layers_per_shell(c.weights + 1)
+        ),
+        None => println!(
+            "explain: {} bands ({k} coefficients) in {} texture layers per shell",
+            scene.bake.bands,
+            furprt::transfer::layers_per_shell(k)
+        ),
+    }
     if scene.bake.skin == Skin::Opaque {
         println!(
             "explain: opaque skin: the {} directions below the horizon are not marched (T = 0)",

@@ -250,7 +250,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
         specular.insert(name.to_string(), per_mode.into());
     }
-    eprintln!("bench: the compressed transfer (8 bands, CPCA 16 × 24) against {} bands, texture mode, {frames} frames each at {w}×{h} ...", transfer.bands);
+    eprintln!("bench: the compressed transfer (8 bands, CPCA 16 × 24) against {} bands, texture and fragment modes, {frames} frames each at {w}×{h} ...", transfer.bands);
     let env_for = |b: usize| -> furprt::Result<Vec<f64>> {
         Ok(env.project(&Basis::new(b), &desc.directions))
     };
@@ -273,6 +273,26 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         frames,
     )?;
     fail_on_validation(&ctx)?;
+    eprintln!("bench: furprt's start (bake objects and every render mode's) on fresh contexts, cold and with a warm pipeline cache, 3 rounds ...");
+    let new_context = |seed: Vec<u8>| {
+        furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
+            validation: gpu.validate,
+            device_name: gpu.name.clone(),
+            pipeline_cache: Some(seed),
+        })
+    };
+    let start = bench::pipeline_start(
+        &new_context,
+        &|c| bench::scene_start(c, &vol, &desc, (&transfer, scene.bake.storage)),
+        3,
+    )?;
+    if !start.validation.is_empty() {
+        anyhow::bail!(
+            "validation reported {} message(s):\n{}",
+            start.validation.len(),
+            start.validation.join("\n")
+        );
+    }
     let mesh_json = mesh_bench
         .as_ref()
         .map(|m| mesh_json(m, opts.mesh.as_deref().unwrap_or("")));
@@ -322,10 +342,18 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             })).collect::<Vec<_>>(),
             "mesh": mesh_json,
             "specular_frame_ms": specular,
+            "start_ms": {
+                "cold": start.cold_ms,
+                "warm": start.warm_ms,
+                "warm_over_cold": start.warm_ms / start.cold_ms,
+                "cache_bytes": start.cache_bytes,
+                "rounds": start.rounds,
+            },
             "compressed_frame_ms": {
-                "plain": { "bands": cb.plain_bands, "values_per_voxel": cb.plain_bands * cb.plain_bands, "ms": cb.plain_ms },
-                "cpca": { "bands": cb.bands, "clusters": cb.clusters, "weights": cb.weights, "values_per_voxel": cb.weights + 1, "ms": cb.cpca_ms },
+                "plain": { "bands": cb.plain_bands, "values_per_voxel": cb.plain_bands * cb.plain_bands, "ms": cb.plain_ms, "fragment_ms": cb.plain_fragment_ms },
+                "cpca": { "bands": cb.bands, "clusters": cb.clusters, "weights": cb.weights, "values_per_voxel": cb.weights + 1, "ms": cb.cpca_ms, "fragment_ms": cb.cpca_fragment_ms },
                 "cpca_over_plain": cb.cpca_ms / cb.plain_ms,
+                "fragment_cpca_over_plain": cb.cpca_fragment_ms / cb.plain_fragment_ms,
                 "bake_ms": cb.bake_ms,
                 "compress_ms": cb.compress_ms,
             },
@@ -400,6 +428,13 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             print_mesh(m);
         }
         println!(
+            "start, cold          {:8.1} ms, warm pipeline cache {:.1} ms (warm / cold = {:.2}; {} bytes cached)",
+            start.cold_ms,
+            start.warm_ms,
+            start.warm_ms / start.cold_ms,
+            start.cache_bytes
+        );
+        println!(
             "compressed, texture  {:8.1} ms ({} bands), {:8.1} ms (CPCA {} × {} of {} bands; over plain {:.2}; compressed in {:.1} s)",
             cb.plain_ms,
             cb.plain_bands,
@@ -409,6 +444,13 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             cb.bands,
             cb.cpca_ms / cb.plain_ms,
             cb.compress_ms / 1e3
+        );
+        println!(
+            "compressed, fragment {:8.1} ms ({} bands), {:8.1} ms (CPCA, four texels per fragment; over plain {:.2})",
+            cb.plain_fragment_ms,
+            cb.plain_bands,
+            cb.cpca_fragment_ms,
+            cb.cpca_fragment_ms / cb.plain_fragment_ms
         );
         for (surface, mode, off, on) in &specular_rows {
             println!(

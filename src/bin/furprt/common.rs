@@ -16,7 +16,8 @@ use furprt::scene::{Scene, DEFAULT_SCENE_TOML};
 use crate::args::GpuArgs;
 
 /// Loads a scene (or the default) and, when it states `bake.tolerance`, replaces its bands,
-/// directions and storage by the cheapest setting that meets it (see `furprt::select`).
+/// directions and storage (and an "auto" compression) by the cheapest setting that meets it
+/// (see `furprt::select`).
 pub fn load_scene(path: Option<&Path>) -> Result<Scene> {
     let mut scene = match path {
         Some(p) => Scene::load(p)?,
@@ -27,11 +28,15 @@ pub fn load_scene(path: Option<&Path>) -> Result<Scene> {
         let env = Environment::from_desc(&scene.environment, scene_dir(path).as_deref())?;
         if let Some(s) = furprt::select::apply(&mut scene, &vol, &env)? {
             eprintln!(
-                "select: tolerance {} → {} bands, {} directions, {:?} storage (predicted relative RMSE {:.4}{})",
+                "select: tolerance {} → {} bands, {} directions, {:?} storage{} (predicted relative RMSE {:.4}{})",
                 scene.bake.tolerance,
                 s.bands,
                 s.directions,
                 s.storage,
+                match s.compression {
+                    Some((c, m)) => format!(", CPCA {c} clusters × {m} weights"),
+                    None => String::new(),
+                },
                 s.predicted_rel_rmse,
                 if s.meets_tolerance { "" } else { "; no candidate meets the tolerance, the most accurate is used" }
             );
@@ -158,7 +163,7 @@ pub fn prepared(
     scene: &Scene,
     gpu: &GpuArgs,
     no_cache: bool,
-) -> Result<(furprt::gpu::Context, DensityVolume, Transfer)> {
+) -> Result<(Gpu, DensityVolume, Transfer)> {
     let ctx = context(gpu)?;
     let vol = DensityVolume::from_scene(scene);
     let t = transfer(&ctx, scene, &vol, no_cache)?;
@@ -235,11 +240,54 @@ pub fn write_frame(path: &Path, frame: &render::Frame, exposure: f32) -> Result<
 }
 
 /// The standalone Vulkan context the GPU options ask for.
-pub fn context(gpu: &GpuArgs) -> Result<furprt::gpu::Context> {
-    Ok(furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
+pub fn context(gpu: &GpuArgs) -> Result<Gpu> {
+    let file = pipeline_cache_file();
+    let seed = file.as_ref().and_then(|f| std::fs::read(f).ok());
+    let ctx = furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
         validation: gpu.validate,
         device_name: gpu.name.clone(),
-    })?)
+        pipeline_cache: Some(seed.unwrap_or_default()),
+    })?;
+    Ok(Gpu { ctx, file })
+}
+
+/// The CLI's pipeline cache file: `pipelines.bin` in the bake cache's folder
+/// (`furprt::cache::dir`); `None` where there is no such folder.
+pub fn pipeline_cache_file() -> Option<PathBuf> {
+    furprt::cache::dir().map(|d| d.join("pipelines.bin"))
+}
+
+/// furprt's context for a CLI command, its pipeline cache seeded from
+/// [`pipeline_cache_file`] and written back to it (atomically) when dropped, so pipelines do
+/// not compile again at the next start. A cache that cannot be written is skipped silently:
+/// it only saves time.
+pub struct Gpu {
+    ctx: furprt::gpu::Context,
+    file: Option<PathBuf>,
+}
+
+impl std::ops::Deref for Gpu {
+    type Target = furprt::gpu::Context;
+    fn deref(&self) -> &furprt::gpu::Context {
+        &self.ctx
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        let (Some(file), Ok(data)) = (&self.file, self.ctx.pipeline_cache_data()) else {
+            return;
+        };
+        if data.is_empty() || std::fs::read(file).is_ok_and(|old| old == data) {
+            return;
+        }
+        if let Some(dir) = file.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        let _ = furprt::output::write_atomic(file, |tmp| {
+            std::fs::write(tmp, &data).map_err(|e| furprt::Error::io(tmp, e))
+        });
+    }
 }
 
 /// Writes `text` to `dir/name` atomically.

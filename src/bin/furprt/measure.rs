@@ -41,6 +41,16 @@ pub struct AccuracyArgs {
     /// `none,hanning`.
     #[arg(long, value_delimiter = ',', default_value = "none")]
     pub windows: Vec<String>,
+    /// Transfer forms to measure each bake in: none (the coefficients), cpca (clustered PCA at
+    /// every --clusters × --weights with fewer values than the coefficients), e.g. `none,cpca`.
+    #[arg(long, value_delimiter = ',', default_value = "none")]
+    pub compress: Vec<String>,
+    /// Cluster counts of the cpca forms.
+    #[arg(long, value_delimiter = ',', default_value = "16")]
+    pub clusters: Vec<usize>,
+    /// Weight counts of the cpca forms (values stored per voxel: weights + 1).
+    #[arg(long, value_delimiter = ',', default_value = "8,16,24")]
+    pub weights: Vec<usize>,
     /// Render size for frame times and image errors.
     #[arg(long, default_value_t = 320)]
     pub width: u32,
@@ -61,6 +71,9 @@ pub fn accuracy(a: AccuracyArgs) -> Result<()> {
         sweep_budgets,
         envs,
         windows,
+        compress,
+        clusters,
+        weights,
         width,
         height,
         gpu,
@@ -99,6 +112,17 @@ pub fn accuracy(a: AccuracyArgs) -> Result<()> {
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    let compress = compress
+        .iter()
+        .map(|c| {
+            furprt::accuracy::Compression::from_name(c).ok_or_else(|| {
+                anyhow::anyhow!("--compress: {c:?} is not a form (allowed: none, cpca)")
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if let Some(c) = clusters.iter().find(|&&c| !(1..=2048).contains(&c)) {
+        anyhow::bail!("--clusters: {c} is out of range; allowed: 1 ..= 2048");
+    }
     std::fs::create_dir_all(&output).with_context(|| format!("creating {}", output.display()))?;
     let ctx = context(&gpu)?;
     let desc = furprt::accuracy::SweepDesc {
@@ -108,6 +132,9 @@ pub fn accuracy(a: AccuracyArgs) -> Result<()> {
         sweep_budgets,
         envs,
         windows,
+        compress,
+        clusters,
+        weights,
         width,
         height,
         ..Default::default()

@@ -38,10 +38,11 @@ pub fn render(
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
     let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
-    let compressed = compressed(&scene, &t, mode)?;
+    let compressed = compressed(&scene, &t)?;
     let (modes, extras, c) = (&[mode], &extras, compressed.as_ref());
     let storage = scene.bake.storage;
-    let mut off = surface.offscreen(&ctx, &vol, &t, storage, [w, h], modes, extras, c)?;
+    let options = render_options(&view, extras, c);
+    let mut off = surface.offscreen(&ctx, (&vol, &t, storage), [w, h], modes, options)?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let prepare_ms = off.last_prepare_ms();
     let destroyed = off.destroy(&ctx);
@@ -103,10 +104,11 @@ pub fn animate(
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);
     let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
-    let compressed = compressed(&scene, &t, mode)?;
+    let compressed = compressed(&scene, &t)?;
     let (modes, extras, c) = (&[mode], &extras, compressed.as_ref());
     let storage = scene.bake.storage;
-    let mut off = surface.offscreen(&ctx, &vol, &t, storage, [w, h], modes, extras, c)?;
+    let options = render_options(&view, extras, c);
+    let mut off = surface.offscreen(&ctx, (&vol, &t, storage), [w, h], modes, options)?;
     let still = env.project(&basis, &desc.directions);
     let mut images = vec![];
     let result = (|| -> Result<()> {
@@ -163,18 +165,30 @@ pub fn animate(
     Ok(())
 }
 
+/// The Offscreen options of a render: the scene's `extras`, its compressed form `c`, and the
+/// target conventions of `--reverse-z` and `--msaa`.
+fn render_options<'a>(
+    view: &ViewArgs,
+    extras: &'a furprt::fur::VoxelExtras,
+    c: Option<&'a furprt::compress::Compressed>,
+) -> render::OffscreenOptions<'a> {
+    let target = view.target();
+    render::OffscreenOptions {
+        compressed: c,
+        depth: target.depth,
+        samples: target.samples,
+        ..render::OffscreenOptions::new(0, extras)
+    }
+}
+
 /// The scene's `[compress]` form of `t`, if it asks for one.
 fn compressed(
     scene: &furprt::Scene,
     t: &furprt::transfer::Transfer,
-    mode: Mode,
 ) -> Result<Option<furprt::compress::Compressed>> {
     let Some(desc) = furprt::compress::CpcaDesc::from_scene(scene) else {
         return Ok(None);
     };
-    if mode == Mode::Fragment {
-        bail!("compress.method = \"cpca\" draws in texture or floor mode, not fragment mode (a fragment cannot filter cluster ids; docs/compression.md)");
-    }
     eprintln!(
         "compressing: {} clusters × {} weights ...",
         desc.clusters, desc.weights

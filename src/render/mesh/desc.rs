@@ -69,8 +69,8 @@ pub struct MeshRendererDesc<'a> {
     /// The bake's transfer texture array (view over all layers).
     pub transfer_view: vk::ImageView,
     pub bands: usize,
-    pub colour_format: vk::Format,
-    pub depth_format: vk::Format,
+    /// The host's attachments, as [`super::super::ShellRendererDesc::target`].
+    pub target: crate::gpu::graphics::TargetDesc,
     /// The modes frames may use; nothing is built for the others.
     pub modes: &'a [Mode],
     pub layout: VertexLayout,
@@ -249,6 +249,7 @@ impl MeshRendererDesc<'_> {
     /// Checks every field against its range and the device's limits.
     pub(super) fn check(&self, ctx: &Context) -> Result<Checked> {
         super::super::resources::check_lod_levels("MeshRendererDesc::lod_levels", self.lod_levels)?;
+        self.target.check(ctx)?;
         if self.modes.is_empty() {
             return Err(Error::Argument {
                 field: "MeshRendererDesc::modes",

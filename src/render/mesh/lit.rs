@@ -108,6 +108,7 @@ impl LitAtlas {
             format: vk::Format::R16G16_SFLOAT,
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
             aspect: vk::ImageAspectFlags::COLOR,
+            samples: vk::SampleCountFlags::TYPE_1,
         })?);
         // The atlas wraps as the tile does: right for periodic charts (the torus, the plane as
         // the patch draws it); a chart that touches its border elsewhere reads across it

@@ -615,8 +615,8 @@ impl MeshRenderer {
     /// recording contract).
     ///
     /// # Safety
-    /// * `cmd` is inside `vkCmdBeginRendering` with one colour attachment of the
-    ///   `colour_format` and a depth attachment of the `depth_format` given at creation;
+    /// * `cmd` is inside `vkCmdBeginRendering` with the attachments `target` states at
+    ///   creation ([`crate::gpu::graphics::TargetDesc`]);
     /// * [`MeshRenderer::record_prepare`] was recorded for this frame, with the same
     ///   `frame_slot` and mesh, earlier in the same command buffer and outside the rendering.
     pub unsafe fn record_draw(

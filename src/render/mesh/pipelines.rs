@@ -132,8 +132,7 @@ impl Pipelines<'_> {
             vertex_attributes,
             cull,
             blended,
-            colour_format: self.desc.colour_format,
-            depth_format: self.desc.depth_format,
+            target: self.desc.target,
             layout: self.layout,
         })
     }

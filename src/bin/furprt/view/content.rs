@@ -57,15 +57,19 @@ pub struct Content {
     no_cache: bool,
     /// The L key's level of detail (`None`: the scene's rule).
     pub lod: Option<u32>,
+    /// The viewer's attachments (`--reverse-z`, `--msaa`), which every renderer is built for.
+    target: render::TargetDesc,
     gpu: Gpu,
 }
 
-/// Builds the array of the first `bands` bands of `baked` and a renderer of `surface` for
-/// every mode (texture mode left out, with a message, where the mesh refuses it), and uploads
-/// them.
+/// Builds the array of the first `bands` bands of `baked` (in the scene's `[compress]` form
+/// where the renderer draws it: the patch at the bake's bands without a highlight; else plain,
+/// with a message) and a renderer of `surface` for every mode (texture mode left out, with a
+/// message, where the mesh refuses it), and uploads them.
 #[allow(clippy::too_many_arguments)]
 fn build(
     ctx: &Context,
+    target: render::TargetDesc,
     scene: &Scene,
     vol: &DensityVolume,
     extras: &VoxelExtras,
@@ -74,7 +78,25 @@ fn build(
     bands: usize,
 ) -> Result<Gpu> {
     let t = baked.first_bands(bands)?;
-    let mut array = TransferArray::new(ctx, &t, scene.bake.storage)?;
+    let patch = matches!(surface, SurfaceView::Patch(_));
+    let compressed = match furprt::compress::CpcaDesc::from_scene(scene) {
+        Some(d) if patch && bands == baked.bands && extras.tangents.is_none() => {
+            eprintln!(
+                "furprt view: compressing: {} clusters × {} weights ...",
+                d.clusters, d.weights
+            );
+            Some(furprt::compress::compress(&t, &d)?)
+        }
+        Some(_) => {
+            eprintln!("furprt view: drawing the plain transfer: [compress] is drawn on the patch at the bake's bands, without a highlight");
+            None
+        }
+        None => None,
+    };
+    let mut array = match &compressed {
+        Some(c) => TransferArray::compressed(ctx, c, scene.bake.storage)?,
+        None => TransferArray::new(ctx, &t, scene.bake.storage)?,
+    };
     let surf = surface.surface();
     let make = |modes: &[Mode]| {
         SurfaceRenderer::new(
@@ -84,14 +106,13 @@ fn build(
                     volume: vol,
                     transfer_view: array.view(),
                     bands,
-                    colour_format: render::COLOUR_FORMAT,
-                    depth_format: render::DEPTH_FORMAT,
+                    target,
                     modes,
                     // Every level: the L key switches among them without a rebuild.
                     lod_levels: render::lod::MAX_LEVELS,
                     tint: extras.tint.as_ref(),
                     tangents: extras.tangents.as_ref(),
-                    compressed: None,
+                    compressed: compressed.as_ref(),
                 },
                 surface: surf,
             },
@@ -144,6 +165,7 @@ impl Content {
         path: Option<&Path>,
         mode: Option<Mode>,
         no_cache: bool,
+        target: render::TargetDesc,
     ) -> Result<Content> {
         let dir = scene_dir(path);
         let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
@@ -152,7 +174,7 @@ impl Content {
         let baked = transfer(ctx, &scene, &vol, no_cache)?;
         let bands = baked.bands;
         let extras = VoxelExtras::from_scene(&scene, &vol);
-        let gpu = build(ctx, &scene, &vol, &extras, &surface, &baked, bands)?;
+        let gpu = build(ctx, target, &scene, &vol, &extras, &surface, &baked, bands)?;
         let mut c = Content {
             mode: mode.unwrap_or(scene.render.mode),
             scene,
@@ -167,6 +189,7 @@ impl Content {
             coeffs: vec![],
             no_cache,
             lod: None,
+            target,
             gpu,
         };
         if !c.gpu.modes.contains(&c.mode) {
@@ -226,7 +249,16 @@ impl Content {
             );
             let baked = transfer(ctx, &scene, &self.vol, self.no_cache)?;
             let extras = &self.extras;
-            let gpu = build(ctx, &scene, &self.vol, extras, &self.surface, &baked, bands)?;
+            let gpu = build(
+                ctx,
+                self.target,
+                &scene,
+                &self.vol,
+                extras,
+                &self.surface,
+                &baked,
+                bands,
+            )?;
             self.replace(ctx, gpu)?;
             self.scene = scene;
             self.baked = baked;
@@ -236,6 +268,7 @@ impl Content {
             }
             let gpu = build(
                 ctx,
+                self.target,
                 &self.scene,
                 &self.vol,
                 &self.extras,
@@ -276,6 +309,7 @@ impl Content {
         let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
         let gpu = build(
             ctx,
+            self.target,
             &scene,
             &self.vol,
             &self.extras,
@@ -320,7 +354,16 @@ impl Content {
         // The extras' fields are the render table's, so a reload reads them even when the bake
         // is the same.
         let extras = VoxelExtras::from_scene(&scene, &vol);
-        let gpu = build(ctx, &scene, &vol, &extras, &surface, &baked, bands)?;
+        let gpu = build(
+            ctx,
+            self.target,
+            &scene,
+            &vol,
+            &extras,
+            &surface,
+            &baked,
+            bands,
+        )?;
         self.replace(ctx, gpu)?;
         self.scene = scene;
         self.surface = surface;
@@ -353,6 +396,10 @@ impl Content {
             .with_slot(slot);
         if let Some(l) = self.lod {
             f = f.with_lod(l);
+        }
+        // A reverse-Z projection, as a reverse-Z engine's would be.
+        if self.target.depth == render::DepthConvention::Reverse {
+            f = f.with_clip(render::reverse_z());
         }
         Ok((&mut self.gpu.renderer, f))
     }

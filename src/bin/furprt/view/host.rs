@@ -346,6 +346,7 @@ impl ViewHost {
                 debug_utils: self.inst.debug.is_some(),
                 enabled_features: furprt::gpu::required_device_features(),
                 enabled_extensions: vec![CString::from(ash::khr::swapchain::NAME)],
+                pipeline_cache: vk::PipelineCache::null(),
             })
         }?)
     }

@@ -274,7 +274,8 @@ impl Viewer {
             }
         };
         let mode = cmd.view.mode.map(Mode::from);
-        let content = Content::new(&ctx, scene, cmd.scene.as_deref(), mode, cmd.view.no_cache);
+        let (path, target) = (cmd.scene.as_deref(), cmd.view.target());
+        let content = Content::new(&ctx, scene, path, mode, cmd.view.no_cache, target);
         let mut content = match content {
             Ok(c) => c,
             Err(e) => {
@@ -292,8 +293,13 @@ impl Viewer {
             }
         }
         let inner = window.inner_size();
-        let presenter =
-            Presenter::new(&host, &ctx, [inner.width, inner.height], cmd.present.mode());
+        let presenter = Presenter::new(
+            &host,
+            &ctx,
+            [inner.width, inner.height],
+            cmd.present.mode(),
+            target,
+        );
         let presenter = match presenter {
             Ok(p) => p,
             Err(e) => {

@@ -84,7 +84,12 @@ struct Tonemap {
 pub struct Presenter {
     pub swapchain: Option<Swapchain>,
     colour: Option<Image>,
+    /// With MSAA, the multisampled colour furprt draws into, resolved into `colour`.
+    msaa: Option<Image>,
     depth: Option<Image>,
+    /// The attachments' conventions (`--reverse-z`, `--msaa`), as furprt's renderers were
+    /// built for.
+    target: furprt::render::TargetDesc,
     tonemap: Tonemap,
     /// The format and encoding the tone-map pipeline was built for.
     built_for: (vk::Format, bool),
@@ -119,6 +124,7 @@ impl Presenter {
         ctx: &Context,
         size: [u32; 2],
         present: vk::PresentModeKHR,
+        target: furprt::render::TargetDesc,
     ) -> Result<Presenter> {
         let d = &host.device;
         // SAFETY: valid create infos on the viewer's device; destroyed in `destroy`.
@@ -134,7 +140,9 @@ impl Presenter {
         let mut p = Presenter {
             swapchain: None,
             colour: None,
+            msaa: None,
             depth: None,
+            target,
             tonemap: Tonemap {
                 set_layout: vk::DescriptorSetLayout::null(),
                 layout: vk::PipelineLayout::null(),
@@ -272,7 +280,8 @@ impl Presenter {
         let extent = swapchain.extent;
         let key = (swapchain.format, swapchain.srgb);
         self.swapchain = Some(swapchain);
-        let target = |name: &str, format, usage, aspect| {
+        let samples = self.target.samples;
+        let target = |name: &str, format, usage, aspect, samples| {
             ctx.create_image(&ImageDesc {
                 name,
                 width: extent.width,
@@ -281,6 +290,7 @@ impl Presenter {
                 format,
                 usage,
                 aspect,
+                samples,
             })
         };
         self.colour = Some(target(
@@ -288,12 +298,23 @@ impl Presenter {
             furprt::render::COLOUR_FORMAT,
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
             vk::ImageAspectFlags::COLOR,
+            vk::SampleCountFlags::TYPE_1,
         )?);
+        if samples != vk::SampleCountFlags::TYPE_1 {
+            self.msaa = Some(target(
+                "furprt view colour (multisampled)",
+                furprt::render::COLOUR_FORMAT,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                vk::ImageAspectFlags::COLOR,
+                samples,
+            )?);
+        }
         self.depth = Some(target(
             "furprt view depth",
             furprt::render::DEPTH_FORMAT,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             vk::ImageAspectFlags::DEPTH,
+            samples,
         )?);
         self.targets_used = false;
         let t = &mut self.tonemap;
@@ -326,8 +347,7 @@ impl Presenter {
                 vertex_attributes: &[],
                 cull: vk::CullModeFlags::NONE,
                 blended: false,
-                colour_format: key.0,
-                depth_format: vk::Format::UNDEFINED,
+                target: furprt::gpu::graphics::TargetDesc::new(key.0, vk::Format::UNDEFINED),
                 layout: t.layout,
             })?;
             self.built_for = key;
@@ -337,7 +357,7 @@ impl Presenter {
 
     fn destroy_targets(&mut self, ctx: &Context) -> Result<()> {
         let mut r = Ok(());
-        for i in [self.colour.take(), self.depth.take()]
+        for i in [self.colour.take(), self.msaa.take(), self.depth.take()]
             .into_iter()
             .flatten()
         {
@@ -383,6 +403,7 @@ impl Presenter {
         else {
             return Ok((Drawn::Skipped, None));
         };
+        let msaa = self.msaa.as_ref();
         let d = &host.device;
         let index = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         let slot = &mut self.slots[index];
@@ -433,10 +454,14 @@ impl Presenter {
                 d.cmd_reset_query_pool(cmd, slot.queries, 0, 2);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, slot.queries, 0);
                 renderer.record_prepare(ctx, cmd, &frame)?;
-                let (prev_colour, prev_depth) = if self.targets_used {
-                    (Access::FragmentSampled, Access::DepthAttachment)
+                let (prev_colour, prev_msaa, prev_depth) = if self.targets_used {
+                    (
+                        Access::FragmentSampled,
+                        Access::ColourAttachment,
+                        Access::DepthAttachment,
+                    )
                 } else {
-                    (Access::Nothing, Access::Nothing)
+                    (Access::Nothing, Access::Nothing, Access::Nothing)
                 };
                 barrier::record(
                     d,
@@ -444,6 +469,11 @@ impl Presenter {
                     &[],
                     &[
                         barrier::image(colour.raw, prev_colour, Access::ColourAttachment),
+                        barrier::image(
+                            msaa.map_or(colour.raw, |m| m.raw),
+                            prev_msaa,
+                            Access::ColourAttachment,
+                        ),
                         barrier::image_aspect(
                             depth.raw,
                             prev_depth,
@@ -452,13 +482,15 @@ impl Presenter {
                         ),
                     ],
                 );
+                // With MSAA the multisampled image is drawn and resolved into `colour`.
                 begin_rendering(
                     d,
                     cmd,
                     extent,
-                    colour.view,
+                    msaa.map_or(colour.view, |m| m.view),
                     Some([0.0, 0.0, 0.0, 1.0]),
-                    Some(depth.view),
+                    Some((depth.view, self.target.depth)),
+                    msaa.map(|_| colour.view),
                 );
                 let drawn = renderer.record_draw(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
@@ -482,7 +514,7 @@ impl Presenter {
                     ],
                 );
                 let view = sc.views[image_index as usize];
-                begin_rendering(d, cmd, extent, view, None, None);
+                begin_rendering(d, cmd, extent, view, None, None, None);
                 let t = &self.tonemap;
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, t.pipeline);
                 furprt::gpu::graphics::set_viewport(d, cmd, extent, None);
