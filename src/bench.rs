@@ -583,3 +583,87 @@ pub fn scene_start(
     let mut off = Offscreen::new(ctx, vol, transfer, storage, 64, 64, &Mode::ALL)?;
     off.destroy(ctx)
 }
+
+/// Frames of the patch in texture mode at the host conventions a target can state
+/// ([`crate::render::TargetDesc`]): one sample, reverse-Z, 4× MSAA (resolved), and 4× with alpha
+/// to coverage; `frames` frames each (after 2 untimed), alternating frame by frame; median GPU
+/// ms per convention, in that order, with its label. A count the device lacks is left out.
+#[allow(clippy::too_many_arguments)]
+pub fn target_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &crate::render::SceneView,
+    env: &[f64],
+    size: [u32; 2],
+    frames: u32,
+) -> Result<Vec<(&'static str, f64)>> {
+    use crate::render::{DepthConvention, OffscreenOptions};
+    use ash::vk;
+    let l = ctx.limits();
+    let has4 = (l.framebuffer_color_sample_counts & l.framebuffer_depth_sample_counts)
+        .contains(vk::SampleCountFlags::TYPE_4);
+    let four = vk::SampleCountFlags::TYPE_4;
+    let mut kinds: Vec<(&'static str, OffscreenOptions<'_>)> = vec![
+        ("one_sample", OffscreenOptions::default()),
+        (
+            "reverse_z",
+            OffscreenOptions {
+                depth: DepthConvention::Reverse,
+                ..Default::default()
+            },
+        ),
+    ];
+    if has4 {
+        kinds.push((
+            "msaa4",
+            OffscreenOptions {
+                samples: four,
+                ..Default::default()
+            },
+        ));
+        kinds.push((
+            "msaa4_alpha_to_coverage",
+            OffscreenOptions {
+                samples: four,
+                alpha_to_coverage: true,
+                ..Default::default()
+            },
+        ));
+    }
+    let mut offs = vec![];
+    let built = (|| -> Result<()> {
+        for (_, options) in &kinds {
+            let (modes, patch) = (&[Mode::Texture], Surface::Patch);
+            offs.push(Offscreen::new_surface(
+                ctx, vol, transfer, storage, size, modes, patch, *options,
+            )?);
+        }
+        Ok(())
+    })();
+    let mut times = vec![vec![]; kinds.len()];
+    let timed = built.and_then(|()| {
+        let f = crate::render::FrameDesc {
+            lod: 0,
+            specular: None,
+            ..view.frame(env, Mode::Texture, size[0], size[1])
+        };
+        for round in 0..frames + 2 {
+            for (k, off) in offs.iter_mut().enumerate() {
+                let (ms, _) = off.render(ctx, &f, false)?;
+                if round >= 2 {
+                    times[k].push(ms);
+                }
+            }
+        }
+        Ok(())
+    });
+    let destroyed = destroy_all(ctx, offs);
+    timed?;
+    destroyed?;
+    Ok(kinds
+        .iter()
+        .zip(times)
+        .map(|((name, _), t)| (*name, median(t)))
+        .collect())
+}

@@ -18,7 +18,9 @@
 //! a voxel's texture layers, so where a compressed candidate meets the tolerance in fewer layers
 //! than the plain choice, the one with the fewest layers (then the fewest directions) wins; the
 //! bake then has 8 bands and `[compress]` becomes `cpca` with that `M`. Else the plain choice
-//! stands and `[compress]` becomes `none`.
+//! stands and `[compress]` becomes `none`. A compressed candidate must meet the tolerance by
+//! [`COMPRESSED_MARGIN`] on the pilot: its clusters and bases are fitted to the pilot's few
+//! voxels, so the pilot flatters them (docs/compression.md, "In the tolerance choice").
 
 use crate::bake::{self, BakeDesc, MarchDesc};
 use crate::compress::{compress, CpcaDesc};
@@ -42,6 +44,11 @@ pub struct Selection {
     /// won (module note, "Compression").
     pub compression: Option<(u32, u32)>,
 }
+
+/// A compressed candidate's pilot error must be at most this fraction of the tolerance. On the
+/// default scene under Green's light the full volume's error was 1.37× the pilot's at 3
+/// weights (2.47 % against 1.80 %), which chose a form that missed a 2 % tolerance.
+pub const COMPRESSED_MARGIN: f64 = 0.7;
 
 /// The weight counts a compressed candidate is measured at: `M + 1` fills whole layers.
 const WEIGHTS: [usize; 6] = [3, 7, 11, 15, 19, 23];
@@ -149,7 +156,7 @@ pub fn select(
     let plain_layers = crate::transfer::layers_per_shell(chosen.2 * chosen.2);
     let smaller = compressed
         .iter()
-        .filter(|c| c.2 <= tolerance && (c.0 < plain_layers || !meets))
+        .filter(|c| c.2 <= COMPRESSED_MARGIN * tolerance && (c.0 < plain_layers || !meets))
         .min_by_key(|c| (c.0, c.1));
     if let Some(&(_, n, err, m)) = smaller {
         return Ok(Selection {

@@ -294,6 +294,17 @@ fn bench_json_has_the_documented_fields() {
     assert_eq!(v["render"]["width"], 64);
     assert_eq!(v["render"]["height"], 48);
     assert_eq!(v["render"]["shells"], 5);
+    // The host conventions' frames against one sample, in the same run.
+    let t = &v["render"]["target_frame_ms"];
+    for k in [
+        "one_sample",
+        "reverse_z",
+        "msaa4",
+        "msaa4_alpha_to_coverage",
+    ] {
+        assert!(t[k]["ms"].as_f64().unwrap() > 0.0, "target_frame_ms.{k}");
+    }
+    assert_eq!(t["one_sample"]["over_one_sample"], 1.0);
     // The start, cold and with a warm pipeline cache, in the same run.
     let s = &v["render"]["start_ms"];
     let (cold, warm) = (s["cold"].as_f64().unwrap(), s["warm"].as_f64().unwrap());

@@ -147,6 +147,88 @@ fn reverse_z_draws_what_forward_z_draws() {
     assert!(a.iter().any(|v| *v > 0.05));
 }
 
+/// A host whose projections put depth in [−1, 1] (OpenGL's convention, `z_gl = 2 z − w` of the
+/// Vulkan projection) states `DepthRange::MinusOneToOne` and draws what the Vulkan projection
+/// draws, forward and reverse-Z; stating the wrong range draws something else (the check can
+/// fail).
+#[test]
+fn a_minus_one_to_one_projection_draws_what_a_zero_to_one_one_draws() {
+    use furprt::render::{DepthRange, FrameDesc};
+    let (scene, vol, t) = fur();
+    let e = vec![1.0; 9];
+    let sv = SceneView::from_scene(&scene);
+    // clip_gl = G · clip_vk with z_gl = 2 z − w.
+    let g = glam::Mat4::from_cols(
+        glam::Vec4::X,
+        glam::Vec4::Y,
+        glam::Vec4::new(0.0, 0.0, 2.0, 0.0),
+        glam::Vec4::new(0.0, 0.0, -1.0, 1.0),
+    );
+    let draw = |options: OffscreenOptions<'_>, gl: bool| {
+        with_gpu(|ctx| {
+            let mut off = Offscreen::new_surface(
+                ctx,
+                &vol,
+                &t,
+                Storage::F32,
+                SIZE,
+                &[Mode::Texture],
+                Surface::Patch,
+                options,
+            )
+            .unwrap();
+            let f = sv.frame(&e, Mode::Texture, SIZE[0], SIZE[1]);
+            // Near and far planes close around the patch, so that part of it lies in the
+            // near half of Vulkan's depth range (a misread range clips it away).
+            let c = sv.camera;
+            let dist = (c.position - c.target).length();
+            let vk = furprt::render::camera::perspective_vulkan(
+                c.fov_deg.to_radians(),
+                SIZE[0] as f32 / SIZE[1] as f32,
+                0.6 * dist,
+                3.0 * dist,
+            );
+            let f = FrameDesc {
+                proj: if gl { g * vk } else { vk },
+                ..f
+            };
+            let out = off.render(ctx, &f, true);
+            off.destroy(ctx).unwrap();
+            rgb(&out.unwrap().1.unwrap())
+        })
+    };
+    for depth in [DepthConvention::Forward, DepthConvention::Reverse] {
+        let vk = draw(
+            OffscreenOptions {
+                depth,
+                ..Default::default()
+            },
+            false,
+        );
+        let gl = draw(
+            OffscreenOptions {
+                depth,
+                depth_range: DepthRange::MinusOneToOne,
+                ..Default::default()
+            },
+            true,
+        );
+        let mean = vk.iter().zip(&gl).map(|(a, b)| (a - b).abs()).sum::<f32>() / vk.len() as f32;
+        eprintln!("{depth:?}: mean |[0, 1] − [−1, 1]| {mean:.2e}");
+        assert!(mean < 1e-4, "{depth:?}: {mean}");
+    }
+    let wrong = draw(Default::default(), true);
+    let right = draw(Default::default(), false);
+    let mean = right
+        .iter()
+        .zip(&wrong)
+        .map(|(a, b)| (a - b).abs())
+        .sum::<f32>()
+        / right.len() as f32;
+    eprintln!("a [−1, 1] projection stated as [0, 1]: mean difference {mean:.2e}");
+    assert!(mean > 1e-3);
+}
+
 /// Pixels whose 3×3 neighbourhood in `f` spans more than `t` in any channel: the edges.
 fn edges(f: &[f32], t: f32) -> Vec<bool> {
     let (w, h) = (SIZE[0] as i64, SIZE[1] as i64);

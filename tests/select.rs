@@ -78,7 +78,8 @@ fn auto_compression_is_chosen_where_it_stores_fewer_layers() {
             EnvironmentKind::Lobe => {
                 let (clusters, weights) = auto.compression.expect("compression chosen");
                 assert_eq!((auto.bands, clusters), (8, s.compress.clusters));
-                assert!(auto.predicted_rel_rmse <= tolerance);
+                let margin = furprt::select::COMPRESSED_MARGIN;
+                assert!(auto.predicted_rel_rmse <= margin * tolerance);
                 assert!(
                     layers(weights + 1) < layers(plain.bands * plain.bands)
                         || !plain.meets_tolerance

@@ -133,6 +133,13 @@ fn view_matches_render(view_dir: &Path, render_dir: &Path, view_flags: &[&str], 
     args.extend(flags);
     let out = furprt(view_dir, Some(&x.display), &args);
     ok(&out, "view");
+    // The viewer keeps the CLI's pipeline cache file in the cache folder.
+    let cache = view_dir.join("cache").join("pipelines.bin");
+    assert!(
+        std::fs::metadata(&cache).is_ok_and(|m| m.len() >= 32),
+        "{}",
+        cache.display()
+    );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["frames"], 20);
     assert_eq!(report["extent"], serde_json::json!([160, 120]));

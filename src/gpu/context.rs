@@ -780,7 +780,7 @@ struct Owned {
 /// `pipelineCacheUUID`). Vulkan takes initial data only as a previous
 /// `vkGetPipelineCacheData` gave it, so a file from another machine, a truncated file or
 /// another program's is not passed on.
-fn cache_header_matches(data: &[u8], p: &vk::PhysicalDeviceProperties) -> bool {
+pub fn cache_header_matches(data: &[u8], p: &vk::PhysicalDeviceProperties) -> bool {
     let word = |i: usize| {
         data.get(4 * i..4 * i + 4)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))

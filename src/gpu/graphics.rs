@@ -42,6 +42,17 @@ impl DepthConvention {
     }
 }
 
+/// The depth range of the host's projection matrices.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DepthRange {
+    /// Vulkan's: NDC depth in [0, 1] (`glam::Mat4::perspective_rh` and the like).
+    #[default]
+    ZeroToOne,
+    /// OpenGL's: NDC depth in [−1, 1] (`glam::Mat4::perspective_rh_gl`); furprt follows the
+    /// host's projection by `z' = (z + w)/2`, so the same matrices draw into Vulkan's range.
+    MinusOneToOne,
+}
+
 /// The attachments a host's rendering gives furprt's draws (module note).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TargetDesc {
@@ -50,6 +61,8 @@ pub struct TargetDesc {
     /// A depth format (`DEPTH_STENCIL_ATTACHMENT`, with a depth aspect).
     pub depth_format: vk::Format,
     pub depth: DepthConvention,
+    /// The range the host's projections put depth in.
+    pub depth_range: DepthRange,
     /// Samples per pixel of both attachments (the host resolves).
     pub samples: vk::SampleCountFlags,
     /// Blended draws write coverage from alpha (alpha to coverage, with MSAA) instead of
@@ -64,8 +77,23 @@ impl TargetDesc {
             colour_format,
             depth_format,
             depth: DepthConvention::Forward,
+            depth_range: DepthRange::ZeroToOne,
             samples: vk::SampleCountFlags::TYPE_1,
             alpha_to_coverage: false,
+        }
+    }
+
+    /// The clip-space change furprt applies after the host's projection: the identity for
+    /// [`DepthRange::ZeroToOne`], `z' = (z + w)/2` for [`DepthRange::MinusOneToOne`].
+    pub fn clip(&self) -> glam::Mat4 {
+        match self.depth_range {
+            DepthRange::ZeroToOne => glam::Mat4::IDENTITY,
+            DepthRange::MinusOneToOne => glam::Mat4::from_cols(
+                glam::Vec4::X,
+                glam::Vec4::Y,
+                glam::Vec4::new(0.0, 0.0, 0.5, 0.0),
+                glam::Vec4::new(0.0, 0.0, 0.5, 1.0),
+            ),
         }
     }
 

@@ -22,7 +22,7 @@ pub mod pipeline;
 pub mod quirks;
 pub mod shaders;
 
-pub use context::{check_host, Context, ContextDesc, HostDesc};
+pub use context::{cache_header_matches, check_host, Context, ContextDesc, HostDesc};
 pub use deferred::{Deferred, Destroy};
 #[cfg(feature = "loaded")]
 pub use device::list_devices;

@@ -24,7 +24,7 @@ mod view;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-pub use crate::gpu::graphics::{DepthConvention, TargetDesc};
+pub use crate::gpu::graphics::{DepthConvention, DepthRange, TargetDesc};
 pub use camera::{Camera, Orbit};
 pub use mesh::{
     MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload, SurfaceMaps,
@@ -78,6 +78,8 @@ pub struct OffscreenOptions<'a> {
     /// The depth convention of the target (reverse-Z: the frames' projections are followed
     /// by [`reverse_z`], as a reverse-Z host's would be built).
     pub depth: DepthConvention,
+    /// The depth range of the frames' projections ([`TargetDesc::depth_range`]).
+    pub depth_range: DepthRange,
     /// Samples per pixel of the target (empty: 1), resolved into the image read back.
     pub samples: vk::SampleCountFlags,
     /// Shells and fins write coverage from alpha instead of blending (with 2 or more samples).
@@ -110,6 +112,7 @@ impl<'a> OffscreenOptions<'a> {
     pub fn target(&self) -> TargetDesc {
         TargetDesc {
             depth: self.depth,
+            depth_range: self.depth_range,
             samples: if self.samples.is_empty() {
                 vk::SampleCountFlags::TYPE_1
             } else {
@@ -386,7 +389,9 @@ impl Offscreen {
         let (w, h) = (self.width, self.height);
         let mut frame = frame.with_slot(self.frame_index % FRAMES_IN_FLIGHT);
         if self.target.depth == DepthConvention::Reverse {
-            frame = frame.with_clip(reverse_z());
+            // In Vulkan's depth range, after the renderer's own change from the host's.
+            let to_vulkan = self.target.clip();
+            frame = frame.with_clip(to_vulkan.inverse() * reverse_z() * to_vulkan);
         }
         let (msaa, convention) = (self.msaa.as_ref(), self.target.depth);
         self.frame_index += 1;

@@ -127,6 +127,8 @@ pub struct ShellRenderer {
     graphics_sets: Vec<vk::DescriptorSet>,
     lit_sets: Vec<vk::DescriptorSet>,
     dims: [u32; 3],
+    /// Applied after the host's projection ([`TargetDesc::clip`]).
+    clip: glam::Mat4,
     tile_size: [f32; 2],
     shell_spacing: f32,
     bands: usize,
@@ -214,6 +216,7 @@ impl ShellRenderer {
             graphics_sets: vec![],
             lit_sets: vec![],
             dims: [vol.width as u32, vol.height as u32, vol.shells as u32],
+            clip: desc.target.clip(),
             tile_size: [
                 (vol.texel_size * vol.width as f64) as f32,
                 (vol.texel_size * vol.height as f64) as f32,
@@ -649,7 +652,7 @@ impl ShellRenderer {
         self.check_frame(frame)?;
         let d = &ctx.device;
         let mut push = ShellPush {
-            mvp: (frame.proj * frame.view * frame.model).to_cols_array(),
+            mvp: (self.clip * frame.proj * frame.view * frame.model).to_cols_array(),
             tile_size: self.tile_size,
             half_extent: frame.half_extent,
             shell_spacing: self.shell_spacing,

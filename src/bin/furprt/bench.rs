@@ -273,6 +273,25 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         frames,
     )?;
     fail_on_validation(&ctx)?;
+    eprintln!("bench: the host conventions (one sample, reverse-Z, 4× MSAA, 4× with alpha to coverage), texture mode, {frames} frames each at {w}×{h} ...");
+    let targets = bench::target_frames(
+        &ctx,
+        &vol,
+        (&transfer, scene.bake.storage),
+        &sv,
+        &env_for(transfer.bands)?,
+        [w, h],
+        frames,
+    )?;
+    fail_on_validation(&ctx)?;
+    let base = targets.first().map_or(f64::NAN, |t| t.1);
+    let mut target_json = serde_json::Map::new();
+    for (name, ms) in &targets {
+        target_json.insert(
+            name.to_string(),
+            serde_json::json!({ "ms": ms, "over_one_sample": ms / base }),
+        );
+    }
     eprintln!("bench: furprt's start (bake objects and every render mode's) on fresh contexts, cold and with a warm pipeline cache, 3 rounds ...");
     let new_context = |seed: Vec<u8>| {
         furprt::gpu::Context::new(&furprt::gpu::ContextDesc {
@@ -342,6 +361,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             })).collect::<Vec<_>>(),
             "mesh": mesh_json,
             "specular_frame_ms": specular,
+            "target_frame_ms": target_json,
             "start_ms": {
                 "cold": start.cold_ms,
                 "warm": start.warm_ms,
@@ -426,6 +446,12 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
         if let Some(m) = &mesh_bench {
             print_mesh(m);
+        }
+        for (name, ms) in &targets {
+            println!(
+                "target, {name:<24} {ms:8.1} ms (over one sample {:.2})",
+                ms / base
+            );
         }
         println!(
             "start, cold          {:8.1} ms, warm pipeline cache {:.1} ms (warm / cold = {:.2}; {} bytes cached)",

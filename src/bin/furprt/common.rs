@@ -275,19 +275,24 @@ impl std::ops::Deref for Gpu {
 
 impl Drop for Gpu {
     fn drop(&mut self) {
-        let (Some(file), Ok(data)) = (&self.file, self.ctx.pipeline_cache_data()) else {
-            return;
-        };
-        if data.is_empty() || std::fs::read(file).is_ok_and(|old| old == data) {
-            return;
+        if let (Some(file), Ok(data)) = (&self.file, self.ctx.pipeline_cache_data()) {
+            save_pipeline_cache(file, &data);
         }
-        if let Some(dir) = file.parent() {
-            let _ = std::fs::create_dir_all(dir);
-        }
-        let _ = furprt::output::write_atomic(file, |tmp| {
-            std::fs::write(tmp, &data).map_err(|e| furprt::Error::io(tmp, e))
-        });
     }
+}
+
+/// Writes a pipeline cache's `data` to `file` (atomically) unless it is empty or already
+/// there; a failure is skipped silently, since the cache only saves time.
+pub fn save_pipeline_cache(file: &Path, data: &[u8]) {
+    if data.is_empty() || std::fs::read(file).is_ok_and(|old| old == data) {
+        return;
+    }
+    if let Some(dir) = file.parent() {
+        let _ = std::fs::create_dir_all(dir);
+    }
+    let _ = furprt::output::write_atomic(file, |tmp| {
+        std::fs::write(tmp, data).map_err(|e| furprt::Error::io(tmp, e))
+    });
 }
 
 /// Writes `text` to `dir/name` atomically.

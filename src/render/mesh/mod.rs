@@ -118,6 +118,8 @@ pub struct MeshRenderer {
     modes: [bool; 3],
     /// The levels of detail built.
     lod_levels: u32,
+    /// Applied after the host's projection ([`crate::gpu::graphics::TargetDesc::clip`]).
+    clip: glam::Mat4,
 }
 
 fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
@@ -153,6 +155,7 @@ impl MeshRenderer {
             sets: vec![],
             rotate_sets: vec![],
             uv_repeat: desc.uv_repeat,
+            clip: desc.target.clip(),
             vertex_layout: l,
             max_vertices: desc.max_vertices,
             shells: vol.shells as u32,
@@ -477,7 +480,7 @@ impl MeshRenderer {
         let l = self.vertex_layout;
         let mut u = MeshUniform {
             model: frame.model.to_cols_array(),
-            view_proj: (frame.proj * frame.view).to_cols_array(),
+            view_proj: (self.clip * frame.proj * frame.view).to_cols_array(),
             normal_cols: [normal.x_axis, normal.y_axis, normal.z_axis]
                 .map(|c| c.extend(0.0).to_array()),
             e: [0.0; 64],

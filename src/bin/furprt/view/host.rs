@@ -160,6 +160,9 @@ pub struct ViewHost {
     pub swapchain_fn: ash::khr::swapchain::Device,
     allocator: Arc<Mutex<Allocator>>,
     pub device_name: String,
+    /// The viewer's pipeline cache, seeded from the CLI's file and written back at exit; furprt
+    /// adopts it (`HostDesc::pipeline_cache`).
+    pipeline_cache: vk::PipelineCache,
 }
 
 /// A device the viewer can use: Vulkan 1.3, the swapchain extension, and a queue family with
@@ -303,16 +306,30 @@ impl ViewHost {
     pub fn new(window: &Window, validate: bool, gpu: Option<&str>) -> Result<ViewHost> {
         let inst = Instance::new(window, validate)?;
         match open_device(&inst, gpu) {
-            Ok(d) => Ok(ViewHost {
-                swapchain_fn: ash::khr::swapchain::Device::new(&inst.instance, &d.device),
-                inst,
-                pd: d.pd,
-                device: d.device,
-                queue: d.queue,
-                family: d.family,
-                allocator: d.allocator,
-                device_name: d.name,
-            }),
+            Ok(d) => {
+                // The CLI's file, where it was written by this device and driver.
+                let props = unsafe { inst.instance.get_physical_device_properties(d.pd) };
+                let seed = crate::common::pipeline_cache_file()
+                    .and_then(|f| std::fs::read(f).ok())
+                    .filter(|data| furprt::gpu::cache_header_matches(data, &props))
+                    .unwrap_or_default();
+                let info = vk::PipelineCacheCreateInfo::default().initial_data(&seed);
+                // SAFETY: a valid create info; destroyed in `destroy`. Without a cache the
+                // viewer runs as before.
+                let pipeline_cache = unsafe { d.device.create_pipeline_cache(&info, None) }
+                    .unwrap_or(vk::PipelineCache::null());
+                Ok(ViewHost {
+                    swapchain_fn: ash::khr::swapchain::Device::new(&inst.instance, &d.device),
+                    inst,
+                    pd: d.pd,
+                    device: d.device,
+                    queue: d.queue,
+                    family: d.family,
+                    allocator: d.allocator,
+                    device_name: d.name,
+                    pipeline_cache,
+                })
+            }
             Err(e) => {
                 inst.destroy();
                 Err(e)
@@ -346,7 +363,7 @@ impl ViewHost {
                 debug_utils: self.inst.debug.is_some(),
                 enabled_features: furprt::gpu::required_device_features(),
                 enabled_extensions: vec![CString::from(ash::khr::swapchain::NAME)],
-                pipeline_cache: vk::PipelineCache::null(),
+                pipeline_cache: self.pipeline_cache,
             })
         }?)
     }
@@ -362,6 +379,17 @@ impl ViewHost {
             .map(|a| a.generate_report().allocations.len())
             .unwrap_or(usize::MAX);
         drop(self.allocator);
+        if self.pipeline_cache != vk::PipelineCache::null() {
+            // SAFETY: the viewer's cache; furprt's context, which used it, is gone.
+            let data = unsafe { self.device.get_pipeline_cache_data(self.pipeline_cache) };
+            if let (Ok(data), Some(file)) = (data, crate::common::pipeline_cache_file()) {
+                crate::common::save_pipeline_cache(&file, &data);
+            }
+            unsafe {
+                self.device
+                    .destroy_pipeline_cache(self.pipeline_cache, None)
+            };
+        }
         // SAFETY: nothing made on the device is alive (the caller's contract).
         unsafe { self.device.destroy_device(None) };
         self.inst.destroy();
