@@ -708,6 +708,68 @@ fn render_takes_a_level_of_detail_and_refuses_one_out_of_range() {
     assert!(!png.exists());
 }
 
+/// `--reverse-z --msaa 4` renders close to the forward, one-sample image (its edges
+/// antialiased); a sample count the device lacks is one line naming `TargetDesc::samples` and
+/// the counts it has, with no image written; `accuracy --compress` with an unknown form is one
+/// line before any work.
+#[test]
+fn render_takes_the_host_conventions_and_refuses_a_sample_count_the_device_lacks() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let run = |flags: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--validate",
+        ];
+        args.extend(flags);
+        (furprt_env(&args, &cache), out)
+    };
+    let (plain, plain_png) = run(&[], "plain.png");
+    let (conv, conv_png) = run(&["--reverse-z", "--msaa", "4"], "conv.png");
+    for o in [&plain, &conv] {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let a = image::open(&plain_png).unwrap().to_rgb8();
+    let b = image::open(&conv_png).unwrap().to_rgb8();
+    let mean = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| x.abs_diff(*y) as f64)
+        .sum::<f64>()
+        / a.as_raw().len() as f64;
+    assert!(mean < 2.0, "{mean}");
+    let (bad, png) = run(&["--msaa", "64"], "m64.png");
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("TargetDesc::samples = 64"), "{err}");
+    assert!(!png.exists());
+    let out_dir = dir.path().join("acc");
+    let err = one_line_error(furprt(&[
+        "accuracy",
+        scene.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+        "--compress",
+        "zip",
+    ]));
+    assert!(
+        err.contains("--compress") && err.contains("none, cpca"),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+}
+
 /// A mesh map that cannot be read is one line naming its path, before any bake.
 #[test]
 fn a_missing_map_is_one_line_naming_the_file() {

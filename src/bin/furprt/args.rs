@@ -63,7 +63,7 @@ pub struct ViewArgs {
     #[arg(long)]
     pub reverse_z: bool,
     /// Samples per pixel (1, 2, 4, 8: what the device has), resolved before the tone map.
-    #[arg(long, value_name = "N", default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub msaa: u32,
 }
 

@@ -158,13 +158,17 @@ pub fn gpu_bake(
     Ok((t, secs, ctx.device_name.clone()))
 }
 
-/// A context, the scene's volume and its transfer (from the cache or a GPU bake).
+/// A context, the scene's volume and its transfer (from the cache or a GPU bake); `target`,
+/// the attachments the renders will state, is checked against the device first, so a target
+/// it cannot draw is one line before any bake.
 pub fn prepared(
     scene: &Scene,
     gpu: &GpuArgs,
     no_cache: bool,
+    target: &furprt::render::TargetDesc,
 ) -> Result<(Gpu, DensityVolume, Transfer)> {
     let ctx = context(gpu)?;
+    target.check(&ctx)?;
     let vol = DensityVolume::from_scene(scene);
     let t = transfer(&ctx, scene, &vol, no_cache)?;
     Ok((ctx, vol, t))

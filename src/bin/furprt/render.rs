@@ -32,7 +32,7 @@ pub fn render(
     let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
     // The mesh is read before the bake, so a bad file fails at once.
     let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
-    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache, &view.target())?;
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?
         .rotated(render::light_rotation(light_angle));
     let desc = BakeDesc::from_scene(&scene)?;
@@ -99,7 +99,7 @@ pub fn animate(
             "--turn mesh needs a mesh (--mesh, or mesh.kind in the scene); the patch does not turn"
         );
     }
-    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache)?;
+    let (ctx, vol, t) = prepared(&scene, &gpu, view.no_cache, &view.target())?;
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);

@@ -275,7 +275,11 @@ impl Viewer {
         };
         let mode = cmd.view.mode.map(Mode::from);
         let (path, target) = (cmd.scene.as_deref(), cmd.view.target());
-        let content = Content::new(&ctx, scene, path, mode, cmd.view.no_cache, target);
+        // A target the device cannot draw is one line before any bake.
+        let content = target
+            .check(&ctx)
+            .map_err(anyhow::Error::from)
+            .and_then(|()| Content::new(&ctx, scene, path, mode, cmd.view.no_cache, target));
         let mut content = match content {
             Ok(c) => c,
             Err(e) => {
