@@ -101,7 +101,8 @@ impl TargetDesc {
     /// the sample count and the device's counts: a colour format without optimal-tiling
     /// `COLOR_ATTACHMENT_BLEND`, a depth format without `DEPTH_STENCIL_ATTACHMENT` or without
     /// a depth aspect, a sample count that is not one power of two the device supports for
-    /// both formats' attachments, alpha to coverage without MSAA.
+    /// framebuffers and for both formats as attachments (`sampleCounts` of
+    /// `vkGetPhysicalDeviceImageFormatProperties`), alpha to coverage without MSAA.
     pub fn check(&self, ctx: &Context) -> Result<()> {
         let features = |f: vk::Format| unsafe {
             // SAFETY: the context's own instance and physical device.
@@ -130,7 +131,28 @@ impl TargetDesc {
             )));
         }
         let l = ctx.limits();
-        let supported = l.framebuffer_color_sample_counts & l.framebuffer_depth_sample_counts;
+        // The device's framebuffer counts, and each format's own as an attachment.
+        let format_counts = |f: vk::Format, usage: vk::ImageUsageFlags| {
+            // SAFETY: a plain query on the context's physical device.
+            unsafe {
+                ctx.instance.get_physical_device_image_format_properties(
+                    ctx.physical_device,
+                    f,
+                    vk::ImageType::TYPE_2D,
+                    vk::ImageTiling::OPTIMAL,
+                    usage,
+                    vk::ImageCreateFlags::empty(),
+                )
+            }
+            .map_or(vk::SampleCountFlags::TYPE_1, |p| p.sample_counts)
+        };
+        let supported = l.framebuffer_color_sample_counts
+            & l.framebuffer_depth_sample_counts
+            & format_counts(self.colour_format, vk::ImageUsageFlags::COLOR_ATTACHMENT)
+            & format_counts(
+                self.depth_format,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            );
         let n = self.samples.as_raw();
         if n.count_ones() != 1 || !supported.contains(self.samples) {
             let counts: Vec<String> = (0..7)
@@ -139,7 +161,7 @@ impl TargetDesc {
                 .map(|c| c.to_string())
                 .collect();
             return Err(lacks(format!(
-                "TargetDesc::samples = {n}: the device draws {} samples per pixel into both attachments (framebufferColorSampleCounts & framebufferDepthSampleCounts)",
+                "TargetDesc::samples = {n}: the device draws {} samples per pixel into these two formats (framebufferColorSampleCounts & framebufferDepthSampleCounts & each format's sampleCounts)",
                 counts.join(", ")
             )));
         }
