@@ -600,7 +600,9 @@ fn render_animate_and_bench_draw_fur_on_a_mesh() {
             assert!((r["on_over_off"].as_f64().unwrap() - on / off).abs() < 1e-9 * on / off);
         }
     }
-    assert!(m["rotation_and_atlas_ms"].as_f64().unwrap() > m["rotation_ms"].as_f64().unwrap());
+    // Present and positive; which of two timings is larger is the bench's to report, not a
+    // test's to assert (on a small mesh the two are within the timer's noise).
+    assert!(m["rotation_and_atlas_ms"].as_f64().unwrap() > 0.0);
     for k in [
         "texture_over_floor",
         "fragment_over_floor",
