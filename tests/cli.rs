@@ -25,6 +25,23 @@ fn write_small(dir: &Path) -> std::path::PathBuf {
     p
 }
 
+/// `furprt bake SCENE --device cpu -o EXR`, which must succeed.
+fn bake_cpu_to(scene: &Path, exr: &Path) {
+    let out = furprt(&[
+        "bake",
+        scene.to_str().unwrap(),
+        "--device",
+        "cpu",
+        "-o",
+        exr.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn scene_print_default_is_the_commented_default() {
     let out = furprt(&["scene", "--print-default"]);
@@ -39,19 +56,7 @@ fn bake_writes_one_exr_layer_per_shell_matching_the_library() {
     let dir = tempfile::tempdir().unwrap();
     let scene_path = write_small(dir.path());
     let exr = dir.path().join("bake.exr");
-    let out = furprt(&[
-        "bake",
-        scene_path.to_str().unwrap(),
-        "--device",
-        "cpu",
-        "-o",
-        exr.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    bake_cpu_to(&scene_path, &exr);
     let file = read_bake(&exr).unwrap();
     assert_eq!((file.width, file.height), (12, 9));
     assert_eq!(file.shells.len(), 5);
@@ -898,19 +903,7 @@ fn bake_with_compression_writes_the_compressed_layout() {
     std::fs::write(&scene_path, &text).unwrap();
     let paths = [dir.path().join("c0.exr"), dir.path().join("c1.exr")];
     for exr in &paths {
-        let out = furprt(&[
-            "bake",
-            scene_path.to_str().unwrap(),
-            "--device",
-            "cpu",
-            "-o",
-            exr.to_str().unwrap(),
-        ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        bake_cpu_to(&scene_path, exr);
     }
     assert!(std::fs::read(&paths[0]).unwrap() == std::fs::read(&paths[1]).unwrap());
     let file = furprt::output::exr::read_compressed(&paths[0]).unwrap();

@@ -60,20 +60,21 @@ fn shoot_coloured(mode: Mode, options: OffscreenOptions<'_>, colour: Option<[f32
     if let Some(c) = colour {
         (sv.fur_colour, sv.skin_colour) = (c, c);
     }
+    render_patch(&vol, &t, options, &sv.frame(&e, mode, SIZE[0], SIZE[1]))
+}
+
+/// One frame of the patch over `vol` and `t` (f32) by an Offscreen with `options`, read back.
+fn render_patch(
+    vol: &DensityVolume,
+    t: &furprt::transfer::Transfer,
+    options: OffscreenOptions<'_>,
+    frame: &furprt::render::FrameDesc<'_>,
+) -> Frame {
     with_gpu(|ctx| {
-        let mut off = Offscreen::new_surface(
-            ctx,
-            &vol,
-            &t,
-            Storage::F32,
-            SIZE,
-            &[mode],
-            Surface::Patch,
-            options,
-        )
-        .unwrap();
-        let f = sv.frame(&e, mode, SIZE[0], SIZE[1]);
-        let out = off.render(ctx, &f, true);
+        let (modes, patch) = (&[frame.mode], Surface::Patch);
+        let mut off =
+            Offscreen::new_surface(ctx, vol, t, Storage::F32, SIZE, modes, patch, options).unwrap();
+        let out = off.render(ctx, frame, true);
         off.destroy(ctx).unwrap();
         out.unwrap().1.unwrap()
     })
@@ -165,37 +166,22 @@ fn a_minus_one_to_one_projection_draws_what_a_zero_to_one_one_draws() {
         glam::Vec4::new(0.0, 0.0, -1.0, 1.0),
     );
     let draw = |options: OffscreenOptions<'_>, gl: bool| {
-        with_gpu(|ctx| {
-            let mut off = Offscreen::new_surface(
-                ctx,
-                &vol,
-                &t,
-                Storage::F32,
-                SIZE,
-                &[Mode::Texture],
-                Surface::Patch,
-                options,
-            )
-            .unwrap();
-            let f = sv.frame(&e, Mode::Texture, SIZE[0], SIZE[1]);
-            // Near and far planes close around the patch, so that part of it lies in the
-            // near half of Vulkan's depth range (a misread range clips it away).
-            let c = sv.camera;
-            let dist = (c.position - c.target).length();
-            let vk = furprt::render::camera::perspective_vulkan(
-                c.fov_deg.to_radians(),
-                SIZE[0] as f32 / SIZE[1] as f32,
-                0.6 * dist,
-                3.0 * dist,
-            );
-            let f = FrameDesc {
-                proj: if gl { g * vk } else { vk },
-                ..f
-            };
-            let out = off.render(ctx, &f, true);
-            off.destroy(ctx).unwrap();
-            rgb(&out.unwrap().1.unwrap())
-        })
+        let f = sv.frame(&e, Mode::Texture, SIZE[0], SIZE[1]);
+        // Near and far planes close around the patch, so that part of it lies in the near
+        // half of Vulkan's depth range (a misread range clips it away).
+        let c = sv.camera;
+        let dist = (c.position - c.target).length();
+        let vk = furprt::render::camera::perspective_vulkan(
+            c.fov_deg.to_radians(),
+            SIZE[0] as f32 / SIZE[1] as f32,
+            0.6 * dist,
+            3.0 * dist,
+        );
+        let f = FrameDesc {
+            proj: if gl { g * vk } else { vk },
+            ..f
+        };
+        rgb(&render_patch(&vol, &t, options, &f))
     };
     for depth in [DepthConvention::Forward, DepthConvention::Reverse] {
         let vk = draw(
