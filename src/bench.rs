@@ -143,32 +143,46 @@ pub fn lod_frames(
             ..Default::default()
         },
     )?;
-    let mut times = vec![vec![]; levels as usize + 1];
-    let timed = (|| -> Result<()> {
-        for round in 0..frames + 2 {
-            for (l, t) in times.iter_mut().enumerate() {
-                let f = FrameDesc {
-                    lod: l as u32,
-                    specular: None,
-                    ..view.frame(env, mode, size[0], size[1])
-                };
-                let (ms, _) = off.render(ctx, &f, false)?;
-                if round >= 2 {
-                    t.push(ms);
-                }
-            }
-        }
-        Ok(())
-    })();
+    let timed = alternate(frames, levels as usize + 1, |l| {
+        let f = FrameDesc {
+            lod: l as u32,
+            specular: None,
+            ..view.frame(env, mode, size[0], size[1])
+        };
+        Ok(off.render(ctx, &f, false)?.0)
+    });
     let destroyed = off.destroy(ctx);
-    timed?;
+    let times = timed?;
     destroyed?;
     let shells = vol.shells as u32;
     Ok(times
         .into_iter()
         .enumerate()
-        .map(|(l, t)| (l as u32, lod::shells_at(l as u32, shells), median(t)))
+        .map(|(l, ms)| (l as u32, lod::shells_at(l as u32, shells), ms))
         .collect())
+}
+
+/// Untimed rounds before the timed ones of an alternating comparison ([`alternate`]).
+const WARM_UP: u32 = 2;
+
+/// `WARM_UP + frames` rounds, each calling `frame(case)` for every case `0..cases` in order
+/// (so this machine's drift reaches all cases alike); each case's median GPU ms over the
+/// `frames` timed rounds.
+fn alternate(
+    frames: u32,
+    cases: usize,
+    mut frame: impl FnMut(usize) -> Result<f64>,
+) -> Result<Vec<f64>> {
+    let mut times = vec![vec![]; cases];
+    for round in 0..WARM_UP + frames {
+        for (case, t) in times.iter_mut().enumerate() {
+            let ms = frame(case)?;
+            if round >= WARM_UP {
+                t.push(ms);
+            }
+        }
+    }
+    Ok(times.into_iter().map(median).collect())
 }
 
 /// Destroys every renderer of a bench, the first error kept.
@@ -242,39 +256,32 @@ pub fn compressed_frames(
         }
         Ok(())
     })();
-    // times[mode][form]: texture, fragment × plain, compressed.
-    let mut times = [[vec![], vec![]], [vec![], vec![]]];
+    // Case 2m + k: mode m (texture, fragment) of form k (plain, compressed).
+    let modes = [Mode::Texture, Mode::Fragment];
     let timed = built.and_then(|()| {
-        for round in 0..frames + 2 {
-            for (m, mode) in [Mode::Texture, Mode::Fragment].into_iter().enumerate() {
-                for (k, off) in offs.iter_mut().enumerate() {
-                    let f = crate::render::FrameDesc {
-                        lod: 0,
-                        specular: None,
-                        ..view.frame(&envs[k], mode, size[0], size[1])
-                    };
-                    let (ms, _) = off.render(ctx, &f, false)?;
-                    if round >= 2 {
-                        times[m][k].push(ms);
-                    }
-                }
-            }
-        }
-        Ok(())
+        alternate(frames, 4, |c| {
+            let (mode, k) = (modes[c / 2], c % 2);
+            let f = crate::render::FrameDesc {
+                lod: 0,
+                specular: None,
+                ..view.frame(&envs[k], mode, size[0], size[1])
+            };
+            Ok(offs[k].render(ctx, &f, false)?.0)
+        })
     });
     let destroyed = destroy_all(ctx, offs);
-    timed?;
+    let times = timed?;
     destroyed?;
-    let [[plain, cpca_t], [plain_f, cpca_f]] = times;
+    let (plain, cpca_t, plain_f, cpca_f) = (times[0], times[1], times[2], times[3]);
     Ok(CompressedBench {
         plain_bands: transfer.bands,
-        plain_ms: median(plain),
-        plain_fragment_ms: median(plain_f),
+        plain_ms: plain,
+        plain_fragment_ms: plain_f,
         bands,
         clusters: c.clusters,
         weights: c.weights,
-        cpca_ms: median(cpca_t),
-        cpca_fragment_ms: median(cpca_f),
+        cpca_ms: cpca_t,
+        cpca_fragment_ms: cpca_f,
         bake_ms,
         compress_ms,
     })
@@ -321,30 +328,24 @@ pub fn specular_frames(
         }
         Ok(())
     })();
-    let mut times = [[vec![], vec![]], [vec![], vec![]], [vec![], vec![]]];
+    // Case 2m + k: mode m (Mode::ALL) without (k = 0) or with (1) the highlight.
     let timed = built.and_then(|()| {
-        for round in 0..frames + 2 {
-            for (m, mode) in Mode::ALL.iter().enumerate() {
-                for (k, (v, off)) in views.iter().zip(offs.iter_mut()).enumerate() {
-                    let renderer = off.surface().ok_or_else(|| crate::error::Error::Argument {
-                        field: "Offscreen",
-                        value: "destroyed".into(),
-                        allowed: "a live renderer".into(),
-                    })?;
-                    let f = v.frame(renderer, env, *mode, size, 0.0)?.with_lod(0);
-                    let (ms, _) = off.render_surface(ctx, &f, false)?;
-                    if round >= 2 {
-                        times[m][k].push(ms);
-                    }
-                }
-            }
-        }
-        Ok(())
+        alternate(frames, 6, |c| {
+            let (mode, k) = (Mode::ALL[c / 2], c % 2);
+            let off = &mut offs[k];
+            let renderer = off.surface().ok_or_else(|| crate::error::Error::Argument {
+                field: "Offscreen",
+                value: "destroyed".into(),
+                allowed: "a live renderer".into(),
+            })?;
+            let f = views[k].frame(renderer, env, mode, size, 0.0)?.with_lod(0);
+            Ok(off.render_surface(ctx, &f, false)?.0)
+        })
     });
     let destroyed = destroy_all(ctx, offs);
-    timed?;
+    let t = timed?;
     destroyed?;
-    Ok(times.map(|[off, on]| (median(off), median(on))))
+    Ok([0, 1, 2].map(|m| (t[2 * m], t[2 * m + 1])))
 }
 
 /// Frames of fur on a mesh ([`mesh_frames`]): median GPU milliseconds.
@@ -641,29 +642,18 @@ pub fn target_frames(
         }
         Ok(())
     })();
-    let mut times = vec![vec![]; kinds.len()];
+    let f = crate::render::FrameDesc {
+        lod: 0,
+        specular: None,
+        ..view.frame(env, Mode::Texture, size[0], size[1])
+    };
     let timed = built.and_then(|()| {
-        let f = crate::render::FrameDesc {
-            lod: 0,
-            specular: None,
-            ..view.frame(env, Mode::Texture, size[0], size[1])
-        };
-        for round in 0..frames + 2 {
-            for (k, off) in offs.iter_mut().enumerate() {
-                let (ms, _) = off.render(ctx, &f, false)?;
-                if round >= 2 {
-                    times[k].push(ms);
-                }
-            }
-        }
-        Ok(())
+        alternate(frames, kinds.len(), |k| {
+            Ok(offs[k].render(ctx, &f, false)?.0)
+        })
     });
     let destroyed = destroy_all(ctx, offs);
-    timed?;
+    let times = timed?;
     destroyed?;
-    Ok(kinds
-        .iter()
-        .zip(times)
-        .map(|((name, _), t)| (*name, median(t)))
-        .collect())
+    Ok(kinds.iter().map(|(name, _)| *name).zip(times).collect())
 }

@@ -287,19 +287,20 @@ impl VoxelArray {
     }
 }
 
-/// One host-visible uniform buffer of `bytes` per frame in flight, pushed onto `out` as each
-/// is made (so the caller frees those made before a failure).
-pub(super) fn frame_uniforms(
+/// One host-visible buffer of `bytes` and `usage` per frame in flight (a frame's uniforms, its
+/// cluster projections), pushed onto `out` as each is made (so the caller frees those made
+/// before a failure).
+pub(super) fn frame_buffers(
     ctx: &Context,
-    name: &str,
-    bytes: u64,
+    (name, bytes): (&str, u64),
+    usage: vk::BufferUsageFlags,
     out: &mut Vec<Buffer>,
 ) -> Result<()> {
     for i in 0..FRAMES_IN_FLIGHT {
         out.push(ctx.create_buffer(&BufferDesc {
             name: &format!("{name} {i}"),
             size: bytes,
-            usage: vk::BufferUsageFlags::UNIFORM_BUFFER,
+            usage,
             location: MemoryLocation::CpuToGpu,
         })?);
     }

@@ -47,10 +47,9 @@ use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::graphics::{set_viewport, GraphicsPipelineDesc, TargetDesc};
-use crate::gpu::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::memory::{Buffer, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
-use gpu_allocator::MemoryLocation;
 
 pub use super::resources::FRAMES_IN_FLIGHT;
 use super::{lod, resources};
@@ -270,7 +269,12 @@ impl ShellRenderer {
                 samples: vk::SampleCountFlags::TYPE_1,
             })?);
         }
-        resources::frame_uniforms(ctx, "furprt frame uniforms", FRAME_BYTES, &mut self.frames)?;
+        resources::frame_buffers(
+            ctx,
+            ("furprt frame uniforms", FRAME_BYTES),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            &mut self.frames,
+        )?;
         // Every handle is kept in `self` as soon as it exists, so `destroy` frees it if a later
         // step fails.
         self.sampler = ctx.create_linear_sampler(
@@ -364,14 +368,12 @@ impl ShellRenderer {
             .clusters
             .as_ref()
             .map_or(16, |c| (c.clusters * c.vec4s() * 16) as u64);
-        for i in 0..FRAMES_IN_FLIGHT {
-            self.cluster_buffers.push(ctx.create_buffer(&BufferDesc {
-                name: &format!("furprt cluster projections {i}"),
-                size: bytes,
-                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                location: MemoryLocation::CpuToGpu,
-            })?);
-        }
+        resources::frame_buffers(
+            ctx,
+            ("furprt cluster projections", bytes),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &mut self.cluster_buffers,
+        )?;
 
         let n = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(

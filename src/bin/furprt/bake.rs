@@ -11,7 +11,7 @@ use furprt::output;
 use furprt::scene::{BakeMethod, Scene, Skin};
 
 use crate::args::{Device, GpuArgs};
-use crate::common::{bake_scene, check_output, gpu_bake, load_scene, thread_pool};
+use crate::common::{bake_scene, check_output, compressed, gpu_bake, load_scene, thread_pool};
 
 /// `furprt bake`'s options.
 #[derive(clap::Args)]
@@ -83,15 +83,8 @@ pub fn run(a: BakeArgs) -> Result<()> {
     };
     if let Some(o) = &output {
         // A scene with `[compress]` gets the compressed layout (docs/transfer.md).
-        match furprt::compress::CpcaDesc::from_scene(&scene) {
-            Some(desc) => {
-                eprintln!(
-                    "compressing: {} clusters × {} weights ...",
-                    desc.clusters, desc.weights
-                );
-                let c = furprt::compress::compress(&transfer, &desc)?;
-                output::exr::write_compressed(o, &vol, &c)?;
-            }
+        match compressed(&scene, &transfer)? {
+            Some(c) => output::exr::write_compressed(o, &vol, &c)?,
             None => output::exr::write_bake(o, &vol, &transfer)?,
         }
         eprintln!("wrote {}", o.display());

@@ -307,3 +307,16 @@ pub fn write_text(dir: &Path, name: &str, text: &str) -> Result<()> {
     })?;
     Ok(())
 }
+
+/// The scene's `[compress]` form of `t`, if it asks for one (compressed on the CPU, with a
+/// line on stderr).
+pub fn compressed(scene: &Scene, t: &Transfer) -> Result<Option<furprt::compress::Compressed>> {
+    let Some(desc) = furprt::compress::CpcaDesc::from_scene(scene) else {
+        return Ok(None);
+    };
+    eprintln!(
+        "compressing: {} clusters × {} weights ...",
+        desc.clusters, desc.weights
+    );
+    Ok(Some(furprt::compress::compress(t, &desc)?))
+}

@@ -11,7 +11,7 @@ use furprt::sh::Basis;
 
 use crate::args::{GpuArgs, ViewArgs};
 use crate::common::{
-    check_output, fail_on_validation, load_scene, prepared, scene_dir, write_frame,
+    check_output, compressed, fail_on_validation, load_scene, prepared, scene_dir, write_frame,
 };
 
 pub fn render(
@@ -37,12 +37,7 @@ pub fn render(
         .rotated(render::light_rotation(light_angle));
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
-    let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
-    let compressed = compressed(&scene, &t)?;
-    let (modes, extras, c) = (&[mode], &extras, compressed.as_ref());
-    let storage = scene.bake.storage;
-    let options = render_options(&view, extras, c);
-    let mut off = surface.offscreen(&ctx, (&vol, &t, storage), [w, h], modes, options)?;
+    let mut off = offscreen(&ctx, (&scene, &view), &surface, (&vol, &t), mode, [w, h])?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let prepare_ms = off.last_prepare_ms();
     let destroyed = off.destroy(&ctx);
@@ -103,12 +98,7 @@ pub fn animate(
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);
-    let extras = furprt::fur::VoxelExtras::from_scene(&scene, &vol);
-    let compressed = compressed(&scene, &t)?;
-    let (modes, extras, c) = (&[mode], &extras, compressed.as_ref());
-    let storage = scene.bake.storage;
-    let options = render_options(&view, extras, c);
-    let mut off = surface.offscreen(&ctx, (&vol, &t, storage), [w, h], modes, options)?;
+    let mut off = offscreen(&ctx, (&scene, &view), &surface, (&vol, &t), mode, [w, h])?;
     let still = env.project(&basis, &desc.directions);
     let mut images = vec![];
     let result = (|| -> Result<()> {
@@ -165,33 +155,25 @@ pub fn animate(
     Ok(())
 }
 
-/// The Offscreen options of a render: the scene's `extras`, its compressed form `c`, and the
-/// target conventions of `--reverse-z` and `--msaa`.
-fn render_options<'a>(
-    view: &ViewArgs,
-    extras: &'a furprt::fur::VoxelExtras,
-    c: Option<&'a furprt::compress::Compressed>,
-) -> render::OffscreenOptions<'a> {
+/// An offscreen renderer of `surface` for `mode` at `size`, drawing `t` as the scene asks (its
+/// tint and tangents, its `[compress]` form) into the target `--reverse-z` and `--msaa` state.
+fn offscreen(
+    ctx: &furprt::gpu::Context,
+    (scene, view): (&furprt::Scene, &ViewArgs),
+    surface: &SurfaceView,
+    (vol, t): (&furprt::fur::DensityVolume, &furprt::transfer::Transfer),
+    mode: Mode,
+    size: [u32; 2],
+) -> Result<render::Offscreen> {
+    let extras = furprt::fur::VoxelExtras::from_scene(scene, vol);
+    let compressed = compressed(scene, t)?;
     let target = view.target();
-    render::OffscreenOptions {
-        compressed: c,
+    let options = render::OffscreenOptions {
+        compressed: compressed.as_ref(),
         depth: target.depth,
         samples: target.samples,
-        ..render::OffscreenOptions::new(0, extras)
-    }
-}
-
-/// The scene's `[compress]` form of `t`, if it asks for one.
-fn compressed(
-    scene: &furprt::Scene,
-    t: &furprt::transfer::Transfer,
-) -> Result<Option<furprt::compress::Compressed>> {
-    let Some(desc) = furprt::compress::CpcaDesc::from_scene(scene) else {
-        return Ok(None);
+        ..render::OffscreenOptions::new(0, &extras)
     };
-    eprintln!(
-        "compressing: {} clusters × {} weights ...",
-        desc.clusters, desc.weights
-    );
-    Ok(Some(furprt::compress::compress(t, &desc)?))
+    let storage = scene.bake.storage;
+    Ok(surface.offscreen(ctx, (vol, t, storage), size, &[mode], options)?)
 }

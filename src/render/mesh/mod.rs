@@ -192,7 +192,8 @@ impl MeshRenderer {
             location: MemoryLocation::GpuOnly,
         })?);
         let name = "furprt mesh frame uniforms";
-        resources::frame_uniforms(ctx, name, MESH_UNIFORM_BYTES, &mut self.frames)?;
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        resources::frame_buffers(ctx, (name, MESH_UNIFORM_BYTES), uniform, &mut self.frames)?;
         // Kept in `self` at once, so `destroy` frees it.
         self.sampler = ctx.create_linear_sampler(
             "furprt mesh tile sampler (linear, repeat)",
