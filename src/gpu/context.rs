@@ -27,7 +27,9 @@
 
 #[cfg(feature = "loaded")]
 use std::ffi::c_void;
-use std::ffi::{CStr, CString};
+#[cfg(feature = "loaded")]
+use std::ffi::CStr;
+use std::ffi::CString;
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex};
 
@@ -43,11 +45,9 @@ use super::device::{missing_requirements, required_queue_flags};
 use super::quirks::Quirks;
 use crate::error::{Error, Result};
 
-/// The validation layer furprt enables in tests.
-pub const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
-
-/// Validation messages silenced by VUID: `(VUID, why)`. Empty: nothing is silenced.
-pub const SUPPRESSED_VUIDS: &[(&str, &str)] = &[];
+#[cfg(feature = "loaded")]
+use super::messenger::messenger_callback;
+pub use super::messenger::{Canary, SUPPRESSED_VUIDS, VALIDATION_LAYER};
 
 /// Creation parameters of a [`Context`].
 #[derive(Clone, Debug, Default)]
@@ -62,10 +62,6 @@ pub struct ContextDesc {
     /// driver, starts it empty). `None`: no cache.
     pub pipeline_cache: Option<Vec<u8>>,
 }
-
-/// The messenger's canary: messages of warning level or above. Shared, so a test can keep
-/// reading it after the context (and the instance) are destroyed.
-pub type Canary = Mutex<Vec<String>>;
 
 /// The allocator a context uses: its own, or the host's (shared, never dropped by furprt).
 enum AllocatorSlot {
@@ -134,43 +130,6 @@ pub struct Context {
     /// Every pipeline's cache (null: none), and whether this context created it.
     pub(crate) pipeline_cache: vk::PipelineCache,
     owns_pipeline_cache: bool,
-}
-
-#[cfg(feature = "loaded")]
-unsafe extern "system" fn messenger_callback(
-    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
-    kind: vk::DebugUtilsMessageTypeFlagsEXT,
-    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
-    user: *mut c_void,
-) -> vk::Bool32 {
-    if severity < vk::DebugUtilsMessageSeverityFlagsEXT::WARNING || data.is_null() || user.is_null()
-    {
-        return vk::FALSE;
-    }
-    // SAFETY: the layer passes a valid callback-data pointer for the duration of the call;
-    // `user` is the Context's `Arc<Canary>`, alive until the messenger and instance are gone.
-    let (data, canary) = unsafe { (&*data, &*(user as *const Canary)) };
-    let id = if data.p_message_id_name.is_null() {
-        String::new()
-    } else {
-        unsafe { CStr::from_ptr(data.p_message_id_name) }
-            .to_string_lossy()
-            .into_owned()
-    };
-    if SUPPRESSED_VUIDS.iter().any(|(v, _)| *v == id) {
-        return vk::FALSE;
-    }
-    let text = if data.p_message.is_null() {
-        String::new()
-    } else {
-        unsafe { CStr::from_ptr(data.p_message) }
-            .to_string_lossy()
-            .into_owned()
-    };
-    if let Ok(mut list) = canary.lock() {
-        list.push(format!("[{severity:?} {kind:?}] {id}: {text}"));
-    }
-    vk::FALSE
 }
 
 /// Everything a host's objects lack for furprt, all at once (empty when usable): the device's
@@ -533,23 +492,15 @@ impl Context {
         let (pipeline_cache, owns_pipeline_cache) = match (&owned.pipeline_cache, host_cache) {
             (_, c) if c != vk::PipelineCache::null() => (c, false),
             (None, _) => (vk::PipelineCache::null(), false),
-            (Some(data), _) => {
-                let seed: &[u8] = if cache_header_matches(data, &properties) {
-                    data
-                } else {
-                    &[]
-                };
-                let info = vk::PipelineCacheCreateInfo::default().initial_data(seed);
-                // SAFETY: a valid create info; `seed` is empty or a header this device wrote.
-                match unsafe { device.create_pipeline_cache(&info, None) } {
-                    Ok(c) => (c, true),
-                    Err(e) => {
-                        unsafe { device.destroy_command_pool(command_pool, None) };
-                        drop(allocator_into_drop(allocator));
-                        return Err(fail(Error::vk("vkCreatePipelineCache")(e), &owned));
-                    }
+            (Some(data), _) => match super::pipeline_cache::create(&device, &properties, data) {
+                Ok(c) => (c, true),
+                Err(e) => {
+                    // SAFETY: created above, used by nothing yet.
+                    unsafe { device.destroy_command_pool(command_pool, None) };
+                    drop(allocator_into_drop(allocator));
+                    return Err(fail(e, &owned));
                 }
-            }
+            },
         };
         let debug_device = owned
             .debug_instance
@@ -773,24 +724,6 @@ struct Owned {
     canary: Arc<Canary>,
     /// [`ContextDesc::pipeline_cache`].
     pipeline_cache: Option<Vec<u8>>,
-}
-
-/// Whether `data` starts with a version-one pipeline-cache header of this device and driver
-/// (`VkPipelineCacheHeaderVersionOne`: header length 32, version 1, vendor and device IDs,
-/// `pipelineCacheUUID`). Vulkan takes initial data only as a previous
-/// `vkGetPipelineCacheData` gave it, so a file from another machine, a truncated file or
-/// another program's is not passed on.
-pub fn cache_header_matches(data: &[u8], p: &vk::PhysicalDeviceProperties) -> bool {
-    let word = |i: usize| {
-        data.get(4 * i..4 * i + 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    };
-    data.len() >= 32
-        && word(0) == Some(32)
-        && word(1) == Some(vk::PipelineCacheHeaderVersion::ONE.as_raw() as u32)
-        && word(2) == Some(p.vendor_id)
-        && word(3) == Some(p.device_id)
-        && data[16..32] == p.pipeline_cache_uuid
 }
 
 /// Drops an allocator slot: an own allocator is freed, a host one only released.

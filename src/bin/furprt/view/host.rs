@@ -311,12 +311,9 @@ impl ViewHost {
                 let props = unsafe { inst.instance.get_physical_device_properties(d.pd) };
                 let seed = crate::common::pipeline_cache_file()
                     .and_then(|f| std::fs::read(f).ok())
-                    .filter(|data| furprt::gpu::cache_header_matches(data, &props))
                     .unwrap_or_default();
-                let info = vk::PipelineCacheCreateInfo::default().initial_data(&seed);
-                // SAFETY: a valid create info; destroyed in `destroy`. Without a cache the
-                // viewer runs as before.
-                let pipeline_cache = unsafe { d.device.create_pipeline_cache(&info, None) }
+                // Destroyed in `destroy`; without a cache the viewer runs as before.
+                let pipeline_cache = furprt::gpu::pipeline_cache::create(&d.device, &props, &seed)
                     .unwrap_or(vk::PipelineCache::null());
                 Ok(ViewHost {
                     swapchain_fn: ash::khr::swapchain::Device::new(&inst.instance, &d.device),
