@@ -30,6 +30,23 @@ const SHADERS: &[Variant] = &[
     ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),
     ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),
     ("shell_floor", "shell.frag", &[("MODE", "MODE_FLOOR")]),
+    // The patch's fins: their own vertex shader, the shell fragments on a fin (FIN).
+    ("shell_fin_vert", "shell_fin.vert", &[]),
+    (
+        "shell_fin_fragment",
+        "shell.frag",
+        &[("MODE", "MODE_FRAGMENT"), ("FIN", "1")],
+    ),
+    (
+        "shell_fin_texture",
+        "shell.frag",
+        &[("MODE", "MODE_TEXTURE"), ("FIN", "1")],
+    ),
+    (
+        "shell_fin_floor",
+        "shell.frag",
+        &[("MODE", "MODE_FLOOR"), ("FIN", "1")],
+    ),
     ("mesh_rotate", "mesh_rotate.comp", &[]),
     ("mesh_lit", "mesh_lit.comp", &[]),
     // The example host engine's own geometry (examples/embed.rs; not used by the library).

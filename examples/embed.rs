@@ -63,6 +63,8 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             tint: None,
             tangents: None,
             compressed: None,
+            // No fins: the host sees the patch from above.
+            fin_slices: None,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;
@@ -105,6 +107,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             mode: Mode::Texture,
             lod: 0,
             specular: None,
+            fins: None,
             frame_slot: frame_index as usize % furprt::render::shells::FRAMES_IN_FLIGHT,
         };
         target.submit(host, &mut |cmd| {

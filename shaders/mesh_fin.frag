@@ -1,7 +1,10 @@
 #version 450
 // Fin fragments (MODE and LAYERS set by build.rs): the fur volume's vertical slice under the
 // edge, shell s = floor(height * S), shaded like that shell's voxels (mesh_shade.glsl), its
-// alpha scaled by the fin's view-angle opacity (mesh_fin.vert).
+// alpha scaled by the fin's view-angle opacity (mesh_fin.vert). At a level of detail the fin
+// shows, over each group of shells, the group's light shell (lod.glsl: the shell the level
+// relights in texture mode) with that shell's own density: a fin is crossed sideways, one
+// voxel of the group at a time, not along the group's normal path.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #define SHELL_IO_NO_PUSH
@@ -9,6 +12,7 @@
 #include "shell_io.glsl"
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
+#include "lod.glsl"
 
 layout(location = 0) in vec2 tile_uv;
 layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
@@ -29,6 +33,7 @@ layout(set = 0, binding = 4) uniform sampler2DArray lit_tex;
 void main() {
     uint shells = mesh.counts.y;
     uint s = min(uint(max(height, 0.0) * float(shells)), shells - 1u);
-    vec4 c = mesh_shade(tile_uv, s, s, false, spec_l, spec_v);
+    uint light = lod_shell(s / pc.lod_group, pc.lod_group, pc.lod_offset, shells).light_shell;
+    vec4 c = mesh_shade(tile_uv, light, light, false, spec_l, spec_v);
     colour = vec4(c.rgb, c.a * opacity);
 }

@@ -3,12 +3,13 @@
 // its first face and of its second, or NO_FACE), standing along the vertex normals from the
 // skin to the fur height. Vertices are pulled from the host's streams (offsets and strides in
 // mesh.streams and mesh.frames), so a host's animated mesh moves its fins. The opacity comes
-// from the two faces' view angle (fin_opacity, twin of src/render/mesh/fins.rs); a fin of
+// from the two faces' view angle (fin.glsl, twin of src/render/fins.rs); a fin of
 // opacity 0 is collapsed to a point (no fragments). With SPECULAR, the strand highlight's light
 // and view directions in the vertex's surface frame, as mesh_shell.vert passes them.
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
 #include "strand.glsl"
+#include "fin.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
 layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
@@ -31,23 +32,6 @@ const uint NO_FACE = 0xffffffffu;
 vec3 world(uint v) {
     uint o = mesh.streams.x + v * mesh.streams.y;
     return (mesh.model * vec4(positions[o], positions[o + 1u], positions[o + 2u], 1.0)).xyz;
-}
-
-// eye . N of the face p0 p1 p2 (counter-clockwise front); a degenerate face faces the eye.
-float face_dot(vec3 e, vec3 p0, vec3 p1, vec3 p2) {
-    vec3 n = cross(p1 - p0, p2 - p0);
-    float len = length(n);
-    return len > 1e-30 ? dot(e, n) / len : 1.0;
-}
-
-// 1 at a silhouette (the faces' signs differ), else 1 - min |d| / fade, clamped to [0, 1];
-// a boundary edge uses its one face.
-float fin_opacity(float d0, float d1, bool boundary, float fade) {
-    if (!boundary && d0 * d1 <= 0.0) {
-        return 1.0;
-    }
-    float m = boundary ? abs(d0) : min(abs(d0), abs(d1));
-    return fade > 0.0 ? clamp(1.0 - m / fade, 0.0, 1.0) : (m == 0.0 ? 1.0 : 0.0);
 }
 
 void main() {

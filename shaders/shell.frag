@@ -17,6 +17,10 @@
 // projections cluster_e against the stored values, the id's slot counting 1), and blends the
 // four lights with the filter's weights. The light is linear in the transfer, so this is the
 // bilinear filter of the reconstructed transfer, lit.
+// With FIN (shell_fin.vert) the fragment is on a fin: it shows the voxels of shell
+// s = floor(height * S) (at a level of detail, the light shell of s's group, with that shell's
+// own density: a fin is crossed sideways, one voxel at a time), its alpha times the fin's
+// view-angle opacity.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
@@ -26,7 +30,12 @@
 #include "strand.glsl"
 
 layout(location = 0) in vec2 tile_uv;
+#ifdef FIN
+layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
+layout(location = 3) flat in float opacity;
+#else
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
+#endif
 layout(location = 2) in vec3 patch_pos;
 layout(location = 0) out vec4 colour;
 
@@ -69,7 +78,16 @@ float compressed_bilinear(vec2 uv, uint s) {
 }
 #endif
 void main() {
+#ifdef FIN
+    uint s = min(uint(max(height, 0.0) * float(pc.shells)), pc.shells - 1u);
+    LodShell l = lod_shell(s / pc.lod_group, pc.lod_group, pc.lod_offset, pc.shells);
+    l.alpha_layer = l.light_shell;
+    // The lit texture's g is the light shell's own density (without SPECULAR).
+    bool lit_alpha = true;
+#else
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, pc.shells);
+    bool lit_alpha = pc.lod_group == 1u;
+#endif
     uint shell = l.light_shell;
     uint alpha_layer = l.alpha_layer;
     if (pc.is_skin == 1u) {
@@ -97,7 +115,7 @@ void main() {
     vec2 lit = texture(lit_tex, vec3(tile_uv, float(shell))).rg;
     float radiance = lit.r;
     // With SPECULAR the lit texture's g is S, not the density.
-    float alpha = pc.lod_group == 1u && !SPECULAR ? lit.g : texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
+    float alpha = lit_alpha && !SPECULAR ? lit.g : texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
     float spec_light = lit.g;
 #else
     float alpha = texture(density_tex, vec3(tile_uv, float(alpha_layer))).r;
@@ -117,5 +135,8 @@ void main() {
         float lobe = strand(t, frame.light.xyz, v, frame.strand.x, frame.specular.a);
         c += frame.specular.rgb * (clamp(spec_light, 0.0, F16_MAX) * lobe);
     }
+#ifdef FIN
+    alpha *= opacity;
+#endif
     colour = vec4(min(c, vec3(F16_MAX)), alpha);
 }

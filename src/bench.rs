@@ -162,6 +162,52 @@ pub fn lod_frames(
         .collect())
 }
 
+/// The patch's frame without and with its fins ([`crate::render::fins`]), per mode
+/// (fragment, texture, floor): `(off, on)` median GPU ms over `frames` frames (after 2
+/// untimed), from one renderer built with `view.fin_slices` fins per tile, the two frames
+/// alternating. The fins use the view's fade, else 0.3.
+#[allow(clippy::too_many_arguments)]
+pub fn patch_fins_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &crate::render::SceneView,
+    env: &[f64],
+    size: [u32; 2],
+    frames: u32,
+) -> Result<[(f64, f64); 3]> {
+    use crate::render::FrameDesc;
+    let mut off = Offscreen::new_surface(
+        ctx,
+        vol,
+        transfer,
+        storage,
+        size,
+        &Mode::ALL,
+        Surface::Patch,
+        crate::render::OffscreenOptions {
+            fin_slices: Some(view.fin_slices),
+            ..Default::default()
+        },
+    )?;
+    let fade = view.fins.unwrap_or(0.3);
+    // Case 2m + k: mode m (Mode::ALL) without (k = 0) or with (1) fins.
+    let timed = alternate(frames, 6, |c| {
+        let (mode, k) = (Mode::ALL[c / 2], c % 2);
+        let f = FrameDesc {
+            lod: 0,
+            specular: None,
+            fins: (k == 1).then_some(fade),
+            ..view.frame(env, mode, size[0], size[1])
+        };
+        Ok(off.render(ctx, &f, false)?.0)
+    });
+    let destroyed = off.destroy(ctx);
+    let t = timed?;
+    destroyed?;
+    Ok([0, 1, 2].map(|m| (t[2 * m], t[2 * m + 1])))
+}
+
 /// Untimed rounds before the timed ones of an alternating comparison ([`alternate`]).
 const WARM_UP: u32 = 2;
 

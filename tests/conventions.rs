@@ -136,6 +136,7 @@ fn reverse_z_draws_what_forward_z_draws() {
         fur_height: 0.6,
         colours: [[1.0; 3], [0.3, 0.2, 0.1]],
         fins: None,
+        lod: 0,
     };
     let a = shoot_mesh_with(&vol, &t, surface(), 80, &shot, Default::default());
     let b = shoot_mesh_with(&vol, &t, surface(), 80, &shot, reverse());
@@ -423,6 +424,7 @@ fn an_unsupported_target_is_refused_before_anything_is_allocated() {
                 tint: None,
                 tangents: None,
                 compressed: None,
+                fin_slices: None,
             };
             let refused = furprt::render::ShellRenderer::new(ctx, &desc);
             assert!(refused.is_err());

@@ -54,6 +54,7 @@ fn shoot(maps: SurfaceMaps<'_>, mode: Mode, fur: [f32; 3], skin: [f32; 3]) -> Fr
         fur_height: 4.0,
         colours: [fur, skin],
         fins: None,
+        lod: 0,
     };
     shoot_mesh(&vol, &t, surface, SIZE, &shot)
 }

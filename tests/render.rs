@@ -365,6 +365,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 tint: None,
                 tangents: None,
                 compressed: None,
+                fin_slices: None,
             },
         )
         .unwrap();

@@ -104,6 +104,7 @@ fn the_gpu_tint_is_the_rust_tint() {
             fur_height: 2.0,
             colours: [albedo, [0.0; 3]],
             fins: None,
+            lod: 0,
         };
         let options = OffscreenOptions {
             lod_levels: 0,

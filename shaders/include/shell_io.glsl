@@ -23,6 +23,9 @@ layout(push_constant) uniform Push {
     uint lod_group;      // shells per drawn shell (lod.glsl; 1: every shell)
     uint lod_offset;     // the density-array layer of the level's first combined opacity
     uint shells;         // the volume's shells
+    float fin_fade;      // the fins' fade (fin.glsl; shell_fin.vert)
+    uint fin_slices;     // fins per tile and axis
+    uvec2 fin_segments;  // fin segments along x and along y (src/render/fins.rs)
 } pc;
 #endif
 

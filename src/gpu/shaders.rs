@@ -23,6 +23,14 @@ pub const SHELL_FRAGMENT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shel
 pub const SHELL_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_texture.spv"));
 /// `shaders/shell.frag` with one density fetch and a constant colour (the raster floor).
 pub const SHELL_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_floor.spv"));
+/// `shaders/shell_fin.vert`: the patch's fins (`render::fins`).
+pub const SHELL_FIN_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_vert.spv"));
+/// `shaders/shell.frag` on a fin (`FIN`), per mode.
+pub const SHELL_FIN_FRAGMENT: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_fragment.spv"));
+pub const SHELL_FIN_TEXTURE: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_texture.spv"));
+pub const SHELL_FIN_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_floor.spv"));
 
 /// `shaders/mesh_rotate.comp`: the environment rotated into each mesh vertex's frame.
 pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_rotate.spv"));

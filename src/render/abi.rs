@@ -17,6 +17,10 @@ pub(super) struct ShellPush {
     pub(super) lod_group: u32,
     pub(super) lod_offset: u32,
     pub(super) shells: u32,
+    /// The fins' fade, slices per tile and segments along x and y (`super::fins`).
+    pub(super) fin_fade: f32,
+    pub(super) fin_slices: u32,
+    pub(super) fin_segments: [u32; 2],
 }
 
 /// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
@@ -32,7 +36,7 @@ pub(super) struct FrameUniform {
     pub(super) ye: [f32; 64],
     /// Its direction (patch space) and `E / 4π`.
     pub(super) light: [f32; 4],
-    /// The eye in patch space.
+    /// The eye in patch space (the fins' view angle, the highlight's view vector).
     pub(super) eye: [f32; 4],
     /// The highlight's colour (0: none) and exponent.
     pub(super) specular: [f32; 4],
@@ -46,13 +50,16 @@ pub(super) const FRAME_BYTES: u64 = std::mem::size_of::<FrameUniform>() as u64;
 // The GLSL blocks' sizes and offsets (`shaders/include/shell_io.glsl`).
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<ShellPush>() == 96);
+    assert!(size_of::<ShellPush>() == 112);
     assert!(offset_of!(ShellPush, tile_size) == 64);
     assert!(offset_of!(ShellPush, half_extent) == 72);
     assert!(offset_of!(ShellPush, shell_spacing) == 76);
     assert!(offset_of!(ShellPush, is_skin) == 80);
     assert!(offset_of!(ShellPush, lod_group) == 84);
     assert!(offset_of!(ShellPush, shells) == 92);
+    assert!(offset_of!(ShellPush, fin_fade) == 96);
+    assert!(offset_of!(ShellPush, fin_slices) == 100);
+    assert!(offset_of!(ShellPush, fin_segments) == 104);
     assert!(size_of::<FrameUniform>() == 2 * 16 * 16 + 6 * 16);
     assert!(offset_of!(FrameUniform, fur_colour) == 256);
     assert!(offset_of!(FrameUniform, skin_colour) == 272);
@@ -76,18 +83,16 @@ impl FrameUniform {
         u
     }
 
-    /// With the strand highlight `spec` for a patch-space `eye` (`None`: the colour stays 0).
+    /// With the strand highlight `spec` (`None`: the colour stays 0).
     pub(super) fn with_specular(
         mut self,
         env: &[f64],
-        eye: [f32; 4],
         spec: Option<&super::Specular>,
     ) -> FrameUniform {
         let Some(s) = spec else {
             return self;
         };
         (self.ye, self.light) = super::specular::light_terms(env);
-        self.eye = eye;
         self.specular = [s.colour[0], s.colour[1], s.colour[2], s.exponent];
         self.strand = [s.shift, 0.0, 0.0, 0.0];
         self

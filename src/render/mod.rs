@@ -13,6 +13,7 @@
 
 mod abi;
 pub mod camera;
+pub mod fins;
 pub mod lod;
 pub mod mesh;
 mod resources;
@@ -84,6 +85,9 @@ pub struct OffscreenOptions<'a> {
     pub samples: vk::SampleCountFlags,
     /// Shells and fins write coverage from alpha instead of blending (with 2 or more samples).
     pub alpha_to_coverage: bool,
+    /// The patch's fins per tile and axis ([`ShellRendererDesc::fin_slices`]; a mesh's are
+    /// [`MeshSurface::fins`]).
+    pub fin_slices: Option<u32>,
 }
 
 /// The clip-space change from forward depth to reverse-Z: `z' = w − z`, so NDC depth
@@ -303,6 +307,7 @@ impl Offscreen {
                     tint: options.tint,
                     tangents: options.tangents,
                     compressed: options.compressed,
+                    fin_slices: options.fin_slices,
                 },
                 surface,
             },

@@ -85,6 +85,33 @@ pub(super) fn check_specular(field: &'static str, built: bool, asked: bool) -> R
     Ok(())
 }
 
+/// Refuses fins (`fields.0`, their fade) in a frame of a renderer built without them (its
+/// desc's `fields.1`) or with a fade outside `0 ..= 1`.
+pub(super) fn check_fins(
+    (field, desc_field): (&'static str, &'static str),
+    built: bool,
+    fade: Option<f32>,
+) -> Result<()> {
+    let Some(fade) = fade else {
+        return Ok(());
+    };
+    if !built {
+        return Err(Error::Argument {
+            field,
+            value: format!("Some({fade})"),
+            allowed: format!("None: the renderer was built without fins ({desc_field})"),
+        });
+    }
+    if !(fade.is_finite() && (0.0..=1.0).contains(&fade)) {
+        return Err(Error::Argument {
+            field,
+            value: fade.to_string(),
+            allowed: "a fade in 0 ..= 1 (of |eye · N|)".into(),
+        });
+    }
+    Ok(())
+}
+
 /// Refuses a uniform slot (`field`) outside `0..FRAMES_IN_FLIGHT`.
 pub(super) fn check_slot(field: &'static str, slot: usize) -> Result<()> {
     if slot >= FRAMES_IN_FLIGHT {

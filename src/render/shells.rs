@@ -82,6 +82,10 @@ pub struct ShellRendererDesc<'a> {
     /// frame: per voxel in texture mode, per fragment from the four texels the bilinear filter
     /// would blend in fragment mode (cluster ids cannot be filtered). No highlight.
     pub compressed: Option<&'a crate::compress::Compressed>,
+    /// The patch's fins, this many per tile and axis ([`super::fins`],
+    /// `1 ..= MAX_FIN_SLICES`); `None`: none are built. (A mesh's fins are
+    /// `MeshSurface::fins`.)
+    pub fin_slices: Option<u32>,
 }
 
 /// Per-frame parameters.
@@ -107,6 +111,9 @@ pub struct FrameDesc<'a> {
     pub lod: u32,
     /// The strand highlight ([`super::specular`]; needs [`ShellRendererDesc::tangents`]).
     pub specular: Option<super::Specular>,
+    /// The patch's fins, with this fade of `|eye · N|` (`0 ..= 1`,
+    /// [`super::fins::fin_opacity`]; needs [`ShellRendererDesc::fin_slices`]); `None`: none.
+    pub fins: Option<f32>,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
 }
@@ -121,6 +128,9 @@ pub struct ShellRenderer {
     graphics_layout: vk::PipelineLayout,
     skin_pipeline: vk::Pipeline,
     shell_pipelines: [vk::Pipeline; 3],
+    /// With [`ShellRendererDesc::fin_slices`]: the fins' pipeline per built mode.
+    fin_pipelines: [vk::Pipeline; 3],
+    fin_slices: Option<u32>,
     lit_pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
     graphics_sets: Vec<vk::DescriptorSet>,
@@ -187,6 +197,15 @@ impl ShellRenderer {
             });
         }
         resources::check_lod_levels("ShellRendererDesc::lod_levels", desc.lod_levels)?;
+        if let Some(n) = desc.fin_slices {
+            if !(1..=super::fins::MAX_FIN_SLICES).contains(&n) {
+                return Err(Error::Argument {
+                    field: "ShellRendererDesc::fin_slices",
+                    value: n.to_string(),
+                    allowed: format!("1 ..= {}", super::fins::MAX_FIN_SLICES),
+                });
+            }
+        }
         desc.target.check(ctx)?;
         if let Some(c) = desc.compressed {
             check_compressed(desc, c)?;
@@ -210,6 +229,8 @@ impl ShellRenderer {
             graphics_layout: vk::PipelineLayout::null(),
             skin_pipeline: vk::Pipeline::null(),
             shell_pipelines: [vk::Pipeline::null(); 3],
+            fin_pipelines: [vk::Pipeline::null(); 3],
+            fin_slices: desc.fin_slices,
             lit_pipeline: None,
             pool: vk::DescriptorPool::null(),
             graphics_sets: vec![],
@@ -319,31 +340,48 @@ impl ShellRenderer {
         ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
-        self.skin_pipeline =
-            self.graphics_pipeline(ctx, desc, shaders::SHELL_FLOOR, &[], false, "furprt skin")?;
-        for (i, (spv, spec, name)) in [
+        self.skin_pipeline = self.graphics_pipeline(
+            ctx,
+            desc,
+            [shaders::SHELL_VERT, shaders::SHELL_FLOOR],
+            &[],
+            false,
+            "furprt skin",
+        )?;
+        let per_mode = [&layers[..], &[0, on, spec][..], &[0, on, spec][..]];
+        for (i, (spv, fin_spv, name)) in [
             (
                 shaders::SHELL_FRAGMENT,
-                &layers[..],
-                "furprt shells (fragment mode)",
+                shaders::SHELL_FIN_FRAGMENT,
+                "fragment mode",
             ),
             (
                 shaders::SHELL_TEXTURE,
-                &[0, on, spec][..],
-                "furprt shells (texture mode)",
+                shaders::SHELL_FIN_TEXTURE,
+                "texture mode",
             ),
-            (
-                shaders::SHELL_FLOOR,
-                &[0, on, spec][..],
-                "furprt shells (floor)",
-            ),
+            (shaders::SHELL_FLOOR, shaders::SHELL_FIN_FLOOR, "floor"),
         ]
         .into_iter()
         .enumerate()
         {
-            if self.modes[i] {
-                self.shell_pipelines[i] =
-                    self.graphics_pipeline(ctx, desc, spv, spec, true, name)?;
+            if !self.modes[i] {
+                continue;
+            }
+            let shaders = [shaders::SHELL_VERT, spv];
+            let name_of = |what: &str| format!("furprt {what} ({name})");
+            self.shell_pipelines[i] =
+                self.graphics_pipeline(ctx, desc, shaders, per_mode[i], true, &name_of("shells"))?;
+            if self.fin_slices.is_some() {
+                let shaders = [shaders::SHELL_FIN_VERT, fin_spv];
+                self.fin_pipelines[i] = self.graphics_pipeline(
+                    ctx,
+                    desc,
+                    shaders,
+                    per_mode[i],
+                    true,
+                    &name_of("fins"),
+                )?;
             }
         }
         if texture {
@@ -482,15 +520,15 @@ impl ShellRenderer {
         &self,
         ctx: &Context,
         desc: &ShellRendererDesc<'_>,
-        frag_spv: &[u8],
+        [vert, frag]: [&[u8]; 2],
         specialization: &[u32],
         blended: bool,
         name: &str,
     ) -> Result<vk::Pipeline> {
         ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name,
-            vert: shaders::SHELL_VERT,
-            frag: frag_spv,
+            vert,
+            frag,
             specialization,
             vertex_bindings: &[],
             vertex_attributes: &[],
@@ -518,7 +556,12 @@ impl ShellRenderer {
         let fields = ("FrameDesc::mode", "ShellRendererDesc::modes");
         resources::check_mode(fields, &self.modes, frame.mode)?;
         let built = self.tangents.as_ref().is_some_and(|t| t.on);
-        resources::check_specular("FrameDesc::specular", built, frame.specular.is_some())
+        resources::check_specular("FrameDesc::specular", built, frame.specular.is_some())?;
+        resources::check_fins(
+            ("FrameDesc::fins", "ShellRendererDesc::fin_slices"),
+            self.fin_slices.is_some(),
+            frame.fins,
+        )
     }
 
     /// Records the density upload (see the recording contract).
@@ -576,11 +619,10 @@ impl ShellRenderer {
             });
         }
         let eye = super::specular::eye_in(frame.view * frame.model);
-        let u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour).with_specular(
-            frame.env,
-            eye,
-            frame.specular.as_ref(),
-        );
+        let mut u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour)
+            .with_specular(frame.env, frame.specular.as_ref());
+        // The fins' view angle and the highlight's view vector.
+        u.eye = eye;
         self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
         if let (Some(c), Mode::Texture | Mode::Fragment) = (&self.clusters, frame.mode) {
             let p = c.projections(frame.env);
@@ -653,6 +695,14 @@ impl ShellRenderer {
     ) -> Result<()> {
         self.check_frame(frame)?;
         let d = &ctx.device;
+        let fins = frame.fins.zip(self.fin_slices).map(|(fade, slices)| {
+            let layout = super::fins::PatchFins {
+                half_extent: frame.half_extent,
+                tile_size: self.tile_size,
+                slices,
+            };
+            (fade, slices, layout)
+        });
         let mut push = ShellPush {
             mvp: (self.clip * frame.proj * frame.view * frame.model).to_cols_array(),
             tile_size: self.tile_size,
@@ -662,7 +712,21 @@ impl ShellRenderer {
             lod_group: lod::group(frame.lod),
             lod_offset: lod::layer_offset(frame.lod, self.dims[2]),
             shells: self.dims[2],
+            fin_fade: fins.map_or(0.0, |f| f.0),
+            fin_slices: fins.map_or(1, |f| f.1),
+            fin_segments: fins.map_or([1, 1], |f| f.2.segments()),
         };
+        // Skin, fins, then the shells over them (docs/fins-lod-shading.md).
+        let mode = Mode::index(frame.mode);
+        let shells = lod::shells_at(frame.lod, self.dims[2]);
+        let mut draws = vec![(self.skin_pipeline, 1, 1)];
+        if let Some((_, _, layout)) = fins {
+            // `count` fits a u32: segments are at most u32::MAX / 4 a side, and a frame's
+            // fins at most what `check_frame`'s limits allow.
+            let count = layout.count().min(u32::MAX as u64) as u32;
+            draws.push((self.fin_pipelines[mode], 0, count));
+        }
+        draws.push((self.shell_pipelines[mode], 0, shells));
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
             set_viewport(d, cmd, extent, frame.viewport);
@@ -674,29 +738,18 @@ impl ShellRenderer {
                 &[self.graphics_sets[frame.frame_slot]],
                 &[],
             );
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.skin_pipeline);
-            d.cmd_push_constants(
-                cmd,
-                self.graphics_layout,
-                stages,
-                0,
-                bytemuck::bytes_of(&push),
-            );
-            d.cmd_draw(cmd, 6, 1, 0, 0);
-            push.is_skin = 0;
-            d.cmd_bind_pipeline(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.shell_pipelines[Mode::index(frame.mode)],
-            );
-            d.cmd_push_constants(
-                cmd,
-                self.graphics_layout,
-                stages,
-                0,
-                bytemuck::bytes_of(&push),
-            );
-            d.cmd_draw(cmd, 6, lod::shells_at(frame.lod, self.dims[2]), 0, 0);
+            for (pipeline, is_skin, instances) in draws {
+                push.is_skin = is_skin;
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                d.cmd_push_constants(
+                    cmd,
+                    self.graphics_layout,
+                    stages,
+                    0,
+                    bytemuck::bytes_of(&push),
+                );
+                d.cmd_draw(cmd, 6, instances, 0, 0);
+            }
         }
         Ok(())
     }
@@ -720,7 +773,8 @@ impl ShellRenderer {
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {
-            for p in std::iter::once(self.skin_pipeline).chain(self.shell_pipelines) {
+            let pipelines = self.shell_pipelines.into_iter().chain(self.fin_pipelines);
+            for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
                 d.destroy_pipeline(p, None);
             }
             d.destroy_pipeline_layout(self.graphics_layout, None);
@@ -729,6 +783,7 @@ impl ShellRenderer {
         }
         self.skin_pipeline = vk::Pipeline::null();
         self.shell_pipelines = [vk::Pipeline::null(); 3];
+        self.fin_pipelines = [vk::Pipeline::null(); 3];
         self.graphics_layout = vk::PipelineLayout::null();
         self.graphics_set_layout = vk::DescriptorSetLayout::null();
         ctx.destroy_descriptor_pool(std::mem::replace(

@@ -23,6 +23,10 @@ pub struct SceneView {
     pub lod: LodView,
     /// `[render.specular]`; `None`: off.
     pub specular: Option<super::Specular>,
+    /// The patch's fins and their fade (`render.fins`, `render.fin_fade`); `None`: none.
+    pub fins: Option<f32>,
+    /// The patch's fins per tile and axis (`render.fin_slices`).
+    pub fin_slices: u32,
 }
 
 /// A scene's level-of-detail rule and what it is applied to.
@@ -61,6 +65,8 @@ impl SceneView {
                 shells: scene.volume.shells,
             },
             specular: super::Specular::from_desc(&scene.render.specular),
+            fins: (scene.render.fins.on(false)).then_some(scene.render.fin_fade as f32),
+            fin_slices: scene.render.fin_slices,
         }
     }
 
@@ -78,6 +84,7 @@ impl SceneView {
             mode,
             lod: self.lod.level(&self.camera, height),
             specular: self.specular,
+            fins: self.fins,
             frame_slot: 0,
         }
     }
@@ -218,7 +225,11 @@ impl MeshView {
                 fur_height,
                 ..patch.lod
             },
-            fins: scene.render.fins.then_some(scene.render.fin_fade as f32),
+            fins: scene
+                .render
+                .fins
+                .on(true)
+                .then_some(scene.render.fin_fade as f32),
             maps: MeshMaps::from_scene(scene, base_dir)?,
             specular: patch.specular,
         }))
@@ -324,6 +335,7 @@ impl SurfaceView {
     ) -> Result<super::Offscreen> {
         let options = super::OffscreenOptions {
             lod_levels: self.lod().rule.max_level(),
+            fin_slices: self.fin_slices(),
             ..options
         };
         super::Offscreen::new_surface(
@@ -336,6 +348,15 @@ impl SurfaceView {
             self.surface(),
             options,
         )
+    }
+
+    /// The patch's fins per tile and axis, if the patch draws fins
+    /// ([`super::ShellRendererDesc::fin_slices`]; a mesh's are in [`Self::surface`]).
+    pub fn fin_slices(&self) -> Option<u32> {
+        match self {
+            SurfaceView::Patch(v) => v.fins.map(|_| v.fin_slices),
+            SurfaceView::Mesh(_) => None,
+        }
     }
 
     /// What a renderer of this view is built on.

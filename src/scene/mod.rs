@@ -92,6 +92,27 @@ impl RenderMode {
     }
 }
 
+/// Whether fins are drawn (`render.fins`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Fins {
+    /// On a mesh, off on the patch.
+    Auto,
+    On,
+    Off,
+}
+
+impl Fins {
+    /// Whether fins are drawn on a mesh (`mesh`) or on the patch.
+    pub fn on(self, mesh: bool) -> bool {
+        match self {
+            Fins::Auto => mesh,
+            Fins::On => true,
+            Fins::Off => false,
+        }
+    }
+}
+
 /// Precision of the transfer texture array the GPU bake writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -239,8 +260,10 @@ pub struct RenderSettings {
     pub repeat: f64,
     /// Shell level of detail (`[render.lod]`).
     pub lod: LodDesc,
-    /// Fins on a mesh's edges (the patch has none yet).
-    pub fins: bool,
+    /// Fins on a mesh's edges and on the patch's grid lines (`auto`: on meshes only).
+    pub fins: Fins,
+    /// The patch's fins per tile and axis.
+    pub fin_slices: u32,
     /// The fins' fade: a fin is opaque at a silhouette and fades out as the nearer of its two
     /// faces turns toward the eye, to 0 at this `|eye · N|`.
     pub fin_fade: f64,
@@ -334,7 +357,8 @@ impl Default for RenderSettings {
             exposure: 6.0,
             repeat: 3.0,
             lod: LodDesc::default(),
-            fins: false,
+            fins: Fins::Auto,
+            fin_slices: 8,
             fin_fade: 0.3,
             value_jitter: 0.0,
             hue_jitter_deg: 0.0,

@@ -90,6 +90,25 @@ impl Scene {
         c.real("render.exposure", r.exposure, 0.0, 1e9)?;
         c.positive("render.repeat", r.repeat, 1e4)?;
         c.real("render.fin_fade", r.fin_fade, 0.0, 1.0)?;
+        c.int("render.fin_slices", r.fin_slices as u64, 1, 4096)?;
+        if self.mesh.kind == super::MeshKind::Patch && r.fins.on(false) {
+            // The patch's fin segments a side (`render::fins::PatchFins::segments`).
+            let (w, h) = (
+                self.volume.width.max(1) as f64,
+                self.volume.height.max(1) as f64,
+            );
+            let segments = r.repeat * r.fin_slices as f64 * w.max(h) / w.min(h);
+            if segments > 4096.0 {
+                return Err(c.field(
+                    "render.fin_slices",
+                    r.fin_slices,
+                    format!(
+                        "repeat × fin_slices × the tile's aspect ratio <= 4096 fin segments a side \
+                         (here {segments:.0})"
+                    ),
+                ));
+            }
+        }
         c.real("render.value_jitter", r.value_jitter, 0.0, 1.0)?;
         c.real("render.hue_jitter_deg", r.hue_jitter_deg, 0.0, 180.0)?;
         c.real("render.specular.exponent", r.specular.exponent, 1.0, 1e4)?;

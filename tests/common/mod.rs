@@ -59,6 +59,8 @@ pub struct MeshShot {
     /// Fur and skin colour.
     pub colours: [[f32; 3]; 2],
     pub fins: Option<f32>,
+    /// The level of detail (needs `options.lod_levels` at least this).
+    pub lod: u32,
 }
 
 /// Renders `shot` of `surface` over `vol` and `t` (f32 storage) at `size × size`, validation
@@ -102,7 +104,7 @@ pub fn shoot_mesh_with(
             fur_colour: shot.colours[0],
             skin_colour: shot.colours[1],
             mode: shot.mode,
-            lod: 0,
+            lod: shot.lod,
             fins: shot.fins,
             specular: None,
             frame_slot: 0,

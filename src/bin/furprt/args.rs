@@ -52,7 +52,8 @@ pub struct ViewArgs {
     /// scene's render.lod).
     #[arg(long, value_name = "LEVEL")]
     pub lod: Option<u32>,
-    /// Fins on a mesh's edges (default: the scene's render.fins).
+    /// Fins on a mesh's edges or the patch's grid lines (default: the scene's render.fins:
+    /// on meshes, off on the patch).
     #[arg(long, value_enum)]
     pub fins: Option<OnOff>,
     /// The strand highlight (default: the scene's render.specular.enabled).
@@ -133,7 +134,10 @@ impl ViewArgs {
             scene.camera.fov_deg = f;
         }
         if let Some(f) = self.fins {
-            scene.render.fins = f == OnOff::On;
+            scene.render.fins = match f {
+                OnOff::On => furprt::scene::Fins::On,
+                OnOff::Off => furprt::scene::Fins::Off,
+            };
         }
         if let Some(s) = self.specular {
             scene.render.specular.enabled = s == OnOff::On;

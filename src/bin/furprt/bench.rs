@@ -220,6 +220,28 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
     };
     eprintln!(
+        "bench: the patch without and with fins ({} per tile and axis), 3 modes, {frames} frames each at {w}×{h} ...",
+        sv.fin_slices
+    );
+    let patch_fins = bench::patch_fins_frames(
+        &ctx,
+        &vol,
+        (&transfer, scene.bake.storage),
+        &sv,
+        &e,
+        [w, h],
+        frames,
+    )?;
+    let mut fins_json = serde_json::Map::new();
+    for (mode, (off, on)) in Mode::ALL.iter().zip(patch_fins) {
+        let key = format!("{mode:?}").to_lowercase();
+        fins_json.insert(
+            key,
+            serde_json::json!({ "off": off, "on": on, "fins_share": (on - off) / on }),
+        );
+    }
+    fins_json.insert("slices".into(), sv.fin_slices.into());
+    eprintln!(
         "bench: the strand highlight off and on, 3 modes, {frames} frames each at {w}×{h} ..."
     );
     let mut surfaces = vec![("patch", render::SurfaceView::Patch(sv.clone()))];
@@ -361,6 +383,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             })).collect::<Vec<_>>(),
             "mesh": mesh_json,
             "specular_frame_ms": specular,
+            "patch_fins_frame_ms": fins_json,
             "target_frame_ms": target_json,
             "start_ms": {
                 "cold": start.cold_ms,
@@ -478,6 +501,13 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             cb.cpca_fragment_ms,
             cb.cpca_fragment_ms / cb.plain_fragment_ms
         );
+        for (mode, (off, on)) in Mode::ALL.iter().zip(patch_fins) {
+            let mode = format!("{mode:?}").to_lowercase();
+            println!(
+                "patch fins, {mode:<8} {off:8.1} ms off, {on:8.1} ms on   (their share of the frame {:.3})",
+                (on - off) / on
+            );
+        }
         for (surface, mode, off, on) in &specular_rows {
             println!(
                 "highlight, {surface:<5} {mode:<8} {off:8.1} ms off, {on:8.1} ms on   (on / off = {:.2})",

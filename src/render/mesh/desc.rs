@@ -192,22 +192,9 @@ impl MeshFrameDesc<'_> {
                 });
             }
         }
-        if let Some(fade) = frame.fins {
-            if !built.fins {
-                return Err(Error::Argument {
-                    field: "MeshFrameDesc::fins",
-                    value: format!("Some({fade})"),
-                    allowed: "None: the renderer was built without fins (MeshRendererDesc::fins)"
-                        .into(),
-                });
-            }
-            if !(fade.is_finite() && (0.0..=1.0).contains(&fade)) {
-                return Err(Error::Argument {
-                    field: "MeshFrameDesc::fins",
-                    value: fade.to_string(),
-                    allowed: "a fade in 0 ..= 1 (of |eye · N|)".into(),
-                });
-            }
+        let fields = ("MeshFrameDesc::fins", "MeshRendererDesc::fins");
+        super::super::resources::check_fins(fields, built.fins, frame.fins)?;
+        if frame.fins.is_some() {
             let l = built.layout;
             for (field, s, stride) in [
                 (

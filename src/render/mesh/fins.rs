@@ -3,11 +3,12 @@
 //! transfer as the shells (`shaders/mesh_fin.vert`, `mesh_fin.frag`; no geometry shader).
 //!
 //! A fin's opacity comes from its two faces' `d = eye · N` ([`fin_opacity`], twin of
-//! `fin_opacity` in `shaders/mesh_fin.vert`): 1 at a true silhouette (the signs differ), else
+//! `fin_opacity` in `shaders/include/fin.glsl`): 1 at a true silhouette (the signs differ), else
 //! falling linearly from 1 to 0 as `min |d|` grows from 0 to `fade`, so fins fade in before the
 //! silhouette instead of popping; a boundary edge has one face and uses its `|d|`. A fin of
-//! opacity 0 is collapsed in the vertex shader (no fragments). Fins are drawn after the
-//! shells, blended, depth-tested without depth writes ([docs/fins-lod-shading.md]).
+//! opacity 0 is collapsed in the vertex shader (no fragments). Fins are drawn after the skin
+//! and before the shells, blended, depth-tested without depth writes
+//! ([docs/fins-lod-shading.md]).
 //!
 //! [docs/fins-lod-shading.md]: ../../../docs/fins-lod-shading.md
 
@@ -18,36 +19,7 @@ use crate::error::Result;
 use crate::gpu::memory::Buffer;
 use crate::gpu::Context;
 use crate::mesh::edges::{self, Edge, NO_FACE};
-
-/// The opacity of a fin whose faces see the eye at `d0` and `d1` (`None`: a boundary edge),
-/// fading over `fade` (`0`: only silhouettes and exactly edge-on faces).
-pub fn fin_opacity(d0: f32, d1: Option<f32>, fade: f32) -> f32 {
-    if let Some(d1) = d1 {
-        if d0 * d1 <= 0.0 {
-            return 1.0;
-        }
-    }
-    let m = d1.map_or(d0.abs(), |d1| d0.abs().min(d1.abs()));
-    if fade > 0.0 {
-        (1.0 - m / fade).clamp(0.0, 1.0)
-    } else if m == 0.0 {
-        1.0
-    } else {
-        0.0
-    }
-}
-
-/// `eye · N` of the face `p0 p1 p2` (counter-clockwise front), seen from `eye` at the edge's
-/// midpoint `mid`; a degenerate face counts as facing the eye.
-pub fn face_dot(eye_dir: Vec3, p0: Vec3, p1: Vec3, p2: Vec3) -> f32 {
-    let n = (p1 - p0).cross(p2 - p0);
-    let len = n.length();
-    if len > 1e-30 {
-        eye_dir.dot(n) / len
-    } else {
-        1.0
-    }
-}
+pub use crate::render::fins::{face_dot, fin_opacity};
 
 /// The opacity of `edge`'s fin over `positions` (world space) seen from `eye`.
 pub fn edge_opacity(eye: Vec3, positions: &[Vec3], edge: &Edge, fade: f32) -> f32 {

@@ -657,36 +657,47 @@ impl MeshRenderer {
                 m.index.offset,
                 self.vertex_layout.index_type,
             );
-            for (pipeline, is_skin, instances) in [
-                (self.skin_pipeline, 1, 1),
+            let group = lod::group(frame.lod);
+            let lod_offset = lod::layer_offset(frame.lod, self.shells);
+            // Skin, fins, then the shells over them (docs/fins-lod-shading.md: a fin stands
+            // in the middle of the fur a grazing ray crosses, and the shells in front of it
+            // must cover its root).
+            let fins = frame.fins.zip(self.fins.as_ref());
+            let shells = lod::shells_at(frame.lod, self.shells);
+            let draws = [
+                (self.skin_pipeline, 1, 0.0, Some((1, true))),
+                match fins {
+                    Some((fade, f)) => {
+                        let pipeline = self.fin_pipelines[Mode::index(frame.mode)];
+                        (pipeline, 0, fade, (f.count > 0).then_some((f.count, false)))
+                    }
+                    None => (vk::Pipeline::null(), 0, 0.0, None),
+                },
                 (
                     self.shell_pipelines[Mode::index(frame.mode)],
                     0,
-                    lod::shells_at(frame.lod, self.shells),
+                    0.0,
+                    Some((shells, true)),
                 ),
-            ] {
+            ];
+            for (pipeline, is_skin, fin_fade, draw) in draws {
+                // Not `indexed`: the fins' instanced quads, pulled from storage buffers.
+                let Some((instances, indexed)) = draw else {
+                    continue;
+                };
                 let push = MeshPush {
                     is_skin,
-                    lod_group: lod::group(frame.lod),
-                    lod_offset: lod::layer_offset(frame.lod, self.shells),
-                    fin_fade: 0.0,
+                    lod_group: group,
+                    lod_offset,
+                    fin_fade,
                 };
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw_indexed(cmd, m.index_count, instances, 0, 0, 0);
-            }
-            // Fins last, over the shells (docs/fins-lod-shading.md).
-            if let (Some(fade), Some(f)) = (frame.fins, &self.fins) {
-                let push = MeshPush {
-                    is_skin: 0,
-                    lod_group: 1,
-                    lod_offset: 0,
-                    fin_fade: fade,
-                };
-                let pipeline = self.fin_pipelines[Mode::index(frame.mode)];
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 6, f.count, 0, 0);
+                if indexed {
+                    d.cmd_draw_indexed(cmd, m.index_count, instances, 0, 0, 0);
+                } else {
+                    d.cmd_draw(cmd, 6, instances, 0, 0);
+                }
             }
         }
         Ok(())

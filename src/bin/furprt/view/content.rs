@@ -113,6 +113,7 @@ fn build(
                     tint: extras.tint.as_ref(),
                     tangents: extras.tangents.as_ref(),
                     compressed: compressed.as_ref(),
+                    fin_slices: surface.fin_slices(),
                 },
                 surface: surf,
             },
