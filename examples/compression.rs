@@ -3,7 +3,8 @@
 //! uses (the exact march over 16384 directions, no SH), with the values stored per voxel and
 //! the CPU times of the compression and of one frame's light. A Markdown table on stdout
 //! (docs/compression.md). Then whether a band count per shell would store less at the same
-//! error (module note in [`per_shell`]).
+//! error (module note in [`per_shell`]), and the same for a weight count per shell
+//! ([`per_shell_weights`]) and for clusters found shell by shell ([`per_shell_clusters`]).
 //!
 //! `cargo run --release --example compression -- [SCENE.toml]`
 
@@ -37,6 +38,7 @@ fn main() -> Result<()> {
     println!("| form | values per voxel | light rel. RMSE | compression | frame light (CPU) |");
     println!("|---|---|---|---|---|");
     let mut eight = None;
+    let mut five = None;
     for bands in [5usize, 8] {
         scene.bake.bands = bands as u32;
         let desc = BakeDesc::from_scene(&scene)?;
@@ -53,12 +55,13 @@ fn main() -> Result<()> {
         );
         if bands == 8 {
             eight = Some((t, e));
+        } else {
+            five = Some((t, e));
         }
     }
     let Some((t, e)) = eight else {
         return Ok(());
     };
-    per_shell(&t, &e, &truth);
     let mut runs: Vec<(usize, usize, usize)> = vec![];
     for clusters in [16, 64, 256] {
         for weights in [8, 16, 24, 31] {
@@ -96,6 +99,18 @@ fn main() -> Result<()> {
             took / 1e3
         );
     }
+    per_shell(&t, &e, &truth);
+    per_shell_weights(&t, &e, &truth, scene.seed)?;
+    per_shell_clusters(&t, &e, &truth, scene.seed)?;
+    println!();
+    println!(
+        "| bands | compress.shell_tolerance | values per voxel (whole layers) | light rel. RMSE |"
+    );
+    println!("|---|---|---|---|");
+    if let Some((t5, e5)) = &five {
+        shell_rule(t5, e5, &truth);
+    }
+    shell_rule(&t, &e, &truth);
     Ok(())
 }
 
@@ -174,5 +189,169 @@ fn per_shell(t: &furprt::bake::Transfer, e: &[f64], truth: &[f64]) {
                 100.0 * values / cost(b) as f64
             );
         }
+    }
+}
+
+/// The cheapest per-shell choice at no more error than one choice for all: `err[s][o]` is
+/// shell `s`'s squared light error at option `o`, `cost(o)` its stored values per voxel; for
+/// each Lagrange multiplier every shell picks the option minimising error plus `λ·cost`. Per
+/// option `o` for all: `(o, its values, its rel. RMSE, the per-shell values, the per-shell
+/// picks)`.
+fn lagrange_frontier(
+    err: &[Vec<f64>],
+    den: f64,
+    cost: &dyn Fn(usize) -> usize,
+    options: std::ops::RangeInclusive<usize>,
+) -> Vec<(usize, usize, f64, f64, Vec<usize>)> {
+    let shells = err.len() as f64;
+    let mut front: Vec<(f64, f64, Vec<usize>)> = vec![];
+    let mut lambda = 1e-12;
+    while lambda < 1e6 {
+        let pick: Vec<usize> = err
+            .iter()
+            .map(|r| {
+                options
+                    .clone()
+                    .min_by(|&a, &b| {
+                        let f = |o: usize| r[o] / den + lambda * cost(o) as f64;
+                        f(a).total_cmp(&f(b))
+                    })
+                    .unwrap_or(*options.end())
+            })
+            .collect();
+        let values = pick.iter().map(|&o| cost(o)).sum::<usize>() as f64 / shells;
+        let e2: f64 = pick.iter().zip(err).map(|(&o, r)| r[o]).sum();
+        front.push((values, (e2 / den).sqrt(), pick));
+        lambda *= 1.25;
+    }
+    options
+        .filter_map(|o| {
+            let g = (err.iter().map(|r| r[o]).sum::<f64>() / den).sqrt();
+            let best = front
+                .iter()
+                .filter(|f| f.1 <= g * (1.0 + 1e-9))
+                .min_by(|a, b| a.0.total_cmp(&b.0))?;
+            Some((o, cost(o), g, best.0, best.2.clone()))
+        })
+        .collect()
+}
+
+/// Per-shell weight counts `M_s` over one set of 16 clusters: the PCA bases are nested (the
+/// first `M_s` vectors of the 31-vector basis are the `M_s` basis), so one compression with
+/// `M = 31` gives every shell's light error at every `M_s`, at `4·ceil((M_s + 1)/4)` stored
+/// values per voxel (whole layers).
+fn per_shell_weights(
+    t: &furprt::bake::Transfer,
+    e: &[f64],
+    truth: &[f64],
+    seed: u64,
+) -> anyhow::Result<()> {
+    let full = 31;
+    let c = compress(
+        t,
+        &CpcaDesc {
+            clusters: 16,
+            weights: full,
+            iterations: 20,
+            refine: 0,
+            seed,
+        },
+    )?;
+    let proj: Vec<f64> = (0..c.clusters)
+        .flat_map(|k| (0..=full).map(move |j| (k, j)))
+        .map(|(k, j)| c.table.row(k, j).iter().zip(e).map(|(x, y)| x * y).sum())
+        .collect();
+    let plane = t.width * t.height;
+    let den: f64 = truth.iter().map(|g| g * g).sum();
+    let err: Vec<Vec<f64>> = (0..t.shells)
+        .map(|s| {
+            let mut by_m = vec![0.0; full + 1];
+            for p in 0..plane {
+                let v = s * plane + p;
+                let k = c.ids[v] as usize;
+                let mut light = proj[k * (full + 1)];
+                by_m[0] += (light - truth[v]).powi(2);
+                for j in 0..full {
+                    light += c.w[v * full + j] * proj[k * (full + 1) + j + 1];
+                    by_m[j + 1] += (light - truth[v]).powi(2);
+                }
+            }
+            by_m
+        })
+        .collect();
+    let cost = |m: usize| 4 * (m + 1).div_ceil(4);
+    println!();
+    println!("| CPCA 16 × M for all | values per voxel | light rel. RMSE | per-shell M at no more error: values per voxel |");
+    println!("|---|---|---|---|");
+    for (m, values, g, per, _) in lagrange_frontier(&err, den, &cost, 0..=full) {
+        if [3, 7, 11, 15, 23, 31].contains(&m) {
+            println!(
+                "| {m} | {values} | {g:.4} | {per:.1} ({:.0} %) |",
+                100.0 * per / values as f64
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Clusters found shell by shell (each shell's voxels compressed on their own, `C_s` clusters
+/// each) against clusters over the whole volume, at the same total cluster count and the same
+/// `M`: whether the sparse tips and the dense undercoat want clusters of their own.
+fn per_shell_clusters(
+    t: &furprt::bake::Transfer,
+    e: &[f64],
+    truth: &[f64],
+    seed: u64,
+) -> anyhow::Result<()> {
+    let plane = t.width * t.height;
+    let k = t.num_coeffs();
+    let desc = |clusters, weights| CpcaDesc {
+        clusters,
+        weights,
+        iterations: 20,
+        refine: 0,
+        seed,
+    };
+    println!();
+    println!("| M | clusters over the volume | light rel. RMSE | clusters per shell (total) | light rel. RMSE |");
+    println!("|---|---|---|---|---|");
+    for weights in [8, 16] {
+        for per in [1usize, 2, 8] {
+            let total = per * t.shells;
+            let whole = compress(t, &desc(total, weights))?.light(e);
+            let mut shelled = Vec::with_capacity(truth.len());
+            for s in 0..t.shells {
+                let one = furprt::bake::Transfer {
+                    width: t.width,
+                    height: t.height,
+                    shells: 1,
+                    bands: t.bands,
+                    data: t.data[s * plane * k..(s + 1) * plane * k].to_vec(),
+                };
+                shelled.extend(compress(&one, &desc(per, weights))?.light(e));
+            }
+            println!(
+                "| {weights} | {total} | {:.4} | {per} ({total}) | {:.4} |",
+                rel_rmse(&whole, truth),
+                rel_rmse(&shelled, truth)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The rule `[compress] shell_tolerance` applies (`transfer::ShellBands::choose`, against the
+/// bake's own full bands, no ground truth): its stored values and its error against the
+/// ground truth, at a few tolerances.
+fn shell_rule(t: &furprt::bake::Transfer, e: &[f64], truth: &[f64]) {
+    for tol in [0.0, 0.005, 0.01, 0.02, 0.05] {
+        let b = furprt::transfer::ShellBands::choose(t, e, tol);
+        let light = b.truncate(t).light(e);
+        println!(
+            "| {} | {tol} | {:.1} | {:.4} |",
+            t.bands,
+            b.values_per_voxel(),
+            rel_rmse(&light, truth)
+        );
     }
 }

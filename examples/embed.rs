@@ -65,6 +65,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             compressed: None,
             // No fins: the host sees the patch from above.
             fin_slices: None,
+            shell_bands: None,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;

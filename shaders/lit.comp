@@ -9,9 +9,11 @@
 // (constant 3; src/compress/) the array holds per voxel its cluster id (layer 0, x) and M
 // weights, and the light is the same dot product against the cluster's projections
 // cluster_e (m.e, b_1.e, ...; the host writes them each frame), the id's slot counting 1.
+// With PER_SHELL (constant 4) each shell reads its own layers from the shell table.
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
+#define TRANSFER_SHELL_TABLE 5
 #include "shell_io.glsl"
 #include "transfer_layout.glsl"
 #include "strand.glsl"
@@ -25,6 +27,7 @@ layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
 
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
 layout(constant_id = 3) const bool COMPRESSED = false;
+layout(constant_id = 4) const bool PER_SHELL = false; // the shell table (transfer_layout.glsl)
 layout(std430, set = 0, binding = 4) readonly buffer Clusters { vec4 cluster_e[]; };
 layout(push_constant) uniform LitPush {
     uint lod_group;   // shells per drawn shell (1: every shell)
@@ -41,10 +44,20 @@ void main() {
     float light = 0.0;
     float shadowed = 0.0;
     // The shell's first layer, fetched once: with COMPRESSED its x is the cluster id.
-    vec4 first = texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, 0u))), 0);
+    uint base = transfer_layer(v.z, LAYERS, 0u);
+    uint count = LAYERS;
+    if (PER_SHELL) {
+        uvec2 row = shell_table[v.z];
+        base = row.x;
+        count = row.y;
+    }
+    vec4 first = texelFetch(transfer_tex, ivec3(p, int(base)), 0);
     uint cluster = COMPRESSED ? uint(first.x + 0.5) : 0u;
     [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-        vec4 t = j == 0u ? first : texelFetch(transfer_tex, ivec3(p, int(transfer_layer(v.z, LAYERS, j))), 0);
+        if (j >= count) {
+            break;
+        }
+        vec4 t = j == 0u ? first : texelFetch(transfer_tex, ivec3(p, int(base + j)), 0);
         vec4 e = frame.e[j];
         if (COMPRESSED) {
             e = cluster_e[cluster * LAYERS + j];

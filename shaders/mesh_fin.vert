@@ -36,9 +36,9 @@ vec3 world(uint v) {
 
 void main() {
     uvec4 f = fins[gl_InstanceIndex];
-    // Two triangles (0,1,2) (2,1,3) over the corners (along, up): (0,0) (1,0) (0,1) (1,1).
-    const uint order[6] = uint[](0u, 1u, 2u, 2u, 1u, 3u);
-    uint corner = order[gl_VertexIndex];
+    // A strip of the corners (along, up): (0,0) (1,0) (0,1) (1,1), the triangles (0,1,2) and
+    // (1,2,3) (the same diagonal as a list's (0,1,2) (2,1,3)).
+    uint corner = uint(gl_VertexIndex);
     uint v = (corner & 1u) == 0u ? f.x : f.y;
     float up = float(corner >> 1u);
     vec3 pa = world(f.x);

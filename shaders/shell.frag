@@ -16,7 +16,8 @@
 // the bilinear filter would blend, lights each exactly as lit.comp does (the cluster's
 // projections cluster_e against the stored values, the id's slot counting 1), and blends the
 // four lights with the filter's weights. The light is linear in the transfer, so this is the
-// bilinear filter of the reconstructed transfer, lit.
+// bilinear filter of the reconstructed transfer, lit. With PER_SHELL (constant 4, fragment
+// mode) each shell reads its own layers from the shell table (transfer_layout.glsl).
 // With FIN (shell_fin.vert) the fragment is on a fin: it shows the voxels of shell
 // s = floor(height * S) (at a level of detail, the light shell of s's group, with that shell's
 // own density: a fin is crossed sideways, one voxel at a time), its alpha times the fin's
@@ -24,6 +25,9 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
+#if MODE == MODE_FRAGMENT
+#define TRANSFER_SHELL_TABLE 7
+#endif
 #include "transfer_layout.glsl"
 #include "lod.glsl"
 #include "tint.glsl"
@@ -47,6 +51,7 @@ layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the h
 #if MODE == MODE_FRAGMENT
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
 layout(constant_id = 3) const bool COMPRESSED = false;
+layout(constant_id = 4) const bool PER_SHELL = false; // the shell table (transfer_layout.glsl)
 layout(std430, set = 0, binding = 6) readonly buffer Clusters { vec4 cluster_e[]; };
 
 // The light of texel p of shell s of the compressed form (the repeat wrap already applied).
@@ -101,8 +106,19 @@ void main() {
     if (COMPRESSED) {
         light = compressed_bilinear(tile_uv, shell);
     } else {
+        uint base = transfer_layer(shell, LAYERS, 0u);
+        uint count = LAYERS;
+        if (PER_SHELL) {
+            uvec2 row = shell_table[shell];
+            base = row.x;
+            count = row.y;
+        }
         [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
-            vec4 t = texture(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, LAYERS, j))));
+            if (j >= count) {
+                break;
+            }
+            // Explicit level 0: `count` varies per fragment on a fin (the array has one level).
+            vec4 t = textureLod(transfer_tex, vec3(tile_uv, float(base + j)), 0.0);
             light += dot(frame.e[j], t);
             if (SPECULAR) {
                 shadowed += dot(frame.ye[j], t);

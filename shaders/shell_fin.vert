@@ -34,9 +34,9 @@ void main() {
     float a0 = -h + float(seg) * s_along;
     float a1 = min(a0 + s_along, h);
     float c = line == lines ? h : min(-h + float(line) * s_across, h);
-    // Two triangles (0,1,2) (2,1,3) over the corners (along, up): (0,0) (1,0) (0,1) (1,1).
-    const uint order[6] = uint[](0u, 1u, 2u, 2u, 1u, 3u);
-    uint corner = order[gl_VertexIndex];
+    // A strip of the corners (along, up): (0,0) (1,0) (0,1) (1,1), the triangles (0,1,2) and
+    // (1,2,3) (the same diagonal as a list's (0,1,2) (2,1,3)).
+    uint corner = uint(gl_VertexIndex);
     float a = (corner & 1u) == 0u ? a0 : a1;
     float up = float(corner >> 1u);
     float am = 0.5 * (a0 + a1);

@@ -208,6 +208,64 @@ pub fn patch_fins_frames(
     Ok([0, 1, 2].map(|m| (t[2 * m], t[2 * m + 1])))
 }
 
+/// The patch's frame drawing per-shell band counts ([`crate::transfer::ShellBands`], chosen
+/// for `env` within `tolerance`) against the plain transfer: the counts, and per mode
+/// (fragment, texture) `(plain, per-shell)` median GPU ms over `frames` frames (after 2
+/// untimed), alternating frame by frame.
+#[allow(clippy::too_many_arguments)]
+pub fn shell_bands_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &crate::render::SceneView,
+    env: &[f64],
+    tolerance: f64,
+    size: [u32; 2],
+    frames: u32,
+) -> Result<(crate::transfer::ShellBands, [(f64, f64); 2])> {
+    use crate::render::FrameDesc;
+    let bands = crate::transfer::ShellBands::choose(transfer, env, tolerance);
+    let modes = [Mode::Fragment, Mode::Texture];
+    let mut offs = vec![];
+    let built = (|| -> Result<()> {
+        for b in [None, Some(&bands)] {
+            let options = crate::render::OffscreenOptions {
+                shell_bands: b,
+                ..Default::default()
+            };
+            let (t, s) = (transfer, storage);
+            offs.push(Offscreen::new_surface(
+                ctx,
+                vol,
+                t,
+                s,
+                size,
+                &modes,
+                Surface::Patch,
+                options,
+            )?);
+        }
+        Ok(())
+    })();
+    // Case 2m + k: mode m of `modes`, plain (k = 0) or per-shell (1).
+    let timed = built.and_then(|()| {
+        alternate(frames, 4, |c| {
+            let (mode, k) = (modes[c / 2], c % 2);
+            let f = FrameDesc {
+                lod: 0,
+                specular: None,
+                fins: None,
+                ..view.frame(env, mode, size[0], size[1])
+            };
+            Ok(offs[k].render(ctx, &f, false)?.0)
+        })
+    });
+    let destroyed = destroy_all(ctx, offs);
+    let t = timed?;
+    destroyed?;
+    Ok((bands, [(t[0], t[1]), (t[2], t[3])]))
+}
+
 /// Untimed rounds before the timed ones of an alternating comparison ([`alternate`]).
 const WARM_UP: u32 = 2;
 

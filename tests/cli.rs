@@ -891,6 +891,56 @@ fn render_draws_the_compressed_transfer() {
     );
 }
 
+/// `[compress] shell_tolerance` renders per-shell band counts: the line on stderr names the
+/// stored values, the image is within a few times the tolerance of the plain one and not equal
+/// to it, and a tolerance out of range is one line naming the field.
+#[test]
+fn render_draws_per_shell_band_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let render = |extra: &str, name: &str| {
+        let scene = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, format!("{SMALL}{extra}")).unwrap();
+        let exr = dir.path().join(format!("{name}.exr"));
+        let out = furprt_env(
+            &[
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                exr.to_str().unwrap(),
+                "--width",
+                "48",
+                "--height",
+                "40",
+                "--validate",
+            ],
+            &cache,
+        );
+        (out, exr)
+    };
+    let image = |p: &Path| furprt::light::Probe::load(p).unwrap().data;
+    let (out, plain) = render("", "plain");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (out, per) = render("[compress]\nshell_tolerance = 0.05\n", "per");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("per-shell bands within 0.05"), "{err}");
+    let (p, q) = (image(&plain), image(&per));
+    let num: f32 = p.iter().zip(&q).map(|(x, y)| (x - y).powi(2)).sum();
+    let rel = (num / p.iter().map(|y| y * y).sum::<f32>()).sqrt();
+    println!("per-shell bands within 0.05: {rel:.2e} from the plain image");
+    assert!(rel > 0.0 && rel < 0.1, "{rel}");
+    let (out, _) = render("[compress]\nshell_tolerance = 2.0\n", "bad");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("compress.shell_tolerance"), "{err}");
+}
+
 /// A scene with `[compress] method = "cpca"` bakes to the compressed layout: the file holds the
 /// library's compression of the same bake (ids exact, weights and table as f32), reads back to
 /// the same light to f32 rounding, is the same bytes when written again, and is refused by the

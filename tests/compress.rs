@@ -156,3 +156,56 @@ fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
         assert!(worst < bound, "{mode:?} {storage:?} level {level}: {worst}");
     }
 }
+
+/// On a mesh a compressed transfer is drawn as its reconstruction (`Offscreen` uploads
+/// `Compressed::reconstruct`): the frame equals the reconstruction's bit for bit, and differs
+/// from the uncompressed transfer's (2 clusters, no weights: each voxel its cluster's mean).
+#[test]
+fn a_mesh_draws_the_reconstruction_of_a_compressed_transfer() {
+    use furprt::render::{Camera, MeshSurface, Mode, OffscreenOptions, Surface};
+    let mut scene = common::small_fur(8, 8, 8, 16);
+    scene.bake.bands = 1;
+    let vol = DensityVolume::from_scene(&scene);
+    let desc = BakeDesc::from_scene(&scene).unwrap();
+    let t = bake_cpu(&vol, &desc, &|_| {}).unwrap();
+    let c = compress(
+        &t,
+        &CpcaDesc {
+            clusters: 2,
+            weights: 0,
+            iterations: 20,
+            refine: 0,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    let r = c.reconstruct();
+    let plane = furprt::mesh::Mesh::plane(4.0, 2).unwrap();
+    let surface = Surface::Mesh(MeshSurface {
+        mesh: &plane,
+        uv_repeat: [1.0, 1.0],
+        fins: false,
+        maps: Default::default(),
+    });
+    let shot = common::MeshShot {
+        camera: Camera {
+            position: glam::Vec3::new(0.0, -6.0, 9.0),
+            target: glam::Vec3::ZERO,
+            fov_deg: 50.0,
+        },
+        mode: Mode::Texture,
+        fur_height: 2.0,
+        colours: [[1.0; 3], [0.0; 3]],
+        fins: None,
+        lod: 0,
+    };
+    let options = OffscreenOptions {
+        compressed: Some(&c),
+        ..Default::default()
+    };
+    let compressed = common::shoot_mesh_with(&vol, &t, surface, 32, &shot, options);
+    let reconstructed = common::shoot_mesh(&vol, &r, surface, 32, &shot);
+    let plain = common::shoot_mesh(&vol, &t, surface, 32, &shot);
+    assert!(compressed.rgba == reconstructed.rgba);
+    assert!(compressed.rgba != plain.rgba);
+}

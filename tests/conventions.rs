@@ -425,6 +425,7 @@ fn an_unsupported_target_is_refused_before_anything_is_allocated() {
                 tangents: None,
                 compressed: None,
                 fin_slices: None,
+                shell_bands: None,
             };
             let refused = furprt::render::ShellRenderer::new(ctx, &desc);
             assert!(refused.is_err());

@@ -86,29 +86,7 @@ fn a_fin_draws_the_light_and_density_of_the_voxels_it_shows() {
     let plane = Mesh::plane(4.0, 1).unwrap();
     for mode in Mode::ALL {
         let f = shoot(&edge_on(), mode, Some(0.3), &plane);
-        let mut worst = 0.0f64;
-        let mut rows = 0;
-        for r in 0..SIZE {
-            let z = -0.5 + (r as f64 + 0.5) / 12.0;
-            // Image rows run top-down.
-            let row = SIZE - 1 - r;
-            let px = &f.rgba[(row * SIZE * 4) as usize..((row + 1) * SIZE * 4) as usize];
-            let want = if (0.0..FUR as f64).contains(&z) {
-                let s = (z / FUR as f64 * S as f64).floor() as usize;
-                let c = match mode {
-                    Mode::Floor => 1.0,
-                    _ => shell_light(s) / (4.0 * std::f64::consts::PI),
-                };
-                rows += 1;
-                c * (1.0 - (1.0 - shell_density(s) as f64).powi(3))
-            } else {
-                0.0
-            };
-            for p in px.chunks_exact(4) {
-                let d = (p[0] as f64 - want).abs() / want.max(1e-3);
-                worst = worst.max(d);
-            }
-        }
+        let (rows, worst) = edge_on_rows(&f, mode, 3, 0);
         eprintln!("{mode:?}: {rows} rows of fins, worst relative difference {worst:.1e}");
         assert_eq!(rows, 48);
         assert!(worst < 4.0 * 2f64.powi(-10), "{mode:?}: {worst}");

@@ -366,6 +366,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 tangents: None,
                 compressed: None,
                 fin_slices: None,
+                shell_bands: None,
             },
         )
         .unwrap();

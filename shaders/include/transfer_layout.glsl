@@ -12,4 +12,11 @@
 uint transfer_layer(uint s, uint layers, uint j) {
     return s * layers + j;
 }
+
+// Per-shell band counts (src/transfer/shell_bands.rs): shell s keeps table[s].y layers from
+// layer table[s].x, the channels past its coefficients 0. A shader with PER_SHELL declares the
+// table and loops j < table[s].y; without, shell s has `layers` layers from s * layers.
+#ifdef TRANSFER_SHELL_TABLE
+layout(std430, set = 0, binding = TRANSFER_SHELL_TABLE) readonly buffer ShellTable { uvec2 shell_table[]; };
+#endif
 #endif

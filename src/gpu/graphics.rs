@@ -201,6 +201,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub specialization: &'a [u32],
     pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
     pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    /// `TRIANGLE_LIST`, or `TRIANGLE_STRIP` for quads drawn as 4 vertices.
+    pub topology: vk::PrimitiveTopology,
     /// Faces culled; front faces wind counter-clockwise in the framebuffer.
     pub cull: vk::CullModeFlags,
     /// Blend (or with [`TargetDesc::alpha_to_coverage`], write coverage from alpha) and test
@@ -296,8 +298,7 @@ impl Context {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(desc.vertex_bindings)
             .vertex_attribute_descriptions(desc.vertex_attributes);
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
         let viewport = vk::PipelineViewportStateCreateInfo::default()
             .viewport_count(1)
             .scissor_count(1);

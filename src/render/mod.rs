@@ -74,7 +74,8 @@ pub struct OffscreenOptions<'a> {
     /// Hair tangents for the strand highlight ([`ShellRendererDesc::tangents`]).
     pub tangents: Option<&'a crate::fur::TangentVolume>,
     /// Draw this compressed form of the transfer instead ([`ShellRendererDesc::compressed`];
-    /// the transfer given then only sizes the renderer).
+    /// the transfer given then only sizes the renderer). A mesh draws its reconstruction
+    /// (`Compressed::reconstruct`, uploaded as a plain transfer).
     pub compressed: Option<&'a crate::compress::Compressed>,
     /// The depth convention of the target (reverse-Z: the frames' projections are followed
     /// by [`reverse_z`], as a reverse-Z host's would be built).
@@ -88,6 +89,9 @@ pub struct OffscreenOptions<'a> {
     /// The patch's fins per tile and axis ([`ShellRendererDesc::fin_slices`]; a mesh's are
     /// [`MeshSurface::fins`]).
     pub fin_slices: Option<u32>,
+    /// Per-shell band counts ([`ShellRendererDesc::shell_bands`]); a mesh draws the truncated
+    /// transfer (`ShellBands::truncate`) in the plain layout.
+    pub shell_bands: Option<&'a crate::transfer::ShellBands>,
 }
 
 /// The clip-space change from forward depth to reverse-Z: `z' = w − z`, so NDC depth
@@ -239,9 +243,26 @@ impl Offscreen {
         // Before anything is allocated.
         self.target.check(ctx)?;
         let samples = self.target.samples;
-        let transfer = match options.compressed {
-            Some(c) => TransferArray::compressed(ctx, c, storage)?,
-            None => TransferArray::new(ctx, t, storage)?,
+        // A mesh draws a compressed transfer's reconstruction (docs/compression.md, "On
+        // meshes"): its per-point frame would need every cluster's projections per point.
+        // So does it per-shell band counts' truncation.
+        let reconstructed;
+        let mesh = matches!(surface, Surface::Mesh(_));
+        let (t, compressed, shell_bands) = match (options.compressed, options.shell_bands) {
+            (Some(c), _) if mesh => {
+                reconstructed = c.reconstruct();
+                (&reconstructed, None, None)
+            }
+            (None, Some(b)) if mesh => {
+                reconstructed = b.truncate(t);
+                (&reconstructed, None, None)
+            }
+            (c, b) => (t, c, b),
+        };
+        let transfer = match (compressed, shell_bands) {
+            (Some(c), _) => TransferArray::compressed(ctx, c, storage)?,
+            (None, Some(b)) => TransferArray::per_shell(ctx, t, b, storage)?,
+            (None, None) => TransferArray::new(ctx, t, storage)?,
         };
         let view = transfer.view();
         self.transfer = Some(transfer);
@@ -306,7 +327,8 @@ impl Offscreen {
                     lod_levels: options.lod_levels,
                     tint: options.tint,
                     tangents: options.tangents,
-                    compressed: options.compressed,
+                    compressed,
+                    shell_bands,
                     fin_slices: options.fin_slices,
                 },
                 surface,

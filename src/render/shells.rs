@@ -82,6 +82,10 @@ pub struct ShellRendererDesc<'a> {
     /// frame: per voxel in texture mode, per fragment from the four texels the bilinear filter
     /// would blend in fragment mode (cluster ids cannot be filtered). No highlight.
     pub compressed: Option<&'a crate::compress::Compressed>,
+    /// Per-shell band counts: `transfer_view` is then in their layout
+    /// ([`crate::transfer::ShellBands`], [`super::TransferArray::per_shell`]), each shell's
+    /// loops running over its own layers. Not with `compressed`.
+    pub shell_bands: Option<&'a crate::transfer::ShellBands>,
     /// The patch's fins, this many per tile and axis ([`super::fins`],
     /// `1 ..= MAX_FIN_SLICES`); `None`: none are built. (A mesh's fins are
     /// `MeshSurface::fins`.)
@@ -152,6 +156,10 @@ pub struct ShellRenderer {
     /// written, `Quirks`).
     clusters: Option<crate::compress::ClusterTable>,
     cluster_buffers: Vec<Buffer>,
+    /// Per shell its first transfer layer and layer count (`transfer_layout.glsl`; a 16-byte
+    /// placeholder without per-shell bands: every binding is written).
+    shell_table: Option<Buffer>,
+    per_shell: bool,
 }
 
 /// Refuses a compressed transfer the renderer cannot draw: of other bands, or with a highlight.
@@ -210,6 +218,16 @@ impl ShellRenderer {
         if let Some(c) = desc.compressed {
             check_compressed(desc, c)?;
         }
+        if let Some(b) = desc.shell_bands {
+            b.check(vol.shells, desc.bands)?;
+            if desc.compressed.is_some() {
+                return Err(Error::Argument {
+                    field: "ShellRendererDesc::shell_bands",
+                    value: "with a compressed transfer".into(),
+                    allowed: "None with `compressed`".into(),
+                });
+            }
+        }
         if vol.shells as u64 > ctx.limits().max_image_array_layers as u64 {
             return Err(Error::DeviceLimit {
                 field: "volume.shells".into(),
@@ -249,6 +267,8 @@ impl ShellRenderer {
             tangents: None,
             clusters: desc.compressed.map(|c| c.table.clone()),
             cluster_buffers: vec![],
+            shell_table: None,
+            per_shell: desc.shell_bands.is_some_and(|b| !b.is_uniform()),
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -313,6 +333,7 @@ impl ShellRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
+            (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
         ];
         self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
         self.graphics_layout = ctx.create_pipeline_layout(
@@ -331,12 +352,14 @@ impl ShellRenderer {
             .compressed
             .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
         let compressed = self.clusters.is_some() as u32;
-        // LAYERS, TINT, SPECULAR, COMPRESSED (fragment mode and lit.comp).
+        let per_shell = self.per_shell as u32;
+        // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp).
         let layers = [
             crate::transfer::layers_per_shell(stored) as u32,
             on,
             spec,
             compressed,
+            per_shell,
         ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
@@ -394,11 +417,12 @@ impl ShellRenderer {
                     T::STORAGE_IMAGE,
                     T::UNIFORM_BUFFER,
                     T::STORAGE_BUFFER,
+                    T::STORAGE_BUFFER,
                 ],
                 // The level's group size (`lod.glsl`).
                 push_constant_bytes: 4,
-                // LAYERS, (TINT), SPECULAR, COMPRESSED.
-                specialization: &[layers[0], 0, spec, compressed],
+                // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL.
+                specialization: &[layers[0], 0, spec, compressed, per_shell],
             })?);
         }
         // The per-frame cluster projections, read by lit.comp and by fragment mode's shader.
@@ -413,6 +437,16 @@ impl ShellRenderer {
             &mut self.cluster_buffers,
         )?;
 
+        let table: Vec<[u32; 2]> = match desc.shell_bands {
+            Some(b) if self.per_shell => b.table(),
+            _ => vec![[0, 0]; 2],
+        };
+        self.shell_table = Some(ctx.create_upload(
+            "furprt transfer shell table",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            bytemuck::cast_slice(&table),
+        )?);
+
         let n = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(
             "furprt shells descriptors",
@@ -421,12 +455,15 @@ impl ShellRenderer {
                 (T::COMBINED_IMAGE_SAMPLER, 7 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
                 (T::STORAGE_IMAGE, n),
-                (T::STORAGE_BUFFER, 2 * n),
+                (T::STORAGE_BUFFER, 4 * n),
             ],
         )?;
-        let Some(density) = &self.density else {
+        let (Some(density), Some(shell_table)) = (&self.density, &self.shell_table) else {
             return Ok(());
         };
+        let i_table = [vk::DescriptorBufferInfo::default()
+            .buffer(shell_table.raw)
+            .range(vk::WHOLE_SIZE)];
         // The lit array and its pipeline exist only with texture mode.
         let lit = self.lit.as_ref().zip(self.lit_pipeline.as_ref());
         let layouts: Vec<_> = (0..n)
@@ -493,6 +530,7 @@ impl ShellRenderer {
                 img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
                 img(g, 5, T::COMBINED_IMAGE_SAMPLER, &i_tangents),
                 crate::gpu::descriptors::write(g, 6, T::STORAGE_BUFFER).buffer_info(&i_clusters),
+                crate::gpu::descriptors::write(g, 7, T::STORAGE_BUFFER).buffer_info(&i_table),
             ];
             match (&i_lit, ctx.quirks.write_every_binding) {
                 (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
@@ -509,6 +547,7 @@ impl ShellRenderer {
                     frame_write(l),
                     crate::gpu::descriptors::write(l, 4, T::STORAGE_BUFFER)
                         .buffer_info(&i_clusters),
+                    crate::gpu::descriptors::write(l, 5, T::STORAGE_BUFFER).buffer_info(&i_table),
                 ]);
             }
             unsafe { d.update_descriptor_sets(&writes, &[]) };
@@ -525,6 +564,12 @@ impl ShellRenderer {
         blended: bool,
         name: &str,
     ) -> Result<vk::Pipeline> {
+        // The fins are 4-vertex strips (shell_fin.vert), the skin and shells 6-vertex lists.
+        let topology = if vert == shaders::SHELL_FIN_VERT {
+            vk::PrimitiveTopology::TRIANGLE_STRIP
+        } else {
+            vk::PrimitiveTopology::TRIANGLE_LIST
+        };
         ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name,
             vert,
@@ -532,6 +577,7 @@ impl ShellRenderer {
             specialization,
             vertex_bindings: &[],
             vertex_attributes: &[],
+            topology,
             cull: vk::CullModeFlags::NONE,
             blended,
             target: desc.target,
@@ -719,14 +765,15 @@ impl ShellRenderer {
         // Skin, fins, then the shells over them (docs/fins-lod-shading.md).
         let mode = Mode::index(frame.mode);
         let shells = lod::shells_at(frame.lod, self.dims[2]);
-        let mut draws = vec![(self.skin_pipeline, 1, 1)];
+        // (pipeline, is_skin, vertices, instances)
+        let mut draws = vec![(self.skin_pipeline, 1, 6, 1)];
         if let Some((_, _, layout)) = fins {
             // `count` fits a u32: segments are at most u32::MAX / 4 a side, and a frame's
             // fins at most what `check_frame`'s limits allow.
             let count = layout.count().min(u32::MAX as u64) as u32;
-            draws.push((self.fin_pipelines[mode], 0, count));
+            draws.push((self.fin_pipelines[mode], 0, 4, count));
         }
-        draws.push((self.shell_pipelines[mode], 0, shells));
+        draws.push((self.shell_pipelines[mode], 0, 6, shells));
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
             set_viewport(d, cmd, extent, frame.viewport);
@@ -738,7 +785,7 @@ impl ShellRenderer {
                 &[self.graphics_sets[frame.frame_slot]],
                 &[],
             );
-            for (pipeline, is_skin, instances) in draws {
+            for (pipeline, is_skin, vertices, instances) in draws {
                 push.is_skin = is_skin;
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(
@@ -748,7 +795,7 @@ impl ShellRenderer {
                     0,
                     bytemuck::bytes_of(&push),
                 );
-                d.cmd_draw(cmd, 6, instances, 0, 0);
+                d.cmd_draw(cmd, vertices, instances, 0, 0);
             }
         }
         Ok(())
@@ -758,7 +805,12 @@ impl ShellRenderer {
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let d = &ctx.device;
         let mut result = Ok(());
-        let buffers = self.staging.take().into_iter().chain(self.frames.drain(..));
+        let buffers = self
+            .staging
+            .take()
+            .into_iter()
+            .chain(self.shell_table.take())
+            .chain(self.frames.drain(..));
         for b in buffers.chain(self.cluster_buffers.drain(..)) {
             result = result.and(ctx.destroy_buffer(b));
         }

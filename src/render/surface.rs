@@ -121,13 +121,22 @@ impl SurfaceRenderer {
         let b = &desc.base;
         let technique = match desc.surface {
             Surface::Patch => Technique::Patch(Box::new(ShellRenderer::new(ctx, b)?)),
+            Surface::Mesh(_) if b.shell_bands.is_some_and(|s| !s.is_uniform()) => {
+                return Err(Error::Argument {
+                    field: "ShellRendererDesc::shell_bands",
+                    value: "per-shell band counts on a mesh".into(),
+                    allowed: "None on a mesh: upload ShellBands::truncate's transfer \
+                              (docs/compression.md)"
+                        .into(),
+                })
+            }
             Surface::Mesh(_) if b.compressed.is_some() => {
                 return Err(Error::Argument {
                     field: "ShellRendererDesc::compressed",
                     value: "a compressed transfer on a mesh".into(),
-                    allowed:
-                        "None on a mesh: compression renders on the patch (docs/compression.md)"
-                            .into(),
+                    allowed: "None on a mesh: upload its reconstruction \
+                              (Compressed::reconstruct, docs/compression.md)"
+                        .into(),
                 })
             }
             Surface::Mesh(MeshSurface {
@@ -261,7 +270,23 @@ impl TransferArray {
     pub fn new(ctx: &Context, t: &Transfer, storage: Storage) -> Result<TransferArray> {
         let layout = TransferLayout::of(t, storage);
         let field = "volume.shells × ceil(bake.bands² / 4)";
-        Self::from_bytes(ctx, &layout, field, &layout.pack(t))
+        let layers = layout.layers() as u32;
+        Self::from_bytes(ctx, (&layout, layers), field, &layout.pack(t))
+    }
+
+    /// `t` in the per-shell layout of `bands` (`transfer::ShellBands`: each shell its own
+    /// `ceil(b_s²/4)` layers, one after another).
+    pub fn per_shell(
+        ctx: &Context,
+        t: &Transfer,
+        bands: &crate::transfer::ShellBands,
+        storage: Storage,
+    ) -> Result<TransferArray> {
+        bands.check(t.shells, t.bands)?;
+        let layout = TransferLayout::of(t, storage);
+        let field = "Σ ceil(b_s² / 4) over the shells (compress.shell_tolerance)";
+        let layers = bands.total_layers() as u32;
+        Self::from_bytes(ctx, (&layout, layers), field, &bands.pack(t, storage))
     }
 
     /// The stored form of a compressed transfer (`Compressed::stored`: per voxel its cluster
@@ -283,16 +308,22 @@ impl TransferArray {
             storage,
         };
         let field = "volume.shells × ceil((bake.weights + 1) / 4)";
-        Self::from_bytes(ctx, &layout, field, &layout.pack_values(&c.stored()))
+        let layers = layout.layers() as u32;
+        Self::from_bytes(
+            ctx,
+            (&layout, layers),
+            field,
+            &layout.pack_values(&c.stored()),
+        )
     }
 
+    /// An array of `layers` layers of `layout`'s size and format holding `bytes`.
     fn from_bytes(
         ctx: &Context,
-        layout: &TransferLayout,
+        (layout, layers): (&TransferLayout, u32),
         field: &'static str,
         bytes: &[u8],
     ) -> Result<TransferArray> {
-        let layers = layout.layers() as u32;
         super::resources::check_array_layers(ctx, field, "texture-array layers", layers)?;
         let size = [layout.width as u32, layout.height as u32, layers];
         let name = "furprt transfer array";

@@ -166,6 +166,10 @@ pub struct CompressDesc {
     pub clusters: u32,
     /// `M`, the weights per voxel (at most `bake.bands²`).
     pub weights: u32,
+    /// Per-shell band counts of a plain transfer (`transfer::ShellBands::choose`): each shell
+    /// keeps the fewest bands whose light under the scene's environment stays within this
+    /// relative RMSE of the bake's full bands; 0: every shell keeps every band.
+    pub shell_tolerance: f64,
 }
 
 /// `compress.method`.
@@ -188,6 +192,7 @@ impl Default for CompressDesc {
             method: CompressMethod::None,
             clusters: 16,
             weights: 24,
+            shell_tolerance: 0.0,
         }
     }
 }

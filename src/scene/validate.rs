@@ -48,6 +48,12 @@ impl Scene {
         c.real("bake.snap_deg", b.snap_deg, 0.0, MAX_SNAP_DEG)?;
         // render::MAX_F16_CLUSTERS (ids are f16 in the default storage).
         c.int("compress.clusters", self.compress.clusters as u64, 1, 2048)?;
+        c.real(
+            "compress.shell_tolerance",
+            self.compress.shell_tolerance,
+            0.0,
+            1.0,
+        )?;
         // Checked against the bands only when compressing (the default 24 suits 5 bands up).
         if self.compress.method == CompressMethod::Cpca {
             let k = b.bands as u64 * b.bands as u64;

@@ -11,6 +11,13 @@
 //! The shaders read the same numbers from `shaders/include/transfer_layout.glsl`; a test here
 //! holds that file to [`CHANNELS`] and [`layers_per_shell`], so no other file computes
 //! `ceil(K/4)`.
+//!
+//! With per-shell band counts ([`ShellBands`]) shells keep `ceil(b_s²/4)` layers each, one
+//! after another, and the shaders read each shell's first layer from a table.
+
+mod shell_bands;
+
+pub use shell_bands::ShellBands;
 
 use ash::vk;
 

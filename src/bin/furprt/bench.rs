@@ -232,6 +232,34 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         [w, h],
         frames,
     )?;
+    eprintln!(
+        "bench: per-shell band counts within 1 % of the full bands' light against the plain transfer, fragment and texture modes, {frames} frames each at {w}×{h} ..."
+    );
+    let (shell_bands, shell_times) = bench::shell_bands_frames(
+        &ctx,
+        &vol,
+        (&transfer, scene.bake.storage),
+        &sv,
+        &e,
+        0.01,
+        [w, h],
+        frames,
+    )?;
+    let plain_values = 4 * furprt::transfer::layers_per_shell(transfer.num_coeffs());
+    let mut shell_json = serde_json::Map::new();
+    for (mode, (plain, per)) in ["fragment", "texture"].iter().zip(shell_times) {
+        shell_json.insert(
+            mode.to_string(),
+            serde_json::json!({ "plain": plain, "per_shell": per, "per_shell_over_plain": per / plain }),
+        );
+    }
+    shell_json.insert("tolerance".into(), 0.01.into());
+    shell_json.insert("bands".into(), serde_json::json!(shell_bands.per_shell));
+    shell_json.insert(
+        "values_per_voxel".into(),
+        shell_bands.values_per_voxel().into(),
+    );
+    shell_json.insert("plain_values_per_voxel".into(), plain_values.into());
     let mut fins_json = serde_json::Map::new();
     for (mode, (off, on)) in Mode::ALL.iter().zip(patch_fins) {
         let key = format!("{mode:?}").to_lowercase();
@@ -384,6 +412,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             "mesh": mesh_json,
             "specular_frame_ms": specular,
             "patch_fins_frame_ms": fins_json,
+            "shell_bands_frame_ms": shell_json,
             "target_frame_ms": target_json,
             "start_ms": {
                 "cold": start.cold_ms,
@@ -501,6 +530,13 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             cb.cpca_fragment_ms,
             cb.cpca_fragment_ms / cb.plain_fragment_ms
         );
+        for (mode, (plain, per)) in ["fragment", "texture"].iter().zip(shell_times) {
+            println!(
+                "per-shell bands, {mode:<8} {plain:8.1} ms plain, {per:8.1} ms per-shell ({:.1} values per voxel instead of {plain_values}; per-shell / plain {:.2})",
+                shell_bands.values_per_voxel(),
+                per / plain
+            );
+        }
         for (mode, (off, on)) in Mode::ALL.iter().zip(patch_fins) {
             let mode = format!("{mode:?}").to_lowercase();
             println!(

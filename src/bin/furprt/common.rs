@@ -308,6 +308,24 @@ pub fn write_text(dir: &Path, name: &str, text: &str) -> Result<()> {
     Ok(())
 }
 
+/// The scene's per-shell band counts for `t` under the light `e` (`compress.shell_tolerance`
+/// over 0, a plain transfer), with a line on stderr.
+pub fn shell_bands(scene: &Scene, t: &Transfer, e: &[f64]) -> Option<furprt::transfer::ShellBands> {
+    let c = &scene.compress;
+    if c.shell_tolerance <= 0.0 || c.method != furprt::scene::CompressMethod::None {
+        return None;
+    }
+    let b = furprt::transfer::ShellBands::choose(t, e, c.shell_tolerance);
+    eprintln!(
+        "per-shell bands within {}: {:.1} stored values per voxel instead of {} ({:?})",
+        c.shell_tolerance,
+        b.values_per_voxel(),
+        4 * furprt::transfer::layers_per_shell(t.num_coeffs()),
+        b.per_shell
+    );
+    Some(b)
+}
+
 /// The scene's `[compress]` form of `t`, if it asks for one (compressed on the CPU, with a
 /// line on stderr).
 pub fn compressed(scene: &Scene, t: &Transfer) -> Result<Option<furprt::compress::Compressed>> {

@@ -11,7 +11,8 @@ use furprt::sh::Basis;
 
 use crate::args::{GpuArgs, ViewArgs};
 use crate::common::{
-    check_output, compressed, fail_on_validation, load_scene, prepared, scene_dir, write_frame,
+    check_output, compressed, fail_on_validation, load_scene, prepared, scene_dir, shell_bands,
+    write_frame,
 };
 
 pub fn render(
@@ -37,7 +38,14 @@ pub fn render(
         .rotated(render::light_rotation(light_angle));
     let desc = BakeDesc::from_scene(&scene)?;
     let e = env.project(&Basis::new(desc.bands), &desc.directions);
-    let mut off = offscreen(&ctx, (&scene, &view), &surface, (&vol, &t), mode, [w, h])?;
+    let mut off = offscreen(
+        &ctx,
+        (&scene, &view),
+        &surface,
+        (&vol, &t, &e),
+        mode,
+        [w, h],
+    )?;
     let result = surface.render(&ctx, &mut off, &e, mode, [w, h], 0.0);
     let prepare_ms = off.last_prepare_ms();
     let destroyed = off.destroy(&ctx);
@@ -98,8 +106,15 @@ pub fn animate(
     let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
     let desc = BakeDesc::from_scene(&scene)?;
     let basis = Basis::new(desc.bands);
-    let mut off = offscreen(&ctx, (&scene, &view), &surface, (&vol, &t), mode, [w, h])?;
     let still = env.project(&basis, &desc.directions);
+    let mut off = offscreen(
+        &ctx,
+        (&scene, &view),
+        &surface,
+        (&vol, &t, &still),
+        mode,
+        [w, h],
+    )?;
     let mut images = vec![];
     let result = (|| -> Result<()> {
         for i in 0..frames {
@@ -156,20 +171,27 @@ pub fn animate(
 }
 
 /// An offscreen renderer of `surface` for `mode` at `size`, drawing `t` as the scene asks (its
-/// tint and tangents, its `[compress]` form) into the target `--reverse-z` and `--msaa` state.
+/// tint and tangents, its `[compress]` form or per-shell bands for the light `e`) into the
+/// target `--reverse-z` and `--msaa` state.
 fn offscreen(
     ctx: &furprt::gpu::Context,
     (scene, view): (&furprt::Scene, &ViewArgs),
     surface: &SurfaceView,
-    (vol, t): (&furprt::fur::DensityVolume, &furprt::transfer::Transfer),
+    (vol, t, e): (
+        &furprt::fur::DensityVolume,
+        &furprt::transfer::Transfer,
+        &[f64],
+    ),
     mode: Mode,
     size: [u32; 2],
 ) -> Result<render::Offscreen> {
     let extras = furprt::fur::VoxelExtras::from_scene(scene, vol);
     let compressed = compressed(scene, t)?;
+    let shell_bands = shell_bands(scene, t, e);
     let target = view.target();
     let options = render::OffscreenOptions {
         compressed: compressed.as_ref(),
+        shell_bands: shell_bands.as_ref(),
         depth: target.depth,
         samples: target.samples,
         ..render::OffscreenOptions::new(0, &extras)

@@ -696,7 +696,8 @@ impl MeshRenderer {
                 if indexed {
                     d.cmd_draw_indexed(cmd, m.index_count, instances, 0, 0, 0);
                 } else {
-                    d.cmd_draw(cmd, 6, instances, 0, 0);
+                    // A fin is a 4-vertex strip.
+                    d.cmd_draw(cmd, 4, instances, 0, 0);
                 }
             }
         }

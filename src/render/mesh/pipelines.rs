@@ -117,9 +117,16 @@ impl Pipelines<'_> {
                 .format(f)
                 .offset(0)
         });
-        let (vertex_bindings, vertex_attributes, cull) = match family {
-            Family::Shells => (&bindings[..], &attributes[..], vk::CullModeFlags::BACK),
-            Family::Fins => (&[][..], &[][..], vk::CullModeFlags::NONE),
+        use vk::PrimitiveTopology as P;
+        let (vertex_bindings, vertex_attributes, cull, topology) = match family {
+            Family::Shells => (
+                &bindings[..],
+                &attributes[..],
+                vk::CullModeFlags::BACK,
+                P::TRIANGLE_LIST,
+            ),
+            // A fin is a 4-vertex strip (mesh_fin.vert).
+            Family::Fins => (&[][..], &[][..], vk::CullModeFlags::NONE, P::TRIANGLE_STRIP),
         };
         self.ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name,
@@ -130,6 +137,7 @@ impl Pipelines<'_> {
             specialization: &[0, self.tint as u32, self.specular as u32],
             vertex_bindings,
             vertex_attributes,
+            topology,
             cull,
             blended,
             target: self.desc.target,

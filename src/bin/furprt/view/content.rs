@@ -79,8 +79,8 @@ fn build(
 ) -> Result<Gpu> {
     let t = baked.first_bands(bands)?;
     let patch = matches!(surface, SurfaceView::Patch(_));
-    let compressed = match furprt::compress::CpcaDesc::from_scene(scene) {
-        Some(d) if patch && bands == baked.bands && extras.tangents.is_none() => {
+    let mut compressed = match furprt::compress::CpcaDesc::from_scene(scene) {
+        Some(d) if bands == baked.bands && (!patch || extras.tangents.is_none()) => {
             eprintln!(
                 "furprt view: compressing: {} clusters × {} weights ...",
                 d.clusters, d.weights
@@ -88,10 +88,15 @@ fn build(
             Some(furprt::compress::compress(&t, &d)?)
         }
         Some(_) => {
-            eprintln!("furprt view: drawing the plain transfer: [compress] is drawn on the patch at the bake's bands, without a highlight");
+            eprintln!("furprt view: drawing the plain transfer: [compress] is drawn at the bake's bands, and on the patch without a highlight");
             None
         }
         None => None,
+    };
+    // A mesh draws the reconstruction (docs/compression.md, "On meshes").
+    let t = match compressed.take_if(|_| !patch) {
+        Some(c) => c.reconstruct(),
+        None => t,
     };
     let mut array = match &compressed {
         Some(c) => TransferArray::compressed(ctx, c, scene.bake.storage)?,
@@ -114,6 +119,7 @@ fn build(
                     tangents: extras.tangents.as_ref(),
                     compressed: compressed.as_ref(),
                     fin_slices: surface.fin_slices(),
+                    shell_bands: None,
                 },
                 surface: surf,
             },

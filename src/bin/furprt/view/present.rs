@@ -345,6 +345,7 @@ impl Presenter {
                 specialization: &[u32::from(!key.1)],
                 vertex_bindings: &[],
                 vertex_attributes: &[],
+                topology: vk::PrimitiveTopology::TRIANGLE_LIST,
                 cull: vk::CullModeFlags::NONE,
                 blended: false,
                 target: furprt::gpu::graphics::TargetDesc::new(key.0, vk::Format::UNDEFINED),
