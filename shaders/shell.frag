@@ -17,7 +17,9 @@
 // projections cluster_e against the stored values, the id's slot counting 1), and blends the
 // four lights with the filter's weights. The light is linear in the transfer, so this is the
 // bilinear filter of the reconstructed transfer, lit. With PER_SHELL (constant 4, fragment
-// mode) each shell reads its own layers from the shell table (transfer_layout.glsl).
+// mode) each shell reads its own layers: the shells are drawn in runs of equal layer counts,
+// each run's pipeline specialized to its count (push constants run_shell, run_layer), and a
+// fin, whose shell varies per fragment, reads the shell table (transfer_layout.glsl).
 // With FIN (shell_fin.vert) the fragment is on a fin: it shows the voxels of shell
 // s = floor(height * S) (at a level of detail, the light shell of s's group, with that shell's
 // own density: a fin is crossed sideways, one voxel at a time), its alpha times the fin's
@@ -108,11 +110,20 @@ void main() {
     } else {
         uint base = transfer_layer(shell, LAYERS, 0u);
         uint count = LAYERS;
+#ifdef FIN
+        // A fin's shell varies per fragment: its layers from the table.
         if (PER_SHELL) {
             uvec2 row = shell_table[shell];
             base = row.x;
             count = row.y;
         }
+#else
+        // The shells are drawn in runs of equal layer counts, LAYERS specialized per run: the
+        // loop keeps its constant trip count.
+        if (PER_SHELL) {
+            base = pc.run_layer + (shell - pc.run_shell) * LAYERS;
+        }
+#endif
         [[unroll]] for (uint j = 0u; j < LAYERS; ++j) {
             if (j >= count) {
                 break;

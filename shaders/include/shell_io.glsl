@@ -26,6 +26,8 @@ layout(push_constant) uniform Push {
     float fin_fade;      // the fins' fade (fin.glsl; shell_fin.vert)
     uint fin_slices;     // fins per tile and axis
     uvec2 fin_segments;  // fin segments along x and along y (src/render/fins.rs)
+    uint run_shell;      // per-shell bands, fragment mode: the first shell of this draw's run
+    uint run_layer;      // of shells with LAYERS layers each, and its first transfer layer
 } pc;
 #endif
 

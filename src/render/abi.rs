@@ -21,6 +21,10 @@ pub(super) struct ShellPush {
     pub(super) fin_fade: f32,
     pub(super) fin_slices: u32,
     pub(super) fin_segments: [u32; 2],
+    /// Per-shell bands in fragment mode: the draw's run of equal layer counts, its first
+    /// shell and first transfer layer.
+    pub(super) run_shell: u32,
+    pub(super) run_layer: u32,
 }
 
 /// `shell_io.glsl`'s uniform block `Frame` (std140): `vec4 e[16]` (the SH coefficients, packed
@@ -50,7 +54,7 @@ pub(super) const FRAME_BYTES: u64 = std::mem::size_of::<FrameUniform>() as u64;
 // The GLSL blocks' sizes and offsets (`shaders/include/shell_io.glsl`).
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<ShellPush>() == 112);
+    assert!(size_of::<ShellPush>() == 120);
     assert!(offset_of!(ShellPush, tile_size) == 64);
     assert!(offset_of!(ShellPush, half_extent) == 72);
     assert!(offset_of!(ShellPush, shell_spacing) == 76);
@@ -60,6 +64,8 @@ const _: () = {
     assert!(offset_of!(ShellPush, fin_fade) == 96);
     assert!(offset_of!(ShellPush, fin_slices) == 100);
     assert!(offset_of!(ShellPush, fin_segments) == 104);
+    assert!(offset_of!(ShellPush, run_shell) == 112);
+    assert!(offset_of!(ShellPush, run_layer) == 116);
     assert!(size_of::<FrameUniform>() == 2 * 16 * 16 + 6 * 16);
     assert!(offset_of!(FrameUniform, fur_colour) == 256);
     assert!(offset_of!(FrameUniform, skin_colour) == 272);

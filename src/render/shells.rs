@@ -2,10 +2,12 @@
 //! drawn skin to tip with alpha blending and a depth test against the skin.
 //!
 //! # Draws
-//! Two draws per frame: the skin quad (opaque, depth write), then every shell in one
-//! instanced draw (instance `s` is the plane through shell `s`'s voxel centres), blended
-//! `src·α + dst·(1 − α)` with the depth test on and depth writes off. Instances rasterise in
-//! order, so the shells blend back to front for a camera above the skin.
+//! The skin quad (opaque, depth write), then with fins the patch's fins (one instanced draw,
+//! [`super::fins`]), then every shell in one instanced draw (instance `s` is the plane through
+//! shell `s`'s voxel centres), blended `src·α + dst·(1 − α)` with the depth test on and depth
+//! writes off. Instances rasterise in order, so the shells blend back to front for a camera
+//! above the skin. With per-shell band counts in fragment mode the shells are drawn in runs of
+//! equal layer counts, one draw each, in the same order.
 //!
 //! # Modes
 //! * [`Mode::Fragment`]: the paper's method, a K-term dot product per fragment over the
@@ -160,7 +162,15 @@ pub struct ShellRenderer {
     /// placeholder without per-shell bands: every binding is written).
     shell_table: Option<Buffer>,
     per_shell: bool,
+    /// With per-shell bands: each shell's `(first layer, layers)`, and in fragment mode a
+    /// pipeline per layer count, for the shells drawn in runs of equal counts.
+    shell_rows: Vec<[u32; 2]>,
+    run_pipelines: Vec<(u32, vk::Pipeline)>,
 }
+
+/// A draw of [`ShellRenderer::record_shells`]: pipeline, `is_skin`, vertices, instances, first
+/// instance, and the run's first shell and first transfer layer (per-shell bands).
+type Draw = (vk::Pipeline, u32, u32, u32, u32, u32, u32);
 
 /// Refuses a compressed transfer the renderer cannot draw: of other bands, or with a highlight.
 fn check_compressed(desc: &ShellRendererDesc<'_>, c: &crate::compress::Compressed) -> Result<()> {
@@ -269,6 +279,8 @@ impl ShellRenderer {
             cluster_buffers: vec![],
             shell_table: None,
             per_shell: desc.shell_bands.is_some_and(|b| !b.is_uniform()),
+            shell_rows: vec![],
+            run_pipelines: vec![],
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -407,6 +419,21 @@ impl ShellRenderer {
                 )?;
             }
         }
+        if let Some(b) = desc.shell_bands.filter(|_| self.per_shell) {
+            self.shell_rows = b.table();
+            if self.modes[Mode::index(Mode::Fragment)] {
+                let mut counts: Vec<u32> = self.shell_rows.iter().map(|r| r[1]).collect();
+                counts.sort_unstable();
+                counts.dedup();
+                for l in counts {
+                    let name = format!("furprt shells (fragment mode, runs of {l} layers)");
+                    let spv = [shaders::SHELL_VERT, shaders::SHELL_FRAGMENT];
+                    let spec = [l, on, spec, 0, 1];
+                    let p = self.graphics_pipeline(ctx, desc, spv, &spec, true, &name)?;
+                    self.run_pipelines.push((l, p));
+                }
+            }
+        }
         if texture {
             self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt lit",
@@ -437,9 +464,10 @@ impl ShellRenderer {
             &mut self.cluster_buffers,
         )?;
 
-        let table: Vec<[u32; 2]> = match desc.shell_bands {
-            Some(b) if self.per_shell => b.table(),
-            _ => vec![[0, 0]; 2],
+        let table: Vec<[u32; 2]> = if self.per_shell {
+            self.shell_rows.clone()
+        } else {
+            vec![[0, 0]; 2]
         };
         self.shell_table = Some(ctx.create_upload(
             "furprt transfer shell table",
@@ -761,19 +789,25 @@ impl ShellRenderer {
             fin_fade: fins.map_or(0.0, |f| f.0),
             fin_slices: fins.map_or(1, |f| f.1),
             fin_segments: fins.map_or([1, 1], |f| f.2.segments()),
+            run_shell: 0,
+            run_layer: 0,
         };
         // Skin, fins, then the shells over them (docs/fins-lod-shading.md).
         let mode = Mode::index(frame.mode);
         let shells = lod::shells_at(frame.lod, self.dims[2]);
-        // (pipeline, is_skin, vertices, instances)
-        let mut draws = vec![(self.skin_pipeline, 1, 6, 1)];
+        // (pipeline, is_skin, vertices, instances, first instance, run shell, run layer)
+        let mut draws = vec![(self.skin_pipeline, 1, 6, 1, 0, 0, 0)];
         if let Some((_, _, layout)) = fins {
             // `count` fits a u32: segments are at most u32::MAX / 4 a side, and a frame's
             // fins at most what `check_frame`'s limits allow.
             let count = layout.count().min(u32::MAX as u64) as u32;
-            draws.push((self.fin_pipelines[mode], 0, 4, count));
+            draws.push((self.fin_pipelines[mode], 0, 4, count, 0, 0, 0));
         }
-        draws.push((self.shell_pipelines[mode], 0, 6, shells));
+        if self.per_shell && frame.mode == Mode::Fragment {
+            draws.extend(self.runs(frame.lod));
+        } else {
+            draws.push((self.shell_pipelines[mode], 0, 6, shells, 0, 0, 0));
+        }
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
             set_viewport(d, cmd, extent, frame.viewport);
@@ -785,8 +819,10 @@ impl ShellRenderer {
                 &[self.graphics_sets[frame.frame_slot]],
                 &[],
             );
-            for (pipeline, is_skin, vertices, instances) in draws {
+            for (pipeline, is_skin, vertices, instances, first, run_shell, run_layer) in draws {
                 push.is_skin = is_skin;
+                push.run_shell = run_shell;
+                push.run_layer = run_layer;
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(
                     cmd,
@@ -795,10 +831,49 @@ impl ShellRenderer {
                     0,
                     bytemuck::bytes_of(&push),
                 );
-                d.cmd_draw(cmd, vertices, instances, 0, 0);
+                d.cmd_draw(cmd, vertices, instances, 0, first);
             }
         }
         Ok(())
+    }
+
+    /// The fragment-mode shell draws of per-shell bands at level `lod`: the drawn shells in
+    /// runs whose light shells (`lod.glsl`) lie in one stretch of shells of equal layer counts
+    /// `L`, where shell `s`'s first layer is the stretch's plus `(s − s0)·L`; per run its
+    /// pipeline, instances, first instance, `s0` and that first layer.
+    fn runs(&self, lod: u32) -> Vec<Draw> {
+        let rows = &self.shell_rows;
+        let shells = rows.len() as u32;
+        // The stretch of equal layer counts holding each shell: its first shell.
+        let mut stretch = vec![0u32; rows.len()];
+        for s in 1..rows.len() {
+            stretch[s] = if rows[s][1] == rows[s - 1][1] {
+                stretch[s - 1]
+            } else {
+                s as u32
+            };
+        }
+        let light = |j: u32| {
+            let (a, b) = lod::group_range(lod, j, shells);
+            (a + (b - a) / 2) as usize
+        };
+        let mut out: Vec<Draw> = vec![];
+        for j in 0..lod::shells_at(lod, shells) {
+            let s0 = stretch[light(j)];
+            match out.last_mut() {
+                Some(run) if run.5 == s0 => run.3 += 1,
+                _ => {
+                    let [first_layer, layers] = rows[s0 as usize];
+                    let pipeline = self
+                        .run_pipelines
+                        .iter()
+                        .find(|(l, _)| *l == layers)
+                        .map_or(vk::Pipeline::null(), |(_, p)| *p);
+                    out.push((pipeline, 0, 6, 1, j, s0, first_layer));
+                }
+            }
+        }
+        out
     }
 
     /// Destroys everything this renderer created (once the GPU is done with it).
@@ -825,7 +900,12 @@ impl ShellRenderer {
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {
-            let pipelines = self.shell_pipelines.into_iter().chain(self.fin_pipelines);
+            let runs = self.run_pipelines.drain(..).map(|(_, p)| p);
+            let pipelines = self
+                .shell_pipelines
+                .into_iter()
+                .chain(self.fin_pipelines)
+                .chain(runs);
             for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
                 d.destroy_pipeline(p, None);
             }

@@ -32,9 +32,9 @@ pub struct ShellBands {
     pub per_shell: Vec<usize>,
 }
 
-/// Layers of `b` bands: `ceil(b²/4)`.
+/// Layers of `b` bands: `ceil(b²/4)` ([`super::layers_per_shell`]).
 fn layers_of(b: usize) -> usize {
-    (b * b).div_ceil(CHANNELS)
+    super::layers_per_shell(b * b)
 }
 
 impl ShellBands {
