@@ -802,6 +802,33 @@ fn a_missing_map_is_one_line_naming_the_file() {
     assert!(!out_png.exists() && !dir.path().join("cache").exists());
 }
 
+/// `furprt render` of [`SMALL`] followed by `extra` (written to `dir/NAME.toml`) into
+/// `dir/NAME.exr` at 48×40 in `mode`, validation on, the bake cache in `dir/cache`.
+fn render_small(
+    dir: &Path,
+    extra: &str,
+    name: &str,
+    mode: &str,
+) -> (std::process::Output, std::path::PathBuf) {
+    let scene = dir.join(format!("{name}.toml"));
+    std::fs::write(&scene, format!("{SMALL}{extra}")).unwrap();
+    let exr = dir.join(format!("{name}.exr"));
+    let args = [
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        exr.to_str().unwrap(),
+        "--mode",
+        mode,
+        "--width",
+        "48",
+        "--height",
+        "40",
+        "--validate",
+    ];
+    (furprt_env(&args, &dir.join("cache")), exr)
+}
+
 /// `[compress] method = "cpca"` renders the compressed transfer: a texture-mode image close to
 /// the plain one (the same bake, compressed to 4 weights of 9) but not the same; with every
 /// weight and one cluster it is the plain image to the f16 target; fragment mode draws what
@@ -809,29 +836,7 @@ fn a_missing_map_is_one_line_naming_the_file() {
 #[test]
 fn render_draws_the_compressed_transfer() {
     let dir = tempfile::tempdir().unwrap();
-    let cache = dir.path().join("cache");
-    let render = |extra: &str, name: &str, mode: &str| {
-        let scene = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&scene, format!("{SMALL}{extra}")).unwrap();
-        let exr = dir.path().join(format!("{name}.exr"));
-        let out = furprt_env(
-            &[
-                "render",
-                scene.to_str().unwrap(),
-                "-o",
-                exr.to_str().unwrap(),
-                "--mode",
-                mode,
-                "--width",
-                "48",
-                "--height",
-                "40",
-                "--validate",
-            ],
-            &cache,
-        );
-        (out, exr)
-    };
+    let render = |extra: &str, name: &str, mode: &str| render_small(dir.path(), extra, name, mode);
     let image = |p: &Path| furprt::light::Probe::load(p).unwrap().data;
     let (out, plain) = render("", "plain", "texture");
     assert!(
@@ -897,27 +902,7 @@ fn render_draws_the_compressed_transfer() {
 #[test]
 fn render_draws_per_shell_band_counts() {
     let dir = tempfile::tempdir().unwrap();
-    let cache = dir.path().join("cache");
-    let render = |extra: &str, name: &str| {
-        let scene = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&scene, format!("{SMALL}{extra}")).unwrap();
-        let exr = dir.path().join(format!("{name}.exr"));
-        let out = furprt_env(
-            &[
-                "render",
-                scene.to_str().unwrap(),
-                "-o",
-                exr.to_str().unwrap(),
-                "--width",
-                "48",
-                "--height",
-                "40",
-                "--validate",
-            ],
-            &cache,
-        );
-        (out, exr)
-    };
+    let render = |extra: &str, name: &str| render_small(dir.path(), extra, name, "texture");
     let image = |p: &Path| furprt::light::Probe::load(p).unwrap().data;
     let (out, plain) = render("", "plain");
     assert!(

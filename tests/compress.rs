@@ -80,7 +80,7 @@ fn eight_bands_in_25_values_beat_five_bands() {
 /// reconstructed coefficients); at two levels of detail and in f16 and f32 storage.
 #[test]
 fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
-    use furprt::render::{lod, FrameDesc, Mode, Offscreen, OffscreenOptions, SceneView, Surface};
+    use furprt::render::{lod, FrameDesc, Mode, OffscreenOptions, SceneView};
     use furprt::scene::Storage;
     let mut scene = common::small_fur(16, 16, 8, 8);
     scene.bake.bands = 4;
@@ -108,34 +108,17 @@ fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
     sv.fur_colour = [1.0; 3];
     let size = [40, 32];
     let shoot = |compressed: Option<&furprt::compress::Compressed>, storage, level, mode| {
-        common::with_gpu(|ctx| {
-            let options = OffscreenOptions {
-                lod_levels: lod::MAX_LEVELS,
-                tint: None,
-                tangents: None,
-                compressed,
-                ..Default::default()
-            };
-            let transfer = if compressed.is_some() { &t } else { &r };
-            let mut off = Offscreen::new_surface(
-                ctx,
-                &vol,
-                transfer,
-                storage,
-                size,
-                &[mode],
-                Surface::Patch,
-                options,
-            )
-            .unwrap();
-            let f = FrameDesc {
-                lod: level,
-                ..sv.frame(&e, mode, size[0], size[1])
-            };
-            let frame = off.render(ctx, &f, true);
-            off.destroy(ctx).unwrap();
-            frame.unwrap().1.unwrap().rgba
-        })
+        let options = OffscreenOptions {
+            lod_levels: lod::MAX_LEVELS,
+            compressed,
+            ..Default::default()
+        };
+        let transfer = if compressed.is_some() { &t } else { &r };
+        let f = FrameDesc {
+            lod: level,
+            ..sv.frame(&e, mode, size[0], size[1])
+        };
+        common::shoot_patch((&vol, transfer, storage), size, options, &f)
     };
     for (mode, storage, level) in [Mode::Texture, Mode::Fragment]
         .into_iter()

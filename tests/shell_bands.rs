@@ -47,34 +47,19 @@ fn the_per_shell_layout_draws_the_truncated_transfer() {
     sv.camera.target = glam::Vec3::new(0.0, 0.0, 2.0);
     let size = [40, 32];
     let shoot = |per_shell: Option<&ShellBands>, storage, level, mode| {
-        common::with_gpu(|ctx| {
-            let options = OffscreenOptions {
-                lod_levels: lod::MAX_LEVELS,
-                shell_bands: per_shell,
-                fin_slices: Some(4),
-                ..Default::default()
-            };
-            let transfer = if per_shell.is_some() { &t } else { &truncated };
-            let mut off = Offscreen::new_surface(
-                ctx,
-                &vol,
-                transfer,
-                storage,
-                size,
-                &[mode],
-                Surface::Patch,
-                options,
-            )
-            .unwrap();
-            let f = FrameDesc {
-                lod: level,
-                fins: Some(0.3),
-                ..sv.frame(&e, mode, size[0], size[1])
-            };
-            let frame = off.render(ctx, &f, true);
-            off.destroy(ctx).unwrap();
-            frame.unwrap().1.unwrap().rgba
-        })
+        let options = OffscreenOptions {
+            lod_levels: lod::MAX_LEVELS,
+            shell_bands: per_shell,
+            fin_slices: Some(4),
+            ..Default::default()
+        };
+        let transfer = if per_shell.is_some() { &t } else { &truncated };
+        let f = FrameDesc {
+            lod: level,
+            fins: Some(0.3),
+            ..sv.frame(&e, mode, size[0], size[1])
+        };
+        common::shoot_patch((&vol, transfer, storage), size, options, &f)
     };
     for (mode, storage, level) in [Mode::Fragment, Mode::Texture]
         .into_iter()
@@ -98,30 +83,15 @@ fn the_per_shell_layout_draws_the_truncated_transfer() {
     }
     // The plain transfer draws something else: the check can fail.
     let a = shoot(Some(&bands), Storage::F32, 0, Mode::Fragment);
-    let plain = common::with_gpu(|ctx| {
-        let options = OffscreenOptions {
-            fin_slices: Some(4),
-            ..Default::default()
-        };
-        let mut off = Offscreen::new_surface(
-            ctx,
-            &vol,
-            &t,
-            Storage::F32,
-            size,
-            &[Mode::Fragment],
-            Surface::Patch,
-            options,
-        )
-        .unwrap();
-        let f = FrameDesc {
-            fins: Some(0.3),
-            ..sv.frame(&e, Mode::Fragment, size[0], size[1])
-        };
-        let frame = off.render(ctx, &f, true);
-        off.destroy(ctx).unwrap();
-        frame.unwrap().1.unwrap().rgba
-    });
+    let options = OffscreenOptions {
+        fin_slices: Some(4),
+        ..Default::default()
+    };
+    let f = FrameDesc {
+        fins: Some(0.3),
+        ..sv.frame(&e, Mode::Fragment, size[0], size[1])
+    };
+    let plain = common::shoot_patch((&vol, &t, Storage::F32), size, options, &f);
     assert!(a != plain);
 }
 

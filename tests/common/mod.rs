@@ -114,3 +114,28 @@ pub fn shoot_mesh_with(
         f
     })
 }
+
+/// One frame of the patch from an Offscreen of `vol` and `t` (in `storage`) built with
+/// `options` for `frame.mode`, validation on, everything freed: its RGBA.
+#[allow(dead_code)]
+pub fn shoot_patch(
+    (vol, t, storage): (
+        &furprt::fur::DensityVolume,
+        &furprt::transfer::Transfer,
+        furprt::scene::Storage,
+    ),
+    size: [u32; 2],
+    options: furprt::render::OffscreenOptions<'_>,
+    frame: &furprt::render::FrameDesc<'_>,
+) -> Vec<f32> {
+    use furprt::render::{Offscreen, Surface};
+    with_gpu(|ctx| {
+        let modes = [frame.mode];
+        let mut off =
+            Offscreen::new_surface(ctx, vol, t, storage, size, &modes, Surface::Patch, options)
+                .unwrap();
+        let f = off.render(ctx, frame, true);
+        off.destroy(ctx).unwrap();
+        f.unwrap().1.unwrap().rgba
+    })
+}
