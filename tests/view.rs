@@ -226,6 +226,39 @@ fn a_compressed_transfer_in_the_window_is_the_rendered_one() {
     }
 }
 
+/// A scene with per-shell band counts (`[compress] shell_tolerance`): the window draws them as
+/// `furprt render` does, in fragment mode (runs of equal layer counts) and texture mode.
+#[test]
+fn per_shell_bands_in_the_window_are_the_rendered_ones() {
+    let d = scene_dir(3);
+    let path = d.path().join("scene.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = format!("{text}[compress]\nshell_tolerance = 0.3\n");
+    std::fs::write(&path, text).unwrap();
+    for mode in ["fragment", "texture"] {
+        view_matches_render(d.path(), d.path(), &[], &["--mode", mode]);
+    }
+    // The check can fail: the plain transfer renders beyond the tolerance from the per-shell
+    // one (the last render, texture mode).
+    let plain = scene_dir(3);
+    let args = [
+        "render",
+        "scene.toml",
+        "-o",
+        "render.png",
+        "--mode",
+        "texture",
+    ];
+    ok(&furprt(plain.path(), None, &args), "plain render");
+    let open = |p: &Path| image::open(p.join("render.png")).unwrap().to_rgb8();
+    let (mean, frac, _) = difference(&open(d.path()), &open(plain.path()));
+    eprintln!(
+        "per-shell against plain: mean {mean:.3}, {:.3} % over 8",
+        100.0 * frac
+    );
+    assert!(!within_tolerance(mean, frac), "mean {mean}, {frac} over 8");
+}
+
 /// Fewer bands than the bake's are its first bands; more bake again: both render as a scene
 /// baked at that band count.
 #[test]

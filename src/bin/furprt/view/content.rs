@@ -70,7 +70,7 @@ pub struct Content {
 fn build(
     ctx: &Context,
     target: render::TargetDesc,
-    scene: &Scene,
+    (scene, env): (&Scene, &Environment),
     vol: &DensityVolume,
     extras: &VoxelExtras,
     surface: &SurfaceView,
@@ -98,9 +98,17 @@ fn build(
         Some(c) => c.reconstruct(),
         None => t,
     };
-    let mut array = match &compressed {
-        Some(c) => TransferArray::compressed(ctx, c, scene.bake.storage)?,
-        None => TransferArray::new(ctx, &t, scene.bake.storage)?,
+    // Per-shell band counts for the scene's light as placed (the light's turns keep them).
+    let e = env.project(&Basis::new(bands), &BakeDesc::from_scene(scene)?.directions);
+    let mut shell_bands = crate::common::shell_bands(scene, &t, &e);
+    let t = match shell_bands.take_if(|_| !patch) {
+        Some(b) => b.truncate(&t),
+        None => t,
+    };
+    let mut array = match (&compressed, &shell_bands) {
+        (Some(c), _) => TransferArray::compressed(ctx, c, scene.bake.storage)?,
+        (None, Some(b)) => TransferArray::per_shell(ctx, &t, b, scene.bake.storage)?,
+        (None, None) => TransferArray::new(ctx, &t, scene.bake.storage)?,
     };
     let surf = surface.surface();
     let make = |modes: &[Mode]| {
@@ -119,7 +127,7 @@ fn build(
                     tangents: extras.tangents.as_ref(),
                     compressed: compressed.as_ref(),
                     fin_slices: surface.fin_slices(),
-                    shell_bands: None,
+                    shell_bands: shell_bands.as_ref(),
                 },
                 surface: surf,
             },
@@ -181,7 +189,16 @@ impl Content {
         let baked = transfer(ctx, &scene, &vol, no_cache)?;
         let bands = baked.bands;
         let extras = VoxelExtras::from_scene(&scene, &vol);
-        let gpu = build(ctx, target, &scene, &vol, &extras, &surface, &baked, bands)?;
+        let gpu = build(
+            ctx,
+            target,
+            (&scene, &env),
+            &vol,
+            &extras,
+            &surface,
+            &baked,
+            bands,
+        )?;
         let mut c = Content {
             mode: mode.unwrap_or(scene.render.mode),
             scene,
@@ -259,7 +276,7 @@ impl Content {
             let gpu = build(
                 ctx,
                 self.target,
-                &scene,
+                (&scene, &self.env),
                 &self.vol,
                 extras,
                 &self.surface,
@@ -276,7 +293,7 @@ impl Content {
             let gpu = build(
                 ctx,
                 self.target,
-                &self.scene,
+                (&self.scene, &self.env),
                 &self.vol,
                 &self.extras,
                 &self.surface,
@@ -317,7 +334,7 @@ impl Content {
         let gpu = build(
             ctx,
             self.target,
-            &scene,
+            (&scene, &self.env),
             &self.vol,
             &self.extras,
             &surface,
@@ -364,7 +381,7 @@ impl Content {
         let gpu = build(
             ctx,
             self.target,
-            &scene,
+            (&scene, &env),
             &vol,
             &extras,
             &surface,
