@@ -281,3 +281,57 @@ fn patch_fins_show_only_at_grazing_views() {
     );
     assert!(changed > 100, "{changed}");
 }
+
+/// A patch whose fins would pass the most segments a side is refused by name (a host's
+/// `half_extent` is not bounded by a scene), and the renderer stays usable.
+#[test]
+fn a_patch_too_large_for_its_fins_is_refused() {
+    use furprt::render::{FrameDesc, Offscreen, OffscreenOptions};
+    let (vol, t) = volume();
+    common::with_gpu(|ctx| {
+        let options = OffscreenOptions {
+            fin_slices: Some(8),
+            ..Default::default()
+        };
+        let storage = furprt::scene::Storage::F32;
+        let modes = [Mode::Floor];
+        let mut off = Offscreen::new_surface(
+            ctx,
+            &vol,
+            &t,
+            storage,
+            [8, 8],
+            &modes,
+            Surface::Patch,
+            options,
+        )
+        .unwrap();
+        let camera = edge_on();
+        let frame = |half_extent: f32| FrameDesc {
+            model: glam::Mat4::IDENTITY,
+            view: camera.view(),
+            proj: camera.proj(1.0),
+            viewport: None,
+            half_extent,
+            env: &[1.0],
+            fur_colour: [1.0; 3],
+            skin_colour: [0.0; 3],
+            mode: Mode::Floor,
+            lod: 0,
+            specular: None,
+            fins: Some(0.3),
+            frame_slot: 0,
+        };
+        // 8 × 8 texels of size 1, 8 slices: one segment per texel, 2 · half_extent a side.
+        let err = off
+            .render(ctx, &frame(3000.0), false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("FrameDesc::half_extent") && err.contains("4096"),
+            "{err}"
+        );
+        off.render(ctx, &frame(4.0), false).unwrap();
+        off.destroy(ctx).unwrap();
+    });
+}

@@ -49,6 +49,10 @@ pub fn face_dot(eye_dir: Vec3, p0: Vec3, p1: Vec3, p2: Vec3) -> f32 {
 /// The most fin slices per tile and axis (`render.fin_slices`).
 pub const MAX_FIN_SLICES: u32 = 4096;
 
+/// The most fin segments a side a frame of the patch may draw (the scene's check of
+/// `render.repeat × fin_slices` states the same bound).
+pub const MAX_SEGMENTS: u32 = 4096;
+
 /// The patch's fins for a patch of half extent `half_extent` and tiles of `tile_size`, cut
 /// `slices` times per tile along each axis.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -161,12 +161,17 @@ pub struct ShellRenderer {
     /// Per shell its first transfer layer and layer count (`transfer_layout.glsl`; a 16-byte
     /// placeholder without per-shell bands: every binding is written).
     shell_table: Option<Buffer>,
-    per_shell: bool,
-    /// With per-shell bands: each shell's `(first layer, layers)`, and in fragment mode a
-    /// pipeline per layer count, for the shells drawn in runs of equal counts.
+    /// With per-shell bands (not all at the renderer's bands): each shell's `(first layer,
+    /// layers)`, else empty; and in fragment mode a pipeline per layer count, for the shells
+    /// drawn in runs of equal counts.
     shell_rows: Vec<[u32; 2]>,
     run_pipelines: Vec<(u32, vk::Pipeline)>,
 }
+
+/// The skin and shells are 6-vertex lists (two triangles a quad), the fins 4-vertex strips
+/// (`shell_fin.vert`).
+const LIST: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_LIST;
+const STRIP: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_STRIP;
 
 /// A draw of [`ShellRenderer::record_shells`]: pipeline, `is_skin`, vertices, instances, first
 /// instance, and the run's first shell and first transfer layer (per-shell bands).
@@ -278,8 +283,10 @@ impl ShellRenderer {
             clusters: desc.compressed.map(|c| c.table.clone()),
             cluster_buffers: vec![],
             shell_table: None,
-            per_shell: desc.shell_bands.is_some_and(|b| !b.is_uniform()),
-            shell_rows: vec![],
+            shell_rows: desc
+                .shell_bands
+                .filter(|b| !b.is_uniform())
+                .map_or(vec![], |b| b.table()),
             run_pipelines: vec![],
         };
         match r.create(ctx, desc) {
@@ -364,7 +371,7 @@ impl ShellRenderer {
             .compressed
             .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
         let compressed = self.clusters.is_some() as u32;
-        let per_shell = self.per_shell as u32;
+        let per_shell = self.per_shell() as u32;
         // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp).
         let layers = [
             crate::transfer::layers_per_shell(stored) as u32,
@@ -378,7 +385,7 @@ impl ShellRenderer {
         self.skin_pipeline = self.graphics_pipeline(
             ctx,
             desc,
-            [shaders::SHELL_VERT, shaders::SHELL_FLOOR],
+            (LIST, [shaders::SHELL_VERT, shaders::SHELL_FLOOR]),
             &[],
             false,
             "furprt skin",
@@ -403,12 +410,12 @@ impl ShellRenderer {
             if !self.modes[i] {
                 continue;
             }
-            let shaders = [shaders::SHELL_VERT, spv];
+            let shaders = (LIST, [shaders::SHELL_VERT, spv]);
             let name_of = |what: &str| format!("furprt {what} ({name})");
             self.shell_pipelines[i] =
                 self.graphics_pipeline(ctx, desc, shaders, per_mode[i], true, &name_of("shells"))?;
             if self.fin_slices.is_some() {
-                let shaders = [shaders::SHELL_FIN_VERT, fin_spv];
+                let shaders = (STRIP, [shaders::SHELL_FIN_VERT, fin_spv]);
                 self.fin_pipelines[i] = self.graphics_pipeline(
                     ctx,
                     desc,
@@ -419,19 +426,16 @@ impl ShellRenderer {
                 )?;
             }
         }
-        if let Some(b) = desc.shell_bands.filter(|_| self.per_shell) {
-            self.shell_rows = b.table();
-            if self.modes[Mode::index(Mode::Fragment)] {
-                let mut counts: Vec<u32> = self.shell_rows.iter().map(|r| r[1]).collect();
-                counts.sort_unstable();
-                counts.dedup();
-                for l in counts {
-                    let name = format!("furprt shells (fragment mode, runs of {l} layers)");
-                    let spv = [shaders::SHELL_VERT, shaders::SHELL_FRAGMENT];
-                    let spec = [l, on, spec, 0, 1];
-                    let p = self.graphics_pipeline(ctx, desc, spv, &spec, true, &name)?;
-                    self.run_pipelines.push((l, p));
-                }
+        if self.per_shell() && self.modes[Mode::index(Mode::Fragment)] {
+            let mut counts: Vec<u32> = self.shell_rows.iter().map(|r| r[1]).collect();
+            counts.sort_unstable();
+            counts.dedup();
+            for l in counts {
+                let name = format!("furprt shells (fragment mode, runs of {l} layers)");
+                let spv = [shaders::SHELL_VERT, shaders::SHELL_FRAGMENT];
+                let spec = [l, on, spec, 0, 1];
+                let p = self.graphics_pipeline(ctx, desc, (LIST, spv), &spec, true, &name)?;
+                self.run_pipelines.push((l, p));
             }
         }
         if texture {
@@ -464,15 +468,16 @@ impl ShellRenderer {
             &mut self.cluster_buffers,
         )?;
 
-        let table: Vec<[u32; 2]> = if self.per_shell {
-            self.shell_rows.clone()
+        let placeholder = [[0u32; 2]; 2];
+        let table: &[[u32; 2]] = if self.per_shell() {
+            &self.shell_rows
         } else {
-            vec![[0, 0]; 2]
+            &placeholder
         };
         self.shell_table = Some(ctx.create_upload(
             "furprt transfer shell table",
             vk::BufferUsageFlags::STORAGE_BUFFER,
-            bytemuck::cast_slice(&table),
+            bytemuck::cast_slice(table),
         )?);
 
         let n = FRAMES_IN_FLIGHT as u32;
@@ -587,17 +592,11 @@ impl ShellRenderer {
         &self,
         ctx: &Context,
         desc: &ShellRendererDesc<'_>,
-        [vert, frag]: [&[u8]; 2],
+        (topology, [vert, frag]): (vk::PrimitiveTopology, [&[u8]; 2]),
         specialization: &[u32],
         blended: bool,
         name: &str,
     ) -> Result<vk::Pipeline> {
-        // The fins are 4-vertex strips (shell_fin.vert), the skin and shells 6-vertex lists.
-        let topology = if vert == shaders::SHELL_FIN_VERT {
-            vk::PrimitiveTopology::TRIANGLE_STRIP
-        } else {
-            vk::PrimitiveTopology::TRIANGLE_LIST
-        };
         ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name,
             vert,
@@ -611,6 +610,11 @@ impl ShellRenderer {
             target: desc.target,
             layout: self.graphics_layout,
         })
+    }
+
+    /// Whether the transfer is in the per-shell layout.
+    fn per_shell(&self) -> bool {
+        !self.shell_rows.is_empty()
     }
 
     fn images(&self) -> Result<(&Image, &Buffer)> {
@@ -635,7 +639,31 @@ impl ShellRenderer {
             ("FrameDesc::fins", "ShellRendererDesc::fin_slices"),
             self.fin_slices.is_some(),
             frame.fins,
-        )
+        )?;
+        if let (Some(_), Some(slices)) = (frame.fins, self.fin_slices) {
+            let fins = self.patch_fins(frame.half_extent, slices);
+            let segments = fins.segments();
+            if segments.iter().any(|&n| n > super::fins::MAX_SEGMENTS) {
+                return Err(Error::Argument {
+                    field: "FrameDesc::half_extent",
+                    value: format!("{} ({segments:?} fin segments)", frame.half_extent),
+                    allowed: format!(
+                        "at most {} fin segments a side at {slices} slices a tile",
+                        super::fins::MAX_SEGMENTS
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The patch's fins at `half_extent`, `slices` a tile.
+    fn patch_fins(&self, half_extent: f32, slices: u32) -> super::fins::PatchFins {
+        super::fins::PatchFins {
+            half_extent,
+            tile_size: self.tile_size,
+            slices,
+        }
     }
 
     /// Records the density upload (see the recording contract).
@@ -769,14 +797,10 @@ impl ShellRenderer {
     ) -> Result<()> {
         self.check_frame(frame)?;
         let d = &ctx.device;
-        let fins = frame.fins.zip(self.fin_slices).map(|(fade, slices)| {
-            let layout = super::fins::PatchFins {
-                half_extent: frame.half_extent,
-                tile_size: self.tile_size,
-                slices,
-            };
-            (fade, slices, layout)
-        });
+        let fins = frame
+            .fins
+            .zip(self.fin_slices)
+            .map(|(fade, slices)| (fade, slices, self.patch_fins(frame.half_extent, slices)));
         let mut push = ShellPush {
             mvp: (self.clip * frame.proj * frame.view * frame.model).to_cols_array(),
             tile_size: self.tile_size,
@@ -798,12 +822,11 @@ impl ShellRenderer {
         // (pipeline, is_skin, vertices, instances, first instance, run shell, run layer)
         let mut draws = vec![(self.skin_pipeline, 1, 6, 1, 0, 0, 0)];
         if let Some((_, _, layout)) = fins {
-            // `count` fits a u32: segments are at most u32::MAX / 4 a side, and a frame's
-            // fins at most what `check_frame`'s limits allow.
-            let count = layout.count().min(u32::MAX as u64) as u32;
+            // At most MAX_SEGMENTS a side (`check_frame`): 2 · 4097 · 4096 fins fit a u32.
+            let count = layout.count() as u32;
             draws.push((self.fin_pipelines[mode], 0, 4, count, 0, 0, 0));
         }
-        if self.per_shell && frame.mode == Mode::Fragment {
+        if self.per_shell() && frame.mode == Mode::Fragment {
             draws.extend(self.runs(frame.lod));
         } else {
             draws.push((self.shell_pipelines[mode], 0, 6, shells, 0, 0, 0));
