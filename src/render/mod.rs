@@ -33,7 +33,8 @@ pub use mesh::{
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 pub use specular::Specular;
 pub use surface::{
-    MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, TransferArray,
+    MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceTransfer,
+    TransferArray,
 };
 pub use view::{light_rotation, light_turn, MeshMaps, MeshView, SceneView, SurfaceView};
 
@@ -243,29 +244,15 @@ impl Offscreen {
         // Before anything is allocated.
         self.target.check(ctx)?;
         let samples = self.target.samples;
-        // A mesh draws a compressed transfer's reconstruction (docs/compression.md, "On
-        // meshes"): its per-point frame would need every cluster's projections per point.
-        // So does it per-shell band counts' truncation.
-        let reconstructed;
-        let mesh = matches!(surface, Surface::Mesh(_));
-        let (t, compressed, shell_bands) = match (options.compressed, options.shell_bands) {
-            (Some(c), _) if mesh => {
-                reconstructed = c.reconstruct();
-                (&reconstructed, None, None)
-            }
-            (None, Some(b)) if mesh => {
-                reconstructed = b.truncate(t);
-                (&reconstructed, None, None)
-            }
-            (c, b) => (t, c, b),
-        };
-        let transfer = match (compressed, shell_bands) {
-            (Some(c), _) => TransferArray::compressed(ctx, c, storage)?,
-            (None, Some(b)) => TransferArray::per_shell(ctx, t, b, storage)?,
-            (None, None) => TransferArray::new(ctx, t, storage)?,
-        };
-        let view = transfer.view();
-        self.transfer = Some(transfer);
+        let drawn = TransferArray::for_surface(
+            ctx,
+            (t, storage),
+            surface,
+            options.compressed,
+            options.shell_bands,
+        )?;
+        let view = drawn.array.view();
+        self.transfer = Some(drawn.array);
         self.colour = Some(ctx.create_image(&ImageDesc {
             name: "furprt colour target",
             width: self.width,
@@ -321,14 +308,14 @@ impl Offscreen {
                 base: ShellRendererDesc {
                     volume: vol,
                     transfer_view: view,
-                    bands: t.bands,
+                    bands: drawn.bands,
                     target: self.target,
                     modes,
                     lod_levels: options.lod_levels,
                     tint: options.tint,
                     tangents: options.tangents,
-                    compressed,
-                    shell_bands,
+                    compressed: drawn.compressed,
+                    shell_bands: drawn.shell_bands,
                     fin_slices: options.fin_slices,
                 },
                 surface,

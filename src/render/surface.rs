@@ -264,7 +264,54 @@ pub struct TransferArray {
     staging: Option<Buffer>,
 }
 
+/// A transfer uploaded for a surface in the form that surface draws
+/// ([`TransferArray::for_surface`]), and what its renderer is to be told of it.
+pub struct SurfaceTransfer<'a> {
+    pub array: TransferArray,
+    /// The bands drawn (`ShellRendererDesc::bands`).
+    pub bands: usize,
+    /// `ShellRendererDesc::compressed` and `shell_bands`: the forms given, on the patch; `None`
+    /// on a mesh.
+    pub compressed: Option<&'a Compressed>,
+    pub shell_bands: Option<&'a crate::transfer::ShellBands>,
+}
+
 impl TransferArray {
+    /// `t` uploaded for `surface` in `compressed` or `shell_bands` form (at most one): on the
+    /// patch that form itself; on a mesh, whose per-point frame would need every cluster's
+    /// projections per point, the plain array of its reconstruction
+    /// (`Compressed::reconstruct`, `ShellBands::truncate`; docs/compression.md, "On meshes").
+    pub fn for_surface<'a>(
+        ctx: &Context,
+        (t, storage): (&Transfer, Storage),
+        surface: Surface<'_>,
+        compressed: Option<&'a Compressed>,
+        shell_bands: Option<&'a crate::transfer::ShellBands>,
+    ) -> Result<SurfaceTransfer<'a>> {
+        let plain = |t: &Transfer| -> Result<SurfaceTransfer<'a>> {
+            Ok(SurfaceTransfer {
+                array: TransferArray::new(ctx, t, storage)?,
+                bands: t.bands,
+                compressed: None,
+                shell_bands: None,
+            })
+        };
+        let mesh = matches!(surface, Surface::Mesh(_));
+        let array = match (compressed, shell_bands) {
+            (Some(c), _) if mesh => return plain(&c.reconstruct()),
+            (None, Some(b)) if mesh => return plain(&b.truncate(t)),
+            (Some(c), _) => TransferArray::compressed(ctx, c, storage)?,
+            (None, Some(b)) => TransferArray::per_shell(ctx, t, b, storage)?,
+            (None, None) => return plain(t),
+        };
+        Ok(SurfaceTransfer {
+            array,
+            bands: t.bands,
+            compressed,
+            shell_bands,
+        })
+    }
+
     /// Packs `t` as `storage` into a staging buffer and creates the array; refuses more layers
     /// than the device's `maxImageArrayLayers`.
     pub fn new(ctx: &Context, t: &Transfer, storage: Storage) -> Result<TransferArray> {

@@ -79,7 +79,7 @@ fn build(
 ) -> Result<Gpu> {
     let t = baked.first_bands(bands)?;
     let patch = matches!(surface, SurfaceView::Patch(_));
-    let mut compressed = match furprt::compress::CpcaDesc::from_scene(scene) {
+    let compressed = match furprt::compress::CpcaDesc::from_scene(scene) {
         Some(d) if bands == baked.bands && (!patch || extras.tangents.is_none()) => {
             eprintln!(
                 "furprt view: compressing: {} clusters × {} weights ...",
@@ -93,24 +93,20 @@ fn build(
         }
         None => None,
     };
-    // A mesh draws the reconstruction (docs/compression.md, "On meshes").
-    let t = match compressed.take_if(|_| !patch) {
-        Some(c) => c.reconstruct(),
-        None => t,
-    };
     // Per-shell band counts for the scene's light as placed (the light's turns keep them).
     let e = env.project(&Basis::new(bands), &BakeDesc::from_scene(scene)?.directions);
-    let mut shell_bands = crate::common::shell_bands(scene, &t, &e);
-    let t = match shell_bands.take_if(|_| !patch) {
-        Some(b) => b.truncate(&t),
-        None => t,
-    };
-    let mut array = match (&compressed, &shell_bands) {
-        (Some(c), _) => TransferArray::compressed(ctx, c, scene.bake.storage)?,
-        (None, Some(b)) => TransferArray::per_shell(ctx, &t, b, scene.bake.storage)?,
-        (None, None) => TransferArray::new(ctx, &t, scene.bake.storage)?,
-    };
+    let shell_bands = crate::common::shell_bands(scene, &t, &e);
     let surf = surface.surface();
+    // On a mesh both forms are drawn as their reconstruction.
+    let drawn = TransferArray::for_surface(
+        ctx,
+        (&t, scene.bake.storage),
+        surf,
+        compressed.as_ref(),
+        shell_bands.as_ref(),
+    )?;
+    let (mut array, drawn_bands) = (drawn.array, drawn.bands);
+    let (drawn_compressed, drawn_shell_bands) = (drawn.compressed, drawn.shell_bands);
     let make = |modes: &[Mode]| {
         SurfaceRenderer::new(
             ctx,
@@ -118,16 +114,16 @@ fn build(
                 base: render::ShellRendererDesc {
                     volume: vol,
                     transfer_view: array.view(),
-                    bands,
+                    bands: drawn_bands,
                     target,
                     modes,
                     // Every level: the L key switches among them without a rebuild.
                     lod_levels: render::lod::MAX_LEVELS,
                     tint: extras.tint.as_ref(),
                     tangents: extras.tangents.as_ref(),
-                    compressed: compressed.as_ref(),
+                    compressed: drawn_compressed,
                     fin_slices: surface.fin_slices(),
-                    shell_bands: shell_bands.as_ref(),
+                    shell_bands: drawn_shell_bands,
                 },
                 surface: surf,
             },
