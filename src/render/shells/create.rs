@@ -1,0 +1,336 @@
+//! What [`ShellRenderer::new`] creates, in order: the density, tint, tangent and lit arrays,
+//! the per-frame buffers, the set layouts, every pipeline of the modes built (skin, shells,
+//! fins, the per-shell runs' fragment pipelines, the relighting pass), the shell table and the
+//! descriptor sets. Each handle is stored in the renderer as soon as it exists, so
+//! `destroy` frees what a failed step leaves.
+
+use ash::vk;
+
+use super::{resources, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
+use crate::error::Result;
+use crate::gpu::graphics::GraphicsPipelineDesc;
+use crate::gpu::memory::ImageDesc;
+use crate::gpu::pipeline::ComputePipelineDesc;
+use crate::gpu::{shaders, Context};
+use crate::render::abi::{ShellPush, FRAME_BYTES};
+
+/// The skin and shells are 6-vertex lists (two triangles a quad), the fins 4-vertex strips
+/// (`shell_fin.vert`).
+const LIST: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_LIST;
+const STRIP: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_STRIP;
+
+impl ShellRenderer {
+    pub(super) fn create(&mut self, ctx: &Context, desc: &ShellRendererDesc<'_>) -> Result<()> {
+        let d = &ctx.device;
+        let vol = desc.volume;
+        let [w, h, shells] = self.dims;
+        let (staging, density) =
+            resources::density_array(ctx, vol, desc.lod_levels, "furprt density array")?;
+        self.staging = Some(staging);
+        self.density = Some(density);
+        self.tint = Some(resources::VoxelArray::tint(
+            ctx,
+            desc.tint,
+            "furprt tint array",
+        )?);
+        self.tangents = Some(resources::VoxelArray::tangents(
+            ctx,
+            desc.tangents,
+            "furprt tangent array",
+        )?);
+        let texture = self.modes[Mode::index(Mode::Texture)];
+        if texture {
+            self.lit = Some(ctx.create_image(&ImageDesc {
+                name: "furprt lit array",
+                width: w,
+                height: h,
+                layers: shells,
+                format: vk::Format::R16G16_SFLOAT,
+                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
+                aspect: vk::ImageAspectFlags::COLOR,
+                samples: vk::SampleCountFlags::TYPE_1,
+            })?);
+        }
+        resources::frame_buffers(
+            ctx,
+            ("furprt frame uniforms", FRAME_BYTES),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            &mut self.frames,
+        )?;
+        // Every handle is kept in `self` as soon as it exists, so `destroy` frees it if a later
+        // step fails.
+        self.sampler = ctx.create_linear_sampler(
+            "furprt tile sampler (linear, repeat)",
+            vk::SamplerAddressMode::REPEAT,
+        )?;
+
+        use vk::DescriptorType as T;
+        let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let gbind = [
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::UNIFORM_BUFFER, all),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
+            (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
+        ];
+        self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
+        self.graphics_layout = ctx.create_pipeline_layout(
+            "furprt shells layout",
+            &[self.graphics_set_layout],
+            std::mem::size_of::<ShellPush>() as u32,
+            all,
+        )?;
+
+        // The layer count specializes the shaders that loop over the transfer layers (constant
+        // 0); then whether a tint is drawn (`tint.glsl`'s TINT, 1) and a highlight
+        // (`strand.glsl`'s SPECULAR, 2).
+        let on = self.tint.as_ref().is_some_and(|t| t.on) as u32;
+        let spec = self.tangents.as_ref().is_some_and(|t| t.on) as u32;
+        let stored = desc
+            .compressed
+            .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
+        let compressed = self.clusters.is_some() as u32;
+        let per_shell = self.per_shell() as u32;
+        // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp).
+        let layers = [
+            crate::transfer::layers_per_shell(stored) as u32,
+            on,
+            spec,
+            compressed,
+            per_shell,
+        ];
+        // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
+        // array.
+        self.skin_pipeline = self.graphics_pipeline(
+            ctx,
+            desc,
+            (LIST, [shaders::SHELL_VERT, shaders::SHELL_FLOOR]),
+            &[],
+            false,
+            "furprt skin",
+        )?;
+        let per_mode = [&layers[..], &[0, on, spec][..], &[0, on, spec][..]];
+        for (i, (spv, fin_spv, name)) in [
+            (
+                shaders::SHELL_FRAGMENT,
+                shaders::SHELL_FIN_FRAGMENT,
+                "fragment mode",
+            ),
+            (
+                shaders::SHELL_TEXTURE,
+                shaders::SHELL_FIN_TEXTURE,
+                "texture mode",
+            ),
+            (shaders::SHELL_FLOOR, shaders::SHELL_FIN_FLOOR, "floor"),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if !self.modes[i] {
+                continue;
+            }
+            let shaders = (LIST, [shaders::SHELL_VERT, spv]);
+            let name_of = |what: &str| format!("furprt {what} ({name})");
+            self.shell_pipelines[i] =
+                self.graphics_pipeline(ctx, desc, shaders, per_mode[i], true, &name_of("shells"))?;
+            if self.fin_slices.is_some() {
+                let shaders = (STRIP, [shaders::SHELL_FIN_VERT, fin_spv]);
+                self.fin_pipelines[i] = self.graphics_pipeline(
+                    ctx,
+                    desc,
+                    shaders,
+                    per_mode[i],
+                    true,
+                    &name_of("fins"),
+                )?;
+            }
+        }
+        if self.per_shell() && self.modes[Mode::index(Mode::Fragment)] {
+            let mut counts: Vec<u32> = self.shell_rows.iter().map(|r| r[1]).collect();
+            counts.sort_unstable();
+            counts.dedup();
+            for l in counts {
+                let name = format!("furprt shells (fragment mode, runs of {l} layers)");
+                let spv = [shaders::SHELL_VERT, shaders::SHELL_FRAGMENT];
+                let spec = [l, on, spec, 0, 1];
+                let p = self.graphics_pipeline(ctx, desc, (LIST, spv), &spec, true, &name)?;
+                self.run_pipelines.push((l, p));
+            }
+        }
+        if texture {
+            self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name: "furprt lit",
+                spirv: shaders::LIT,
+                bindings: &[
+                    T::COMBINED_IMAGE_SAMPLER,
+                    T::COMBINED_IMAGE_SAMPLER,
+                    T::STORAGE_IMAGE,
+                    T::UNIFORM_BUFFER,
+                    T::STORAGE_BUFFER,
+                    T::STORAGE_BUFFER,
+                ],
+                // The level's group size (`lod.glsl`).
+                push_constant_bytes: 4,
+                // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL.
+                specialization: &[layers[0], 0, spec, compressed, per_shell],
+            })?);
+        }
+        // The per-frame cluster projections, read by lit.comp and by fragment mode's shader.
+        let bytes = self
+            .clusters
+            .as_ref()
+            .map_or(16, |c| (c.clusters * c.vec4s() * 16) as u64);
+        resources::frame_buffers(
+            ctx,
+            ("furprt cluster projections", bytes),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &mut self.cluster_buffers,
+        )?;
+
+        let placeholder = [[0u32; 2]; 2];
+        let table: &[[u32; 2]] = if self.per_shell() {
+            &self.shell_rows
+        } else {
+            &placeholder
+        };
+        self.shell_table = Some(ctx.create_upload(
+            "furprt transfer shell table",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            bytemuck::cast_slice(table),
+        )?);
+
+        let n = FRAMES_IN_FLIGHT as u32;
+        self.pool = ctx.create_descriptor_pool(
+            "furprt shells descriptors",
+            2 * n,
+            &[
+                (T::COMBINED_IMAGE_SAMPLER, 7 * n),
+                (T::UNIFORM_BUFFER, 2 * n),
+                (T::STORAGE_IMAGE, n),
+                (T::STORAGE_BUFFER, 4 * n),
+            ],
+        )?;
+        let (Some(density), Some(shell_table)) = (&self.density, &self.shell_table) else {
+            return Ok(());
+        };
+        let i_table = [vk::DescriptorBufferInfo::default()
+            .buffer(shell_table.raw)
+            .range(vk::WHOLE_SIZE)];
+        // The lit array and its pipeline exist only with texture mode.
+        let lit = self.lit.as_ref().zip(self.lit_pipeline.as_ref());
+        let layouts: Vec<_> = (0..n)
+            .map(|_| self.graphics_set_layout)
+            .chain(lit.iter().flat_map(|(_, lp)| (0..n).map(|_| lp.set_layout)))
+            .collect();
+        let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
+        self.graphics_sets = sets[..FRAMES_IN_FLIGHT].to_vec();
+        self.lit_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
+        let lit_view = lit.map(|(l, _)| l.view);
+        let sampled = |view| {
+            [vk::DescriptorImageInfo::default()
+                .sampler(self.sampler)
+                .image_view(view)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+        };
+        let (i_density, i_transfer) = (sampled(density.view), sampled(desc.transfer_view));
+        let i_tint = sampled(
+            self.tint
+                .as_ref()
+                .map_or(vk::ImageView::null(), |t| t.view()),
+        );
+        let i_tangents = sampled(
+            self.tangents
+                .as_ref()
+                .map_or(vk::ImageView::null(), |t| t.view()),
+        );
+        let i_lit = lit_view.map(sampled);
+        let i_storage = lit_view.map(|view| {
+            [vk::DescriptorImageInfo::default()
+                .image_view(view)
+                .image_layout(vk::ImageLayout::GENERAL)]
+        });
+        for slot in 0..FRAMES_IN_FLIGHT {
+            let i_frame = [vk::DescriptorBufferInfo::default()
+                .buffer(self.frames[slot].raw)
+                .range(vk::WHOLE_SIZE)];
+            let i_clusters = [vk::DescriptorBufferInfo::default()
+                .buffer(self.cluster_buffers[slot].raw)
+                .range(vk::WHOLE_SIZE)];
+            let g = self.graphics_sets[slot];
+            ctx.name(g, "furprt shells set");
+            fn img<'a>(
+                set: vk::DescriptorSet,
+                binding: u32,
+                ty: vk::DescriptorType,
+                info: &'a [vk::DescriptorImageInfo],
+            ) -> vk::WriteDescriptorSet<'a> {
+                crate::gpu::descriptors::write(set, binding, ty).image_info(info)
+            }
+            let frame_write = |set| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(3)
+                    .descriptor_type(T::UNIFORM_BUFFER)
+                    .buffer_info(&i_frame)
+            };
+            // Without texture mode no pipeline reads binding 2 (`lit_tex`); with
+            // `Quirks::write_every_binding` it holds the density array then.
+            let mut writes = vec![
+                img(g, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
+                img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
+                frame_write(g),
+                img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
+                img(g, 5, T::COMBINED_IMAGE_SAMPLER, &i_tangents),
+                crate::gpu::descriptors::write(g, 6, T::STORAGE_BUFFER).buffer_info(&i_clusters),
+                crate::gpu::descriptors::write(g, 7, T::STORAGE_BUFFER).buffer_info(&i_table),
+            ];
+            match (&i_lit, ctx.quirks.write_every_binding) {
+                (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
+                (None, true) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, &i_density)),
+                (None, false) => {}
+            }
+            if let Some(i_storage) = &i_storage {
+                let l = self.lit_sets[slot];
+                ctx.name(l, "furprt lit set");
+                writes.extend([
+                    img(l, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
+                    img(l, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
+                    img(l, 2, T::STORAGE_IMAGE, i_storage),
+                    frame_write(l),
+                    crate::gpu::descriptors::write(l, 4, T::STORAGE_BUFFER)
+                        .buffer_info(&i_clusters),
+                    crate::gpu::descriptors::write(l, 5, T::STORAGE_BUFFER).buffer_info(&i_table),
+                ]);
+            }
+            unsafe { d.update_descriptor_sets(&writes, &[]) };
+        }
+        Ok(())
+    }
+
+    fn graphics_pipeline(
+        &self,
+        ctx: &Context,
+        desc: &ShellRendererDesc<'_>,
+        (topology, [vert, frag]): (vk::PrimitiveTopology, [&[u8]; 2]),
+        specialization: &[u32],
+        blended: bool,
+        name: &str,
+    ) -> Result<vk::Pipeline> {
+        ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name,
+            vert,
+            frag,
+            specialization,
+            vertex_bindings: &[],
+            vertex_attributes: &[],
+            topology,
+            cull: vk::CullModeFlags::NONE,
+            blended,
+            target: desc.target,
+            layout: self.graphics_layout,
+        })
+    }
+}
