@@ -662,29 +662,18 @@ impl MeshRenderer {
             // Skin, fins, then the shells over them (docs/fins-lod-shading.md: a fin stands
             // in the middle of the fur a grazing ray crosses, and the shells in front of it
             // must cover its root).
-            let fins = frame.fins.zip(self.fins.as_ref());
+            let mode = Mode::index(frame.mode);
             let shells = lod::shells_at(frame.lod, self.shells);
-            let draws = [
-                (self.skin_pipeline, 1, 0.0, Some((1, true))),
-                match fins {
-                    Some((fade, f)) => {
-                        let pipeline = self.fin_pipelines[Mode::index(frame.mode)];
-                        (pipeline, 0, fade, (f.count > 0).then_some((f.count, false)))
-                    }
-                    None => (vk::Pipeline::null(), 0, 0.0, None),
-                },
-                (
-                    self.shell_pipelines[Mode::index(frame.mode)],
-                    0,
-                    0.0,
-                    Some((shells, true)),
-                ),
-            ];
-            for (pipeline, is_skin, fin_fade, draw) in draws {
-                // Not `indexed`: the fins' instanced quads, pulled from storage buffers.
-                let Some((instances, indexed)) = draw else {
-                    continue;
-                };
+            // (pipeline, is_skin, fin fade, instances, indexed: the mesh's triangles; else the
+            // fins' instanced quads, pulled from storage buffers)
+            let mut draws = vec![(self.skin_pipeline, 1, 0.0, 1, true)];
+            if let (Some(fade), Some(f)) = (frame.fins, &self.fins) {
+                if f.count > 0 {
+                    draws.push((self.fin_pipelines[mode], 0, fade, f.count, false));
+                }
+            }
+            draws.push((self.shell_pipelines[mode], 0, 0.0, shells, true));
+            for (pipeline, is_skin, fin_fade, instances, indexed) in draws {
                 let push = MeshPush {
                     is_skin,
                     lod_group: group,
