@@ -143,52 +143,29 @@ fn per_shell(t: &furprt::bake::Transfer, e: &[f64], truth: &[f64]) {
                 .collect()
         })
         .collect();
-    let global = |b: usize| (err.iter().map(|r| r[b - 1]).sum::<f64>() / den).sqrt();
-    // The per-shell frontier: (values per voxel, rel. RMSE, bands per shell).
-    let mut front: Vec<(f64, f64, Vec<usize>)> = vec![];
-    let mut lambda = 1e-12;
-    while lambda < 1e6 {
-        let pick: Vec<usize> = err
-            .iter()
-            .map(|r| {
-                (1..=t.bands)
-                    .min_by(|&a, &b| {
-                        let f = |b: usize| r[b - 1] / den + lambda * cost(b) as f64;
-                        f(a).total_cmp(&f(b))
-                    })
-                    .unwrap_or(t.bands)
-            })
-            .collect();
-        let values = pick.iter().map(|&b| cost(b)).sum::<usize>() as f64 / t.shells as f64;
-        let e2: f64 = pick.iter().zip(&err).map(|(&b, r)| r[b - 1]).sum();
-        front.push((values, (e2 / den).sqrt(), pick));
-        lambda *= 1.25;
-    }
     println!();
     println!("| bands for all | values per voxel | light rel. RMSE | per-shell bands at no more error | values per voxel |");
     println!("|---|---|---|---|---|");
-    for b in 3..=t.bands {
-        let g = global(b);
-        let best = front
-            .iter()
-            .filter(|f| f.1 <= g * (1.0 + 1e-9))
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((values, _, pick)) = best {
-            let mut counts = vec![0; t.bands + 1];
-            for &b in pick {
-                counts[b] += 1;
-            }
-            let list: Vec<String> = (1..=t.bands)
-                .filter(|&b| counts[b] > 0)
-                .map(|b| format!("{} × {b}", counts[b]))
-                .collect();
-            println!(
-                "| {b} | {} | {g:.4} | {} shells | {values:.1} ({:.0} %) |",
-                cost(b),
-                list.join(", "),
-                100.0 * values / cost(b) as f64
-            );
+    // Option o is o + 1 bands.
+    let layers = |o: usize| cost(o + 1);
+    for (o, values, g, per, pick) in lagrange_frontier(&err, den, &layers, 0..=t.bands - 1) {
+        let b = o + 1;
+        if b < 3 {
+            continue;
         }
+        let mut counts = vec![0; t.bands + 1];
+        for &o in &pick {
+            counts[o + 1] += 1;
+        }
+        let list: Vec<String> = (1..=t.bands)
+            .filter(|&b| counts[b] > 0)
+            .map(|b| format!("{} × {b}", counts[b]))
+            .collect();
+        println!(
+            "| {b} | {values} | {g:.4} | {} shells | {per:.1} ({:.0} %) |",
+            list.join(", "),
+            100.0 * per / values as f64
+        );
     }
 }
 
