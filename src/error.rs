@@ -76,7 +76,7 @@ pub enum Error {
     },
 
     /// The Vulkan loader could not be found or opened.
-    #[error("Vulkan: cannot load the Vulkan library: {0}")]
+    #[error("Vulkan: cannot load the Vulkan loader libvulkan.so.1 (Debian: libvulkan1): {0}")]
     LoadVulkan(String),
 
     /// GPU memory could not be allocated or freed.

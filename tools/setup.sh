@@ -11,11 +11,18 @@
 #   layers, which every GPU test runs under;
 # * Xvfb and xauth: the viewer's tests run `furprt view` on a virtual X server (and
 #   `xvfb-run` needs xauth);
+# * the libraries the viewer's window code opens with dlopen at run time, which no package
+#   above pulls in: libX11, libXcursor, libX11-xcb and libXi (x11-dl, for winit), libxcb
+#   (x11rb's dl-libxcb), libxkbcommon and libxkbcommon-x11 (xkbcommon-dl). The Vulkan loader
+#   dlopens lavapipe and the validation layer, both listed above. The viewer names a missing
+#   one (src/bin/furprt/view/libs.rs); tests/runtime_libs.rs fails when a library the binary
+#   maps at run time comes from a package this list does not bring in;
 # * curl and certificates for rustup.
 set -euo pipefail
 
 packages=(ca-certificates curl build-essential pkg-config git cmake ninja-build python3
-  libvulkan1 mesa-vulkan-drivers vulkan-validationlayers xvfb xauth)
+  libvulkan1 mesa-vulkan-drivers vulkan-validationlayers xvfb xauth
+  libx11-6 libxcursor1 libx11-xcb1 libxi6 libxcb1 libxkbcommon0 libxkbcommon-x11-0)
 
 missing=()
 for p in "${packages[@]}"; do

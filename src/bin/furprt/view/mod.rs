@@ -7,6 +7,7 @@
 mod content;
 mod controls;
 mod host;
+mod libs;
 mod present;
 mod swapchain;
 
@@ -147,6 +148,9 @@ pub fn run(cmd: ViewCmd) -> Result<()> {
         cmd.view.width.unwrap_or(scene.render.width),
         cmd.view.height.unwrap_or(scene.render.height),
     ];
+    if let Some(missing) = libs::first_missing(libs::WINDOW_LIBRARIES) {
+        bail!("opening the display: {missing}");
+    }
     let event_loop = EventLoop::new().map_err(|e| anyhow!("opening the display: {e}"))?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
