@@ -4,9 +4,12 @@
 //! frame; a node transform moves positions and turns frames; hostile files give one-line
 //! errors naming the file, mesh and field; and thousands of corrupted GLBs never panic.
 
+mod common;
+
 use std::path::Path;
 
 use base64::Engine as _;
+use common::golden::{difference, within_tolerance};
 use furprt::mesh::Mesh;
 use glam::{Vec3, Vec4};
 use serde_json::{json, Value};
@@ -407,4 +410,119 @@ fn corrupted_glbs_are_refused_or_loaded_never_a_panic() {
         }
     }
     assert!(refused > 1000 && ok > 10, "{ok} loaded, {refused} refused");
+}
+
+/// A buffer URI reaches only files in the glTF's folder or below it: `..`, absolute paths,
+/// other schemes, %-escaped `..` and symbolic links pointing out are refused in one line
+/// naming the field; a sub-folder and a %-escaped name are read.
+#[test]
+fn buffer_uris_that_leave_the_folder_are_refused() {
+    let m = torus();
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("asset");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let (doc, bin) = document(&m, ALL, identity());
+    write(root.path(), "outside.bin", &bin);
+    write(&dir.join("sub"), "t x.bin", &bin);
+    std::os::unix::fs::symlink(root.path().join("outside.bin"), dir.join("link.bin")).unwrap();
+    let load = |uri: &str| {
+        let mut d = doc.clone();
+        d["buffers"][0]["uri"] = json!(uri);
+        Mesh::load_gltf(&write(&dir, "a.gltf", &serde_json::to_vec(&d).unwrap()))
+    };
+    for uri in [
+        "../outside.bin",
+        "../../../etc/passwd",
+        "/etc/passwd",
+        "file:///etc/passwd",
+        "%2e%2e/outside.bin",
+        "sub/../../outside.bin",
+        "link.bin",
+    ] {
+        let e = load(uri).unwrap_err().to_string();
+        assert!(e.contains("buffers[0].uri"), "{uri}: {e}");
+        assert!(!e.contains('\n'), "{uri}: one line: {e}");
+    }
+    same(&load("sub/t%20x.bin").unwrap(), &m);
+}
+
+/// glTF is +Y up: a y-up file (`mesh.up = "y"`, the default) and its z-up twin (`up = "z"`)
+/// are the same mesh bit for bit, and `furprt render` draws them as the same image; the
+/// default camera sees a file from its front (−Y once upright), slightly above.
+#[test]
+fn a_y_up_file_and_its_z_up_twin_give_the_same_image() {
+    let z_up = torus();
+    let mut y_up = z_up.clone();
+    // The inverse of the loader's (x, y, z) → (x, −z, y).
+    let back = |v: Vec3| Vec3::new(v.x, v.z, -v.y);
+    y_up.positions.iter_mut().for_each(|p| *p = back(*p));
+    y_up.normals.iter_mut().for_each(|n| *n = back(*n));
+    y_up.tangents
+        .iter_mut()
+        .for_each(|t| *t = back(t.truncate()).extend(t.w));
+    let dir = tempfile::tempdir().unwrap();
+    for (name, m) in [("z.glb", &z_up), ("y.glb", &y_up)] {
+        let (doc, bin) = document(m, ALL, identity());
+        write(dir.path(), name, &glb(&doc, &bin));
+    }
+    let scene = |file: &str, up: &str| {
+        format!(
+            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
+             [mesh]\nkind = \"file\"\npath = \"{file}\"\nup = \"{up}\"\n"
+        )
+    };
+    std::fs::write(dir.path().join("z.toml"), scene("z.glb", "z")).unwrap();
+    std::fs::write(dir.path().join("y.toml"), scene("y.glb", "y")).unwrap();
+    let view = |toml: &str| {
+        let s = furprt::Scene::load(&dir.path().join(toml)).unwrap();
+        furprt::render::MeshView::from_scene(&s, Some(dir.path()))
+            .unwrap()
+            .unwrap()
+    };
+    let (a, b) = (view("z.toml"), view("y.toml"));
+    // Positions bit for bit (the turn is a swap and a negation); frames to the loader's
+    // renormalisation, whose sums run in another order.
+    assert!(a.mesh.positions == b.mesh.positions, "positions differ");
+    let near = |x: &[Vec3], y: &[Vec3]| x.iter().zip(y).all(|(p, q)| (*p - *q).length() < 1e-6);
+    assert!(near(&a.mesh.normals, &b.mesh.normals), "normals differ");
+    let t3 = |m: &Mesh| m.tangents.iter().map(|t| t.truncate()).collect::<Vec<_>>();
+    assert!(near(&t3(&a.mesh), &t3(&b.mesh)), "tangents differ");
+    assert!(a
+        .mesh
+        .tangents
+        .iter()
+        .zip(&b.mesh.tangents)
+        .all(|(p, q)| p.w == q.w));
+    assert!(a.mesh.indices == b.mesh.indices && a.mesh.uvs == b.mesh.uvs);
+    assert_eq!(a.camera, b.camera);
+    // Read as z-up, the y-up file lies on its side: not the same mesh.
+    std::fs::write(dir.path().join("side.toml"), scene("y.glb", "z")).unwrap();
+    assert!(view("side.toml").mesh.positions != a.mesh.positions);
+    // The default camera: in front (−Y) and above the target, at 19° (the torus is round, so
+    // any direction would frame it; the direction is the check).
+    let d = (a.camera.position - a.camera.target).normalize();
+    let want = Vec3::new(0.0, -1.0, 0.35).normalize();
+    assert!((d - want).length() < 1e-5, "{d}");
+
+    let render = |toml: &str, out: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+            .args(["render", toml, "-o", out, "--validate"])
+            .current_dir(dir.path())
+            .env("FURPRT_CACHE", dir.path().join("cache"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(dir.path().join(out)).unwrap().to_rgb8()
+    };
+    let (z, y) = (render("z.toml", "z.png"), render("y.toml", "y.png"));
+    let (mean, frac, _) = difference(&z, &y);
+    assert!(within_tolerance(mean, frac), "mean {mean}, {frac} over 8");
+    // The check can fail: the file read on its side is another image.
+    let side = render("side.toml", "side.png");
+    let (mean, frac, _) = difference(&z, &side);
+    assert!(
+        !within_tolerance(mean, frac),
+        "on its side: mean {mean}, {frac} over 8"
+    );
 }

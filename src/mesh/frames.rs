@@ -87,8 +87,9 @@ impl mikktspace::Geometry for Corners<'_> {
 
 /// Replaces the tangents of the vertices not `given` by MikkTSpace's. MikkTSpace gives a
 /// tangent per triangle corner; corners of one vertex that disagree (a UV seam or mirror)
-/// split the vertex, so the mesh may gain vertices.
-pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<(), String> {
+/// split the vertex, so the mesh may gain vertices: the result names, for each vertex added
+/// (in order, after the mesh's first ones), the vertex it copies.
+pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<Vec<u32>, String> {
     let mut c = Corners {
         mesh,
         out: vec![Vec4::ZERO; mesh.indices.len()],
@@ -99,6 +100,7 @@ pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<(), String> 
     let corners = c.out;
     let mut assigned: Vec<Option<Vec4>> = vec![None; mesh.positions.len()];
     let mut splits: HashMap<(u32, [u32; 4]), u32> = HashMap::new();
+    let mut sources = vec![];
     for (k, t) in corners.into_iter().enumerate() {
         let v = mesh.indices[k] as usize;
         if given[v] {
@@ -125,10 +127,11 @@ pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<(), String> 
                     mesh.normals.push(n);
                     mesh.uvs.push(mesh.uvs[v]);
                     mesh.tangents.push(t);
+                    sources.push(v as u32);
                 }
                 mesh.indices[k] = idx;
             }
         }
     }
-    Ok(())
+    Ok(sources)
 }

@@ -13,17 +13,21 @@
 //! its count against [`super::MAX_VERTICES`] (indices: [`MAX_INDICES`]), and its bytes against
 //! the buffer it lies in (a truncated buffer is an error, not a short read). Buffers come from
 //! the GLB's binary chunk, from `data:` URIs, or from files beside the glTF (only when the
-//! mesh was loaded from a path). Every failure is one [`Error::Gltf`] naming the file, the
+//! mesh was loaded from a path); a URI that leaves the glTF's folder (`..`, an absolute path,
+//! another scheme, a symbolic link pointing out) is refused. Every failure is one [`Error::Gltf`] naming the file, the
 //! mesh and the field. Nothing is written.
 
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
-use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
+use gltf::animation::util::ReadOutputs;
 use gltf::mesh::Semantic;
 
-use super::{frames, Mesh, MAX_VERTICES};
+use super::anim::{Animation, Channel, Interpolation, Property, Trs};
+use super::skin::{Joint, Rig, Skeleton, MAX_JOINTS};
+use super::{frames, Character, Mesh, MAX_VERTICES};
 use crate::error::{Error, Result};
 
 /// The most indices (three per triangle) a loaded mesh may have.
@@ -55,16 +59,7 @@ impl Ctx<'_> {
 impl Mesh {
     /// Loads a `.gltf` or `.glb` file (see the module note).
     pub fn load_gltf(path: &Path) -> Result<Mesh> {
-        if path.is_dir() {
-            return Err(Error::io(
-                path,
-                std::io::Error::new(
-                    std::io::ErrorKind::InvalidInput,
-                    "is a directory, expected a .gltf or .glb file",
-                ),
-            ));
-        }
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = read_file(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
         decode(&bytes, path, Some(base))
     }
@@ -76,21 +71,69 @@ impl Mesh {
     }
 }
 
+impl Character {
+    /// [`Mesh::load_gltf`], keeping the mesh in bind space with its rig (skins and
+    /// animations) when the file has one.
+    pub fn load_gltf(path: &Path) -> Result<Character> {
+        let bytes = read_file(path)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let (bind, rig) = decode_rigged(&bytes, path, Some(base))?;
+        Ok(Character { bind, rig })
+    }
+
+    /// [`Mesh::decode_gltf`] with the rig.
+    pub fn decode_gltf(bytes: &[u8], origin: &str) -> Result<Character> {
+        let (bind, rig) = decode_rigged(bytes, &PathBuf::from(origin), None)?;
+        Ok(Character { bind, rig })
+    }
+}
+
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    if path.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "is a directory, expected a .gltf or .glb file",
+            ),
+        ));
+    }
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
 fn decode(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh> {
+    let (bind, rig) = decode_rigged(bytes, path, base)?;
+    match rig {
+        Some(rig) => {
+            let rest = rig.rest_mesh(&bind);
+            rest.validate(&path.display().to_string())?;
+            Ok(rest)
+        }
+        None => Ok(bind),
+    }
+}
+
+/// The mesh in bind space and, when the file has skins or animations, its rig.
+fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh, Option<Rig>)> {
     let cx = Ctx { path, base };
     let file = parse(&cx, bytes)?;
     let buffers = load_buffers(&cx, &file)?;
     let doc = &file.document;
+    let skeleton = skeleton(&cx, doc)?;
+    let scene = doc.default_scene().or_else(|| doc.scenes().next());
+    // Without a scene no node places anything, so nothing can move.
+    let rigged =
+        scene.is_some() && (doc.skins().next().is_some() || doc.animations().next().is_some());
 
-    // (mesh, world transform) pairs in scene order.
+    // (node, mesh, world transform) in scene order.
     let mut placed = vec![];
-    match doc.default_scene().or_else(|| doc.scenes().next()) {
+    match scene {
         Some(scene) => {
             for node in scene.nodes() {
                 walk(&cx, node, Mat4::IDENTITY, 0, &mut placed)?;
             }
         }
-        None => placed.extend(doc.meshes().map(|m| (m, Mat4::IDENTITY))),
+        None => placed.extend(doc.meshes().map(|m| (None, m, Mat4::IDENTITY))),
     }
     let mut out = Mesh {
         positions: vec![],
@@ -101,24 +144,366 @@ fn decode(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh> {
     };
     // Per vertex: whether its primitive brought its own tangent.
     let mut given = vec![];
-    for (mesh, world) in placed {
+    let mut palette: Vec<Joint> = vec![];
+    // Each skin's first palette entry, once it is in the palette.
+    let mut skin_base: Vec<Option<usize>> = vec![None; doc.skins().count()];
+    let (mut joints, mut weights) = (vec![], vec![]);
+    for (node, mesh, world) in placed {
         let name = mesh
             .name()
             .map(str::to_string)
             .unwrap_or_else(|| format!("#{}", mesh.index()));
+        // How this mesh's vertices are bound: a skin's joints (placed by them, the node's own
+        // transform ignored, as glTF says), or rigidly to their node in a rigged file.
+        let skin = node.as_ref().and_then(|n| n.skin());
+        let binding = match (&skin, &node) {
+            (Some(skin), _) => {
+                let first = match skin_base[skin.index()] {
+                    Some(b) => b,
+                    None => {
+                        let b = palette.len();
+                        palette.extend(read_skin(&cx, skin, &buffers)?);
+                        skin_base[skin.index()] = Some(b);
+                        b
+                    }
+                };
+                Binding::Skin(first)
+            }
+            (None, Some(n)) if rigged => {
+                palette.push(Joint {
+                    node: n.index(),
+                    inverse_bind: Mat4::IDENTITY,
+                });
+                Binding::Node(palette.len() - 1)
+            }
+            _ => Binding::None,
+        };
+        if palette.len() > MAX_JOINTS {
+            return Err(cx.err(
+                &name,
+                "skins",
+                format!(
+                    "{} joints in all; allowed 1 ..= {MAX_JOINTS}",
+                    palette.len()
+                ),
+            ));
+        }
+        let place = if binding == Binding::None {
+            world
+        } else {
+            Mat4::IDENTITY
+        };
         for prim in mesh.primitives() {
-            let had = read_primitive(&cx, &name, &prim, world, &buffers, &mut out)?;
+            let had = read_primitive(&cx, &name, &prim, place, &buffers, &mut out)?;
             given.resize(out.positions.len(), had);
+            let n = out.positions.len() - joints.len();
+            match binding {
+                Binding::None => {}
+                Binding::Node(j) => {
+                    joints.resize(out.positions.len(), [j as u16, 0, 0, 0]);
+                    weights.resize(out.positions.len(), [1.0, 0.0, 0.0, 0.0]);
+                }
+                Binding::Skin(first) => {
+                    let (js, ws) =
+                        read_influences(&cx, &name, &prim, &buffers, n, first, palette.len())?;
+                    joints.extend(js);
+                    weights.extend(ws);
+                }
+            }
         }
     }
     if out.positions.is_empty() {
         return Err(cx.err("-", "meshes", "no triangle primitive in the scene"));
     }
     if given.contains(&false) {
-        frames::generate_tangents(&mut out, &given)
+        let copies = frames::generate_tangents(&mut out, &given)
             .map_err(|m| cx.err("-", "TANGENT (MikkTSpace)", m))?;
+        // A vertex split at a seam keeps the influences of the vertex it copies.
+        if rigged {
+            for v in copies {
+                joints.push(joints[v as usize]);
+                weights.push(weights[v as usize]);
+            }
+        }
     }
-    out.validate(&path.display().to_string())?;
+    let origin = path.display().to_string();
+    out.validate(&origin)?;
+    if !rigged {
+        return Ok((out, None));
+    }
+    let animations = read_animations(&cx, doc, &buffers)?;
+    let n = out.vertex_count();
+    let rig = Rig::new(&origin, skeleton, palette, joints, weights, animations, n)?;
+    Ok((out, Some(rig)))
+}
+
+/// How a mesh's vertices follow the rig.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Binding {
+    /// Not rigged: placed once by the node's world transform.
+    None,
+    /// Rigidly to one palette entry (its node).
+    Node(usize),
+    /// By a skin whose joints start at this palette entry.
+    Skin(usize),
+}
+
+/// Every node's parent and rest transform; a node with two parents or a cycle is refused.
+fn skeleton(cx: &Ctx<'_>, doc: &gltf::Document) -> Result<Skeleton> {
+    let n = doc.nodes().count();
+    let mut parents = vec![None; n];
+    let mut rest = Vec::with_capacity(n);
+    for node in doc.nodes() {
+        for child in node.children() {
+            if parents[child.index()].is_some() {
+                return Err(cx.err(
+                    "-",
+                    &format!("nodes[{}].children", node.index()),
+                    format!("node {} already has a parent", child.index()),
+                ));
+            }
+            parents[child.index()] = Some(node.index());
+        }
+        let (t, r, s) = node.transform().decomposed();
+        let trs = Trs {
+            translation: Vec3::from(t),
+            rotation: Quat::from_array(r),
+            scale: Vec3::from(s),
+        };
+        if !(trs.translation.is_finite() && trs.rotation.is_finite() && trs.scale.is_finite()) {
+            return Err(cx.err(
+                "-",
+                &format!("nodes[{}] transform", node.index()),
+                "NaN or Inf",
+            ));
+        }
+        rest.push(Trs {
+            rotation: trs.rotation.normalize(),
+            ..trs
+        });
+    }
+    Skeleton::new(parents, rest).map_err(|e| cx.err("-", "nodes", e.to_string()))
+}
+
+/// A skin's joints and inverse bind matrices (identity where the file gives none).
+fn read_skin(cx: &Ctx<'_>, skin: &gltf::Skin<'_>, buffers: &[Vec<u8>]) -> Result<Vec<Joint>> {
+    let field = format!("skins[{}]", skin.index());
+    let nodes: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+    if nodes.is_empty() || nodes.len() > MAX_JOINTS {
+        return Err(cx.err(
+            "-",
+            &format!("{field}.joints"),
+            format!("{} joints; allowed 1 ..= {MAX_JOINTS}", nodes.len()),
+        ));
+    }
+    let matrices = match skin.inverse_bind_matrices() {
+        Some(a) => {
+            let f = format!("{field}.inverseBindMatrices");
+            let n = check_accessor(
+                cx,
+                "-",
+                &f,
+                &a,
+                Dimensions::Mat4,
+                &[DataType::F32],
+                MAX_JOINTS as u64,
+            )?;
+            if n != nodes.len() {
+                return Err(cx.err("-", &f, format!("{n} matrices for {} joints", nodes.len())));
+            }
+            let reader = skin.reader(|b| buffers.get(b.index()).map(|v| &v[..]));
+            read_all(cx, "-", &f, n, reader.read_inverse_bind_matrices())?
+                .iter()
+                .map(Mat4::from_cols_array_2d)
+                .collect()
+        }
+        None => vec![Mat4::IDENTITY; nodes.len()],
+    };
+    Ok(nodes
+        .into_iter()
+        .zip(matrices)
+        .map(|(node, inverse_bind)| Joint { node, inverse_bind })
+        .collect())
+}
+
+/// A skinned primitive's `JOINTS_0` (u8 or u16, offset to the palette) and `WEIGHTS_0` (f32 or
+/// normalised u8/u16), `n` of each.
+#[allow(clippy::too_many_arguments)]
+fn read_influences(
+    cx: &Ctx<'_>,
+    mesh: &str,
+    prim: &gltf::Primitive<'_>,
+    buffers: &[Vec<u8>],
+    n: usize,
+    first: usize,
+    palette: usize,
+) -> Result<(Vec<[u16; 4]>, Vec<[f32; 4]>)> {
+    let at = |f: &str| format!("primitives[{}].{f}", prim.index());
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|v| &v[..]));
+    let ja = prim
+        .get(&Semantic::Joints(0))
+        .ok_or_else(|| cx.err(mesh, &at("JOINTS_0"), "missing on a skinned mesh"))?;
+    check_accessor(
+        cx,
+        mesh,
+        &at("JOINTS_0"),
+        &ja,
+        Dimensions::Vec4,
+        &[DataType::U8, DataType::U16],
+        n as u64,
+    )?;
+    let js = read_all(
+        cx,
+        mesh,
+        &at("JOINTS_0"),
+        n,
+        reader.read_joints(0).map(|j| j.into_u16()),
+    )?;
+    let wa = prim
+        .get(&Semantic::Weights(0))
+        .ok_or_else(|| cx.err(mesh, &at("WEIGHTS_0"), "missing on a skinned mesh"))?;
+    check_accessor(
+        cx,
+        mesh,
+        &at("WEIGHTS_0"),
+        &wa,
+        Dimensions::Vec4,
+        &[DataType::F32, DataType::U8, DataType::U16],
+        n as u64,
+    )?;
+    let ws = read_all(
+        cx,
+        mesh,
+        &at("WEIGHTS_0"),
+        n,
+        reader.read_weights(0).map(|w| w.into_f32()),
+    )?;
+    let skin_joints = palette - first;
+    let mut joints = Vec::with_capacity(n);
+    for (v, j) in js.iter().enumerate() {
+        // A joint with weight 0 may carry any index; it is pointed at the skin's first joint.
+        let mut out = [first as u16; 4];
+        for k in 0..4 {
+            if usize::from(j[k]) >= skin_joints {
+                if ws[v][k] == 0.0 {
+                    continue;
+                }
+                return Err(cx.err(
+                    mesh,
+                    &at(&format!("JOINTS_0[{v}]")),
+                    format!("joint {} of a skin with {skin_joints} joints", j[k]),
+                ));
+            }
+            out[k] = (first + usize::from(j[k])) as u16;
+        }
+        joints.push(out);
+    }
+    Ok((joints, ws))
+}
+
+/// Every animation's translation, rotation and scale channels; morph-target weights are
+/// refused.
+fn read_animations(
+    cx: &Ctx<'_>,
+    doc: &gltf::Document,
+    buffers: &[Vec<u8>],
+) -> Result<Vec<Animation>> {
+    let mut out = vec![];
+    for anim in doc.animations() {
+        let mut channels = vec![];
+        for ch in anim.channels() {
+            let field = format!("animations[{}].channels[{}]", anim.index(), ch.index());
+            let sampler = ch.sampler();
+            let reader = ch.reader(|b| buffers.get(b.index()).map(|v| &v[..]));
+            let input = sampler.input();
+            let f = format!("{field}.sampler.input");
+            let n = check_accessor(
+                cx,
+                "-",
+                &f,
+                &input,
+                Dimensions::Scalar,
+                &[DataType::F32],
+                MAX_VERTICES,
+            )?;
+            let times = read_all(cx, "-", &f, n, reader.read_inputs())?;
+            let output = sampler.output();
+            let f = format!("{field}.sampler.output");
+            let m = output.count();
+            let (property, values): (Property, Vec<Vec4>) = match ch.target().property() {
+                gltf::animation::Property::Translation | gltf::animation::Property::Scale => {
+                    check_accessor(
+                        cx,
+                        "-",
+                        &f,
+                        &output,
+                        Dimensions::Vec3,
+                        &[DataType::F32],
+                        3 * MAX_VERTICES,
+                    )?;
+                    let property = if ch.target().property() == gltf::animation::Property::Scale {
+                        Property::Scale
+                    } else {
+                        Property::Translation
+                    };
+                    let v = match reader.read_outputs() {
+                        Some(ReadOutputs::Translations(it)) | Some(ReadOutputs::Scales(it)) => {
+                            Some(it.map(|v| Vec3::from(v).extend(0.0)))
+                        }
+                        _ => None,
+                    };
+                    (property, read_all(cx, "-", &f, m, v)?)
+                }
+                gltf::animation::Property::Rotation => {
+                    let types = [
+                        DataType::F32,
+                        DataType::I8,
+                        DataType::U8,
+                        DataType::I16,
+                        DataType::U16,
+                    ];
+                    check_accessor(
+                        cx,
+                        "-",
+                        &f,
+                        &output,
+                        Dimensions::Vec4,
+                        &types,
+                        3 * MAX_VERTICES,
+                    )?;
+                    let v = match reader.read_outputs() {
+                        Some(ReadOutputs::Rotations(r)) => Some(r.into_f32().map(Vec4::from)),
+                        _ => None,
+                    };
+                    (Property::Rotation, read_all(cx, "-", &f, m, v)?)
+                }
+                gltf::animation::Property::MorphTargetWeights => {
+                    return Err(cx.err(
+                        "-",
+                        &format!("{field}.target.path"),
+                        "weights: morph targets are not supported",
+                    ));
+                }
+            };
+            let interpolation = match sampler.interpolation() {
+                gltf::animation::Interpolation::Linear => Interpolation::Linear,
+                gltf::animation::Interpolation::Step => Interpolation::Step,
+                gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+            };
+            let node = ch.target().node().index();
+            channels.push(
+                Channel::new(&field, node, property, interpolation, times, values)
+                    .map_err(|e| cx.err("-", &field, e.to_string()))?,
+            );
+        }
+        out.push(Animation {
+            name: anim
+                .name()
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("#{}", anim.index())),
+            channels,
+        });
+    }
     Ok(out)
 }
 
@@ -161,7 +546,7 @@ fn walk<'a>(
     node: gltf::Node<'a>,
     parent: Mat4,
     depth: usize,
-    out: &mut Vec<(gltf::Mesh<'a>, Mat4)>,
+    out: &mut Vec<(Option<gltf::Node<'a>>, gltf::Mesh<'a>, Mat4)>,
 ) -> Result<()> {
     if depth > MAX_NODE_DEPTH {
         return Err(cx.err(
@@ -180,7 +565,7 @@ fn walk<'a>(
     }
     let world = parent * m;
     if let Some(mesh) = node.mesh() {
-        out.push((mesh, world));
+        out.push((Some(node.clone()), mesh, world));
     }
     for child in node.children() {
         walk(cx, child, world, depth + 1, out)?;
@@ -213,7 +598,9 @@ fn load_buffers(cx: &Ctx<'_>, file: &gltf::Gltf) -> Result<Vec<Vec<u8>>> {
                         format!("external file `{uri}` (not read here)"),
                     ));
                 };
-                let file = base.join(uri);
+                let file = base
+                    .join(buffer_path(uri).map_err(|m| cx.err("-", &format!("{field}.uri"), m))?);
+                inside(base, &file).map_err(|m| cx.err("-", &format!("{field}.uri"), m))?;
                 let len = std::fs::metadata(&file)
                     .map_err(|e| cx.err("-", &field, format!("{}: {e}", file.display())))?
                     .len();
@@ -245,6 +632,82 @@ fn load_buffers(cx: &Ctx<'_>, file: &gltf::Gltf) -> Result<Vec<Vec<u8>>> {
         out.push(data);
     }
     Ok(out)
+}
+
+/// The relative path a buffer's URI names, percent-decoded (glTF URIs are RFC 3986
+/// references). Refused: another scheme (`file:`, `http:`), an absolute path, a `..` step, or
+/// a drive or backslash path: a buffer lies in the glTF's own folder or below it.
+fn buffer_path(uri: &str) -> std::result::Result<PathBuf, String> {
+    let refuse = |why: &str| {
+        Err(format!(
+            "`{uri}` {why}; a buffer lies in the glTF's own folder or below it"
+        ))
+    };
+    let bytes = uri.as_bytes();
+    let mut decoded = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = bytes
+                .get(i + 1..i + 3)
+                .and_then(|h| std::str::from_utf8(h).ok());
+            match hex.and_then(|h| u8::from_str_radix(h, 16).ok()) {
+                Some(b) => decoded.push(b),
+                None => return refuse("has a malformed %-escape"),
+            }
+            i += 3;
+        } else {
+            decoded.push(bytes[i]);
+            i += 1;
+        }
+    }
+    let Ok(path) = String::from_utf8(decoded) else {
+        return refuse("is not UTF-8 once decoded");
+    };
+    if let Some((scheme, _)) = uri.split_once(':') {
+        if !scheme.is_empty()
+            && scheme
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+        {
+            return refuse(&format!(
+                "has the scheme `{scheme}:` (only relative paths and data: are read)"
+            ));
+        }
+    }
+    if path.contains('\\') || path.contains('\0') {
+        return refuse("has a backslash or NUL");
+    }
+    let p = Path::new(&path);
+    if p.is_absolute() || path.starts_with('/') {
+        return refuse("is an absolute path");
+    }
+    if p.components().any(|c| {
+        !matches!(
+            c,
+            std::path::Component::Normal(_) | std::path::Component::CurDir
+        )
+    }) {
+        return refuse("leaves its folder (`..`)");
+    }
+    Ok(p.to_path_buf())
+}
+
+/// `file` resolves (through any symbolic link) inside `base`.
+fn inside(base: &Path, file: &Path) -> std::result::Result<(), String> {
+    let (Ok(b), Ok(f)) = (base.canonicalize(), file.canonicalize()) else {
+        return Ok(()); // a missing file is reported by the read that follows
+    };
+    if f.starts_with(&b) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} resolves to {}, outside the glTF's folder {}",
+            file.display(),
+            f.display(),
+            b.display()
+        ))
+    }
 }
 
 /// Checks an accessor before the `gltf` reader touches it: its element type, and a count in

@@ -16,9 +16,11 @@
 //! duplicated (`u = 0` and `u = 1` at the same position, likewise `v`), so with a whole
 //! `uv_repeat` the repeated tile continues across the seam without a jump.
 
+pub mod anim;
 pub mod edges;
 pub mod frames;
 mod gltf;
+pub mod skin;
 
 pub use self::gltf::MAX_INDICES;
 
@@ -40,6 +42,35 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Three per triangle, counter-clockwise seen from the side the normals point to.
     pub indices: Vec<u32>,
+}
+
+/// A mesh with what moves it: `bind` in bind space and its [`skin::Rig`], or a static mesh
+/// (`rig` is `None`) as [`Mesh::load_gltf`] reads it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Character {
+    pub bind: Mesh,
+    pub rig: Option<skin::Rig>,
+}
+
+impl Character {
+    /// The mesh at the rest pose (the bind mesh itself when there is no rig).
+    pub fn rest(&self) -> Mesh {
+        match &self.rig {
+            Some(r) => r.rest_mesh(&self.bind),
+            None => self.bind.clone(),
+        }
+    }
+
+    /// The mesh posed by `animation` (a name or an index) at `t` seconds, on the CPU (f64).
+    pub fn posed(&self, animation: &str, t: f32) -> Result<Mesh> {
+        let rig = self.rig.as_ref().ok_or_else(|| Error::Argument {
+            field: "animation",
+            value: animation.to_string(),
+            allowed: "none: the mesh has no skin or animation".into(),
+        })?;
+        let a = rig.find_animation(animation)?;
+        Ok(rig.skin(&self.bind, &rig.joint_matrices(&rig.pose(Some(a), t))))
+    }
 }
 
 fn grid_size(field: &'static str, value: u32, min: u32) -> Result<()> {
@@ -141,6 +172,19 @@ impl Mesh {
             uvs: Vec::with_capacity(n),
             indices: vec![],
         }
+    }
+
+    /// Turns a +Y-up mesh (glTF's convention, front facing +Z) to furprt's +Z up:
+    /// `(x, y, z) → (x, −z, y)`, a rotation by +90° about x applied to positions, normals and
+    /// tangents. Exact (a swap and a negation), so a y-up file and its z-up twin are the same
+    /// mesh bit for bit; the front then faces −Y.
+    pub fn y_up_to_z_up(&mut self) {
+        let turn = |v: Vec3| Vec3::new(v.x, -v.z, v.y);
+        self.positions.iter_mut().for_each(|p| *p = turn(*p));
+        self.normals.iter_mut().for_each(|n| *n = turn(*n));
+        self.tangents
+            .iter_mut()
+            .for_each(|t| *t = turn(t.truncate()).extend(t.w));
     }
 
     pub fn vertex_count(&self) -> usize {

@@ -10,7 +10,7 @@ use super::mesh::{MeshBuffers, MeshFrameDesc};
 use super::shells::{FrameDesc, Mode};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
-use crate::scene::{rotation_deg, MeshKind, Scene};
+use crate::scene::{rotation_deg, CameraDesc, MeshKind, Scene, UpAxis};
 
 /// The camera, patch and colours of a scene, and the light angle convention.
 #[derive(Clone, Debug)]
@@ -104,6 +104,10 @@ pub fn light_turn(azimuth_deg: f64, elevation_deg: f64) -> DMat3 {
 
 /// Segments of the built-in torus around z and around the tube.
 pub const TORUS_SEGMENTS: [u32; 2] = [96, 48];
+
+/// Where the default camera looks at a mesh file from, relative to its target (the direction
+/// only: `mesh.frame_camera` sets the distance): the front (−Y once upright), 19° above.
+const FILE_VIEW: Vec3 = Vec3::new(0.0, -1.0, 0.35);
 /// The built-in torus's radii (centre to tube centre, tube).
 pub const TORUS_RADII: [f32; 2] = [1.0, 0.4];
 
@@ -203,13 +207,21 @@ impl MeshView {
                     Some(b) if p.is_relative() => b.join(p),
                     _ => p.to_path_buf(),
                 };
-                (Mesh::load_gltf(&path)?, repeat, m.fur_height as f32)
+                let mut mesh = Mesh::load_gltf(&path)?;
+                if m.up == UpAxis::Y {
+                    mesh.y_up_to_z_up();
+                }
+                (mesh, repeat, m.fur_height as f32)
             }
         };
         let rotation = rotation_deg(m.rotation_deg);
         let model = Mat4::from_mat3(rotation.as_mat3());
         let mut camera = patch.camera;
         if m.frame_camera && m.kind != MeshKind::Plane {
+            if m.kind == MeshKind::File && scene.camera == CameraDesc::default() {
+                // A file's front (glTF's +Z, furprt's −Y once upright), from slightly above.
+                camera.position = camera.target + FILE_VIEW;
+            }
             camera = framing(&mesh, model, camera)?;
         }
         Ok(Some(MeshView {

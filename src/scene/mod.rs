@@ -211,6 +211,16 @@ pub enum MeshKind {
     File,
 }
 
+/// A mesh file's up axis (`mesh.up`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpAxis {
+    /// glTF's +Y up, turned to furprt's +Z up on load.
+    Y,
+    /// Read as it is.
+    Z,
+}
+
 /// The `[mesh]` table: the surface and how the tile is laid over it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -224,9 +234,12 @@ pub struct MeshSettings {
     pub uv_repeat: [f64; 2],
     /// The mesh's rotation in degrees, applied as Rz·Ry·Rx (as `environment.rotation_deg`).
     pub rotation_deg: [f64; 3],
+    /// The file's up axis (`kind = "file"` only; the torus and plane are furprt's own, +Z up).
+    pub up: UpAxis,
     /// Place the camera to frame the mesh (torus and file): it looks at the mesh's bounding
-    /// sphere from the direction of `camera.position − camera.target`, with the whole sphere
-    /// in view. Otherwise the camera is used as given.
+    /// sphere from the direction of `camera.position − camera.target` (a file under the
+    /// default camera: from its front, slightly above), with the whole sphere in view.
+    /// Otherwise the camera is used as given.
     pub frame_camera: bool,
     /// Maps over the mesh's UVs (image paths relative to the scene's folder; "" none):
     /// fur length (red: scales the height, and the fur is compressed), density (red: scales
@@ -244,6 +257,7 @@ impl Default for MeshSettings {
             fur_height: 0.1,
             uv_repeat: [16.0, 6.0],
             rotation_deg: [0.0; 3],
+            up: UpAxis::Y,
             frame_camera: true,
             length_map: String::new(),
             density_map: String::new(),
