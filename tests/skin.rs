@@ -129,13 +129,7 @@ struct Cylinder {
 
 fn cylinder() -> Cylinder {
     let (rings, segs) = (9, 8);
-    let mut m = Mesh {
-        positions: vec![],
-        normals: vec![],
-        tangents: vec![],
-        uvs: vec![],
-        indices: vec![],
-    };
+    let mut m = Mesh::default();
     let mut weight1 = vec![];
     for i in 0..rings {
         let x = 2.0 * i as f32 / (rings - 1) as f32;

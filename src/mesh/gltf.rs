@@ -135,13 +135,7 @@ fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh
         }
         None => placed.extend(doc.meshes().map(|m| (None, m, Mat4::IDENTITY))),
     }
-    let mut out = Mesh {
-        positions: vec![],
-        normals: vec![],
-        tangents: vec![],
-        uvs: vec![],
-        indices: vec![],
-    };
+    let mut out = Mesh::default();
     // Per vertex: whether its primitive brought its own tangent.
     let mut given = vec![];
     let mut palette: Vec<Joint> = vec![];

@@ -31,8 +31,8 @@ use crate::error::{Error, Result};
 /// The most vertices a procedural mesh may have (its index type is `u32`).
 pub const MAX_VERTICES: u64 = 1 << 24;
 
-/// An indexed triangle mesh with one frame and one UV per vertex.
-#[derive(Clone, Debug, PartialEq)]
+/// An indexed triangle mesh with one frame and one UV per vertex (`Default`: empty).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     pub positions: Vec<Vec3>,
     /// Unit normals.
