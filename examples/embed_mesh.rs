@@ -125,6 +125,8 @@ impl HostMesh {
             normal: s(&self.frames, 0),
             tangent: s(&self.frames, 12),
             uv: s(&self.uvs, 0),
+            // The torus's UV0 is unique: the lit atlas reads the same stream.
+            atlas_uv: s(&self.uvs, 0),
             index: s(&self.indices, 0),
             vertex_count: self.vertices,
             index_count: self.index_count,
@@ -188,6 +190,8 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             // Every shell in every frame: no levels of detail to build; no fins.
             lod_levels: 0,
             fins: None,
+            // The torus has no hard edges: each vertex moves along its own normal.
+            smooth_extrusion: None,
             maps: Default::default(),
             tint: None,
             tangents: None,
@@ -196,12 +200,14 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
                 normal_stride: FRAME_STRIDE,
                 tangent_stride: FRAME_STRIDE,
                 uv_stride: 8,
+                atlas_uv_stride: 8,
                 index_type: vk::IndexType::UINT16,
             },
             max_vertices: mesh.vertices,
             uv_repeat: [16.0, 6.0],
             chart: Some(MeshChart {
                 uvs: &torus.uvs,
+                atlas_uvs: &torus.uvs,
                 indices: &torus.indices,
             }),
         },

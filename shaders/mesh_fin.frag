@@ -14,7 +14,7 @@
 #include "transfer_layout.glsl"
 #include "lod.glsl"
 
-layout(location = 0) in vec2 tile_uv;
+layout(location = 0) in vec4 tile_uv;        // xy: tile coordinates, zw: the lit atlas's
 layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
 layout(location = 2) flat in float opacity;
 layout(location = 3) in vec3 spec_l;

@@ -1,27 +1,28 @@
 #version 450
 // Fins: instance i is the quad on edge i (fins[i] = a, b, c0, c1: the edge, the third vertex of
-// its first face and of its second, or NO_FACE), standing along the vertex normals from the
-// skin to the fur height. Vertices are pulled from the host's streams (offsets and strides in
+// its first face and of its second, or NO_FACE), standing along the vertices' extrusion normals
+// (extrude.glsl) from the skin to the fur height. Vertices are pulled from the host's streams (offsets and strides in
 // mesh.streams and mesh.frames), so a host's animated mesh moves its fins. The opacity comes
 // from the two faces' view angle (fin.glsl, twin of src/render/fins.rs); a fin of
 // opacity 0 is collapsed to a point (no fragments). With SPECULAR, the strand highlight's light
 // and view directions in the vertex's surface frame, as mesh_shell.vert passes them.
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
+#include "extrude.glsl"
 #include "strand.glsl"
 #include "fin.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
 layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
-layout(std430, set = 0, binding = 11) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 12) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 13) readonly buffer Normals { float normals[]; };
-layout(std430, set = 0, binding = 14) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 13) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 14) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 15) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 16) readonly buffer AtlasUvs { float atlas_uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(location = 5) out vec4 env[LAYERS];
 #endif
-layout(location = 0) out vec2 tile_uv;
+layout(location = 0) out vec4 tile_uv;      // xy: tile coordinates, zw: the lit atlas's
 layout(location = 1) out float height;
 layout(location = 2) flat out float opacity;
 layout(location = 3) out vec3 spec_l;
@@ -48,12 +49,12 @@ void main() {
     float d0 = face_dot(e, pa, pb, world(f.z));
     float d1 = boundary ? 0.0 : face_dot(e, pb, pa, world(f.w));
     opacity = fin_opacity(d0, d1, boundary, pc.fin_fade);
-    uint n = mesh.frames.x + v * mesh.frames.y;
-    vec3 normal = vec3(normals[n], normals[n + 1u], normals[n + 2u]);
-    vec3 N = normalize(mesh_normal_matrix() * normal);
+    vec3 normal = normal_at(v);
+    vec3 N = normalize(mesh_normal_matrix() * extrusion_normal(v, normal));
     uint u = mesh.streams.z + v * mesh.streams.w;
     vec2 uv = vec2(uvs[u], uvs[u + 1u]);
-    tile_uv = uv * mesh.fur.yz;
+    uint a = mesh.atlas_stream.x + v * mesh.atlas_stream.y;
+    tile_uv = vec4(uv * mesh.fur.yz, atlas_uvs[a], atlas_uvs[a + 1u]);
     float len = textureLod(length_map, vec3(uv, 0.0), 0.0).r;
     height = up;
 #if LAYERS > 0

@@ -1,12 +1,13 @@
 #version 450
 // The lit atlas: once per frame, every texel of the mesh's UV chart and every shell relit,
 // light = sum_i e_i t_i with e the rotated light of the texel's triangle (mesh_rotate.comp)
-// interpolated at the texel's centre and t the tile's transfer at UV * repeat; stored as
+// interpolated at the texel's centre and t the tile's transfer at UV0 * repeat (UV0 there from
+// the map: the atlas may be a chart apart from UV0, src/mesh/chart.rs); stored as
 // (light / 4pi, density), so each shell fragment does one fetch (docs/meshes.md). One
 // invocation per texel walks all shells, reusing its interpolated light. BANDS is a
-// specialization constant; ALIGNED (1 when tile size x repeat is whole in u and v, so every
-// atlas texel centre is a tile texel centre) reads the tile with texelFetch instead of
-// bilinear samples that would land on texel centres anyway. With SPECULAR (strand.glsl), g holds
+// specialization constant; ALIGNED (1 when the atlas is UV0 and tile size x repeat is whole in
+// u and v, so every atlas texel centre is a tile texel centre) reads the tile with texelFetch
+// instead of bilinear samples that would land on texel centres anyway. With SPECULAR (strand.glsl), g holds
 // the strand highlight's light S = E / 4pi * sum_i Y_i(d) t_i instead of the density, d the
 // direction of the interpolated rotated light's first band (sh/dominant.rs). At a level of
 // detail (lod.glsl; push constant lod_group = k > 1) only the drawn shells' light shells are
@@ -60,7 +61,8 @@ void main() {
         e[j] = w0 * local_env[a.v.x * LAYERS + j] + a.bary.x * local_env[a.v.y * LAYERS + j]
              + a.bary.y * local_env[a.v.z * LAYERS + j];
     }
-    vec2 tile_uv = (vec2(p) + 0.5) / vec2(size.xy) * mesh.fur.yz;
+    // UV0 at the texel's centre (atlas.rs): the texel centre itself when the atlas is UV0.
+    vec2 tile_uv = (ALIGNED == 1u ? (vec2(p) + 0.5) / vec2(size.xy) : a.bary.zw) * mesh.fur.yz;
     ivec2 tile = textureSize(transfer_tex, 0).xy;
     // The tile texel under this atlas texel (scalar remainders: llvmpipe has no vector
     // integer division).

@@ -10,7 +10,7 @@
 #include "transfer_layout.glsl"
 #include "lod.glsl"
 
-layout(location = 0) in vec2 tile_uv;
+layout(location = 0) in vec4 uvs;            // xy: tile coordinates, zw: the atlas's
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
 layout(location = 2) in vec3 spec_l;
 layout(location = 3) in vec3 spec_v;
@@ -31,5 +31,5 @@ void main() {
         return;
     }
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, mesh.counts.y);
-    colour = mesh_shade(tile_uv, l.light_shell, l.alpha_layer, pc.lod_group != 1u, spec_l, spec_v);
+    colour = mesh_shade(uvs, l.light_shell, l.alpha_layer, pc.lod_group != 1u, spec_l, spec_v);
 }

@@ -1,24 +1,26 @@
 #version 450
 // The skin (pc.is_skin = 1) or shell s = gl_InstanceIndex of a mesh: the vertex moved along its
-// world normal to h (s + 1/2) / S (at a level of detail, drawn shell j to its group's middle
-// height: lod.glsl). Tile coordinates are UV * repeat. With LAYERS > 0 (set by
+// world extrusion normal (extrude.glsl) to h (s + 1/2) / S (at a level of detail, drawn shell j to its group's middle
+// height: lod.glsl). Tile coordinates are UV * repeat; the lit atlas is read at atlas_uv. With LAYERS > 0 (set by
 // build.rs) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
 // dot with the transfer: interpolated across the triangle like any attribute. With SPECULAR
 // (strand.glsl) the strand highlight's light and view directions in the vertex's surface frame
 // (surface_frame, from the host's tangent stream) are passed on too.
 #extension GL_GOOGLE_include_directive : require
 #include "mesh_io.glsl"
+#include "extrude.glsl"
 #include "lod.glsl"
 #include "strand.glsl"
 
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec2 uv;
+layout(location = 3) in vec2 atlas_uv;   // the lit atlas's chart (UV0 where that is unique)
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
 layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
 
-layout(location = 0) out vec2 tile_uv;
+layout(location = 0) out vec4 uvs;          // xy: tile coordinates, zw: the atlas's
 layout(location = 1) flat out uint drawn;    // the drawn shell j (lod.glsl; at level 0, s)
 layout(location = 2) out vec3 spec_l;        // toward the dominant light, surface frame
 layout(location = 3) out vec3 spec_v;        // toward the eye (unnormalised), surface frame
@@ -28,12 +30,13 @@ layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; }
 #endif
 
 void main() {
-    vec3 N = normalize(mesh_normal_matrix() * normal);
+    // Moved along the extrusion normal (extrude.glsl), shaded with its own.
+    vec3 N = normalize(mesh_normal_matrix() * extrusion_normal(uint(gl_VertexIndex), normal));
     LodShell l = lod_shell(uint(gl_InstanceIndex), pc.lod_group, pc.lod_offset, mesh.counts.y);
     float len = textureLod(length_map, vec3(uv, 0.0), 0.0).r;
     float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * len * l.height * mesh.fur.w;
     vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
-    tile_uv = uv * mesh.fur.yz;
+    uvs = vec4(uv * mesh.fur.yz, atlas_uv);
     drawn = uint(gl_InstanceIndex);
     spec_l = vec3(0.0);
     spec_v = vec3(0.0);

@@ -493,6 +493,7 @@ pub fn mesh_frames(
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
         fins: true,
+        smooth_extrusion: true,
         maps: view.maps.surface(),
     };
     let fade = view.fins.unwrap_or(0.3);

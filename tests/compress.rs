@@ -168,6 +168,7 @@ fn a_mesh_draws_the_reconstruction_of_a_compressed_transfer() {
         mesh: &plane,
         uv_repeat: [1.0, 1.0],
         fins: false,
+        smooth_extrusion: true,
         maps: Default::default(),
     });
     let shot = common::MeshShot {

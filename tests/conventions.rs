@@ -123,6 +123,7 @@ fn reverse_z_draws_what_forward_z_draws() {
             mesh: &torus,
             uv_repeat: [4.0, 2.0],
             fins: false,
+            smooth_extrusion: true,
             maps: Default::default(),
         })
     };
@@ -473,6 +474,7 @@ fn a_warm_pipeline_cache_creates_every_pipeline() {
                 mesh: &torus,
                 uv_repeat: [4.0, 2.0],
                 fins: true,
+                smooth_extrusion: true,
                 maps: Default::default(),
             }),
             Default::default(),

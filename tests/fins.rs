@@ -60,6 +60,7 @@ fn shoot_at(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh, lod: u3
         mesh,
         uv_repeat: [1.0, 1.0],
         fins: true,
+        smooth_extrusion: true,
         maps: Default::default(),
     });
     let shot = MeshShot {

@@ -216,6 +216,7 @@ fn texture_mode_relights_the_shells_a_level_reads() {
                     mesh: &quad,
                     uv_repeat: [scene.render.repeat as f32; 2],
                     fins: false,
+                    smooth_extrusion: true,
                     maps: Default::default(),
                 })
             } else {

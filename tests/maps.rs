@@ -46,6 +46,7 @@ fn shoot(maps: SurfaceMaps<'_>, mode: Mode, fur: [f32; 3], skin: [f32; 3]) -> Fr
         mesh: &mesh,
         uv_repeat: [1.0, 1.0],
         fins: false,
+        smooth_extrusion: true,
         maps,
     });
     let shot = MeshShot {

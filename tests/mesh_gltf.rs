@@ -78,6 +78,15 @@ fn document(m: &Mesh, a: Attrs, node: Value) -> (Value, Vec<u8>) {
         );
         attributes.insert("TEXCOORD_0".into(), json!(i));
     }
+    if !m.atlas_uvs.is_empty() {
+        let i = push(
+            &mut bin,
+            m.atlas_uvs.iter().flat_map(|v| v.to_array()).collect(),
+            "VEC2",
+            n,
+        );
+        attributes.insert("TEXCOORD_1".into(), json!(i));
+    }
     let offset = bin.len();
     for i in &m.indices {
         bin.extend_from_slice(&i.to_le_bytes());
@@ -524,5 +533,146 @@ fn a_y_up_file_and_its_z_up_twin_give_the_same_image() {
     assert!(
         !within_tolerance(mean, frac),
         "on its side: mean {mean}, {frac} over 8"
+    );
+}
+
+/// Real assets reuse UV space. A file whose two halves share one mirrored UV square renders in
+/// the default mode (the lit atlas) on a chart laid out at load; a unique TEXCOORD_1 is used as
+/// the file gives it, and one that is not unique is replaced.
+#[test]
+fn mirrored_uvs_render_in_texture_mode_and_a_unique_texcoord_1_is_kept() {
+    use furprt::mesh::chart::{is_unique, unique_chart, AtlasChart};
+    let mirrored = common::meshes::mirrored_torus(24, 12);
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |file: &str| {
+        format!(
+            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
+             [mesh]\nkind = \"file\"\npath = \"{file}\"\nup = \"z\"\nuv_repeat = [6.0, 4.0]\n"
+        )
+    };
+    let view = |name: &str, m: &Mesh| {
+        let (doc, bin) = document(m, ALL, identity());
+        write(dir.path(), &format!("{name}.glb"), &glb(&doc, &bin));
+        std::fs::write(
+            dir.path().join(format!("{name}.toml")),
+            scene(&format!("{name}.glb")),
+        )
+        .unwrap();
+        let s = furprt::Scene::load(&dir.path().join(format!("{name}.toml"))).unwrap();
+        furprt::render::MeshView::from_scene(&s, Some(dir.path()))
+            .unwrap()
+            .unwrap()
+    };
+    let size = furprt::render::lit_atlas_size([8, 8], [6.0, 4.0]);
+    let v = view("mirrored", &mirrored);
+    assert!(
+        matches!(v.atlas, AtlasChart::Packed { charts: 2, .. }),
+        "{:?}",
+        v.atlas
+    );
+    assert!(is_unique(&v.mesh.atlas_uvs, &v.mesh.indices, size));
+
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+        .args(["render", "mirrored.toml", "-o", "m.png", "--validate"])
+        .current_dir(dir.path())
+        .env("FURPRT_CACHE", dir.path().join("cache"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(dir.path().join("m.png")).unwrap().to_rgb8();
+    let lit = img.pixels().filter(|p| p.0.iter().any(|&c| c > 40)).count();
+    assert!(lit > 200, "{lit} lit pixels: the fur is missing");
+
+    // A unique TEXCOORD_1 (the layout above, written into the file) is kept bit for bit.
+    let mut with_uv1 = unique_chart(&mirrored, size).unwrap().mesh;
+    let v = view("uv1", &with_uv1);
+    assert_eq!(v.atlas, AtlasChart::Texcoord1);
+    assert!(v.mesh.atlas_uvs == with_uv1.atlas_uvs);
+    // One that reuses space (UV0 again) is replaced by a laid-out chart.
+    with_uv1.atlas_uvs = with_uv1.uvs.clone();
+    let v = view("uv1_shared", &with_uv1);
+    assert!(
+        matches!(v.atlas, AtlasChart::Packed { .. }),
+        "{:?}",
+        v.atlas
+    );
+}
+
+/// A file's fur height is relative to its size by default (`mesh.fur_height_rel`): the same
+/// asset at 1 and at 80 units gets fur 80 times higher and, framed by the default camera, the
+/// same image. With an absolute height (`fur_height_rel = 0`) the two differ: the check can
+/// fail.
+#[test]
+fn a_files_fur_height_follows_its_scale() {
+    let small = torus();
+    let mut big = small.clone();
+    big.positions.iter_mut().for_each(|p| *p *= 80.0);
+    let dir = tempfile::tempdir().unwrap();
+    for (name, m) in [("small.glb", &small), ("big.glb", &big)] {
+        let (doc, bin) = document(m, ALL, identity());
+        write(dir.path(), name, &glb(&doc, &bin));
+    }
+    let scene = |file: &str, extra: &str| {
+        format!(
+            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
+             [mesh]\nkind = \"file\"\npath = \"{file}\"\nup = \"z\"\n{extra}"
+        )
+    };
+    let cases = [
+        ("small", "small.glb", ""),
+        ("big", "big.glb", ""),
+        (
+            "small_abs",
+            "small.glb",
+            "fur_height_rel = 0.0\nfur_height = 0.1\n",
+        ),
+        (
+            "big_abs",
+            "big.glb",
+            "fur_height_rel = 0.0\nfur_height = 0.1\n",
+        ),
+    ];
+    for (name, file, extra) in cases {
+        std::fs::write(dir.path().join(format!("{name}.toml")), scene(file, extra)).unwrap();
+    }
+    let height = |name: &str| {
+        let s = furprt::Scene::load(&dir.path().join(format!("{name}.toml"))).unwrap();
+        let v = furprt::render::MeshView::from_scene(&s, Some(dir.path()))
+            .unwrap()
+            .unwrap();
+        (v.fur_height, v.mesh.bounding_diagonal())
+    };
+    let (h_small, d_small) = height("small");
+    let (h_big, d_big) = height("big");
+    let rel = furprt::scene::DEFAULT_FUR_HEIGHT_REL;
+    assert!((h_small as f64 - rel * d_small).abs() < 1e-6 * d_small);
+    assert!((d_big / d_small - 80.0).abs() < 1e-4, "{d_big} / {d_small}");
+    assert!((h_big / h_small - 80.0).abs() < 1e-4, "{h_big} / {h_small}");
+    assert_eq!(height("big_abs").0, 0.1);
+
+    let render = |name: &str| {
+        let out = format!("{name}.png");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+            .args(["render", &format!("{name}.toml"), "-o", &out, "--validate"])
+            .current_dir(dir.path())
+            .env("FURPRT_CACHE", dir.path().join("cache"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(dir.path().join(out)).unwrap().to_rgb8()
+    };
+    let (a, b) = (render("small"), render("big"));
+    let (mean, frac, _) = difference(&a, &b);
+    assert!(
+        within_tolerance(mean, frac),
+        "relative: mean {mean}, {frac} over 8"
+    );
+    let (a, b) = (render("small_abs"), render("big_abs"));
+    let (mean, frac, _) = difference(&a, &b);
+    assert!(
+        !within_tolerance(mean, frac),
+        "absolute: mean {mean}, {frac} over 8"
     );
 }

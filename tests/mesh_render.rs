@@ -71,13 +71,7 @@ impl Xs {
 /// tilted up to 45° from +z, the tangent turned at random about it, every other one mirrored
 /// (handedness −1). All four corners of a quad share its frame.
 fn facets(n: u32, rng: &mut Xs) -> Mesh {
-    let mut m = Mesh {
-        positions: vec![],
-        normals: vec![],
-        tangents: vec![],
-        uvs: vec![],
-        indices: vec![],
-    };
+    let mut m = Mesh::default();
     for j in 0..n {
         for i in 0..n {
             let centre = Vec3::new(
@@ -128,6 +122,7 @@ fn on(mesh: &Mesh, uv_repeat: [f32; 2]) -> MeshSurface<'_> {
         mesh,
         uv_repeat,
         fins: false,
+        smooth_extrusion: true,
         maps: Default::default(),
     }
 }
@@ -446,9 +441,21 @@ fn torus_shots_at(
     model: &[Mat4],
     view: &[Mat4],
 ) -> Vec<Frame> {
+    let torus = Mesh::torus(1.0, 0.4, 48, 24).unwrap();
+    mesh_shots(&torus, uv_repeat, mode, env, model, view)
+}
+
+/// [`torus_shots_at`] of any mesh.
+fn mesh_shots(
+    mesh: &Mesh,
+    uv_repeat: [f32; 2],
+    mode: Mode,
+    env: &[Vec<f64>],
+    model: &[Mat4],
+    view: &[Mat4],
+) -> Vec<Frame> {
     let scene = small_scene();
     let (vol, t) = baked(&scene);
-    let torus = Mesh::torus(1.0, 0.4, 48, 24).unwrap();
     let (_, proj) = top_camera(4.5);
     with_gpu(|ctx| {
         let mut off = Offscreen::new_mesh(
@@ -458,7 +465,7 @@ fn torus_shots_at(
             Storage::F16,
             [W, H],
             &[mode],
-            on(&torus, uv_repeat),
+            on(mesh, uv_repeat),
         )
         .unwrap();
         let out = (0..env.len())
@@ -631,6 +638,64 @@ fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bou
     assert!(
         d_mean < mean_bound * mean && d_max < max_bound,
         "{repeat:?}: mean difference {d_mean} of {mean}, max {d_max}"
+    );
+}
+
+/// Texture mode on a mesh whose UVs are mirrored (both halves of the torus on the same UV
+/// space): the raw chart is refused, the unique chart (`mesh::chart`) is laid out, and the lit
+/// atlas over it draws what fragment mode draws, within the bounds of a repeat whose atlas
+/// texels are not the tile's. The chart's vertex splits change no pixel of fragment mode.
+#[test]
+fn the_lit_atlas_draws_a_mirrored_chart_as_fragment_mode_does() {
+    use furprt::mesh::chart::{is_unique, with_unique_atlas, AtlasChart};
+    let repeat = [6.0, 4.0];
+    let mesh = common::meshes::mirrored_torus(48, 24);
+    let size = furprt::render::lit_atlas_size([32, 32], repeat);
+    assert!(!is_unique(&mesh.uvs, &mesh.indices, size));
+    let (laid, how, source) = with_unique_atlas(mesh.clone(), size).unwrap();
+    eprintln!("mirrored torus, {size:?} atlas: {how:?}");
+    // The two halves and no more; their seam columns are not shared (welded only within a half).
+    assert!(
+        matches!(
+            how,
+            AtlasChart::Packed {
+                charts: 2,
+                split_triangles: 0,
+                added_vertices: 0,
+                ..
+            }
+        ),
+        "{how:?}"
+    );
+    assert_eq!(source.unwrap().len(), mesh.vertex_count());
+    assert!(is_unique(&laid.atlas_uvs, &laid.indices, size));
+    let scene = small_scene();
+    let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
+        DVec3::Z,
+        DVec3::new(0.7, -0.4, 0.5).normalize(),
+    ));
+    let lobe = Environment::Lobe {
+        intensity: 4.0,
+        sharpness: 4.0,
+        rotation: rot,
+    };
+    let e = vec![env_coeffs(&scene, &lobe)];
+    let (top, _) = top_camera(4.5);
+    let shots =
+        |m: &Mesh, mode| mesh_shots(m, repeat, mode, &e, &[Mat4::IDENTITY], &[top]).remove(0);
+    let (frag, tex) = (shots(&laid, Mode::Fragment), shots(&laid, Mode::Texture));
+    let frag_raw = shots(&mesh, Mode::Fragment);
+    assert_eq!(
+        max_abs_diff(&frag, &frag_raw),
+        0.0,
+        "splitting moved a pixel"
+    );
+    let mean = frag.rgba.iter().sum::<f32>() / frag.rgba.len() as f32;
+    let (d_mean, d_max) = (mean_abs_diff(&frag, &tex), max_abs_diff(&frag, &tex));
+    eprintln!("mirrored chart: lit atlas against fragment mode: mean {d_mean:e}, max {d_max:e}, image mean {mean:e}");
+    assert!(
+        d_mean < 0.02 * mean && d_max < 0.2,
+        "mean difference {d_mean} of {mean}, max {d_max}"
     );
 }
 

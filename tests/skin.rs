@@ -78,7 +78,7 @@ fn cubic_splines_follow_the_hermite_basis_with_their_tangents() {
         let want = (2.0 * s3 - 3.0 * s2 + 1.0) * 1.0
             + 2.0 * (s3 - 2.0 * s2 + s) * 5.0
             + (-2.0 * s3 + 3.0 * s2) * 3.0
-            + 2.0 * (s3 - s2) * -1.0;
+            - 2.0 * (s3 - s2);
         let got = c.sample(2.0 * s).x;
         assert!((got - want).abs() < 1e-5, "s = {s}: {got} against {want}");
     }
@@ -396,9 +396,12 @@ fn identity_joints_give_the_unskinned_mesh_bit_for_bit() {
     assert_eq!(rest.tangents, ch.bind.tangents);
 }
 
+/// A hostile case: its name, how it spoils the document, and what the line must name.
+type Case = (&'static str, Box<dyn FnOnce(&mut Value)>, &'static str);
+
 #[test]
 fn hostile_skins_and_animations_get_one_line_each() {
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut Value)>, &str)> = vec![
+    let cases: Vec<Case> = vec![
         (
             "joint index out of range",
             Box::new(|d: &mut Value| {
@@ -480,7 +483,7 @@ fn append_hostile_accessors(d: &mut Value) {
     let rots = put(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]);
     let times = put(&[0.0, 0.0]);
     let n = d["accessors"][0]["count"].as_u64().unwrap() as usize;
-    let zeros = put(&vec![0.0; 32]);
+    let zeros = put(&[0.0; 32]);
     let nan = put(&[f32::NAN, 0.0, 0.0, 0.0].repeat(n));
     let b64 = base64::engine::general_purpose::STANDARD.encode(&bytes);
     d["buffers"].as_array_mut().unwrap().push(json!({"byteLength": bytes.len(), "uri": format!("data:application/octet-stream;base64,{b64}")}));

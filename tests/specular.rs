@@ -119,6 +119,7 @@ fn shoot(
                 mesh: &plane,
                 uv_repeat: [2.0 * EXTENT / 8.0; 2],
                 fins: false,
+                smooth_extrusion: true,
                 maps: Default::default(),
             }),
         };

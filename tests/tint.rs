@@ -92,6 +92,7 @@ fn the_gpu_tint_is_the_rust_tint() {
             mesh: &mesh,
             uv_repeat: [2.0, 2.0],
             fins: false,
+            smooth_extrusion: true,
             maps: Default::default(),
         });
         let shot = MeshShot {

@@ -3,7 +3,7 @@
 // the textures (density_tex, transfer_tex, lit_tex), the MeshFrame block and, with LAYERS > 0,
 // the interpolated rotated light env[LAYERS].
 // * MODE_FRAGMENT: light = sum_j dot(env_j, transfer_j): LAYERS transfer fetches.
-// * MODE_TEXTURE: one fetch of the lit atlas (mesh_lit.comp) at the chart UV: (light, density).
+// * MODE_TEXTURE: one fetch of the lit atlas (mesh_lit.comp) at the atlas UV: (light, density).
 // * MODE_FLOOR: one density fetch and a constant colour (the raster floor).
 // With SPECULAR (strand.glsl), plus the strand highlight from the interpolated surface-frame
 // light and view directions: its light S = E / 4pi * sum_i Y_i(l) t_i (fragment: Y evaluated per
@@ -43,13 +43,14 @@ layout(set = 0, binding = 9) uniform sampler2DArray tangent_tex; // xyz: the hai
 #endif
 #endif
 
-// The shaded fur at tile coordinates `tile_uv`, lit as shell `shell`, with alpha from density
+// The shaded fur at tile coordinates `uvs.xy` (the lit atlas's at `uvs.zw`), lit as shell `shell`, with alpha from density
 // layer `alpha_layer` (with `lod_alpha`; else the shell's own density), then the maps: alpha
 // times the density map, compressed by the length map L (1 - (1 - alpha)^L; skipped at L = 1,
 // so white maps change no bit), colour times the colour map.
-vec4 mesh_shade(vec2 tile_uv, uint shell, uint alpha_layer, bool lod_alpha, vec3 spec_l, vec3 spec_v) {
+vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec3 spec_l, vec3 spec_v) {
+    vec2 tile_uv = uvs.xy;
 #if MODE == MODE_TEXTURE
-    vec2 lit = texture(lit_tex, vec3(tile_uv / mesh.fur.yz, float(shell))).rg;
+    vec2 lit = texture(lit_tex, vec3(uvs.zw, float(shell))).rg;
     // With SPECULAR the atlas's g is S, not the density.
     float alpha = lod_alpha || SPECULAR ? texture(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
     float radiance = lit.r;

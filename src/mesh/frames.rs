@@ -17,19 +17,7 @@ use super::{Mesh, MAX_VERTICES};
 /// glTF asks for flat normals when a file has none; fur lit per facet shows the facets, so
 /// furprt smooths instead (docs/meshes.md).
 pub fn area_weighted_normals(p: &[Vec3], indices: &[u32]) -> Result<Vec<Vec3>, usize> {
-    let (lo, hi) = p
-        .iter()
-        .fold((Vec3::MAX, Vec3::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
-    let cell = ((hi - lo).length() * 1e-6).max(f32::MIN_POSITIVE);
-    let mut weld: HashMap<[i64; 3], usize> = HashMap::new();
-    let group: Vec<usize> = p
-        .iter()
-        .enumerate()
-        .map(|(i, v)| {
-            let k = ((*v - lo) / cell).round().as_i64vec3().to_array();
-            *weld.entry(k).or_insert(i)
-        })
-        .collect();
+    let group = weld(p);
     let mut sum = vec![Vec3::ZERO; p.len()];
     let mut used = vec![false; p.len()];
     for t in indices.chunks_exact(3) {
@@ -46,6 +34,24 @@ pub fn area_weighted_normals(p: &[Vec3], indices: &[u32]) -> Result<Vec<Vec3>, u
             (Some(n), true) => Ok(n),
             (None, true) => Err(i),
             (_, false) => Ok(Vec3::Z),
+        })
+        .collect()
+}
+
+/// For each vertex, the first vertex at its position (to a millionth of the mesh's
+/// bounding-box diagonal, on a grid, so the same bytes on any machine): the groups a UV seam or
+/// a hard edge splits a surface point into.
+pub fn weld(p: &[Vec3]) -> Vec<usize> {
+    let (lo, hi) = p
+        .iter()
+        .fold((Vec3::MAX, Vec3::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+    let cell = ((hi - lo).length() * 1e-6).max(f32::MIN_POSITIVE);
+    let mut first: HashMap<[i64; 3], usize> = HashMap::new();
+    p.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let k = ((*v - lo) / cell).round().as_i64vec3().to_array();
+            *first.entry(k).or_insert(i)
         })
         .collect()
 }
@@ -126,6 +132,9 @@ pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<Vec<u32>, St
                     mesh.positions.push(mesh.positions[v]);
                     mesh.normals.push(n);
                     mesh.uvs.push(mesh.uvs[v]);
+                    if !mesh.atlas_uvs.is_empty() {
+                        mesh.atlas_uvs.push(mesh.atlas_uvs[v]);
+                    }
                     mesh.tangents.push(t);
                     sources.push(v as u32);
                 }

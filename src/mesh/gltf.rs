@@ -209,6 +209,9 @@ fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh
     if out.positions.is_empty() {
         return Err(cx.err("-", "meshes", "no triangle primitive in the scene"));
     }
+    if out.atlas_uvs.len() != out.uvs.len() {
+        out.atlas_uvs.clear();
+    }
     if given.contains(&false) {
         let copies = frames::generate_tangents(&mut out, &given)
             .map_err(|m| cx.err("-", "TANGENT (MikkTSpace)", m))?;
@@ -320,6 +323,9 @@ fn read_skin(cx: &Ctx<'_>, skin: &gltf::Skin<'_>, buffers: &[Vec<u8>]) -> Result
         .collect())
 }
 
+/// Per vertex: four palette indices and their weights.
+type Influences = (Vec<[u16; 4]>, Vec<[f32; 4]>);
+
 /// A skinned primitive's `JOINTS_0` (u8 or u16, offset to the palette) and `WEIGHTS_0` (f32 or
 /// normalised u8/u16), `n` of each.
 #[allow(clippy::too_many_arguments)]
@@ -331,7 +337,7 @@ fn read_influences(
     n: usize,
     first: usize,
     palette: usize,
-) -> Result<(Vec<[u16; 4]>, Vec<[f32; 4]>)> {
+) -> Result<Influences> {
     let at = |f: &str| format!("primitives[{}].{f}", prim.index());
     let reader = prim.reader(|b| buffers.get(b.index()).map(|v| &v[..]));
     let ja = prim
@@ -828,6 +834,28 @@ fn read_primitive(
         n,
         reader.read_tex_coords(0).map(|t| t.into_f32()),
     )?;
+    // A lightmap-style second set, kept for the lit atlas (docs/characters.md).
+    let uv1 = match prim.get(&Semantic::TexCoords(1)) {
+        Some(a) => {
+            check_accessor(
+                cx,
+                mesh,
+                &at("TEXCOORD_1"),
+                &a,
+                Dimensions::Vec2,
+                &[DataType::F32, DataType::U8, DataType::U16],
+                n as u64,
+            )?;
+            Some(read_all(
+                cx,
+                mesh,
+                &at("TEXCOORD_1"),
+                n,
+                reader.read_tex_coords(1).map(|t| t.into_f32()),
+            )?)
+        }
+        None => None,
+    };
     let normals = match prim.get(&Semantic::Normals) {
         Some(a) => {
             check_accessor(
@@ -923,6 +951,10 @@ fn read_primitive(
     )?;
     finite("TEXCOORD_0", uvs.iter().flatten().all(|v| v.is_finite()))?;
     finite(
+        "TEXCOORD_1",
+        uv1.iter().flatten().flatten().all(|v| v.is_finite()),
+    )?;
+    finite(
         "NORMAL",
         normals.iter().flatten().flatten().all(|v| v.is_finite()),
     )?;
@@ -986,6 +1018,13 @@ fn read_primitive(
     out.positions.extend(p);
     out.normals.extend(nrm);
     out.tangents.extend(tan);
+    // TEXCOORD_1 is kept only while every primitive so far has it.
+    match uv1 {
+        Some(t) if out.atlas_uvs.len() == out.uvs.len() => {
+            out.atlas_uvs.extend(t.iter().map(|t| Vec2::from(*t)))
+        }
+        _ => out.atlas_uvs.clear(),
+    }
     out.uvs.extend(uvs.iter().map(|t| Vec2::from(*t)));
     Ok(had_tangents)
 }

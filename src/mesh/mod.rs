@@ -17,6 +17,7 @@
 //! `uv_repeat` the repeated tile continues across the seam without a jump.
 
 pub mod anim;
+pub mod chart;
 pub mod edges;
 pub mod frames;
 mod gltf;
@@ -40,6 +41,9 @@ pub struct Mesh {
     /// Unit tangents along `∂P/∂u` in xyz, the handedness `±1` in w.
     pub tangents: Vec<Vec4>,
     pub uvs: Vec<Vec2>,
+    /// The lit atlas's unique chart ([`chart`]): empty, the atlas is mapped over `uvs`; else
+    /// one per vertex, inside `[0, 1]²`, no two triangles on the same texels.
+    pub atlas_uvs: Vec<Vec2>,
     /// Three per triangle, counter-clockwise seen from the side the normals point to.
     pub indices: Vec<u32>,
 }
@@ -170,6 +174,7 @@ impl Mesh {
             normals: Vec::with_capacity(n),
             tangents: Vec::with_capacity(n),
             uvs: Vec::with_capacity(n),
+            atlas_uvs: vec![],
             indices: vec![],
         }
     }
@@ -227,8 +232,19 @@ impl Mesh {
                 ));
             }
         }
-        let finite =
-            self.positions.iter().all(|p| p.is_finite()) && self.uvs.iter().all(|t| t.is_finite());
+        if !self.atlas_uvs.is_empty() && self.atlas_uvs.len() != n {
+            return Err(bad(
+                "atlas_uvs",
+                format!("{} values", self.atlas_uvs.len()),
+                &format!("none, or {n}: one per vertex"),
+            ));
+        }
+        let finite = self.positions.iter().all(|p| p.is_finite())
+            && self
+                .uvs
+                .iter()
+                .chain(&self.atlas_uvs)
+                .all(|t| t.is_finite());
         if !finite {
             return Err(bad("positions / uvs", "NaN or Inf".into(), "finite values"));
         }
@@ -266,6 +282,18 @@ impl Mesh {
             ));
         }
         Ok(())
+    }
+
+    /// The length of the diagonal of the positions' axis-aligned bounding box (0 when empty).
+    pub fn bounding_diagonal(&self) -> f64 {
+        let Some(first) = self.positions.first() else {
+            return 0.0;
+        };
+        let (lo, hi) = self
+            .positions
+            .iter()
+            .fold((*first, *first), |(l, h), p| (l.min(*p), h.max(*p)));
+        (hi - lo).as_dvec3().length()
     }
 
     /// The sum of the triangles' areas.

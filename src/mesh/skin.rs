@@ -191,7 +191,11 @@ impl Rig {
         }
         for (v, w) in weights.iter_mut().enumerate() {
             let sum: f32 = w.iter().sum();
-            if !w.iter().all(|x| x.is_finite() && *x >= 0.0) || !(sum > 0.0) || !sum.is_finite() {
+            if !w.iter().all(|x| x.is_finite() && *x >= 0.0)
+                || sum.is_nan()
+                || sum <= 0.0
+                || !sum.is_finite()
+            {
                 return Err(bad(
                     format!("WEIGHTS_0[{v}]"),
                     format!("{w:?}"),

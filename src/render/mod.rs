@@ -28,7 +28,8 @@ use gpu_allocator::MemoryLocation;
 pub use crate::gpu::graphics::{DepthConvention, DepthRange, TargetDesc};
 pub use camera::{Camera, Orbit};
 pub use mesh::{
-    MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, MeshUpload, SurfaceMaps,
+    lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc,
+    MeshUpload, SurfaceMaps,
 };
 pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 pub use specular::Specular;

@@ -39,6 +39,9 @@ pub struct MeshSurface<'a> {
     pub uv_repeat: [f32; 2],
     /// Build fins on the mesh's edges (frames then choose, `MeshFrameDesc::fins`).
     pub fins: bool,
+    /// Move the shells along the smoothed extrusion normal (`MeshRendererDesc::smooth_extrusion`;
+    /// true unless a test shows the per-vertex normal's gaps).
+    pub smooth_extrusion: bool,
     /// Length, density and colour maps over its UVs.
     pub maps: crate::render::mesh::SurfaceMaps<'a>,
 }
@@ -143,9 +146,15 @@ impl SurfaceRenderer {
                 mesh,
                 uv_repeat,
                 fins,
+                smooth_extrusion,
                 maps,
             }) => {
                 let mut upload = MeshUpload::new(ctx, mesh)?;
+                let geometry = crate::render::mesh::MeshGeometry {
+                    positions: &mesh.positions,
+                    normals: &mesh.normals,
+                    indices: &mesh.indices,
+                };
                 let r = MeshRenderer::new(
                     ctx,
                     &MeshRendererDesc {
@@ -157,16 +166,19 @@ impl SurfaceRenderer {
                         lod_levels: b.lod_levels,
                         tint: b.tint,
                         tangents: b.tangents,
-                        fins: fins.then_some(crate::render::mesh::MeshGeometry {
-                            positions: &mesh.positions,
-                            indices: &mesh.indices,
-                        }),
+                        fins: fins.then_some(geometry),
+                        smooth_extrusion: smooth_extrusion.then_some(geometry),
                         maps,
                         layout: MeshUpload::LAYOUT,
                         max_vertices: upload.vertex_count(),
                         uv_repeat,
                         chart: Some(MeshChart {
                             uvs: &mesh.uvs,
+                            atlas_uvs: if mesh.atlas_uvs.is_empty() {
+                                &mesh.uvs
+                            } else {
+                                &mesh.atlas_uvs
+                            },
                             indices: &mesh.indices,
                         }),
                     },

@@ -9,6 +9,7 @@ use super::lod::LodRule;
 use super::mesh::{MeshBuffers, MeshFrameDesc};
 use super::shells::{FrameDesc, Mode};
 use crate::error::{Error, Result};
+use crate::mesh::chart::{with_unique_atlas, AtlasChart};
 use crate::mesh::Mesh;
 use crate::scene::{rotation_deg, CameraDesc, MeshKind, Scene, UpAxis};
 
@@ -116,7 +117,10 @@ pub const TORUS_RADII: [f32; 2] = [1.0, 0.4];
 #[derive(Clone, Debug)]
 pub struct MeshView {
     pub kind: MeshKind,
+    /// With a unique lit-atlas chart ([`crate::mesh::chart::with_unique_atlas`]).
     pub mesh: Mesh,
+    /// Where the atlas chart came from.
+    pub atlas: AtlasChart,
     pub uv_repeat: [f32; 2],
     pub fur_height: f32,
     /// Mesh → world: `mesh.rotation_deg`.
@@ -211,8 +215,23 @@ impl MeshView {
                 if m.up == UpAxis::Y {
                     mesh.y_up_to_z_up();
                 }
-                (mesh, repeat, m.fur_height as f32)
+                let height = if m.fur_height_rel > 0.0 {
+                    m.fur_height_rel * mesh.bounding_diagonal()
+                } else {
+                    m.fur_height
+                };
+                (mesh, repeat, height as f32)
             }
+        };
+        // Texture mode's lit atlas needs a unique chart; one past the renderer's size limit is
+        // refused there, so it is not laid out here.
+        let tile = [scene.volume.width as usize, scene.volume.height as usize];
+        let size = super::mesh::lit_atlas_size(tile, uv_repeat);
+        let (mesh, atlas) = if size.iter().all(|s| *s <= super::mesh::MAX_ATLAS_SIDE) {
+            let (mesh, atlas, _) = with_unique_atlas(mesh, size)?;
+            (mesh, atlas)
+        } else {
+            (mesh, AtlasChart::Uv0)
         };
         let rotation = rotation_deg(m.rotation_deg);
         let model = Mat4::from_mat3(rotation.as_mat3());
@@ -227,6 +246,7 @@ impl MeshView {
         Ok(Some(MeshView {
             kind: m.kind,
             mesh,
+            atlas,
             uv_repeat,
             fur_height,
             model,
@@ -379,6 +399,7 @@ impl SurfaceView {
                 mesh: &m.mesh,
                 uv_repeat: m.uv_repeat,
                 fins: m.fins.is_some(),
+                smooth_extrusion: true,
                 maps: m.maps.surface(),
             }),
         }

@@ -63,6 +63,10 @@ pub enum BakeMethod {
 /// 10.5, 13.0, 18.7 and 24.7 density reads per voxel and direction (truncation tails included).
 pub const DEFAULT_SWEEP_BUDGET: f64 = 8.0;
 
+/// The default of `mesh.fur_height_rel`: the torus's own fur (0.1 over a diagonal of 4.04)
+/// is 0.025 of its diagonal.
+pub const DEFAULT_FUR_HEIGHT_REL: f64 = 0.025;
+
 /// The default of `bake.sweep_steep` (texels per shell): directions whose ray moves less than
 /// this sideways per shell walk to the top exactly (`bake::sweep`, "Steep directions").
 pub const DEFAULT_SWEEP_STEEP: f64 = 0.5;
@@ -228,8 +232,11 @@ pub struct MeshSettings {
     pub kind: MeshKind,
     /// A `.gltf` or `.glb` file, relative to the scene file's folder (`kind = "file"`).
     pub path: String,
-    /// Fur height in the mesh's world units (torus and file).
+    /// Fur height in the mesh's world units (the torus; a file with `fur_height_rel = 0`).
     pub fur_height: f64,
+    /// A file's fur height as a fraction of its bounding box's diagonal (at the rest pose),
+    /// so the fur looks the same on an asset of any scale; 0: `fur_height` instead.
+    pub fur_height_rel: f64,
     /// Tiles per unit of UV along u and v (torus and file).
     pub uv_repeat: [f64; 2],
     /// The mesh's rotation in degrees, applied as Rz·Ry·Rx (as `environment.rotation_deg`).
@@ -255,6 +262,7 @@ impl Default for MeshSettings {
             kind: MeshKind::Patch,
             path: String::new(),
             fur_height: 0.1,
+            fur_height_rel: DEFAULT_FUR_HEIGHT_REL,
             uv_repeat: [16.0, 6.0],
             rotation_deg: [0.0; 3],
             up: UpAxis::Y,

@@ -143,6 +143,7 @@ impl Scene {
         }
         let m = &self.mesh;
         c.real("mesh.fur_height", m.fur_height, 0.0, MAX_SIZE)?;
+        c.real("mesh.fur_height_rel", m.fur_height_rel, 0.0, 1.0)?;
         for (i, r) in m.uv_repeat.iter().enumerate() {
             if !r.is_finite() || *r <= 0.0 || *r > 1e4 {
                 return Err(c.field(

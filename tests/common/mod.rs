@@ -4,6 +4,8 @@
 
 #[allow(dead_code)] // not every test binary compares golden images
 pub mod golden;
+#[allow(dead_code)] // only the mesh tests build these
+pub mod meshes;
 #[allow(dead_code)] // only the window tests start a display
 pub mod xvfb;
 

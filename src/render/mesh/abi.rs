@@ -29,6 +29,8 @@ pub(super) struct MeshUniform {
     pub(super) light: [f32; 4],
     pub(super) specular: [f32; 4],
     pub(super) strand: [f32; 4],
+    /// The atlas UV stream's offset and stride in floats (the fins read it; zw unused).
+    pub(super) atlas_stream: [u32; 4],
 }
 
 /// `mesh_io.glsl`'s push-constant block `MeshPush`.
@@ -47,7 +49,7 @@ pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as
 
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<MeshUniform>() == 592);
+    assert!(size_of::<MeshUniform>() == 608);
     assert!(offset_of!(MeshUniform, view_proj) == 64);
     assert!(offset_of!(MeshUniform, normal_cols) == 128);
     assert!(offset_of!(MeshUniform, e) == 176);
@@ -61,6 +63,7 @@ const _: () = {
     assert!(offset_of!(MeshUniform, light) == 544);
     assert!(offset_of!(MeshUniform, specular) == 560);
     assert!(offset_of!(MeshUniform, strand) == 576);
+    assert!(offset_of!(MeshUniform, atlas_stream) == 592);
     assert!(size_of::<MeshPush>() == 16);
     assert!(offset_of!(MeshPush, lod_group) == 4);
     assert!(offset_of!(MeshPush, lod_offset) == 8);

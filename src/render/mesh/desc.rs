@@ -26,6 +26,9 @@ pub struct VertexLayout {
     pub tangent_stride: u32,
     /// `vec2` UV0.
     pub uv_stride: u32,
+    /// `vec2` lit-atlas UVs ([`MeshChart::atlas_uvs`]; a host without its own passes its UV0
+    /// stream again, with `uv_stride`).
+    pub atlas_uv_stride: u32,
     pub index_type: vk::IndexType,
 }
 
@@ -43,6 +46,8 @@ pub struct MeshBuffers {
     pub normal: Stream,
     pub tangent: Stream,
     pub uv: Stream,
+    /// The lit atlas's UVs (the same stream as `uv` where UV0 is unique).
+    pub atlas_uv: Stream,
     pub index: Stream,
     /// Vertices in each stream. Every index must be below it: the vertex shader reads the
     /// rotated light at `gl_VertexIndex`, which furprt cannot bounds-check for the host.
@@ -51,11 +56,16 @@ pub struct MeshBuffers {
     pub index_count: u32,
 }
 
-/// The mesh's UV chart on the CPU, which the lit atlas is mapped over ([`Mode::Texture`]):
-/// the host's UV0 and triangle indices (skinning moves neither).
+/// The mesh's UV charts on the CPU ([`Mode::Texture`]): the lit atlas is mapped over
+/// `atlas_uvs`, which must be unique (`crate::mesh::chart`: UV0 itself where it is, else a
+/// TEXCOORD_1 or [`crate::mesh::chart::unique_chart`]'s layout), and relit with the fur tile
+/// at UV0 × repeat. The host's triangle indices; skinning moves none of them.
 #[derive(Clone, Copy, Debug)]
 pub struct MeshChart<'a> {
+    /// UV0, one per vertex.
     pub uvs: &'a [glam::Vec2],
+    /// The atlas's UVs, one per vertex, inside `[0, 1]²`.
+    pub atlas_uvs: &'a [glam::Vec2],
     pub indices: &'a [u32],
 }
 
@@ -85,6 +95,11 @@ pub struct MeshRendererDesc<'a> {
     /// The mesh on the CPU, to build fins on its edges ([`super::fins`]); `None`: no fins.
     /// With fins, every frame reads the position and UV streams as storage buffers too.
     pub fins: Option<MeshGeometry<'a>>,
+    /// The mesh on the CPU as every frame will pass it (vertex for vertex), to move the shells
+    /// of the copies of one position together along their area-weighted mean normal, so no
+    /// gap opens at a hard edge (docs/characters.md, "The extrusion normal"); `None`: each
+    /// vertex along its own normal (a host whose mesh has no hard edges).
+    pub smooth_extrusion: Option<MeshGeometry<'a>>,
     /// Length, density and colour maps over the UV chart ([`super::SurfaceMaps`]).
     pub maps: super::SurfaceMaps<'a>,
     /// Per-hair colour variation, as [`super::super::ShellRendererDesc::tint`].
@@ -95,10 +110,12 @@ pub struct MeshRendererDesc<'a> {
     pub tangents: Option<&'a crate::fur::TangentVolume>,
 }
 
-/// A mesh's positions and triangle list on the CPU (the fins' edge adjacency).
+/// A mesh's positions, normals and triangle list on the CPU (the fins' edge adjacency, the
+/// extrusion's welds).
 #[derive(Clone, Copy, Debug)]
 pub struct MeshGeometry<'a> {
     pub positions: &'a [glam::Vec3],
+    pub normals: &'a [glam::Vec3],
     pub indices: &'a [u32],
 }
 
@@ -138,6 +155,8 @@ pub(super) struct Built {
     pub(super) bands: usize,
     pub(super) max_vertices: u32,
     pub(super) fins: bool,
+    /// The vertices the extrusion's weld table covers (0: no table).
+    pub(super) weld_vertices: u32,
     pub(super) specular: bool,
     pub(super) layout: VertexLayout,
 }
@@ -173,6 +192,16 @@ impl MeshFrameDesc<'_> {
                 ),
             });
         }
+        if built.weld_vertices > 0 && m.vertex_count != built.weld_vertices {
+            return Err(Error::Argument {
+                field: "MeshBuffers::vertex_count",
+                value: m.vertex_count.to_string(),
+                allowed: format!(
+                    "{} (MeshRendererDesc::smooth_extrusion's vertices)",
+                    built.weld_vertices
+                ),
+            });
+        }
         if m.index_count % 3 != 0 {
             return Err(Error::Argument {
                 field: "MeshBuffers::index_count",
@@ -203,6 +232,11 @@ impl MeshFrameDesc<'_> {
                     l.position_stride,
                 ),
                 ("MeshBuffers::uv.offset", m.uv, l.uv_stride),
+                (
+                    "MeshBuffers::atlas_uv.offset",
+                    m.atlas_uv,
+                    l.atlas_uv_stride,
+                ),
             ] {
                 if s.offset % 4 != 0 || s.offset / 4 > u32::MAX as u64 || stride % 4 != 0 {
                     return Err(Error::Argument {
@@ -257,6 +291,7 @@ impl MeshRendererDesc<'_> {
             ("VertexLayout::normal_stride", l.normal_stride, 12),
             ("VertexLayout::tangent_stride", l.tangent_stride, 16),
             ("VertexLayout::uv_stride", l.uv_stride, 8),
+            ("VertexLayout::atlas_uv_stride", l.atlas_uv_stride, 8),
         ] {
             let max = ctx.limits().max_vertex_input_binding_stride;
             if stride < min || stride % 4 != 0 || stride > max {
@@ -332,6 +367,13 @@ fn atlas_size(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<[u32; 2]> {
             allowed: "the mesh's UVs and indices: texture mode maps its lit atlas over them".into(),
         });
     };
+    if chart.atlas_uvs.len() != chart.uvs.len() {
+        return Err(Error::Argument {
+            field: "MeshChart::atlas_uvs",
+            value: format!("{} values", chart.atlas_uvs.len()),
+            allowed: format!("{}, one per UV0", chart.uvs.len()),
+        });
+    }
     if let Some(i) = chart
         .indices
         .iter()
@@ -343,19 +385,20 @@ fn atlas_size(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<[u32; 2]> {
             allowed: format!("0 ..< {} (the UV count)", chart.uvs.len()),
         });
     }
-    if !chart.uvs.iter().all(|t| t.is_finite()) {
+    if !chart
+        .uvs
+        .iter()
+        .chain(chart.atlas_uvs)
+        .all(|t| t.is_finite())
+    {
         return Err(Error::Argument {
-            field: "MeshChart::uvs",
+            field: "MeshChart::uvs / atlas_uvs",
             value: "NaN or Inf".into(),
             allowed: "finite UVs".into(),
         });
     }
     let vol = desc.volume;
-    let side = |tile: usize, repeat: f32| (tile as f64 * repeat as f64).ceil().max(1.0);
-    let size = [
-        side(vol.width, desc.uv_repeat[0]),
-        side(vol.height, desc.uv_repeat[1]),
-    ];
+    let size = lit_atlas_size([vol.width, vol.height], desc.uv_repeat).map(f64::from);
     let max = ctx.limits().max_image_dimension2_d.min(MAX_ATLAS_SIDE);
     if size.iter().any(|s| *s > max as f64) {
         return Err(Error::DeviceLimit {
@@ -367,4 +410,12 @@ fn atlas_size(ctx: &Context, desc: &MeshRendererDesc<'_>) -> Result<[u32; 2]> {
         });
     }
     Ok(size.map(|s| s as u32))
+}
+
+/// The lit atlas's size for a `tile` (texels) laid `repeat` times over UV0:
+/// `ceil(tile × repeat)` a side (saturating; the renderer refuses one past the device's
+/// limit), so with a whole repeat the atlas's texels over UV0 are the tile's.
+pub fn lit_atlas_size(tile: [usize; 2], repeat: [f32; 2]) -> [u32; 2] {
+    let side = |t: usize, r: f32| (t as f64 * r as f64).ceil().clamp(1.0, u32::MAX as f64) as u32;
+    [side(tile[0], repeat[0]), side(tile[1], repeat[1])]
 }

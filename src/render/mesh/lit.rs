@@ -13,9 +13,7 @@ use crate::gpu::descriptors::write;
 use crate::gpu::memory::{Buffer, Image, ImageDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
-
-/// The largest share of a chart's covered texels that may be covered twice.
-const MAX_OVERLAP: f64 = 0.005;
+use crate::mesh::chart::MAX_OVERLAP;
 
 /// What the lit atlas's pass reads, for its descriptor sets.
 pub(super) struct LitInputs<'a> {
@@ -52,17 +50,17 @@ impl LitAtlas {
         bands: usize,
         inputs: &LitInputs<'_>,
     ) -> Result<LitAtlas> {
-        let map = atlas::build(chart.uvs, chart.indices, size[0], size[1]);
+        let map = atlas::build(chart, size[0], size[1]);
         if map.overlapping as f64 > MAX_OVERLAP * map.covered.max(1) as f64 {
             return Err(Error::Argument {
-                field: "MeshChart",
+                field: "MeshChart::atlas_uvs",
                 value: format!(
                     "{} of {} covered atlas texels covered twice",
                     map.overlapping, map.covered
                 ),
                 allowed: format!(
-                    "a UV chart that reuses at most {} % of its space (texture mode lights each \
-                     atlas texel once; use fragment mode)",
+                    "a chart that reuses at most {} % of its space (texture mode lights each \
+                     atlas texel once; crate::mesh::chart::unique_chart lays one out)",
                     MAX_OVERLAP * 100.0
                 ),
             });

@@ -24,15 +24,16 @@
 //!   array (light/4π, density), so each shell fragment does one fetch and the fragments' cost
 //!   no longer depends on the SH order. The atlas has `ceil(tile × repeat)` texels a side, so
 //!   with a whole repeat its texels are the tile's; its map (which triangle covers which
-//!   texel) is built once from [`MeshChart`] (`atlas.rs`). It needs a chart that does not
-//!   reuse UV space.
+//!   texel) is built once from [`MeshChart`] (`atlas.rs`). It is mapped over the chart's
+//!   `atlas_uvs`, which must not reuse space (`crate::mesh::chart` lays out such a chart for
+//!   any mesh); the tile stays at UV0 × repeat.
 //!
 //! # Recording contract (for embedding)
-//! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal and UV
-//!   streams are read as vertex attributes (`VERTEX_BUFFER` usage); the normal and tangent
-//!   streams are also read by the rotation pass as storage buffers (`STORAGE_BUFFER` usage,
-//!   offsets and strides multiples of 4), and with fins or the strand highlight by the vertex
-//!   shaders too (positions, normals and UVs for fins, the tangents for the highlight). The
+//! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal, UV
+//!   and atlas UV streams are read as vertex attributes (`VERTEX_BUFFER` usage); the normal
+//!   and tangent streams are also read by the rotation pass and the vertex shaders as storage
+//!   buffers (`STORAGE_BUFFER` usage, offsets and strides multiples of 4: the extrusion normal,
+//!   the highlight), and with fins the position, UV and atlas UV streams too. The
 //!   host may rewrite any stream every frame (skinning): its writes must be visible to
 //!   `COMPUTE_SHADER` and `VERTEX_SHADER` storage reads and `VERTEX_ATTRIBUTE_INPUT` before
 //!   [`MeshRenderer::record_prepare`].
@@ -63,12 +64,13 @@ use glam::Mat3;
 use gpu_allocator::MemoryLocation;
 
 use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
-use self::desc::{Built, Checked};
 pub use self::desc::{
-    MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream, VertexLayout,
-    MAX_ATLAS_SIDE, MAX_MESH_BANDS,
+    lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream,
+    VertexLayout, MAX_ATLAS_SIDE, MAX_MESH_BANDS,
 };
+use self::desc::{Built, Checked};
 use self::fins::FinRecords;
+mod extrude;
 use self::lit::{LitAtlas, LitInputs};
 use self::maps::MapImages;
 pub use self::maps::SurfaceMaps;
@@ -101,6 +103,10 @@ pub struct MeshRenderer {
     rotate: Option<ComputePipeline>,
     /// Texture mode only.
     atlas: Option<LitAtlas>,
+    /// The extrusion normal's weld table (`extrude.rs`; one empty entry without
+    /// [`MeshRendererDesc::smooth_extrusion`]) and the vertices it covers (0: none).
+    welds: Option<Buffer>,
+    weld_vertices: u32,
     /// With [`MeshRendererDesc::fins`]: the edge records and a fin pipeline per built mode.
     fins: Option<FinRecords>,
     fin_pipelines: [vk::Pipeline; 3],
@@ -147,6 +153,8 @@ impl MeshRenderer {
             shell_pipelines: [vk::Pipeline::null(); 3],
             rotate: None,
             atlas: None,
+            welds: None,
+            weld_vertices: 0,
             fins: None,
             fin_pipelines: [vk::Pipeline::null(); 3],
             maps: None,
@@ -231,9 +239,23 @@ impl MeshRenderer {
             desc.tangents,
             "furprt mesh tangent array",
         )?);
+        // The extrusion normal's weld table and the host's normal stream (per frame).
+        bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 2]);
+        let table = match desc.smooth_extrusion {
+            Some(g) => {
+                self.weld_vertices = g.positions.len() as u32;
+                extrude::weld_table(g.positions, g.normals, g.indices)?
+            }
+            None => vec![extrude::WeldEntry([0, 0])],
+        };
+        self.welds = Some(ctx.create_upload(
+            "furprt mesh extrusion welds",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            bytemuck::cast_slice(&table),
+        )?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
-            // The edge records, then the host's position, normal and UV streams (per frame).
+            // The edge records, then the host's position, UV and atlas UV streams (per frame).
             bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 4]);
         }
         self.set_layout = ctx.create_set_layout("furprt mesh shells set layout", &bindings)?;
@@ -322,10 +344,13 @@ impl MeshRenderer {
                     transfer: tile(desc.transfer_view),
                     frames: &frames,
                     local_light: light.raw,
-                    aligned: [vol.width, vol.height]
-                        .iter()
-                        .zip(self.uv_repeat)
-                        .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
+                    // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
+                    // a tile texel centre.
+                    aligned: chart.atlas_uvs == chart.uvs
+                        && [vol.width, vol.height]
+                            .iter()
+                            .zip(self.uv_repeat)
+                            .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
                     specular,
                 },
             )?);
@@ -351,6 +376,9 @@ impl MeshRenderer {
                 .as_ref()
                 .map_or(vk::ImageView::null(), |t| t.view()),
         )];
+        let i_welds = [vk::DescriptorBufferInfo::default()
+            .buffer(self.welds.as_ref().map_or(vk::Buffer::null(), |b| b.raw))
+            .range(vk::WHOLE_SIZE)];
         let i_fins = self.fins.as_ref().map(|f| {
             [vk::DescriptorBufferInfo::default()
                 .buffer(f.buffer.raw)
@@ -384,10 +412,11 @@ impl MeshRenderer {
             }
             writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
             writes.push(write(g, 9, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tangents));
-            // The tangent stream (10) is the host's, written per frame; so are the fins'
-            // streams (12, 13, 14) after their records.
+            // The tangent and normal streams (10, 12) are the host's, written per frame; so are
+            // the fins' streams (14 ..= 16) after their records.
+            writes.push(write(g, 11, T::STORAGE_BUFFER).buffer_info(&i_welds));
             if let Some(i) = &i_fins {
-                writes.push(write(g, 11, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 13, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
@@ -414,6 +443,7 @@ impl MeshRenderer {
             bands: self.bands,
             max_vertices: self.max_vertices,
             fins: self.fins.is_some(),
+            weld_vertices: self.weld_vertices,
             specular: self.tangents.as_ref().is_some_and(|t| t.on),
             layout: self.vertex_layout,
         })
@@ -516,6 +546,12 @@ impl MeshRenderer {
             light: [0.0, 0.0, 1.0, 0.0],
             specular: [0.0; 4],
             strand: [0.0; 4],
+            atlas_stream: [
+                (m.atlas_uv.offset / 4) as u32,
+                l.atlas_uv_stride / 4,
+                u32::from(self.weld_vertices > 0),
+                0,
+            ],
         };
         for (e, v) in u.e.iter_mut().zip(frame.env) {
             *e = *v as f32;
@@ -535,19 +571,23 @@ impl MeshRenderer {
                     .buffer(s.buffer)
                     .range(vk::WHOLE_SIZE)]
             };
-            let (p, n, uv, t) = (
+            let (p, n, uv, t, a) = (
                 info(m.position),
                 info(m.normal),
                 info(m.uv),
                 info(m.tangent),
+                info(m.atlas_uv),
             );
             use vk::DescriptorType as T;
-            let mut writes = vec![write(g, 10, T::STORAGE_BUFFER).buffer_info(&t)];
+            let mut writes = vec![
+                write(g, 10, T::STORAGE_BUFFER).buffer_info(&t),
+                write(g, 12, T::STORAGE_BUFFER).buffer_info(&n),
+            ];
             if self.fins.is_some() {
                 writes.extend([
-                    write(g, 12, T::STORAGE_BUFFER).buffer_info(&p),
-                    write(g, 13, T::STORAGE_BUFFER).buffer_info(&n),
-                    write(g, 14, T::STORAGE_BUFFER).buffer_info(&uv),
+                    write(g, 14, T::STORAGE_BUFFER).buffer_info(&p),
+                    write(g, 15, T::STORAGE_BUFFER).buffer_info(&uv),
+                    write(g, 16, T::STORAGE_BUFFER).buffer_info(&a),
                 ]);
             }
             // SAFETY: the slot's set is not in use (the caller's contract).
@@ -648,8 +688,18 @@ impl MeshRenderer {
             d.cmd_bind_vertex_buffers(
                 cmd,
                 0,
-                &[m.position.buffer, m.normal.buffer, m.uv.buffer],
-                &[m.position.offset, m.normal.offset, m.uv.offset],
+                &[
+                    m.position.buffer,
+                    m.normal.buffer,
+                    m.uv.buffer,
+                    m.atlas_uv.buffer,
+                ],
+                &[
+                    m.position.offset,
+                    m.normal.offset,
+                    m.uv.offset,
+                    m.atlas_uv.offset,
+                ],
             );
             d.cmd_bind_index_buffer(
                 cmd,
@@ -698,7 +748,8 @@ impl MeshRenderer {
         let d = &ctx.device;
         let mut result = Ok(());
         let fins = self.fins.take().map(|f| f.buffer);
-        for b in [self.staging.take(), self.local_light.take(), fins]
+        let welds = self.welds.take();
+        for b in [self.staging.take(), self.local_light.take(), fins, welds]
             .into_iter()
             .flatten()
             .chain(self.frames.drain(..))

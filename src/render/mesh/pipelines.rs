@@ -99,7 +99,13 @@ impl Pipelines<'_> {
         name: &str,
     ) -> Result<vk::Pipeline> {
         let l = self.desc.layout;
-        let bindings: Vec<_> = [l.position_stride, l.normal_stride, l.uv_stride]
+        let strides = [
+            l.position_stride,
+            l.normal_stride,
+            l.uv_stride,
+            l.atlas_uv_stride,
+        ];
+        let bindings: Vec<_> = strides
             .iter()
             .enumerate()
             .map(|(i, s)| {
@@ -110,7 +116,8 @@ impl Pipelines<'_> {
             })
             .collect();
         let f3 = vk::Format::R32G32B32_SFLOAT;
-        let attributes = [(0, f3), (1, f3), (2, vk::Format::R32G32_SFLOAT)].map(|(i, f)| {
+        let f2 = vk::Format::R32G32_SFLOAT;
+        let attributes = [(0, f3), (1, f3), (2, f2), (3, f2)].map(|(i, f)| {
             vk::VertexInputAttributeDescription::default()
                 .location(i)
                 .binding(i)

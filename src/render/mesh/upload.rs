@@ -1,5 +1,6 @@
 //! A [`Mesh`] in GPU buffers of furprt's own, for the standalone renderer and tests: one
-//! interleaved, host-visible vertex buffer (position, normal, tangent, UV: 48 bytes a vertex)
+//! interleaved, host-visible vertex buffer (position, normal, tangent, UV, atlas UV: 56 bytes
+//! a vertex; the atlas UV is UV0 again where the mesh has no `atlas_uvs`)
 //! and a `u32` index buffer. A host engine passes its own buffers
 //! instead ([`super::MeshBuffers`]).
 
@@ -11,8 +12,8 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::Context;
 use crate::mesh::Mesh;
 
-/// Floats per interleaved vertex: position 3, normal 3, tangent 4, UV 2.
-const FLOATS: usize = 12;
+/// Floats per interleaved vertex: position 3, normal 3, tangent 4, UV 2, atlas UV 2.
+const FLOATS: usize = 14;
 const STRIDE: u32 = (FLOATS * 4) as u32;
 
 pub struct MeshUpload {
@@ -30,7 +31,8 @@ fn interleave(mesh: &Mesh) -> Vec<u8> {
         let n = mesh.normals[i].to_array();
         let t = mesh.tangents[i].to_array();
         let uv = mesh.uvs[i].to_array();
-        for f in p.iter().chain(&n).chain(&t).chain(&uv) {
+        let atlas = mesh.atlas_uvs.get(i).unwrap_or(&mesh.uvs[i]).to_array();
+        for f in p.iter().chain(&n).chain(&t).chain(&uv).chain(&atlas) {
             out.extend_from_slice(&f.to_le_bytes());
         }
     }
@@ -44,6 +46,7 @@ impl MeshUpload {
         normal_stride: STRIDE,
         tangent_stride: STRIDE,
         uv_stride: STRIDE,
+        atlas_uv_stride: STRIDE,
         index_type: vk::IndexType::UINT32,
     };
 
@@ -95,6 +98,7 @@ impl MeshUpload {
             normal: at(12),
             tangent: at(24),
             uv: at(40),
+            atlas_uv: at(48),
             index: Stream {
                 buffer: i.raw,
                 offset: 0,
