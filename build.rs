@@ -49,6 +49,7 @@ const SHADERS: &[Variant] = &[
     ),
     ("mesh_rotate", "mesh_rotate.comp", &[]),
     ("mesh_lit", "mesh_lit.comp", &[]),
+    ("mesh_skin", "mesh_skin.comp", &[]),
     // The example host engine's own geometry (examples/embed.rs; not used by the library).
     ("host_plane_vert", "host/plane.vert", &[]),
     ("host_plane_frag", "host/plane.frag", &[]),

@@ -547,3 +547,98 @@ fn corrupted_skin_and_animation_bytes_never_panic() {
         "{loaded} loaded, {refused} refused"
     );
 }
+
+/// `[mesh] animation` and `time` pose a rigged file in every command's view: each vertex of
+/// the view's mesh lies on the closed form of the cylinder bent at that time (the atlas's
+/// chart may split and reorder vertices, so each is matched to a bind vertex).
+/// `furprt render --animation --time` on the rest scene draws the posed scene's image; a name
+/// the file lacks is one line naming what it has.
+#[test]
+fn a_scene_and_the_render_flags_pose_a_rigged_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("cyl.gltf"),
+        skinned_file(Store::F32U16, |_| {}),
+    )
+    .unwrap();
+    let scene = |extra: &str| {
+        format!(
+            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
+             [mesh]\nkind = \"file\"\npath = \"cyl.gltf\"\nup = \"z\"\n{extra}"
+        )
+    };
+    std::fs::write(dir.path().join("rest.toml"), scene("")).unwrap();
+    std::fs::write(
+        dir.path().join("bent.toml"),
+        scene("animation = \"bend\"\ntime = 1.0\n"),
+    )
+    .unwrap();
+    let ch = Character::decode_gltf(&skinned_file(Store::F32U16, |_| {}), "cyl.gltf").unwrap();
+    let s = furprt::Scene::load(&dir.path().join("bent.toml")).unwrap();
+    let v = furprt::render::MeshView::from_scene(&s, Some(dir.path()))
+        .unwrap()
+        .unwrap();
+    let theta = FRAC_PI_2 * 0.5;
+    for p in &v.mesh.positions {
+        let near = ch
+            .bind
+            .positions
+            .iter()
+            .map(|b| (bent(*b, ramp(b.x), theta) - *p).length())
+            .fold(f32::MAX, f32::min);
+        assert!(near < 1e-5 * 2.04, "{p}: {near} from the closed form");
+    }
+
+    let render = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+            .args(["render", "--validate"])
+            .args(args)
+            .current_dir(dir.path())
+            .env("FURPRT_CACHE", dir.path().join("cache"))
+            .output()
+            .unwrap();
+        (
+            o.status.success(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let image = |p: &str| image::open(dir.path().join(p)).unwrap().to_rgb8();
+    for (args, out) in [
+        (vec!["bent.toml", "-o", "bent.png"], "bent.png"),
+        (
+            vec![
+                "rest.toml",
+                "-o",
+                "flags.png",
+                "--animation",
+                "bend",
+                "--time",
+                "1",
+            ],
+            "flags.png",
+        ),
+        (vec!["rest.toml", "-o", "rest.png"], "rest.png"),
+    ] {
+        let (ok, err) = render(&args);
+        assert!(ok, "{args:?}: {err}");
+        assert!(dir.path().join(out).exists());
+    }
+    assert!(
+        image("bent.png") == image("flags.png"),
+        "the flags pose differently"
+    );
+    assert!(
+        image("bent.png") != image("rest.png"),
+        "the pose changed nothing"
+    );
+    let (ok, err) = render(&["rest.toml", "-o", "walk.png", "--animation", "walk"]);
+    assert!(
+        !ok && err.contains("0 `bend`") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    assert!(
+        !dir.path().join("walk.png").exists(),
+        "partial output left behind"
+    );
+}

@@ -28,6 +28,9 @@ pub enum Access {
     ComputeTexelReadStorageWrite,
     /// Read as a storage buffer by vertex or compute shaders.
     StorageRead,
+    /// Read as vertex attributes and as a storage buffer by vertex or compute shaders (a
+    /// vertex stream a compute pass rewrites every frame).
+    VertexAndStorageRead,
     /// Sampled in a fragment shader (`SHADER_READ_ONLY_OPTIMAL`).
     FragmentSampled,
     /// Sampled in compute and fragment shaders (`SHADER_READ_ONLY_OPTIMAL`).
@@ -74,6 +77,15 @@ impl Access {
             Access::StorageRead => (
                 S::from_raw(S::VERTEX_SHADER.as_raw() | S::COMPUTE_SHADER.as_raw()),
                 A::SHADER_STORAGE_READ,
+                L::GENERAL,
+            ),
+            Access::VertexAndStorageRead => (
+                S::from_raw(
+                    S::VERTEX_ATTRIBUTE_INPUT.as_raw()
+                        | S::VERTEX_SHADER.as_raw()
+                        | S::COMPUTE_SHADER.as_raw(),
+                ),
+                A::from_raw(A::VERTEX_ATTRIBUTE_READ.as_raw() | A::SHADER_STORAGE_READ.as_raw()),
                 L::GENERAL,
             ),
             Access::FragmentSampled => (

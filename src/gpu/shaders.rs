@@ -34,6 +34,8 @@ pub const SHELL_FIN_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/she
 
 /// `shaders/mesh_rotate.comp`: the environment rotated into each mesh vertex's frame.
 pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_rotate.spv"));
+/// `shaders/mesh_skin.comp`: linear blend skinning into the vertex streams.
+pub const MESH_SKIN: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_skin.spv"));
 /// `shaders/mesh_lit.comp`: the lit atlas, relit once per frame.
 pub const MESH_LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit.spv"));
 /// `shaders/mesh_shell.frag` reading the lit atlas (one fetch per fragment).

@@ -10,7 +10,7 @@ use super::mesh::{MeshBuffers, MeshFrameDesc};
 use super::shells::{FrameDesc, Mode};
 use crate::error::{Error, Result};
 use crate::mesh::chart::{with_unique_atlas, AtlasChart};
-use crate::mesh::Mesh;
+use crate::mesh::{Character, Mesh};
 use crate::scene::{rotation_deg, CameraDesc, MeshKind, Scene, UpAxis};
 
 /// The camera, patch and colours of a scene, and the light angle convention.
@@ -211,12 +211,20 @@ impl MeshView {
                     Some(b) if p.is_relative() => b.join(p),
                     _ => p.to_path_buf(),
                 };
-                let mut mesh = Mesh::load_gltf(&path)?;
+                let character = Character::load_gltf(&path)?;
+                let mut rest = character.rest();
+                let mut mesh = if m.animation.is_empty() {
+                    rest.clone()
+                } else {
+                    character.posed(&m.animation, m.time as f32)?
+                };
                 if m.up == UpAxis::Y {
+                    rest.y_up_to_z_up();
                     mesh.y_up_to_z_up();
                 }
+                // Relative to the rest pose, so a pose does not change the fur's length.
                 let height = if m.fur_height_rel > 0.0 {
-                    m.fur_height_rel * mesh.bounding_diagonal()
+                    m.fur_height_rel * rest.bounding_diagonal()
                 } else {
                     m.fur_height
                 };

@@ -243,6 +243,10 @@ pub struct MeshSettings {
     pub rotation_deg: [f64; 3],
     /// The file's up axis (`kind = "file"` only; the torus and plane are furprt's own, +Z up).
     pub up: UpAxis,
+    /// A rigged file's pose: the animation (a name or an index; "" the rest pose) at `time`
+    /// seconds, skinned on the CPU (`Character::posed`).
+    pub animation: String,
+    pub time: f64,
     /// Place the camera to frame the mesh (torus and file): it looks at the mesh's bounding
     /// sphere from the direction of `camera.position − camera.target` (a file under the
     /// default camera: from its front, slightly above), with the whole sphere in view.
@@ -266,6 +270,8 @@ impl Default for MeshSettings {
             uv_repeat: [16.0, 6.0],
             rotation_deg: [0.0; 3],
             up: UpAxis::Y,
+            animation: String::new(),
+            time: 0.0,
             frame_camera: true,
             length_map: String::new(),
             density_map: String::new(),

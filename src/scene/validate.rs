@@ -144,6 +144,14 @@ impl Scene {
         let m = &self.mesh;
         c.real("mesh.fur_height", m.fur_height, 0.0, MAX_SIZE)?;
         c.real("mesh.fur_height_rel", m.fur_height_rel, 0.0, 1.0)?;
+        c.real("mesh.time", m.time, 0.0, 1e6)?;
+        if !m.animation.is_empty() && m.kind != MeshKind::File {
+            return Err(c.field(
+                "mesh.animation",
+                &m.animation,
+                "\"\" unless mesh.kind = \"file\" (the torus and plane have no rig)".into(),
+            ));
+        }
         for (i, r) in m.uv_repeat.iter().enumerate() {
             if !r.is_finite() || *r <= 0.0 || *r > 1e4 {
                 return Err(c.field(

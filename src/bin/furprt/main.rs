@@ -53,6 +53,13 @@ enum Command {
         /// Light rotation about the x axis in degrees (0: as in the scene).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         light_angle: f64,
+        /// A rigged file's animation, by name or index (default: the scene's mesh.animation;
+        /// none: the rest pose).
+        #[arg(long, value_name = "NAME|INDEX")]
+        animation: Option<String>,
+        /// The animation's time in seconds (default: the scene's mesh.time).
+        #[arg(long, value_name = "SECONDS")]
+        time: Option<f64>,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -146,8 +153,10 @@ fn run(cli: Cli) -> Result<()> {
             output,
             view,
             light_angle,
+            animation,
+            time,
             gpu,
-        } => render::render(scene, output, view, light_angle, gpu),
+        } => render::render(scene, output, view, light_angle, (animation, time), gpu),
         Command::Animate {
             scene,
             output,

@@ -20,10 +20,17 @@ pub fn render(
     output: PathBuf,
     view: ViewArgs,
     light_angle: f64,
+    (animation, time): (Option<String>, Option<f64>),
     gpu: GpuArgs,
 ) -> Result<()> {
     let dir = scene_dir(scene.as_deref());
     let mut scene = load_scene(scene.as_deref())?;
+    if let Some(a) = animation {
+        scene.mesh.animation = a;
+    }
+    if let Some(t) = time {
+        scene.mesh.time = t;
+    }
     view.apply(&mut scene)?;
     check_output(&output)?;
     let (w, h) = (

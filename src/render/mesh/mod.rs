@@ -71,10 +71,12 @@ pub use self::desc::{
 use self::desc::{Built, Checked};
 use self::fins::FinRecords;
 mod extrude;
+mod skinning;
 use self::lit::{LitAtlas, LitInputs};
 use self::maps::MapImages;
 pub use self::maps::SurfaceMaps;
 use self::pipelines::{Family, Pipelines};
+pub use self::skinning::{GpuSkin, SkinDesc, SkinTargets};
 pub use self::upload::MeshUpload;
 use super::lod;
 use super::resources::{self, FRAMES_IN_FLIGHT};

@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::gpu::memory::Buffer;
 use crate::gpu::Context;
 use crate::mesh::Mesh;
+use glam::{Vec3, Vec4};
 
 /// Floats per interleaved vertex: position 3, normal 3, tangent 4, UV 2, atlas UV 2.
 const FLOATS: usize = 14;
@@ -106,6 +107,37 @@ impl MeshUpload {
             vertex_count: self.vertex_count,
             index_count: self.index_count,
         })
+    }
+
+    /// The position, normal and tangent streams, as a [`super::GpuSkin`] writes them.
+    pub fn skin_targets(&self) -> Result<super::SkinTargets> {
+        let b = self.buffers()?;
+        Ok(super::SkinTargets {
+            position: b.position,
+            position_stride: STRIDE,
+            normal: b.normal,
+            normal_stride: STRIDE,
+            tangent: b.tangent,
+            tangent_stride: STRIDE,
+        })
+    }
+
+    /// The positions, normals and tangents the buffer holds now (it is host-visible; the
+    /// GPU's writes must have been made visible to the host).
+    pub fn read_frames(&self) -> Result<(Vec<Vec3>, Vec<Vec3>, Vec<Vec4>)> {
+        let v = self.vertices.as_ref().ok_or_else(super::destroyed)?;
+        let bytes = v.read()?;
+        let floats: Vec<f32> = bytes[..(self.vertex_count as usize * FLOATS * 4).min(bytes.len())]
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        let mut out = (vec![], vec![], vec![]);
+        for f in floats.chunks_exact(FLOATS) {
+            out.0.push(Vec3::new(f[0], f[1], f[2]));
+            out.1.push(Vec3::new(f[3], f[4], f[5]));
+            out.2.push(Vec4::new(f[6], f[7], f[8], f[9]));
+        }
+        Ok(out)
     }
 
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
