@@ -32,7 +32,14 @@ fn above() -> Camera {
     }
 }
 
+/// The cube from above ([`shoot_from`]).
 fn shoot(smooth: bool) -> Frame {
+    shoot_from(above(), smooth)
+}
+
+/// The cube in floor mode seen by `camera`, with the smoothed extrusion normal or each
+/// vertex's own.
+fn shoot_from(camera: Camera, smooth: bool) -> Frame {
     let cube = common::meshes::flat_cube(1.0);
     let (vol, t) = volume();
     let surface = Surface::Mesh(MeshSurface {
@@ -43,7 +50,7 @@ fn shoot(smooth: bool) -> Frame {
         maps: Default::default(),
     });
     let shot = MeshShot {
-        camera: above(),
+        camera,
         mode: Mode::Floor,
         fur_height: FUR,
         colours: [[1.0; 3], [0.2; 3]],
@@ -123,26 +130,7 @@ fn the_fur_closes_over_an_edge_seen_face_on() {
         target: Vec3::new(1.0, 0.0, 1.0),
         fov_deg: 4.0,
     };
-    let shoot_edge = |smooth: bool| {
-        let cube = common::meshes::flat_cube(1.0);
-        let (vol, t) = volume();
-        let surface = Surface::Mesh(MeshSurface {
-            mesh: &cube,
-            uv_repeat: [1.0, 1.0],
-            fins: false,
-            smooth_extrusion: smooth,
-            maps: Default::default(),
-        });
-        let shot = MeshShot {
-            camera: bisector,
-            mode: Mode::Floor,
-            fur_height: FUR,
-            colours: [[1.0; 3], [0.2; 3]],
-            fins: None,
-            lod: 0,
-        };
-        common::shoot_mesh(&vol, &t, surface, SIZE, &shot)
-    };
+    let shoot_edge = |smooth: bool| shoot_from(bisector, smooth);
     // Points just inside the edge on either face; the pixel's red channel.
     let red = |f: &Frame, p: Vec3| {
         let clip = bisector.proj(1.0) * bisector.view() * p.extend(1.0);

@@ -150,6 +150,29 @@ fn identity() -> Value {
     json!({"mesh": 0})
 }
 
+/// A small scene (8×8×4 voxels, 2 bands, 96×72) of the file `file`, with `mesh` lines added to
+/// its `[mesh]` table.
+fn file_scene(file: &str, mesh: &str) -> String {
+    format!(
+        "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+         [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
+         [mesh]\nkind = \"file\"\npath = \"{file}\"\n{mesh}"
+    )
+}
+
+/// `furprt render TOML -o OUT --validate` in `dir` (its own bake cache), which must succeed;
+/// the image it wrote.
+fn render_png(dir: &Path, toml: &str, out: &str) -> image::RgbImage {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+        .args(["render", toml, "-o", out, "--validate"])
+        .current_dir(dir)
+        .env("FURPRT_CACHE", dir.join("cache"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    image::open(dir.join(out)).unwrap().to_rgb8()
+}
+
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
@@ -474,13 +497,7 @@ fn a_y_up_file_and_its_z_up_twin_give_the_same_image() {
         let (doc, bin) = document(m, ALL, identity());
         write(dir.path(), name, &glb(&doc, &bin));
     }
-    let scene = |file: &str, up: &str| {
-        format!(
-            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
-             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
-             [mesh]\nkind = \"file\"\npath = \"{file}\"\nup = \"{up}\"\n"
-        )
-    };
+    let scene = |file: &str, up: &str| file_scene(file, &format!("up = \"{up}\"\n"));
     std::fs::write(dir.path().join("z.toml"), scene("z.glb", "z")).unwrap();
     std::fs::write(dir.path().join("y.toml"), scene("y.glb", "y")).unwrap();
     let view = |toml: &str| {
@@ -514,16 +531,7 @@ fn a_y_up_file_and_its_z_up_twin_give_the_same_image() {
     let want = Vec3::new(0.0, -1.0, 0.35).normalize();
     assert!((d - want).length() < 1e-5, "{d}");
 
-    let render = |toml: &str, out: &str| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
-            .args(["render", toml, "-o", out, "--validate"])
-            .current_dir(dir.path())
-            .env("FURPRT_CACHE", dir.path().join("cache"))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        image::open(dir.path().join(out)).unwrap().to_rgb8()
-    };
+    let render = |toml: &str, out: &str| render_png(dir.path(), toml, out);
     let (z, y) = (render("z.toml", "z.png"), render("y.toml", "y.png"));
     let (mean, frac, _) = difference(&z, &y);
     assert!(within_tolerance(mean, frac), "mean {mean}, {frac} over 8");
@@ -544,13 +552,7 @@ fn mirrored_uvs_render_in_texture_mode_and_a_unique_texcoord_1_is_kept() {
     use furprt::mesh::chart::{is_unique, unique_chart, AtlasChart};
     let mirrored = common::meshes::mirrored_torus(24, 12);
     let dir = tempfile::tempdir().unwrap();
-    let scene = |file: &str| {
-        format!(
-            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
-             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
-             [mesh]\nkind = \"file\"\npath = \"{file}\"\nup = \"z\"\nuv_repeat = [6.0, 4.0]\n"
-        )
-    };
+    let scene = |file: &str| file_scene(file, "up = \"z\"\nuv_repeat = [6.0, 4.0]\n");
     let view = |name: &str, m: &Mesh| {
         let (doc, bin) = document(m, ALL, identity());
         write(dir.path(), &format!("{name}.glb"), &glb(&doc, &bin));
@@ -573,14 +575,7 @@ fn mirrored_uvs_render_in_texture_mode_and_a_unique_texcoord_1_is_kept() {
     );
     assert!(is_unique(&v.mesh.atlas_uvs, &v.mesh.indices, size));
 
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
-        .args(["render", "mirrored.toml", "-o", "m.png", "--validate"])
-        .current_dir(dir.path())
-        .env("FURPRT_CACHE", dir.path().join("cache"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let img = image::open(dir.path().join("m.png")).unwrap().to_rgb8();
+    let img = render_png(dir.path(), "mirrored.toml", "m.png");
     let lit = img.pixels().filter(|p| p.0.iter().any(|&c| c > 40)).count();
     assert!(lit > 200, "{lit} lit pixels: the fur is missing");
 
@@ -601,7 +596,7 @@ fn mirrored_uvs_render_in_texture_mode_and_a_unique_texcoord_1_is_kept() {
 
 /// A file's fur height is relative to its size by default (`mesh.fur_height_rel`): the same
 /// asset at 1 and at 80 units gets fur 80 times higher and, framed by the default camera, the
-/// same image. With an absolute height (`fur_height_rel = 0`) the two differ: the check can
+/// same image. With an absolute height (`fur_height` given) the two differ: the check can
 /// fail.
 #[test]
 fn a_files_fur_height_follows_its_scale() {
@@ -613,26 +608,12 @@ fn a_files_fur_height_follows_its_scale() {
         let (doc, bin) = document(m, ALL, identity());
         write(dir.path(), name, &glb(&doc, &bin));
     }
-    let scene = |file: &str, extra: &str| {
-        format!(
-            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
-             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
-             [mesh]\nkind = \"file\"\npath = \"{file}\"\nup = \"z\"\n{extra}"
-        )
-    };
+    let scene = |file: &str, extra: &str| file_scene(file, &format!("up = \"z\"\n{extra}"));
     let cases = [
         ("small", "small.glb", ""),
         ("big", "big.glb", ""),
-        (
-            "small_abs",
-            "small.glb",
-            "fur_height_rel = 0.0\nfur_height = 0.1\n",
-        ),
-        (
-            "big_abs",
-            "big.glb",
-            "fur_height_rel = 0.0\nfur_height = 0.1\n",
-        ),
+        ("small_abs", "small.glb", "fur_height = 0.1\n"),
+        ("big_abs", "big.glb", "fur_height = 0.1\n"),
     ];
     for (name, file, extra) in cases {
         std::fs::write(dir.path().join(format!("{name}.toml")), scene(file, extra)).unwrap();
@@ -652,17 +633,8 @@ fn a_files_fur_height_follows_its_scale() {
     assert!((h_big / h_small - 80.0).abs() < 1e-4, "{h_big} / {h_small}");
     assert_eq!(height("big_abs").0, 0.1);
 
-    let render = |name: &str| {
-        let out = format!("{name}.png");
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
-            .args(["render", &format!("{name}.toml"), "-o", &out, "--validate"])
-            .current_dir(dir.path())
-            .env("FURPRT_CACHE", dir.path().join("cache"))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        image::open(dir.path().join(out)).unwrap().to_rgb8()
-    };
+    let render =
+        |name: &str| render_png(dir.path(), &format!("{name}.toml"), &format!("{name}.png"));
     let (a, b) = (render("small"), render("big"));
     let (mean, frac, _) = difference(&a, &b);
     assert!(

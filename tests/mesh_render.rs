@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::with_gpu;
+use common::{with_gpu, Xs};
 use furprt::bake::{bake_cpu, BakeDesc, Transfer};
 use furprt::fur::DensityVolume;
 use furprt::light::Environment;
@@ -51,20 +51,6 @@ fn lobe_plus_constant(scene: &Scene, dir: DVec3) -> Vec<f64> {
     let mut e = env_coeffs(scene, &lobe);
     e[0] += env_coeffs(scene, &Environment::Constant(0.5))[0];
     e
-}
-
-/// A small deterministic generator (xorshift) for frames and coefficients.
-struct Xs(u64);
-impl Xs {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
 }
 
 /// `n × n` separate unit quads two units apart in z = 0, each with its own frame: the normal
@@ -610,8 +596,8 @@ fn the_lit_atlas_draws_what_fragment_reconstruction_draws() {
     atlas_against_fragment([12.0, 4.0], side, 1e-3, 0.02);
 }
 
-fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bound: f32) {
-    let scene = small_scene();
+/// A lobe of light from the side (toward (0.7, −0.4, 0.5)), projected for `scene`.
+fn side_lobe(scene: &Scene) -> Vec<f64> {
     let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
         DVec3::Z,
         DVec3::new(0.7, -0.4, 0.5).normalize(),
@@ -621,7 +607,11 @@ fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bou
         sharpness: 4.0,
         rotation: rot,
     };
-    let e = env_coeffs(&scene, &lobe);
+    env_coeffs(scene, &lobe)
+}
+
+fn atlas_against_fragment(repeat: [f32; 2], view: Mat4, mean_bound: f32, max_bound: f32) {
+    let e = side_lobe(&small_scene());
     let one = |mode| {
         torus_shots_at(
             repeat,
@@ -669,17 +659,7 @@ fn the_lit_atlas_draws_a_mirrored_chart_as_fragment_mode_does() {
     );
     assert_eq!(source.unwrap().len(), mesh.vertex_count());
     assert!(is_unique(&laid.atlas_uvs, &laid.indices, size));
-    let scene = small_scene();
-    let rot = DMat3::from_quat(glam::DQuat::from_rotation_arc(
-        DVec3::Z,
-        DVec3::new(0.7, -0.4, 0.5).normalize(),
-    ));
-    let lobe = Environment::Lobe {
-        intensity: 4.0,
-        sharpness: 4.0,
-        rotation: rot,
-    };
-    let e = vec![env_coeffs(&scene, &lobe)];
+    let e = vec![side_lobe(&small_scene())];
     let (top, _) = top_camera(4.5);
     let shots =
         |m: &Mesh, mode| mesh_shots(m, repeat, mode, &e, &[Mat4::IDENTITY], &[top]).remove(0);

@@ -5,6 +5,8 @@
 //! here, read back and posed at t; the rest pose of identity joints equal to the unskinned mesh
 //! bit for bit; and hostile skins and animations refused in one line each.
 
+mod common;
+
 use std::f32::consts::{FRAC_PI_2, PI};
 
 use base64::Engine as _;
@@ -641,4 +643,77 @@ fn a_scene_and_the_render_flags_pose_a_rigged_file() {
         !dir.path().join("walk.png").exists(),
         "partial output left behind"
     );
+}
+
+/// `furprt animate --animation bend --fps 1` poses each frame with the GPU skinning pass: frame
+/// k draws what `furprt render --animation bend --time k` draws from the CPU's f64 pose, within
+/// the golden tolerance, and the bent frames are not the straight one.
+#[test]
+fn animate_plays_an_animation_on_the_gpu_as_render_poses_it() {
+    use common::golden::{difference, within_tolerance};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("cyl.gltf"),
+        skinned_file(Store::F32U16, |_| {}),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("cyl.toml"),
+        "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+         [[layers]]\ncount = 40\n[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n\
+         [mesh]\nkind = \"file\"\npath = \"cyl.gltf\"\nup = \"z\"\nframe_camera = false\n",
+    )
+    .unwrap();
+    // One camera for every pose (framing would follow each pose's bounds).
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+            .args(args)
+            .args(["--width", "96", "--height", "72", "--validate"])
+            .current_dir(dir.path())
+            .env("FURPRT_CACHE", dir.path().join("cache"))
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    run(&[
+        "animate",
+        "cyl.toml",
+        "-o",
+        "frames",
+        "--animation",
+        "bend",
+        "--frames",
+        "3",
+        "--fps",
+        "1",
+    ]);
+    let image = |p: &str| image::open(dir.path().join(p)).unwrap().to_rgb8();
+    for k in 0..3 {
+        let out = format!("t{k}.png");
+        run(&[
+            "render",
+            "cyl.toml",
+            "-o",
+            &out,
+            "--animation",
+            "bend",
+            "--time",
+            &k.to_string(),
+        ]);
+        let (mean, frac, _) = difference(&image(&format!("frames/frame{k:04}.png")), &image(&out));
+        eprintln!("t = {k} s: GPU-skinned frame against the CPU pose: mean {mean}, {frac} over 8");
+        assert!(
+            within_tolerance(mean, frac),
+            "t = {k}: mean {mean}, {frac} over 8"
+        );
+    }
+    let (mean, frac, _) = difference(
+        &image("frames/frame0000.png"),
+        &image("frames/frame0002.png"),
+    );
+    assert!(!within_tolerance(mean, frac), "the animation moved nothing");
 }

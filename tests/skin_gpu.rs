@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::with_gpu;
+use common::{with_gpu, Xs};
 use furprt::gpu::barrier::{self, Access};
 use furprt::mesh::skin::{Joint, Rig, Skeleton};
 use furprt::mesh::{anim::Trs, Mesh};
@@ -14,21 +14,6 @@ use furprt::render::MeshUpload;
 use glam::{DMat4, DQuat, DVec3, Mat4};
 
 const JOINTS: usize = 5;
-
-/// A small deterministic generator (the test's own: no dependency).
-struct Xs(u64);
-
-impl Xs {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
 
 /// Joint matrices `T · R · S`: moved up to 1, turned up to 90° about a random axis, scaled
 /// 0.6–1.5 unevenly.

@@ -307,6 +307,15 @@ impl Rig {
         out
     }
 
+    /// The same rig over a mesh whose vertex `i` copies vertex `source[i]` of this one's.
+    pub fn remap(&self, source: &[u32]) -> Rig {
+        Rig {
+            joints: source.iter().map(|&s| self.joints[s as usize]).collect(),
+            weights: source.iter().map(|&s| self.weights[s as usize]).collect(),
+            ..self.clone()
+        }
+    }
+
     /// The mesh at the rest pose (what a static frame draws).
     pub fn rest_mesh(&self, bind: &Mesh) -> Mesh {
         self.skin(bind, &self.joint_matrices(&self.skeleton.rest))

@@ -37,7 +37,9 @@ pub use surface::{
     MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceTransfer,
     TransferArray,
 };
-pub use view::{light_rotation, light_turn, MeshMaps, MeshView, SceneView, SurfaceView};
+pub use view::{
+    light_rotation, light_turn, MeshMaps, MeshView, SceneView, SkinnedView, SurfaceView,
+};
 
 use crate::error::{Error, Result};
 use crate::fur::DensityVolume;
@@ -345,6 +347,12 @@ impl Offscreen {
     /// The renderer, for a [`SurfaceView::frame`] (`None` after [`Offscreen::destroy`]).
     pub fn surface(&self) -> Option<&SurfaceRenderer> {
         self.technique.as_ref()
+    }
+
+    /// The uploaded mesh's position, normal and tangent streams, for a [`mesh::GpuSkin`]; an
+    /// error on the patch.
+    pub fn mesh_skin_targets(&self) -> Result<mesh::SkinTargets> {
+        self.mesh("Offscreen::mesh_skin_targets")?.1.skin_targets()
     }
 
     /// The uploaded mesh's buffers, for a [`MeshFrameDesc`]; an error on the patch.

@@ -10,6 +10,7 @@ use super::mesh::{MeshBuffers, MeshFrameDesc};
 use super::shells::{FrameDesc, Mode};
 use crate::error::{Error, Result};
 use crate::mesh::chart::{with_unique_atlas, AtlasChart};
+use crate::mesh::skin::Rig;
 use crate::mesh::{Character, Mesh};
 use crate::scene::{rotation_deg, CameraDesc, MeshKind, Scene, UpAxis};
 
@@ -112,6 +113,63 @@ const FILE_VIEW: Vec3 = Vec3::new(0.0, -1.0, 0.35);
 /// The built-in torus's radii (centre to tube centre, tube).
 pub const TORUS_RADII: [f32; 2] = [1.0, 0.4];
 
+/// `Mesh::y_up_to_z_up` as a matrix: `(x, y, z) → (x, −z, y)`.
+const Y_UP_TO_Z_UP: Mat4 = Mat4::from_cols_array(&[
+    1.0, 0.0, 0.0, 0.0, //
+    0.0, 0.0, 1.0, 0.0, //
+    0.0, -1.0, 0.0, 0.0, //
+    0.0, 0.0, 0.0, 1.0,
+]);
+
+/// A rigged file's animation as a [`super::mesh::GpuSkin`] plays it: the bind mesh vertex for
+/// vertex the view's mesh (split as its atlas chart split it), the rig, the animation and the
+/// turn from the file's axes to furprt's.
+#[derive(Clone, Debug)]
+pub struct SkinnedView {
+    /// In the file's axes; its vertex `i` is the view mesh's vertex `i`.
+    pub bind: Mesh,
+    /// Its influences likewise.
+    pub rig: Rig,
+    pub animation: usize,
+    /// Applied after the joints: the `up = "y"` turn, or the identity.
+    pub axes: Mat4,
+}
+
+impl SkinnedView {
+    /// The joint matrices at `t` seconds, the axes' turn applied (f32, for the GPU pass).
+    pub fn joints(&self, t: f32) -> Vec<Mat4> {
+        let axes = self.axes.as_dmat4();
+        self.rig
+            .joint_matrices(&self.rig.pose(Some(self.animation), t))
+            .iter()
+            .map(|j| (axes * *j).as_mat4())
+            .collect()
+    }
+
+    /// This bind mesh and rig with the vertex split `source` (for each new vertex, the one it
+    /// copies) and the split mesh's UVs and triangles.
+    fn split(&self, source: &[u32], split: &Mesh) -> SkinnedView {
+        let pick = |v: &[glam::Vec3]| source.iter().map(|&s| v[s as usize]).collect();
+        let bind = Mesh {
+            positions: pick(&self.bind.positions),
+            normals: pick(&self.bind.normals),
+            tangents: source
+                .iter()
+                .map(|&s| self.bind.tangents[s as usize])
+                .collect(),
+            uvs: split.uvs.clone(),
+            atlas_uvs: split.atlas_uvs.clone(),
+            indices: split.indices.clone(),
+        };
+        SkinnedView {
+            bind,
+            rig: self.rig.remap(source),
+            animation: self.animation,
+            axes: self.axes,
+        }
+    }
+}
+
 /// A scene's mesh, tile layout, placement, camera and colours (`[mesh]`, `[camera]`,
 /// `[render]`).
 #[derive(Clone, Debug)]
@@ -121,6 +179,9 @@ pub struct MeshView {
     pub mesh: Mesh,
     /// Where the atlas chart came from.
     pub atlas: AtlasChart,
+    /// A rigged file with `mesh.animation`: what a GPU skinning pass needs to pose `mesh`
+    /// at any time.
+    pub skin: Option<SkinnedView>,
     pub uv_repeat: [f32; 2],
     pub fur_height: f32,
     /// Mesh → world: `mesh.rotation_deg`.
@@ -190,6 +251,7 @@ impl MeshView {
         let patch = SceneView::from_scene(scene);
         let m = &scene.mesh;
         let repeat = m.uv_repeat.map(|r| r as f32);
+        let mut skin = None;
         let (mesh, uv_repeat, fur_height) = match m.kind {
             MeshKind::Patch => return Ok(None),
             MeshKind::Plane => {
@@ -203,7 +265,8 @@ impl MeshView {
             MeshKind::Torus => {
                 let [big, small] = TORUS_RADII;
                 let [s, r] = TORUS_SEGMENTS;
-                (Mesh::torus(big, small, s, r)?, repeat, m.fur_height as f32)
+                let height = m.fur_height.unwrap_or(crate::scene::TORUS_FUR_HEIGHT);
+                (Mesh::torus(big, small, s, r)?, repeat, height as f32)
             }
             MeshKind::File => {
                 let p = std::path::Path::new(&m.path);
@@ -222,12 +285,22 @@ impl MeshView {
                     rest.y_up_to_z_up();
                     mesh.y_up_to_z_up();
                 }
+                if let (false, Some(rig)) = (m.animation.is_empty(), &character.rig) {
+                    skin = Some(SkinnedView {
+                        bind: character.bind.clone(),
+                        rig: rig.clone(),
+                        animation: rig.find_animation(&m.animation)?,
+                        axes: if m.up == UpAxis::Y {
+                            Y_UP_TO_Z_UP
+                        } else {
+                            Mat4::IDENTITY
+                        },
+                    });
+                }
                 // Relative to the rest pose, so a pose does not change the fur's length.
-                let height = if m.fur_height_rel > 0.0 {
-                    m.fur_height_rel * rest.bounding_diagonal()
-                } else {
-                    m.fur_height
-                };
+                let height = m
+                    .fur_height
+                    .unwrap_or_else(|| m.fur_height_rel * rest.bounding_diagonal());
                 (mesh, repeat, height as f32)
             }
         };
@@ -236,7 +309,11 @@ impl MeshView {
         let tile = [scene.volume.width as usize, scene.volume.height as usize];
         let size = super::mesh::lit_atlas_size(tile, uv_repeat);
         let (mesh, atlas) = if size.iter().all(|s| *s <= super::mesh::MAX_ATLAS_SIDE) {
-            let (mesh, atlas, _) = with_unique_atlas(mesh, size)?;
+            let (mesh, atlas, source) = with_unique_atlas(mesh, size)?;
+            // The skinning pass writes the drawn vertices: its bind mesh is split likewise.
+            if let (Some(s), Some(source)) = (&mut skin, source) {
+                *s = s.split(&source, &mesh);
+            }
             (mesh, atlas)
         } else {
             (mesh, AtlasChart::Uv0)
@@ -255,6 +332,7 @@ impl MeshView {
             kind: m.kind,
             mesh,
             atlas,
+            skin,
             uv_repeat,
             fur_height,
             model,

@@ -63,9 +63,12 @@ pub enum BakeMethod {
 /// 10.5, 13.0, 18.7 and 24.7 density reads per voxel and direction (truncation tails included).
 pub const DEFAULT_SWEEP_BUDGET: f64 = 8.0;
 
-/// The default of `mesh.fur_height_rel`: the torus's own fur (0.1 over a diagonal of 4.04)
-/// is 0.025 of its diagonal.
+/// The default of `mesh.fur_height_rel`: the torus's own fur ([`TORUS_FUR_HEIGHT`] over a
+/// diagonal of 4.04) is 0.025 of its diagonal.
 pub const DEFAULT_FUR_HEIGHT_REL: f64 = 0.025;
+
+/// The torus's fur height in its world units when `mesh.fur_height` is not given.
+pub const TORUS_FUR_HEIGHT: f64 = 0.1;
 
 /// The default of `bake.sweep_steep` (texels per shell): directions whose ray moves less than
 /// this sideways per shell walk to the top exactly (`bake::sweep`, "Steep directions").
@@ -232,10 +235,12 @@ pub struct MeshSettings {
     pub kind: MeshKind,
     /// A `.gltf` or `.glb` file, relative to the scene file's folder (`kind = "file"`).
     pub path: String,
-    /// Fur height in the mesh's world units (the torus; a file with `fur_height_rel = 0`).
-    pub fur_height: f64,
+    /// Fur height in the mesh's world units, when given (torus and file); not given: the
+    /// torus's [`TORUS_FUR_HEIGHT`], a file's `fur_height_rel`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fur_height: Option<f64>,
     /// A file's fur height as a fraction of its bounding box's diagonal (at the rest pose),
-    /// so the fur looks the same on an asset of any scale; 0: `fur_height` instead.
+    /// so the fur looks the same on an asset of any scale; used when `fur_height` is not given.
     pub fur_height_rel: f64,
     /// Tiles per unit of UV along u and v (torus and file).
     pub uv_repeat: [f64; 2],
@@ -265,7 +270,7 @@ impl Default for MeshSettings {
         MeshSettings {
             kind: MeshKind::Patch,
             path: String::new(),
-            fur_height: 0.1,
+            fur_height: None,
             fur_height_rel: DEFAULT_FUR_HEIGHT_REL,
             uv_repeat: [16.0, 6.0],
             rotation_deg: [0.0; 3],

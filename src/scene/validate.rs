@@ -142,7 +142,9 @@ impl Scene {
             ));
         }
         let m = &self.mesh;
-        c.real("mesh.fur_height", m.fur_height, 0.0, MAX_SIZE)?;
+        if let Some(h) = m.fur_height {
+            c.real("mesh.fur_height", h, 0.0, MAX_SIZE)?;
+        }
         c.real("mesh.fur_height_rel", m.fur_height_rel, 0.0, 1.0)?;
         c.real("mesh.time", m.time, 0.0, 1e6)?;
         if !m.animation.is_empty() && m.kind != MeshKind::File {

@@ -143,3 +143,21 @@ pub fn shoot_patch(
         f.unwrap().1.unwrap().rgba
     })
 }
+
+/// A small deterministic generator (xorshift) for the tests' frames, coefficients and
+/// weights: no dependency, the same numbers everywhere.
+#[allow(dead_code)]
+pub struct Xs(pub u64);
+
+#[allow(dead_code)]
+impl Xs {
+    pub fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}

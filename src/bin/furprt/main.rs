@@ -73,9 +73,16 @@ enum Command {
         #[arg(long, default_value_t = 24)]
         frames: u32,
         /// What turns: the light (over the top, −90° to 90°) or, on a mesh, the mesh (once
-        /// around the world z axis).
-        #[arg(long, value_enum, default_value_t = render::Turn::Light)]
-        turn: render::Turn,
+        /// around the world z axis). Default: the light, or nothing with --animation.
+        #[arg(long, value_enum)]
+        turn: Option<render::Turn>,
+        /// Play a rigged file's animation (by name or index), skinned on the GPU each frame:
+        /// frame i at i / FPS seconds.
+        #[arg(long, value_name = "NAME|INDEX")]
+        animation: Option<String>,
+        /// Frames per second of the animation's time (with --animation).
+        #[arg(long, default_value_t = 24.0)]
+        fps: f64,
         #[command(flatten)]
         view: ViewArgs,
         #[command(flatten)]
@@ -162,9 +169,11 @@ fn run(cli: Cli) -> Result<()> {
             output,
             frames,
             turn,
+            animation,
+            fps,
             view,
             gpu,
-        } => render::animate(scene, output, frames, turn, view, gpu),
+        } => render::animate(scene, output, frames, (turn, animation, fps), view, gpu),
         Command::View(cmd) => view::run(cmd),
         Command::Bench { scene, opts, gpu } => bench::run(scene.as_deref(), &opts, &gpu),
         Command::Accuracy(args) => measure::accuracy(args),

@@ -75,18 +75,29 @@ pub fn render(
 pub enum Turn {
     Light,
     Mesh,
+    /// Nothing (an animation plays under a still light).
+    None,
 }
 
 pub fn animate(
     scene: Option<PathBuf>,
     output: PathBuf,
     frames: u32,
-    turn: Turn,
+    (turn, animation, fps): (Option<Turn>, Option<String>, f64),
     view: ViewArgs,
     gpu: GpuArgs,
 ) -> Result<()> {
     let dir = scene_dir(scene.as_deref());
     let mut scene = load_scene(scene.as_deref())?;
+    let playing = animation.is_some();
+    if let Some(a) = animation {
+        scene.mesh.animation = a;
+        scene.mesh.time = 0.0;
+    }
+    let turn = turn.unwrap_or(if playing { Turn::None } else { Turn::Light });
+    if playing && !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
+        bail!("--fps = {fps} is out of range; allowed: finite, > 0 and <= 1000");
+    }
     view.apply(&mut scene)?;
     let is_gif = output
         .extension()
@@ -104,6 +115,13 @@ pub fn animate(
     let (w, h) = (view.width.unwrap_or(480), view.height.unwrap_or(384));
     let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
     let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+    let skinned = match &surface {
+        SurfaceView::Mesh(m) => m.skin.clone(),
+        SurfaceView::Patch(_) => None,
+    };
+    if playing && skinned.is_none() {
+        bail!("--animation needs a rigged glTF file (--mesh FILE with skins or animations)");
+    }
     if turn == Turn::Mesh && matches!(surface, SurfaceView::Patch(_)) {
         bail!(
             "--turn mesh needs a mesh (--mesh, or mesh.kind in the scene); the patch does not turn"
@@ -122,9 +140,37 @@ pub fn animate(
         mode,
         [w, h],
     )?;
+    // Posed on the GPU every frame, into the offscreen's own vertex buffer.
+    let mut skin = match &skinned {
+        Some(s) => {
+            let desc = render::mesh::SkinDesc {
+                bind: &s.bind,
+                joints: &s.rig.joints,
+                weights: &s.rig.weights,
+                joint_count: s.rig.palette.len(),
+            };
+            match render::mesh::GpuSkin::new(&ctx, &desc) {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    let _ = off.destroy(&ctx);
+                    return Err(e.into());
+                }
+            }
+        }
+        None => None,
+    };
     let mut images = vec![];
     let result = (|| -> Result<()> {
         for i in 0..frames {
+            if let (Some(pass), Some(s)) = (&mut skin, &skinned) {
+                let joints = s.joints((i as f64 / fps) as f32);
+                let targets = off.mesh_skin_targets()?;
+                ctx.submit_and_wait("furprt animate skinning", |cmd| {
+                    // SAFETY: nothing is in flight (every submission is waited for); the
+                    // targets are the offscreen's live vertex buffer.
+                    unsafe { pass.record(&ctx, cmd, &joints, &targets, 0) }
+                })?;
+            }
             let (e, turn_deg) = match turn {
                 // The light swings from behind the patch over the top to the camera's side.
                 Turn::Light => {
@@ -136,6 +182,7 @@ pub fn animate(
                 }
                 // The mesh turns once around, under a still light.
                 Turn::Mesh => (still.clone(), 360.0 * i as f32 / frames as f32),
+                Turn::None => (still.clone(), 0.0),
             };
             let (_, frame) = surface.render(&ctx, &mut off, &e, mode, [w, h], turn_deg)?;
             let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
@@ -149,9 +196,11 @@ pub fn animate(
         }
         Ok(())
     })();
+    let skin_destroyed = skin.as_mut().map_or(Ok(()), |s| s.destroy(&ctx));
     let destroyed = off.destroy(&ctx);
     result?;
     destroyed?;
+    skin_destroyed?;
     fail_on_validation(&ctx)?;
     if is_gif {
         furprt::output::write_atomic(&output, |tmp| {
