@@ -550,6 +550,38 @@ fn corrupted_skin_and_animation_bytes_never_panic() {
     );
 }
 
+/// A folder holding the bent cylinder's file `cyl.gltf`.
+fn cylinder_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("cyl.gltf"),
+        skinned_file(Store::F32U16, |_| {}),
+    )
+    .unwrap();
+    dir
+}
+
+/// A small scene (8×8×4 voxels, 2 bands) of `cyl.gltf` read z-up, with `sections` (more TOML
+/// tables) and `mesh` lines added to its `[mesh]` table.
+fn cylinder_scene(sections: &str, mesh: &str) -> String {
+    format!(
+        "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
+         [[layers]]\ncount = 40\n{sections}\
+         [mesh]\nkind = \"file\"\npath = \"cyl.gltf\"\nup = \"z\"\n{mesh}"
+    )
+}
+
+/// `furprt ARGS --validate` in `dir` with its own bake cache.
+fn furprt_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
+        .args(args)
+        .arg("--validate")
+        .current_dir(dir)
+        .env("FURPRT_CACHE", dir.join("cache"))
+        .output()
+        .unwrap()
+}
+
 /// `[mesh] animation` and `time` pose a rigged file in every command's view: each vertex of
 /// the view's mesh lies on the closed form of the cylinder bent at that time (the atlas's
 /// chart may split and reorder vertices, so each is matched to a bind vertex).
@@ -557,19 +589,8 @@ fn corrupted_skin_and_animation_bytes_never_panic() {
 /// the file lacks is one line naming what it has.
 #[test]
 fn a_scene_and_the_render_flags_pose_a_rigged_file() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("cyl.gltf"),
-        skinned_file(Store::F32U16, |_| {}),
-    )
-    .unwrap();
-    let scene = |extra: &str| {
-        format!(
-            "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
-             [render]\nwidth = 96\nheight = 72\n[[layers]]\ncount = 40\n\
-             [mesh]\nkind = \"file\"\npath = \"cyl.gltf\"\nup = \"z\"\n{extra}"
-        )
-    };
+    let dir = cylinder_dir();
+    let scene = |extra: &str| cylinder_scene("[render]\nwidth = 96\nheight = 72\n", extra);
     std::fs::write(dir.path().join("rest.toml"), scene("")).unwrap();
     std::fs::write(
         dir.path().join("bent.toml"),
@@ -593,13 +614,7 @@ fn a_scene_and_the_render_flags_pose_a_rigged_file() {
     }
 
     let render = |args: &[&str]| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
-            .args(["render", "--validate"])
-            .args(args)
-            .current_dir(dir.path())
-            .env("FURPRT_CACHE", dir.path().join("cache"))
-            .output()
-            .unwrap();
+        let o = furprt_in(dir.path(), &[&["render"], args].concat());
         (
             o.status.success(),
             String::from_utf8_lossy(&o.stderr).to_string(),
@@ -651,28 +666,19 @@ fn a_scene_and_the_render_flags_pose_a_rigged_file() {
 #[test]
 fn animate_plays_an_animation_on_the_gpu_as_render_poses_it() {
     use common::golden::{difference, within_tolerance};
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("cyl.gltf"),
-        skinned_file(Store::F32U16, |_| {}),
-    )
-    .unwrap();
+    let dir = cylinder_dir();
+    // One camera for every pose (framing would follow each pose's bounds).
+    let camera = "[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n";
     std::fs::write(
         dir.path().join("cyl.toml"),
-        "[volume]\nwidth = 8\nheight = 8\nshells = 4\n[bake]\nbands = 2\ndirections = 32\n\
-         [[layers]]\ncount = 40\n[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n\
-         [mesh]\nkind = \"file\"\npath = \"cyl.gltf\"\nup = \"z\"\nframe_camera = false\n",
+        cylinder_scene(camera, "frame_camera = false\n"),
     )
     .unwrap();
-    // One camera for every pose (framing would follow each pose's bounds).
     let run = |args: &[&str]| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
-            .args(args)
-            .args(["--width", "96", "--height", "72", "--validate"])
-            .current_dir(dir.path())
-            .env("FURPRT_CACHE", dir.path().join("cache"))
-            .output()
-            .unwrap();
+        let o = furprt_in(
+            dir.path(),
+            &[args, &["--width", "96", "--height", "72"]].concat(),
+        );
         assert!(
             o.status.success(),
             "{args:?}: {}",
