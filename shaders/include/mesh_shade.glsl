@@ -51,8 +51,11 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec3 spe
     vec2 tile_uv = uvs.xy;
 #if MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(uvs.zw, float(shell))).rg;
-    // With SPECULAR the atlas's g is S, not the density.
-    float alpha = lod_alpha || SPECULAR ? texture(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
+    // With SPECULAR the atlas's g is S, not the density. On a chart apart from UV0 the atlas
+    // has fewer texels over the surface than the tile: its density would blur the hairs, so
+    // the density is read at the tile's own resolution (the light varies slowly).
+    bool own_density = lod_alpha || SPECULAR || mesh.atlas_stream.w == 1u;
+    float alpha = own_density ? texture(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
     float radiance = lit.r;
     float spec_light = lit.g;
 #else

@@ -29,7 +29,8 @@ pub(super) struct MeshUniform {
     pub(super) light: [f32; 4],
     pub(super) specular: [f32; 4],
     pub(super) strand: [f32; 4],
-    /// The atlas UV stream's offset and stride in floats (the fins read it; zw unused).
+    /// The atlas UV stream's offset and stride in floats (the fins read it); 1 with a
+    /// smoothed extrusion (`extrude.glsl`); 1 when the atlas is apart from UV0.
     pub(super) atlas_stream: [u32; 4],
 }
 

@@ -109,6 +109,9 @@ pub struct MeshRenderer {
     /// [`MeshRendererDesc::smooth_extrusion`]) and the vertices it covers (0: none).
     welds: Option<Buffer>,
     weld_vertices: u32,
+    /// The lit atlas is laid over a chart apart from UV0 (`crate::mesh::chart`): the
+    /// fragments then read the density at the tile's own resolution, not the atlas's.
+    atlas_apart: bool,
     /// With [`MeshRendererDesc::fins`]: the edge records and a fin pipeline per built mode.
     fins: Option<FinRecords>,
     fin_pipelines: [vk::Pipeline; 3],
@@ -157,6 +160,7 @@ impl MeshRenderer {
             atlas: None,
             welds: None,
             weld_vertices: 0,
+            atlas_apart: false,
             fins: None,
             fin_pipelines: [vk::Pipeline::null(); 3],
             maps: None,
@@ -330,6 +334,7 @@ impl MeshRenderer {
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
         };
         if let (true, Some(chart)) = (texture, desc.chart) {
+            self.atlas_apart = chart.atlas_uvs != chart.uvs;
             let frames: Vec<_> = self
                 .frames
                 .iter()
@@ -552,7 +557,7 @@ impl MeshRenderer {
                 (m.atlas_uv.offset / 4) as u32,
                 l.atlas_uv_stride / 4,
                 u32::from(self.weld_vertices > 0),
-                0,
+                u32::from(self.atlas_apart),
             ],
         };
         for (e, v) in u.e.iter_mut().zip(frame.env) {
