@@ -65,6 +65,13 @@ impl Context {
     }
 }
 
+/// The info of a whole buffer, for a storage or uniform buffer write.
+pub fn whole_buffer(buffer: vk::Buffer) -> [vk::DescriptorBufferInfo; 1] {
+    [vk::DescriptorBufferInfo::default()
+        .buffer(buffer)
+        .range(vk::WHOLE_SIZE)]
+}
+
 /// A descriptor write of `ty` at `binding` of `set` (the caller adds the buffer, image or
 /// texel-view info).
 pub fn write(

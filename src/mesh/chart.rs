@@ -19,7 +19,7 @@
 //!
 //! Everything is in f64 and in index order: the same bytes on any machine.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use glam::{DVec2, DVec3, Vec2};
 
@@ -270,20 +270,15 @@ pub fn unique_chart(mesh: &Mesh, size: [u32; 2]) -> Result<UniqueChart> {
         }
     }
     let (scale, origins) = pack(&charts, size)?;
-    let mut out = Mesh::default();
     let mut source = vec![];
+    let mut atlas_uvs = vec![];
     let mut index = vec![0u32; mesh.indices.len()];
     for (c, o) in charts.iter().zip(&origins) {
         let mut local: HashMap<u32, u32> = HashMap::new();
         for &(v, p) in &c.corners {
-            local.insert(v, out.positions.len() as u32);
-            let i = v as usize;
-            out.positions.push(mesh.positions[i]);
-            out.normals.push(mesh.normals[i]);
-            out.tangents.push(mesh.tangents[i]);
-            out.uvs.push(mesh.uvs[i]);
+            local.insert(v, source.len() as u32);
             let texel = *o + (p - c.lo) * scale;
-            out.atlas_uvs.push(Vec2::new(
+            atlas_uvs.push(Vec2::new(
                 (texel.x / size[0] as f64) as f32,
                 (texel.y / size[1] as f64) as f32,
             ));
@@ -295,14 +290,16 @@ pub fn unique_chart(mesh: &Mesh, size: [u32; 2]) -> Result<UniqueChart> {
             }
         }
     }
-    out.indices = index;
-    if out.positions.len() as u64 > super::MAX_VERTICES {
+    if source.len() as u64 > super::MAX_VERTICES {
         return Err(Error::Argument {
             field: "mesh (unique atlas chart)",
-            value: format!("{} vertices after splitting", out.positions.len()),
+            value: format!("{} vertices after splitting", source.len()),
             allowed: format!("at most {}", super::MAX_VERTICES),
         });
     }
+    let mut out = mesh.gather(&source);
+    out.atlas_uvs = atlas_uvs;
+    out.indices = index;
     Ok(UniqueChart {
         mesh: out,
         source,
@@ -334,12 +331,12 @@ fn planar_chart(mesh: &Mesh, t: usize) -> Chart {
 
 fn chart_of(mesh: &Mesh, triangles: Vec<usize>, at: impl Fn(u32) -> DVec2) -> Chart {
     let mut corners: Vec<(u32, DVec2)> = vec![];
-    let mut seen: HashMap<u32, ()> = HashMap::new();
+    let mut seen: HashSet<u32> = HashSet::new();
     let (mut lo, mut hi) = (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN));
     for &t in &triangles {
         for k in 0..3 {
             let v = mesh.indices[3 * t + k];
-            if seen.insert(v, ()).is_none() {
+            if seen.insert(v) {
                 let p = at(v);
                 lo = lo.min(p);
                 hi = hi.max(p);

@@ -284,6 +284,25 @@ impl Mesh {
         Ok(())
     }
 
+    /// The per-vertex attributes at `source` (vertex `i` of the result copies vertex
+    /// `source[i]`), without triangles: the vertices of a split of this mesh.
+    pub fn gather(&self, source: &[u32]) -> Mesh {
+        fn pick<T: Copy>(v: &[T], source: &[u32]) -> Vec<T> {
+            if v.is_empty() {
+                return vec![];
+            }
+            source.iter().map(|&s| v[s as usize]).collect()
+        }
+        Mesh {
+            positions: pick(&self.positions, source),
+            normals: pick(&self.normals, source),
+            tangents: pick(&self.tangents, source),
+            uvs: pick(&self.uvs, source),
+            atlas_uvs: pick(&self.atlas_uvs, source),
+            indices: vec![],
+        }
+    }
+
     /// The length of the diagonal of the positions' axis-aligned bounding box (0 when empty).
     pub fn bounding_diagonal(&self) -> f64 {
         let Some(first) = self.positions.first() else {

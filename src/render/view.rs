@@ -149,18 +149,9 @@ impl SkinnedView {
     /// This bind mesh and rig with the vertex split `source` (for each new vertex, the one it
     /// copies) and the split mesh's UVs and triangles.
     fn split(&self, source: &[u32], split: &Mesh) -> SkinnedView {
-        let pick = |v: &[glam::Vec3]| source.iter().map(|&s| v[s as usize]).collect();
-        let bind = Mesh {
-            positions: pick(&self.bind.positions),
-            normals: pick(&self.bind.normals),
-            tangents: source
-                .iter()
-                .map(|&s| self.bind.tangents[s as usize])
-                .collect(),
-            uvs: split.uvs.clone(),
-            atlas_uvs: split.atlas_uvs.clone(),
-            indices: split.indices.clone(),
-        };
+        let mut bind = self.bind.gather(source);
+        bind.atlas_uvs = split.atlas_uvs.clone();
+        bind.indices = split.indices.clone();
         SkinnedView {
             bind,
             rig: self.rig.remap(source),

@@ -17,7 +17,10 @@ use std::collections::HashMap;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+use super::MeshGeometry;
 use crate::error::{Error, Result};
+use crate::gpu::memory::Buffer;
+use crate::gpu::Context;
 use crate::mesh::frames::weld;
 
 /// One table entry (`uvec2`).
@@ -26,6 +29,32 @@ use crate::mesh::frames::weld;
 pub(super) struct WeldEntry(pub(super) [u32; 2]);
 
 const _: () = assert!(std::mem::size_of::<WeldEntry>() == 8);
+
+/// The table on the GPU and the vertices it covers (0: no table, one empty entry bound so the
+/// binding is written).
+pub(super) struct Welds {
+    pub(super) buffer: Buffer,
+    pub(super) vertices: u32,
+}
+
+impl Welds {
+    /// The table of `geometry`, or the empty one.
+    pub(super) fn new(ctx: &Context, geometry: Option<MeshGeometry<'_>>) -> Result<Welds> {
+        let (table, vertices) = match geometry {
+            Some(g) => (
+                weld_table(g.positions, g.normals, g.indices)?,
+                g.positions.len() as u32,
+            ),
+            None => (vec![WeldEntry([0, 0])], 0),
+        };
+        let buffer = ctx.create_upload(
+            "furprt mesh extrusion welds",
+            ash::vk::BufferUsageFlags::STORAGE_BUFFER,
+            bytemuck::cast_slice(&table),
+        )?;
+        Ok(Welds { buffer, vertices })
+    }
+}
 
 /// The module note's table for a mesh's positions, normals and triangles.
 pub(super) fn weld_table(
@@ -63,26 +92,28 @@ pub(super) fn weld_table(
         members.entry(*g).or_default().push(v as u32);
     }
     let mut table = vec![WeldEntry([0, 0]); n];
-    // Per group (in order of its first vertex): where its entries start.
-    let mut start: HashMap<usize, u32> = HashMap::new();
+    // Each group once, at its first vertex (`weld` names it), in order.
     for (v, g) in group.iter().enumerate() {
-        let copies = &members[g];
-        let agree = copies
-            .iter()
-            .all(|&c| normals[c as usize].to_array() == normals[copies[0] as usize].to_array());
-        if agree {
+        if *g != v {
             continue;
         }
-        let s = *start.entry(*g).or_insert_with(|| {
-            let s = table.len() as u32;
-            table.extend(
-                copies
-                    .iter()
-                    .map(|&c| WeldEntry([c, (area[c as usize] as f32).to_bits()])),
-            );
-            s
-        });
-        table[v] = WeldEntry([s, copies.len() as u32]);
+        let copies = &members[g];
+        let first = normals[copies[0] as usize].to_array();
+        if copies
+            .iter()
+            .all(|&c| normals[c as usize].to_array() == first)
+        {
+            continue;
+        }
+        let start = table.len() as u32;
+        table.extend(
+            copies
+                .iter()
+                .map(|&c| WeldEntry([c, (area[c as usize] as f32).to_bits()])),
+        );
+        for &c in copies {
+            table[c as usize] = WeldEntry([start, copies.len() as u32]);
+        }
     }
     if table.len() as u64 > u32::MAX as u64 {
         return Err(Error::Argument {

@@ -83,7 +83,7 @@ use super::resources::{self, FRAMES_IN_FLIGHT};
 use super::shells::Mode;
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
-use crate::gpu::descriptors::write;
+use crate::gpu::descriptors::{whole_buffer, write};
 use crate::gpu::graphics::set_viewport;
 use crate::gpu::memory::{Buffer, BufferDesc, Image};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
@@ -105,10 +105,9 @@ pub struct MeshRenderer {
     rotate: Option<ComputePipeline>,
     /// Texture mode only.
     atlas: Option<LitAtlas>,
-    /// The extrusion normal's weld table (`extrude.rs`; one empty entry without
-    /// [`MeshRendererDesc::smooth_extrusion`]) and the vertices it covers (0: none).
-    welds: Option<Buffer>,
-    weld_vertices: u32,
+    /// The extrusion normal's weld table (`extrude.rs`; empty without
+    /// [`MeshRendererDesc::smooth_extrusion`]).
+    welds: Option<extrude::Welds>,
     /// The lit atlas is laid over a chart apart from UV0 (`crate::mesh::chart`): the
     /// fragments then read the density at the tile's own resolution, not the atlas's.
     atlas_apart: bool,
@@ -159,7 +158,6 @@ impl MeshRenderer {
             rotate: None,
             atlas: None,
             welds: None,
-            weld_vertices: 0,
             atlas_apart: false,
             fins: None,
             fin_pipelines: [vk::Pipeline::null(); 3],
@@ -247,18 +245,7 @@ impl MeshRenderer {
         )?);
         // The extrusion normal's weld table and the host's normal stream (per frame).
         bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 2]);
-        let table = match desc.smooth_extrusion {
-            Some(g) => {
-                self.weld_vertices = g.positions.len() as u32;
-                extrude::weld_table(g.positions, g.normals, g.indices)?
-            }
-            None => vec![extrude::WeldEntry([0, 0])],
-        };
-        self.welds = Some(ctx.create_upload(
-            "furprt mesh extrusion welds",
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            bytemuck::cast_slice(&table),
-        )?);
+        self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
             // The edge records, then the host's position, UV and atlas UV streams (per frame).
@@ -353,7 +340,7 @@ impl MeshRenderer {
                     local_light: light.raw,
                     // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
                     // a tile texel centre.
-                    aligned: chart.atlas_uvs == chart.uvs
+                    aligned: !self.atlas_apart
                         && [vol.width, vol.height]
                             .iter()
                             .zip(self.uv_repeat)
@@ -383,9 +370,11 @@ impl MeshRenderer {
                 .as_ref()
                 .map_or(vk::ImageView::null(), |t| t.view()),
         )];
-        let i_welds = [vk::DescriptorBufferInfo::default()
-            .buffer(self.welds.as_ref().map_or(vk::Buffer::null(), |b| b.raw))
-            .range(vk::WHOLE_SIZE)];
+        let i_welds = whole_buffer(
+            self.welds
+                .as_ref()
+                .map_or(vk::Buffer::null(), |w| w.buffer.raw),
+        );
         let i_fins = self.fins.as_ref().map(|f| {
             [vk::DescriptorBufferInfo::default()
                 .buffer(f.buffer.raw)
@@ -450,7 +439,7 @@ impl MeshRenderer {
             bands: self.bands,
             max_vertices: self.max_vertices,
             fins: self.fins.is_some(),
-            weld_vertices: self.weld_vertices,
+            weld_vertices: self.weld_vertices(),
             specular: self.tangents.as_ref().is_some_and(|t| t.on),
             layout: self.vertex_layout,
         })
@@ -556,7 +545,7 @@ impl MeshRenderer {
             atlas_stream: [
                 (m.atlas_uv.offset / 4) as u32,
                 l.atlas_uv_stride / 4,
-                u32::from(self.weld_vertices > 0),
+                u32::from(self.weld_vertices() > 0),
                 u32::from(self.atlas_apart),
             ],
         };
@@ -573,11 +562,7 @@ impl MeshRenderer {
         // (`Quirks`).
         {
             let g = self.sets[frame.frame_slot];
-            let info = |s: Stream| {
-                [vk::DescriptorBufferInfo::default()
-                    .buffer(s.buffer)
-                    .range(vk::WHOLE_SIZE)]
-            };
+            let info = |s: Stream| whole_buffer(s.buffer);
             let (p, n, uv, t, a) = (
                 info(m.position),
                 info(m.normal),
@@ -651,6 +636,11 @@ impl MeshRenderer {
             }
         }
         Ok(())
+    }
+
+    /// The vertices the extrusion's weld table covers (0: none).
+    fn weld_vertices(&self) -> u32 {
+        self.welds.as_ref().map_or(0, |w| w.vertices)
     }
 
     /// The fins built (the mesh's edges; 0 without [`MeshRendererDesc::fins`]).
@@ -755,7 +745,7 @@ impl MeshRenderer {
         let d = &ctx.device;
         let mut result = Ok(());
         let fins = self.fins.take().map(|f| f.buffer);
-        let welds = self.welds.take();
+        let welds = self.welds.take().map(|w| w.buffer);
         for b in [self.staging.take(), self.local_light.take(), fins, welds]
             .into_iter()
             .flatten()

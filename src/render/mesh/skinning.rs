@@ -24,7 +24,7 @@ use gpu_allocator::MemoryLocation;
 use super::Stream;
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
-use crate::gpu::descriptors::write;
+use crate::gpu::descriptors::{whole_buffer, write};
 use crate::gpu::memory::{Buffer, BufferDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
@@ -287,11 +287,7 @@ impl GpuSkin {
         };
         let floats: Vec<f32> = joints.iter().flat_map(|m| m.to_cols_array()).collect();
         self.joints[frame_slot].write(0, bytemuck::cast_slice(&floats))?;
-        let info = |b: vk::Buffer| {
-            [vk::DescriptorBufferInfo::default()
-                .buffer(b)
-                .range(vk::WHOLE_SIZE)]
-        };
+        let info = whole_buffer;
         let (i_bind, i_inf, i_joints) = (
             info(bind.raw),
             info(inf.raw),
