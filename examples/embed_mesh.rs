@@ -192,6 +192,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             fins: None,
             // The torus has no hard edges: each vertex moves along its own normal.
             smooth_extrusion: None,
+            fur_mask: None,
             maps: Default::default(),
             tint: None,
             tangents: None,

@@ -17,7 +17,7 @@
 layout(location = 0) in vec4 tile_uv;        // xy: tile coordinates, zw: the lit atlas's
 layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
 layout(location = 2) flat in float opacity;
-layout(location = 3) in vec3 spec_l;
+layout(location = 3) in vec4 spec_l;   // w: the fur mask
 layout(location = 4) in vec3 spec_v;
 #if LAYERS > 0
 layout(location = 5) in vec4 env[LAYERS];

@@ -11,13 +11,15 @@
 #include "extrude.glsl"
 #include "strand.glsl"
 #include "fin.glsl"
+#define FURPRT_MASK_BUFFER
+#include "mask.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
 layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
-layout(std430, set = 0, binding = 13) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 14) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 15) readonly buffer Uvs { float uvs[]; };
-layout(std430, set = 0, binding = 16) readonly buffer AtlasUvs { float atlas_uvs[]; };
+layout(std430, set = 0, binding = 14) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 15) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 16) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 17) readonly buffer AtlasUvs { float atlas_uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(location = 5) out vec4 env[LAYERS];
@@ -25,7 +27,7 @@ layout(location = 5) out vec4 env[LAYERS];
 layout(location = 0) out vec4 tile_uv;      // xy: tile coordinates, zw: the lit atlas's
 layout(location = 1) out float height;
 layout(location = 2) flat out float opacity;
-layout(location = 3) out vec3 spec_l;
+layout(location = 3) out vec4 spec_l;      // xyz: toward the light; w: the fur mask (mask.glsl)
 layout(location = 4) out vec3 spec_v;
 
 const uint NO_FACE = 0xffffffffu;
@@ -63,13 +65,13 @@ void main() {
     }
 #endif
     vec3 p = (v == f.x ? pa : pb) + N * (up * mesh.fur.x * len);
-    spec_l = vec3(0.0);
+    spec_l = vec4(0.0, 0.0, 0.0, mask_at(v));
     spec_v = vec3(0.0);
     if (SPECULAR) {
         uint to = mesh.frames.z + v * mesh.frames.w;
         vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);
         mat3 local = transpose(surface_frame(normal, t));
-        spec_l = local * mesh.light.xyz;
+        spec_l.xyz = local * mesh.light.xyz;
         spec_v = local * (mesh.eye.xyz - p);
     }
     gl_Position = opacity > 0.0 ? mesh.view_proj * vec4(p, 1.0) : vec4(0.0, 0.0, 0.0, 1.0);

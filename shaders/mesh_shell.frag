@@ -12,7 +12,7 @@
 
 layout(location = 0) in vec4 uvs;            // xy: tile coordinates, zw: the atlas's
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
-layout(location = 2) in vec3 spec_l;
+layout(location = 2) in vec4 spec_l;   // w: the fur mask
 layout(location = 3) in vec3 spec_v;
 #if LAYERS > 0
 layout(location = 4) in vec4 env[LAYERS];

@@ -119,6 +119,38 @@ fn the_plane_is_the_patch_square() {
 }
 
 #[test]
+fn the_patch_plane_puts_the_tile_origin_at_world_zero() {
+    for repeat in [1.0f32, 2.0, 3.0, 2.5] {
+        let m = Mesh::patch_plane(1.5, 6, repeat).unwrap();
+        m.validate("plane").unwrap();
+        let tile = 3.0 / repeat;
+        for (p, uv) in m.positions.iter().zip(&m.uvs) {
+            let want = p.truncate() / tile;
+            let got = *uv * repeat;
+            // The same tile coordinate up to a whole number of tiles.
+            let off = got - want;
+            assert!(
+                (off - off.round()).abs().max_element() < 1e-5,
+                "{repeat}: {got} vs {want}"
+            );
+        }
+        if repeat == 2.0 {
+            assert_eq!(m, Mesh::plane(1.5, 6).unwrap());
+        } else {
+            let a = &m.atlas_uvs;
+            assert!(a
+                .iter()
+                .all(|t| t.cmpge(glam::Vec2::ZERO).all() && t.cmple(glam::Vec2::ONE).all()));
+            assert_eq!(a, &Mesh::plane(1.5, 6).unwrap().uvs);
+        }
+    }
+    assert!(Mesh::patch_plane(1.5, 6, 0.0)
+        .unwrap_err()
+        .to_string()
+        .contains("repeat"));
+}
+
+#[test]
 fn hostile_sizes_and_broken_meshes_are_refused_with_their_field() {
     let msg = |e: furprt::Error| e.to_string();
     assert!(msg(Mesh::torus(1.0, 2.0, 8, 8).unwrap_err()).contains("torus radii"));

@@ -347,70 +347,83 @@ fn max_abs_diff(a: &Frame, b: &Frame) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// The `plane` mesh (identity frames, the patch's extent, UV·repeat = the patch's tiles) draws
-/// the patch renderer's image in every mode, to f16 noise: the same shells at the same
-/// heights, the same tile coordinates, the same light (the lit atlas's texels are the lit
-/// array's, repeated).
+/// The `plane` mesh (identity frames, the patch's extent, UV·repeat = the patch's tiles:
+/// `Mesh::patch_plane`) draws the patch renderer's image in every mode, to f16 noise: the same
+/// shells at the same heights, the same tile coordinates, the same light (the lit atlas's
+/// texels are the lit array's, repeated). With an odd repeat (3, the default scene's) the
+/// square's own UVs start half a tile off the patch's tile origin: `Mesh::plane` then draws
+/// another image, which shows the comparison can fail.
 #[test]
 fn the_plane_mesh_draws_the_patch() {
-    let scene = small_scene();
-    let (vol, t) = baked(&scene);
-    let env = env_coeffs(
-        &scene,
-        &Environment::from_desc(&scene.environment, None).unwrap(),
-    );
-    let sv = SceneView::from_scene(&scene);
-    let plane = Mesh::plane(sv.half_extent, 8).unwrap();
-    let repeat = scene.render.repeat as f32;
-    let modes = [Mode::Fragment, Mode::Texture, Mode::Floor];
-    let (patch, mesh) = with_gpu(|ctx| {
-        let mut off = Offscreen::new(ctx, &vol, &t, scene.bake.storage, W, H, &modes).unwrap();
-        let patch: Vec<Frame> = modes
-            .iter()
-            .map(|m| {
-                off.render(ctx, &sv.frame(&env, *m, W, H), true)
-                    .unwrap()
-                    .1
-                    .unwrap()
-            })
-            .collect();
-        off.destroy(ctx).unwrap();
-        let mut off = Offscreen::new_mesh(
-            ctx,
-            &vol,
-            &t,
-            scene.bake.storage,
-            [W, H],
-            &modes,
-            on(&plane, [repeat, repeat]),
-        )
-        .unwrap();
-        let mesh: Vec<Frame> = modes
-            .iter()
-            .map(|m| {
-                let shot = MeshShot {
-                    model: Mat4::IDENTITY,
-                    view: sv.camera.view(),
-                    proj: sv.camera.proj(W as f32 / H as f32),
-                    env: &env,
-                    fur_height: scene.fur_height() as f32,
-                    mode: *m,
-                };
-                shoot_in(ctx, &mut off, &shot, [sv.fur_colour, sv.skin_colour])
-            })
-            .collect();
-        off.destroy(ctx).unwrap();
-        (patch, mesh)
-    });
-    for ((p, m), mode) in patch.iter().zip(&mesh).zip(modes) {
-        let scale = p.rgba.iter().fold(0.0f32, |a, b| a.max(*b));
-        let (max, mean) = (max_abs_diff(p, m), mean_abs_diff(p, m));
-        eprintln!("{mode:?}: plane against patch, max {max:e}, mean {mean:e} of {scale}");
-        assert!(scale > 0.05, "the image is lit");
-        assert!(
-            mean < 1e-4 * scale && max < 2f32.powi(-8) * scale,
-            "{mode:?}: max {max}, mean {mean}"
+    for (repeat, patch_plane) in [(2.0, true), (3.0, true), (3.0, false)] {
+        let mut scene = small_scene();
+        scene.render.repeat = repeat;
+        let (vol, t) = baked(&scene);
+        let env = env_coeffs(
+            &scene,
+            &Environment::from_desc(&scene.environment, None).unwrap(),
         );
+        let sv = SceneView::from_scene(&scene);
+        let r = repeat as f32;
+        let plane = if patch_plane {
+            Mesh::patch_plane(sv.half_extent, 8, r).unwrap()
+        } else {
+            Mesh::plane(sv.half_extent, 8).unwrap()
+        };
+        let modes = [Mode::Fragment, Mode::Texture, Mode::Floor];
+        let (patch, mesh) = with_gpu(|ctx| {
+            let mut off = Offscreen::new(ctx, &vol, &t, scene.bake.storage, W, H, &modes).unwrap();
+            let patch: Vec<Frame> = modes
+                .iter()
+                .map(|m| {
+                    off.render(ctx, &sv.frame(&env, *m, W, H), true)
+                        .unwrap()
+                        .1
+                        .unwrap()
+                })
+                .collect();
+            off.destroy(ctx).unwrap();
+            let mut off = Offscreen::new_mesh(
+                ctx,
+                &vol,
+                &t,
+                scene.bake.storage,
+                [W, H],
+                &modes,
+                on(&plane, [r, r]),
+            )
+            .unwrap();
+            let mesh: Vec<Frame> = modes
+                .iter()
+                .map(|m| {
+                    let shot = MeshShot {
+                        model: Mat4::IDENTITY,
+                        view: sv.camera.view(),
+                        proj: sv.camera.proj(W as f32 / H as f32),
+                        env: &env,
+                        fur_height: scene.fur_height() as f32,
+                        mode: *m,
+                    };
+                    shoot_in(ctx, &mut off, &shot, [sv.fur_colour, sv.skin_colour])
+                })
+                .collect();
+            off.destroy(ctx).unwrap();
+            (patch, mesh)
+        });
+        for ((p, m), mode) in patch.iter().zip(&mesh).zip(modes) {
+            let scale = p.rgba.iter().fold(0.0f32, |a, b| a.max(*b));
+            let (max, mean) = (max_abs_diff(p, m), mean_abs_diff(p, m));
+            let which = if patch_plane { "patch_plane" } else { "plane" };
+            eprintln!(
+                "repeat {repeat}, {which}, {mode:?}: against the patch, max {max:e}, mean {mean:e} of {scale}"
+            );
+            assert!(scale > 0.05, "the image is lit");
+            let same = mean < 1e-4 * scale && max < 2f32.powi(-8) * scale;
+            assert_eq!(
+                same, patch_plane,
+                "repeat {repeat}, {which}, {mode:?}: max {max}, mean {mean}"
+            );
+        }
     }
 }
 

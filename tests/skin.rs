@@ -723,3 +723,80 @@ fn animate_plays_an_animation_on_the_gpu_as_render_poses_it() {
     );
     assert!(!within_tolerance(mean, frac), "the animation moved nothing");
 }
+
+/// `furprt view --animation bend --step 1` plays the animation on the GPU, one second a frame:
+/// its third frame is `furprt render --animation bend --time 2` within the golden tolerance;
+/// with Space pressed before the third frame it stays at the second's pose (t = 1), which the
+/// t = 2 render is not.
+#[test]
+fn the_viewer_plays_an_animation_and_space_pauses_it() {
+    use common::golden::{difference, within_tolerance};
+    let dir = cylinder_dir();
+    let camera = "[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n";
+    std::fs::write(
+        dir.path().join("cyl.toml"),
+        cylinder_scene(camera, "frame_camera = false\n"),
+    )
+    .unwrap();
+    let x = common::xvfb::Xvfb::start();
+    let run = |args: &[&str], display: Option<&str>| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"));
+        c.args(args)
+            .arg("--validate")
+            .current_dir(dir.path())
+            .env("FURPRT_CACHE", dir.path().join("cache"))
+            .env_remove("WAYLAND_DISPLAY");
+        if let Some(d) = display {
+            c.env("DISPLAY", d);
+        }
+        let o = c.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{args:?}:\n{err}");
+        assert!(!err.contains("validation"), "{err}");
+    };
+    let view = [
+        "view",
+        "cyl.toml",
+        "--animation",
+        "bend",
+        "--step",
+        "1",
+        "--frames",
+        "3",
+    ];
+    let mut playing = view.to_vec();
+    playing.extend(["--screenshot", "playing.png"]);
+    run(&playing, Some(&x.display));
+    let mut paused = view.to_vec();
+    paused.extend(["--screenshot", "paused.png", "--keys", "2:space"]);
+    run(&paused, Some(&x.display));
+    for t in ["1", "2"] {
+        let out = format!("t{t}.png");
+        let args = [
+            "render",
+            "cyl.toml",
+            "-o",
+            &out,
+            "--animation",
+            "bend",
+            "--time",
+            t,
+        ];
+        run(&args, None);
+    }
+    let image = |p: &str| image::open(dir.path().join(p)).unwrap().to_rgb8();
+    for (shot, t, same) in [
+        ("playing", "2", true),
+        ("paused", "1", true),
+        ("paused", "2", false),
+    ] {
+        let (mean, frac, _) =
+            difference(&image(&format!("{shot}.png")), &image(&format!("t{t}.png")));
+        eprintln!("view {shot} against render --time {t}: mean {mean}, {frac} over 8");
+        assert_eq!(
+            within_tolerance(mean, frac),
+            same,
+            "{shot} against t = {t}: mean {mean}, {frac} over 8"
+        );
+    }
+}

@@ -11,6 +11,8 @@
 #ifndef FURPRT_MESH_SHADE_GLSL
 #define FURPRT_MESH_SHADE_GLSL
 
+#include "mask.glsl"
+
 // The maps over the UV chart (src/render/mesh/maps.rs): 1x1 white where none is given.
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;
 layout(set = 0, binding = 6) uniform sampler2DArray density_map;
@@ -47,7 +49,8 @@ layout(set = 0, binding = 9) uniform sampler2DArray tangent_tex; // xyz: the hai
 // layer `alpha_layer` (with `lod_alpha`; else the shell's own density), then the maps: alpha
 // times the density map, compressed by the length map L (1 - (1 - alpha)^L; skipped at L = 1,
 // so white maps change no bit), colour times the colour map.
-vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec3 spec_l, vec3 spec_v) {
+vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spec_lm, vec3 spec_v) {
+    vec3 spec_l = spec_lm.xyz;
     vec2 tile_uv = uvs.xy;
 #if MODE == MODE_TEXTURE
     vec2 lit = texture(lit_tex, vec3(uvs.zw, float(shell))).rg;
@@ -93,6 +96,9 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec3 spe
     vec3 chart = vec3(tile_uv / mesh.fur.yz, 0.0);
     float len = texture(length_map, chart).r;
     alpha *= texture(density_map, chart).r;
+    if (MASK) {
+        alpha *= spec_lm.w;  // the fur mask (mask.glsl)
+    }
     if (len != 1.0) {
         alpha = len > 0.0 ? 1.0 - pow(1.0 - alpha, len) : 0.0;
     }

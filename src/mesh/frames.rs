@@ -135,6 +135,9 @@ pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<Vec<u32>, St
                     if !mesh.atlas_uvs.is_empty() {
                         mesh.atlas_uvs.push(mesh.atlas_uvs[v]);
                     }
+                    if !mesh.fur_mask.is_empty() {
+                        mesh.fur_mask.push(mesh.fur_mask[v]);
+                    }
                     mesh.tangents.push(t);
                     sources.push(v as u32);
                 }

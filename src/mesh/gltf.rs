@@ -25,6 +25,9 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Semantic;
 
 mod rig;
+mod select;
+
+pub use self::select::FurSelect;
 
 use self::rig::{read_animations, read_influences, read_skin, skeleton};
 use super::skin::{Joint, Rig, MAX_JOINTS};
@@ -62,13 +65,13 @@ impl Mesh {
     pub fn load_gltf(path: &Path) -> Result<Mesh> {
         let bytes = read_file(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        decode(&bytes, path, Some(base))
+        decode(&bytes, path, Some(base), &FurSelect::default())
     }
 
     /// Decodes glTF bytes (JSON or GLB) whose buffers are all inside them (the GLB binary
     /// chunk or `data:` URIs); `origin` names them in errors.
     pub fn decode_gltf(bytes: &[u8], origin: &str) -> Result<Mesh> {
-        decode(bytes, &PathBuf::from(origin), None)
+        decode(bytes, &PathBuf::from(origin), None, &FurSelect::default())
     }
 }
 
@@ -76,15 +79,25 @@ impl Character {
     /// [`Mesh::load_gltf`], keeping the mesh in bind space with its rig (skins and
     /// animations) when the file has one.
     pub fn load_gltf(path: &Path) -> Result<Character> {
+        Character::load_gltf_with(path, &FurSelect::default())
+    }
+
+    /// [`Character::load_gltf`] with fur only where `select` says ([`Mesh::fur_mask`]).
+    pub fn load_gltf_with(path: &Path, select: &FurSelect) -> Result<Character> {
         let bytes = read_file(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        let (bind, rig) = decode_rigged(&bytes, path, Some(base))?;
+        let (bind, rig) = decode_rigged(&bytes, path, Some(base), select)?;
         Ok(Character { bind, rig })
     }
 
     /// [`Mesh::decode_gltf`] with the rig.
     pub fn decode_gltf(bytes: &[u8], origin: &str) -> Result<Character> {
-        let (bind, rig) = decode_rigged(bytes, &PathBuf::from(origin), None)?;
+        Character::decode_gltf_with(bytes, origin, &FurSelect::default())
+    }
+
+    /// [`Character::decode_gltf`] with fur only where `select` says.
+    pub fn decode_gltf_with(bytes: &[u8], origin: &str, select: &FurSelect) -> Result<Character> {
+        let (bind, rig) = decode_rigged(bytes, &PathBuf::from(origin), None, select)?;
         Ok(Character { bind, rig })
     }
 }
@@ -102,8 +115,8 @@ fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
-fn decode(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh> {
-    let (bind, rig) = decode_rigged(bytes, path, base)?;
+fn decode(bytes: &[u8], path: &Path, base: Option<&Path>, select: &FurSelect) -> Result<Mesh> {
+    let (bind, rig) = decode_rigged(bytes, path, base, select)?;
     match rig {
         Some(rig) => {
             let rest = rig.rest_mesh(&bind);
@@ -115,7 +128,12 @@ fn decode(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mesh> {
 }
 
 /// The mesh in bind space and, when the file has skins or animations, its rig.
-fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh, Option<Rig>)> {
+fn decode_rigged(
+    bytes: &[u8],
+    path: &Path,
+    base: Option<&Path>,
+    select: &FurSelect,
+) -> Result<(Mesh, Option<Rig>)> {
     let cx = Ctx { path, base };
     let file = parse(&cx, bytes)?;
     let buffers = load_buffers(&cx, &file)?;
@@ -143,6 +161,7 @@ fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh
     // Each skin's first palette entry, once it is in the palette.
     let mut skin_base: Vec<Option<usize>> = vec![None; doc.skins().count()];
     let (mut joints, mut weights) = (vec![], vec![]);
+    let mut matches = select::Matches::new(select);
     for (node, mesh, world) in placed {
         let name = mesh
             .name()
@@ -192,6 +211,10 @@ fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh
             let had = read_primitive(&cx, &name, &prim, place, &buffers, &mut out)?;
             given.resize(out.positions.len(), had);
             let n = out.positions.len() - joints.len();
+            let added = out.positions.len() - out.fur_mask.len();
+            if let Some(m) = matches.primitive(&cx, &mesh, &prim, &buffers, added)? {
+                out.fur_mask.extend(m);
+            }
             match binding {
                 Binding::None => {}
                 Binding::Node(j) => {
@@ -210,6 +233,7 @@ fn decode_rigged(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<(Mesh
     if out.positions.is_empty() {
         return Err(cx.err("-", "meshes", "no triangle primitive in the scene"));
     }
+    matches.finish(&cx)?;
     if out.atlas_uvs.len() != out.uvs.len() {
         out.atlas_uvs.clear();
     }

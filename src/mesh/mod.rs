@@ -23,7 +23,7 @@ pub mod frames;
 mod gltf;
 pub mod skin;
 
-pub use self::gltf::MAX_INDICES;
+pub use self::gltf::{FurSelect, MAX_INDICES};
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -44,6 +44,9 @@ pub struct Mesh {
     /// The lit atlas's unique chart ([`chart`]): empty, the atlas is mapped over `uvs`; else
     /// one per vertex, inside `[0, 1]²`, no two triangles on the same texels.
     pub atlas_uvs: Vec<Vec2>,
+    /// Where fur grows ([`Mesh::fur_mask`]'s note): empty, everywhere; else one factor per
+    /// vertex in `[0, 1]` that scales the fur's opacity, 0 drawing the bare skin.
+    pub fur_mask: Vec<f32>,
     /// Three per triangle, counter-clockwise seen from the side the normals point to.
     pub indices: Vec<u32>,
 }
@@ -167,6 +170,30 @@ impl Mesh {
         Ok(m)
     }
 
+    /// [`Mesh::plane`] with its UVs moved so that `uv · repeat` is the patch renderer's tile
+    /// coordinate `x / tile size` (tile size `2·half_extent / repeat`): the patch's tile origin
+    /// is world 0, the plane's UV origin its corner, half a tile apart when `repeat` is odd.
+    /// UV0 moves by `frac(repeat / 2) / repeat` (nothing for an even repeat, the mesh is then
+    /// [`Mesh::plane`]'s); the lit atlas keeps the square's own `[0, 1]²` as its unique chart
+    /// (`atlas_uvs`). Maps over the UVs move with UV0.
+    pub fn patch_plane(half_extent: f32, segments: u32, repeat: f32) -> Result<Mesh> {
+        if !(repeat.is_finite() && repeat > 0.0) {
+            return Err(Error::Argument {
+                field: "plane repeat",
+                value: repeat.to_string(),
+                allowed: "finite, > 0".into(),
+            });
+        }
+        let mut m = Mesh::plane(half_extent, segments)?;
+        // The corner (uv 0) is −repeat/2 tiles from world 0: shift by its fraction.
+        let shift = (0.5 * repeat).fract() / repeat;
+        if shift != 0.0 {
+            m.atlas_uvs = m.uvs.clone();
+            m.uvs.iter_mut().for_each(|t| *t -= Vec2::splat(shift));
+        }
+        Ok(m)
+    }
+
     fn with_capacity(n: u32) -> Mesh {
         let n = n as usize;
         Mesh {
@@ -175,6 +202,7 @@ impl Mesh {
             tangents: Vec::with_capacity(n),
             uvs: Vec::with_capacity(n),
             atlas_uvs: vec![],
+            fur_mask: vec![],
             indices: vec![],
         }
     }
@@ -239,6 +267,20 @@ impl Mesh {
                 &format!("none, or {n}: one per vertex"),
             ));
         }
+        if !self.fur_mask.is_empty() && self.fur_mask.len() != n {
+            return Err(bad(
+                "fur_mask",
+                format!("{} values", self.fur_mask.len()),
+                &format!("none, or {n}: one per vertex"),
+            ));
+        }
+        if let Some(i) = self.fur_mask.iter().position(|m| !(0.0..=1.0).contains(m)) {
+            return Err(bad(
+                &format!("fur_mask[{i}]"),
+                self.fur_mask[i].to_string(),
+                "0 ..= 1",
+            ));
+        }
         let finite = self.positions.iter().all(|p| p.is_finite())
             && self
                 .uvs
@@ -299,6 +341,7 @@ impl Mesh {
             tangents: pick(&self.tangents, source),
             uvs: pick(&self.uvs, source),
             atlas_uvs: pick(&self.atlas_uvs, source),
+            fur_mask: pick(&self.fur_mask, source),
             indices: vec![],
         }
     }

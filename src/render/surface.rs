@@ -168,6 +168,7 @@ impl SurfaceRenderer {
                         tangents: b.tangents,
                         fins: fins.then_some(geometry),
                         smooth_extrusion: smooth_extrusion.then_some(geometry),
+                        fur_mask: (!mesh.fur_mask.is_empty()).then_some(&mesh.fur_mask[..]),
                         maps,
                         layout: MeshUpload::LAYOUT,
                         max_vertices: upload.vertex_count(),

@@ -248,7 +248,7 @@ impl MeshView {
             MeshKind::Plane => {
                 let r = scene.render.repeat as f32;
                 (
-                    Mesh::plane(patch.half_extent, 16)?,
+                    Mesh::patch_plane(patch.half_extent, 16, r)?,
                     [r, r],
                     scene.fur_height() as f32,
                 )
@@ -265,7 +265,11 @@ impl MeshView {
                     Some(b) if p.is_relative() => b.join(p),
                     _ => p.to_path_buf(),
                 };
-                let character = Character::load_gltf(&path)?;
+                let select = crate::mesh::FurSelect {
+                    primitives: m.primitives.clone(),
+                    colour_mask: m.mask == crate::scene::FurMaskSource::Color0,
+                };
+                let character = Character::load_gltf_with(&path, &select)?;
                 let mut rest = character.rest();
                 let mut mesh = if m.animation.is_empty() {
                     rest.clone()

@@ -228,6 +228,18 @@ pub enum UpAxis {
     Z,
 }
 
+/// Where a file's fur is scaled from besides `mesh.primitives` (`mesh.mask`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FurMaskSource {
+    /// Nowhere: full fur on every primitive kept.
+    #[default]
+    None,
+    /// `COLOR_0`'s red channel.
+    #[serde(rename = "color_0")]
+    Color0,
+}
+
 /// The `[mesh]` table: the surface and how the tile is laid over it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -252,6 +264,11 @@ pub struct MeshSettings {
     /// seconds, skinned on the CPU (`Character::posed`).
     pub animation: String,
     pub time: f64,
+    /// A file's primitives with fur (mesh names, `MESH/INDEX`, material names; empty: all);
+    /// the others are drawn as bare skin (`mesh::FurSelect`).
+    pub primitives: Vec<String>,
+    /// A per-vertex mask on a file's fur (`mesh::FurSelect::colour_mask`).
+    pub mask: FurMaskSource,
     /// Place the camera to frame the mesh (torus and file): it looks at the mesh's bounding
     /// sphere from the direction of `camera.position − camera.target` (a file under the
     /// default camera: from its front, slightly above), with the whole sphere in view.
@@ -277,6 +294,8 @@ impl Default for MeshSettings {
             up: UpAxis::Y,
             animation: String::new(),
             time: 0.0,
+            primitives: vec![],
+            mask: FurMaskSource::None,
             frame_camera: true,
             length_map: String::new(),
             density_map: String::new(),

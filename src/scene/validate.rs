@@ -1,7 +1,9 @@
 //! The range checks of a parsed scene ([`Scene::validate`]): every field against its range in
 //! [`super::limits`], an error naming the field, the value and the range.
 
-use super::{limits, CompressMethod, CoverageMode, EnvironmentKind, MeshKind, Scene};
+use super::{
+    limits, CompressMethod, CoverageMode, EnvironmentKind, FurMaskSource, MeshKind, Scene,
+};
 use crate::error::{Error, Result};
 
 impl Scene {
@@ -152,6 +154,13 @@ impl Scene {
                 "mesh.animation",
                 &m.animation,
                 "\"\" unless mesh.kind = \"file\" (the torus and plane have no rig)".into(),
+            ));
+        }
+        if m.kind != MeshKind::File && (!m.primitives.is_empty() || m.mask != FurMaskSource::None) {
+            return Err(c.field(
+                "mesh.primitives / mesh.mask",
+                format!("{:?} / {:?}", m.primitives, m.mask),
+                "[] and \"none\" unless mesh.kind = \"file\"".into(),
             ));
         }
         for (i, r) in m.uv_repeat.iter().enumerate() {

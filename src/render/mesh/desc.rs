@@ -100,6 +100,10 @@ pub struct MeshRendererDesc<'a> {
     /// gap opens at a hard edge (docs/characters.md, "The extrusion normal"); `None`: each
     /// vertex along its own normal (a host whose mesh has no hard edges).
     pub smooth_extrusion: Option<MeshGeometry<'a>>,
+    /// Where fur grows: one factor in `[0, 1]` per vertex (`max_vertices` of them) scaling the
+    /// fur's opacity as the density map does, 0 the bare skin (`crate::mesh::Mesh::fur_mask`);
+    /// `None`: fur everywhere, at no cost (the shaders' MASK constant is off).
+    pub fur_mask: Option<&'a [f32]>,
     /// Length, density and colour maps over the UV chart ([`super::SurfaceMaps`]).
     pub maps: super::SurfaceMaps<'a>,
     /// Per-hair colour variation, as [`super::super::ShellRendererDesc::tint`].
@@ -284,6 +288,22 @@ impl MeshRendererDesc<'_> {
                 value: self.bands.to_string(),
                 allowed: format!("1 ..= {MAX_MESH_BANDS} on a mesh (the rotation pass's limit)"),
             });
+        }
+        if let Some(m) = self.fur_mask {
+            if m.len() != self.max_vertices as usize {
+                return Err(Error::Argument {
+                    field: "MeshRendererDesc::fur_mask",
+                    value: format!("{} values", m.len()),
+                    allowed: format!("{}, one per vertex (max_vertices)", self.max_vertices),
+                });
+            }
+            if let Some(i) = m.iter().position(|v| !(0.0..=1.0).contains(v)) {
+                return Err(Error::Argument {
+                    field: "MeshRendererDesc::fur_mask",
+                    value: format!("[{i}] = {}", m[i]),
+                    allowed: "0 ..= 1".into(),
+                });
+            }
         }
         let l = self.layout;
         for (field, stride, min) in [

@@ -6,6 +6,10 @@
 //! * **Density** `D` (red channel, 0..1) scales alpha.
 //! * **Colour** (RGB, sRGB-encoded as image files are) multiplies the fur's albedo.
 //!
+//! * **The fur mask** (one factor per vertex, [`super::MeshRendererDesc::fur_mask`]) scales
+//!   alpha as the density map does; the vertex shaders read it (`shaders/include/mask.glsl`)
+//!   only when the MASK specialization constant is on.
+//!
 //! A missing map is a 1×1 white texture: every factor is then exactly 1 and the image is the
 //! image without maps, bit for bit (the shaders skip the power at `L = 1`). The light stays the
 //! baked volume's: maps change what is drawn, not the transfer.
@@ -27,17 +31,24 @@ pub struct SurfaceMaps<'a> {
     pub colour: Option<&'a image::RgbImage>,
 }
 
-/// The three maps on the GPU and their staging buffers.
+/// The three maps on the GPU and their staging buffers, and the fur mask.
 pub(super) struct MapImages {
     images: Vec<Image>,
     staging: Vec<Buffer>,
+    /// The per-vertex fur mask (`[1.0]` without one, so the binding is written).
+    pub(super) mask: Option<Buffer>,
 }
 
 impl MapImages {
-    pub(super) fn new(ctx: &Context, maps: &SurfaceMaps<'_>) -> Result<MapImages> {
+    pub(super) fn new(
+        ctx: &Context,
+        maps: &SurfaceMaps<'_>,
+        fur_mask: Option<&[f32]>,
+    ) -> Result<MapImages> {
         let mut out = MapImages {
             images: vec![],
             staging: vec![],
+            mask: None,
         };
         fn grey(m: Option<&image::GrayImage>) -> (u32, u32, Cow<'_, [u8]>) {
             match m {
@@ -71,6 +82,11 @@ impl MapImages {
                 out.staging.push(staging);
                 out.images.push(image);
             }
+            out.mask = Some(ctx.create_upload(
+                "furprt mesh fur mask",
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                bytemuck::cast_slice(fur_mask.unwrap_or(&[1.0])),
+            )?);
             Ok(())
         })();
         match made {
@@ -111,7 +127,7 @@ impl MapImages {
         for i in self.images.drain(..) {
             r = r.and(ctx.destroy_image(i));
         }
-        for b in self.staging.drain(..) {
+        for b in self.staging.drain(..).chain(self.mask.take()) {
             r = r.and(ctx.destroy_buffer(b));
         }
         r

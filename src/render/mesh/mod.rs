@@ -232,7 +232,7 @@ impl MeshRenderer {
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
             (T::STORAGE_BUFFER, S::VERTEX),
         ];
-        self.maps = Some(MapImages::new(ctx, &desc.maps)?);
+        self.maps = Some(MapImages::new(ctx, &desc.maps, desc.fur_mask)?);
         self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
@@ -243,8 +243,8 @@ impl MeshRenderer {
             desc.tangents,
             "furprt mesh tangent array",
         )?);
-        // The extrusion normal's weld table and the host's normal stream (per frame).
-        bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 2]);
+        // The extrusion normal's weld table, the host's normal stream (per frame), the mask.
+        bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 3]);
         self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
@@ -266,6 +266,7 @@ impl MeshRenderer {
             layout: self.layout,
             tint,
             specular,
+            masked: desc.fur_mask.is_some(),
         };
         let layers = layers_per_shell(self.bands * self.bands);
         let shells = p.family(Family::Shells, layers, self.bands)?;
@@ -297,7 +298,7 @@ impl MeshRenderer {
             &[
                 (T::COMBINED_IMAGE_SAMPLER, 8 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_BUFFER, 10 * n),
+                (T::STORAGE_BUFFER, 11 * n),
             ],
         )?;
         let layouts: Vec<_> = (0..n)
@@ -375,6 +376,12 @@ impl MeshRenderer {
                 .as_ref()
                 .map_or(vk::Buffer::null(), |w| w.buffer.raw),
         );
+        let i_mask = whole_buffer(
+            self.maps
+                .as_ref()
+                .and_then(|m| m.mask.as_ref())
+                .map_or(vk::Buffer::null(), |b| b.raw),
+        );
         let i_fins = self.fins.as_ref().map(|f| {
             [vk::DescriptorBufferInfo::default()
                 .buffer(f.buffer.raw)
@@ -409,10 +416,11 @@ impl MeshRenderer {
             writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
             writes.push(write(g, 9, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tangents));
             // The tangent and normal streams (10, 12) are the host's, written per frame; so are
-            // the fins' streams (14 ..= 16) after their records.
+            // the fins' streams (15 ..= 17) after their records.
             writes.push(write(g, 11, T::STORAGE_BUFFER).buffer_info(&i_welds));
+            writes.push(write(g, 13, T::STORAGE_BUFFER).buffer_info(&i_mask));
             if let Some(i) = &i_fins {
-                writes.push(write(g, 13, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 14, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {
@@ -577,9 +585,9 @@ impl MeshRenderer {
             ];
             if self.fins.is_some() {
                 writes.extend([
-                    write(g, 14, T::STORAGE_BUFFER).buffer_info(&p),
-                    write(g, 15, T::STORAGE_BUFFER).buffer_info(&uv),
-                    write(g, 16, T::STORAGE_BUFFER).buffer_info(&a),
+                    write(g, 15, T::STORAGE_BUFFER).buffer_info(&p),
+                    write(g, 16, T::STORAGE_BUFFER).buffer_info(&uv),
+                    write(g, 17, T::STORAGE_BUFFER).buffer_info(&a),
                 ]);
             }
             // SAFETY: the slot's set is not in use (the caller's contract).

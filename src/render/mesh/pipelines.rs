@@ -37,6 +37,8 @@ pub(super) struct Pipelines<'a> {
     pub(super) tint: bool,
     /// `strand.glsl`'s SPECULAR (specialization constant 2).
     pub(super) specular: bool,
+    /// `mask.glsl`'s MASK (specialization constant 3).
+    pub(super) masked: bool,
 }
 
 impl Pipelines<'_> {
@@ -139,9 +141,14 @@ impl Pipelines<'_> {
             name,
             vert,
             frag,
-            // `tint.glsl`'s TINT (constant 1) and `strand.glsl`'s SPECULAR (2); constant 0 is
-            // unused by these shaders.
-            specialization: &[0, self.tint as u32, self.specular as u32],
+            // `tint.glsl`'s TINT (constant 1), `strand.glsl`'s SPECULAR (2) and `mask.glsl`'s
+            // MASK (3); constant 0 is unused by these shaders.
+            specialization: &[
+                0,
+                self.tint as u32,
+                self.specular as u32,
+                self.masked as u32,
+            ],
             vertex_bindings,
             vertex_attributes,
             topology,

@@ -11,6 +11,7 @@ use furprt::bake::{BakeDesc, Transfer};
 use furprt::fur::{DensityVolume, VoxelExtras};
 use furprt::gpu::Context;
 use furprt::light::Environment;
+use furprt::render::mesh::{GpuSkin, SkinDesc, SkinTargets};
 use furprt::render::{
     self, Camera, Mode, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceView,
     TransferArray,
@@ -20,20 +21,32 @@ use furprt::sh::Basis;
 
 use crate::common::{load_scene, scene_dir, transfer};
 
-/// The GPU side of a view: the array and the renderer reading it.
+/// The GPU side of a view: the array and the renderer reading it, and for a playing
+/// animation the skinning pass that poses the renderer's mesh.
 struct Gpu {
     array: TransferArray,
     renderer: SurfaceRenderer,
     /// The modes the renderer was built with.
     modes: Vec<Mode>,
+    skin: Option<GpuSkin>,
 }
 
 impl Gpu {
     fn destroy(&mut self, ctx: &Context) -> Result<()> {
+        let s = self.skin.as_mut().map_or(Ok(()), |s| s.destroy(ctx));
         let r = self.renderer.destroy(ctx);
-        self.array.destroy(ctx).and(r)?;
+        self.array.destroy(ctx).and(r).and(s)?;
         Ok(())
     }
+}
+
+/// A frame to record: furprt's renderer and its frame, after the skinning pass when an
+/// animation plays.
+pub struct ViewFrame<'a> {
+    pub renderer: &'a mut SurfaceRenderer,
+    pub frame: SurfaceFrame<'a>,
+    /// The pass, this frame's joint matrices and the renderer's vertex streams it writes.
+    pub skin: Option<(&'a mut GpuSkin, Vec<glam::Mat4>, SkinTargets)>,
 }
 
 pub struct Content {
@@ -59,6 +72,9 @@ pub struct Content {
     pub lod: Option<u32>,
     /// The viewer's attachments (`--reverse-z`, `--msaa`), which every renderer is built for.
     target: render::TargetDesc,
+    /// The animation's time in seconds (from `mesh.time`), and whether it stands still.
+    pub clock: f64,
+    pub paused: bool,
     gpu: Gpu,
 }
 
@@ -157,7 +173,25 @@ fn build(
         array,
         renderer,
         modes,
+        skin: None,
     };
+    if let (Ok(()), SurfaceView::Mesh(m)) = (&uploaded, surface) {
+        if let Some(s) = &m.skin {
+            let desc = SkinDesc {
+                bind: &s.bind,
+                joints: &s.rig.joints,
+                weights: &s.rig.weights,
+                joint_count: s.rig.palette.len(),
+            };
+            match GpuSkin::new(ctx, &desc) {
+                Ok(p) => gpu.skin = Some(p),
+                Err(e) => {
+                    let _ = gpu.destroy(ctx);
+                    return Err(e.into());
+                }
+            }
+        }
+    }
     match uploaded {
         Ok(()) => Ok(gpu),
         Err(e) => {
@@ -210,8 +244,11 @@ impl Content {
             no_cache,
             lod: None,
             target,
+            clock: 0.0,
+            paused: false,
             gpu,
         };
+        c.clock = c.scene.mesh.time;
         if !c.gpu.modes.contains(&c.mode) {
             c.mode = c.gpu.modes[0];
         }
@@ -401,15 +438,42 @@ impl Content {
         self.scene.render.exposure as f32
     }
 
+    /// Whether an animation plays (a rigged file with `mesh.animation`, `--animation`).
+    pub fn animated(&self) -> bool {
+        self.gpu.skin.is_some()
+    }
+
+    /// Moves the animation's clock on by `dt` seconds, unless paused; past the animation's
+    /// end it starts again (the last key's time itself is shown).
+    pub fn advance(&mut self, dt: f64) {
+        if self.paused || !self.animated() {
+            return;
+        }
+        self.clock += dt;
+        if let SurfaceView::Mesh(m) = &self.surface {
+            if let Some(s) = &m.skin {
+                let end = f64::from(s.rig.animations[s.animation].duration());
+                if end > 0.0 && self.clock > end {
+                    self.clock = self.clock.rem_euclid(end);
+                }
+            }
+        }
+    }
+
     /// The renderer and this frame's description, seen through `camera`, at `size`, in
-    /// uniform slot `slot`.
-    pub fn frame(
-        &mut self,
-        camera: Camera,
-        size: [u32; 2],
-        slot: usize,
-    ) -> Result<(&mut SurfaceRenderer, SurfaceFrame<'_>)> {
+    /// uniform slot `slot`, posed at the clock's time when an animation plays.
+    pub fn frame(&mut self, camera: Camera, size: [u32; 2], slot: usize) -> Result<ViewFrame<'_>> {
         *self.surface.camera_mut() = camera;
+        let skin = match (&mut self.gpu.skin, &self.surface, self.gpu.renderer.mesh()) {
+            (Some(pass), SurfaceView::Mesh(m), Some((_, upload))) => {
+                let s = m
+                    .skin
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("no rig to play"))?;
+                Some((pass, s.joints(self.clock as f32), upload.skin_targets()?))
+            }
+            _ => None,
+        };
         let mut f = self
             .surface
             .frame(&self.gpu.renderer, &self.coeffs, self.mode, size, 0.0)?
@@ -421,7 +485,11 @@ impl Content {
         if self.target.depth == render::DepthConvention::Reverse {
             f = f.with_clip(render::reverse_z());
         }
-        Ok((&mut self.gpu.renderer, f))
+        Ok(ViewFrame {
+            renderer: &mut self.gpu.renderer,
+            frame: f,
+            skin,
+        })
     }
 
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {

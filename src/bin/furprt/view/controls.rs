@@ -17,6 +17,7 @@ Controls:
   L                    next level of detail (the scene's rule, then 0 to 3: S to S/8 shells)
   R                    reload the scene file (bakes again only if its bake inputs changed)
   C                    back to the scene's camera
+  Space                pause or play the animation (--animation, or the scene's mesh.animation)
   P                    screenshot (--screenshot FILE, else furprt-view-N.png)
   H                    this list
   Q or Escape          quit";
@@ -39,13 +40,15 @@ pub enum Action {
     NextLod,
     Reload,
     ResetCamera,
+    /// Pause or play the animation.
+    Pause,
     Screenshot,
     Help,
     Quit,
 }
 
 /// A key by name, for scripted presses (`--keys`): `left`, `right`, `up`, `down`, `escape`,
-/// `f1`, or the character itself.
+/// `f1`, `space`, or the character itself.
 pub fn key_named(name: &str) -> Key {
     match name.to_lowercase().as_str() {
         "left" => Key::Named(NamedKey::ArrowLeft),
@@ -54,6 +57,7 @@ pub fn key_named(name: &str) -> Key {
         "down" => Key::Named(NamedKey::ArrowDown),
         "escape" => Key::Named(NamedKey::Escape),
         "f1" => Key::Named(NamedKey::F1),
+        "space" => Key::Named(NamedKey::Space),
         _ => Key::Character(name.into()),
     }
 }
@@ -67,6 +71,7 @@ pub fn key_action(key: &Key) -> Option<Action> {
         Key::Named(NamedKey::ArrowDown) => Action::TurnLight(0.0, 5.0),
         Key::Named(NamedKey::Escape) => Action::Quit,
         Key::Named(NamedKey::F1) => Action::Help,
+        Key::Named(NamedKey::Space) => Action::Pause,
         Key::Character(c) => match c.to_lowercase().as_str() {
             "m" => Action::NextMode,
             "[" => Action::Bands(-1),
@@ -165,6 +170,8 @@ mod tests {
             assert!(listed, "{k} is not in the help");
         }
         assert_eq!(key_action(&Key::Character("x".into())), None);
+        assert_eq!(key_action(&key_named("space")), Some(Action::Pause));
+        assert!(HELP.lines().any(|l| l.starts_with("  Space ")));
     }
 
     #[test]

@@ -53,6 +53,14 @@ pub struct ViewCmd {
     /// Start with this many bands: the bake's first ones, or (more than it has) a new bake.
     #[arg(long)]
     bands: Option<usize>,
+    /// Play a rigged file's animation (by name or index), skinned on the GPU each frame;
+    /// Space pauses it. Default: the scene's mesh.animation.
+    #[arg(long, value_name = "NAME|INDEX")]
+    animation: Option<String>,
+    /// Move the animation on by this many seconds a frame (scripted runs: the same frames on
+    /// any machine). Default: the time between frames.
+    #[arg(long, value_name = "SECONDS")]
+    step: Option<f64>,
     /// Orbit the camera by this many degrees every frame.
     #[arg(long, value_name = "DEG_PER_FRAME", allow_negative_numbers = true)]
     orbit: Option<f32>,
@@ -143,6 +151,14 @@ pub fn run(cmd: ViewCmd) -> Result<()> {
         }
     }
     let mut scene = load_scene(cmd.scene.as_deref())?;
+    if let Some(a) = &cmd.animation {
+        scene.mesh.animation = a.clone();
+    }
+    if let Some(s) = cmd.step {
+        if !(s.is_finite() && (0.0..=3600.0).contains(&s)) {
+            bail!("--step = {s} is out of range; allowed: 0 ..= 3600 seconds");
+        }
+    }
     cmd.view.apply(&mut scene)?;
     let size = [
         cmd.view.width.unwrap_or(scene.render.width),
@@ -255,6 +271,8 @@ struct Viewer {
     last_shot: Option<image::RgbImage>,
     title_at: Instant,
     title_frames: u32,
+    /// When the last frame's pose was taken (the animation's clock follows it).
+    played_at: Instant,
     /// Dropped last: the surface is destroyed before the window.
     window: Window,
 }
@@ -339,6 +357,7 @@ impl Viewer {
             last_shot: None,
             title_at: Instant::now(),
             title_frames: 0,
+            played_at: Instant::now(),
             window,
         })
     }
@@ -416,6 +435,13 @@ impl Viewer {
                 self.reset_camera(c);
                 Ok(())
             }
+            Action::Pause => {
+                self.content.paused = !self.content.paused;
+                if !self.content.animated() {
+                    eprintln!("furprt view: nothing to pause: no animation plays (--animation)");
+                }
+                Ok(())
+            }
             Action::Screenshot => {
                 self.shot = true;
                 Ok(())
@@ -490,6 +516,13 @@ impl Viewer {
                 self.camera = self.orbit.camera();
             }
         }
+        if self.frames > 0 {
+            let dt = cmd
+                .step
+                .unwrap_or_else(|| self.played_at.elapsed().as_secs_f64());
+            self.content.advance(dt);
+        }
+        self.played_at = Instant::now();
         let last = cmd.frames.is_some_and(|n| self.frames + 1 >= n);
         let want_shot = self.shot || (last && cmd.screenshot.is_some());
         let (drawn, img) = self.presenter.draw(
@@ -541,8 +574,13 @@ impl Viewer {
             .content
             .lod
             .map_or("scene's lod".into(), |l| format!("lod {l}"));
+        let clock = match (self.content.animated(), self.content.paused) {
+            (false, _) => String::new(),
+            (true, false) => format!(" · t {:.2} s", self.content.clock),
+            (true, true) => format!(" · t {:.2} s, paused", self.content.clock),
+        };
         self.window.set_title(&format!(
-            "furprt view — {mode} · {} bands · {lod} · GPU {gpu:.1} ms · {:.1} FPS · {}",
+            "furprt view — {mode} · {} bands · {lod}{clock} · GPU {gpu:.1} ms · {:.1} FPS · {}",
             self.content.bands,
             self.title_frames as f64 / dt,
             self.host.device_name

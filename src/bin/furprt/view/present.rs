@@ -19,7 +19,7 @@ use furprt::gpu::Context;
 use furprt::render::{Camera, FRAMES_IN_FLIGHT};
 use gpu_allocator::MemoryLocation;
 
-use super::content::Content;
+use super::content::{self, Content};
 use super::host::ViewHost;
 use super::swapchain::Swapchain;
 
@@ -438,7 +438,11 @@ impl Presenter {
             None
         };
         let exposure = content.exposure();
-        let (renderer, frame) = content.frame(camera, size, index)?;
+        let content::ViewFrame {
+            renderer,
+            frame,
+            mut skin,
+        } = content.frame(camera, size, index)?;
         let recorded = (|| -> Result<()> {
             // SAFETY: the slot's command buffer is idle (its fence); every object recorded is
             // alive until the frame's fence, and the swapchain image is acquired.
@@ -454,6 +458,11 @@ impl Presenter {
                 let cmd = slot.cmd;
                 d.cmd_reset_query_pool(cmd, slot.queries, 0, 2);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, slot.queries, 0);
+                // The pose first: its exit barrier makes the streams ready for the rotation
+                // pass and the draws (`GpuSkin`'s contract).
+                if let Some((pass, joints, targets)) = &mut skin {
+                    pass.record(ctx, cmd, joints, targets, index)?;
+                }
                 renderer.record_prepare(ctx, cmd, &frame)?;
                 let (prev_colour, prev_msaa, prev_depth) = if self.targets_used {
                     (
