@@ -110,6 +110,10 @@ pub const TORUS_SEGMENTS: [u32; 2] = [96, 48];
 /// Where the default camera looks at a mesh file from, relative to its target (the direction
 /// only: `mesh.frame_camera` sets the distance): the front (−Y once upright), 19° above.
 const FILE_VIEW: Vec3 = Vec3::new(0.0, -1.0, 0.35);
+/// The direction the default camera sees the creature from.
+const CREATURE_VIEW: Vec3 = Vec3::new(0.55, -1.0, 0.4);
+/// The creature's animation when the scene names none.
+pub const CREATURE_ANIMATION: &str = "walk";
 /// The built-in torus's radii (centre to tube centre, tube).
 pub const TORUS_RADII: [f32; 2] = [1.0, 0.4];
 
@@ -259,33 +263,44 @@ impl MeshView {
                 let height = m.fur_height.unwrap_or(crate::scene::TORUS_FUR_HEIGHT);
                 (Mesh::torus(big, small, s, r)?, repeat, height as f32)
             }
-            MeshKind::File => {
-                let p = std::path::Path::new(&m.path);
-                let path = match base_dir {
-                    Some(b) if p.is_relative() => b.join(p),
-                    _ => p.to_path_buf(),
+            MeshKind::File | MeshKind::Creature => {
+                let (character, up, animation) = if m.kind == MeshKind::File {
+                    let p = std::path::Path::new(&m.path);
+                    let path = match base_dir {
+                        Some(b) if p.is_relative() => b.join(p),
+                        _ => p.to_path_buf(),
+                    };
+                    let select = crate::mesh::FurSelect {
+                        primitives: m.primitives.clone(),
+                        colour_mask: m.mask == crate::scene::FurMaskSource::Color0,
+                    };
+                    let c = Character::load_gltf_with(&path, &select)?;
+                    (c, m.up, m.animation.as_str())
+                } else {
+                    // furprt's own axes; it walks unless told otherwise.
+                    let a = if m.animation.is_empty() {
+                        CREATURE_ANIMATION
+                    } else {
+                        m.animation.as_str()
+                    };
+                    (Character::creature()?, UpAxis::Z, a)
                 };
-                let select = crate::mesh::FurSelect {
-                    primitives: m.primitives.clone(),
-                    colour_mask: m.mask == crate::scene::FurMaskSource::Color0,
-                };
-                let character = Character::load_gltf_with(&path, &select)?;
                 let mut rest = character.rest();
-                let mut mesh = if m.animation.is_empty() {
+                let mut mesh = if animation.is_empty() {
                     rest.clone()
                 } else {
-                    character.posed(&m.animation, m.time as f32)?
+                    character.posed(animation, m.time as f32)?
                 };
-                if m.up == UpAxis::Y {
+                if up == UpAxis::Y {
                     rest.y_up_to_z_up();
                     mesh.y_up_to_z_up();
                 }
-                if let (false, Some(rig)) = (m.animation.is_empty(), &character.rig) {
+                if let (false, Some(rig)) = (animation.is_empty(), &character.rig) {
                     skin = Some(SkinnedView {
                         bind: character.bind.clone(),
                         rig: rig.clone(),
-                        animation: rig.find_animation(&m.animation)?,
-                        axes: if m.up == UpAxis::Y {
+                        animation: rig.find_animation(animation)?,
+                        axes: if up == UpAxis::Y {
                             Y_UP_TO_Z_UP
                         } else {
                             Mat4::IDENTITY
@@ -317,9 +332,14 @@ impl MeshView {
         let model = Mat4::from_mat3(rotation.as_mat3());
         let mut camera = patch.camera;
         if m.frame_camera && m.kind != MeshKind::Plane {
-            if m.kind == MeshKind::File && scene.camera == CameraDesc::default() {
-                // A file's front (glTF's +Z, furprt's −Y once upright), from slightly above.
-                camera.position = camera.target + FILE_VIEW;
+            if scene.camera == CameraDesc::default() {
+                match m.kind {
+                    // A file's front (glTF's +Z, furprt's −Y once upright), from slightly above.
+                    MeshKind::File => camera.position = camera.target + FILE_VIEW,
+                    // The creature from its front left, above: its walk seen from the side.
+                    MeshKind::Creature => camera.position = camera.target + CREATURE_VIEW,
+                    _ => {}
+                }
             }
             camera = framing(&mesh, model, camera)?;
         }

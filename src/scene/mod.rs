@@ -214,6 +214,9 @@ pub enum MeshKind {
     Plane,
     /// The built-in torus (`mesh::Mesh::torus`, radii 1 and 0.4).
     Torus,
+    /// The built-in four-legged creature, skinned, with its walk cycle
+    /// (`mesh::Character::creature`; `mesh.animation` "" plays "walk").
+    Creature,
     /// A glTF 2.0 file (`mesh.path`).
     File,
 }

@@ -149,11 +149,12 @@ impl Scene {
         }
         c.real("mesh.fur_height_rel", m.fur_height_rel, 0.0, 1.0)?;
         c.real("mesh.time", m.time, 0.0, 1e6)?;
-        if !m.animation.is_empty() && m.kind != MeshKind::File {
+        if !m.animation.is_empty() && !matches!(m.kind, MeshKind::File | MeshKind::Creature) {
             return Err(c.field(
                 "mesh.animation",
                 &m.animation,
-                "\"\" unless mesh.kind = \"file\" (the torus and plane have no rig)".into(),
+                "\"\" unless mesh.kind = \"file\" or \"creature\" (the torus and plane have no rig)"
+                    .into(),
             ));
         }
         if m.kind != MeshKind::File && (!m.primitives.is_empty() || m.mask != FurMaskSource::None) {

@@ -152,6 +152,7 @@ impl ViewArgs {
                 "default" | "torus" => MeshKind::Torus,
                 "plane" => MeshKind::Plane,
                 "patch" => MeshKind::Patch,
+                "creature" => MeshKind::Creature,
                 file => {
                     // A path on the command line is the caller's, relative to the working
                     // folder (a scene file's is relative to its own folder).

@@ -352,7 +352,12 @@ impl Content {
     ///
     /// The device must be idle.
     pub fn next_mesh(&mut self, ctx: &Context) -> Result<Camera> {
-        let mut kinds = vec![MeshKind::Patch, MeshKind::Plane, MeshKind::Torus];
+        let mut kinds = vec![
+            MeshKind::Patch,
+            MeshKind::Plane,
+            MeshKind::Torus,
+            MeshKind::Creature,
+        ];
         if !self.scene.mesh.path.is_empty() {
             kinds.push(MeshKind::File);
         }
