@@ -618,6 +618,60 @@ fn render_animate_and_bench_draw_fur_on_a_mesh() {
     }
 }
 
+/// `bench --mesh creature --json` adds `render.character`: the skinning pass, the rotation
+/// pass and the posed frame, and the skinning's share of the frame as their ratio; a mesh
+/// without an animation has none.
+#[test]
+fn bench_of_the_creature_reports_its_skinning_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let run = |mesh: &str| {
+        let out = furprt_env(
+            &[
+                "bench",
+                scene.to_str().unwrap(),
+                "--json",
+                "--frames",
+                "1",
+                "--width",
+                "48",
+                "--height",
+                "32",
+                "--mesh",
+                mesh,
+                "--validate",
+            ],
+            &cache,
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let v = run("creature");
+    let c = &v["render"]["character"];
+    let creature = furprt::mesh::Character::creature().unwrap();
+    assert_eq!(c["joints"], 11);
+    assert!(c["vertices"].as_u64().unwrap() >= creature.bind.vertex_count() as u64);
+    assert_eq!(c["mode"], "texture");
+    for k in [
+        "skin_ms",
+        "rotation_ms",
+        "rotation_and_atlas_ms",
+        "frame_ms",
+        "unskinned_frame_ms",
+    ] {
+        assert!(c[k].as_f64().unwrap() > 0.0, "character.{k}");
+    }
+    let share = c["ratios"]["skin_share_of_texture_frame"].as_f64().unwrap();
+    let want = c["skin_ms"].as_f64().unwrap() / c["frame_ms"].as_f64().unwrap();
+    assert!((share - want).abs() < 1e-9 * want, "{share} against {want}");
+    assert!(run("default")["render"]["character"].is_null());
+}
+
 /// Hostile meshes on the command line: a directory, a missing file, a truncated .glb and a
 /// turning patch each give one line on stderr, exit 1 and write nothing.
 #[test]

@@ -153,6 +153,7 @@ pub struct Offscreen {
     /// GPU milliseconds of the last frame's work before its rendering (uniforms, the mesh's
     /// rotation pass and lit atlas, the patch's relighting).
     prepare_ms: f64,
+    skin_ms: f64,
 }
 
 impl Offscreen {
@@ -223,6 +224,7 @@ impl Offscreen {
             height,
             frame_index: 0,
             prepare_ms: 0.0,
+            skin_ms: 0.0,
         };
         match o.create(ctx, vol, transfer, storage, modes, surface, options) {
             Ok(()) => Ok(o),
@@ -299,7 +301,7 @@ impl Offscreen {
             ctx.device.create_query_pool(
                 &vk::QueryPoolCreateInfo::default()
                     .query_type(vk::QueryType::TIMESTAMP)
-                    .query_count(3),
+                    .query_count(4),
                 None,
             )
         }
@@ -366,6 +368,12 @@ impl Offscreen {
         self.prepare_ms
     }
 
+    /// GPU milliseconds of the last [`Offscreen::render_posed`]'s skinning pass (about 0
+    /// after a frame without one).
+    pub fn last_skin_ms(&self) -> f64 {
+        self.skin_ms
+    }
+
     /// The lit atlas's size in texels (`[0, 0]` on the patch or without texture mode).
     pub fn atlas_size(&self) -> [u32; 2] {
         self.mesh("Offscreen::atlas_size")
@@ -409,6 +417,35 @@ impl Offscreen {
         frame: &SurfaceFrame<'_>,
         read: bool,
     ) -> Result<(f64, Option<Frame>)> {
+        self.render_inner(ctx, frame, read, None)
+    }
+
+    /// [`Offscreen::render_mesh`] after `skin` poses the uploaded mesh with `joints` in the
+    /// same submission (its recording contract: before the rotation pass); the frame's time
+    /// includes the pass, [`Offscreen::last_skin_ms`] gives the pass's own.
+    pub fn render_posed(
+        &mut self,
+        ctx: &Context,
+        frame: &MeshFrameDesc<'_>,
+        read: bool,
+        skin: &mut mesh::GpuSkin,
+        joints: &[glam::Mat4],
+    ) -> Result<(f64, Option<Frame>)> {
+        let frame = SurfaceFrame::Mesh(frame.clone());
+        self.render_inner(ctx, &frame, read, Some((skin, joints)))
+    }
+
+    fn render_inner(
+        &mut self,
+        ctx: &Context,
+        frame: &SurfaceFrame<'_>,
+        read: bool,
+        mut skin: Option<(&mut mesh::GpuSkin, &[glam::Mat4])>,
+    ) -> Result<(f64, Option<Frame>)> {
+        let targets = match skin {
+            Some(_) => Some(self.mesh_skin_targets()?),
+            None => None,
+        };
         let (w, h) = (self.width, self.height);
         let mut frame = frame.with_slot(self.frame_index % FRAMES_IN_FLIGHT);
         if self.target.depth == DepthConvention::Reverse {
@@ -439,10 +476,14 @@ impl Offscreen {
             let d = &ctx.device;
             // SAFETY: a fresh command buffer; every object is alive until the wait ends.
             unsafe {
-                d.cmd_reset_query_pool(cmd, queries, 0, 3);
+                d.cmd_reset_query_pool(cmd, queries, 0, 4);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
-                technique.record_prepare(ctx, cmd, &frame)?;
+                if let (Some((pass, joints)), Some(targets)) = (&mut skin, &targets) {
+                    pass.record(ctx, cmd, joints, targets, frame.slot())?;
+                }
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
+                technique.record_prepare(ctx, cmd, &frame)?;
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
                 barrier::record(
                     d,
                     cmd,
@@ -475,7 +516,7 @@ impl Offscreen {
                 let drawn = technique.record_draw(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
                 drawn?;
-                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 3);
                 if read {
                     barrier::record(
                         d,
@@ -498,8 +539,8 @@ impl Offscreen {
             }
             Ok(())
         })?;
-        let mut stamps = [0u64; 3];
-        // SAFETY: the three queries were written by the submission that just completed.
+        let mut stamps = [0u64; 4];
+        // SAFETY: the four queries were written by the submission that just completed.
         unsafe {
             ctx.device.get_query_pool_results(
                 queries,
@@ -510,8 +551,9 @@ impl Offscreen {
         }
         .map_err(Error::vk("vkGetQueryPoolResults"))?;
         let period = ctx.limits().timestamp_period as f64 * 1e-6;
-        let ms = stamps[2].wrapping_sub(stamps[0]) as f64 * period;
-        self.prepare_ms = stamps[1].wrapping_sub(stamps[0]) as f64 * period;
+        let ms = stamps[3].wrapping_sub(stamps[0]) as f64 * period;
+        self.skin_ms = stamps[1].wrapping_sub(stamps[0]) as f64 * period;
+        self.prepare_ms = stamps[2].wrapping_sub(stamps[1]) as f64 * period;
         let pixels = if read {
             let raw = readback.read()?;
             let rgba = raw

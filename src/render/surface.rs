@@ -76,6 +76,14 @@ impl<'a> SurfaceFrame<'a> {
         }
     }
 
+    /// The frame's uniform slot.
+    pub fn slot(&self) -> usize {
+        match self {
+            SurfaceFrame::Patch(f) => f.frame_slot,
+            SurfaceFrame::Mesh(f) => f.frame_slot,
+        }
+    }
+
     /// The same frame with its projection followed by `clip` (a clip-space change, e.g.
     /// [`super::reverse_z`]).
     pub fn with_clip(&self, clip: glam::Mat4) -> SurfaceFrame<'a> {

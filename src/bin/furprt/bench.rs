@@ -219,6 +219,21 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             )?)
         }
     };
+    let character = match mesh_view.as_ref().filter(|v| v.skin.is_some()) {
+        None => None,
+        Some(view) => {
+            eprintln!("bench: the character posed on the GPU each frame, texture and fragment modes, {frames} frames each at {w}×{h} ...");
+            Some(bench::character_frames(
+                &ctx,
+                &vol,
+                (&transfer, scene.bake.storage),
+                view,
+                [w, h],
+                frames,
+                &e,
+            )?)
+        }
+    };
     eprintln!(
         "bench: the patch without and with fins ({} per tile and axis), 3 modes, {frames} frames each at {w}×{h} ...",
         sv.fin_slices
@@ -410,6 +425,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 "level": level, "shells": shells, "ms": ms, "mode": format!("{mode:?}").to_lowercase(),
             })).collect::<Vec<_>>(),
             "mesh": mesh_json,
+            "character": character.as_ref().map(character_json),
             "specular_frame_ms": specular,
             "patch_fins_frame_ms": fins_json,
             "shell_bands_frame_ms": shell_json,
@@ -498,6 +514,19 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
         if let Some(m) = &mesh_bench {
             print_mesh(m);
+        }
+        if let Some(c) = &character {
+            println!(
+                "character             {} vertices, {} joints: frame {:.1} ms posed, {:.1} ms still; skinning {:.2} ms ({:.3} of the frame), rotation {:.2} ms, with the lit atlas {:.2} ms",
+                c.vertices,
+                c.joints,
+                c.frame_ms,
+                c.unskinned_frame_ms,
+                c.skin_ms,
+                c.skin_ms / c.frame_ms,
+                c.rotation_ms,
+                c.rotation_and_atlas_ms
+            );
         }
         for (name, ms) in &targets {
             println!(
@@ -600,6 +629,25 @@ fn mesh_json(m: &bench::MeshBench, mesh: &str) -> serde_json::Value {
             "fragment_8_over_2_bands": eight_over_two(0),
             "rotation_share_of_texture_frame": ratio(m.rotation_ms, own[1]),
             "rotation_share_of_fragment_frame": ratio(m.rotation_ms, own[0]),
+        },
+    })
+}
+
+/// `render.character`: a skinned character's texture-mode frame and its passes, and the
+/// skinning pass's share of the frame (docs/characters.md's target: at most 0.05).
+fn character_json(c: &bench::CharacterBench) -> serde_json::Value {
+    serde_json::json!({
+        "vertices": c.vertices,
+        "joints": c.joints,
+        "mode": "texture",
+        "skin_ms": c.skin_ms,
+        "rotation_ms": c.rotation_ms,
+        "rotation_and_atlas_ms": c.rotation_and_atlas_ms,
+        "frame_ms": c.frame_ms,
+        "unskinned_frame_ms": c.unskinned_frame_ms,
+        "ratios": {
+            "skin_share_of_texture_frame": ratio(c.skin_ms, c.frame_ms),
+            "posed_over_still": ratio(c.frame_ms, c.unskinned_frame_ms),
         },
     })
 }

@@ -5,6 +5,10 @@
 
 use std::time::Instant;
 
+mod character;
+
+pub use character::{character_frames, CharacterBench};
+
 use crate::accuracy::median;
 use crate::bake::{gpu::bake_gpu, BakeDesc};
 use crate::error::Result;
