@@ -201,19 +201,7 @@ fn the_viewer_walks_the_creature_as_render_poses_it() {
     std::fs::write(dir.path().join("c.toml"), scene).unwrap();
     let x = common::xvfb::Xvfb::start();
     let run = |args: &[&str], display: Option<&str>| {
-        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"));
-        c.args(args)
-            .arg("--validate")
-            .current_dir(dir.path())
-            .env("FURPRT_CACHE", dir.path().join("cache"))
-            .env_remove("WAYLAND_DISPLAY");
-        if let Some(d) = display {
-            c.env("DISPLAY", d);
-        }
-        let o = c.output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        assert!(o.status.success(), "{args:?}:\n{err}");
-        assert!(!err.contains("validation"), "{err}");
+        common::furprt_ok(dir.path(), args, display);
     };
     let view = [
         "view",

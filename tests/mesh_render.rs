@@ -692,6 +692,18 @@ fn the_lit_atlas_draws_a_mirrored_chart_as_fragment_mode_does() {
     );
 }
 
+/// A one-texel, one-shell, 2-band transfer that lets no light through (for tests of what is
+/// refused).
+fn dark_texel() -> Transfer {
+    Transfer {
+        width: 1,
+        height: 1,
+        shells: 1,
+        bands: 2,
+        data: vec![0.0; 4],
+    }
+}
+
 /// A chart that reuses its UV space (every facet spans the whole square) cannot hold one light
 /// per atlas texel: texture mode refuses it with a typed error; fragment mode draws it.
 #[test]
@@ -699,13 +711,7 @@ fn the_lit_atlas_refuses_a_chart_that_overlaps_itself() {
     let mesh = facets(2, &mut Xs(5));
     let scene = one_texel_scene(2);
     let vol = DensityVolume::from_scene(&scene);
-    let t = Transfer {
-        width: 1,
-        height: 1,
-        shells: 1,
-        bands: 2,
-        data: vec![0.0; 4],
-    };
+    let t = dark_texel();
     with_gpu(|ctx| {
         let e = Offscreen::new_mesh(
             ctx,
@@ -732,6 +738,39 @@ fn the_lit_atlas_refuses_a_chart_that_overlaps_itself() {
         )
         .unwrap();
         ok.destroy(ctx).unwrap();
+    });
+}
+
+/// A fur mask that is not one factor in `[0, 1]` per vertex is refused with its field (by the
+/// mesh's own check before the upload; `MeshRendererDesc::fur_mask` checks a host's likewise),
+/// with no live allocation left.
+#[test]
+fn a_fur_mask_of_the_wrong_length_or_range_is_refused() {
+    let mesh = facets(2, &mut Xs(5));
+    let scene = one_texel_scene(2);
+    let vol = DensityVolume::from_scene(&scene);
+    let t = dark_texel();
+    let n = mesh.vertex_count();
+    with_gpu(|ctx| {
+        for (mask, want) in [
+            (vec![1.0; n - 1], "values"),
+            (vec![1.5; n], "0 ..= 1"),
+            (vec![f32::NAN; n], "0 ..= 1"),
+        ] {
+            let mut m = mesh.clone();
+            m.fur_mask = mask;
+            let e = Offscreen::new_mesh(
+                ctx,
+                &vol,
+                &t,
+                Storage::F32,
+                [8, 8],
+                &[Mode::Fragment],
+                on(&m, [1.0, 1.0]),
+            );
+            let msg = e.err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(msg.contains("fur_mask") && msg.contains(want), "{msg}");
+        }
     });
 }
 

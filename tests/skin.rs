@@ -571,6 +571,19 @@ fn cylinder_scene(sections: &str, mesh: &str) -> String {
     )
 }
 
+/// [`cylinder_dir`] with `cyl.toml`: the cylinder under one camera for every pose (framing
+/// would follow each pose's bounds).
+fn cylinder_still_camera() -> tempfile::TempDir {
+    let dir = cylinder_dir();
+    let camera = "[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n";
+    std::fs::write(
+        dir.path().join("cyl.toml"),
+        cylinder_scene(camera, "frame_camera = false\n"),
+    )
+    .unwrap();
+    dir
+}
+
 /// `furprt ARGS --validate` in `dir` with its own bake cache.
 fn furprt_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_furprt"))
@@ -666,14 +679,7 @@ fn a_scene_and_the_render_flags_pose_a_rigged_file() {
 #[test]
 fn animate_plays_an_animation_on_the_gpu_as_render_poses_it() {
     use common::golden::{difference, within_tolerance};
-    let dir = cylinder_dir();
-    // One camera for every pose (framing would follow each pose's bounds).
-    let camera = "[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n";
-    std::fs::write(
-        dir.path().join("cyl.toml"),
-        cylinder_scene(camera, "frame_camera = false\n"),
-    )
-    .unwrap();
+    let dir = cylinder_still_camera();
     let run = |args: &[&str]| {
         let o = furprt_in(
             dir.path(),
@@ -731,28 +737,10 @@ fn animate_plays_an_animation_on_the_gpu_as_render_poses_it() {
 #[test]
 fn the_viewer_plays_an_animation_and_space_pauses_it() {
     use common::golden::{difference, within_tolerance};
-    let dir = cylinder_dir();
-    let camera = "[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n";
-    std::fs::write(
-        dir.path().join("cyl.toml"),
-        cylinder_scene(camera, "frame_camera = false\n"),
-    )
-    .unwrap();
+    let dir = cylinder_still_camera();
     let x = common::xvfb::Xvfb::start();
     let run = |args: &[&str], display: Option<&str>| {
-        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"));
-        c.args(args)
-            .arg("--validate")
-            .current_dir(dir.path())
-            .env("FURPRT_CACHE", dir.path().join("cache"))
-            .env_remove("WAYLAND_DISPLAY");
-        if let Some(d) = display {
-            c.env("DISPLAY", d);
-        }
-        let o = c.output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        assert!(o.status.success(), "{args:?}:\n{err}");
-        assert!(!err.contains("validation"), "{err}");
+        common::furprt_ok(dir.path(), args, display);
     };
     let view = [
         "view",
