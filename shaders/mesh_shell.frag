@@ -31,5 +31,5 @@ void main() {
         return;
     }
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, mesh.counts.y);
-    colour = mesh_shade(uvs, l.light_shell, l.alpha_layer, pc.lod_group != 1u, spec_l, spec_v);
+    colour = mesh_shade(uvs, l.light_shell, l.alpha_layer, LOD_ALPHA, spec_l, spec_v);
 }

@@ -50,6 +50,13 @@ layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;  // the bake's
 layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density (or S)
 layout(set = 0, binding = 4) uniform sampler2DArray tint_tex;      // rg: value, hue angle
 layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the hairs' mean tangent
+#if MODE == MODE_TEXTURE
+// The drawn shells stand for groups of shells (a level of detail > 0): their alpha is the
+// group's combined opacity from the density array, not the lit array's g (the light shell's).
+layout(constant_id = 5) const bool LOD_ALPHA = false;
+#else
+const bool LOD_ALPHA = false;
+#endif
 #if MODE == MODE_FRAGMENT
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
 layout(constant_id = 3) const bool COMPRESSED = false;
@@ -93,7 +100,11 @@ void main() {
     bool lit_alpha = true;
 #else
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, pc.shells);
-    bool lit_alpha = pc.lod_group == 1u;
+    // At a level of detail the alpha is the group's combined opacity (LOD_ALPHA's pipeline).
+    // A specialization constant, not pc.lod_group: llvmpipe evaluates both sides of a select
+    // whose sides sample, so a runtime choice fetched the density at level 0 too (+36 % of
+    // the texture-mode frame, docs/performance.md).
+    bool lit_alpha = !LOD_ALPHA;
 #endif
     uint shell = l.light_shell;
     uint alpha_layer = l.alpha_layer;

@@ -13,6 +13,13 @@
 
 #include "mask.glsl"
 
+// Specialization constants, so that the density is fetched only where it is read (llvmpipe
+// evaluates both sides of a select whose sides sample): LOD_ALPHA, the shells of a level of
+// detail > 0 (their alpha is the group's combined opacity); ATLAS_APART, a lit atlas on a chart
+// apart from UV0 (its density would blur the hairs; src/render/mesh/mod.rs).
+layout(constant_id = 4) const bool LOD_ALPHA = false;
+layout(constant_id = 5) const bool ATLAS_APART = false;
+
 // The maps over the UV chart (src/render/mesh/maps.rs): 1x1 white where none is given.
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;
 layout(set = 0, binding = 6) uniform sampler2DArray density_map;
@@ -57,7 +64,7 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     // With SPECULAR the atlas's g is S, not the density. On a chart apart from UV0 the atlas
     // has fewer texels over the surface than the tile: its density would blur the hairs, so
     // the density is read at the tile's own resolution (the light varies slowly).
-    bool own_density = lod_alpha || SPECULAR || mesh.atlas_stream.w == 1u;
+    bool own_density = lod_alpha || SPECULAR || ATLAS_APART;
     float alpha = own_density ? texture(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
     float radiance = lit.r;
     float spec_light = lit.g;

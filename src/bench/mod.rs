@@ -115,6 +115,26 @@ pub fn with_bands(t: &Transfer, bands: usize) -> Transfer {
     }
 }
 
+/// The patch's frame in fragment, texture and floor mode (`Mode::ALL`'s order): median GPU ms
+/// over `frames` frames (after the warm-up) on `off`, the modes alternating frame by frame, so
+/// this machine's drift reaches all three alike and their ratios (P1: texture over floor) hold
+/// within one run.
+pub fn mode_frames(
+    ctx: &Context,
+    off: &mut Offscreen,
+    view: &crate::render::SceneView,
+    env: &[f64],
+    size: [u32; 2],
+    frames: u32,
+) -> Result<[f64; 3]> {
+    let t = alternate(frames, Mode::ALL.len(), |m| {
+        Ok(off
+            .render(ctx, &view.frame(env, Mode::ALL[m], size[0], size[1]), false)?
+            .0)
+    })?;
+    Ok([t[0], t[1], t[2]])
+}
+
 /// The patch's frame at every level of detail ([`crate::render::lod`]): `(level, shells drawn,
 /// median GPU ms)` over `frames` frames (after 2 untimed) in `mode`, the levels alternating
 /// frame by frame.

@@ -7,6 +7,7 @@ pub mod coverage;
 pub mod coverage_error;
 pub mod extras;
 pub mod hairs;
+pub mod prefilter;
 pub mod tangent;
 pub mod tint;
 pub mod volume;

@@ -171,21 +171,18 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         render::Surface::Patch,
         render::OffscreenOptions::new(sv.lod.rule.max_level(), &extras),
     )?;
-    let mut times = std::collections::BTreeMap::new();
-    let result = (|| -> Result<()> {
-        for mode in Mode::ALL {
-            eprintln!("bench: {mode:?} mode, {frames} frames at {w}×{h} ...");
-            let mut ms = vec![];
-            for i in 0..frames + 2 {
-                let (t, _) = off.render(&ctx, &sv.frame(&e, mode, w, h), false)?;
-                if i >= 2 {
-                    ms.push(t);
-                }
-            }
-            times.insert(format!("{mode:?}").to_lowercase(), median(ms));
-        }
-        Ok(())
-    })();
+    eprintln!(
+        "bench: fragment, texture and floor modes alternating, {frames} frames each at {w}×{h} ..."
+    );
+    let result = bench::mode_frames(&ctx, &mut off, &sv, &e, [w, h], frames);
+    let times: std::collections::BTreeMap<String, f64> = match &result {
+        Ok(t) => Mode::ALL
+            .iter()
+            .zip(t)
+            .map(|(m, ms)| (format!("{m:?}").to_lowercase(), *ms))
+            .collect(),
+        Err(_) => Default::default(),
+    };
     let destroyed = off.destroy(&ctx);
     result?;
     destroyed?;

@@ -102,6 +102,9 @@ pub struct MeshRenderer {
     skin_pipeline: vk::Pipeline,
     /// Per mode (fragment, texture, floor); null where not built.
     shell_pipelines: [vk::Pipeline; 3],
+    /// Texture mode's shells at a level of detail > 0 (`mesh_shade.glsl`'s LOD_ALPHA); null
+    /// without texture mode or levels.
+    texture_lod_pipeline: vk::Pipeline,
     rotate: Option<ComputePipeline>,
     /// Texture mode only.
     atlas: Option<LitAtlas>,
@@ -155,6 +158,7 @@ impl MeshRenderer {
             layout: vk::PipelineLayout::null(),
             skin_pipeline: vk::Pipeline::null(),
             shell_pipelines: [vk::Pipeline::null(); 3],
+            texture_lod_pipeline: vk::Pipeline::null(),
             rotate: None,
             atlas: None,
             welds: None,
@@ -260,6 +264,8 @@ impl MeshRenderer {
         )?;
         let tint = self.tint.as_ref().is_some_and(|t| t.on);
         let specular = self.tangents.as_ref().is_some_and(|t| t.on);
+        let texture = self.modes[Mode::index(Mode::Texture)];
+        self.atlas_apart = texture && desc.chart.is_some_and(|c| c.atlas_uvs != c.uvs);
         let p = Pipelines {
             ctx,
             desc,
@@ -267,16 +273,19 @@ impl MeshRenderer {
             tint,
             specular,
             masked: desc.fur_mask.is_some(),
+            atlas_apart: self.atlas_apart,
         };
         let layers = layers_per_shell(self.bands * self.bands);
         let shells = p.family(Family::Shells, layers, self.bands)?;
         self.skin_pipeline = p.skin(shells.floor)?;
         p.per_mode(&shells, &self.modes, &mut self.shell_pipelines)?;
+        if texture && self.lod_levels > 0 {
+            self.texture_lod_pipeline = p.texture_lod(&shells)?;
+        }
         if self.fins.is_some() {
             let fins = p.family(Family::Fins, layers, self.bands)?;
             p.per_mode(&fins, &self.modes, &mut self.fin_pipelines)?;
         }
-        let texture = self.modes[Mode::index(Mode::Texture)];
         if fragment || texture {
             self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt mesh light rotation",
@@ -322,7 +331,6 @@ impl MeshRenderer {
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
         };
         if let (true, Some(chart)) = (texture, desc.chart) {
-            self.atlas_apart = chart.atlas_uvs != chart.uvs;
             let frames: Vec<_> = self
                 .frames
                 .iter()
@@ -727,7 +735,11 @@ impl MeshRenderer {
                     draws.push((self.fin_pipelines[mode], 0, fade, f.count, false));
                 }
             }
-            draws.push((self.shell_pipelines[mode], 0, 0.0, shells, true));
+            let shell_pipeline = match (frame.mode, frame.lod) {
+                (Mode::Texture, 1..) => self.texture_lod_pipeline,
+                _ => self.shell_pipelines[mode],
+            };
+            draws.push((shell_pipeline, 0, 0.0, shells, true));
             for (pipeline, is_skin, fin_fade, instances, indexed) in draws {
                 let push = MeshPush {
                     is_skin,
@@ -778,7 +790,11 @@ impl MeshRenderer {
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {
-            let pipelines = self.shell_pipelines.into_iter().chain(self.fin_pipelines);
+            let pipelines = self
+                .shell_pipelines
+                .into_iter()
+                .chain([self.texture_lod_pipeline])
+                .chain(self.fin_pipelines);
             for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
                 d.destroy_pipeline(p, None);
             }
@@ -788,6 +804,7 @@ impl MeshRenderer {
         }
         self.skin_pipeline = vk::Pipeline::null();
         self.shell_pipelines = [vk::Pipeline::null(); 3];
+        self.texture_lod_pipeline = vk::Pipeline::null();
         self.fin_pipelines = [vk::Pipeline::null(); 3];
         self.layout = vk::PipelineLayout::null();
         self.set_layout = vk::DescriptorSetLayout::null();

@@ -39,6 +39,8 @@ pub(super) struct Pipelines<'a> {
     pub(super) specular: bool,
     /// `mask.glsl`'s MASK (specialization constant 3).
     pub(super) masked: bool,
+    /// `mesh_shade.glsl`'s ATLAS_APART (specialization constant 5).
+    pub(super) atlas_apart: bool,
 }
 
 impl Pipelines<'_> {
@@ -93,12 +95,29 @@ impl Pipelines<'_> {
         Ok(())
     }
 
+    /// Texture mode's shells at a level of detail > 0 (`mesh_shade.glsl`'s LOD_ALPHA).
+    pub(super) fn texture_lod(&self, s: &Shaders) -> Result<vk::Pipeline> {
+        let name = "furprt mesh shells (lit atlas, at a level of detail)";
+        self.create_with(s.family, s.texture, true, name, true)
+    }
+
     fn create(
+        &self,
+        family: Family,
+        shaders: (&[u8], &[u8]),
+        blended: bool,
+        name: &str,
+    ) -> Result<vk::Pipeline> {
+        self.create_with(family, shaders, blended, name, false)
+    }
+
+    fn create_with(
         &self,
         family: Family,
         (vert, frag): (&[u8], &[u8]),
         blended: bool,
         name: &str,
+        lod_alpha: bool,
     ) -> Result<vk::Pipeline> {
         let l = self.desc.layout;
         let strides = [
@@ -141,13 +160,16 @@ impl Pipelines<'_> {
             name,
             vert,
             frag,
-            // `tint.glsl`'s TINT (constant 1), `strand.glsl`'s SPECULAR (2) and `mask.glsl`'s
-            // MASK (3); constant 0 is unused by these shaders.
+            // `tint.glsl`'s TINT (constant 1), `strand.glsl`'s SPECULAR (2), `mask.glsl`'s
+            // MASK (3), `mesh_shade.glsl`'s LOD_ALPHA (4) and ATLAS_APART (5); constant 0 is
+            // unused by these shaders.
             specialization: &[
                 0,
                 self.tint as u32,
                 self.specular as u32,
                 self.masked as u32,
+                lod_alpha as u32,
+                self.atlas_apart as u32,
             ],
             vertex_bindings,
             vertex_attributes,

@@ -136,6 +136,13 @@ impl ShellRenderer {
             let name_of = |what: &str| format!("furprt {what} ({name})");
             self.shell_pipelines[i] =
                 self.graphics_pipeline(ctx, desc, shaders, per_mode[i], true, &name_of("shells"))?;
+            if i == Mode::index(Mode::Texture) && desc.lod_levels > 0 {
+                // LOD_ALPHA (constant 5; constants 3 and 4 are fragment mode's).
+                let spec = [0, on, spec, 0, 0, 1];
+                let name = name_of("shells at a level of detail");
+                self.texture_lod_pipeline =
+                    self.graphics_pipeline(ctx, desc, shaders, &spec, true, &name)?;
+            }
             if self.fin_slices.is_some() {
                 let shaders = (STRIP, [shaders::SHELL_FIN_VERT, fin_spv]);
                 self.fin_pipelines[i] = self.graphics_pipeline(

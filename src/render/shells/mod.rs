@@ -136,6 +136,10 @@ pub struct ShellRenderer {
     graphics_layout: vk::PipelineLayout,
     skin_pipeline: vk::Pipeline,
     shell_pipelines: [vk::Pipeline; 3],
+    /// Texture mode's shells at a level of detail (LOD_ALPHA on: the alpha is the group's
+    /// combined opacity from the density array; at level 0 the lit array's g serves, one fetch
+    /// fewer); null without texture mode or levels.
+    texture_lod_pipeline: vk::Pipeline,
     /// With [`ShellRendererDesc::fin_slices`]: the fins' pipeline per built mode.
     fin_pipelines: [vk::Pipeline; 3],
     fin_slices: Option<u32>,
@@ -259,6 +263,7 @@ impl ShellRenderer {
             graphics_layout: vk::PipelineLayout::null(),
             skin_pipeline: vk::Pipeline::null(),
             shell_pipelines: [vk::Pipeline::null(); 3],
+            texture_lod_pipeline: vk::Pipeline::null(),
             fin_pipelines: [vk::Pipeline::null(); 3],
             fin_slices: desc.fin_slices,
             lit_pipeline: None,
@@ -512,7 +517,12 @@ impl ShellRenderer {
         if self.per_shell() && frame.mode == Mode::Fragment {
             draws.extend(self.runs(frame.lod));
         } else {
-            draws.push((self.shell_pipelines[mode], 0, 6, shells, 0, 0, 0));
+            let pipeline = if frame.mode == Mode::Texture && frame.lod > 0 {
+                self.texture_lod_pipeline
+            } else {
+                self.shell_pipelines[mode]
+            };
+            draws.push((pipeline, 0, 6, shells, 0, 0, 0));
         }
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         unsafe {
@@ -610,6 +620,7 @@ impl ShellRenderer {
             let pipelines = self
                 .shell_pipelines
                 .into_iter()
+                .chain([self.texture_lod_pipeline])
                 .chain(self.fin_pipelines)
                 .chain(runs);
             for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
@@ -621,6 +632,7 @@ impl ShellRenderer {
         }
         self.skin_pipeline = vk::Pipeline::null();
         self.shell_pipelines = [vk::Pipeline::null(); 3];
+        self.texture_lod_pipeline = vk::Pipeline::null();
         self.fin_pipelines = [vk::Pipeline::null(); 3];
         self.graphics_layout = vk::PipelineLayout::null();
         self.graphics_set_layout = vk::DescriptorSetLayout::null();
