@@ -541,3 +541,84 @@ fn memory_check_counts_every_allocation() {
         assert!(ctx.live_allocations().is_empty());
     });
 }
+
+/// A mip chain uploads and reads back level by level: a 12×5×3 `R16_SFLOAT` array with its
+/// four levels (12×5, 6×2, 3×1, 1×1), every texel of every level a distinct value, copied in
+/// with `record_levels_to_image` and each level copied out on its own, under validation; and
+/// more levels than the size allows is refused by name.
+#[test]
+fn a_mip_chain_uploads_and_reads_back_level_by_level() {
+    use furprt::gpu::barrier;
+    use furprt::gpu::memory::{BufferDesc, ImageDesc};
+    with_gpu(|ctx| {
+        let desc = |levels| ImageDesc {
+            name: "test mip chain",
+            width: 12,
+            height: 5,
+            layers: 3,
+            levels,
+            format: vk::Format::R16_SFLOAT,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+            aspect: vk::ImageAspectFlags::COLOR,
+            samples: vk::SampleCountFlags::TYPE_1,
+        };
+        let e = ctx.create_image(&desc(5)).err().unwrap().to_string();
+        assert!(
+            e.contains("ImageDesc::levels") && e.contains("1 ..= 4"),
+            "{e}"
+        );
+        let image = ctx.create_image(&desc(4)).unwrap();
+        let sizes: Vec<[u32; 2]> = (0..4).map(|l| image.level_size(l)).collect();
+        assert_eq!(sizes, [[12, 5], [6, 2], [3, 1], [1, 1]]);
+        let texels: usize = sizes.iter().map(|[w, h]| (w * h * 3) as usize).sum();
+        let values: Vec<half::f16> = (0..texels).map(|i| half::f16::from_f32(i as f32)).collect();
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let staging = ctx
+            .create_upload(
+                "test mip staging",
+                vk::BufferUsageFlags::TRANSFER_SRC,
+                &bytes,
+            )
+            .unwrap();
+        let back = ctx
+            .create_buffer(&BufferDesc {
+                name: "test mip readback",
+                size: bytes.len() as u64,
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: gpu_allocator::MemoryLocation::GpuToCpu,
+            })
+            .unwrap();
+        let regions = image.level_copies(2);
+        ctx.submit_and_wait("test mip chain", |cmd| {
+            // SAFETY: fresh command buffer; every object outlives the wait.
+            unsafe {
+                furprt::gpu::memory::record_levels_to_image(&ctx.device, cmd, &staging, &image, 2);
+                barrier::record(
+                    &ctx.device,
+                    cmd,
+                    &[],
+                    &[barrier::image(
+                        image.raw,
+                        Access::TransferWrite,
+                        Access::TransferRead,
+                    )],
+                );
+                for r in &regions {
+                    furprt::gpu::memory::record_image_to_host(&ctx.device, cmd, &image, *r, &back);
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(
+            back.read().unwrap(),
+            &bytes[..],
+            "every level, texel for texel"
+        );
+        ctx.destroy_buffer(back).unwrap();
+        ctx.destroy_buffer(staging).unwrap();
+        ctx.destroy_image(image).unwrap();
+    });
+}

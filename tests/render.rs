@@ -344,6 +344,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 width: vol.width as u32,
                 height: vol.height as u32,
                 layers: (vol.shells * furprt::transfer::layers_per_shell(k)) as u32,
+                levels: 1,
                 format: vk::Format::R16G16B16A16_SFLOAT,
                 usage: vk::ImageUsageFlags::SAMPLED,
                 aspect: vk::ImageAspectFlags::COLOR,

@@ -172,7 +172,7 @@ pub fn image_aspect(
             vk::ImageSubresourceRange::default()
                 .aspect_mask(aspect)
                 .base_mip_level(0)
-                .level_count(1)
+                .level_count(vk::REMAINING_MIP_LEVELS)
                 .base_array_layer(0)
                 .layer_count(vk::REMAINING_ARRAY_LAYERS),
         )

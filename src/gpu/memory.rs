@@ -42,6 +42,8 @@ pub struct ImageDesc<'a> {
     pub width: u32,
     pub height: u32,
     pub layers: u32,
+    /// Mip levels, 1 ..= `1 + log2(max(width, height))` (level `i` is `max(1, size >> i)`).
+    pub levels: u32,
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
     /// `COLOR`, or `DEPTH` for depth formats.
@@ -52,12 +54,14 @@ pub struct ImageDesc<'a> {
 
 pub struct Image {
     pub raw: vk::Image,
-    /// A `TYPE_2D_ARRAY` view over every layer.
+    /// A `TYPE_2D_ARRAY` view over every layer and level.
     pub view: vk::ImageView,
     pub allocation: Option<Allocation>,
     pub width: u32,
     pub height: u32,
     pub layers: u32,
+    /// Mip levels ([`ImageDesc::levels`]).
+    pub levels: u32,
     pub format: vk::Format,
     pub name: String,
 }
@@ -195,6 +199,17 @@ impl Context {
 
     pub fn create_image(&self, desc: &ImageDesc<'_>) -> Result<Image> {
         let d = &self.device;
+        let most = 32 - desc.width.max(desc.height).max(1).leading_zeros();
+        if desc.levels == 0 || desc.levels > most {
+            return Err(Error::Argument {
+                field: "ImageDesc::levels",
+                value: format!(
+                    "{} for {}×{} ({})",
+                    desc.levels, desc.width, desc.height, desc.name
+                ),
+                allowed: format!("1 ..= {most}"),
+            });
+        }
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
@@ -203,7 +218,7 @@ impl Context {
                 height: desc.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(desc.levels)
             .array_layers(desc.layers)
             .samples(desc.samples)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -250,7 +265,7 @@ impl Context {
             .subresource_range(
                 vk::ImageSubresourceRange::default()
                     .aspect_mask(desc.aspect)
-                    .level_count(1)
+                    .level_count(desc.levels)
                     .layer_count(desc.layers),
             );
         let view = match unsafe { d.create_image_view(&view_info, None) } {
@@ -269,6 +284,7 @@ impl Context {
             width: desc.width,
             height: desc.height,
             layers: desc.layers,
+            levels: desc.levels,
             format: desc.format,
             name: desc.name.into(),
         })
@@ -289,7 +305,40 @@ impl Context {
 }
 
 impl Image {
-    /// A buffer ↔ image copy of every layer, tightly packed (layer-major, then rows).
+    /// Level `level`'s width and height.
+    pub fn level_size(&self, level: u32) -> [u32; 2] {
+        [(self.width >> level).max(1), (self.height >> level).max(1)]
+    }
+
+    /// Buffer ↔ image copies of every level, each of every layer tightly packed (layer-major,
+    /// then rows), the levels one after another from offset 0, each starting where the one
+    /// before ends; `texel_bytes` is the format's size of a texel.
+    pub fn level_copies(&self, texel_bytes: u64) -> Vec<vk::BufferImageCopy> {
+        let mut offset = 0;
+        (0..self.levels)
+            .map(|level| {
+                let [w, h] = self.level_size(level);
+                let region = vk::BufferImageCopy::default()
+                    .buffer_offset(offset)
+                    .image_subresource(
+                        vk::ImageSubresourceLayers::default()
+                            .aspect_mask(vk::ImageAspectFlags::COLOR)
+                            .mip_level(level)
+                            .layer_count(self.layers),
+                    )
+                    .image_extent(vk::Extent3D {
+                        width: w,
+                        height: h,
+                        depth: 1,
+                    });
+                offset += w as u64 * h as u64 * self.layers as u64 * texel_bytes;
+                region
+            })
+            .collect()
+    }
+
+    /// A buffer ↔ image copy of every layer of level 0, tightly packed (layer-major, then
+    /// rows).
     pub fn whole_copy(&self) -> vk::BufferImageCopy {
         vk::BufferImageCopy::default()
             .image_subresource(
@@ -305,8 +354,9 @@ impl Image {
     }
 }
 
-/// Records the upload of `src` into every layer of `dst`: `dst` goes from nothing (contents
-/// discarded) to `TRANSFER_DST_OPTIMAL` and is written by the copy. The caller records the
+/// Records the upload of `src` into every layer of `dst`'s level 0 (a mip chain:
+/// [`record_levels_to_image`]): `dst` goes from nothing (contents discarded) to
+/// `TRANSFER_DST_OPTIMAL` and is written by the copy. The caller records the
 /// barrier from `Access::TransferWrite` to the image's next use.
 ///
 /// # Safety
@@ -336,6 +386,43 @@ pub unsafe fn record_buffer_to_image(
             dst.raw,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,
             &[dst.whole_copy()],
+        );
+    }
+}
+
+/// Records the upload of a whole mip chain, `src` holding the levels as
+/// [`Image::level_copies`] lays them out (`texel_bytes` a texel): as
+/// [`record_buffer_to_image`], for every level.
+///
+/// # Safety
+/// * `cmd` is a command buffer of `device` in the recording state, outside a render pass.
+/// * `src` holds at least the chain's tightly packed size and both are alive until `cmd`
+///   completes.
+pub unsafe fn record_levels_to_image(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: &Buffer,
+    dst: &Image,
+    texel_bytes: u64,
+) {
+    use super::barrier::{self, Access};
+    unsafe {
+        barrier::record(
+            device,
+            cmd,
+            &[],
+            &[barrier::image(
+                dst.raw,
+                Access::Nothing,
+                Access::TransferWrite,
+            )],
+        );
+        device.cmd_copy_buffer_to_image(
+            cmd,
+            src.raw,
+            dst.raw,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &dst.level_copies(texel_bytes),
         );
     }
 }

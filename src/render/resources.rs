@@ -186,6 +186,7 @@ pub(super) fn staged_array(
         width,
         height,
         layers,
+        levels: 1,
         format,
         usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         aspect: vk::ImageAspectFlags::COLOR,

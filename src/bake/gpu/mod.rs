@@ -384,6 +384,7 @@ impl GpuBake {
             width: vol.width as u32,
             height: vol.height as u32,
             layers: layout.layers() as u32,
+            levels: 1,
             format: layout.format(),
             usage: vk::ImageUsageFlags::STORAGE
                 | vk::ImageUsageFlags::SAMPLED

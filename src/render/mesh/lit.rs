@@ -103,6 +103,7 @@ impl LitAtlas {
             width: self.size[0],
             height: self.size[1],
             layers: self.shells,
+            levels: 1,
             format: vk::Format::R16G16_SFLOAT,
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
             aspect: vk::ImageAspectFlags::COLOR,

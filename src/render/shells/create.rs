@@ -45,6 +45,7 @@ impl ShellRenderer {
                 width: w,
                 height: h,
                 layers: shells,
+                levels: 1,
                 format: vk::Format::R16G16_SFLOAT,
                 usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
                 aspect: vk::ImageAspectFlags::COLOR,

@@ -287,6 +287,7 @@ impl Presenter {
                 width: extent.width,
                 height: extent.height,
                 layers: 1,
+                levels: 1,
                 format,
                 usage,
                 aspect,
