@@ -368,26 +368,8 @@ pub unsafe fn record_buffer_to_image(
     src: &Buffer,
     dst: &Image,
 ) {
-    use super::barrier::{self, Access};
-    unsafe {
-        barrier::record(
-            device,
-            cmd,
-            &[],
-            &[barrier::image(
-                dst.raw,
-                Access::Nothing,
-                Access::TransferWrite,
-            )],
-        );
-        device.cmd_copy_buffer_to_image(
-            cmd,
-            src.raw,
-            dst.raw,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[dst.whole_copy()],
-        );
-    }
+    // SAFETY: the caller's contract.
+    unsafe { record_copies_to_image(device, cmd, src, dst, &[dst.whole_copy()]) }
 }
 
 /// Records the upload of a whole mip chain, `src` holding the levels as
@@ -404,6 +386,21 @@ pub unsafe fn record_levels_to_image(
     src: &Buffer,
     dst: &Image,
     texel_bytes: u64,
+) {
+    // SAFETY: the caller's contract.
+    unsafe { record_copies_to_image(device, cmd, src, dst, &dst.level_copies(texel_bytes)) }
+}
+
+/// `dst` from nothing to `TRANSFER_DST_OPTIMAL`, then `regions` copied in from `src`.
+///
+/// # Safety
+/// As [`record_buffer_to_image`], `src` holding every region.
+unsafe fn record_copies_to_image(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: &Buffer,
+    dst: &Image,
+    regions: &[vk::BufferImageCopy],
 ) {
     use super::barrier::{self, Access};
     unsafe {
@@ -422,7 +419,7 @@ pub unsafe fn record_levels_to_image(
             src.raw,
             dst.raw,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &dst.level_copies(texel_bytes),
+            regions,
         );
     }
 }
