@@ -118,8 +118,7 @@ pub fn with_bands(t: &Transfer, bands: usize) -> Transfer {
 /// The patch's frame in fragment, texture and floor mode (`Mode::ALL`'s order): median GPU ms
 /// over `frames` frames (after the warm-up) on `off`, the modes alternating frame by frame, so
 /// this machine's drift reaches all three alike and their ratios (texture over floor:
-/// docs/performance.md) hold
-/// within one run.
+/// docs/performance.md) hold within one run.
 pub fn mode_frames(
     ctx: &Context,
     off: &mut Offscreen,
