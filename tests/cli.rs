@@ -333,6 +333,15 @@ fn bench_json_has_the_documented_fields() {
     assert!(plain_f > 0.0 && cpca_f > 0.0);
     let ratio = c["fragment_cpca_over_plain"].as_f64().unwrap();
     assert!((ratio - cpca_f / plain_f).abs() < 1e-9 * ratio);
+    let ms = |k: &str| v["render"]["frame_ms"][k].as_f64().unwrap();
+    let p1 = v["render"]["frame_ratios"]["texture_over_floor"]
+        .as_f64()
+        .unwrap();
+    assert!((p1 - ms("texture") / ms("floor")).abs() < 1e-9 * p1, "{p1}");
+    let f = v["render"]["frame_ratios"]["fragment_over_texture"]
+        .as_f64()
+        .unwrap();
+    assert!((f - ms("fragment") / ms("texture")).abs() < 1e-9 * f, "{f}");
     for k in ["texture", "fragment", "floor"] {
         assert!(
             v["render"]["frame_ms"][k].as_f64().unwrap() > 0.0,

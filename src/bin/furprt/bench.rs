@@ -418,6 +418,11 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 "fragment": times.get("fragment"),
                 "floor": times.get("floor"),
             },
+            // Texture over the floor from the same alternating run (docs/performance.md).
+            "frame_ratios": {
+                "texture_over_floor": ratio(times["texture"], times["floor"]),
+                "fragment_over_texture": ratio(times["fragment"], times["texture"]),
+            },
             "frame_ms_by_lod": lod.iter().map(|(level, shells, ms)| serde_json::json!({
                 "level": level, "shells": shells, "ms": ms, "mode": format!("{mode:?}").to_lowercase(),
             })).collect::<Vec<_>>(),
