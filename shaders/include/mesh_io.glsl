@@ -21,8 +21,8 @@ layout(set = 0, binding = 2) uniform MeshFrame {
     vec4 specular;        // rgb: the highlight's colour (0: none), a: the exponent p
     vec4 strand;          // x: the tangent's shift toward the normal
     uvec4 atlas_stream;   // x, y: the lit atlas UVs' offset and stride (in floats; fins);
-                          // z: 1 with a smoothed extrusion (extrude.glsl); w: 1 when the
-                          // atlas is a chart apart from UV0 (mesh_shade.glsl)
+                          // z: 1 with a smoothed extrusion (extrude.glsl); w: unused (0;
+                          // a chart apart from UV0 is mesh_shade.glsl's ATLAS_APART)
 } mesh;
 
 mat3 mesh_normal_matrix() {

@@ -30,7 +30,8 @@ pub(super) struct MeshUniform {
     pub(super) specular: [f32; 4],
     pub(super) strand: [f32; 4],
     /// The atlas UV stream's offset and stride in floats (the fins read it); 1 with a
-    /// smoothed extrusion (`extrude.glsl`); 1 when the atlas is apart from UV0.
+    /// smoothed extrusion (`extrude.glsl`); unused (0: an atlas apart from UV0 is the
+    /// ATLAS_APART specialization constant).
     pub(super) atlas_stream: [u32; 4],
 }
 

@@ -112,9 +112,6 @@ pub struct MeshRenderer {
     /// The extrusion normal's weld table (`extrude.rs`; empty without
     /// [`MeshRendererDesc::smooth_extrusion`]).
     welds: Option<extrude::Welds>,
-    /// The lit atlas is laid over a chart apart from UV0 (`crate::mesh::chart`): the
-    /// fragments then read the density at the tile's own resolution, not the atlas's.
-    atlas_apart: bool,
     /// With [`MeshRendererDesc::fins`]: the edge records and a fin pipeline per built mode.
     fins: Option<FinRecords>,
     fin_pipelines: [vk::Pipeline; 3],
@@ -163,7 +160,6 @@ impl MeshRenderer {
             rotate: None,
             atlas: None,
             welds: None,
-            atlas_apart: false,
             fins: None,
             fin_pipelines: [vk::Pipeline::null(); 3],
             maps: None,
@@ -265,7 +261,9 @@ impl MeshRenderer {
         let tint = self.tint.as_ref().is_some_and(|t| t.on);
         let specular = self.tangents.as_ref().is_some_and(|t| t.on);
         let texture = self.modes[Mode::index(Mode::Texture)];
-        self.atlas_apart = texture && desc.chart.is_some_and(|c| c.atlas_uvs != c.uvs);
+        // The lit atlas on a chart apart from UV0 (`crate::mesh::chart`): the fragments then
+        // read the density at the tile's own resolution, not the atlas's.
+        let atlas_apart = texture && desc.chart.is_some_and(|c| c.atlas_uvs != c.uvs);
         let p = Pipelines {
             ctx,
             desc,
@@ -273,7 +271,7 @@ impl MeshRenderer {
             tint,
             specular,
             masked: desc.fur_mask.is_some(),
-            atlas_apart: self.atlas_apart,
+            atlas_apart,
         };
         let layers = layers_per_shell(self.bands * self.bands);
         let shells = p.family(Family::Shells, layers, self.bands)?;
@@ -344,7 +342,7 @@ impl MeshRenderer {
                     local_light: light.raw,
                     // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
                     // a tile texel centre.
-                    aligned: !self.atlas_apart
+                    aligned: !atlas_apart
                         && [vol.width, vol.height]
                             .iter()
                             .zip(self.uv_repeat)
@@ -474,7 +472,7 @@ impl MeshRenderer {
                 (m.atlas_uv.offset / 4) as u32,
                 l.atlas_uv_stride / 4,
                 u32::from(self.weld_vertices() > 0),
-                u32::from(self.atlas_apart),
+                0,
             ],
         };
         for (e, v) in u.e.iter_mut().zip(frame.env) {
