@@ -7,7 +7,7 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use common::golden::{difference, within_tolerance};
 use common::xvfb::Xvfb;
@@ -27,16 +27,7 @@ fn scene_dir(bands: u32) -> tempfile::TempDir {
 }
 
 fn furprt(dir: &Path, display: Option<&str>, args: &[&str]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_furprt"));
-    c.args(args)
-        .current_dir(dir)
-        .env("FURPRT_CACHE", dir.join("cache"))
-        .env_remove("WAYLAND_DISPLAY");
-    match display {
-        Some(d) => c.env("DISPLAY", d),
-        None => c.env_remove("DISPLAY"),
-    };
-    c.output().unwrap()
+    common::furprt_command(dir, args, display).output().unwrap()
 }
 
 fn ok(out: &Output, what: &str) -> String {

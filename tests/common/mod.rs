@@ -162,13 +162,16 @@ impl Xs {
     }
 }
 
-/// `furprt ARGS --validate` in `dir` with its own bake cache, on the X display `display` (none:
-/// no display), which must succeed without a validation message; its standard error.
+/// `furprt ARGS` in `dir` with its own bake cache, on the X display `display` (none: no
+/// display; never Wayland).
 #[allow(dead_code)] // only the command-line tests run furprt
-pub fn furprt_ok(dir: &std::path::Path, args: &[&str], display: Option<&str>) -> String {
+pub fn furprt_command(
+    dir: &std::path::Path,
+    args: &[&str],
+    display: Option<&str>,
+) -> std::process::Command {
     let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_furprt"));
     c.args(args)
-        .arg("--validate")
         .current_dir(dir)
         .env("FURPRT_CACHE", dir.join("cache"))
         .env_remove("WAYLAND_DISPLAY");
@@ -176,7 +179,17 @@ pub fn furprt_ok(dir: &std::path::Path, args: &[&str], display: Option<&str>) ->
         Some(d) => c.env("DISPLAY", d),
         None => c.env_remove("DISPLAY"),
     };
-    let o = c.output().unwrap();
+    c
+}
+
+/// [`furprt_command`] with `--validate`, which must succeed without a validation message; its
+/// standard error.
+#[allow(dead_code)] // only the command-line tests run furprt
+pub fn furprt_ok(dir: &std::path::Path, args: &[&str], display: Option<&str>) -> String {
+    let o = furprt_command(dir, args, display)
+        .arg("--validate")
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(o.status.success(), "{args:?}:\n{err}");
     assert!(!err.contains("validation"), "{args:?}:\n{err}");
