@@ -107,6 +107,9 @@ pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<Vec<u32>, St
     let mut assigned: Vec<Option<Vec4>> = vec![None; mesh.positions.len()];
     let mut splits: HashMap<(u32, [u32; 4]), u32> = HashMap::new();
     let mut sources = vec![];
+    // The tangents of the copies, which are appended after the loop.
+    let mut copied = vec![];
+    let first = mesh.positions.len();
     for (k, t) in corners.into_iter().enumerate() {
         let v = mesh.indices[k] as usize;
         if given[v] {
@@ -123,27 +126,21 @@ pub fn generate_tangents(mesh: &mut Mesh, given: &[bool]) -> Result<Vec<u32>, St
             Some(a) if a.w == t.w && a.truncate().dot(t.truncate()) > 0.9999 => {}
             Some(_) => {
                 let key = (v as u32, t.to_array().map(f32::to_bits));
-                let next = mesh.positions.len() as u32;
+                let next = (first + sources.len()) as u32;
                 let idx = *splits.entry(key).or_insert(next);
                 if idx == next {
-                    if mesh.positions.len() as u64 >= MAX_VERTICES {
+                    if next as u64 >= MAX_VERTICES {
                         return Err(format!("splitting seams exceeds {MAX_VERTICES} vertices"));
                     }
-                    mesh.positions.push(mesh.positions[v]);
-                    mesh.normals.push(n);
-                    mesh.uvs.push(mesh.uvs[v]);
-                    if !mesh.atlas_uvs.is_empty() {
-                        mesh.atlas_uvs.push(mesh.atlas_uvs[v]);
-                    }
-                    if !mesh.fur_mask.is_empty() {
-                        mesh.fur_mask.push(mesh.fur_mask[v]);
-                    }
-                    mesh.tangents.push(t);
                     sources.push(v as u32);
+                    copied.push(t);
                 }
                 mesh.indices[k] = idx;
             }
         }
     }
+    // A copy keeps everything of the vertex it copies but its tangent.
+    mesh.extend_copies(&sources);
+    mesh.tangents[first..].copy_from_slice(&copied);
     Ok(sources)
 }

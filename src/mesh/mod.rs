@@ -347,6 +347,23 @@ impl Mesh {
         }
     }
 
+    /// Appends a copy of each vertex `source[i]`, every per-vertex attribute as [`Mesh::gather`]
+    /// picks them; the triangles are left as they are.
+    pub fn extend_copies(&mut self, source: &[u32]) {
+        let copies = self.gather(source);
+        fn append<T>(to: &mut Vec<T>, from: Vec<T>) {
+            if !to.is_empty() {
+                to.extend(from);
+            }
+        }
+        append(&mut self.positions, copies.positions);
+        append(&mut self.normals, copies.normals);
+        append(&mut self.tangents, copies.tangents);
+        append(&mut self.uvs, copies.uvs);
+        append(&mut self.atlas_uvs, copies.atlas_uvs);
+        append(&mut self.fur_mask, copies.fur_mask);
+    }
+
     /// The length of the diagonal of the positions' axis-aligned bounding box (0 when empty).
     pub fn bounding_diagonal(&self) -> f64 {
         let Some(first) = self.positions.first() else {
