@@ -26,6 +26,18 @@ const SHADERS: &[Variant] = &[
         &[("OUT_FORMAT", "rgba16f")],
     ),
     ("lit", "lit.comp", &[]),
+    // The prefiltered shells' relighting: (W, T_a, T_b, W_spec) into an rgba16f lit array.
+    ("lit_prefiltered", "lit.comp", &[("PREFILTER", "1")]),
+    (
+        "transfer_filter_rgba32f",
+        "transfer_filter.comp",
+        &[("OUT_FORMAT", "rgba32f")],
+    ),
+    (
+        "transfer_filter_rgba16f",
+        "transfer_filter.comp",
+        &[("OUT_FORMAT", "rgba16f")],
+    ),
     ("shell_vert", "shell.vert", &[]),
     ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),
     ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),

@@ -66,6 +66,9 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             // No fins: the host sees the patch from above.
             fin_slices: None,
             shell_bands: None,
+            // Footprint-true filtering at any distance (docs/filtering.md).
+            filter: furprt::render::Filter::Prefiltered,
+            transfer_format: image.format,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;

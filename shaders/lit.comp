@@ -10,6 +10,10 @@
 // weights, and the light is the same dot product against the cluster's projections
 // cluster_e (m.e, b_1.e, ...; the host writes them each frame), the id's slot counting 1.
 // With PER_SHELL (constant 4) each shell reads its own layers from the shell table.
+// With PREFILTER (a define: the array is then rgba16f; docs/filtering.md) b and a add, for the
+// prefiltered shells' mip chain, the light the drawn shell adds, W = light / 4pi * (T_b - T_a)
+// with (T_a, T_b) its transmittance pair (`trans_tex` level 0, at its density-array layer),
+// and likewise the highlight's, S * (T_b - T_a).
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
@@ -23,7 +27,12 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
+#ifdef PREFILTER
+layout(set = 0, binding = 2, rgba16f) uniform writeonly image2DArray lit_out;
+layout(set = 0, binding = 6) uniform sampler2DArray trans_tex;
+#else
 layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
+#endif
 
 layout(constant_id = 0) const uint LAYERS = 1u; // ceil(K/4) transfer layers per shell
 layout(constant_id = 3) const bool COMPRESSED = false;
@@ -31,6 +40,7 @@ layout(constant_id = 4) const bool PER_SHELL = false; // the shell table (transf
 layout(std430, set = 0, binding = 4) readonly buffer Clusters { vec4 cluster_e[]; };
 layout(push_constant) uniform LitPush {
     uint lod_group;   // shells per drawn shell (1: every shell)
+    uint lod_offset;  // the density-array layer of the level's first combined opacity
 } lp;
 
 void main() {
@@ -39,7 +49,8 @@ void main() {
     if (id.x >= dims.x || id.y >= dims.y || id.z * lp.lod_group >= dims.z) {
         return;
     }
-    uvec3 v = uvec3(id.xy, lod_shell(id.z, lp.lod_group, 0u, dims.z).light_shell);
+    LodShell ls = lod_shell(id.z, lp.lod_group, lp.lod_offset, dims.z);
+    uvec3 v = uvec3(id.xy, ls.light_shell);
     ivec2 p = ivec2(v.xy);
     float light = 0.0;
     float shadowed = 0.0;
@@ -70,5 +81,12 @@ void main() {
     }
     float g = SPECULAR ? clamp(shadowed * INV_4PI, -F16_MAX, F16_MAX)
                        : texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
-    imageStore(lit_out, ivec3(p, int(v.z)), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), g, 0.0, 0.0));
+    vec4 texel = vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), g, 0.0, 0.0);
+#ifdef PREFILTER
+    vec2 t = texelFetch(trans_tex, ivec3(p, int(ls.alpha_layer)), 0).rg;
+    float absorbed = max(t.y - t.x, 0.0);
+    texel.b = clamp(light * INV_4PI * absorbed, -F16_MAX, F16_MAX);
+    texel.a = SPECULAR ? clamp(shadowed * INV_4PI * absorbed, -F16_MAX, F16_MAX) : 0.0;
+#endif
+    imageStore(lit_out, ivec3(p, int(v.z)), texel);
 }

@@ -876,19 +876,16 @@ fn render_small(
     let scene = dir.join(format!("{name}.toml"));
     std::fs::write(&scene, format!("{SMALL}{extra}")).unwrap();
     let exr = dir.join(format!("{name}.exr"));
-    let args = [
+    // `mode` may carry more flags after the mode's name.
+    let mut args = vec![
         "render",
         scene.to_str().unwrap(),
         "-o",
         exr.to_str().unwrap(),
         "--mode",
-        mode,
-        "--width",
-        "48",
-        "--height",
-        "40",
-        "--validate",
     ];
+    args.extend(mode.split_whitespace());
+    args.extend(["--width", "48", "--height", "40", "--validate"]);
     (furprt_env(&args, &dir.join("cache")), exr)
 }
 
@@ -935,16 +932,23 @@ fn render_draws_the_compressed_transfer() {
     assert!(rel(&s, &p) > 0.0 && rel(&s, &p) < 0.1, "{}", rel(&s, &p));
     assert!(rel(&l, &p) < 2e-3, "{}", rel(&l, &p));
     // Fragment mode lights the four texels it blends: the bilinear filter of the lit texels
-    // that texture mode samples, to f16 noise.
-    let (out, fragment) = render(cpca, "fragment", "fragment");
+    // that texture mode samples, to f16 noise. Unfiltered: cluster ids have no mips, so where
+    // the image is minified a prefiltered frame's light differs (docs/filtering.md).
+    let (out, fragment) = render(cpca, "fragment", "fragment --filter none");
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let f = image(&fragment);
-    println!("fragment against texture mode: {:.2e}", rel(&f, &s));
-    assert!(rel(&f, &s) < 5e-3, "{}", rel(&f, &s));
+    let (out, texture) = render(cpca, "texture-none", "texture --filter none");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (f, t) = (image(&fragment), image(&texture));
+    println!("fragment against texture mode: {:.2e}", rel(&f, &t));
+    assert!(rel(&f, &t) < 5e-3, "{}", rel(&f, &t));
     // More weights than the bands' coefficients: one line naming the field and the range.
     let (out, _) = render(
         "[compress]\nmethod = \"cpca\"\nweights = 10\n",

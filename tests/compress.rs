@@ -108,9 +108,13 @@ fn the_gpu_relights_the_compressed_transfer_as_the_cpu_reconstructs_it() {
     sv.fur_colour = [1.0; 3];
     let size = [40, 32];
     let shoot = |compressed: Option<&furprt::compress::Compressed>, storage, level, mode| {
+        // Unfiltered: cluster ids have no mips, so a minified fragment-mode frame of the
+        // compressed form is lit from level 0 while the reconstruction's would be prefiltered
+        // (docs/filtering.md); this compares the relighting alone.
         let options = OffscreenOptions {
             lod_levels: lod::MAX_LEVELS,
             compressed,
+            filter: furprt::render::Filter::None,
             ..Default::default()
         };
         let transfer = if compressed.is_some() { &t } else { &r };

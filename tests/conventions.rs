@@ -427,6 +427,8 @@ fn an_unsupported_target_is_refused_before_anything_is_allocated() {
                 compressed: None,
                 fin_slices: None,
                 shell_bands: None,
+                filter: furprt::render::Filter::Prefiltered,
+                transfer_format: vk::Format::R32G32B32A32_SFLOAT,
             };
             let refused = furprt::render::ShellRenderer::new(ctx, &desc);
             assert!(refused.is_err());

@@ -31,6 +31,7 @@ fn borrowed(ctx: &Context) -> HostDesc {
         allocator: None,
         debug_utils: true,
         enabled_features: furprt::gpu::required_device_features(),
+        sampler_anisotropy: ctx.sampler_anisotropy.is_some(),
         enabled_extensions: vec![],
         // The host's cache is the context's own: furprt uses it and does not destroy it.
         pipeline_cache: ctx.pipeline_cache(),

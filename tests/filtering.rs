@@ -1,11 +1,12 @@
-//! How far a frame of the patch is from its footprint's average, at 0.5 to 8 texels per pixel
-//! (docs/filtering.md): top-down, near-orthographic frames in texture and fragment mode against
-//! a CPU compositing of the volume written here (f64), each pixel the mean of 8×8 rays through
-//! it, each ray compositing every shell's bilinearly sampled opacity and light innermost first,
-//! as the shells blend. Where a pixel covers under a texel the frame is the reference to f16
-//! noise, which checks this test's own geometry; where it covers several, each pixel samples one
-//! point of its footprint and the frame is noise around it. This is the measurement the
-//! prefiltered shells are to bring within 3 %; today's unfiltered frame must show the noise.
+//! How far a frame of the patch is from its footprint's average (docs/filtering.md):
+//! near-orthographic frames in texture and fragment mode, under each filter, against a CPU
+//! compositing of the volume written here (f64). Each pixel is the mean of at least 8 × 8 rays
+//! through it, and 4 × 4 a texel, each ray (unprojected through the frame's own matrices)
+//! compositing every shell where it crosses the shell's plane, opacity and light sampled
+//! bilinearly, innermost first, as the shells blend. Top-down at 0.5 to 8 texels per pixel the
+//! prefiltered shells must be within 1.5 % bias and 3 % mean abs. difference, `none` shows the
+//! noise and `mip` the overstated cover; at 30°, 60° and 80° from the normal the residual is
+//! measured; and over an orbit the frame-to-frame change is held to the truth's own.
 
 mod common;
 
@@ -13,9 +14,10 @@ use std::f64::consts::PI;
 
 use common::with_gpu;
 use furprt::fur::DensityVolume;
-use furprt::render::{Mode, Offscreen, SceneView};
+use furprt::render::{Filter, Mode, Offscreen, OffscreenOptions, SceneView, Surface};
 use furprt::scene::{Scene, Storage};
 use furprt::transfer::Transfer;
+use glam::DVec3;
 
 const SIZE: u32 = 64;
 const SUB: usize = 8;
@@ -54,51 +56,112 @@ fn bilinear(vol: &DensityVolume, layer: &[f64], u: f64, v: f64) -> f64 {
     top * (1.0 - fy) + bottom * fy
 }
 
-/// The reference image: each pixel the mean of `SUB`² vertical rays through it, each the shells
-/// blended innermost first over the skin. The view is `view` world units high, centred on the
-/// origin, x to the right and y up (the camera of `top_down`).
-fn reference(vol: &DensityVolume, light: &[f64], view: f64) -> Vec<f64> {
-    let plane = vol.width * vol.height;
-    let alpha: Vec<Vec<f64>> = (0..vol.shells)
-        .map(|s| (0..plane).map(|t| vol.data[s * plane + t] as f64).collect())
-        .collect();
-    let shown: Vec<Vec<f64>> = (0..vol.shells)
-        .map(|s| {
-            (0..plane)
-                .map(|t| light[s * plane + t] / (4.0 * PI))
-                .collect()
-        })
-        .collect();
-    let tile = vol.texel_size * vol.width as f64;
-    let px = view / SIZE as f64;
-    let mut out = vec![0.0; (SIZE * SIZE) as usize];
-    for j in 0..SIZE as usize {
-        for i in 0..SIZE as usize {
-            let mut sum = 0.0;
-            for sj in 0..SUB {
-                for si in 0..SUB {
-                    let x = (i as f64 + (si as f64 + 0.5) / SUB as f64) * px - 0.5 * view;
-                    let y = 0.5 * view - (j as f64 + (sj as f64 + 0.5) / SUB as f64) * px;
-                    let (u, v) = (x / tile, y / tile);
-                    let mut c = 0.0;
-                    for s in 0..vol.shells {
-                        let a = bilinear(vol, &alpha[s], u, v);
-                        c = c * (1.0 - a) + a * bilinear(vol, &shown[s], u, v).max(0.0);
-                    }
-                    sum += c;
-                }
-            }
-            out[j * SIZE as usize + i] = sum / (SUB * SUB) as f64;
-        }
-    }
-    out
+/// The volume as the reference composites it: per shell its opacity and the colour it shows.
+struct Truth {
+    vol: DensityVolume,
+    alpha: Vec<Vec<f64>>,
+    shown: Vec<Vec<f64>>,
 }
 
-/// The scene seen from straight above, `view` world units high (as tests/lod.rs's `top_down`).
-fn top_down(mut s: Scene, view: f64, repeat: f64) -> Scene {
-    let distance = 1e6;
-    s.render.repeat = repeat;
-    s.camera.position = [0.0, -1e-6 * distance, distance];
+impl Truth {
+    fn new(vol: DensityVolume, light: &[f64]) -> Truth {
+        let plane = vol.width * vol.height;
+        let layer = |f: &dyn Fn(usize) -> f64| -> Vec<Vec<f64>> {
+            (0..vol.shells)
+                .map(|s| (0..plane).map(|t| f(s * plane + t)).collect())
+                .collect()
+        };
+        let alpha = layer(&|v| vol.data[v] as f64);
+        let shown = layer(&|v| (light[v] / (4.0 * PI)).max(0.0));
+        Truth { vol, alpha, shown }
+    }
+
+    /// The reference image of `frame`: each pixel the mean of its rays (at least `SUB` a side
+    /// and 4 a texel, from the footprint's extent on the skin), each ray the shells blended
+    /// innermost first over black skin where it crosses their planes.
+    fn reference(&self, cam: &furprt::scene::CameraDesc) -> Vec<f64> {
+        let vol = &self.vol;
+        // The camera's rays in f64 (`Camera::view`: look-at with z up; `Camera::proj`: the
+        // vertical field of view, Vulkan's y down): the f32 matrices, inverted, would tilt
+        // them at this distance.
+        let (eye, target) = (DVec3::from(cam.position), DVec3::from(cam.target));
+        let f = (target - eye).normalize();
+        let r = f.cross(DVec3::Z).normalize();
+        let u = r.cross(f);
+        let t = (0.5 * cam.fov_deg.to_radians()).tan();
+        let ray = |x: f64, y: f64| {
+            let ndc = |px: f64| 2.0 * px / SIZE as f64 - 1.0;
+            (eye, f + r * (ndc(x) * t) - u * (ndc(y) * t))
+        };
+        let on_skin = |x: f64, y: f64| {
+            let (a, d) = ray(x, y);
+            a - d * (a.z / d.z)
+        };
+        let c = 0.5 * SIZE as f64;
+        let texels = |p: DVec3| p.length() / vol.texel_size;
+        let centre = on_skin(c, c);
+        let sub = |d: DVec3| SUB.max((4.0 * texels(d)).ceil() as usize);
+        let (sx, sy) = (
+            sub(on_skin(c + 1.0, c) - centre),
+            sub(on_skin(c, c + 1.0) - centre),
+        );
+        let (tw, th) = (
+            vol.texel_size * vol.width as f64,
+            vol.texel_size * vol.height as f64,
+        );
+        let heights: Vec<f64> = (0..vol.shells)
+            .map(|s| (s as f64 + 0.5) * vol.shell_spacing)
+            .collect();
+        let mut out = vec![0.0; (SIZE * SIZE) as usize];
+        for j in 0..SIZE as usize {
+            for i in 0..SIZE as usize {
+                let mut sum = 0.0;
+                for b in 0..sy {
+                    for a in 0..sx {
+                        let x = i as f64 + (a as f64 + 0.5) / sx as f64;
+                        let y = j as f64 + (b as f64 + 0.5) / sy as f64;
+                        let (o, d) = ray(x, y);
+                        let mut col = 0.0;
+                        for (s, z) in heights.iter().enumerate() {
+                            let p = o + d * ((z - o.z) / d.z);
+                            let (u, v) = (p.x / tw, p.y / th);
+                            let al = bilinear(vol, &self.alpha[s], u, v);
+                            col = col * (1.0 - al) + al * bilinear(vol, &self.shown[s], u, v);
+                        }
+                        sum += col;
+                    }
+                }
+                out[j * SIZE as usize + i] = sum / (sx * sy) as f64;
+            }
+        }
+        out
+    }
+}
+
+/// The scene seen from `tilt` degrees off the normal (the camera toward −y at azimuth 0,
+/// turned `azimuth` degrees about the normal), 20 views away, `texels_per_pixel` across the
+/// image; the patch reaches past the view.
+fn camera(
+    mut s: Scene,
+    vol: &DensityVolume,
+    texels_per_pixel: f64,
+    [tilt, azimuth]: [f64; 2],
+) -> Scene {
+    let view = texels_per_pixel * SIZE as f64 * vol.texel_size;
+    // Far enough to be near-orthographic (the reference traces the same perspective), near
+    // enough for the D32F depth test to keep the lowest shell above the skin.
+    let distance = 20.0 * view;
+    let tile = vol.texel_size * vol.width as f64;
+    let (t, a) = (tilt.to_radians(), azimuth.to_radians());
+    // Straight down, a hair off (the camera's up is +z).
+    let sin_t = t.sin().max(1e-12);
+    let along = view / t.cos() + 2.0 * vol.shell_spacing * vol.shells as f64 * t.tan();
+    s.render.repeat = (along / tile).ceil() + 2.0;
+    s.camera.position = [
+        distance * sin_t * a.sin(),
+        -distance * sin_t * a.cos(),
+        distance * t.cos(),
+    ];
     s.camera.target = [0.0, 0.0, 0.0];
     s.camera.fov_deg = 2.0 * (0.5 * view / distance).atan().to_degrees();
     s
@@ -117,58 +180,234 @@ fn compare(frame: &[f32], reference: &[f64]) -> (f64, f64) {
     (bias / n / mean, abs / n / mean)
 }
 
-#[test]
-fn unfiltered_frames_match_the_footprint_when_magnified_and_are_noise_when_minified() {
+/// The volume, its transfer (light per voxel from `colour`) and the reference's view of it.
+fn setup() -> (Scene, Truth, Transfer) {
     let base = scene();
     let vol = DensityVolume::from_scene(&base);
     let light: Vec<f64> = (0..vol.voxels())
         .map(|v| 4.0 * PI * colour(&vol, v))
         .collect();
     let t = Transfer::from_light(&vol, light.clone());
-    let e = [1.0];
-    let tile = vol.texel_size * vol.width as f64;
-    let mut rows = vec![];
+    (base, Truth::new(vol, &light), t)
+}
+
+/// One scene's reference, and per (filter, mode) its frame (RGBA).
+type Shot = (Vec<f64>, Vec<(Filter, Mode, Vec<f32>)>);
+
+/// Each frame of `scenes` rendered under every filter of `filters` in `modes`, with its
+/// reference: per scene, the reference and per (filter, mode) the frame's red channel.
+fn frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot> {
+    let (_, truth, t) = setup();
+    let vol = &truth.vol;
+    let mut out = vec![];
     with_gpu(|ctx| {
-        let modes = [Mode::Texture, Mode::Fragment];
-        for texels_per_pixel in [0.5, 2.0, 4.0, 8.0] {
-            let view = texels_per_pixel * SIZE as f64 * vol.texel_size;
-            // The patch reaches past the view.
-            let repeat = (view / tile).ceil() + 2.0;
-            let s = top_down(base.clone(), view, repeat);
-            let sv = SceneView::from_scene(&s);
-            let want = reference(&vol, &light, view);
-            let mut off = Offscreen::new(ctx, &vol, &t, Storage::F32, SIZE, SIZE, &modes).unwrap();
-            for mode in modes {
-                let f = sv.frame(&e, mode, SIZE, SIZE);
-                let frame = off.render(ctx, &f, true).unwrap().1.unwrap();
-                let (bias, abs) = compare(&frame.rgba, &want);
-                rows.push((texels_per_pixel, mode, bias, abs));
+        let mut offs: Vec<(Filter, Offscreen)> = filters
+            .iter()
+            .map(|&filter| {
+                let options = OffscreenOptions {
+                    filter,
+                    ..Default::default()
+                };
+                let size = [SIZE, SIZE];
+                let off = Offscreen::new_surface(
+                    ctx,
+                    vol,
+                    &t,
+                    Storage::F32,
+                    size,
+                    modes,
+                    Surface::Patch,
+                    options,
+                );
+                (filter, off.unwrap())
+            })
+            .collect();
+        for s in scenes {
+            let sv = SceneView::from_scene(s);
+            let want = truth.reference(&s.camera);
+            let mut got = vec![];
+            for (filter, off) in &mut offs {
+                for &mode in modes {
+                    let f = sv.frame(&[1.0], mode, SIZE, SIZE);
+                    let frame = off.render(ctx, &f, true).unwrap().1.unwrap();
+                    got.push((*filter, mode, frame.rgba));
+                }
             }
+            out.push((want, got));
+        }
+        for (_, mut off) in offs {
             off.destroy(ctx).unwrap();
         }
     });
-    println!(
-        "texels per pixel | mode | mean bias | mean abs. difference (of the reference's mean)"
-    );
-    for (k, mode, bias, abs) in &rows {
-        println!(
-            "{k} | {mode:?} | {:+.2} % | {:.2} %",
-            100.0 * bias,
-            100.0 * abs
-        );
-    }
-    for (k, mode, bias, abs) in rows {
-        if k < 1.0 {
-            // The geometry and the compositing are the GPU's: f16 noise only.
-            assert!(
-                bias.abs() < 0.015 && abs < 0.03,
-                "{k} {mode:?}: {bias} {abs}"
+    out
+}
+
+/// Top-down frames of the patch against the supersampled compositing: `prefiltered` within
+/// 1.5 % bias and 3 % mean abs. difference at every scale; `none` shows the noise and `mip`
+/// the overstated cover (so the test can fail); magnified, every filter is the reference.
+#[test]
+fn prefiltered_frames_are_the_footprints_mean_at_every_scale() {
+    let (base, truth, _) = setup();
+    let scales = [0.5, 2.0, 4.0, 8.0];
+    let scenes: Vec<Scene> = scales
+        .iter()
+        .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
+        .collect();
+    let modes = [Mode::Texture, Mode::Fragment];
+    let results = frames(&Filter::ALL, &modes, &scenes);
+    println!("texels per pixel | filter | mode | mean bias | mean abs. difference (of the reference's mean)");
+    let mut failed = vec![];
+    for (k, (want, got)) in scales.iter().zip(&results) {
+        for (filter, mode, frame) in got {
+            let (bias, abs) = compare(frame, want);
+            println!(
+                "{k} | {filter:?} | {mode:?} | {:+.2} % | {:.2} %",
+                100.0 * bias,
+                100.0 * abs
             );
-        } else if k >= 4.0 {
-            // One sample per pixel of a footprint of 16 texels or more.
-            assert!(abs > 0.08, "{k} {mode:?}: unfiltered, yet within {abs}");
+            let ok = match filter {
+                // Magnified: the geometry and the compositing are the GPU's; f16 noise only.
+                _ if *k < 1.0 => bias.abs() < 0.015 && abs < 0.03,
+                Filter::Prefiltered => bias.abs() < 0.015 && abs < 0.03,
+                // One sample per pixel of a footprint of 16 texels or more.
+                Filter::None if *k >= 4.0 => abs > 0.08,
+                // White fur over black skin: plain mips overstate the cover, too bright.
+                Filter::Mip if *k >= 4.0 => bias > 0.05,
+                _ => true,
+            };
+            if !ok {
+                failed.push(format!(
+                    "{k} texels per pixel, {filter:?}, {mode:?}: bias {bias:+.4}, abs {abs:.4}"
+                ));
+            }
         }
     }
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// At a texel per pixel and below the prefiltered frame is the unfiltered one (its level-0
+/// look, `shell.frag`), within the golden tolerance (`common::golden`) on 8-bit channels.
+#[test]
+fn at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() {
+    let (base, truth, _) = setup();
+    let scales = [0.5, 0.75, 1.0];
+    let scenes: Vec<Scene> = scales
+        .iter()
+        .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
+        .collect();
+    let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
+    let results = frames(&[Filter::None, Filter::Prefiltered], &modes, &scenes);
+    let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;
+    for (k, (_, got)) in scales.iter().zip(&results) {
+        for mode in modes {
+            let of = |f: Filter| &got.iter().find(|g| g.0 == f && g.1 == mode).unwrap().2;
+            let (a, b) = (of(Filter::None), of(Filter::Prefiltered));
+            let diffs: Vec<i32> = a
+                .chunks_exact(4)
+                .zip(b.chunks_exact(4))
+                .flat_map(|(p, q)| (0..3).map(move |c| (byte(p[c]) - byte(q[c])).abs()))
+                .collect();
+            let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+            let over = diffs.iter().filter(|d| **d > 8).count() as f64 / diffs.len() as f64;
+            println!("{k} texels per pixel, {mode:?}: mean {mean:.3} of 255, {:.3} % over 8", 100.0 * over);
+            assert!(common::golden::within_tolerance(mean, over), "{k} {mode:?}: {mean} {over}");
+        }
+    }
+}
+
+/// At 30°, 60° and 80° from the normal each shell's footprint slides by its height times
+/// tan θ, so the prefiltered column is no longer exact: the residual, measured at 2 and 4
+/// texels per pixel across the image (the footprint stretches by 1 / cos θ along the tilt).
+/// Past a slide of one footprint the shells' alpha leans toward their own filtered opacity
+/// (`shell.frag`'s decorrelation). The prefiltered frame must stay as close to the truth as
+/// the unfiltered one or closer, and its bias within 1.5 %.
+#[test]
+fn oblique_views_keep_the_prefiltered_shells_closest() {
+    let (base, truth, _) = setup();
+    let cases: Vec<(f64, f64)> = [30.0, 60.0, 80.0]
+        .iter()
+        .flat_map(|&a| [(a, 2.0), (a, 4.0)])
+        .collect();
+    let scenes: Vec<Scene> = cases
+        .iter()
+        .map(|&(a, k)| camera(base.clone(), &truth.vol, k, [a, 0.0]))
+        .collect();
+    let modes = [Mode::Texture, Mode::Fragment];
+    let results = frames(&Filter::ALL, &modes, &scenes);
+    println!("angle | texels per pixel | filter | mode | mean bias | mean abs. difference");
+    for ((angle, k), (want, got)) in cases.iter().zip(&results) {
+        let mut by = std::collections::HashMap::new();
+        for (filter, mode, frame) in got {
+            let (bias, abs) = compare(frame, want);
+            println!(
+                "{angle}° | {k} | {filter:?} | {mode:?} | {:+.2} % | {:.2} %",
+                100.0 * bias,
+                100.0 * abs
+            );
+            by.insert((*filter, *mode), (bias, abs));
+        }
+        for mode in modes {
+            let (pre, none) = (by[&(Filter::Prefiltered, mode)], by[&(Filter::None, mode)]);
+            let at = format!("{angle}° at {k}, {mode:?}: prefiltered {pre:?}, none {none:?}");
+            assert!(pre.1 <= none.1 && pre.0.abs() < 0.015, "{at}");
+        }
+    }
+}
+
+/// An orbit of 16 frames at 4 texels per pixel, 20° off the normal: the mean change of a
+/// pixel from frame to frame, against the reference's own. Prefiltered, within 1.5 × the
+/// truth's; unfiltered, the shimmer, well over it.
+#[test]
+fn an_orbit_changes_the_prefiltered_frame_as_little_as_the_truth() {
+    let (base, truth, _) = setup();
+    let scenes: Vec<Scene> = (0..16)
+        .map(|i| camera(base.clone(), &truth.vol, 4.0, [20.0, 1.5 * i as f64]))
+        .collect();
+    let modes = [Mode::Texture];
+    let filters = [Filter::None, Filter::Prefiltered];
+    let results = frames(&filters, &modes, &scenes);
+    let mean = results[0].0.iter().sum::<f64>() / results[0].0.len() as f64;
+    let change = |a: &dyn Fn(usize) -> f64, b: &dyn Fn(usize) -> f64| {
+        (0..(SIZE * SIZE) as usize)
+            .map(|p| (a(p) - b(p)).abs())
+            .sum::<f64>()
+            / (SIZE * SIZE) as f64
+            / mean
+    };
+    let pairs = results.len() - 1;
+    let truth_change: f64 = results
+        .windows(2)
+        .map(|w| change(&|p| w[1].0[p], &|p| w[0].0[p]))
+        .sum::<f64>()
+        / pairs as f64;
+    let of = |filter: Filter| {
+        results
+            .windows(2)
+            .map(|w| {
+                let pick = |r: &Shot| r.1.iter().find(|g| g.0 == filter).unwrap().2.clone();
+                let (a, b) = (pick(&w[1]), pick(&w[0]));
+                change(&|p| a[4 * p] as f64, &|p| b[4 * p] as f64)
+            })
+            .sum::<f64>()
+            / pairs as f64
+    };
+    let (none, pre) = (of(Filter::None), of(Filter::Prefiltered));
+    println!(
+        "mean change a frame (of the mean): truth {:.2} %, none {:.2} % ({:.2}×), prefiltered {:.2} % ({:.2}×)",
+        100.0 * truth_change,
+        100.0 * none,
+        none / truth_change,
+        100.0 * pre,
+        pre / truth_change
+    );
+    assert!(
+        pre <= 1.5 * truth_change,
+        "prefiltered {pre} against {truth_change}"
+    );
+    assert!(
+        none > 1.5 * truth_change,
+        "unfiltered {none}, yet as steady as {truth_change}"
+    );
 }
 
 /// The same volume on the CPU, a pixel on each texel of a mip level (footprints of 2^k × 2^k

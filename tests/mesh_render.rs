@@ -372,7 +372,17 @@ fn the_plane_mesh_draws_the_patch() {
         };
         let modes = [Mode::Fragment, Mode::Texture, Mode::Floor];
         let (patch, mesh) = with_gpu(|ctx| {
-            let mut off = Offscreen::new(ctx, &vol, &t, scene.bake.storage, W, H, &modes).unwrap();
+            // Unfiltered, as meshes draw for now (docs/filtering.md).
+            let options = furprt::render::OffscreenOptions {
+                filter: furprt::render::Filter::None,
+                ..Default::default()
+            };
+            let size = [W, H];
+            let surface = furprt::render::Surface::Patch;
+            let storage = scene.bake.storage;
+            let mut off =
+                Offscreen::new_surface(ctx, &vol, &t, storage, size, &modes, surface, options)
+                    .unwrap();
             let patch: Vec<Frame> = modes
                 .iter()
                 .map(|m| {

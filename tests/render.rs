@@ -368,6 +368,8 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 compressed: None,
                 fin_slices: None,
                 shell_bands: None,
+                filter: furprt::render::Filter::Prefiltered,
+                transfer_format: transfer.format,
             },
         )
         .unwrap();

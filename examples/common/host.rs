@@ -252,6 +252,7 @@ impl Host {
                 allocator: Some(self.allocator.clone()),
                 debug_utils: true,
                 enabled_features: furprt::gpu::required_device_features(),
+                sampler_anisotropy: false,
                 enabled_extensions: vec![],
                 pipeline_cache: vk::PipelineCache::null(),
             })

@@ -6,8 +6,10 @@
 use std::time::Instant;
 
 mod character;
+pub mod filter;
 
 pub use character::{character_frames, CharacterBench};
+pub use filter::{filter_frames, FilterView};
 
 use crate::accuracy::median;
 use crate::bake::{gpu::bake_gpu, BakeDesc};

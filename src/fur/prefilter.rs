@@ -32,13 +32,32 @@ impl Level {
     }
 }
 
-/// A mip chain of a tiling shell array: level 0 as given, each next level half the size
-/// (rounding up) and each texel the mean of the 2×2 texels below it, wrapping at the tile's
-/// edge (so for power-of-two sizes level `k`'s texel is the mean of a `2^k × 2^k` block), down
-/// to 1×1.
+/// A mip chain of a shell array as Vulkan sizes it: level 0 as given, each next level
+/// `max(1, size / 2)` (rounding down) and each texel the area-weighted mean of the texels of
+/// the level below that its square covers, down to 1×1. For even sizes that is the mean of
+/// the 2×2 block below (so for power-of-two sizes level `k`'s texel is the mean of a
+/// `2^k × 2^k` block); an odd row's texels are shared between two texels above by area.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MipChain {
     pub levels: Vec<Level>,
+}
+
+/// Per texel of a row of `to` texels over one of `from`: the texels below it and their
+/// weights (the fractions of its span each covers, summing to 1).
+fn spans(from: usize, to: usize) -> Vec<Vec<(usize, f64)>> {
+    let r = from as f64 / to as f64;
+    (0..to)
+        .map(|x| {
+            let (a, b) = (x as f64 * r, (x + 1) as f64 * r);
+            (a.floor() as usize..(b.ceil() as usize).min(from))
+                .map(|i| {
+                    let cover = (b.min(i as f64 + 1.0) - a.max(i as f64)) / r;
+                    (i, cover)
+                })
+                .filter(|(_, c)| *c > 0.0)
+                .collect()
+        })
+        .collect()
 }
 
 impl MipChain {
@@ -51,19 +70,19 @@ impl MipChain {
             data,
         }];
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-            let (w, h) = (last.width.div_ceil(2), last.height.div_ceil(2));
+            let (w, h) = ((last.width / 2).max(1), (last.height / 2).max(1));
+            let (sx, sy) = (spans(last.width, w), spans(last.height, h));
             let mut data = Vec::with_capacity(w * h * layers);
             for s in 0..layers {
-                for y in 0..h {
-                    for x in 0..w {
-                        let xs = [(2 * x) % last.width, (2 * x + 1) % last.width];
-                        let ys = [(2 * y) % last.height, (2 * y + 1) % last.height];
-                        let sum: f64 = ys
-                            .iter()
-                            .flat_map(|&j| xs.iter().map(move |&i| (i, j)))
-                            .map(|(i, j)| last.at(s, i, j))
-                            .sum();
-                        data.push(0.25 * sum);
+                for ys in &sy {
+                    for xs in &sx {
+                        let mut sum = 0.0;
+                        for &(j, wy) in ys {
+                            for &(i, wx) in xs {
+                                sum += wx * wy * last.at(s, i, j);
+                            }
+                        }
+                        data.push(sum);
                     }
                 }
             }
@@ -75,6 +94,12 @@ impl MipChain {
             });
         }
         MipChain { levels }
+    }
+
+    /// Every level's values one after another (each layer-major, then rows): the layout of
+    /// an upload of the whole chain (`gpu::memory::record_levels_to_image`).
+    pub fn flat(&self) -> impl Iterator<Item = f64> + '_ {
+        self.levels.iter().flat_map(|l| l.data.iter().copied())
     }
 }
 
@@ -88,6 +113,68 @@ pub fn transmittance(opacity: &[f64], plane: usize, shells: usize) -> Vec<f64> {
         }
     }
     t
+}
+
+/// The cumulative transmittance of the volume as the shells show it magnified, each texel's
+/// mean over its square: the opacity of each of `shells` layers of `width × height` texels
+/// (innermost first) sampled bilinearly (texel centres at half-integers, wrapping: the GPU's
+/// sampler), `T_s(p) = Π_{k ≥ s} (1 − α_k(p))` composed at `n × n` points of each texel and
+/// averaged: `shells + 1` layers, the last 1. The level 0 of the prefiltered mip chains, so a
+/// minified frame keeps the magnified frame's mean cover; the plain texel values
+/// ([`transmittance`]) would be the mean of columns of constant texels, which the
+/// bilinear look, blending shells across texel edges, covers more than (docs/filtering.md).
+pub fn bilinear_transmittance(
+    opacity: &[f64],
+    [width, height, shells]: [usize; 3],
+    n: usize,
+) -> Vec<f64> {
+    let plane = width * height;
+    assert_eq!(opacity.len(), plane * shells, "one opacity per texel");
+    // Per sub-point offset f in a texel: the two texels it blends (as offsets -1, 0 or 0, 1
+    // from the texel) and the weight of the second.
+    let taps: Vec<(isize, f64)> = (0..n)
+        .map(|i| {
+            let f = (i as f64 + 0.5) / n as f64 - 0.5;
+            let lo = f.floor();
+            (lo as isize, f - lo)
+        })
+        .collect();
+    let wrap = |v: isize, size: usize| v.rem_euclid(size as isize) as usize;
+    let mut out = vec![0.0; plane * (shells + 1)];
+    let inv = 1.0 / (n * n) as f64;
+    for y in 0..height {
+        for x in 0..width {
+            for &(oy, fy) in &taps {
+                let (y0, y1) = (
+                    wrap(y as isize + oy, height),
+                    wrap(y as isize + oy + 1, height),
+                );
+                for &(ox, fx) in &taps {
+                    let (x0, x1) = (
+                        wrap(x as isize + ox, width),
+                        wrap(x as isize + ox + 1, width),
+                    );
+                    let weights = [
+                        (y0 * width + x0, (1.0 - fx) * (1.0 - fy)),
+                        (y0 * width + x1, fx * (1.0 - fy)),
+                        (y1 * width + x0, (1.0 - fx) * fy),
+                        (y1 * width + x1, fx * fy),
+                    ];
+                    let mut t = 1.0;
+                    out[shells * plane + y * width + x] += inv;
+                    for s in (0..shells).rev() {
+                        let a: f64 = weights
+                            .iter()
+                            .map(|(i, w)| w * opacity[s * plane + i])
+                            .sum();
+                        t *= 1.0 - a;
+                        out[s * plane + y * width + x] += t * inv;
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The light each shell adds to the column, `W_s = L_s α_s T_{s+1}`, for `light` per voxel
@@ -218,6 +305,52 @@ mod tests {
         assert!((pre - mean_t0).abs() < 1e-15);
         // Half the texels bare: the mean transmittance is above a half; 0.75^10 is not.
         assert!(mean_t0 > 0.5 && plain < 0.06, "{mean_t0} {plain}");
+    }
+
+    /// Odd sizes: each level keeps the mean of the level below (area weights sum to 1 and
+    /// cover every texel equally), and a constant stays constant.
+    #[test]
+    fn odd_levels_share_texels_by_area_and_keep_the_mean() {
+        let (w, h) = (5, 3);
+        let v = values(w * h, 3);
+        let mean = v.iter().sum::<f64>() / (w * h) as f64;
+        let c = MipChain::new(w, h, 1, v);
+        let sizes: Vec<_> = c.levels.iter().map(|l| (l.width, l.height)).collect();
+        assert_eq!(sizes, [(5, 3), (2, 1), (1, 1)]);
+        for l in &c.levels {
+            let m = l.data.iter().sum::<f64>() / l.data.len() as f64;
+            assert!((m - mean).abs() < 1e-15, "{m} {mean}");
+        }
+        let flat = MipChain::new(w, h, 2, vec![0.25; 2 * w * h]);
+        assert!(flat.flat().all(|x| (x - 0.25).abs() < 1e-15));
+        assert_eq!(flat.flat().count(), 2 * (15 + 2 + 1));
+    }
+
+    /// On a volume constant across the tile the bilinear look is the texel's own column; and
+    /// where opacity varies the texel means lie between the columns and never rise with depth.
+    #[test]
+    fn the_bilinear_transmittance_is_the_columns_where_constant_and_monotone() {
+        let (w, h, shells) = (4, 4, 3);
+        let flat = vec![0.25; w * h * shells];
+        let t = bilinear_transmittance(&flat, [w, h, shells], 4);
+        let exact = transmittance(&flat, w * h, shells);
+        assert!(t.iter().zip(&exact).all(|(a, b)| (a - b).abs() < 1e-15));
+        let v = values(w * h * shells, 4);
+        let t = bilinear_transmittance(&v, [w, h, shells], 4);
+        for s in 0..shells {
+            for p in 0..w * h {
+                assert!(t[s * w * h + p] <= t[(s + 1) * w * h + p] + 1e-15);
+            }
+        }
+        // A hair in one texel: its bilinear spread covers more of the tile than the texel.
+        let mut one = vec![0.0; w * h * shells];
+        for s in 0..shells {
+            one[s * w * h + 5] = 0.9;
+        }
+        let mean = |t: &[f64]| t[..w * h].iter().sum::<f64>() / (w * h) as f64;
+        let columns = mean(&transmittance(&one, w * h, shells));
+        let bilinear = mean(&bilinear_transmittance(&one, [w, h, shells], 8));
+        assert!(bilinear < columns, "{bilinear} {columns}");
     }
 
     #[test]

@@ -150,6 +150,21 @@ pub fn image(raw: vk::Image, prev: Access, next: Access) -> vk::ImageMemoryBarri
     image_aspect(raw, prev, next, vk::ImageAspectFlags::COLOR)
 }
 
+/// [`image`](fn@image) over the colour levels `first .. first + count` only (a mip chain
+/// built level by level).
+pub fn image_levels(
+    raw: vk::Image,
+    prev: Access,
+    next: Access,
+    first: u32,
+    count: u32,
+) -> vk::ImageMemoryBarrier2<'static> {
+    let mut b = image(raw, prev, next);
+    b.subresource_range.base_mip_level = first;
+    b.subresource_range.level_count = count;
+    b
+}
+
 /// [`image`](fn@image) for a given aspect (depth images).
 pub fn image_aspect(
     raw: vk::Image,

@@ -97,6 +97,9 @@ pub struct HostDesc {
     pub enabled_features: vk::PhysicalDeviceVulkan13Features<'static>,
     /// The device extensions the host enabled, checked against [`required_device_extensions`].
     pub enabled_extensions: Vec<CString>,
+    /// The host enabled the core feature `samplerAnisotropy`: furprt's mip samplers then
+    /// filter anisotropically ([`Context::sampler_anisotropy`]).
+    pub sampler_anisotropy: bool,
     /// The host's pipeline cache, used for every pipeline furprt creates and never destroyed
     /// by it; null: none. It must be created without `EXTERNALLY_SYNCHRONIZED` (furprt's
     /// constructors may create two pipelines at once on two threads).
@@ -116,6 +119,10 @@ pub struct Context {
     pub driver_id: vk::DriverId,
     /// The driver's workarounds ([`Quirks`]).
     pub quirks: Quirks,
+    /// The anisotropy furprt's mip samplers use: the device's `maxSamplerAnisotropy` (at most
+    /// 16) where `samplerAnisotropy` is enabled and the driver filters correctly
+    /// ([`Quirks::no_anisotropy`]), else `None` (trilinear only).
+    pub sampler_anisotropy: Option<f32>,
     allocator: AllocatorSlot,
     /// Whether this context created (and so destroys) the instance and the device.
     owns_instance: bool,
@@ -328,6 +335,11 @@ impl Context {
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
         let mut f13 = required_device_features();
+        // Anisotropic filtering where the device offers it (docs/filtering.md).
+        // SAFETY: the physical device is the instance's.
+        let offered = unsafe { instance.get_physical_device_features(physical_device) };
+        let aniso = offered.sampler_anisotropy == vk::TRUE;
+        let core = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(aniso);
         let dev_exts: Vec<*const i8> = required_device_extensions()
             .iter()
             .map(|c| c.as_ptr())
@@ -335,6 +347,7 @@ impl Context {
         let dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&dev_exts)
+            .enabled_features(&core)
             .push_next(&mut f13);
         // SAFETY: `physical_device` is from this instance and supports every feature enabled.
         let device = unsafe { instance.create_device(physical_device, &dinfo, None) }
@@ -355,6 +368,7 @@ impl Context {
                 .iter()
                 .map(|c| CString::from(*c))
                 .collect(),
+            sampler_anisotropy: aniso,
             pipeline_cache: vk::PipelineCache::null(),
         };
         Context::assemble(
@@ -424,6 +438,7 @@ impl Context {
             queue_index,
             allocator,
             pipeline_cache: host_cache,
+            sampler_anisotropy,
             ..
         } = host;
         let fail = |e: Error, own: &Owned| {
@@ -517,6 +532,9 @@ impl Context {
             device_name,
             driver_id,
             quirks: Quirks::of(driver_id),
+            sampler_anisotropy: (sampler_anisotropy && !Quirks::of(driver_id).no_anisotropy)
+                .then_some(properties.limits.max_sampler_anisotropy.min(16.0))
+                .filter(|a| *a > 1.0),
             allocator,
             owns_instance: owned.instance_and_device,
             owns_device: owned.instance_and_device,

@@ -290,6 +290,57 @@ impl Context {
         })
     }
 
+    /// A view of level `level` alone of `image`, all its layers (what a storage image
+    /// descriptor needs of an image with a mip chain). The caller destroys it
+    /// ([`Context::destroy_view`]) before the image.
+    pub fn create_level_view(&self, image: &Image, level: u32) -> Result<vk::ImageView> {
+        let info = vk::ImageViewCreateInfo::default()
+            .image(image.raw)
+            .view_type(vk::ImageViewType::TYPE_2D_ARRAY)
+            .format(image.format)
+            .subresource_range(
+                vk::ImageSubresourceRange::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .base_mip_level(level)
+                    .level_count(1)
+                    .layer_count(image.layers),
+            );
+        // SAFETY: a valid create info for an image of this device.
+        let view = unsafe { self.device.create_image_view(&info, None) }
+            .map_err(Error::vk("vkCreateImageView"))?;
+        self.name(view, &format!("{} level {level}", image.name));
+        Ok(view)
+    }
+
+    /// Destroys a view made by [`Context::create_level_view`] (null: nothing).
+    pub fn destroy_view(&self, view: vk::ImageView) {
+        // SAFETY: created by this context; the caller's GPU work with it is done.
+        unsafe { self.device.destroy_image_view(view, None) };
+    }
+
+    /// Refuses `format` for a mip chain built on the GPU ([`record_mip_chain`]): it needs
+    /// blits from and to it with a linear filter, on optimal tiling.
+    pub fn check_mip_format(&self, field: &'static str, format: vk::Format) -> Result<()> {
+        use vk::FormatFeatureFlags as F;
+        let need = F::BLIT_SRC | F::BLIT_DST | F::SAMPLED_IMAGE_FILTER_LINEAR;
+        // SAFETY: a plain query of this context's physical device.
+        let have = unsafe {
+            self.instance
+                .get_physical_device_format_properties(self.physical_device, format)
+        }
+        .optimal_tiling_features;
+        if !have.contains(need) {
+            return Err(Error::Unsupported {
+                device: self.device_name.clone(),
+                missing: vec![format!(
+                    "{field}: blits with a linear filter of {format:?} (a mip chain built each \
+                     frame)"
+                )],
+            });
+        }
+        Ok(())
+    }
+
     pub fn destroy_image(&self, mut image: Image) -> Result<()> {
         // SAFETY: created by this context and no longer in use.
         unsafe { self.device.destroy_image_view(image.view, None) };
@@ -420,6 +471,84 @@ unsafe fn record_copies_to_image(
             dst.raw,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,
             regions,
+        );
+    }
+}
+
+/// Records the rebuild of levels `1 ..` of `image` from its level 0, each the linear-filtered
+/// halving of the level above (for even sizes the mean of each 2×2 block: a box filter):
+/// level 0 goes from `prev.0` (its last write) to a blit source, the other levels from
+/// `prev.1` (their last use; their contents are discarded) to blit destinations, each level is
+/// written then read in turn, and every level ends in `next`. One level: only the
+/// `prev.0 → next` barrier.
+///
+/// # Safety
+/// * `cmd` is a command buffer of `device` in the recording state, outside a render pass.
+/// * `image` was made with `TRANSFER_SRC | TRANSFER_DST` usage in a format that
+///   [`Context::check_mip_format`] accepts, is alive until `cmd` completes, and its levels
+///   above 0 may be discarded.
+pub unsafe fn record_mip_chain(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: &Image,
+    (prev, rest): (super::barrier::Access, super::barrier::Access),
+    next: super::barrier::Access,
+) {
+    use super::barrier::{self, Access};
+    let raw = image.raw;
+    if image.levels == 1 {
+        let b = barrier::image_levels(raw, prev, next, 0, 1);
+        unsafe { barrier::record(device, cmd, &[], &[b]) };
+        return;
+    }
+    let layers = |level| {
+        vk::ImageSubresourceLayers::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .mip_level(level)
+            .layer_count(image.layers)
+    };
+    let corner = |[w, h]: [u32; 2]| vk::Offset3D {
+        x: w as i32,
+        y: h as i32,
+        z: 1,
+    };
+    let n = image.levels;
+    // SAFETY: the caller's contract; each blit reads a level made a source and writes one
+    // made a destination by the barrier before it.
+    unsafe {
+        barrier::record(
+            device,
+            cmd,
+            &[],
+            &[
+                barrier::image_levels(raw, prev, Access::TransferRead, 0, 1),
+                barrier::image_levels(raw, rest, Access::TransferWrite, 1, n - 1),
+            ],
+        );
+        for level in 1..n {
+            let blit = vk::ImageBlit::default()
+                .src_subresource(layers(level - 1))
+                .src_offsets([vk::Offset3D::default(), corner(image.level_size(level - 1))])
+                .dst_subresource(layers(level))
+                .dst_offsets([vk::Offset3D::default(), corner(image.level_size(level))]);
+            device.cmd_blit_image(
+                cmd,
+                raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[blit],
+                vk::Filter::LINEAR,
+            );
+            let done =
+                barrier::image_levels(raw, Access::TransferWrite, Access::TransferRead, level, 1);
+            barrier::record(device, cmd, &[], &[done]);
+        }
+        barrier::record(
+            device,
+            cmd,
+            &[],
+            &[barrier::image_levels(raw, Access::TransferRead, next, 0, n)],
         );
     }
 }

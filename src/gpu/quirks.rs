@@ -31,6 +31,15 @@ pub struct Quirks {
     /// storages in one process. Dedicated memory is also what drivers prefer for large
     /// images, so it is on for every driver.
     pub dedicated_images: bool,
+    /// Sample without anisotropic filtering although the device offers it.
+    ///
+    /// llvmpipe's anisotropic filter (Mesa 22.3.6) changes magnified and isotropic samples,
+    /// which it should leave bilinear or trilinear: top-down frames of the patch at 0.5
+    /// texels per pixel moved from 0.92 % to 4.42 % mean abs. difference against their
+    /// supersampled reference, and the prefiltered ones at 2 texels per pixel from 0.81 % to
+    /// 9.34 % (`tests/filtering.rs`, docs/filtering.md). Found when the mip filters were
+    /// first measured. Other drivers: anisotropic where `samplerAnisotropy` is enabled.
+    pub no_anisotropy: bool,
 }
 
 impl Quirks {
@@ -41,6 +50,7 @@ impl Quirks {
             max_loop_iterations: llvmpipe.then_some(65535),
             write_every_binding: true,
             dedicated_images: true,
+            no_anisotropy: llvmpipe,
         }
     }
 }

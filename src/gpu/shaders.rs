@@ -15,6 +15,15 @@ pub const SWEEP_RGBA16F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sweep
 
 /// `shaders/lit.comp`: texture-space relighting, one voxel per invocation.
 pub const LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.spv"));
+/// `shaders/lit.comp` for the prefiltered shells (`PREFILTER`: an `rgba16f` lit array).
+pub const LIT_PREFILTERED: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_prefiltered.spv"));
+/// `shaders/transfer_filter.comp` writing an `rgba32f` filtered transfer (fragment mode's mip
+/// chain).
+pub const TRANSFER_FILTER_RGBA32F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/transfer_filter_rgba32f.spv"));
+/// `shaders/transfer_filter.comp` writing an `rgba16f` filtered transfer.
+pub const TRANSFER_FILTER_RGBA16F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/transfer_filter_rgba16f.spv"));
 /// `shaders/shell.vert`: the instanced shell (and skin) quads.
 pub const SHELL_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_vert.spv"));
 /// `shaders/shell.frag` in the paper's per-fragment mode.

@@ -31,7 +31,7 @@ pub use mesh::{
     lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc,
     MeshUpload, SurfaceMaps,
 };
-pub use shells::{FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
+pub use shells::{Filter, FrameDesc, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 pub use specular::Specular;
 pub use surface::{
     MeshSurface, Surface, SurfaceFrame, SurfaceRenderer, SurfaceRendererDesc, SurfaceTransfer,
@@ -96,6 +96,9 @@ pub struct OffscreenOptions<'a> {
     /// Per-shell band counts ([`ShellRendererDesc::shell_bands`]); a mesh draws the truncated
     /// transfer (`ShellBands::truncate`) in the plain layout.
     pub shell_bands: Option<&'a crate::transfer::ShellBands>,
+    /// How the arrays are filtered ([`ShellRendererDesc::filter`]; meshes draw
+    /// [`Filter::None`] for now, docs/filtering.md).
+    pub filter: Filter,
 }
 
 /// The clip-space change from forward depth to reverse-Z: `z' = w − z`, so NDC depth
@@ -154,6 +157,9 @@ pub struct Offscreen {
     /// rotation pass and lit atlas, the patch's relighting).
     prepare_ms: f64,
     skin_ms: f64,
+    mip_ms: f64,
+    /// The renderer writes timestamps 4 and 5 (around the lit array's mip rebuild).
+    renderer_stamps: bool,
 }
 
 impl Offscreen {
@@ -225,6 +231,8 @@ impl Offscreen {
             frame_index: 0,
             prepare_ms: 0.0,
             skin_ms: 0.0,
+            mip_ms: 0.0,
+            renderer_stamps: false,
         };
         match o.create(ctx, vol, transfer, storage, modes, surface, options) {
             Ok(()) => Ok(o),
@@ -257,6 +265,7 @@ impl Offscreen {
             options.shell_bands,
         )?;
         let view = drawn.array.view();
+        let transfer_format = drawn.array.format();
         self.transfer = Some(drawn.array);
         self.colour = Some(ctx.create_image(&ImageDesc {
             name: "furprt colour target",
@@ -304,7 +313,7 @@ impl Offscreen {
             ctx.device.create_query_pool(
                 &vk::QueryPoolCreateInfo::default()
                     .query_type(vk::QueryType::TIMESTAMP)
-                    .query_count(4),
+                    .query_count(6),
                 None,
             )
         }
@@ -325,10 +334,16 @@ impl Offscreen {
                     compressed: drawn.compressed,
                     shell_bands: drawn.shell_bands,
                     fin_slices: options.fin_slices,
+                    filter: options.filter,
+                    transfer_format,
                 },
                 surface,
             },
         )?);
+        let queries = self.queries;
+        if let Some(t) = &mut self.technique {
+            self.renderer_stamps = t.set_mip_timestamps(Some((queries, 4)));
+        }
         let (Some(transfer), Some(technique)) = (&self.transfer, &self.technique) else {
             return Ok(());
         };
@@ -369,6 +384,12 @@ impl Offscreen {
     /// pass (fragment mode) or the rotation pass and the lit atlas (texture mode).
     pub fn last_prepare_ms(&self) -> f64 {
         self.prepare_ms
+    }
+
+    /// GPU milliseconds of the last frame's mip rebuild of the lit array (texture mode with
+    /// mips, inside [`Offscreen::last_prepare_ms`]; about 0 otherwise).
+    pub fn last_mip_ms(&self) -> f64 {
+        self.mip_ms
     }
 
     /// GPU milliseconds of the last [`Offscreen::render_posed`]'s skinning pass (about 0
@@ -459,6 +480,7 @@ impl Offscreen {
         let (msaa, convention) = (self.msaa.as_ref(), self.target.depth);
         self.frame_index += 1;
         let queries = self.queries;
+        let renderer_stamps = self.renderer_stamps;
         let (Some(colour), Some(depth), Some(readback), Some(technique)) = (
             &self.colour,
             &self.depth,
@@ -479,7 +501,7 @@ impl Offscreen {
             let d = &ctx.device;
             // SAFETY: a fresh command buffer; every object is alive until the wait ends.
             unsafe {
-                d.cmd_reset_query_pool(cmd, queries, 0, 4);
+                d.cmd_reset_query_pool(cmd, queries, 0, 6);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
                 if let (Some((pass, joints)), Some(targets)) = (&mut skin, &targets) {
                     pass.record(ctx, cmd, joints, targets, frame.slot())?;
@@ -487,6 +509,16 @@ impl Offscreen {
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
                 technique.record_prepare(ctx, cmd, &frame)?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
+                if !renderer_stamps {
+                    for q in [4, 5] {
+                        d.cmd_write_timestamp2(
+                            cmd,
+                            vk::PipelineStageFlags2::ALL_COMMANDS,
+                            queries,
+                            q,
+                        );
+                    }
+                }
                 barrier::record(
                     d,
                     cmd,
@@ -542,8 +574,8 @@ impl Offscreen {
             }
             Ok(())
         })?;
-        let mut stamps = [0u64; 4];
-        // SAFETY: the four queries were written by the submission that just completed.
+        let mut stamps = [0u64; 6];
+        // SAFETY: the six queries were written by the submission that just completed.
         unsafe {
             ctx.device.get_query_pool_results(
                 queries,
@@ -557,6 +589,7 @@ impl Offscreen {
         let ms = stamps[3].wrapping_sub(stamps[0]) as f64 * period;
         self.skin_ms = stamps[1].wrapping_sub(stamps[0]) as f64 * period;
         self.prepare_ms = stamps[2].wrapping_sub(stamps[1]) as f64 * period;
+        self.mip_ms = stamps[5].wrapping_sub(stamps[4]) as f64 * period;
         let pixels = if read {
             let raw = readback.read()?;
             let rgba = raw

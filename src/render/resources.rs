@@ -145,10 +145,72 @@ pub(super) fn check_array_layers(
     Ok(())
 }
 
+/// Layer-major `f32` values of `components` per texel as `f16` bytes, with the whole mip
+/// chain when `mips` ([`crate::fur::prefilter::MipChain`], each component filtered alone),
+/// else level 0 alone; and the level count.
+pub(super) fn level_bytes(
+    [w, h, layers]: [usize; 3],
+    components: usize,
+    texels: impl Fn(usize) -> f64,
+    mips: bool,
+) -> (u32, Vec<u8>) {
+    let n = w * h * layers;
+    let f16 = |v: f64| half::f16::from_f64(v).to_le_bytes();
+    if !mips {
+        let bytes = (0..n * components).flat_map(|i| f16(texels(i))).collect();
+        return (1, bytes);
+    }
+    let chains: Vec<_> = (0..components)
+        .map(|c| {
+            let data = (0..n).map(|i| texels(i * components + c)).collect();
+            crate::fur::prefilter::MipChain::new(w, h, layers, data)
+        })
+        .collect();
+    let mut bytes = vec![];
+    for level in 0..chains[0].levels.len() {
+        let per: Vec<&[f64]> = chains.iter().map(|c| &c.levels[level].data[..]).collect();
+        for i in 0..per[0].len() {
+            for c in &per {
+                bytes.extend(f16(c[i]));
+            }
+        }
+    }
+    (chains[0].levels.len() as u32, bytes)
+}
+
 /// The density as `R16F`, one layer per shell, then the combined opacities of levels of
-/// detail `1 ..= lod_levels` ([`super::lod`]), and the staging buffer it is copied from
-/// (`record_buffer_to_image` at upload; free the staging buffer with the renderer).
+/// detail `1 ..= lod_levels` ([`super::lod`]), with a mip chain when `mips` (plain means),
+/// and the staging buffer it is copied from (`record_levels_to_image` at upload, 2-byte
+/// texels; free the staging buffer with the renderer).
 pub(super) fn density_array(
+    ctx: &Context,
+    vol: &DensityVolume,
+    lod_levels: u32,
+    mips: bool,
+    name: &str,
+) -> Result<(Buffer, Image)> {
+    let shells = vol.shells as u32;
+    let layers = super::lod::layers(lod_levels, shells);
+    let field = "volume.shells and the levels of detail";
+    check_array_layers(ctx, field, "density array layers", layers)?;
+    let mut data: Vec<f32> = vol.data.clone();
+    for level in 1..=lod_levels {
+        data.extend(super::lod::group_opacity(vol, level));
+    }
+    let dims = [vol.width, vol.height, layers as usize];
+    let (levels, bytes) = level_bytes(dims, 1, |i| data[i] as f64, mips);
+    let size = [vol.width as u32, vol.height as u32, layers];
+    staged_array(ctx, name, (size, levels), vk::Format::R16_SFLOAT, &bytes)
+}
+
+/// The prefiltered shells' transmittance pairs (docs/filtering.md, "The prefiltered shells")
+/// as `RG16F` in the density array's layer layout: the layer of drawn shell `j` at level of
+/// detail `l` (shell `s` at level 0) holds `(T_a, T_b)`, the cumulative transmittance
+/// `T_s = Π_{k ≥ s} (1 − α_k)` below and above its shells `[a, b)` (level 0: the bilinear
+/// look's texel means, `fur::prefilter::bilinear_transmittance`)
+/// ([`super::lod::group_range`]), with the whole mip chain; and its staging buffer (4-byte
+/// texels). Its filtered alpha is `1 − T̄_a / T̄_b`.
+pub(super) fn transmittance_array(
     ctx: &Context,
     vol: &DensityVolume,
     lod_levels: u32,
@@ -156,23 +218,44 @@ pub(super) fn density_array(
 ) -> Result<(Buffer, Image)> {
     let shells = vol.shells as u32;
     let layers = super::lod::layers(lod_levels, shells);
-    let field = "volume.shells and the levels of detail";
-    check_array_layers(ctx, field, "density array layers", layers)?;
-    let f16 = |v: &f32| half::f16::from_f32(*v).to_le_bytes();
-    let mut bytes: Vec<u8> = vol.data.iter().flat_map(f16).collect();
+    check_array_layers(
+        ctx,
+        "volume.shells and the levels of detail",
+        "transmittance array layers",
+        layers,
+    )?;
+    let plane = vol.width * vol.height;
+    let alpha: Vec<f64> = vol.data.iter().map(|a| *a as f64).collect();
+    // The magnified look's texel means (4 × 4 points a texel) as level 0.
+    let dims = [vol.width, vol.height, vol.shells];
+    let t = crate::fur::prefilter::bilinear_transmittance(&alpha, dims, 4);
+    // Per layer, the shells it spans.
+    let mut spans: Vec<(u32, u32)> = (0..shells).map(|s| (s, s + 1)).collect();
     for level in 1..=lod_levels {
-        bytes.extend(super::lod::group_opacity(vol, level).iter().flat_map(f16));
+        spans.extend(
+            (0..super::lod::shells_at(level, shells))
+                .map(|j| super::lod::group_range(level, j, shells)),
+        );
     }
+    let texel = |i: usize| {
+        let (v, c) = (i / 2, i % 2);
+        let (layer, p) = (v / plane, v % plane);
+        let (a, b) = spans[layer];
+        t[[a, b][c] as usize * plane + p]
+    };
+    let dims = [vol.width, vol.height, layers as usize];
+    let (levels, bytes) = level_bytes(dims, 2, texel, true);
     let size = [vol.width as u32, vol.height as u32, layers];
-    staged_array(ctx, name, size, vk::Format::R16_SFLOAT, &bytes)
+    staged_array(ctx, name, (size, levels), vk::Format::R16G16_SFLOAT, &bytes)
 }
 
-/// A sampled `width × height × layers` array of `format` and the staging buffer holding its
-/// `bytes` (copied at upload); on failure nothing is left.
+/// A sampled `width × height × layers` array of `format` with `levels` mip levels and the
+/// staging buffer holding its `bytes` (every level, copied at upload); on failure nothing is
+/// left.
 pub(super) fn staged_array(
     ctx: &Context,
     name: &str,
-    [width, height, layers]: [u32; 3],
+    ([width, height, layers], levels): ([u32; 3], u32),
     format: vk::Format,
     bytes: &[u8],
 ) -> Result<(Buffer, Image)> {
@@ -186,7 +269,7 @@ pub(super) fn staged_array(
         width,
         height,
         layers,
-        levels: 1,
+        levels,
         format,
         usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         aspect: vk::ImageAspectFlags::COLOR,
@@ -210,23 +293,37 @@ pub(super) struct VoxelArray {
     staging: Option<Buffer>,
     /// Data was given (the shaders' `TINT` or `SPECULAR` constant).
     pub(super) on: bool,
+    /// Bytes of a texel (the upload's layout).
+    texel_bytes: u64,
 }
 
 impl VoxelArray {
     /// `RG16F` `(value, angle)`; neutral `(1, 0)`.
+    /// With `mips`, a mip chain of plain means.
     pub(super) fn tint(
         ctx: &Context,
         tint: Option<&crate::fur::TintVolume>,
+        mips: bool,
         name: &str,
     ) -> Result<VoxelArray> {
         let data = tint.map(|t| ([t.width, t.height, t.shells], t.data.as_flattened()));
-        Self::new(ctx, name, vk::Format::R16G16_SFLOAT, 2, data, &[1.0, 0.0])
+        Self::new(
+            ctx,
+            name,
+            (vk::Format::R16G16_SFLOAT, 2),
+            data,
+            &[1.0, 0.0],
+            mips,
+        )
     }
 
     /// `RGBA16F` `(t_x, t_y, t_z, 0)`; neutral the normal.
+    /// With `mips`, a mip chain of plain means (the highlight normalises the filtered
+    /// tangent).
     pub(super) fn tangents(
         ctx: &Context,
         tangents: Option<&crate::fur::TangentVolume>,
+        mips: bool,
         name: &str,
     ) -> Result<VoxelArray> {
         let padded: Option<Vec<f32>> = tangents.map(|t| {
@@ -239,38 +336,32 @@ impl VoxelArray {
             .zip(padded.as_deref())
             .map(|(t, p)| ([t.width, t.height, t.shells], p));
         let neutral = [0.0, 0.0, 1.0, 0.0];
-        Self::new(
-            ctx,
-            name,
-            vk::Format::R16G16B16A16_SFLOAT,
-            4,
-            data,
-            &neutral,
-        )
+        let format = (vk::Format::R16G16B16A16_SFLOAT, 4);
+        Self::new(ctx, name, format, data, &neutral, mips)
     }
 
-    /// `components` f32 per texel of `data` (size, texels), or the one `neutral` texel.
+    /// `components` f32 per texel of `data` (size, texels), or the one `neutral` texel; with
+    /// `mips` (and data) its mip chain.
     fn new(
         ctx: &Context,
         name: &str,
-        format: vk::Format,
-        components: usize,
+        (format, components): (vk::Format, usize),
         data: Option<([usize; 3], &[f32])>,
         neutral: &[f32],
+        mips: bool,
     ) -> Result<VoxelArray> {
         let ([w, h, layers], texels) = data.unwrap_or(([1, 1, 1], neutral));
         debug_assert_eq!(texels.len(), w * h * layers * components);
         check_array_layers(ctx, "volume.shells", "voxel array layers", layers as u32)?;
-        let bytes: Vec<u8> = texels
-            .iter()
-            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
-            .collect();
+        let mips = mips && data.is_some();
+        let (levels, bytes) = level_bytes([w, h, layers], components, |i| texels[i] as f64, mips);
         let size = [w as u32, h as u32, layers as u32];
-        let (staging, image) = staged_array(ctx, name, size, format, &bytes)?;
+        let (staging, image) = staged_array(ctx, name, (size, levels), format, &bytes)?;
         Ok(VoxelArray {
             image: Some(image),
             staging: Some(staging),
             on: data.is_some(),
+            texel_bytes: 2 * components as u64,
         })
     }
 
@@ -288,7 +379,7 @@ impl VoxelArray {
         if let (Some(i), Some(s)) = (&self.image, &self.staging) {
             // SAFETY: the caller's contract.
             unsafe {
-                crate::gpu::memory::record_buffer_to_image(d, cmd, s, i);
+                crate::gpu::memory::record_levels_to_image(d, cmd, s, i, self.texel_bytes);
                 crate::gpu::barrier::record(
                     d,
                     cmd,

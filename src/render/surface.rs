@@ -205,6 +205,18 @@ impl SurfaceRenderer {
     }
 
     /// The mesh renderer and the mesh it uploaded; `None` on the patch.
+    /// The patch's [`ShellRenderer::set_mip_timestamps`]; false (nothing set) on a mesh, whose
+    /// lit atlas has no mip chain yet.
+    pub fn set_mip_timestamps(&mut self, queries: Option<(vk::QueryPool, u32)>) -> bool {
+        match &mut self.technique {
+            Technique::Patch(p) => {
+                p.set_mip_timestamps(queries);
+                true
+            }
+            Technique::Mesh(_) => false,
+        }
+    }
+
     pub fn mesh(&self) -> Option<(&MeshRenderer, &MeshUpload)> {
         match &self.technique {
             Technique::Mesh(m) => Some((&m.0, &m.1)),
@@ -396,11 +408,19 @@ impl TransferArray {
         let size = [layout.width as u32, layout.height as u32, layers];
         let name = "furprt transfer array";
         let (staging, image) =
-            super::resources::staged_array(ctx, name, size, layout.format(), bytes)?;
+            super::resources::staged_array(ctx, name, (size, 1), layout.format(), bytes)?;
         Ok(TransferArray {
             image: Some(image),
             staging: Some(staging),
         })
+    }
+
+    /// The array's format (`R16G16B16A16_SFLOAT` or `R32G32B32A32_SFLOAT`; undefined after
+    /// [`TransferArray::destroy`]).
+    pub fn format(&self) -> vk::Format {
+        self.image
+            .as_ref()
+            .map_or(vk::Format::UNDEFINED, |i| i.format)
     }
 
     /// The view over all layers (null after [`TransferArray::destroy`]).

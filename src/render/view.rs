@@ -29,6 +29,8 @@ pub struct SceneView {
     pub fins: Option<f32>,
     /// The patch's fins per tile and axis (`render.fin_slices`).
     pub fin_slices: u32,
+    /// How the shells are filtered (`render.filter`).
+    pub filter: crate::scene::Filter,
 }
 
 /// A scene's level-of-detail rule and what it is applied to.
@@ -69,6 +71,7 @@ impl SceneView {
             specular: super::Specular::from_desc(&scene.render.specular),
             fins: (scene.render.fins.on(false)).then_some(scene.render.fin_fade as f32),
             fin_slices: scene.render.fin_slices,
+            filter: scene.render.filter,
         }
     }
 
@@ -469,6 +472,7 @@ impl SurfaceView {
         let options = super::OffscreenOptions {
             lod_levels: self.lod().rule.max_level(),
             fin_slices: self.fin_slices(),
+            filter: self.filter(),
             ..options
         };
         super::Offscreen::new_surface(
@@ -489,6 +493,16 @@ impl SurfaceView {
         match self {
             SurfaceView::Patch(v) => v.fins.map(|_| v.fin_slices),
             SurfaceView::Mesh(_) => None,
+        }
+    }
+
+    /// How a renderer of this view filters ([`super::ShellRendererDesc::filter`]): the
+    /// scene's on the patch; a mesh draws [`crate::scene::Filter::None`] for now
+    /// (docs/filtering.md).
+    pub fn filter(&self) -> crate::scene::Filter {
+        match self {
+            SurfaceView::Patch(v) => v.filter,
+            SurfaceView::Mesh(_) => crate::scene::Filter::None,
         }
     }
 

@@ -99,6 +99,30 @@ impl RenderMode {
     }
 }
 
+/// How the shells' arrays are filtered where a pixel covers several texels (`render.filter`;
+/// docs/filtering.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Filter {
+    /// Mip chains of the cumulative transmittance and of each shell's weighted light
+    /// (`fur::prefilter`): the filtered frame's transmittance and colour are the footprint's.
+    #[default]
+    Prefiltered,
+    /// Plain mip chains of every array: no noise, but the fur's cover is overstated.
+    Mip,
+    /// One level, bilinear: each pixel samples one point of its footprint.
+    None,
+}
+
+impl Filter {
+    pub const ALL: [Filter; 3] = [Filter::None, Filter::Mip, Filter::Prefiltered];
+
+    /// The arrays have mip chains (`mip` or `prefiltered`).
+    pub fn mips(self) -> bool {
+        self != Filter::None
+    }
+}
+
 /// Whether fins are drawn (`render.fins`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -320,6 +344,8 @@ pub struct RenderSettings {
     pub repeat: f64,
     /// Shell level of detail (`[render.lod]`).
     pub lod: LodDesc,
+    /// How the shells are filtered where a pixel covers several texels.
+    pub filter: Filter,
     /// Fins on a mesh's edges and on the patch's grid lines (`auto`: on meshes only).
     pub fins: Fins,
     /// The patch's fins per tile and axis.
@@ -417,6 +443,7 @@ impl Default for RenderSettings {
             exposure: 6.0,
             repeat: 3.0,
             lod: LodDesc::default(),
+            filter: Filter::Prefiltered,
             fins: Fins::Auto,
             fin_slices: 8,
             fin_fade: 0.3,

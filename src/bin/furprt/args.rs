@@ -56,6 +56,10 @@ pub struct ViewArgs {
     /// on meshes, off on the patch).
     #[arg(long, value_enum)]
     pub fins: Option<OnOff>,
+    /// Filtering where a pixel covers several texels (default: the scene's render.filter,
+    /// prefiltered; docs/filtering.md).
+    #[arg(long, value_enum)]
+    pub filter: Option<FilterArg>,
     /// The strand highlight (default: the scene's render.specular.enabled).
     #[arg(long, value_enum)]
     pub specular: Option<OnOff>,
@@ -66,6 +70,13 @@ pub struct ViewArgs {
     /// Samples per pixel (1, 2, 4, 8: what the device has), resolved before the tone map.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub msaa: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FilterArg {
+    Prefiltered,
+    Mip,
+    None,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -100,6 +111,7 @@ impl ViewArgs {
             mesh: Some(mesh),
             lod: None,
             fins: None,
+            filter: None,
             specular: None,
             reverse_z: false,
             msaa: 1,
@@ -141,6 +153,13 @@ impl ViewArgs {
         }
         if let Some(s) = self.specular {
             scene.render.specular.enabled = s == OnOff::On;
+        }
+        if let Some(f) = self.filter {
+            scene.render.filter = match f {
+                FilterArg::Prefiltered => furprt::scene::Filter::Prefiltered,
+                FilterArg::Mip => furprt::scene::Filter::Mip,
+                FilterArg::None => furprt::scene::Filter::None,
+            };
         }
         if let Some(l) = self.lod {
             scene.render.lod.rule = furprt::scene::LodKind::Fixed;

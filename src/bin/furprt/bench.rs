@@ -186,6 +186,21 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     let destroyed = off.destroy(&ctx);
     result?;
     destroyed?;
+    eprintln!(
+        "bench: filters none, mip and prefiltered × 3 modes alternating, at the scene's camera and {}× as far, {frames} frames each at {w}×{h} ...",
+        bench::filter::FAR
+    );
+    let filter_views = bench::filter_frames(
+        &ctx,
+        &vol,
+        (&transfer, scene.bake.storage),
+        &sv,
+        render::OffscreenOptions::new(sv.lod.rule.max_level(), &extras),
+        &e,
+        [w, h],
+        frames,
+    )?;
+    let filter_json = filter_json(&filter_views);
     let mode = scene.render.mode;
     eprintln!("bench: levels of detail 0..=3, {mode:?} mode, {frames} frames each at {w}×{h} ...");
     let lod = bench::lod_frames(
@@ -426,6 +441,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             "frame_ms_by_lod": lod.iter().map(|(level, shells, ms)| serde_json::json!({
                 "level": level, "shells": shells, "ms": ms, "mode": format!("{mode:?}").to_lowercase(),
             })).collect::<Vec<_>>(),
+            "filter": filter_json,
             "mesh": mesh_json,
             "character": character.as_ref().map(character_json),
             "specular_frame_ms": specular,
@@ -676,4 +692,41 @@ fn print_mesh(m: &bench::MeshBench) {
         "mesh rotation pass    {:10.2} ms   (with the lit atlas {:.2} ms)",
         m.rotation_ms, m.rotation_and_atlas_ms
     );
+}
+
+/// `render.filter`: per view (`scene`, `far`) `frame_ms` per filter and mode, the prefiltered
+/// frame over the unfiltered one per mode, and the lit array's mip rebuild per filter.
+fn filter_json(views: &[bench::FilterView]) -> serde_json::Value {
+    use furprt::scene::Filter;
+    let name = |d: &dyn std::fmt::Debug| format!("{d:?}").to_lowercase();
+    let mut out = serde_json::Map::new();
+    for v in views {
+        let per_mode = |row: &[f64; 3]| {
+            Mode::ALL
+                .iter()
+                .zip(row)
+                .map(|(m, ms)| (name(m), serde_json::json!(ms)))
+                .collect::<serde_json::Map<_, _>>()
+        };
+        let frame_ms: serde_json::Map<_, _> = Filter::ALL
+            .iter()
+            .zip(&v.ms)
+            .map(|(f, row)| (name(f), serde_json::Value::Object(per_mode(row))))
+            .collect();
+        let over = [0, 1, 2].map(|m| v.ms[2][m] / v.ms[0][m]);
+        let mips: serde_json::Map<_, _> = Filter::ALL
+            .iter()
+            .zip(v.lit_mip_ms)
+            .map(|(f, ms)| (name(f), serde_json::json!(ms)))
+            .collect();
+        out.insert(
+            v.name.into(),
+            serde_json::json!({
+                "frame_ms": frame_ms,
+                "prefiltered_over_none": per_mode(&over),
+                "lit_mip_ms": mips,
+            }),
+        );
+    }
+    serde_json::Value::Object(out)
 }

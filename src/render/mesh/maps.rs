@@ -77,8 +77,13 @@ impl MapImages {
                 ),
                 ("furprt mesh colour map", vk::Format::R8G8B8A8_SRGB, colour),
             ] {
-                let (staging, image) =
-                    super::super::resources::staged_array(ctx, name, [w, h, 1], format, &texels)?;
+                let (staging, image) = super::super::resources::staged_array(
+                    ctx,
+                    name,
+                    ([w, h, 1], 1),
+                    format,
+                    &texels,
+                )?;
                 out.staging.push(staging);
                 out.images.push(image);
             }

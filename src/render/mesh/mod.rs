@@ -193,8 +193,13 @@ impl MeshRenderer {
         checked: &Checked,
     ) -> Result<()> {
         let vol = desc.volume;
-        let (staging, density) =
-            resources::density_array(ctx, vol, desc.lod_levels, "furprt mesh density array")?;
+        let (staging, density) = resources::density_array(
+            ctx,
+            vol,
+            desc.lod_levels,
+            false,
+            "furprt mesh density array",
+        )?;
         self.staging = Some(staging);
         self.density = Some(density);
         let fragment = self.modes[Mode::index(Mode::Fragment)];
@@ -236,11 +241,13 @@ impl MeshRenderer {
         self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
+            false,
             "furprt mesh tint array",
         )?);
         self.tangents = Some(resources::VoxelArray::tangents(
             ctx,
             desc.tangents,
+            false,
             "furprt mesh tangent array",
         )?);
         // The extrusion normal's weld table, the host's normal stream (per frame), the mask.

@@ -6,7 +6,9 @@
 
 use ash::vk;
 
-use super::{resources, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
+use super::{
+    resources, Filter, FilteredTransfer, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT,
+};
 use crate::error::Result;
 use crate::gpu::graphics::GraphicsPipelineDesc;
 use crate::gpu::memory::ImageDesc;
@@ -24,33 +26,61 @@ impl ShellRenderer {
         let d = &ctx.device;
         let vol = desc.volume;
         let [w, h, shells] = self.dims;
+        let mips = desc.filter.mips();
+        let prefilter = desc.filter == Filter::Prefiltered;
         let (staging, density) =
-            resources::density_array(ctx, vol, desc.lod_levels, "furprt density array")?;
+            resources::density_array(ctx, vol, desc.lod_levels, mips, "furprt density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
+        if prefilter {
+            let name = "furprt transmittance array";
+            let (staging, t) = resources::transmittance_array(ctx, vol, desc.lod_levels, name)?;
+            self.trans = Some((t, staging));
+        }
         self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
+            mips,
             "furprt tint array",
         )?);
         self.tangents = Some(resources::VoxelArray::tangents(
             ctx,
             desc.tangents,
+            mips,
             "furprt tangent array",
         )?);
+        // Every level down to 1×1 (`ImageDesc::levels`), or level 0 alone.
+        let levels = if mips {
+            32 - w.max(h).leading_zeros()
+        } else {
+            1
+        };
         let texture = self.modes[Mode::index(Mode::Texture)];
         if texture {
-            self.lit = Some(ctx.create_image(&ImageDesc {
+            // (light, density or S), and prefiltered (W, W_spec) beside.
+            let format = if prefilter {
+                vk::Format::R16G16B16A16_SFLOAT
+            } else {
+                vk::Format::R16G16_SFLOAT
+            };
+            let mut usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE;
+            if mips {
+                ctx.check_mip_format("ShellRendererDesc::filter (the lit array)", format)?;
+                usage |= vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
+            }
+            let lit = ctx.create_image(&ImageDesc {
                 name: "furprt lit array",
                 width: w,
                 height: h,
                 layers: shells,
-                levels: 1,
-                format: vk::Format::R16G16_SFLOAT,
-                usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
+                levels,
+                format,
+                usage,
                 aspect: vk::ImageAspectFlags::COLOR,
                 samples: vk::SampleCountFlags::TYPE_1,
-            })?);
+            })?;
+            let lit = self.lit.insert(lit);
+            self.lit_storage = ctx.create_level_view(lit, 0)?;
         }
         resources::frame_buffers(
             ctx,
@@ -60,10 +90,17 @@ impl ShellRenderer {
         )?;
         // Every handle is kept in `self` as soon as it exists, so `destroy` frees it if a later
         // step fails.
-        self.sampler = ctx.create_linear_sampler(
-            "furprt tile sampler (linear, repeat)",
-            vk::SamplerAddressMode::REPEAT,
-        )?;
+        self.sampler = if mips {
+            ctx.create_mip_sampler(
+                "furprt tile sampler (trilinear, repeat)",
+                vk::SamplerAddressMode::REPEAT,
+            )?
+        } else {
+            ctx.create_linear_sampler(
+                "furprt tile sampler (linear, repeat)",
+                vk::SamplerAddressMode::REPEAT,
+            )?
+        };
 
         use vk::DescriptorType as T;
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
@@ -76,6 +113,8 @@ impl ShellRenderer {
             (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
             (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
             (T::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
+            (T::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT),
         ];
         self.graphics_set_layout = ctx.create_set_layout("furprt shells set layout", &gbind)?;
         self.graphics_layout = ctx.create_pipeline_layout(
@@ -95,13 +134,17 @@ impl ShellRenderer {
             .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
         let compressed = self.clusters.is_some() as u32;
         let per_shell = self.per_shell() as u32;
-        // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp).
+        // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp), then
+        // shell.frag's LOD_ALPHA (5, texture mode) and PREFILTER (6, every mode).
+        let pre = prefilter as u32;
         let layers = [
             crate::transfer::layers_per_shell(stored) as u32,
             on,
             spec,
             compressed,
             per_shell,
+            0,
+            pre,
         ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
@@ -113,7 +156,8 @@ impl ShellRenderer {
             false,
             "furprt skin",
         )?;
-        let per_mode = [&layers[..], &[0, on, spec][..], &[0, on, spec][..]];
+        let plain = [0, on, spec, 0, 0, 0, pre];
+        let per_mode = [&layers[..], &plain[..], &plain[..]];
         for (i, (spv, fin_spv, name)) in [
             (
                 shaders::SHELL_FRAGMENT,
@@ -139,7 +183,7 @@ impl ShellRenderer {
                 self.graphics_pipeline(ctx, desc, shaders, per_mode[i], true, &name_of("shells"))?;
             if i == Mode::index(Mode::Texture) && desc.lod_levels > 0 {
                 // LOD_ALPHA (constant 5; constants 3 and 4 are fragment mode's).
-                let spec = [0, on, spec, 0, 0, 1];
+                let spec = [0, on, spec, 0, 0, 1, pre];
                 let name = name_of("shells at a level of detail");
                 self.texture_lod_pipeline =
                     self.graphics_pipeline(ctx, desc, shaders, &spec, true, &name)?;
@@ -163,7 +207,7 @@ impl ShellRenderer {
             for l in counts {
                 let name = format!("furprt shells (fragment mode, runs of {l} layers)");
                 let spv = [shaders::SHELL_VERT, shaders::SHELL_FRAGMENT];
-                let spec = [l, on, spec, 0, 1];
+                let spec = [l, on, spec, 0, 1, 0, pre];
                 let p = self.graphics_pipeline(ctx, desc, (LIST, spv), &spec, true, &name)?;
                 self.run_pipelines.push((l, p));
             }
@@ -171,7 +215,11 @@ impl ShellRenderer {
         if texture {
             self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt lit",
-                spirv: shaders::LIT,
+                spirv: if prefilter {
+                    shaders::LIT_PREFILTERED
+                } else {
+                    shaders::LIT
+                },
                 bindings: &[
                     T::COMBINED_IMAGE_SAMPLER,
                     T::COMBINED_IMAGE_SAMPLER,
@@ -179,9 +227,10 @@ impl ShellRenderer {
                     T::UNIFORM_BUFFER,
                     T::STORAGE_BUFFER,
                     T::STORAGE_BUFFER,
+                    T::COMBINED_IMAGE_SAMPLER,
                 ],
-                // The level's group size (`lod.glsl`).
-                push_constant_bytes: 4,
+                // The level's group size and first combined-opacity layer (`lod.glsl`).
+                push_constant_bytes: 8,
                 // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL.
                 specialization: &[layers[0], 0, spec, compressed, per_shell],
             })?);
@@ -213,14 +262,17 @@ impl ShellRenderer {
         let n = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(
             "furprt shells descriptors",
-            2 * n,
+            2 * n + 1,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 7 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 10 * n + 2),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_IMAGE, n),
-                (T::STORAGE_BUFFER, 4 * n),
+                (T::STORAGE_IMAGE, n + 1),
+                (T::STORAGE_BUFFER, 4 * n + 1),
             ],
         )?;
+        if mips && desc.compressed.is_none() && self.modes[Mode::index(Mode::Fragment)] {
+            self.filtered = Some(self.filtered_transfer(ctx, desc, levels, per_shell)?);
+        }
         let (Some(density), Some(shell_table)) = (&self.density, &self.shell_table) else {
             return Ok(());
         };
@@ -243,7 +295,22 @@ impl ShellRenderer {
                 .image_view(view)
                 .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
         };
-        let (i_density, i_transfer) = (sampled(density.view), sampled(desc.transfer_view));
+        let i_density = sampled(density.view);
+        // Fragment mode reads the filtered copy where there is one: the plain mips (`mip`) at
+        // binding 1, the premultiplied ones (`prefiltered`) at binding 9 beside the bake's
+        // level 0; lit.comp reads the bake's.
+        let i_transfer = sampled(desc.transfer_view);
+        let filtered = self
+            .filtered
+            .as_ref()
+            .map_or(desc.transfer_view, |f| f.image.view);
+        let i_filtered = sampled(filtered);
+        let i_drawn = if desc.filter == Filter::Mip {
+            i_filtered
+        } else {
+            i_transfer
+        };
+        let i_trans = self.trans.as_ref().map(|(t, _)| sampled(t.view));
         let i_tint = sampled(
             self.tint
                 .as_ref()
@@ -255,9 +322,10 @@ impl ShellRenderer {
                 .map_or(vk::ImageView::null(), |t| t.view()),
         );
         let i_lit = lit_view.map(sampled);
-        let i_storage = lit_view.map(|view| {
+        let lit_storage = self.lit_storage;
+        let i_storage = lit_view.map(|_| {
             [vk::DescriptorImageInfo::default()
-                .image_view(view)
+                .image_view(lit_storage)
                 .image_layout(vk::ImageLayout::GENERAL)]
         });
         for slot in 0..FRAMES_IN_FLIGHT {
@@ -288,7 +356,8 @@ impl ShellRenderer {
             // `Quirks::write_every_binding` it holds the density array then.
             let mut writes = vec![
                 img(g, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
-                img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
+                img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_drawn),
+                img(g, 9, T::COMBINED_IMAGE_SAMPLER, &i_filtered),
                 frame_write(g),
                 img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
                 img(g, 5, T::COMBINED_IMAGE_SAMPLER, &i_tangents),
@@ -299,6 +368,15 @@ impl ShellRenderer {
                 (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
                 (None, true) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, &i_density)),
                 (None, false) => {}
+            }
+            // Binding 8 (`trans_tex`) is read only by the prefiltered pipelines.
+            let i_pairs = match (&i_trans, ctx.quirks.write_every_binding) {
+                (Some(t), _) => Some(t),
+                (None, true) => Some(&i_density),
+                (None, false) => None,
+            };
+            if let Some(t) = i_pairs {
+                writes.push(img(g, 8, T::COMBINED_IMAGE_SAMPLER, t));
             }
             if let Some(i_storage) = &i_storage {
                 let l = self.lit_sets[slot];
@@ -312,10 +390,143 @@ impl ShellRenderer {
                         .buffer_info(&i_clusters),
                     crate::gpu::descriptors::write(l, 5, T::STORAGE_BUFFER).buffer_info(&i_table),
                 ]);
+                if let Some(t) = i_pairs {
+                    writes.push(img(l, 6, T::COMBINED_IMAGE_SAMPLER, t));
+                }
             }
             unsafe { d.update_descriptor_sets(&writes, &[]) };
         }
         Ok(())
+    }
+
+    /// Fragment mode's filtered copy of the transfer: the image (`levels` levels), its level-0
+    /// view, `transfer_filter.comp` and its set (written here).
+    fn filtered_transfer(
+        &self,
+        ctx: &Context,
+        desc: &ShellRendererDesc<'_>,
+        levels: u32,
+        per_shell: u32,
+    ) -> Result<FilteredTransfer> {
+        use vk::DescriptorType as T;
+        let [w, h, shells] = self.dims;
+        let per = crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32;
+        let layers = match self.shell_rows.last() {
+            Some([first, count]) => first + count,
+            None => shells * per,
+        };
+        let (spirv, format) = match desc.transfer_format {
+            vk::Format::R32G32B32A32_SFLOAT => {
+                (shaders::TRANSFER_FILTER_RGBA32F, desc.transfer_format)
+            }
+            vk::Format::R16G16B16A16_SFLOAT => {
+                (shaders::TRANSFER_FILTER_RGBA16F, desc.transfer_format)
+            }
+            other => {
+                return Err(crate::error::Error::Argument {
+                    field: "ShellRendererDesc::transfer_format",
+                    value: format!("{other:?}"),
+                    allowed: "R32G32B32A32_SFLOAT or R16G16B16A16_SFLOAT (the bake's)".into(),
+                })
+            }
+        };
+        resources::check_array_layers(
+            ctx,
+            "volume.shells and bands",
+            "filtered transfer layers",
+            layers,
+        )?;
+        ctx.check_mip_format("ShellRendererDesc::filter (the filtered transfer)", format)?;
+        let image = ctx.create_image(&ImageDesc {
+            name: "furprt filtered transfer",
+            width: w,
+            height: h,
+            layers,
+            levels,
+            format,
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::STORAGE
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST,
+            aspect: vk::ImageAspectFlags::COLOR,
+            samples: vk::SampleCountFlags::TYPE_1,
+        })?;
+        let storage = match ctx.create_level_view(&image, 0) {
+            Ok(v) => v,
+            Err(e) => {
+                let _ = ctx.destroy_image(image);
+                return Err(e);
+            }
+        };
+        let premultiply = (desc.filter == Filter::Prefiltered) as u32;
+        let pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "furprt transfer filter",
+            spirv,
+            bindings: &[
+                T::COMBINED_IMAGE_SAMPLER,
+                T::COMBINED_IMAGE_SAMPLER,
+                T::STORAGE_IMAGE,
+                T::STORAGE_BUFFER,
+            ],
+            push_constant_bytes: 4,
+            // LAYERS, PER_SHELL, PREMULTIPLY.
+            specialization: &[per, per_shell, premultiply],
+        });
+        let pipeline = match pipeline {
+            Ok(p) => p,
+            Err(e) => {
+                ctx.destroy_view(storage);
+                let _ = ctx.destroy_image(image);
+                return Err(e);
+            }
+        };
+        let set = match ctx.allocate_descriptor_sets(self.pool, &[pipeline.set_layout]) {
+            Ok(s) => s[0],
+            Err(e) => {
+                ctx.destroy_view(storage);
+                ctx.destroy_compute_pipeline(pipeline);
+                let _ = ctx.destroy_image(image);
+                return Err(e);
+            }
+        };
+        ctx.name(set, "furprt transfer filter set");
+        let sampled = |view| {
+            [vk::DescriptorImageInfo::default()
+                .sampler(self.sampler)
+                .image_view(view)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
+        };
+        let i_transfer = sampled(desc.transfer_view);
+        let density_view = self
+            .density
+            .as_ref()
+            .map_or(vk::ImageView::null(), |d| d.view);
+        let i_pairs = sampled(self.trans.as_ref().map_or(density_view, |(t, _)| t.view));
+        let i_out = [vk::DescriptorImageInfo::default()
+            .image_view(storage)
+            .image_layout(vk::ImageLayout::GENERAL)];
+        let table = self
+            .shell_table
+            .as_ref()
+            .map_or(vk::Buffer::null(), |b| b.raw);
+        let i_table = [vk::DescriptorBufferInfo::default()
+            .buffer(table)
+            .range(vk::WHOLE_SIZE)];
+        use crate::gpu::descriptors::write;
+        let writes = [
+            write(set, 0, T::COMBINED_IMAGE_SAMPLER).image_info(&i_transfer),
+            write(set, 1, T::COMBINED_IMAGE_SAMPLER).image_info(&i_pairs),
+            write(set, 2, T::STORAGE_IMAGE).image_info(&i_out),
+            write(set, 3, T::STORAGE_BUFFER).buffer_info(&i_table),
+        ];
+        // SAFETY: every write names a live object of this device and the set is unused.
+        unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
+        Ok(FilteredTransfer {
+            image,
+            storage,
+            pipeline,
+            set,
+        })
     }
 
     fn graphics_pipeline(

@@ -58,6 +58,7 @@ use super::{lod, resources};
 
 mod create;
 
+pub use crate::scene::Filter;
 pub use crate::scene::RenderMode as Mode;
 
 /// Creation parameters of a [`ShellRenderer`].
@@ -94,6 +95,14 @@ pub struct ShellRendererDesc<'a> {
     /// `1 ..= MAX_FIN_SLICES`); `None`: none are built. (A mesh's fins are
     /// `MeshSurface::fins`.)
     pub fin_slices: Option<u32>,
+    /// How the arrays are filtered where a pixel covers several texels (docs/filtering.md):
+    /// with mips, every array gets a mip chain (the lit array's rebuilt each frame), and
+    /// fragment mode reads the renderer's own filtered copy of the transfer (made at upload,
+    /// premultiplied for [`Filter::Prefiltered`]; not with `compressed`, whose ids cannot be
+    /// filtered: its light stays bilinear at level 0).
+    pub filter: Filter,
+    /// `transfer_view`'s format (`RGBA16F` or `RGBA32F`): the filtered copy's.
+    pub transfer_format: vk::Format,
 }
 
 /// Per-frame parameters.
@@ -128,6 +137,17 @@ pub struct FrameDesc<'a> {
 
 pub struct ShellRenderer {
     density: Option<Image>,
+    /// With [`Filter::Prefiltered`]: the transmittance pairs (`resources::transmittance_array`)
+    /// and their staging buffer.
+    trans: Option<(Image, Buffer)>,
+    /// The lit array's level 0 alone (its storage view; null without texture mode).
+    lit_storage: vk::ImageView,
+    /// Fragment mode with mips: the filtered copy of the transfer, its level-0 view, the pass
+    /// that writes it and that pass's set.
+    filtered: Option<FilteredTransfer>,
+    filter: Filter,
+    /// Timestamps around the lit array's mip rebuild ([`ShellRenderer::set_mip_timestamps`]).
+    mip_queries: Option<(vk::QueryPool, u32)>,
     lit: Option<Image>,
     staging: Option<Buffer>,
     frames: Vec<Buffer>,
@@ -172,6 +192,14 @@ pub struct ShellRenderer {
     /// drawn in runs of equal counts.
     shell_rows: Vec<[u32; 2]>,
     run_pipelines: Vec<(u32, vk::Pipeline)>,
+}
+
+/// Fragment mode's filtered copy of the transfer (see [`ShellRendererDesc::filter`]).
+struct FilteredTransfer {
+    image: Image,
+    storage: vk::ImageView,
+    pipeline: ComputePipeline,
+    set: vk::DescriptorSet,
 }
 
 /// A draw of [`ShellRenderer::record_shells`]: pipeline, `is_skin`, vertices, instances, first
@@ -255,6 +283,11 @@ impl ShellRenderer {
         }
         let mut r = ShellRenderer {
             density: None,
+            trans: None,
+            lit_storage: vk::ImageView::null(),
+            filtered: None,
+            filter: desc.filter,
+            mip_queries: None,
             lit: None,
             staging: None,
             frames: vec![],
@@ -366,6 +399,13 @@ impl ShellRenderer {
             Access::TransferWrite,
             Access::ShaderSampled,
         )];
+        if let Some((t, _)) = &self.trans {
+            images.push(barrier::image(
+                t.raw,
+                Access::TransferWrite,
+                Access::ShaderSampled,
+            ));
+        }
         if let Some(lit) = &self.lit {
             images.push(barrier::image(
                 lit.raw,
@@ -373,14 +413,59 @@ impl ShellRenderer {
                 Access::ShaderSampled,
             ));
         }
+        use crate::gpu::memory::{record_levels_to_image, record_mip_chain};
         unsafe {
-            crate::gpu::memory::record_buffer_to_image(d, cmd, staging, density);
+            record_levels_to_image(d, cmd, staging, density, 2);
+            if let Some((t, s)) = &self.trans {
+                record_levels_to_image(d, cmd, s, t, 4);
+            }
             barrier::record(d, cmd, &[], &images);
             for t in self.tint.iter().chain(&self.tangents) {
                 t.record_upload(d, cmd);
             }
+            if let Some(f) = &self.filtered {
+                // Level 0 from the transfer (and the pairs, uploaded above), then its mips.
+                let level0 = |prev, next| barrier::image_levels(f.image.raw, prev, next, 0, 1);
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[level0(Access::Nothing, Access::ComputeWrite)],
+                );
+                f.pipeline.record_dispatch(
+                    d,
+                    cmd,
+                    f.set,
+                    &self.dims[2].to_le_bytes(),
+                    [
+                        self.dims[0].div_ceil(8),
+                        self.dims[1].div_ceil(8),
+                        self.dims[2],
+                    ],
+                );
+                let rest = Access::Nothing;
+                record_mip_chain(
+                    d,
+                    cmd,
+                    &f.image,
+                    (Access::ComputeWrite, rest),
+                    Access::FragmentSampled,
+                );
+            }
         }
         Ok(())
+    }
+
+    /// How the arrays are filtered ([`ShellRendererDesc::filter`]).
+    pub fn filter(&self) -> Filter {
+        self.filter
+    }
+
+    /// Makes [`ShellRenderer::record_prepare`] write timestamps `first` and `first + 1` of
+    /// `pool` around the lit array's mip rebuild (both at once where there is none); `None`:
+    /// no timestamps. The pool outlives the frames recorded with it.
+    pub fn set_mip_timestamps(&mut self, queries: Option<(vk::QueryPool, u32)>) {
+        self.mip_queries = queries;
     }
 
     /// Writes the frame's uniforms and, in texture mode, records the relighting pass.
@@ -418,47 +503,54 @@ impl ShellRenderer {
             let p = c.projections(frame.env);
             self.cluster_buffers[frame.frame_slot].write(0, bytemuck::cast_slice(&p))?;
         }
+        let d = &ctx.device;
+        let stamp = |i: u32| {
+            if let Some((pool, first)) = self.mip_queries {
+                let all = vk::PipelineStageFlags2::ALL_COMMANDS;
+                // SAFETY: `cmd` is recording (the caller's contract); the pool is the caller's.
+                unsafe { d.cmd_write_timestamp2(cmd, all, pool, first + i) };
+            }
+        };
         if frame.mode != Mode::Texture {
+            stamp(0);
+            stamp(1);
             return Ok(());
         }
         // Texture mode was built (checked above), so these are gone only after `destroy`.
         let (Some(lit), Some(lp)) = (&self.lit, &self.lit_pipeline) else {
             return Err(destroyed());
         };
-        let d = &ctx.device;
         let [w, h, shells] = self.dims;
+        let push = [lod::group(frame.lod), lod::layer_offset(frame.lod, shells)];
         unsafe {
             barrier::record(
                 d,
                 cmd,
                 &[],
-                &[barrier::image(
+                &[barrier::image_levels(
                     lit.raw,
                     Access::ShaderSampled,
                     Access::ComputeWrite,
+                    0,
+                    1,
                 )],
             );
             lp.record_dispatch(
                 d,
                 cmd,
                 self.lit_sets[frame.frame_slot],
-                &lod::group(frame.lod).to_le_bytes(),
+                bytemuck::cast_slice(&push),
                 [
                     w.div_ceil(8),
                     h.div_ceil(8),
                     lod::shells_at(frame.lod, shells),
                 ],
             );
-            barrier::record(
-                d,
-                cmd,
-                &[],
-                &[barrier::image(
-                    lit.raw,
-                    Access::ComputeWrite,
-                    Access::ShaderSampled,
-                )],
-            );
+            stamp(0);
+            // Levels 1.. were last sampled by the previous frame's fragments.
+            let prev = (Access::ComputeWrite, Access::ShaderSampled);
+            crate::gpu::memory::record_mip_chain(d, cmd, lit, prev, Access::ShaderSampled);
+            stamp(1);
         }
         Ok(())
     }
@@ -604,6 +696,18 @@ impl ShellRenderer {
             .chain(self.frames.drain(..));
         for b in buffers.chain(self.cluster_buffers.drain(..)) {
             result = result.and(ctx.destroy_buffer(b));
+        }
+        ctx.destroy_view(std::mem::replace(
+            &mut self.lit_storage,
+            vk::ImageView::null(),
+        ));
+        if let Some(f) = self.filtered.take() {
+            ctx.destroy_view(f.storage);
+            ctx.destroy_compute_pipeline(f.pipeline);
+            result = result.and(ctx.destroy_image(f.image));
+        }
+        if let Some((i, b)) = self.trans.take() {
+            result = result.and(ctx.destroy_image(i)).and(ctx.destroy_buffer(b));
         }
         for i in [self.density.take(), self.lit.take()].into_iter().flatten() {
             result = result.and(ctx.destroy_image(i));

@@ -140,6 +140,8 @@ fn build(
                     compressed: drawn_compressed,
                     fin_slices: surface.fin_slices(),
                     shell_bands: drawn_shell_bands,
+                    filter: surface.filter(),
+                    transfer_format: array.format(),
                 },
                 surface: surf,
             },

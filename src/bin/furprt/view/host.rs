@@ -163,6 +163,8 @@ pub struct ViewHost {
     /// The viewer's pipeline cache, seeded from the CLI's file and written back at exit; furprt
     /// adopts it (`HostDesc::pipeline_cache`).
     pipeline_cache: vk::PipelineCache,
+    /// `samplerAnisotropy` was enabled on the device.
+    anisotropy: bool,
 }
 
 /// A device the viewer can use: Vulkan 1.3, the swapchain extension, and a queue family with
@@ -206,6 +208,7 @@ struct OpenDevice {
     family: u32,
     allocator: Arc<Mutex<Allocator>>,
     name: String,
+    anisotropy: bool,
 }
 
 /// Picks the device (`gpu`: part of its name, else `FURPRT_DEVICE`, else the first usable
@@ -263,9 +266,15 @@ fn open_device(inst: &Instance, gpu: Option<&str>) -> Result<OpenDevice> {
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)
         .queue_priorities(&priorities)];
+    // Anisotropic filtering where offered, which furprt is then told of (`adopt`).
+    // SAFETY: a plain query on a device of this instance.
+    let offered = unsafe { inst.instance.get_physical_device_features(pd) };
+    let anisotropy = offered.sampler_anisotropy == vk::TRUE;
+    let core = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(anisotropy);
     let info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queues)
         .enabled_extension_names(&ext_ptrs)
+        .enabled_features(&core)
         .push_next(&mut f13);
     // SAFETY: `pd` has Vulkan 1.3 and the swapchain extension (`usable`).
     let device = match unsafe { inst.instance.create_device(pd, &info, None) } {
@@ -297,6 +306,7 @@ fn open_device(inst: &Instance, gpu: Option<&str>) -> Result<OpenDevice> {
         family,
         allocator,
         name: device_name,
+        anisotropy,
     })
 }
 
@@ -325,6 +335,7 @@ impl ViewHost {
                     allocator: d.allocator,
                     device_name: d.name,
                     pipeline_cache,
+                    anisotropy: d.anisotropy,
                 })
             }
             Err(e) => {
@@ -359,6 +370,7 @@ impl ViewHost {
                 allocator: Some(self.allocator.clone()),
                 debug_utils: self.inst.debug.is_some(),
                 enabled_features: furprt::gpu::required_device_features(),
+                sampler_anisotropy: self.anisotropy,
                 enabled_extensions: vec![CString::from(ash::khr::swapchain::NAME)],
                 pipeline_cache: self.pipeline_cache,
             })

@@ -1,0 +1,91 @@
+//! The patch's frame under each filter (docs/filtering.md): `none`, `mip` and `prefiltered`
+//! renderers of the same volume, the filters and modes alternating frame by frame, at the
+//! scene's camera and at a far one, where a pixel covers several texels; and the lit array's
+//! mip rebuild alone, from its own timestamps.
+
+use super::{alternate, destroy_all};
+use crate::accuracy::median;
+use crate::error::Result;
+use crate::fur::DensityVolume;
+use crate::gpu::Context;
+use crate::render::{Mode, Offscreen, OffscreenOptions, SceneView, Surface};
+use crate::scene::{Filter, Storage};
+use crate::transfer::Transfer;
+
+/// How far the far view's camera is from its target, in multiples of the scene's distance.
+pub const FAR: f64 = 8.0;
+
+/// One view's frames under each filter.
+#[derive(Clone, Debug)]
+pub struct FilterView {
+    /// `scene` (the scene's camera) or `far` ([`FAR`] times as far).
+    pub name: &'static str,
+    /// Median GPU ms, per filter ([`Filter::ALL`]: none, mip, prefiltered) and mode
+    /// ([`Mode::ALL`]: fragment, texture, floor).
+    pub ms: [[f64; 3]; 3],
+    /// Median GPU ms of the lit array's mip rebuild in the texture-mode frames, per filter
+    /// (0 for `none`: one level).
+    pub lit_mip_ms: [f64; 3],
+}
+
+/// The frames of [`FilterView`] at the scene's camera and the far one, `frames` timed rounds
+/// each (after the warm-up).
+#[allow(clippy::too_many_arguments)]
+pub fn filter_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &SceneView,
+    options: OffscreenOptions<'_>,
+    env: &[f64],
+    size: [u32; 2],
+    frames: u32,
+) -> Result<Vec<FilterView>> {
+    let mut offs = vec![];
+    let built = (|| -> Result<()> {
+        for filter in Filter::ALL {
+            let o = OffscreenOptions { filter, ..options };
+            let (t, s) = (transfer, storage);
+            offs.push(Offscreen::new_surface(
+                ctx,
+                vol,
+                t,
+                s,
+                size,
+                &Mode::ALL,
+                Surface::Patch,
+                o,
+            )?);
+        }
+        Ok(())
+    })();
+    let mut far = view.clone();
+    far.camera.position =
+        far.camera.target + (far.camera.position - far.camera.target) * FAR as f32;
+    let timed = built.and_then(|()| {
+        let mut out = vec![];
+        for (name, v) in [("scene", view), ("far", &far)] {
+            let mut mips = vec![vec![]; 3];
+            // Case 3f + m: filter f of `Filter::ALL`, mode m of `Mode::ALL`.
+            let t = alternate(frames, 9, |c| {
+                let (f, m) = (c / 3, c % 3);
+                let frame = v.frame(env, Mode::ALL[m], size[0], size[1]);
+                let ms = offs[f].render(ctx, &frame, false)?.0;
+                if Mode::ALL[m] == Mode::Texture {
+                    mips[f].push(offs[f].last_mip_ms());
+                }
+                Ok(ms)
+            })?;
+            out.push(FilterView {
+                name,
+                ms: [0, 1, 2].map(|f| [t[3 * f], t[3 * f + 1], t[3 * f + 2]]),
+                lit_mip_ms: [0, 1, 2].map(|f| median(std::mem::take(&mut mips[f]))),
+            });
+        }
+        Ok(out)
+    });
+    let destroyed = destroy_all(ctx, offs);
+    let out = timed?;
+    destroyed?;
+    Ok(out)
+}
