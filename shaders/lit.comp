@@ -10,10 +10,14 @@
 // weights, and the light is the same dot product against the cluster's projections
 // cluster_e (m.e, b_1.e, ...; the host writes them each frame), the id's slot counting 1.
 // With PER_SHELL (constant 4) each shell reads its own layers from the shell table.
-// With PREFILTER (a define: the array is then rgba16f; docs/filtering.md) b and a add, for the
-// prefiltered shells' mip chain, the light the drawn shell adds, W = light / 4pi * (T_b - T_a)
-// with (T_a, T_b) its transmittance pair (`trans_tex` level 0, at its density-array layer),
-// and likewise the highlight's, S * (T_b - T_a).
+// With PREFILTER (a define: rgba16f arrays; docs/filtering.md, "The prefiltered shells") the
+// texel is (W, A, T_b, Y) twice. Into the lit array the drawn shell alone: A its alpha (its
+// density or its group's opacity, at its density-array layer), T_b = 1, W the light and
+// Y = 1 - A, so the shell's alpha A / T_b and light W / (A + Y) are the unfiltered ones. Into
+// `lit_global`, whose blits make the lit array's levels 1 and above: A = T_b - T_a and T_b
+// from its transmittance pair (`pairs0`), W = light A (the light it adds) and Y = 0. With
+// SPECULAR, Y is the highlight's light times A instead and W = light A at level 0 too (the
+// light's weight is then A alone: level 0 the alpha-weighted filter of the light).
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
@@ -29,7 +33,8 @@ layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 #ifdef PREFILTER
 layout(set = 0, binding = 2, rgba16f) uniform writeonly image2DArray lit_out;
-layout(set = 0, binding = 6) uniform sampler2DArray trans_tex;
+layout(set = 0, binding = 6) uniform sampler2DArray pairs0;
+layout(set = 0, binding = 7, rgba16f) uniform writeonly image2DArray lit_global;
 #else
 layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
 #endif
@@ -79,14 +84,21 @@ void main() {
             shadowed += dot(frame.ye[j], t);
         }
     }
+#ifdef PREFILTER
+    float alpha = texelFetch(density_tex, ivec3(p, int(ls.alpha_layer)), 0).r;
+    vec2 t = texelFetch(pairs0, ivec3(p, int(ls.alpha_layer)), 0).rg;
+    float absorbed = max(t.y - t.x, 0.0);
+    vec2 lo = vec2(-F16_MAX), hi = vec2(F16_MAX);
+    vec2 l = clamp(vec2(light, shadowed) * INV_4PI, lo, hi);
+    vec2 o = clamp(l * alpha, lo, hi);
+    vec4 own = SPECULAR ? vec4(o.x, alpha, 1.0, o.y) : vec4(l.x, alpha, 1.0, 1.0 - alpha);
+    vec2 g = clamp(l * absorbed, lo, hi);
+    vec4 global = vec4(g.x, absorbed, t.y, SPECULAR ? g.y : 0.0);
+    imageStore(lit_out, ivec3(p, int(v.z)), own);
+    imageStore(lit_global, ivec3(p, int(v.z)), global);
+#else
     float g = SPECULAR ? clamp(shadowed * INV_4PI, -F16_MAX, F16_MAX)
                        : texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;
-    vec4 texel = vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), g, 0.0, 0.0);
-#ifdef PREFILTER
-    vec2 t = texelFetch(trans_tex, ivec3(p, int(ls.alpha_layer)), 0).rg;
-    float absorbed = max(t.y - t.x, 0.0);
-    texel.b = clamp(light * INV_4PI * absorbed, -F16_MAX, F16_MAX);
-    texel.a = SPECULAR ? clamp(shadowed * INV_4PI * absorbed, -F16_MAX, F16_MAX) : 0.0;
+    imageStore(lit_out, ivec3(p, int(v.z)), vec4(clamp(light * INV_4PI, -F16_MAX, F16_MAX), g, 0.0, 0.0));
 #endif
-    imageStore(lit_out, ivec3(p, int(v.z)), texel);
 }

@@ -24,17 +24,18 @@
 // s = floor(height * S) (at a level of detail, the light shell of s's group, with that shell's
 // own density: a fin is crossed sideways, one voxel at a time), its alpha times the fin's
 // view-angle opacity.
-// With PREFILTER (constant 6; docs/filtering.md, "The prefiltered shells") the shells hold
-// their look at every distance. Where the level of detail of the tile's sampling, lambda, is
-// at most 0 the fragment is the one above, from level 0 (textureLod). From lambda = 1 on it is
-// the prefiltered shell, from levels >= 1 (the derivatives scaled up where lambda < 1): alpha
-// 1 - T_a / T_b from the filtered transmittance pair (`trans_tex`) and light W / (T_b - T_a),
-// the filtered light the shell adds over the light it absorbs, so the blended column
-// telescopes to the footprint's mean. W is the lit array's b (texture), or the dot product
-// with the renderer's premultiplied copy of the transfer (`filtered_tex`, fragment). Between
-// the two, both are mixed by lambda. A fin keeps its own filtered density for alpha. Every
-// array is sampled with explicit derivatives or level (textureGrad, textureLod), so the level
-// holds in the branches and loops below.
+// With PREFILTER (constant 6; docs/filtering.md, "The prefiltered shells") a shell's alpha is
+// A / T_b and its light W / (A + Y), from one trilinear sample of arrays holding (A, T_b, ., Y)
+// (`trans_tex`, floor and fragment; the lit array's (W, A, T_b, Y), texture): level 0 the
+// shell alone (A its alpha, T_b = 1, Y = 1 - A: the unfiltered alpha and light), levels 1 and
+// above the footprint's column (A = T_b - T_a, the light it absorbs there, Y = 0) and the
+// light it adds W, so the blended column telescopes to the footprint's mean. Fragment mode's
+// W is the dot product with the renderer's copy of the transfer (`filtered_tex`: level 0
+// plain, above premultiplied by A). One path, no branch: llvmpipe runs both sides of every
+// branch. Where the shells' footprints slide apart at an angle the alpha leans toward the
+// plain filtered opacity (`lean`). A fin keeps its own filtered density for alpha. Every
+// array is sampled with the derivatives taken at the top (textureGrad), so the level holds in
+// the loops below.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
@@ -65,52 +66,43 @@ layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the h
 layout(set = 0, binding = 8) uniform sampler2DArray trans_tex;     // rg: T_a, T_b (PREFILTER)
 layout(set = 0, binding = 9) uniform sampler2DArray filtered_tex;  // premultiplied transfer
 layout(constant_id = 6) const bool PREFILTER = false;
-#if MODE == MODE_TEXTURE
-// The drawn shells stand for groups of shells (a level of detail > 0): their alpha is the
-// group's combined opacity from the density array, not the lit array's g (the light shell's).
+// The drawn shells stand for groups of shells (a level of detail > 0): in texture mode their
+// alpha is the group's combined opacity from the density array, not the lit array's g (the
+// light shell's); prefiltered in fragment mode, their light's scale is the light shell's pair.
 layout(constant_id = 5) const bool LOD_ALPHA = false;
-#else
-const bool LOD_ALPHA = false;
-#endif
 
-// The tile coordinates' derivatives, and (PREFILTER) those scaled to a level of at least 1.
+// The tile coordinates' derivatives.
 vec2 uv_dx;
 vec2 uv_dy;
-vec2 pre_dx;
-vec2 pre_dy;
 
 // Layer `layer` of `t` at this fragment: the level the derivatives choose.
 vec4 fetch(sampler2DArray t, uint layer) {
     return textureGrad(t, vec3(tile_uv, float(layer)), uv_dx, uv_dy);
 }
 
-// As `fetch` for the unfiltered look: with PREFILTER level 0 alone.
-vec4 fetch_base(sampler2DArray t, uint layer) {
-    vec3 p = vec3(tile_uv, float(layer));
-    return PREFILTER ? textureLod(t, p, 0.0) : textureGrad(t, p, uv_dx, uv_dy);
-}
-
-// As `fetch` from levels >= 1: the prefiltered shells.
-vec4 fetch_pre(sampler2DArray t, uint layer) {
-    return textureGrad(t, vec3(tile_uv, float(layer)), pre_dx, pre_dy);
-}
-
-// What a shell shows: its alpha, its light (radiance) and the highlight's light.
-struct Shade {
-    float alpha;
-    float radiance;
-    float spec;
-};
-
-// The prefiltered shell's alpha 1 - T_a / T_b for its filtered pair t = (T_a, T_b).
+// The prefiltered shell's alpha A / T_b for t = (A, T_b).
 float prefiltered_alpha(vec2 t) {
-    return t.y > 0.0 ? clamp((t.y - t.x) / t.y, 0.0, 1.0) : 0.0;
+    return t.y > 0.0 ? clamp(t.x / t.y, 0.0, 1.0) : 0.0;
 }
 
-// 1 / (T_b - T_a): W times it is the shell's light; 0 where it absorbs nothing.
-float inv_absorbed(vec2 t) {
-    float a = t.y - t.x;
-    return a > 0.0 ? 1.0 / a : 0.0;
+// 1 / w for the light's weight w: W times it is the shell's light; 0 where it absorbs nothing.
+float inv_weight(float w) {
+    return w > 0.0 ? 1.0 / w : 0.0;
+}
+
+// How far the shells' footprints slide apart over the fur's height against the footprint
+// (docs/filtering.md, "At an angle"): rho = H tan(theta) / footprint, along the footprint's
+// major axis. The prefiltered columns hold where rho <= 1; past it a ray crosses rho
+// footprints of independent hairs, and the weight 1 - 1/rho^3 (fitted to the measurements at
+// 30 to 80 degrees) moves the alpha toward the plain filtered opacity `plain`.
+float lean(float alpha, float plain) {
+    vec3 v = frame.eye.xyz - patch_pos;
+    float height = float(pc.shells) * pc.shell_spacing;
+    vec2 shift = v.xy / max(abs(v.z), 1e-6 * length(v)) * height / pc.tile_size;
+    float foot = max(length(uv_dx), length(uv_dy));
+    float rho = length(shift) / max(foot, 1e-20);
+    float apart = rho > 1.0 ? 1.0 - 1.0 / (rho * rho * rho) : 0.0;
+    return mix(alpha, plain, apart);
 }
 
 #if MODE == MODE_FRAGMENT
@@ -147,9 +139,9 @@ float compressed_bilinear(vec2 uv, uint s) {
                mix(compressed_light(ivec2(a.x, c.y), s), compressed_light(c, s), f.x), f.y);
 }
 
-// Light and highlight light (times 4 pi) of `shell` from the transfer layers of its run, from
-// `tex` at the base level (`pre` false) or the prefiltered levels.
-vec2 transfer_light(uint shell, bool pre) {
+// Light and highlight light (times 4 pi) of `shell` from the transfer layers of its run: the
+// bake's, or with PREFILTER the premultiplied copy.
+vec2 transfer_light(uint shell) {
     vec2 light = vec2(0.0);
     if (COMPRESSED) {
         light.x = compressed_bilinear(tile_uv, shell);
@@ -175,7 +167,7 @@ vec2 transfer_light(uint shell, bool pre) {
         if (j >= count) {
             break;
         }
-        vec4 t = pre ? fetch_pre(filtered_tex, base + j) : fetch_base(transfer_tex, base + j);
+        vec4 t = PREFILTER ? fetch(filtered_tex, base + j) : fetch(transfer_tex, base + j);
         light.x += dot(frame.e[j], t);
         if (SPECULAR) {
             light.y += dot(frame.ye[j], t);
@@ -185,98 +177,17 @@ vec2 transfer_light(uint shell, bool pre) {
 }
 #endif
 
-// The unfiltered shell (or, with mips but without PREFILTER, its plain mips).
-Shade shade_base(uint shell, uint alpha_layer, bool lit_alpha) {
-    Shade r;
-#if MODE == MODE_FRAGMENT
-    r.alpha = fetch_base(density_tex, alpha_layer).r;
-    vec2 light = transfer_light(shell, false) * INV_4PI;
-    r.radiance = light.x;
-    r.spec = light.y;
-#elif MODE == MODE_TEXTURE
-    vec2 lit = fetch_base(lit_tex, shell).rg;
-    r.radiance = lit.r;
-    // With SPECULAR the lit texture's g is S, not the density.
-    r.alpha = lit_alpha && !SPECULAR ? lit.g : fetch_base(density_tex, alpha_layer).r;
-    r.spec = lit.g;
-#else
-    r.alpha = fetch_base(density_tex, alpha_layer).r;
-    r.radiance = 1.0;
-    r.spec = frame.light.w;
-#endif
-    return r;
-}
-
-// How far the shells' footprints slide apart over the fur's height against the footprint
-// (docs/filtering.md, "At an angle"): rho = H tan(theta) / footprint, along the footprint's
-// major axis. The prefiltered columns hold where rho <= 1; past it a ray crosses rho
-// footprints of independent hairs, and the returned weight 1 - 1/rho^3 (fitted to the
-// measurements at 30 to 80 degrees) moves the alpha toward the shell's own filtered opacity.
-float decorrelation() {
-    vec3 v = frame.eye.xyz - patch_pos;
-    float height = float(pc.shells) * pc.shell_spacing;
-    vec2 shift = v.xy / max(abs(v.z), 1e-6 * length(v)) * height / pc.tile_size;
-    float foot = max(length(pre_dx), length(pre_dy));
-    float rho = length(shift) / max(foot, 1e-20);
-    return rho > 1.0 ? 1.0 - 1.0 / (rho * rho * rho) : 0.0;
-}
-
-// The prefiltered shell: `pair_layer` is the drawn shell's density-array layer (its group's
-// pair), `shell` its light shell.
-Shade shade_pre(uint shell, uint pair_layer) {
-    Shade r;
-    vec2 t = fetch_pre(trans_tex, pair_layer).rg;
-#ifdef FIN
-    r.alpha = fetch_pre(density_tex, shell).r;
-#else
-    r.alpha = prefiltered_alpha(t);
-    float apart = decorrelation();
-    if (apart > 0.0) {
-        r.alpha = mix(r.alpha, fetch_pre(density_tex, pair_layer).r, apart);
-    }
-#endif
-#if MODE == MODE_FRAGMENT
-    // The copy is premultiplied by the light shell's own pair (at level 0, the drawn shell's).
-    vec2 own = pair_layer == shell ? t : fetch_pre(trans_tex, shell).rg;
-    float scale = COMPRESSED ? 1.0 : inv_absorbed(own);
-    vec2 light = transfer_light(shell, !COMPRESSED) * (INV_4PI * scale);
-    r.radiance = light.x;
-    r.spec = light.y;
-#elif MODE == MODE_TEXTURE
-    vec2 w = fetch_pre(lit_tex, shell).ba;
-    float scale = inv_absorbed(t);
-    r.radiance = w.x * scale;
-    r.spec = w.y * scale;
-#else
-    r.radiance = 1.0;
-    r.spec = frame.light.w;
-#endif
-    return r;
-}
-
 void main() {
     uv_dx = dFdx(tile_uv);
     uv_dy = dFdy(tile_uv);
-    // 0: the base look alone, 1: the prefiltered shell alone.
-    float w = 0.0;
-    if (PREFILTER) {
-        float lambda = textureQueryLod(density_tex, tile_uv).y;
-        w = clamp(lambda, 0.0, 1.0);
-        float up = exp2(max(1.0 - lambda, 0.0));
-        pre_dx = uv_dx * up;
-        pre_dy = uv_dy * up;
-    }
 #ifdef FIN
     uint s = min(uint(max(height, 0.0) * float(pc.shells)), pc.shells - 1u);
     LodShell l = lod_shell(s / pc.lod_group, pc.lod_group, pc.lod_offset, pc.shells);
-    // The group's layer (its transmittance pair); the fin's alpha is the light shell's own.
-    uint pair_layer = l.alpha_layer;
     l.alpha_layer = l.light_shell;
     // The lit texture's g is the light shell's own density (without SPECULAR).
     bool lit_alpha = true;
 #else
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, pc.shells);
-    uint pair_layer = l.alpha_layer;
     // At a level of detail the alpha is the group's combined opacity (LOD_ALPHA's pipeline).
     // A specialization constant, not pc.lod_group: llvmpipe evaluates both sides of a select
     // whose sides sample, so a runtime choice fetched the density at level 0 too (+36 % of
@@ -284,27 +195,69 @@ void main() {
     bool lit_alpha = !LOD_ALPHA;
 #endif
     uint shell = l.light_shell;
+    uint alpha_layer = l.alpha_layer;
     if (pc.is_skin == 1u) {
         colour = vec4(frame.skin_colour.rgb, 1.0);
         return;
     }
-    Shade b = Shade(0.0, 0.0, 0.0);
-    Shade p = Shade(0.0, 0.0, 0.0);
-    if (w < 1.0) {
-        b = shade_base(shell, l.alpha_layer, lit_alpha);
+#if MODE == MODE_FRAGMENT
+    float alpha;
+    // The light's scale: 1 / (A + Y) of the light shell for the copy.
+    float scale = 1.0;
+    if (PREFILTER) {
+        vec4 t = fetch(trans_tex, alpha_layer);
+#ifdef FIN
+        alpha = fetch(density_tex, alpha_layer).r;
+#else
+        alpha = lean(prefiltered_alpha(t.xy), t.z);
+#endif
+        // The copy is weighted by the light shell's own A: at a level of detail (or in runs
+        // of per-shell bands, which serve every level) not the drawn shell's.
+        vec4 own = LOD_ALPHA || PER_SHELL ? fetch(trans_tex, shell) : t;
+        scale = COMPRESSED ? 1.0 : inv_weight(own.x + own.w);
+    } else {
+        alpha = fetch(density_tex, alpha_layer).r;
     }
-    if (w > 0.0) {
-        p = shade_pre(shell, pair_layer);
+    vec2 light = transfer_light(shell) * (INV_4PI * scale);
+    float radiance = light.x;
+    float spec_light = light.y;
+#elif MODE == MODE_TEXTURE
+    float radiance, alpha, spec_light;
+    if (PREFILTER) {
+        // (W, A, T_b, Y), with SPECULAR (W, A, T_b, the highlight's W).
+        vec4 lit = fetch(lit_tex, shell);
+        float scale = inv_weight(SPECULAR ? lit.g : lit.g + lit.a);
+        radiance = lit.r * scale;
+        spec_light = SPECULAR ? lit.a * scale : 0.0;
+        // The plain filtered opacity, the fin's alpha and the lean's.
+        float plain = fetch(density_tex, alpha_layer).r;
+#ifdef FIN
+        alpha = plain;
+#else
+        alpha = lean(prefiltered_alpha(lit.gb), plain);
+#endif
+    } else {
+        vec2 lit = fetch(lit_tex, shell).rg;
+        radiance = lit.r;
+        // With SPECULAR the lit texture's g is S, not the density.
+        alpha = lit_alpha && !SPECULAR ? lit.g : fetch(density_tex, alpha_layer).r;
+        spec_light = lit.g;
     }
-    // Between the two looks, a mix of what each shell adds (alpha times light).
-    float alpha = mix(b.alpha, p.alpha, w);
-    float radiance = b.radiance;
-    float spec_light = b.spec;
-    if (PREFILTER && w > 0.0) {
-        float inv = alpha > 0.0 ? 1.0 / alpha : 0.0;
-        radiance = mix(b.alpha * b.radiance, p.alpha * p.radiance, w) * inv;
-        spec_light = mix(b.alpha * b.spec, p.alpha * p.spec, w) * inv;
+#else
+#ifdef FIN
+    float alpha = fetch(density_tex, alpha_layer).r;
+#else
+    float alpha;
+    if (PREFILTER) {
+        vec4 t = fetch(trans_tex, alpha_layer);
+        alpha = lean(prefiltered_alpha(t.xy), t.z);
+    } else {
+        alpha = fetch(density_tex, alpha_layer).r;
     }
+#endif
+    float radiance = 1.0;
+    float spec_light = frame.light.w;
+#endif
     // Negative light (SH ringing) is clamped to 0; very bright light saturates at F16_MAX.
     vec3 albedo = frame.fur_colour.rgb;
     if (TINT) {

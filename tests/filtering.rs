@@ -309,8 +309,14 @@ fn at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() 
                 .collect();
             let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
             let over = diffs.iter().filter(|d| **d > 8).count() as f64 / diffs.len() as f64;
-            println!("{k} texels per pixel, {mode:?}: mean {mean:.3} of 255, {:.3} % over 8", 100.0 * over);
-            assert!(common::golden::within_tolerance(mean, over), "{k} {mode:?}: {mean} {over}");
+            println!(
+                "{k} texels per pixel, {mode:?}: mean {mean:.3} of 255, {:.3} % over 8",
+                100.0 * over
+            );
+            assert!(
+                common::golden::within_tolerance(mean, over),
+                "{k} {mode:?}: {mean} {over}"
+            );
         }
     }
 }

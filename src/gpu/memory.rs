@@ -553,6 +553,74 @@ pub unsafe fn record_mip_chain(
     }
 }
 
+/// Records the rebuild of levels `1 ..` of `dst` from `src`, an image of `dst`'s level-0 size,
+/// layers and format with one level, already a blit source (`Access::TransferRead`): level 1
+/// is the linear-filtered halving of `src`, each level above that of the level below. Levels
+/// `1 ..` go from `prev` (their last use; discarded) to `next`; level 0 is untouched. One
+/// level: nothing is recorded.
+///
+/// # Safety
+/// * As [`record_mip_chain`], for both images; `src` is in `TRANSFER_SRC_OPTIMAL` with its
+///   writes visible to transfers.
+pub unsafe fn record_mip_chain_from(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: &Image,
+    dst: &Image,
+    prev: super::barrier::Access,
+    next: super::barrier::Access,
+) {
+    use super::barrier::{self, Access};
+    let n = dst.levels;
+    if n == 1 {
+        return;
+    }
+    let layers = |level| {
+        vk::ImageSubresourceLayers::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .mip_level(level)
+            .layer_count(dst.layers)
+    };
+    let corner = |[w, h]: [u32; 2]| vk::Offset3D {
+        x: w as i32,
+        y: h as i32,
+        z: 1,
+    };
+    let raw = dst.raw;
+    // SAFETY: the caller's contract; each blit reads a level made a source and writes one
+    // made a destination by the barrier before it.
+    unsafe {
+        let to_write = barrier::image_levels(raw, prev, Access::TransferWrite, 1, n - 1);
+        barrier::record(device, cmd, &[], &[to_write]);
+        for level in 1..n {
+            let (from, from_level) = if level == 1 {
+                (src, 0)
+            } else {
+                (dst, level - 1)
+            };
+            let blit = vk::ImageBlit::default()
+                .src_subresource(layers(from_level))
+                .src_offsets([vk::Offset3D::default(), corner(from.level_size(from_level))])
+                .dst_subresource(layers(level))
+                .dst_offsets([vk::Offset3D::default(), corner(dst.level_size(level))]);
+            device.cmd_blit_image(
+                cmd,
+                from.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[blit],
+                vk::Filter::LINEAR,
+            );
+            let done =
+                barrier::image_levels(raw, Access::TransferWrite, Access::TransferRead, level, 1);
+            barrier::record(device, cmd, &[], &[done]);
+        }
+        let last = barrier::image_levels(raw, Access::TransferRead, next, 1, n - 1);
+        barrier::record(device, cmd, &[], &[last]);
+    }
+}
+
 /// Records the copy of `region` of `src` (in `TRANSFER_SRC_OPTIMAL`) into `dst`, then the
 /// barrier that makes the copy visible to host reads (after the submission's fence).
 ///

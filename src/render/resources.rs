@@ -203,50 +203,128 @@ pub(super) fn density_array(
     staged_array(ctx, name, (size, levels), vk::Format::R16_SFLOAT, &bytes)
 }
 
-/// The prefiltered shells' transmittance pairs (docs/filtering.md, "The prefiltered shells")
-/// as `RG16F` in the density array's layer layout: the layer of drawn shell `j` at level of
-/// detail `l` (shell `s` at level 0) holds `(T_a, T_b)`, the cumulative transmittance
-/// `T_s = Π_{k ≥ s} (1 − α_k)` below and above its shells `[a, b)` (level 0: the bilinear
-/// look's texel means, `fur::prefilter::bilinear_transmittance`)
-/// ([`super::lod::group_range`]), with the whole mip chain; and its staging buffer (4-byte
-/// texels). Its filtered alpha is `1 − T̄_a / T̄_b`.
-pub(super) fn transmittance_array(
-    ctx: &Context,
-    vol: &DensityVolume,
-    lod_levels: u32,
-    name: &str,
-) -> Result<(Buffer, Image)> {
-    let shells = vol.shells as u32;
-    let layers = super::lod::layers(lod_levels, shells);
-    check_array_layers(
-        ctx,
-        "volume.shells and the levels of detail",
-        "transmittance array layers",
-        layers,
-    )?;
-    let plane = vol.width * vol.height;
-    let alpha: Vec<f64> = vol.data.iter().map(|a| *a as f64).collect();
-    // The magnified look's texel means (4 × 4 points a texel) as level 0.
-    let dims = [vol.width, vol.height, vol.shells];
-    let t = crate::fur::prefilter::bilinear_transmittance(&alpha, dims, 4);
-    // Per layer, the shells it spans.
-    let mut spans: Vec<(u32, u32)> = (0..shells).map(|s| (s, s + 1)).collect();
-    for level in 1..=lod_levels {
-        spans.extend(
-            (0..super::lod::shells_at(level, shells))
-                .map(|j| super::lod::group_range(level, j, shells)),
-        );
+/// The prefiltered shells' arrays (docs/filtering.md, "The prefiltered shells"), in the
+/// density array's layer layout: drawn shell `j` at level of detail `l` (shell `s` at level 0)
+/// spans the shells `[a, b)` ([`super::lod::group_range`]), with opacity `α` (its density or
+/// its group's combined opacity) and the cumulative transmittance `T_a`, `T_b` below and above
+/// it (`T_s = Π_{k ≥ s} (1 − α_k)` of the bilinear look's texel means,
+/// `fur::prefilter::bilinear_transmittance`).
+pub(super) struct PrefilterArrays {
+    /// `RGBA16F` with the whole mip chain, `(A, T_b, ᾱ, Y)`: level 0 the shell alone,
+    /// `(α, 1, α, 1 − α)`; levels 1 and above `(T̄_b − T̄_a, T̄_b, ᾱ, 0)`, the light the
+    /// footprint's column absorbs there, its transmittance above and its plain mean opacity.
+    /// A shell's alpha is `A / T_b` and its light's weight `A + Y`: at level 0 the unfiltered
+    /// alpha and weight 1, above the prefiltered ones. And its staging buffer (8-byte texels).
+    pub(super) pairs: (Image, Buffer),
+    /// `RG16F`, level 0 alone: `(T_a, T_b)` per texel, what levels 1 and above are filtered
+    /// from (the relighting and the transfer's premultiplication read it). And its staging.
+    pub(super) level0: (Image, Buffer),
+}
+
+impl PrefilterArrays {
+    pub(super) fn new(
+        ctx: &Context,
+        vol: &DensityVolume,
+        lod_levels: u32,
+    ) -> Result<PrefilterArrays> {
+        let shells = vol.shells as u32;
+        let layers = super::lod::layers(lod_levels, shells);
+        let field = "volume.shells and the levels of detail";
+        check_array_layers(ctx, field, "transmittance array layers", layers)?;
+        let plane = vol.width * vol.height;
+        let alpha: Vec<f64> = vol.data.iter().map(|a| *a as f64).collect();
+        // The magnified look's texel means (4 × 4 points a texel).
+        let dims = [vol.width, vol.height, vol.shells];
+        let t = crate::fur::prefilter::bilinear_transmittance(&alpha, dims, 4);
+        // Per layer, its opacity and the shells it spans.
+        let mut opacity: Vec<f64> = alpha;
+        let mut spans: Vec<(u32, u32)> = (0..shells).map(|s| (s, s + 1)).collect();
+        for level in 1..=lod_levels {
+            opacity.extend(
+                super::lod::group_opacity(vol, level)
+                    .iter()
+                    .map(|a| *a as f64),
+            );
+            spans.extend(
+                (0..super::lod::shells_at(level, shells))
+                    .map(|j| super::lod::group_range(level, j, shells)),
+            );
+        }
+        let pair = |c: usize| -> Vec<f64> {
+            (0..layers as usize * plane)
+                .map(|v| {
+                    let (a, b) = spans[v / plane];
+                    t[[a, b][c] as usize * plane + v % plane]
+                })
+                .collect()
+        };
+        let (ta, tb) = (pair(0), pair(1));
+        let f16 = |v: f64| half::f16::from_f64(v).to_le_bytes();
+        let level0: Vec<u8> = ta
+            .iter()
+            .zip(&tb)
+            .flat_map(|(a, b)| [f16(*a), f16(*b)])
+            .flatten()
+            .collect();
+        let (w, h) = (vol.width, vol.height);
+        let chain = |v: Vec<f64>| crate::fur::prefilter::MipChain::new(w, h, layers as usize, v);
+        let (ca, cb, co) = (chain(ta), chain(tb), chain(opacity.clone()));
+        let mut bytes: Vec<u8> = opacity
+            .iter()
+            .flat_map(|o| [f16(*o), f16(1.0), f16(*o), f16(1.0 - o)])
+            .flatten()
+            .collect();
+        for k in 1..ca.levels.len() {
+            let (a, b, o) = (&ca.levels[k].data, &cb.levels[k].data, &co.levels[k].data);
+            for i in 0..a.len() {
+                let absorbed = (b[i] - a[i]).max(0.0);
+                bytes.extend([f16(absorbed), f16(b[i]), f16(o[i]), f16(0.0)].concat());
+            }
+        }
+        let size = [w as u32, h as u32, layers];
+        let levels = ca.levels.len() as u32;
+        let rgba = vk::Format::R16G16B16A16_SFLOAT;
+        let (staging, image) = staged_array(
+            ctx,
+            "furprt transmittance pairs",
+            (size, levels),
+            rgba,
+            &bytes,
+        )?;
+        let rg = vk::Format::R16G16_SFLOAT;
+        match staged_array(ctx, "furprt transmittance level 0", (size, 1), rg, &level0) {
+            Ok((s0, i0)) => Ok(PrefilterArrays {
+                pairs: (image, staging),
+                level0: (i0, s0),
+            }),
+            Err(e) => {
+                let _ = ctx.destroy_image(image);
+                let _ = ctx.destroy_buffer(staging);
+                Err(e)
+            }
+        }
     }
-    let texel = |i: usize| {
-        let (v, c) = (i / 2, i % 2);
-        let (layer, p) = (v / plane, v % plane);
-        let (a, b) = spans[layer];
-        t[[a, b][c] as usize * plane + p]
-    };
-    let dims = [vol.width, vol.height, layers as usize];
-    let (levels, bytes) = level_bytes(dims, 2, texel, true);
-    let size = [vol.width as u32, vol.height as u32, layers];
-    staged_array(ctx, name, (size, levels), vk::Format::R16G16_SFLOAT, &bytes)
+
+    /// Records both uploads; the barriers are the caller's (from `Access::TransferWrite`).
+    ///
+    /// # Safety
+    /// * `cmd` is recording, outside a rendering; the arrays outlive it.
+    pub(super) unsafe fn record_upload(&self, d: &ash::Device, cmd: vk::CommandBuffer) {
+        use crate::gpu::memory::record_levels_to_image;
+        // SAFETY: the caller's contract.
+        unsafe {
+            record_levels_to_image(d, cmd, &self.pairs.1, &self.pairs.0, 8);
+            record_levels_to_image(d, cmd, &self.level0.1, &self.level0.0, 4);
+        }
+    }
+
+    pub(super) fn destroy(self, ctx: &Context) -> Result<()> {
+        let mut r = Ok(());
+        for (i, b) in [self.pairs, self.level0] {
+            r = r.and(ctx.destroy_image(i)).and(ctx.destroy_buffer(b));
+        }
+        r
+    }
 }
 
 /// A sampled `width × height × layers` array of `format` with `levels` mip levels and the

@@ -106,11 +106,13 @@ impl RenderMode {
 pub enum Filter {
     /// Mip chains of the cumulative transmittance and of each shell's weighted light
     /// (`fur::prefilter`): the filtered frame's transmittance and colour are the footprint's.
-    #[default]
     Prefiltered,
     /// Plain mip chains of every array: no noise, but the fur's cover is overstated.
     Mip,
-    /// One level, bilinear: each pixel samples one point of its footprint.
+    /// One level, bilinear: each pixel samples one point of its footprint. The default until
+    /// the prefiltered frame's cost on llvmpipe is within its bounds (docs/filtering.md,
+    /// "Cost").
+    #[default]
     None,
 }
 
@@ -443,7 +445,7 @@ impl Default for RenderSettings {
             exposure: 6.0,
             repeat: 3.0,
             lod: LodDesc::default(),
-            filter: Filter::Prefiltered,
+            filter: Filter::None,
             fins: Fins::Auto,
             fin_slices: 8,
             fin_fade: 0.3,

@@ -33,9 +33,7 @@ impl ShellRenderer {
         self.staging = Some(staging);
         self.density = Some(density);
         if prefilter {
-            let name = "furprt transmittance array";
-            let (staging, t) = resources::transmittance_array(ctx, vol, desc.lod_levels, name)?;
-            self.trans = Some((t, staging));
+            self.pre = Some(resources::PrefilterArrays::new(ctx, vol, desc.lod_levels)?);
         }
         self.tint = Some(resources::VoxelArray::tint(
             ctx,
@@ -57,7 +55,7 @@ impl ShellRenderer {
         };
         let texture = self.modes[Mode::index(Mode::Texture)];
         if texture {
-            // (light, density or S), and prefiltered (W, W_spec) beside.
+            // (light, density or S); prefiltered (W, T_a, T_b, W_spec or alpha).
             let format = if prefilter {
                 vk::Format::R16G16B16A16_SFLOAT
             } else {
@@ -81,6 +79,20 @@ impl ShellRenderer {
             })?;
             let lit = self.lit.insert(lit);
             self.lit_storage = ctx.create_level_view(lit, 0)?;
+            if prefilter {
+                // The relighting's second output: what levels 1.. are blitted from.
+                self.lit_global = Some(ctx.create_image(&ImageDesc {
+                    name: "furprt lit array, prefiltered level 0",
+                    width: w,
+                    height: h,
+                    layers: shells,
+                    levels: 1,
+                    format,
+                    usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                    samples: vk::SampleCountFlags::TYPE_1,
+                })?);
+            }
         }
         resources::frame_buffers(
             ctx,
@@ -188,6 +200,18 @@ impl ShellRenderer {
                 self.texture_lod_pipeline =
                     self.graphics_pipeline(ctx, desc, shaders, &spec, true, &name)?;
             }
+            if i == Mode::index(Mode::Fragment)
+                && desc.lod_levels > 0
+                && prefilter
+                && !self.per_shell()
+            {
+                // LOD_ALPHA: the light's scale from the light shell's own pair.
+                let mut spec = layers;
+                spec[5] = 1;
+                let name = name_of("shells at a level of detail");
+                self.fragment_lod_pipeline =
+                    self.graphics_pipeline(ctx, desc, shaders, &spec, true, &name)?;
+            }
             if self.fin_slices.is_some() {
                 let shaders = (STRIP, [shaders::SHELL_FIN_VERT, fin_spv]);
                 self.fin_pipelines[i] = self.graphics_pipeline(
@@ -228,6 +252,7 @@ impl ShellRenderer {
                     T::STORAGE_BUFFER,
                     T::STORAGE_BUFFER,
                     T::COMBINED_IMAGE_SAMPLER,
+                    T::STORAGE_IMAGE,
                 ],
                 // The level's group size and first combined-opacity layer (`lod.glsl`).
                 push_constant_bytes: 8,
@@ -266,7 +291,7 @@ impl ShellRenderer {
             &[
                 (T::COMBINED_IMAGE_SAMPLER, 10 * n + 2),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_IMAGE, n + 1),
+                (T::STORAGE_IMAGE, 2 * n + 1),
                 (T::STORAGE_BUFFER, 4 * n + 1),
             ],
         )?;
@@ -310,7 +335,13 @@ impl ShellRenderer {
         } else {
             i_transfer
         };
-        let i_trans = self.trans.as_ref().map(|(t, _)| sampled(t.view));
+        let i_trans = self.pre.as_ref().map(|p| sampled(p.pairs.0.view));
+        let i_pairs0 = self.pre.as_ref().map(|p| sampled(p.level0.0.view));
+        let i_global = self.lit_global.as_ref().map(|g| {
+            [vk::DescriptorImageInfo::default()
+                .image_view(g.view)
+                .image_layout(vk::ImageLayout::GENERAL)]
+        });
         let i_tint = sampled(
             self.tint
                 .as_ref()
@@ -390,8 +421,17 @@ impl ShellRenderer {
                         .buffer_info(&i_clusters),
                     crate::gpu::descriptors::write(l, 5, T::STORAGE_BUFFER).buffer_info(&i_table),
                 ]);
-                if let Some(t) = i_pairs {
+                // Bindings 6 and 7 are read only by the prefiltered relighting.
+                let level0 = i_pairs0
+                    .as_ref()
+                    .or(ctx.quirks.write_every_binding.then_some(&i_density));
+                if let Some(t) = level0 {
                     writes.push(img(l, 6, T::COMBINED_IMAGE_SAMPLER, t));
+                }
+                match (&i_global, ctx.quirks.write_every_binding) {
+                    (Some(g), _) => writes.push(img(l, 7, T::STORAGE_IMAGE, g)),
+                    (None, true) => writes.push(img(l, 7, T::STORAGE_IMAGE, i_storage)),
+                    (None, false) => {}
                 }
             }
             unsafe { d.update_descriptor_sets(&writes, &[]) };
@@ -458,7 +498,6 @@ impl ShellRenderer {
                 return Err(e);
             }
         };
-        let premultiply = (desc.filter == Filter::Prefiltered) as u32;
         let pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "furprt transfer filter",
             spirv,
@@ -468,9 +507,10 @@ impl ShellRenderer {
                 T::STORAGE_IMAGE,
                 T::STORAGE_BUFFER,
             ],
-            push_constant_bytes: 4,
-            // LAYERS, PER_SHELL, PREMULTIPLY.
-            specialization: &[per, per_shell, premultiply],
+            // The shells and the pass's weight (`transfer_filter.comp`).
+            push_constant_bytes: 8,
+            // LAYERS, PER_SHELL.
+            specialization: &[per, per_shell],
         });
         let pipeline = match pipeline {
             Ok(p) => p,
@@ -501,7 +541,7 @@ impl ShellRenderer {
             .density
             .as_ref()
             .map_or(vk::ImageView::null(), |d| d.view);
-        let i_pairs = sampled(self.trans.as_ref().map_or(density_view, |(t, _)| t.view));
+        let i_pairs = sampled(self.pre.as_ref().map_or(density_view, |p| p.level0.0.view));
         let i_out = [vk::DescriptorImageInfo::default()
             .image_view(storage)
             .image_layout(vk::ImageLayout::GENERAL)];

@@ -137,9 +137,14 @@ pub struct FrameDesc<'a> {
 
 pub struct ShellRenderer {
     density: Option<Image>,
-    /// With [`Filter::Prefiltered`]: the transmittance pairs (`resources::transmittance_array`)
-    /// and their staging buffer.
-    trans: Option<(Image, Buffer)>,
+    /// With [`Filter::Prefiltered`]: the transmittance pairs ([`resources::PrefilterArrays`]),
+    /// and in texture mode the relighting's second output, the prefiltered level 0 that the
+    /// lit array's levels 1 and above are blitted from.
+    pre: Option<resources::PrefilterArrays>,
+    lit_global: Option<Image>,
+    /// Fragment mode's shells at a level of detail, prefiltered (LOD_ALPHA on: the light's
+    /// scale is the light shell's pair); null otherwise.
+    fragment_lod_pipeline: vk::Pipeline,
     /// The lit array's level 0 alone (its storage view; null without texture mode).
     lit_storage: vk::ImageView,
     /// Fragment mode with mips: the filtered copy of the transfer, its level-0 view, the pass
@@ -283,7 +288,9 @@ impl ShellRenderer {
         }
         let mut r = ShellRenderer {
             density: None,
-            trans: None,
+            pre: None,
+            lit_global: None,
+            fragment_lod_pipeline: vk::Pipeline::null(),
             lit_storage: vk::ImageView::null(),
             filtered: None,
             filter: desc.filter,
@@ -399,12 +406,18 @@ impl ShellRenderer {
             Access::TransferWrite,
             Access::ShaderSampled,
         )];
-        if let Some((t, _)) = &self.trans {
-            images.push(barrier::image(
-                t.raw,
-                Access::TransferWrite,
-                Access::ShaderSampled,
-            ));
+        if let Some(p) = &self.pre {
+            for i in [&p.pairs.0, &p.level0.0] {
+                images.push(barrier::image(
+                    i.raw,
+                    Access::TransferWrite,
+                    Access::ShaderSampled,
+                ));
+            }
+        }
+        if let Some(g) = &self.lit_global {
+            // Its last use each frame is the blit that reads it.
+            images.push(barrier::image(g.raw, Access::Nothing, Access::TransferRead));
         }
         if let Some(lit) = &self.lit {
             images.push(barrier::image(
@@ -416,41 +429,45 @@ impl ShellRenderer {
         use crate::gpu::memory::{record_levels_to_image, record_mip_chain};
         unsafe {
             record_levels_to_image(d, cmd, staging, density, 2);
-            if let Some((t, s)) = &self.trans {
-                record_levels_to_image(d, cmd, s, t, 4);
+            if let Some(p) = &self.pre {
+                p.record_upload(d, cmd);
             }
             barrier::record(d, cmd, &[], &images);
             for t in self.tint.iter().chain(&self.tangents) {
                 t.record_upload(d, cmd);
             }
             if let Some(f) = &self.filtered {
-                // Level 0 from the transfer (and the pairs, uploaded above), then its mips.
+                // Level 0 from the transfer (and the pairs, uploaded above), then its mips;
+                // prefiltered, level 0 is then rewritten with the plain copy, the unfiltered
+                // look.
                 let level0 = |prev, next| barrier::image_levels(f.image.raw, prev, next, 0, 1);
+                let groups = [
+                    self.dims[0].div_ceil(8),
+                    self.dims[1].div_ceil(8),
+                    self.dims[2],
+                ];
+                let pass = |weight: u32| {
+                    let push = [self.dims[2], weight];
+                    f.pipeline
+                        .record_dispatch(d, cmd, f.set, bytemuck::cast_slice(&push), groups);
+                };
+                let prefiltered = self.filter == Filter::Prefiltered;
                 barrier::record(
                     d,
                     cmd,
                     &[],
                     &[level0(Access::Nothing, Access::ComputeWrite)],
                 );
-                f.pipeline.record_dispatch(
-                    d,
-                    cmd,
-                    f.set,
-                    &self.dims[2].to_le_bytes(),
-                    [
-                        self.dims[0].div_ceil(8),
-                        self.dims[1].div_ceil(8),
-                        self.dims[2],
-                    ],
-                );
-                let rest = Access::Nothing;
-                record_mip_chain(
-                    d,
-                    cmd,
-                    &f.image,
-                    (Access::ComputeWrite, rest),
-                    Access::FragmentSampled,
-                );
+                pass(prefiltered as u32);
+                let written = (Access::ComputeWrite, Access::Nothing);
+                record_mip_chain(d, cmd, &f.image, written, Access::FragmentSampled);
+                if prefiltered {
+                    let again = level0(Access::FragmentSampled, Access::ComputeWrite);
+                    barrier::record(d, cmd, &[], &[again]);
+                    pass(0);
+                    let done = level0(Access::ComputeWrite, Access::FragmentSampled);
+                    barrier::record(d, cmd, &[], &[done]);
+                }
             }
         }
         Ok(())
@@ -523,18 +540,21 @@ impl ShellRenderer {
         let [w, h, shells] = self.dims;
         let push = [lod::group(frame.lod), lod::layer_offset(frame.lod, shells)];
         unsafe {
-            barrier::record(
-                d,
-                cmd,
-                &[],
-                &[barrier::image_levels(
-                    lit.raw,
-                    Access::ShaderSampled,
+            let mut to_write = vec![barrier::image_levels(
+                lit.raw,
+                Access::ShaderSampled,
+                Access::ComputeWrite,
+                0,
+                1,
+            )];
+            if let Some(g) = &self.lit_global {
+                to_write.push(barrier::image(
+                    g.raw,
+                    Access::TransferRead,
                     Access::ComputeWrite,
-                    0,
-                    1,
-                )],
-            );
+                ));
+            }
+            barrier::record(d, cmd, &[], &to_write);
             lp.record_dispatch(
                 d,
                 cmd,
@@ -548,8 +568,29 @@ impl ShellRenderer {
             );
             stamp(0);
             // Levels 1.. were last sampled by the previous frame's fragments.
-            let prev = (Access::ComputeWrite, Access::ShaderSampled);
-            crate::gpu::memory::record_mip_chain(d, cmd, lit, prev, Access::ShaderSampled);
+            use crate::gpu::memory::{record_mip_chain, record_mip_chain_from};
+            match &self.lit_global {
+                Some(g) => {
+                    // Prefiltered: levels 1.. from the relighting's second output.
+                    let ready = [
+                        barrier::image(g.raw, Access::ComputeWrite, Access::TransferRead),
+                        barrier::image_levels(
+                            lit.raw,
+                            Access::ComputeWrite,
+                            Access::ShaderSampled,
+                            0,
+                            1,
+                        ),
+                    ];
+                    barrier::record(d, cmd, &[], &ready);
+                    let (from, to) = (Access::ShaderSampled, Access::ShaderSampled);
+                    record_mip_chain_from(d, cmd, g, lit, from, to);
+                }
+                None => {
+                    let prev = (Access::ComputeWrite, Access::ShaderSampled);
+                    record_mip_chain(d, cmd, lit, prev, Access::ShaderSampled);
+                }
+            }
             stamp(1);
         }
         Ok(())
@@ -609,8 +650,13 @@ impl ShellRenderer {
         if self.per_shell() && frame.mode == Mode::Fragment {
             draws.extend(self.runs(frame.lod));
         } else {
-            let pipeline = if frame.mode == Mode::Texture && frame.lod > 0 {
-                self.texture_lod_pipeline
+            let lod_pipeline = match frame.mode {
+                Mode::Texture => self.texture_lod_pipeline,
+                Mode::Fragment => self.fragment_lod_pipeline,
+                Mode::Floor => vk::Pipeline::null(),
+            };
+            let pipeline = if frame.lod > 0 && lod_pipeline != vk::Pipeline::null() {
+                lod_pipeline
             } else {
                 self.shell_pipelines[mode]
             };
@@ -706,8 +752,11 @@ impl ShellRenderer {
             ctx.destroy_compute_pipeline(f.pipeline);
             result = result.and(ctx.destroy_image(f.image));
         }
-        if let Some((i, b)) = self.trans.take() {
-            result = result.and(ctx.destroy_image(i)).and(ctx.destroy_buffer(b));
+        if let Some(p) = self.pre.take() {
+            result = result.and(p.destroy(ctx));
+        }
+        if let Some(g) = self.lit_global.take() {
+            result = result.and(ctx.destroy_image(g));
         }
         for i in [self.density.take(), self.lit.take()].into_iter().flatten() {
             result = result.and(ctx.destroy_image(i));
@@ -724,7 +773,7 @@ impl ShellRenderer {
             let pipelines = self
                 .shell_pipelines
                 .into_iter()
-                .chain([self.texture_lod_pipeline])
+                .chain([self.texture_lod_pipeline, self.fragment_lod_pipeline])
                 .chain(self.fin_pipelines)
                 .chain(runs);
             for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
@@ -737,6 +786,7 @@ impl ShellRenderer {
         self.skin_pipeline = vk::Pipeline::null();
         self.shell_pipelines = [vk::Pipeline::null(); 3];
         self.texture_lod_pipeline = vk::Pipeline::null();
+        self.fragment_lod_pipeline = vk::Pipeline::null();
         self.fin_pipelines = [vk::Pipeline::null(); 3];
         self.graphics_layout = vk::PipelineLayout::null();
         self.graphics_set_layout = vk::DescriptorSetLayout::null();
