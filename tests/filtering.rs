@@ -167,6 +167,15 @@ fn camera(
     s
 }
 
+/// Prints one table row: `case`, the filter and mode, and the (bias, abs. difference).
+fn row(case: &str, filter: Filter, mode: Mode, (bias, abs): (f64, f64)) {
+    println!(
+        "{case} | {filter:?} | {mode:?} | {:+.2} % | {:.2} %",
+        100.0 * bias,
+        100.0 * abs
+    );
+}
+
 /// (mean bias, mean absolute difference), relative to the reference's mean.
 fn compare(frame: &[f32], reference: &[f64]) -> (f64, f64) {
     let n = reference.len() as f64;
@@ -260,11 +269,7 @@ fn prefiltered_frames_are_the_footprints_mean_at_every_scale() {
     for (k, (want, got)) in scales.iter().zip(&results) {
         for (filter, mode, frame) in got {
             let (bias, abs) = compare(frame, want);
-            println!(
-                "{k} | {filter:?} | {mode:?} | {:+.2} % | {:.2} %",
-                100.0 * bias,
-                100.0 * abs
-            );
+            row(&format!("{k}"), *filter, *mode, (bias, abs));
             let ok = match filter {
                 // Magnified: the geometry and the compositing are the GPU's; f16 noise only.
                 _ if *k < 1.0 => bias.abs() < 0.015 && abs < 0.03,
@@ -345,11 +350,7 @@ fn oblique_views_keep_the_prefiltered_shells_closest() {
         let mut by = std::collections::HashMap::new();
         for (filter, mode, frame) in got {
             let (bias, abs) = compare(frame, want);
-            println!(
-                "{angle}° | {k} | {filter:?} | {mode:?} | {:+.2} % | {:.2} %",
-                100.0 * bias,
-                100.0 * abs
-            );
+            row(&format!("{angle}° | {k}"), *filter, *mode, (bias, abs));
             by.insert((*filter, *mode), (bias, abs));
         }
         for mode in modes {

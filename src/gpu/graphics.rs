@@ -366,22 +366,11 @@ impl Context {
         wrap: vk::SamplerAddressMode,
     ) -> Result<vk::Sampler> {
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
             .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(wrap)
-            .address_mode_v(wrap)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(0.0);
-        // SAFETY: a valid create info for this device.
-        let s = unsafe { self.device.create_sampler(&info, None) }
-            .map_err(Error::vk("vkCreateSampler"))?;
-        self.name(s, name);
-        Ok(s)
+        self.tile_sampler(name, wrap, info)
     }
-}
 
-impl Context {
     /// A trilinear sampler over every mip level, anisotropic where the device allows
     /// ([`Context::sampler_anisotropy`]), with `wrap` in u and v and clamping across layers:
     /// what the shell renderers sample filtered arrays with (docs/filtering.md). The caller
@@ -392,15 +381,27 @@ impl Context {
         wrap: vk::SamplerAddressMode,
     ) -> Result<vk::Sampler> {
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
             .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
-            .address_mode_u(wrap)
-            .address_mode_v(wrap)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .anisotropy_enable(self.sampler_anisotropy.is_some())
             .max_anisotropy(self.sampler_anisotropy.unwrap_or(1.0))
             .max_lod(vk::LOD_CLAMP_NONE);
+        self.tile_sampler(name, wrap, info)
+    }
+
+    /// `info`'s levels and anisotropy with linear filtering, `wrap` in u and v and clamping
+    /// across layers.
+    fn tile_sampler(
+        &self,
+        name: &str,
+        wrap: vk::SamplerAddressMode,
+        info: vk::SamplerCreateInfo<'_>,
+    ) -> Result<vk::Sampler> {
+        let info = info
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .address_mode_u(wrap)
+            .address_mode_v(wrap)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
         // SAFETY: a valid create info for this device (anisotropy only where enabled).
         let s = unsafe { self.device.create_sampler(&info, None) }
             .map_err(Error::vk("vkCreateSampler"))?;

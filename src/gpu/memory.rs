@@ -495,61 +495,17 @@ pub unsafe fn record_mip_chain(
     next: super::barrier::Access,
 ) {
     use super::barrier::{self, Access};
-    let raw = image.raw;
+    let level0 = |from, to| barrier::image_levels(image.raw, from, to, 0, 1);
     if image.levels == 1 {
-        let b = barrier::image_levels(raw, prev, next, 0, 1);
-        unsafe { barrier::record(device, cmd, &[], &[b]) };
+        unsafe { barrier::record(device, cmd, &[], &[level0(prev, next)]) };
         return;
     }
-    let layers = |level| {
-        vk::ImageSubresourceLayers::default()
-            .aspect_mask(vk::ImageAspectFlags::COLOR)
-            .mip_level(level)
-            .layer_count(image.layers)
-    };
-    let corner = |[w, h]: [u32; 2]| vk::Offset3D {
-        x: w as i32,
-        y: h as i32,
-        z: 1,
-    };
-    let n = image.levels;
-    // SAFETY: the caller's contract; each blit reads a level made a source and writes one
-    // made a destination by the barrier before it.
+    // SAFETY: the caller's contract; level 0 is the blits' source, the others their
+    // destinations (the same image, other subresources).
     unsafe {
-        barrier::record(
-            device,
-            cmd,
-            &[],
-            &[
-                barrier::image_levels(raw, prev, Access::TransferRead, 0, 1),
-                barrier::image_levels(raw, rest, Access::TransferWrite, 1, n - 1),
-            ],
-        );
-        for level in 1..n {
-            let blit = vk::ImageBlit::default()
-                .src_subresource(layers(level - 1))
-                .src_offsets([vk::Offset3D::default(), corner(image.level_size(level - 1))])
-                .dst_subresource(layers(level))
-                .dst_offsets([vk::Offset3D::default(), corner(image.level_size(level))]);
-            device.cmd_blit_image(
-                cmd,
-                raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[blit],
-                vk::Filter::LINEAR,
-            );
-            let done =
-                barrier::image_levels(raw, Access::TransferWrite, Access::TransferRead, level, 1);
-            barrier::record(device, cmd, &[], &[done]);
-        }
-        barrier::record(
-            device,
-            cmd,
-            &[],
-            &[barrier::image_levels(raw, Access::TransferRead, next, 0, n)],
-        );
+        barrier::record(device, cmd, &[], &[level0(prev, Access::TransferRead)]);
+        record_mip_chain_from(device, cmd, image, image, rest, next);
+        barrier::record(device, cmd, &[], &[level0(Access::TransferRead, next)]);
     }
 }
 
