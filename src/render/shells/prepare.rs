@@ -1,0 +1,203 @@
+//! What [`ShellRenderer`] records outside the host's rendering: the uploads once, then per
+//! frame the uniforms and, in texture mode, the relighting pass and the lit array's mip
+//! rebuild (see the recording contract in the parent module).
+
+use ash::vk;
+
+use super::{destroyed, lod, Filter, FrameDesc, Mode, ShellRenderer, FRAMES_IN_FLIGHT};
+use crate::error::{Error, Result};
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::Context;
+use crate::render::abi::FrameUniform;
+
+impl ShellRenderer {
+    /// Records the density upload (see the recording contract).
+    ///
+    /// # Safety
+    /// * `cmd` is a command buffer of `ctx.device` in the recording state, outside a render pass.
+    pub unsafe fn record_upload(&self, ctx: &Context, cmd: vk::CommandBuffer) -> Result<()> {
+        let (density, staging) = self.images()?;
+        let d = &ctx.device;
+        let mut images = vec![barrier::image(
+            density.raw,
+            Access::TransferWrite,
+            Access::ShaderSampled,
+        )];
+        if let Some(p) = &self.pre {
+            for i in [&p.pairs.0, &p.level0.0] {
+                images.push(barrier::image(
+                    i.raw,
+                    Access::TransferWrite,
+                    Access::ShaderSampled,
+                ));
+            }
+        }
+        if let Some(g) = &self.lit_global {
+            // Its last use each frame is the blit that reads it.
+            images.push(barrier::image(g.raw, Access::Nothing, Access::TransferRead));
+        }
+        if let Some(lit) = &self.lit {
+            images.push(barrier::image(
+                lit.raw,
+                Access::Nothing,
+                Access::ShaderSampled,
+            ));
+        }
+        use crate::gpu::memory::{record_levels_to_image, record_mip_chain};
+        unsafe {
+            record_levels_to_image(d, cmd, staging, density, 2);
+            if let Some(p) = &self.pre {
+                p.record_upload(d, cmd);
+            }
+            barrier::record(d, cmd, &[], &images);
+            for t in self.tint.iter().chain(&self.tangents) {
+                t.record_upload(d, cmd);
+            }
+            if let Some(f) = &self.filtered {
+                // Level 0 from the transfer (and the pairs, uploaded above), then its mips;
+                // prefiltered, level 0 is then rewritten with the plain copy, the unfiltered
+                // look.
+                let level0 = |prev, next| barrier::image_levels(f.image.raw, prev, next, 0, 1);
+                let groups = [
+                    self.dims[0].div_ceil(8),
+                    self.dims[1].div_ceil(8),
+                    self.dims[2],
+                ];
+                let pass = |weight: u32| {
+                    let push = [self.dims[2], weight];
+                    f.pipeline
+                        .record_dispatch(d, cmd, f.set, bytemuck::cast_slice(&push), groups);
+                };
+                let prefiltered = self.filter == Filter::Prefiltered;
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[level0(Access::Nothing, Access::ComputeWrite)],
+                );
+                pass(prefiltered as u32);
+                let written = (Access::ComputeWrite, Access::Nothing);
+                record_mip_chain(d, cmd, &f.image, written, Access::FragmentSampled);
+                if prefiltered {
+                    let again = level0(Access::FragmentSampled, Access::ComputeWrite);
+                    barrier::record(d, cmd, &[], &[again]);
+                    pass(0);
+                    let done = level0(Access::ComputeWrite, Access::FragmentSampled);
+                    barrier::record(d, cmd, &[], &[done]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the frame's uniforms and, in texture mode, records the relighting pass.
+    ///
+    /// # Safety
+    /// * As for [`ShellRenderer::record_upload`], after it; `frame.frame_slot`'s uniforms must
+    ///   not be read by a frame still in flight.
+    pub unsafe fn record_prepare(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: &FrameDesc<'_>,
+    ) -> Result<()> {
+        self.check_frame(frame)?;
+        let k = self.bands * self.bands;
+        // `check_frame` has refused a slot out of range.
+        if frame.env.len() != k {
+            return Err(Error::Argument {
+                field: "frame",
+                value: format!(
+                    "{} coefficients, slot {}",
+                    frame.env.len(),
+                    frame.frame_slot
+                ),
+                allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
+            });
+        }
+        let eye = crate::render::specular::eye_in(frame.view * frame.model);
+        let mut u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour)
+            .with_specular(frame.env, frame.specular.as_ref());
+        // The fins' view angle and the highlight's view vector.
+        u.eye = eye;
+        self.frames[frame.frame_slot].write(0, bytemuck::bytes_of(&u))?;
+        if let (Some(c), Mode::Texture | Mode::Fragment) = (&self.clusters, frame.mode) {
+            let p = c.projections(frame.env);
+            self.cluster_buffers[frame.frame_slot].write(0, bytemuck::cast_slice(&p))?;
+        }
+        let d = &ctx.device;
+        let stamp = |i: u32| {
+            if let Some((pool, first)) = self.mip_queries {
+                let all = vk::PipelineStageFlags2::ALL_COMMANDS;
+                // SAFETY: `cmd` is recording (the caller's contract); the pool is the caller's.
+                unsafe { d.cmd_write_timestamp2(cmd, all, pool, first + i) };
+            }
+        };
+        if frame.mode != Mode::Texture {
+            stamp(0);
+            stamp(1);
+            return Ok(());
+        }
+        // Texture mode was built (checked above), so these are gone only after `destroy`.
+        let (Some(lit), Some(lp)) = (&self.lit, &self.lit_pipeline) else {
+            return Err(destroyed());
+        };
+        let [w, h, shells] = self.dims;
+        let push = [lod::group(frame.lod), lod::layer_offset(frame.lod, shells)];
+        unsafe {
+            let mut to_write = vec![barrier::image_levels(
+                lit.raw,
+                Access::ShaderSampled,
+                Access::ComputeWrite,
+                0,
+                1,
+            )];
+            if let Some(g) = &self.lit_global {
+                to_write.push(barrier::image(
+                    g.raw,
+                    Access::TransferRead,
+                    Access::ComputeWrite,
+                ));
+            }
+            barrier::record(d, cmd, &[], &to_write);
+            lp.record_dispatch(
+                d,
+                cmd,
+                self.lit_sets[frame.frame_slot],
+                bytemuck::cast_slice(&push),
+                [
+                    w.div_ceil(8),
+                    h.div_ceil(8),
+                    lod::shells_at(frame.lod, shells),
+                ],
+            );
+            stamp(0);
+            // Levels 1.. were last sampled by the previous frame's fragments.
+            use crate::gpu::memory::{record_mip_chain, record_mip_chain_from};
+            match &self.lit_global {
+                Some(g) => {
+                    // Prefiltered: levels 1.. from the relighting's second output.
+                    let ready = [
+                        barrier::image(g.raw, Access::ComputeWrite, Access::TransferRead),
+                        barrier::image_levels(
+                            lit.raw,
+                            Access::ComputeWrite,
+                            Access::ShaderSampled,
+                            0,
+                            1,
+                        ),
+                    ];
+                    barrier::record(d, cmd, &[], &ready);
+                    let (from, to) = (Access::ShaderSampled, Access::ShaderSampled);
+                    record_mip_chain_from(d, cmd, g, lit, from, to);
+                }
+                None => {
+                    let prev = (Access::ComputeWrite, Access::ShaderSampled);
+                    record_mip_chain(d, cmd, lit, prev, Access::ShaderSampled);
+                }
+            }
+            stamp(1);
+        }
+        Ok(())
+    }
+}
