@@ -33,7 +33,8 @@
 // W is the dot product with the renderer's copy of the transfer (`filtered_tex`: level 0
 // plain, above premultiplied by A). One path, no branch: llvmpipe runs both sides of every
 // branch. Where the shells' footprints slide apart at an angle the alpha leans toward the
-// plain filtered opacity (`lean`). A fin keeps its own filtered density for alpha. Every
+// plain filtered opacity (`lean`; texture mode samples the density's plain mips for it, a
+// second sample). A fin keeps its own filtered density for alpha. Every
 // array is sampled with the derivatives taken at the top (textureGrad), so the level holds in
 // the loops below.
 #extension GL_GOOGLE_include_directive : require

@@ -199,7 +199,7 @@ impl Context {
 
     pub fn create_image(&self, desc: &ImageDesc<'_>) -> Result<Image> {
         let d = &self.device;
-        let most = 32 - desc.width.max(desc.height).max(1).leading_zeros();
+        let most = full_levels(desc.width, desc.height);
         if desc.levels == 0 || desc.levels > most {
             return Err(Error::Argument {
                 field: "ImageDesc::levels",
@@ -403,6 +403,12 @@ impl Image {
                 depth: 1,
             })
     }
+}
+
+/// The levels of a whole mip chain of a `width × height` image, down to 1×1
+/// (`1 + floor(log2(max(width, height)))`, the most [`ImageDesc::levels`] allows).
+pub fn full_levels(width: u32, height: u32) -> u32 {
+    32 - width.max(height).max(1).leading_zeros()
 }
 
 /// Records the upload of `src` into every layer of `dst`'s level 0 (a mip chain:

@@ -49,13 +49,13 @@ impl ShellRenderer {
         )?);
         // Every level down to 1×1 (`ImageDesc::levels`), or level 0 alone.
         let levels = if mips {
-            32 - w.max(h).leading_zeros()
+            crate::gpu::memory::full_levels(w, h)
         } else {
             1
         };
         let texture = self.modes[Mode::index(Mode::Texture)];
         if texture {
-            // (light, density or S); prefiltered (W, T_a, T_b, W_spec or alpha).
+            // (light, density or S); prefiltered (W, A, T_b, Y or the highlight's W): lit.comp.
             let format = if prefilter {
                 vk::Format::R16G16B16A16_SFLOAT
             } else {
