@@ -36,7 +36,10 @@
 // plain filtered opacity (`lean`; texture mode samples the density's plain mips for it, a
 // second sample). A fin keeps its own filtered density for alpha. Every
 // array is sampled with the derivatives taken at the top (textureGrad), so the level holds in
-// the loops below.
+// the loops below. With LEVEL_ZERO (constant 7: a frame in which no pixel covers more than a
+// texel, src/render/shells/pipelines.rs) every array is sampled at level 0 (textureLod): on
+// llvmpipe a trilinear sampler's level selection costs a fifth of the frame even where it
+// picks level 0.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
@@ -67,6 +70,7 @@ layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the h
 layout(set = 0, binding = 8) uniform sampler2DArray trans_tex;     // rg: T_a, T_b (PREFILTER)
 layout(set = 0, binding = 9) uniform sampler2DArray filtered_tex;  // premultiplied transfer
 layout(constant_id = 6) const bool PREFILTER = false;
+layout(constant_id = 7) const bool LEVEL_ZERO = false;
 // The drawn shells stand for groups of shells (a level of detail > 0): in texture mode their
 // alpha is the group's combined opacity from the density array, not the lit array's g (the
 // light shell's); prefiltered in fragment mode, their light's scale is the light shell's pair.
@@ -78,6 +82,9 @@ vec2 uv_dy;
 
 // Layer `layer` of `t` at this fragment: the level the derivatives choose.
 vec4 fetch(sampler2DArray t, uint layer) {
+    if (LEVEL_ZERO) {
+        return textureLod(t, vec3(tile_uv, float(layer)), 0.0);
+    }
     return textureGrad(t, vec3(tile_uv, float(layer)), uv_dx, uv_dy);
 }
 

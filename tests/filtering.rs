@@ -295,11 +295,25 @@ fn prefiltered_frames_are_the_footprints_mean_at_every_scale() {
 #[test]
 fn at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() {
     let (base, truth, _) = setup();
-    let scales = [0.5, 0.75, 1.0];
+    // At 0.5 texels per pixel the renderer draws its level-zero pipelines (the bound of
+    // `shells::pipelines` is under LEVEL_ZERO_BOUND); at 0.9 and 1 the prefiltered shader,
+    // whose trilinear samples read level 0 there.
+    let scales = [0.5, 0.9, 1.0];
     let scenes: Vec<Scene> = scales
         .iter()
         .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
         .collect();
+    use furprt::render::shells::pipelines::{texels_per_pixel, LEVEL_ZERO_BOUND};
+    for (k, s) in scales.iter().zip(&scenes) {
+        let f = SceneView::from_scene(s).frame(&[1.0], Mode::Floor, SIZE, SIZE);
+        let vol = &truth.vol;
+        let texel = glam::Vec2::splat(vol.texel_size as f32);
+        let height = (vol.shells as f64 * vol.shell_spacing) as f32;
+        let pixels = glam::Vec2::splat(SIZE as f32);
+        let bound = texels_per_pixel(f.proj * f.view, pixels, f.half_extent, texel, height);
+        println!("{k} texels per pixel: the bound reads {bound:.3}");
+        assert_eq!(bound <= LEVEL_ZERO_BOUND, *k == 0.5, "{k}: {bound}");
+    }
     let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
     let results = frames(&[Filter::None, Filter::Prefiltered], &modes, &scenes);
     let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;

@@ -13,8 +13,8 @@ use furprt::mesh::Mesh;
 use furprt::render::camera::Camera;
 use furprt::render::specular::strand;
 use furprt::render::{
-    Frame, MeshFrameDesc, MeshSurface, Mode, Offscreen, OffscreenOptions, SceneView, Specular,
-    Surface,
+    Filter, Frame, MeshFrameDesc, MeshSurface, Mode, Offscreen, OffscreenOptions, SceneView,
+    Specular, Surface,
 };
 use furprt::scene::{Scene, Storage};
 use furprt::sh::dominant::dominant;
@@ -86,7 +86,7 @@ fn shadowed_toward(d: DVec3) -> [f64; 4] {
     [0.5 * open()[0], k * y[1], k * y[2], k * y[3]]
 }
 
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum On {
     Patch,
     Plane,
@@ -101,6 +101,20 @@ fn shoot(
     tangents: Option<&TangentVolume>,
     spec: Option<Specular>,
 ) -> Frame {
+    // The highlight's own math, unfiltered (docs/filtering.md measures the filters).
+    shoot_filtered(on, mode, t, env, tangents, spec, Filter::None)
+}
+
+/// [`shoot`] with the arrays filtered by `filter`.
+fn shoot_filtered(
+    on: On,
+    mode: Mode,
+    t: &Transfer,
+    env: &[f64],
+    tangents: Option<&TangentVolume>,
+    spec: Option<Specular>,
+    filter: Filter,
+) -> Frame {
     let vol = volume();
     let plane = Mesh::plane(EXTENT, 4).unwrap();
     let options = OffscreenOptions {
@@ -108,6 +122,7 @@ fn shoot(
         tint: None,
         tangents,
         compressed: None,
+        filter,
         ..Default::default()
     };
     let cam = camera();
@@ -326,6 +341,18 @@ fn no_highlight_is_todays_image() {
             let with = shoot(on, mode, &t, &env, Some(&tv), None);
             let without = shoot(on, mode, &t, &env, None, None);
             assert!(with.rgba == without.rgba, "{mode:?}: not bit for bit");
+            // Prefiltered, the lit array's level 0 is premultiplied by alpha with the
+            // highlight built (shell.frag): the same image within f16 rounding.
+            let p = Filter::Prefiltered;
+            let with = shoot_filtered(on, mode, &t, &env, Some(&tv), None, p);
+            let without = shoot_filtered(on, mode, &t, &env, None, None, p);
+            let worst = with
+                .rgba
+                .iter()
+                .zip(&without.rgba)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1e-3))
+                .fold(0.0f32, f32::max);
+            assert!(worst < 2e-3, "{on:?} {mode:?} prefiltered: {worst}");
         }
     }
     // A highlight on a renderer without tangents is refused by name.

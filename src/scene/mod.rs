@@ -106,13 +106,13 @@ impl RenderMode {
 pub enum Filter {
     /// Mip chains of the cumulative transmittance and of each shell's weighted light
     /// (`fur::prefilter`): the filtered frame's transmittance and colour are the footprint's.
+    /// The default: a frame in which no pixel covers more than a texel is drawn by the
+    /// unfiltered shader, the same image (`render::shells::pipelines`).
+    #[default]
     Prefiltered,
     /// Plain mip chains of every array: no noise, but the fur's cover is overstated.
     Mip,
-    /// One level, bilinear: each pixel samples one point of its footprint. The default until
-    /// the prefiltered frame's cost on llvmpipe is within its bounds (docs/filtering.md,
-    /// "Cost").
-    #[default]
+    /// One level, bilinear: each pixel samples one point of its footprint.
     None,
 }
 
@@ -445,7 +445,7 @@ impl Default for RenderSettings {
             exposure: 6.0,
             repeat: 3.0,
             lod: LodDesc::default(),
-            filter: Filter::None,
+            filter: Filter::Prefiltered,
             fins: Fins::Auto,
             fin_slices: 8,
             fin_fade: 0.3,

@@ -57,7 +57,7 @@ pub struct ViewArgs {
     #[arg(long, value_enum)]
     pub fins: Option<OnOff>,
     /// Filtering where a pixel covers several texels (default: the scene's render.filter,
-    /// none; docs/filtering.md).
+    /// prefiltered; docs/filtering.md).
     #[arg(long, value_enum)]
     pub filter: Option<FilterArg>,
     /// The strand highlight (default: the scene's render.specular.enabled).

@@ -16,10 +16,10 @@ use crate::gpu::pipeline::ComputePipelineDesc;
 use crate::gpu::{shaders, Context};
 use crate::render::abi::{ShellPush, FRAME_BYTES};
 
-/// The skin and shells are 6-vertex lists (two triangles a quad), the fins 4-vertex strips
-/// (`shell_fin.vert`).
+use super::pipelines::{FILTERED, LEVEL_ZERO};
+
+/// The skin is a 6-vertex list (two triangles, `shell.vert`).
 const LIST: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_LIST;
-const STRIP: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_STRIP;
 
 impl ShellRenderer {
     pub(super) fn create(&mut self, ctx: &Context, desc: &ShellRendererDesc<'_>) -> Result<()> {
@@ -146,18 +146,6 @@ impl ShellRenderer {
             .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
         let compressed = self.clusters.is_some() as u32;
         let per_shell = self.per_shell() as u32;
-        // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp), then
-        // shell.frag's LOD_ALPHA (5, texture mode) and PREFILTER (6, every mode).
-        let pre = prefilter as u32;
-        let layers = [
-            crate::transfer::layers_per_shell(stored) as u32,
-            on,
-            spec,
-            compressed,
-            per_shell,
-            0,
-            pre,
-        ];
         // The skin uses the floor shader's skin path, which samples nothing, so it needs no lit
         // array.
         self.skin_pipeline = self.graphics_pipeline(
@@ -168,73 +156,11 @@ impl ShellRenderer {
             false,
             "furprt skin",
         )?;
-        let plain = [0, on, spec, 0, 0, 0, pre];
-        let per_mode = [&layers[..], &plain[..], &plain[..]];
-        for (i, (spv, fin_spv, name)) in [
-            (
-                shaders::SHELL_FRAGMENT,
-                shaders::SHELL_FIN_FRAGMENT,
-                "fragment mode",
-            ),
-            (
-                shaders::SHELL_TEXTURE,
-                shaders::SHELL_FIN_TEXTURE,
-                "texture mode",
-            ),
-            (shaders::SHELL_FLOOR, shaders::SHELL_FIN_FLOOR, "floor"),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            if !self.modes[i] {
-                continue;
-            }
-            let shaders = (LIST, [shaders::SHELL_VERT, spv]);
-            let name_of = |what: &str| format!("furprt {what} ({name})");
-            self.shell_pipelines[i] =
-                self.graphics_pipeline(ctx, desc, shaders, per_mode[i], true, &name_of("shells"))?;
-            if i == Mode::index(Mode::Texture) && desc.lod_levels > 0 {
-                // LOD_ALPHA (constant 5; constants 3 and 4 are fragment mode's).
-                let spec = [0, on, spec, 0, 0, 1, pre];
-                let name = name_of("shells at a level of detail");
-                self.texture_lod_pipeline =
-                    self.graphics_pipeline(ctx, desc, shaders, &spec, true, &name)?;
-            }
-            if i == Mode::index(Mode::Fragment)
-                && desc.lod_levels > 0
-                && prefilter
-                && !self.per_shell()
-            {
-                // LOD_ALPHA: the light's scale from the light shell's own pair.
-                let mut spec = layers;
-                spec[5] = 1;
-                let name = name_of("shells at a level of detail");
-                self.fragment_lod_pipeline =
-                    self.graphics_pipeline(ctx, desc, shaders, &spec, true, &name)?;
-            }
-            if self.fin_slices.is_some() {
-                let shaders = (STRIP, [shaders::SHELL_FIN_VERT, fin_spv]);
-                self.fin_pipelines[i] = self.graphics_pipeline(
-                    ctx,
-                    desc,
-                    shaders,
-                    per_mode[i],
-                    true,
-                    &name_of("fins"),
-                )?;
-            }
-        }
-        if self.per_shell() && self.modes[Mode::index(Mode::Fragment)] {
-            let mut counts: Vec<u32> = self.shell_rows.iter().map(|r| r[1]).collect();
-            counts.sort_unstable();
-            counts.dedup();
-            for l in counts {
-                let name = format!("furprt shells (fragment mode, runs of {l} layers)");
-                let spv = [shaders::SHELL_VERT, shaders::SHELL_FRAGMENT];
-                let spec = [l, on, spec, 0, 1, 0, pre];
-                let p = self.graphics_pipeline(ctx, desc, (LIST, spv), &spec, true, &name)?;
-                self.run_pipelines.push((l, p));
-            }
+        let layers = crate::transfer::layers_per_shell(stored) as u32;
+        let constants = [layers, on, spec, compressed, per_shell];
+        self.create_pipelines(ctx, desc, FILTERED, prefilter, constants)?;
+        if mips {
+            self.create_pipelines(ctx, desc, LEVEL_ZERO, false, constants)?;
         }
         if texture {
             self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
@@ -257,7 +183,7 @@ impl ShellRenderer {
                 // The level's group size and first combined-opacity layer (`lod.glsl`).
                 push_constant_bytes: 8,
                 // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL.
-                specialization: &[layers[0], 0, spec, compressed, per_shell],
+                specialization: &[layers, 0, spec, compressed, per_shell],
             })?);
         }
         // The per-frame cluster projections, read by lit.comp and by fragment mode's shader.
@@ -569,7 +495,7 @@ impl ShellRenderer {
         })
     }
 
-    fn graphics_pipeline(
+    pub(super) fn graphics_pipeline(
         &self,
         ctx: &Context,
         desc: &ShellRendererDesc<'_>,

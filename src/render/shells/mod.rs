@@ -56,6 +56,7 @@ pub use super::resources::FRAMES_IN_FLIGHT;
 use super::{lod, resources};
 
 mod create;
+pub mod pipelines;
 mod prepare;
 
 pub use crate::scene::Filter;
@@ -142,9 +143,6 @@ pub struct ShellRenderer {
     /// lit array's levels 1 and above are blitted from.
     pre: Option<resources::PrefilterArrays>,
     lit_global: Option<Image>,
-    /// Fragment mode's shells at a level of detail, prefiltered (LOD_ALPHA on: the light's
-    /// scale is the light shell's pair); null otherwise.
-    fragment_lod_pipeline: vk::Pipeline,
     /// The lit array's level 0 alone (its storage view; null without texture mode).
     lit_storage: vk::ImageView,
     /// Fragment mode with mips: the filtered copy of the transfer, its level-0 view, the pass
@@ -160,13 +158,10 @@ pub struct ShellRenderer {
     graphics_set_layout: vk::DescriptorSetLayout,
     graphics_layout: vk::PipelineLayout,
     skin_pipeline: vk::Pipeline,
-    shell_pipelines: [vk::Pipeline; 3],
-    /// Texture mode's shells at a level of detail (LOD_ALPHA on: the alpha is the group's
-    /// combined opacity from the density array; at level 0 the lit array's g serves, one fetch
-    /// fewer); null without texture mode or levels.
-    texture_lod_pipeline: vk::Pipeline,
-    /// With [`ShellRendererDesc::fin_slices`]: the fins' pipeline per built mode.
-    fin_pipelines: [vk::Pipeline; 3],
+    /// The shells' and fins' pipelines of the renderer's filter, and with
+    /// [`Filter::Prefiltered`] the unfiltered ones of frames at a texel per pixel and below
+    /// ([`pipelines`]).
+    pipelines: [pipelines::Pipelines; 2],
     fin_slices: Option<u32>,
     lit_pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
@@ -193,10 +188,8 @@ pub struct ShellRenderer {
     /// placeholder without per-shell bands: every binding is written).
     shell_table: Option<Buffer>,
     /// With per-shell bands (not all at the renderer's bands): each shell's `(first layer,
-    /// layers)`, else empty; and in fragment mode a pipeline per layer count, for the shells
-    /// drawn in runs of equal counts.
+    /// layers)`, else empty.
     shell_rows: Vec<[u32; 2]>,
-    run_pipelines: Vec<(u32, vk::Pipeline)>,
 }
 
 /// Fragment mode's filtered copy of the transfer (see [`ShellRendererDesc::filter`]).
@@ -290,7 +283,6 @@ impl ShellRenderer {
             density: None,
             pre: None,
             lit_global: None,
-            fragment_lod_pipeline: vk::Pipeline::null(),
             lit_storage: vk::ImageView::null(),
             filtered: None,
             filter: desc.filter,
@@ -302,9 +294,7 @@ impl ShellRenderer {
             graphics_set_layout: vk::DescriptorSetLayout::null(),
             graphics_layout: vk::PipelineLayout::null(),
             skin_pipeline: vk::Pipeline::null(),
-            shell_pipelines: [vk::Pipeline::null(); 3],
-            texture_lod_pipeline: vk::Pipeline::null(),
-            fin_pipelines: [vk::Pipeline::null(); 3],
+            pipelines: Default::default(),
             fin_slices: desc.fin_slices,
             lit_pipeline: None,
             pool: vk::DescriptorPool::null(),
@@ -329,7 +319,6 @@ impl ShellRenderer {
                 .shell_bands
                 .filter(|b| !b.is_uniform())
                 .map_or(vec![], |b| b.table()),
-            run_pipelines: vec![],
         };
         match r.create(ctx, desc) {
             Ok(()) => Ok(r),
@@ -450,25 +439,26 @@ impl ShellRenderer {
         // Skin, fins, then the shells over them (docs/fins-lod-shading.md).
         let mode = Mode::index(frame.mode);
         let shells = lod::shells_at(frame.lod, self.dims[2]);
+        let viewport = frame.viewport.map_or(
+            glam::Vec2::new(extent.width as f32, extent.height as f32),
+            |v| glam::Vec2::new(v.width, v.height.abs()),
+        );
+        let set = self.frame_set(frame, viewport);
+        let p = &self.pipelines[set];
         // (pipeline, is_skin, vertices, instances, first instance, run shell, run layer)
         let mut draws = vec![(self.skin_pipeline, 1, 6, 1, 0, 0, 0)];
         if let Some((_, _, layout)) = fins {
             // At most MAX_SEGMENTS a side (`check_frame`): 2 · 4097 · 4096 fins fit a u32.
             let count = layout.count() as u32;
-            draws.push((self.fin_pipelines[mode], 0, 4, count, 0, 0, 0));
+            draws.push((p.fins[mode], 0, 4, count, 0, 0, 0));
         }
         if self.per_shell() && frame.mode == Mode::Fragment {
-            draws.extend(self.runs(frame.lod));
+            draws.extend(self.runs(set, frame.lod));
         } else {
-            let lod_pipeline = match frame.mode {
-                Mode::Texture => self.texture_lod_pipeline,
-                Mode::Fragment => self.fragment_lod_pipeline,
-                Mode::Floor => vk::Pipeline::null(),
-            };
-            let pipeline = if frame.lod > 0 && lod_pipeline != vk::Pipeline::null() {
-                lod_pipeline
+            let pipeline = if frame.lod > 0 && p.lod[mode] != vk::Pipeline::null() {
+                p.lod[mode]
             } else {
-                self.shell_pipelines[mode]
+                p.shells[mode]
             };
             draws.push((pipeline, 0, 6, shells, 0, 0, 0));
         }
@@ -504,8 +494,8 @@ impl ShellRenderer {
     /// The fragment-mode shell draws of per-shell bands at level `lod`: the drawn shells in
     /// runs whose light shells (`lod.glsl`) lie in one stretch of shells of equal layer counts
     /// `L`, where shell `s`'s first layer is the stretch's plus `(s − s0)·L`; per run its
-    /// pipeline, instances, first instance, `s0` and that first layer.
-    fn runs(&self, lod: u32) -> Vec<Draw> {
+    /// pipeline (of pipeline set `set`), instances, first instance, `s0` and that first layer.
+    fn runs(&self, set: usize, lod: u32) -> Vec<Draw> {
         let rows = &self.shell_rows;
         let shells = rows.len() as u32;
         // The stretch of equal layer counts holding each shell: its first shell.
@@ -528,8 +518,8 @@ impl ShellRenderer {
                 Some(run) if run.5 == s0 => run.3 += 1,
                 _ => {
                     let [first_layer, layers] = rows[s0 as usize];
-                    let pipeline = self
-                        .run_pipelines
+                    let pipeline = self.pipelines[set]
+                        .runs
                         .iter()
                         .find(|(l, _)| *l == layers)
                         .map_or(vk::Pipeline::null(), |(_, p)| *p);
@@ -579,14 +569,8 @@ impl ShellRenderer {
         }
         // SAFETY: created by this renderer; null handles are ignored by Vulkan.
         unsafe {
-            let runs = self.run_pipelines.drain(..).map(|(_, p)| p);
-            let pipelines = self
-                .shell_pipelines
-                .into_iter()
-                .chain([self.texture_lod_pipeline, self.fragment_lod_pipeline])
-                .chain(self.fin_pipelines)
-                .chain(runs);
-            for p in std::iter::once(self.skin_pipeline).chain(pipelines) {
+            let sets = self.pipelines.iter_mut().flat_map(|p| p.take());
+            for p in std::iter::once(self.skin_pipeline).chain(sets) {
                 d.destroy_pipeline(p, None);
             }
             d.destroy_pipeline_layout(self.graphics_layout, None);
@@ -594,10 +578,6 @@ impl ShellRenderer {
             d.destroy_sampler(self.sampler, None);
         }
         self.skin_pipeline = vk::Pipeline::null();
-        self.shell_pipelines = [vk::Pipeline::null(); 3];
-        self.texture_lod_pipeline = vk::Pipeline::null();
-        self.fragment_lod_pipeline = vk::Pipeline::null();
-        self.fin_pipelines = [vk::Pipeline::null(); 3];
         self.graphics_layout = vk::PipelineLayout::null();
         self.graphics_set_layout = vk::DescriptorSetLayout::null();
         ctx.destroy_descriptor_pool(std::mem::replace(
