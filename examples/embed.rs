@@ -121,20 +121,16 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
                     bake.record_bake(&ctx, cmd, Access::ShaderSampled)?;
                     shells.record_upload(&ctx, cmd)?;
                 }
-                shells.record_prepare(&ctx, cmd, &frame)?;
+                let extent = vk::Extent2D {
+                    width: WIDTH,
+                    height: HEIGHT,
+                };
+                shells.record_prepare(&ctx, cmd, &frame, extent)?;
                 record_frame(device, cmd, &target, |cmd| {
                     let view_proj = frame.proj * frame.view;
                     draw_plane(device, cmd, plane, view_proj, [WIDTH, HEIGHT], 200.0);
                     shells
-                        .record_shells(
-                            &ctx,
-                            cmd,
-                            vk::Extent2D {
-                                width: WIDTH,
-                                height: HEIGHT,
-                            },
-                            &frame,
-                        )
+                        .record_shells(&ctx, cmd, extent, &frame)
                         .map_err(anyhow::Error::from)
                 })?;
             }

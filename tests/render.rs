@@ -395,7 +395,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
             let err = ctx
                 .submit_and_wait("test", |cmd| unsafe {
                     if record {
-                        shells.record_prepare(ctx, cmd, &good)
+                        shells.record_prepare(ctx, cmd, &good, extent)
                     } else {
                         shells.record_shells(ctx, cmd, extent, &good)
                     }

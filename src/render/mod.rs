@@ -507,7 +507,7 @@ impl Offscreen {
                     pass.record(ctx, cmd, joints, targets, frame.slot())?;
                 }
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
-                technique.record_prepare(ctx, cmd, &frame)?;
+                technique.record_prepare(ctx, cmd, &frame, extent)?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
                 if !renderer_stamps {
                     for q in [4, 5] {

@@ -238,7 +238,8 @@ impl SurfaceRenderer {
         }
     }
 
-    /// Records the frame's work before its rendering.
+    /// Records the frame's work before its rendering, for a rendering of `extent` (the patch's
+    /// choice of pipelines; a mesh ignores it).
     ///
     /// # Safety
     /// * As for [`ShellRenderer::record_prepare`] and [`MeshRenderer::record_prepare`].
@@ -247,11 +248,14 @@ impl SurfaceRenderer {
         ctx: &Context,
         cmd: vk::CommandBuffer,
         frame: &SurfaceFrame<'_>,
+        extent: vk::Extent2D,
     ) -> Result<()> {
         // SAFETY: the caller's contract.
         unsafe {
             match (&mut self.technique, frame) {
-                (Technique::Patch(s), SurfaceFrame::Patch(f)) => s.record_prepare(ctx, cmd, f),
+                (Technique::Patch(s), SurfaceFrame::Patch(f)) => {
+                    s.record_prepare(ctx, cmd, f, extent)
+                }
                 (Technique::Mesh(m), SurfaceFrame::Mesh(f)) => m.0.record_prepare(ctx, cmd, f),
                 _ => Err(wrong_surface("SurfaceRenderer::record_prepare")),
             }

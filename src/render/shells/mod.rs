@@ -31,10 +31,13 @@
 //!   lit arrays are in `SHADER_READ_ONLY_OPTIMAL`. The transfer array must be in
 //!   `SHADER_READ_ONLY_OPTIMAL` with its writes visible to compute and fragment shaders
 //!   (`GpuBake::record_finish(…, Access::ShaderSampled)`).
-//! * [`ShellRenderer::record_prepare`] per frame, outside any render pass: in texture mode it
-//!   relights the lit array (it leaves it `SHADER_READ_ONLY_OPTIMAL`). It writes the frame's
-//!   uniform slot from the host first, so the slot must not be in use by a frame in flight:
-//!   use `frame_slot` = frame index modulo [`FRAMES_IN_FLIGHT`].
+//! * [`ShellRenderer::record_prepare`] per frame, outside any render pass, with the extent the
+//!   frame's `record_shells` will draw into: in texture mode it relights the lit array (it
+//!   leaves it `SHADER_READ_ONLY_OPTIMAL`). It writes the frame's uniform slot from the host
+//!   first, so the slot must not be in use by a frame in flight: use `frame_slot` = frame
+//!   index modulo [`FRAMES_IN_FLIGHT`]. With mips it also chooses the frame's pipelines
+//!   ([`pipelines`]: level 0 alone where no pixel covers more than a texel, and then it
+//!   rebuilds no mips), which `record_shells` of the same slot draws with.
 //! * [`ShellRenderer::record_shells`] inside the host's dynamic rendering (colour and depth
 //!   attachments of the formats given at creation), with the host's view, projection,
 //!   model transform and viewport ([`FrameDesc`]). It touches no image layout: the
@@ -162,6 +165,10 @@ pub struct ShellRenderer {
     /// [`Filter::Prefiltered`] the unfiltered ones of frames at a texel per pixel and below
     /// ([`pipelines`]).
     pipelines: [pipelines::Pipelines; 2],
+    /// Per frame slot the set [`ShellRenderer::record_prepare`] chose for the frame, which
+    /// [`ShellRenderer::record_shells`] draws with (the lit array's mips are rebuilt only for
+    /// frames drawn filtered).
+    slot_sets: [usize; FRAMES_IN_FLIGHT],
     fin_slices: Option<u32>,
     lit_pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
@@ -295,6 +302,7 @@ impl ShellRenderer {
             graphics_layout: vk::PipelineLayout::null(),
             skin_pipeline: vk::Pipeline::null(),
             pipelines: Default::default(),
+            slot_sets: [pipelines::FILTERED; FRAMES_IN_FLIGHT],
             fin_slices: desc.fin_slices,
             lit_pipeline: None,
             pool: vk::DescriptorPool::null(),
@@ -439,11 +447,8 @@ impl ShellRenderer {
         // Skin, fins, then the shells over them (docs/fins-lod-shading.md).
         let mode = Mode::index(frame.mode);
         let shells = lod::shells_at(frame.lod, self.dims[2]);
-        let viewport = frame.viewport.map_or(
-            glam::Vec2::new(extent.width as f32, extent.height as f32),
-            |v| glam::Vec2::new(v.width, v.height.abs()),
-        );
-        let set = self.frame_set(frame, viewport);
+        // The set `record_prepare` chose for this slot's frame.
+        let set = self.slot_sets[frame.frame_slot];
         let p = &self.pipelines[set];
         // (pipeline, is_skin, vertices, instances, first instance, run shell, run layer)
         let mut draws = vec![(self.skin_pipeline, 1, 6, 1, 0, 0, 0)];

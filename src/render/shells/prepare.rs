@@ -90,7 +90,10 @@ impl ShellRenderer {
         Ok(())
     }
 
-    /// Writes the frame's uniforms and, in texture mode, records the relighting pass.
+    /// Writes the frame's uniforms, chooses the frame's pipelines for a rendering of `extent`
+    /// (`frame.viewport`'s size where given; [`super::pipelines`]) and, in texture mode,
+    /// records the relighting pass, and the lit array's mip rebuild where the frame is drawn
+    /// filtered.
     ///
     /// # Safety
     /// * As for [`ShellRenderer::record_upload`], after it; `frame.frame_slot`'s uniforms must
@@ -100,6 +103,7 @@ impl ShellRenderer {
         ctx: &Context,
         cmd: vk::CommandBuffer,
         frame: &FrameDesc<'_>,
+        extent: vk::Extent2D,
     ) -> Result<()> {
         self.check_frame(frame)?;
         let k = self.bands * self.bands;
@@ -115,6 +119,12 @@ impl ShellRenderer {
                 allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
             });
         }
+        let pixels = frame.viewport.map_or(
+            glam::Vec2::new(extent.width as f32, extent.height as f32),
+            |v| glam::Vec2::new(v.width, v.height.abs()),
+        );
+        let set = self.frame_set(frame, pixels);
+        self.slot_sets[frame.frame_slot] = set;
         let eye = crate::render::specular::eye_in(frame.view * frame.model);
         let mut u = FrameUniform::new(frame.env, frame.fur_colour, frame.skin_colour)
             .with_specular(frame.env, frame.specular.as_ref());
@@ -174,7 +184,27 @@ impl ShellRenderer {
             stamp(0);
             // Levels 1.. were last sampled by the previous frame's fragments.
             use crate::gpu::memory::{record_mip_chain, record_mip_chain_from};
+            let level_zero = set == super::pipelines::LEVEL_ZERO;
             match &self.lit_global {
+                _ if level_zero => {
+                    // Level 0 alone is read: no mips. The second output goes where the blits
+                    // would leave it, for the next frame's barrier.
+                    let mut ready = vec![barrier::image_levels(
+                        lit.raw,
+                        Access::ComputeWrite,
+                        Access::ShaderSampled,
+                        0,
+                        1,
+                    )];
+                    if let Some(g) = &self.lit_global {
+                        ready.push(barrier::image(
+                            g.raw,
+                            Access::ComputeWrite,
+                            Access::TransferRead,
+                        ));
+                    }
+                    barrier::record(d, cmd, &[], &ready);
+                }
                 Some(g) => {
                     // Prefiltered: levels 1.. from the relighting's second output.
                     let ready = [

@@ -464,7 +464,7 @@ impl Presenter {
                 if let Some((pass, joints, targets)) = &mut skin {
                     pass.record(ctx, cmd, joints, targets, index)?;
                 }
-                renderer.record_prepare(ctx, cmd, &frame)?;
+                renderer.record_prepare(ctx, cmd, &frame, extent)?;
                 let (prev_colour, prev_msaa, prev_depth) = if self.targets_used {
                     (
                         Access::FragmentSampled,
