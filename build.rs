@@ -38,6 +38,17 @@ const SHADERS: &[Variant] = &[
         "transfer_filter.comp",
         &[("OUT_FORMAT", "rgba16f")],
     ),
+    // The lit array's mip chain, per frame (src/gpu/downsample.rs).
+    (
+        "downsample_rgba16f",
+        "downsample.comp",
+        &[("FORMAT", "rgba16f")],
+    ),
+    (
+        "downsample_rg16f",
+        "downsample.comp",
+        &[("FORMAT", "rg16f")],
+    ),
     ("shell_vert", "shell.vert", &[]),
     ("shell_fragment", "shell.frag", &[("MODE", "MODE_FRAGMENT")]),
     ("shell_texture", "shell.frag", &[("MODE", "MODE_TEXTURE")]),

@@ -622,3 +622,128 @@ fn a_mip_chain_uploads_and_reads_back_level_by_level() {
         ctx.destroy_image(image).unwrap();
     });
 }
+
+/// The compute mip chain (`gpu::downsample`) is the area-weighted mean of the level below:
+/// a 12×5×3 `RGBA16F` array (levels 12×5, 6×2, 3×1, 1×1: odd sizes, so spans of three texels
+/// with fractional weights) built from its own level 0, against each level's box overlaps
+/// computed here in f64 from the GPU's level below (the rounding to f16 of one level, not the
+/// chain's, is what each comparison allows).
+#[test]
+fn the_compute_mip_chain_is_the_area_weighted_mean_of_the_level_below() {
+    use furprt::gpu::barrier;
+    use furprt::gpu::memory::{BufferDesc, ImageDesc};
+    let (w0, h0, layers) = (12u32, 5u32, 3u32);
+    with_gpu(|ctx| {
+        let image = ctx
+            .create_image(&ImageDesc {
+                name: "test compute mips",
+                width: w0,
+                height: h0,
+                layers,
+                levels: 4,
+                format: vk::Format::R16G16B16A16_SFLOAT,
+                usage: vk::ImageUsageFlags::STORAGE
+                    | vk::ImageUsageFlags::TRANSFER_DST
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+                aspect: vk::ImageAspectFlags::COLOR,
+                samples: vk::SampleCountFlags::TYPE_1,
+            })
+            .unwrap();
+        let sizes: Vec<[u32; 2]> = (0..4).map(|l| image.level_size(l)).collect();
+        let count = |[w, h]: [u32; 2]| (w * h * layers * 4) as usize;
+        let total: usize = sizes.iter().map(|&s| count(s)).sum();
+        // Level 0: distinct values in [0, 1); the levels above start as zeros.
+        let mut rng = Rng::new(7, 0);
+        let values: Vec<half::f16> = (0..total)
+            .map(|i| half::f16::from_f64(if i < count(sizes[0]) { rng.unit() } else { 0.0 }))
+            .collect();
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let staging = ctx
+            .create_upload(
+                "test mips staging",
+                vk::BufferUsageFlags::TRANSFER_SRC,
+                &bytes,
+            )
+            .unwrap();
+        let back = ctx
+            .create_buffer(&BufferDesc {
+                name: "test mips readback",
+                size: bytes.len() as u64,
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: gpu_allocator::MemoryLocation::GpuToCpu,
+            })
+            .unwrap();
+        let pass = ctx.create_downsample("test mips", &image, &image).unwrap();
+        ctx.submit_and_wait("test compute mips", |cmd| {
+            let d = &ctx.device;
+            // SAFETY: fresh command buffer; every object outlives the wait.
+            unsafe {
+                furprt::gpu::memory::record_levels_to_image(d, cmd, &staging, &image, 8);
+                let level0 = |a, b| barrier::image_levels(image.raw, a, b, 0, 1);
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[level0(Access::TransferWrite, Access::ComputeRead)],
+                );
+                pass.record(d, cmd, &image, Access::TransferWrite, Access::TransferRead);
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &[level0(Access::ComputeRead, Access::TransferRead)],
+                );
+                for r in image.level_copies(8) {
+                    furprt::gpu::memory::record_image_to_host(d, cmd, &image, r, &back);
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+        let got: Vec<f64> = back
+            .read()
+            .unwrap()
+            .chunks_exact(2)
+            .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f64())
+            .collect();
+        // The weight of texel i of n under texel x of m: the overlap of [x n/m, (x+1) n/m)
+        // with [i, i + 1), over the span's length.
+        let weight = |x: usize, m: usize, i: usize, n: usize| {
+            let r = n as f64 / m as f64;
+            let (a, b) = (x as f64 * r, (x + 1) as f64 * r);
+            ((b.min(i as f64 + 1.0) - a.max(i as f64)).max(0.0)) / r
+        };
+        let mut offset = 0;
+        let mut worst = 0.0f64;
+        for l in 1..4 {
+            let below = &got[offset..offset + count(sizes[l - 1])];
+            let start = offset + count(sizes[l - 1]);
+            let [n, nh] = sizes[l - 1].map(|v| v as usize);
+            let [m, mh] = sizes[l].map(|v| v as usize);
+            for layer in 0..layers as usize {
+                for y in 0..mh {
+                    for x in 0..m {
+                        for c in 0..4 {
+                            let mut want = 0.0;
+                            for j in 0..nh {
+                                for i in 0..n {
+                                    let t = below[((layer * nh + j) * n + i) * 4 + c];
+                                    want += weight(x, m, i, n) * weight(y, mh, j, nh) * t;
+                                }
+                            }
+                            let have = got[start + ((layer * mh + y) * m + x) * 4 + c];
+                            worst = worst.max((have - want).abs());
+                        }
+                    }
+                }
+            }
+            offset = start;
+        }
+        println!("worst difference from the level below's area-weighted mean: {worst:.2e}");
+        assert!(worst < 1e-3, "{worst}");
+        ctx.destroy_downsample(pass);
+        ctx.destroy_buffer(back).unwrap();
+        ctx.destroy_buffer(staging).unwrap();
+        ctx.destroy_image(image).unwrap();
+    });
+}

@@ -524,7 +524,7 @@ pub unsafe fn record_mip_chain(
 /// # Safety
 /// * As [`record_mip_chain`], for both images; `src` is in `TRANSFER_SRC_OPTIMAL` with its
 ///   writes visible to transfers.
-pub unsafe fn record_mip_chain_from(
+unsafe fn record_mip_chain_from(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     src: &Image,

@@ -5,6 +5,7 @@
 //! * [`memory`]: named buffers and images, each destroyed by its creator.
 //! * [`messenger`]: the validation layer's messages and the canary they fill.
 //! * [`descriptors`]: descriptor pools sized from their sets, set allocation and writes.
+//! * [`downsample`]: mip chains rebuilt by a compute pass, level by level.
 //! * [`barrier`]: (previous access → next access) barriers behind one helper.
 //! * [`pipeline`]: compute pipelines from embedded SPIR-V.
 //! * [`pipeline_cache`]: pipeline caches seeded only with data this device and driver wrote.
@@ -18,6 +19,7 @@ pub mod context;
 pub mod deferred;
 pub mod descriptors;
 pub mod device;
+pub mod downsample;
 pub mod graphics;
 pub mod memory;
 pub mod messenger;

@@ -24,6 +24,12 @@ pub const TRANSFER_FILTER_RGBA32F: &[u8] =
 /// `shaders/transfer_filter.comp` writing an `rgba16f` filtered transfer.
 pub const TRANSFER_FILTER_RGBA16F: &[u8] =
     include_bytes!(concat!(env!("OUT_DIR"), "/transfer_filter_rgba16f.spv"));
+/// `shaders/downsample.comp` on `rgba16f` images: one mip level from the level below.
+pub const DOWNSAMPLE_RGBA16F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/downsample_rgba16f.spv"));
+/// `shaders/downsample.comp` on `rg16f` images.
+pub const DOWNSAMPLE_RG16F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/downsample_rg16f.spv"));
 /// `shaders/shell.vert`: the instanced shell (and skin) quads.
 pub const SHELL_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_vert.spv"));
 /// `shaders/shell.frag` in the paper's per-fragment mode.

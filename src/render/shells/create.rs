@@ -61,11 +61,8 @@ impl ShellRenderer {
             } else {
                 vk::Format::R16G16_SFLOAT
             };
-            let mut usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE;
-            if mips {
-                ctx.check_mip_format("ShellRendererDesc::filter (the lit array)", format)?;
-                usage |= vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
-            }
+            // Its mips are rebuilt by a compute pass (`gpu::downsample`): storage alone.
+            let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE;
             let lit = ctx.create_image(&ImageDesc {
                 name: "furprt lit array",
                 width: w,
@@ -80,7 +77,7 @@ impl ShellRenderer {
             let lit = self.lit.insert(lit);
             self.lit_storage = ctx.create_level_view(lit, 0)?;
             if prefilter {
-                // The relighting's second output: what levels 1.. are blitted from.
+                // The relighting's second output: what levels 1.. are built from.
                 self.lit_global = Some(ctx.create_image(&ImageDesc {
                     name: "furprt lit array, prefiltered level 0",
                     width: w,
@@ -88,10 +85,15 @@ impl ShellRenderer {
                     layers: shells,
                     levels: 1,
                     format,
-                    usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+                    usage: vk::ImageUsageFlags::STORAGE,
                     aspect: vk::ImageAspectFlags::COLOR,
                     samples: vk::SampleCountFlags::TYPE_1,
                 })?);
+            }
+            if mips {
+                let lit = self.lit.as_ref().ok_or_else(super::destroyed)?;
+                let src = self.lit_global.as_ref().unwrap_or(lit);
+                self.lit_mips = Some(ctx.create_downsample("furprt lit array mips", src, lit)?);
             }
         }
         resources::frame_buffers(

@@ -146,6 +146,9 @@ pub struct ShellRenderer {
     /// lit array's levels 1 and above are blitted from.
     pre: Option<resources::PrefilterArrays>,
     lit_global: Option<Image>,
+    /// With mips in texture mode: the lit array's per-frame mip rebuild, from `lit_global`
+    /// (prefiltered) or the lit array's own level 0 (`mip`).
+    lit_mips: Option<crate::gpu::downsample::Downsample>,
     /// The lit array's level 0 alone (its storage view; null without texture mode).
     lit_storage: vk::ImageView,
     /// Fragment mode with mips: the filtered copy of the transfer, its level-0 view, the pass
@@ -290,6 +293,7 @@ impl ShellRenderer {
             density: None,
             pre: None,
             lit_global: None,
+            lit_mips: None,
             lit_storage: vk::ImageView::null(),
             filtered: None,
             filter: desc.filter,
@@ -559,6 +563,9 @@ impl ShellRenderer {
         }
         if let Some(p) = self.pre.take() {
             result = result.and(p.destroy(ctx));
+        }
+        if let Some(m) = self.lit_mips.take() {
+            ctx.destroy_downsample(m);
         }
         if let Some(g) = self.lit_global.take() {
             result = result.and(ctx.destroy_image(g));

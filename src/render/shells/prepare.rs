@@ -33,8 +33,8 @@ impl ShellRenderer {
             }
         }
         if let Some(g) = &self.lit_global {
-            // Its last use each frame is the blit that reads it.
-            images.push(barrier::image(g.raw, Access::Nothing, Access::TransferRead));
+            // Its last use each frame is the mip rebuild that reads it.
+            images.push(barrier::image(g.raw, Access::Nothing, Access::ComputeRead));
         }
         if let Some(lit) = &self.lit {
             images.push(barrier::image(
@@ -165,7 +165,7 @@ impl ShellRenderer {
             if let Some(g) = &self.lit_global {
                 to_write.push(barrier::image(
                     g.raw,
-                    Access::TransferRead,
+                    Access::ComputeRead,
                     Access::ComputeWrite,
                 ));
             }
@@ -182,48 +182,39 @@ impl ShellRenderer {
                 ],
             );
             stamp(0);
-            // Levels 1.. were last sampled by the previous frame's fragments.
-            use crate::gpu::memory::{record_mip_chain, record_mip_chain_from};
+            // Levels 1.. were last sampled by the previous frame's fragments; a level-zero
+            // frame reads level 0 alone and rebuilds none of them. The second output ends in
+            // `ComputeRead` either way, for the next frame's barrier.
             let level_zero = set == super::pipelines::LEVEL_ZERO;
-            match &self.lit_global {
-                _ if level_zero => {
-                    // Level 0 alone is read: no mips. The second output goes where the blits
-                    // would leave it, for the next frame's barrier.
-                    let mut ready = vec![barrier::image_levels(
-                        lit.raw,
-                        Access::ComputeWrite,
-                        Access::ShaderSampled,
-                        0,
-                        1,
-                    )];
-                    if let Some(g) = &self.lit_global {
-                        ready.push(barrier::image(
-                            g.raw,
-                            Access::ComputeWrite,
-                            Access::TransferRead,
-                        ));
-                    }
-                    barrier::record(d, cmd, &[], &ready);
-                }
-                Some(g) => {
-                    // Prefiltered: levels 1.. from the relighting's second output.
-                    let ready = [
-                        barrier::image(g.raw, Access::ComputeWrite, Access::TransferRead),
-                        barrier::image_levels(
-                            lit.raw,
-                            Access::ComputeWrite,
-                            Access::ShaderSampled,
-                            0,
-                            1,
-                        ),
-                    ];
-                    barrier::record(d, cmd, &[], &ready);
-                    let (from, to) = (Access::ShaderSampled, Access::ShaderSampled);
-                    record_mip_chain_from(d, cmd, g, lit, from, to);
-                }
-                None => {
-                    let prev = (Access::ComputeWrite, Access::ShaderSampled);
-                    record_mip_chain(d, cmd, lit, prev, Access::ShaderSampled);
+            let mut ready = vec![];
+            if let Some(g) = &self.lit_global {
+                ready.push(barrier::image(
+                    g.raw,
+                    Access::ComputeWrite,
+                    Access::ComputeRead,
+                ));
+            }
+            let rebuild = self.lit_mips.as_ref().filter(|_| !level_zero);
+            // Without the second output the chain starts from level 0 itself.
+            let level0 = if self.lit_global.is_none() && rebuild.is_some() {
+                Access::ComputeRead
+            } else {
+                Access::ShaderSampled
+            };
+            ready.push(barrier::image_levels(
+                lit.raw,
+                Access::ComputeWrite,
+                level0,
+                0,
+                1,
+            ));
+            barrier::record(d, cmd, &[], &ready);
+            if let Some(mips) = rebuild {
+                let sampled = Access::ShaderSampled;
+                mips.record(d, cmd, lit, sampled, sampled);
+                if level0 == Access::ComputeRead {
+                    let done = barrier::image_levels(lit.raw, level0, sampled, 0, 1);
+                    barrier::record(d, cmd, &[], &[done]);
                 }
             }
             stamp(1);
