@@ -102,14 +102,17 @@ float inv_weight(float w) {
 // (docs/filtering.md, "At an angle"): rho = H tan(theta) / footprint, along the footprint's
 // major axis. The prefiltered columns hold where rho <= 1; past it a ray crosses rho
 // footprints of independent hairs, and the weight 1 - 1/rho^3 (fitted to the measurements at
-// 30 to 80 degrees) moves the alpha toward the plain filtered opacity `plain`.
+// 30 to 80 degrees) moves the alpha toward the plain filtered opacity `plain`. Computed as
+// 1 - q^3 from q^2 = 1 / rho^2 = footprint^2 v_z^2 / (|v_xy / tile|^2 H^2): one square root and
+// one division, where each vector instruction costs about a millisecond of a full-screen frame
+// on llvmpipe. Looking straight down (v_xy = 0) the weight is 0.
 float lean(float alpha, float plain) {
     vec3 v = frame.eye.xyz - patch_pos;
+    vec2 s = v.xy / pc.tile_size;
     float height = float(pc.shells) * pc.shell_spacing;
-    vec2 shift = v.xy / max(abs(v.z), 1e-6 * length(v)) * height / pc.tile_size;
-    float foot = max(length(uv_dx), length(uv_dy));
-    float rho = length(shift) / max(foot, 1e-20);
-    float apart = rho > 1.0 ? 1.0 - 1.0 / (rho * rho * rho) : 0.0;
+    float foot2 = max(dot(uv_dx, uv_dx), dot(uv_dy, uv_dy));
+    float q2 = foot2 * (v.z * v.z) / max(dot(s, s) * (height * height), 1e-30);
+    float apart = max(1.0 - q2 * sqrt(q2), 0.0);
     return mix(alpha, plain, apart);
 }
 
