@@ -36,8 +36,9 @@
 // plain filtered opacity (`lean`; texture mode samples the density's plain mips for it, a
 // second sample). A fin keeps its own filtered density for alpha. Every
 // array is sampled with the derivatives taken at the top (textureGrad), so the level holds in
-// the loops below. With LEVEL_ZERO (constant 7: a frame in which no pixel covers more than a
-// texel, src/render/shells/pipelines.rs) every array is sampled at level 0 (textureLod): on
+// the loops below. With LEVEL_ZERO (constant 7: arrays without mips, or a frame in which no
+// pixel covers more than a texel, src/render/shells/pipelines.rs) every array is sampled at
+// level 0 (textureLod): on
 // llvmpipe a trilinear sampler's level selection costs a fifth of the frame even where it
 // picks level 0.
 #extension GL_GOOGLE_include_directive : require

@@ -74,7 +74,9 @@ impl ShellRenderer {
         // LAYERS, TINT, SPECULAR, COMPRESSED, PER_SHELL (fragment mode and lit.comp), then
         // shell.frag's LOD_ALPHA (5), PREFILTER (6, every mode) and LEVEL_ZERO (7).
         let pre = prefilter as u32;
-        let zero = (which == LEVEL_ZERO) as u32;
+        // Without mips every sample reads level 0 anyway: `textureLod` skips the derivatives'
+        // level selection (the fragment-mode frame 0.84x the gradient-sampled one on llvmpipe).
+        let zero = (which == LEVEL_ZERO || !self.filter.mips()) as u32;
         let fragment = [layers, on, spec, compressed, per_shell, 0, pre, zero];
         let plain = [0, on, spec, 0, 0, 0, pre, zero];
         let per_mode = [fragment, plain, plain];
