@@ -443,6 +443,10 @@ impl VoxelArray {
         })
     }
 
+    pub(super) fn image(&self) -> Option<&Image> {
+        self.image.as_ref()
+    }
+
     pub(super) fn view(&self) -> vk::ImageView {
         self.image
             .as_ref()

@@ -104,17 +104,14 @@ impl ShellRenderer {
         )?;
         // Every handle is kept in `self` as soon as it exists, so `destroy` frees it if a later
         // step fails.
-        self.sampler = if mips {
-            ctx.create_mip_sampler(
-                "furprt tile sampler (trilinear, repeat)",
-                vk::SamplerAddressMode::REPEAT,
-            )?
-        } else {
-            ctx.create_linear_sampler(
-                "furprt tile sampler (linear, repeat)",
-                vk::SamplerAddressMode::REPEAT,
-            )?
-        };
+        // The trilinear sampler for arrays with and without mips: the shells sample at an
+        // explicit level 0 where there are none (`shell.frag`'s LEVEL_ZERO), the same texels,
+        // and on llvmpipe that costs less than a one-level sampler (maxLod 0): 0.83× the
+        // fragment-mode frame, docs/filtering.md.
+        self.sampler = ctx.create_mip_sampler(
+            "furprt tile sampler (trilinear, repeat)",
+            vk::SamplerAddressMode::REPEAT,
+        )?;
 
         use vk::DescriptorType as T;
         let all = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
@@ -215,12 +212,14 @@ impl ShellRenderer {
         let n = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(
             "furprt shells descriptors",
-            2 * n + 1,
+            // The graphics sets (twice with mips: `level_zero_views`), the lit sets, the
+            // filtered transfer's.
+            3 * n + 1,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 10 * n + 2),
-                (T::UNIFORM_BUFFER, 2 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 20 * n + 2),
+                (T::UNIFORM_BUFFER, 3 * n),
                 (T::STORAGE_IMAGE, 2 * n + 1),
-                (T::STORAGE_BUFFER, 4 * n + 1),
+                (T::STORAGE_BUFFER, 6 * n + 1),
             ],
         )?;
         if mips && desc.compressed.is_none() && self.modes[Mode::index(Mode::Fragment)] {
@@ -238,9 +237,26 @@ impl ShellRenderer {
             .map(|_| self.graphics_set_layout)
             .chain(lit.iter().flat_map(|(_, lp)| (0..n).map(|_| lp.set_layout)))
             .collect();
+        // With mips, a second graphics set per slot for the level-zero pipelines, naming each
+        // array's level 0 alone (`pipelines.rs`): on llvmpipe sampling a one-level view costs
+        // less than level 0 of a chain, even at an explicit level.
+        let graphics = if mips { 2 * n } else { n } as usize;
+        let layouts: Vec<_> = (0..graphics - n as usize)
+            .map(|_| self.graphics_set_layout)
+            .chain(layouts)
+            .collect();
         let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
-        self.graphics_sets = sets[..FRAMES_IN_FLIGHT].to_vec();
-        self.lit_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
+        self.graphics_sets = sets[..graphics].to_vec();
+        self.lit_sets = sets[graphics..].to_vec();
+        if mips {
+            let level0 = |i: Option<&crate::gpu::memory::Image>| match i {
+                Some(i) => ctx.create_level_view(i, 0),
+                None => Ok(vk::ImageView::null()),
+            };
+            self.level_zero_views[0] = level0(Some(density))?;
+            self.level_zero_views[1] = level0(self.tint.as_ref().and_then(|t| t.image()))?;
+            self.level_zero_views[2] = level0(self.tangents.as_ref().and_then(|t| t.image()))?;
+        }
         let lit_view = lit.map(|(l, _)| l.view);
         let sampled = |view| {
             [vk::DescriptorImageInfo::default()
@@ -287,15 +303,39 @@ impl ShellRenderer {
                 .image_view(lit_storage)
                 .image_layout(vk::ImageLayout::GENERAL)]
         });
-        for slot in 0..FRAMES_IN_FLIGHT {
+        // The level-zero set's: level 0 of the density, the drawn transfer (`mip`'s filtered
+        // copy; the bake's has one level), tint, tangents and the lit array.
+        let [z_density, z_tint, z_tangents] = self.level_zero_views.map(sampled);
+        let z_drawn = match (&self.filtered, desc.filter) {
+            (Some(f), Filter::Mip) => sampled(f.storage),
+            _ => i_drawn,
+        };
+        let z_lit = lit_view.map(|_| sampled(lit_storage));
+        for (k, &g) in self.graphics_sets.iter().enumerate() {
+            let slot = k % FRAMES_IN_FLIGHT;
+            let zero = k >= FRAMES_IN_FLIGHT;
             let i_frame = [vk::DescriptorBufferInfo::default()
                 .buffer(self.frames[slot].raw)
                 .range(vk::WHOLE_SIZE)];
             let i_clusters = [vk::DescriptorBufferInfo::default()
                 .buffer(self.cluster_buffers[slot].raw)
                 .range(vk::WHOLE_SIZE)];
-            let g = self.graphics_sets[slot];
-            ctx.name(g, "furprt shells set");
+            let pick = |filtered, level0| if zero { level0 } else { filtered };
+            let (i_density, i_drawn, i_tint, i_tangents) = (
+                pick(&i_density, &z_density),
+                pick(&i_drawn, &z_drawn),
+                pick(&i_tint, &z_tint),
+                pick(&i_tangents, &z_tangents),
+            );
+            let i_lit = if zero { &z_lit } else { &i_lit };
+            ctx.name(
+                g,
+                if zero {
+                    "furprt shells set (level 0)"
+                } else {
+                    "furprt shells set"
+                },
+            );
             fn img<'a>(
                 set: vk::DescriptorSet,
                 binding: u32,
@@ -314,34 +354,34 @@ impl ShellRenderer {
             // Without texture mode no pipeline reads binding 2 (`lit_tex`); with
             // `Quirks::write_every_binding` it holds the density array then.
             let mut writes = vec![
-                img(g, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
-                img(g, 1, T::COMBINED_IMAGE_SAMPLER, &i_drawn),
+                img(g, 0, T::COMBINED_IMAGE_SAMPLER, i_density),
+                img(g, 1, T::COMBINED_IMAGE_SAMPLER, i_drawn),
                 img(g, 9, T::COMBINED_IMAGE_SAMPLER, &i_filtered),
                 frame_write(g),
-                img(g, 4, T::COMBINED_IMAGE_SAMPLER, &i_tint),
-                img(g, 5, T::COMBINED_IMAGE_SAMPLER, &i_tangents),
+                img(g, 4, T::COMBINED_IMAGE_SAMPLER, i_tint),
+                img(g, 5, T::COMBINED_IMAGE_SAMPLER, i_tangents),
                 crate::gpu::descriptors::write(g, 6, T::STORAGE_BUFFER).buffer_info(&i_clusters),
                 crate::gpu::descriptors::write(g, 7, T::STORAGE_BUFFER).buffer_info(&i_table),
             ];
-            match (&i_lit, ctx.quirks.write_every_binding) {
+            match (i_lit, ctx.quirks.write_every_binding) {
                 (Some(lit), _) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, lit)),
-                (None, true) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, &i_density)),
+                (None, true) => writes.push(img(g, 2, T::COMBINED_IMAGE_SAMPLER, i_density)),
                 (None, false) => {}
             }
             // Binding 8 (`trans_tex`) is read only by the prefiltered pipelines.
             let i_pairs = match (&i_trans, ctx.quirks.write_every_binding) {
                 (Some(t), _) => Some(t),
-                (None, true) => Some(&i_density),
+                (None, true) => Some(i_density),
                 (None, false) => None,
             };
             if let Some(t) = i_pairs {
                 writes.push(img(g, 8, T::COMBINED_IMAGE_SAMPLER, t));
             }
-            if let Some(i_storage) = &i_storage {
+            if let (Some(i_storage), false) = (&i_storage, zero) {
                 let l = self.lit_sets[slot];
                 ctx.name(l, "furprt lit set");
                 writes.extend([
-                    img(l, 0, T::COMBINED_IMAGE_SAMPLER, &i_density),
+                    img(l, 0, T::COMBINED_IMAGE_SAMPLER, i_density),
                     img(l, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
                     img(l, 2, T::STORAGE_IMAGE, i_storage),
                     frame_write(l),
@@ -352,7 +392,7 @@ impl ShellRenderer {
                 // Bindings 6 and 7 are read only by the prefiltered relighting.
                 let level0 = i_pairs0
                     .as_ref()
-                    .or(ctx.quirks.write_every_binding.then_some(&i_density));
+                    .or(ctx.quirks.write_every_binding.then_some(i_density));
                 if let Some(t) = level0 {
                     writes.push(img(l, 6, T::COMBINED_IMAGE_SAMPLER, t));
                 }

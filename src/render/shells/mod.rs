@@ -172,6 +172,9 @@ pub struct ShellRenderer {
     /// [`ShellRenderer::record_shells`] draws with (the lit array's mips are rebuilt only for
     /// frames drawn filtered).
     slot_sets: [usize; FRAMES_IN_FLIGHT],
+    /// With mips: level 0 alone of the density, tint and tangent arrays, which the level-zero
+    /// graphics sets name (`graphics_sets[FRAMES_IN_FLIGHT..]`); null otherwise.
+    level_zero_views: [vk::ImageView; 3],
     fin_slices: Option<u32>,
     lit_pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
@@ -307,6 +310,7 @@ impl ShellRenderer {
             skin_pipeline: vk::Pipeline::null(),
             pipelines: Default::default(),
             slot_sets: [pipelines::FILTERED; FRAMES_IN_FLIGHT],
+            level_zero_views: [vk::ImageView::null(); 3],
             fin_slices: desc.fin_slices,
             lit_pipeline: None,
             pool: vk::DescriptorPool::null(),
@@ -479,7 +483,7 @@ impl ShellRenderer {
                 vk::PipelineBindPoint::GRAPHICS,
                 self.graphics_layout,
                 0,
-                &[self.graphics_sets[frame.frame_slot]],
+                &[self.graphics_sets[set * FRAMES_IN_FLIGHT + frame.frame_slot]],
                 &[],
             );
             for (pipeline, is_skin, vertices, instances, first, run_shell, run_layer) in draws {
@@ -556,6 +560,9 @@ impl ShellRenderer {
             &mut self.lit_storage,
             vk::ImageView::null(),
         ));
+        for v in std::mem::replace(&mut self.level_zero_views, [vk::ImageView::null(); 3]) {
+            ctx.destroy_view(v);
+        }
         if let Some(f) = self.filtered.take() {
             ctx.destroy_view(f.storage);
             ctx.destroy_compute_pipeline(f.pipeline);
