@@ -212,9 +212,11 @@ impl MeshRenderer {
         let name = "furprt mesh frame uniforms";
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         resources::frame_buffers(ctx, (name, MESH_UNIFORM_BYTES), uniform, &mut self.frames)?;
-        // Kept in `self` at once, so `destroy` frees it.
-        self.sampler = ctx.create_linear_sampler(
-            "furprt mesh tile sampler (linear, repeat)",
+        // Kept in `self` at once, so `destroy` frees it. The trilinear sampler over one-level
+        // arrays, read at an explicit level 0 (`mesh_shade.glsl`): the same texels as a
+        // one-level sampler, which costs more on llvmpipe (docs/filtering.md, "Cost").
+        self.sampler = ctx.create_mip_sampler(
+            "furprt mesh tile sampler (trilinear, repeat)",
             vk::SamplerAddressMode::REPEAT,
         )?;
 
