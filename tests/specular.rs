@@ -92,21 +92,12 @@ enum On {
     Plane,
 }
 
-/// One frame of the synthetic volume, built with `tangents` (or without), drawing `spec`.
-fn shoot(
-    on: On,
-    mode: Mode,
-    t: &Transfer,
-    env: &[f64],
-    tangents: Option<&TangentVolume>,
-    spec: Option<Specular>,
-) -> Frame {
-    // The highlight's own math, unfiltered (docs/filtering.md measures the filters).
-    shoot_filtered(on, mode, t, env, tangents, spec, Filter::None)
-}
+/// The highlight's own tests draw unfiltered (docs/filtering.md measures the filters).
+const NONE: Filter = Filter::None;
 
-/// [`shoot`] with the arrays filtered by `filter`.
-fn shoot_filtered(
+/// One frame of the synthetic volume, built with `tangents` (or without), drawing `spec`, its
+/// arrays filtered by `filter`.
+fn shoot(
     on: On,
     mode: Mode,
     t: &Transfer,
@@ -267,7 +258,7 @@ fn the_highlight_sits_where_the_half_vector_is_across_the_strand() {
     for on in [On::Patch, On::Plane] {
         for mode in Mode::ALL {
             let (rad, s) = light(&env, open(), mode);
-            let img = shoot(on, mode, &t, &env, Some(&tv), Some(SPEC));
+            let img = shoot(on, mode, &t, &env, Some(&tv), Some(SPEC), NONE);
             let mut worst = 0.0f32;
             let mut seen = vec![0.0f32; want.len()];
             for (i, lobe) in want.iter().enumerate() {
@@ -313,8 +304,8 @@ fn the_highlight_is_shadowed_where_the_light_is_blocked() {
         for mode in [Mode::Fragment, Mode::Texture] {
             let diff = |t: [f64; 4]| {
                 let t = transfer(&vol, t);
-                let with = shoot(on, mode, &t, &env, Some(&tv), Some(SPEC));
-                let without = shoot(on, mode, &t, &env, None, None);
+                let with = shoot(on, mode, &t, &env, Some(&tv), Some(SPEC), NONE);
+                let without = shoot(on, mode, &t, &env, None, None, NONE);
                 with.rgba
                     .iter()
                     .zip(&without.rgba)
@@ -338,14 +329,14 @@ fn no_highlight_is_todays_image() {
     let tv = tangents();
     for on in [On::Patch, On::Plane] {
         for mode in Mode::ALL {
-            let with = shoot(on, mode, &t, &env, Some(&tv), None);
-            let without = shoot(on, mode, &t, &env, None, None);
+            let with = shoot(on, mode, &t, &env, Some(&tv), None, NONE);
+            let without = shoot(on, mode, &t, &env, None, None, NONE);
             assert!(with.rgba == without.rgba, "{mode:?}: not bit for bit");
             // Prefiltered, the lit array's level 0 is premultiplied by alpha with the
             // highlight built (shell.frag): the same image within f16 rounding.
             let p = Filter::Prefiltered;
-            let with = shoot_filtered(on, mode, &t, &env, Some(&tv), None, p);
-            let without = shoot_filtered(on, mode, &t, &env, None, None, p);
+            let with = shoot(on, mode, &t, &env, Some(&tv), None, p);
+            let without = shoot(on, mode, &t, &env, None, None, p);
             let worst = with
                 .rgba
                 .iter()
