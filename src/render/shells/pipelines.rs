@@ -1,8 +1,8 @@
 //! The shell renderer's graphics pipelines of one filtering setting ([`Pipelines`]), and which
 //! set draws a frame. A renderer with mips builds a second set, without PREFILTER and sampling
-//! level 0 alone, for the frames in which no pixel covers more than a texel: there every
-//! sample reads level 0, where the prefiltered and mip-mapped shells are the unfiltered ones,
-//! so the cheaper shader draws the same image
+//! level 0 alone (through descriptor sets of one-level views), for the frames in which no
+//! pixel covers more than a texel: there every sample reads level 0, where the prefiltered and
+//! mip-mapped shells are the unfiltered ones, so the cheaper shader draws the same image
 //! (docs/filtering.md, "A texel per pixel and below"). [`texels_per_pixel`] bounds that from
 //! the frame's matrices.
 
@@ -17,8 +17,8 @@ use crate::error::Result;
 const LIST: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_LIST;
 const STRIP: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_STRIP;
 
-/// The set of [`ShellRenderer::pipelines`] that frames are drawn with by default (the
-/// renderer's own filter), and the unfiltered one of a prefiltered renderer.
+/// The renderer's pipeline sets: its own filter's, which frames are drawn with by default, and
+/// with mips the unfiltered level-zero one.
 pub(super) const FILTERED: usize = 0;
 pub(super) const LEVEL_ZERO: usize = 1;
 
