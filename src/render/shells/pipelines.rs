@@ -1,4 +1,4 @@
-//! The shell renderer's graphics pipelines of one filtering setting ([`Pipelines`]), and which
+//! The shell renderer's graphics pipelines of one filtering setting (`Pipelines`), and which
 //! set draws a frame. A renderer with mips builds a second set, without PREFILTER and sampling
 //! level 0 alone (through descriptor sets of one-level views), for the frames in which no
 //! pixel covers more than a texel: there every sample reads level 0, where the prefiltered and
