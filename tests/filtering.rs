@@ -505,3 +505,74 @@ fn on_the_volume_the_prefiltered_shells_are_the_footprints_mean_and_plain_mips_a
         );
     }
 }
+
+/// With the highlight, a prefiltered renderer's frame at 0.5 texels per pixel (under
+/// LEVEL_ZERO_BOUND) is drawn by its level-zero pipelines over its own unfiltered lit array:
+/// the unfiltered frame bit for bit. At 0.9 (above the bound) the prefiltered shader draws:
+/// not bit for bit in texture and fragment mode (so the first comparison can fail). In texture
+/// mode its lit array's level 0 is weighted by alpha there, so the bilinear light between
+/// texels is alpha-weighted: the difference is reported (docs/filtering.md).
+#[test]
+fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
+    use furprt::fur::TangentVolume;
+    use furprt::render::Specular;
+    let (base, truth, t) = setup();
+    let vol = &truth.vol;
+    let tangents = TangentVolume::filled(vol.width, vol.height, vol.shells, [0.8, 0.0, 0.6]);
+    let spec = Specular {
+        colour: [1.0, 0.5, 0.25],
+        exponent: 40.0,
+        shift: 0.1,
+    };
+    let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
+    let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;
+    with_gpu(|ctx| {
+        let mut offs: Vec<Offscreen> = [Filter::None, Filter::Prefiltered]
+            .into_iter()
+            .map(|filter| {
+                let options = OffscreenOptions {
+                    filter,
+                    tangents: Some(&tangents),
+                    ..Default::default()
+                };
+                let size = [SIZE, SIZE];
+                Offscreen::new_surface(
+                    ctx,
+                    vol,
+                    &t,
+                    Storage::F32,
+                    size,
+                    &modes,
+                    Surface::Patch,
+                    options,
+                )
+                .unwrap()
+            })
+            .collect();
+        for (k, equal) in [(0.5, true), (0.9, false)] {
+            let mut sv = SceneView::from_scene(&camera(base.clone(), vol, k, [0.0, 0.0]));
+            sv.specular = Some(spec);
+            for mode in modes {
+                let f = sv.frame(&[1.0], mode, SIZE, SIZE);
+                let [none, pre] =
+                    [0, 1].map(|i| offs[i].render(ctx, &f, true).unwrap().1.unwrap().rgba);
+                let diffs: Vec<i32> = none
+                    .chunks_exact(4)
+                    .zip(pre.chunks_exact(4))
+                    .flat_map(|(p, q)| (0..3).map(move |c| (byte(p[c]) - byte(q[c])).abs()))
+                    .collect();
+                let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+                let over = diffs.iter().filter(|d| **d > 8).count() as f64 / diffs.len() as f64;
+                println!("{k} texels per pixel, {mode:?}, the highlight: mean {mean:.3} of 255, bit for bit {}", none == pre);
+                if equal {
+                    assert!(none == pre, "{k} {mode:?}: {mean} of 255, {over} over 8");
+                } else if mode != Mode::Floor {
+                    assert!(none != pre, "{k} {mode:?}");
+                }
+            }
+        }
+        for mut off in offs {
+            off.destroy(ctx).unwrap();
+        }
+    });
+}

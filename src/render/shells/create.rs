@@ -21,6 +21,21 @@ use super::pipelines::{FILTERED, LEVEL_ZERO};
 /// The skin is a 6-vertex list (two triangles, `shell.vert`).
 const LIST: vk::PrimitiveTopology = vk::PrimitiveTopology::TRIANGLE_LIST;
 
+/// `lit.comp`'s bindings, with and without PREFILTER (6 and 7 read only with it).
+const LIT_BINDINGS: &[vk::DescriptorType] = {
+    use vk::DescriptorType as T;
+    &[
+        T::COMBINED_IMAGE_SAMPLER,
+        T::COMBINED_IMAGE_SAMPLER,
+        T::STORAGE_IMAGE,
+        T::UNIFORM_BUFFER,
+        T::STORAGE_BUFFER,
+        T::STORAGE_BUFFER,
+        T::COMBINED_IMAGE_SAMPLER,
+        T::STORAGE_IMAGE,
+    ]
+};
+
 impl ShellRenderer {
     pub(super) fn create(&mut self, ctx: &Context, desc: &ShellRendererDesc<'_>) -> Result<()> {
         let d = &ctx.device;
@@ -169,21 +184,40 @@ impl ShellRenderer {
                 } else {
                     shaders::LIT
                 },
-                bindings: &[
-                    T::COMBINED_IMAGE_SAMPLER,
-                    T::COMBINED_IMAGE_SAMPLER,
-                    T::STORAGE_IMAGE,
-                    T::UNIFORM_BUFFER,
-                    T::STORAGE_BUFFER,
-                    T::STORAGE_BUFFER,
-                    T::COMBINED_IMAGE_SAMPLER,
-                    T::STORAGE_IMAGE,
-                ],
+                bindings: LIT_BINDINGS,
                 // The level's group size and first combined-opacity layer (`lod.glsl`).
                 push_constant_bytes: 8,
                 // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL.
                 specialization: &[layers, 0, spec, compressed, per_shell],
             })?);
+            if prefilter {
+                // The level-zero frames' relighting into the unfiltered lit array.
+                let image = ctx.create_image(&ImageDesc {
+                    name: "furprt lit array, level-zero frames",
+                    width: w,
+                    height: h,
+                    layers: shells,
+                    levels: 1,
+                    format: vk::Format::R16G16_SFLOAT,
+                    usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                    samples: vk::SampleCountFlags::TYPE_1,
+                })?;
+                let made = ctx.create_compute_pipeline(&ComputePipelineDesc {
+                    name: "furprt lit (level-zero frames)",
+                    spirv: shaders::LIT,
+                    bindings: LIT_BINDINGS,
+                    push_constant_bytes: 8,
+                    specialization: &[layers, 0, spec, compressed, per_shell],
+                });
+                match made {
+                    Ok(p) => self.plain_lit = Some((image, p)),
+                    Err(e) => {
+                        ctx.destroy_image(image)?;
+                        return Err(e);
+                    }
+                }
+            }
         }
         // The per-frame cluster projections, read by lit.comp and by fragment mode's shader.
         let bytes = self
@@ -212,14 +246,14 @@ impl ShellRenderer {
         let n = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(
             "furprt shells descriptors",
-            // The graphics sets (twice with mips: `level_zero_views`), the lit sets, the
-            // filtered transfer's.
-            3 * n + 1,
+            // The graphics sets (twice with mips: `level_zero_views`), the lit sets (twice
+            // prefiltered: `plain_lit`), the filtered transfer's.
+            4 * n + 1,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 20 * n + 2),
-                (T::UNIFORM_BUFFER, 3 * n),
-                (T::STORAGE_IMAGE, 2 * n + 1),
-                (T::STORAGE_BUFFER, 6 * n + 1),
+                (T::COMBINED_IMAGE_SAMPLER, 23 * n + 2),
+                (T::UNIFORM_BUFFER, 4 * n),
+                (T::STORAGE_IMAGE, 4 * n + 1),
+                (T::STORAGE_BUFFER, 8 * n + 1),
             ],
         )?;
         if mips && desc.compressed.is_none() && self.modes[Mode::index(Mode::Fragment)] {
@@ -236,6 +270,11 @@ impl ShellRenderer {
         let layouts: Vec<_> = (0..n)
             .map(|_| self.graphics_set_layout)
             .chain(lit.iter().flat_map(|(_, lp)| (0..n).map(|_| lp.set_layout)))
+            .chain(
+                self.plain_lit
+                    .iter()
+                    .flat_map(|(_, p)| (0..n).map(|_| p.set_layout)),
+            )
             .collect();
         // With mips, a second graphics set per slot for the level-zero pipelines, naming each
         // array's level 0 alone (`pipelines.rs`): on llvmpipe sampling a one-level view costs
@@ -310,7 +349,14 @@ impl ShellRenderer {
             (Some(f), Filter::Mip) => sampled(f.storage),
             _ => i_drawn,
         };
-        let z_lit = lit_view.map(|_| sampled(lit_storage));
+        // Prefiltered, the level-zero frames' own unfiltered lit array.
+        let plain_view = self.plain_lit.as_ref().map(|(i, _)| i.view);
+        let z_lit = lit_view.map(|_| sampled(plain_view.unwrap_or(lit_storage)));
+        let i_plain = plain_view.map(|v| {
+            [vk::DescriptorImageInfo::default()
+                .image_view(v)
+                .image_layout(vk::ImageLayout::GENERAL)]
+        });
         for (k, &g) in self.graphics_sets.iter().enumerate() {
             let slot = k % FRAMES_IN_FLIGHT;
             let zero = k >= FRAMES_IN_FLIGHT;
@@ -400,6 +446,25 @@ impl ShellRenderer {
                     (Some(g), _) => writes.push(img(l, 7, T::STORAGE_IMAGE, g)),
                     (None, true) => writes.push(img(l, 7, T::STORAGE_IMAGE, i_storage)),
                     (None, false) => {}
+                }
+                // The level-zero frames' relighting: the same, into the plain lit array.
+                if let Some(i_plain) = &i_plain {
+                    let p = self.lit_sets[FRAMES_IN_FLIGHT + slot];
+                    ctx.name(p, "furprt lit set (level-zero frames)");
+                    writes.extend([
+                        img(p, 0, T::COMBINED_IMAGE_SAMPLER, i_density),
+                        img(p, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
+                        img(p, 2, T::STORAGE_IMAGE, i_plain),
+                        frame_write(p),
+                        crate::gpu::descriptors::write(p, 4, T::STORAGE_BUFFER)
+                            .buffer_info(&i_clusters),
+                        crate::gpu::descriptors::write(p, 5, T::STORAGE_BUFFER)
+                            .buffer_info(&i_table),
+                    ]);
+                    if ctx.quirks.write_every_binding {
+                        writes.push(img(p, 6, T::COMBINED_IMAGE_SAMPLER, i_density));
+                        writes.push(img(p, 7, T::STORAGE_IMAGE, i_plain));
+                    }
                 }
             }
             unsafe { d.update_descriptor_sets(&writes, &[]) };

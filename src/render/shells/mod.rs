@@ -149,6 +149,10 @@ pub struct ShellRenderer {
     /// With mips in texture mode: the lit array's per-frame mip rebuild, from `lit_global`
     /// (prefiltered) or the lit array's own level 0 (`mip`).
     lit_mips: Option<crate::gpu::downsample::Downsample>,
+    /// Prefiltered in texture mode: the unfiltered lit array (`RG16F`, one level) that
+    /// level-zero frames relight and sample instead (`pipelines.rs`), its relighting (`lit.comp`
+    /// without PREFILTER); `lit_sets[FRAMES_IN_FLIGHT ..]` are its sets, one per slot.
+    plain_lit: Option<(Image, ComputePipeline)>,
     /// The lit array's level 0 alone (its storage view; null without texture mode).
     lit_storage: vk::ImageView,
     /// Fragment mode with mips: the filtered copy of the transfer, its level-0 view, the pass
@@ -297,6 +301,7 @@ impl ShellRenderer {
             pre: None,
             lit_global: None,
             lit_mips: None,
+            plain_lit: None,
             lit_storage: vk::ImageView::null(),
             filtered: None,
             filter: desc.filter,
@@ -573,6 +578,10 @@ impl ShellRenderer {
         }
         if let Some(m) = self.lit_mips.take() {
             ctx.destroy_downsample(m);
+        }
+        if let Some((image, pipeline)) = self.plain_lit.take() {
+            ctx.destroy_compute_pipeline(pipeline);
+            result = result.and(ctx.destroy_image(image));
         }
         if let Some(g) = self.lit_global.take() {
             result = result.and(ctx.destroy_image(g));

@@ -9,7 +9,7 @@
 use ash::vk;
 use glam::{Mat4, Vec2, Vec4};
 
-use super::{shaders, Filter, Mode, ShellRenderer, ShellRendererDesc};
+use super::{shaders, Mode, ShellRenderer, ShellRendererDesc};
 use crate::error::Result;
 
 /// The skin and shells are 6-vertex lists (two triangles a quad), the fins 4-vertex strips
@@ -60,8 +60,7 @@ impl Pipelines {
 impl ShellRenderer {
     /// Builds set `which` of the modes built, PREFILTER on or off. `layers` is fragment mode's
     /// LAYERS; `on`, `spec`, `compressed` and `per_shell` the other constants. A prefiltered
-    /// renderer's level-zero set leaves out texture mode with the highlight: its lit array's
-    /// level 0 is premultiplied there, which only the prefiltered shader reads.
+    /// renderer's level-zero texture-mode shells read its unfiltered lit array (`plain_lit`).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn create_pipelines(
         &mut self,
@@ -97,8 +96,7 @@ impl ShellRenderer {
         .enumerate()
         {
             let texture = i == Mode::index(Mode::Texture);
-            let premultiplied = self.filter == Filter::Prefiltered && texture && spec == 1;
-            if !self.modes[i] || (which == LEVEL_ZERO && premultiplied) {
+            if !self.modes[i] {
                 continue;
             }
             let set = if which == LEVEL_ZERO { ", level 0" } else { "" };

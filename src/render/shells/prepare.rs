@@ -36,7 +36,7 @@ impl ShellRenderer {
             // Its last use each frame is the mip rebuild that reads it.
             images.push(barrier::image(g.raw, Access::Nothing, Access::ComputeRead));
         }
-        if let Some(lit) = &self.lit {
+        for lit in self.lit.iter().chain(self.plain_lit.iter().map(|(i, _)| i)) {
             images.push(barrier::image(
                 lit.raw,
                 Access::Nothing,
@@ -154,6 +154,37 @@ impl ShellRenderer {
         };
         let [w, h, shells] = self.dims;
         let push = [lod::group(frame.lod), lod::layer_offset(frame.lod, shells)];
+        let groups = [
+            w.div_ceil(8),
+            h.div_ceil(8),
+            lod::shells_at(frame.lod, shells),
+        ];
+        if let (Some((plain, pp)), super::pipelines::LEVEL_ZERO) = (&self.plain_lit, set) {
+            // A level-zero frame of a prefiltered renderer: the unfiltered relighting alone,
+            // into its own lit array; the prefiltered arrays keep their state.
+            let to = |a, b| [barrier::image(plain.raw, a, b)];
+            let set = self.lit_sets[FRAMES_IN_FLIGHT + frame.frame_slot];
+            // SAFETY: the caller's contract; the barriers order the write after the previous
+            // frame's fragments and before this frame's.
+            unsafe {
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &to(Access::ShaderSampled, Access::ComputeWrite),
+                );
+                pp.record_dispatch(d, cmd, set, bytemuck::cast_slice(&push), groups);
+                stamp(0);
+                barrier::record(
+                    d,
+                    cmd,
+                    &[],
+                    &to(Access::ComputeWrite, Access::ShaderSampled),
+                );
+                stamp(1);
+            }
+            return Ok(());
+        }
         unsafe {
             let mut to_write = vec![barrier::image_levels(
                 lit.raw,
@@ -175,11 +206,7 @@ impl ShellRenderer {
                 cmd,
                 self.lit_sets[frame.frame_slot],
                 bytemuck::cast_slice(&push),
-                [
-                    w.div_ceil(8),
-                    h.div_ceil(8),
-                    lod::shells_at(frame.lod, shells),
-                ],
+                groups,
             );
             stamp(0);
             // Levels 1.. were last sampled by the previous frame's fragments; a level-zero
