@@ -423,18 +423,22 @@ impl ShellRenderer {
             if let Some(t) = i_pairs {
                 writes.push(img(g, 8, T::COMBINED_IMAGE_SAMPLER, t));
             }
-            if let (Some(i_storage), false) = (&i_storage, zero) {
-                let l = self.lit_sets[slot];
-                ctx.name(l, "furprt lit set");
-                writes.extend([
+            // A relighting set's bindings 0 to 5, writing into `storage`.
+            let relight = |l, storage| {
+                [
                     img(l, 0, T::COMBINED_IMAGE_SAMPLER, i_density),
                     img(l, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
-                    img(l, 2, T::STORAGE_IMAGE, i_storage),
+                    img(l, 2, T::STORAGE_IMAGE, storage),
                     frame_write(l),
                     crate::gpu::descriptors::write(l, 4, T::STORAGE_BUFFER)
                         .buffer_info(&i_clusters),
                     crate::gpu::descriptors::write(l, 5, T::STORAGE_BUFFER).buffer_info(&i_table),
-                ]);
+                ]
+            };
+            if let (Some(i_storage), false) = (&i_storage, zero) {
+                let l = self.lit_sets[slot];
+                ctx.name(l, "furprt lit set");
+                writes.extend(relight(l, i_storage));
                 // Bindings 6 and 7 are read only by the prefiltered relighting.
                 let level0 = i_pairs0
                     .as_ref()
@@ -451,16 +455,7 @@ impl ShellRenderer {
                 if let Some(i_plain) = &i_plain {
                     let p = self.lit_sets[FRAMES_IN_FLIGHT + slot];
                     ctx.name(p, "furprt lit set (level-zero frames)");
-                    writes.extend([
-                        img(p, 0, T::COMBINED_IMAGE_SAMPLER, i_density),
-                        img(p, 1, T::COMBINED_IMAGE_SAMPLER, &i_transfer),
-                        img(p, 2, T::STORAGE_IMAGE, i_plain),
-                        frame_write(p),
-                        crate::gpu::descriptors::write(p, 4, T::STORAGE_BUFFER)
-                            .buffer_info(&i_clusters),
-                        crate::gpu::descriptors::write(p, 5, T::STORAGE_BUFFER)
-                            .buffer_info(&i_table),
-                    ]);
+                    writes.extend(relight(p, i_plain));
                     if ctx.quirks.write_every_binding {
                         writes.push(img(p, 6, T::COMBINED_IMAGE_SAMPLER, i_density));
                         writes.push(img(p, 7, T::STORAGE_IMAGE, i_plain));
