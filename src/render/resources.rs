@@ -267,22 +267,29 @@ impl PrefilterArrays {
             .flatten()
             .collect();
         let (w, h) = (vol.width, vol.height);
-        let chain = |v: Vec<f64>| crate::fur::prefilter::MipChain::new(w, h, layers as usize, v);
-        let (ca, cb, co) = (chain(ta), chain(tb), chain(opacity.clone()));
+        // The filter is linear and per layer, so the chain of the S + 1 transmittance planes
+        // serves every layer's pair (a layer's T_a and T_b are two of its planes).
+        let planes = vol.shells + 1;
+        let ct = crate::fur::prefilter::MipChain::new(w, h, planes, t);
+        let co = crate::fur::prefilter::MipChain::new(w, h, layers as usize, opacity.clone());
         let mut bytes: Vec<u8> = opacity
             .iter()
             .flat_map(|o| [f16(*o), f16(1.0), f16(*o), f16(1.0 - o)])
             .flatten()
             .collect();
-        for k in 1..ca.levels.len() {
-            let (a, b, o) = (&ca.levels[k].data, &cb.levels[k].data, &co.levels[k].data);
-            for i in 0..a.len() {
-                let absorbed = (b[i] - a[i]).max(0.0);
-                bytes.extend([f16(absorbed), f16(b[i]), f16(o[i]), f16(0.0)].concat());
+        for k in 1..ct.levels.len() {
+            let (t, o) = (&ct.levels[k].data, &co.levels[k].data);
+            let texels = ct.levels[k].width * ct.levels[k].height;
+            for (i, o) in o.iter().enumerate() {
+                let (a, b) = spans[i / texels];
+                let at = |plane: u32| t[plane as usize * texels + i % texels];
+                let (ta, tb) = (at(a), at(b));
+                let absorbed = (tb - ta).max(0.0);
+                bytes.extend([f16(absorbed), f16(tb), f16(*o), f16(0.0)].concat());
             }
         }
         let size = [w as u32, h as u32, layers];
-        let levels = ca.levels.len() as u32;
+        let levels = ct.levels.len() as u32;
         let rgba = vk::Format::R16G16B16A16_SFLOAT;
         let (staging, image) = staged_array(
             ctx,
