@@ -501,73 +501,45 @@ pub unsafe fn record_mip_chain(
     next: super::barrier::Access,
 ) {
     use super::barrier::{self, Access};
-    let level0 = |from, to| barrier::image_levels(image.raw, from, to, 0, 1);
+    let raw = image.raw;
     if image.levels == 1 {
-        unsafe { barrier::record(device, cmd, &[], &[level0(prev, next)]) };
-        return;
-    }
-    // SAFETY: the caller's contract; level 0 is the blits' source, the others their
-    // destinations (the same image, other subresources).
-    unsafe {
-        barrier::record(device, cmd, &[], &[level0(prev, Access::TransferRead)]);
-        record_mip_chain_from(device, cmd, image, image, rest, next);
-        barrier::record(device, cmd, &[], &[level0(Access::TransferRead, next)]);
-    }
-}
-
-/// Records the rebuild of levels `1 ..` of `dst` from `src`, an image of `dst`'s level-0 size,
-/// layers and format with one level, already a blit source (`Access::TransferRead`): level 1
-/// is the linear-filtered halving of `src`, each level above that of the level below. Levels
-/// `1 ..` go from `prev` (their last use; discarded) to `next`; level 0 is untouched. One
-/// level: nothing is recorded.
-///
-/// # Safety
-/// * As [`record_mip_chain`], for both images; `src` is in `TRANSFER_SRC_OPTIMAL` with its
-///   writes visible to transfers.
-unsafe fn record_mip_chain_from(
-    device: &ash::Device,
-    cmd: vk::CommandBuffer,
-    src: &Image,
-    dst: &Image,
-    prev: super::barrier::Access,
-    next: super::barrier::Access,
-) {
-    use super::barrier::{self, Access};
-    let n = dst.levels;
-    if n == 1 {
+        let b = barrier::image_levels(raw, prev, next, 0, 1);
+        unsafe { barrier::record(device, cmd, &[], &[b]) };
         return;
     }
     let layers = |level| {
         vk::ImageSubresourceLayers::default()
             .aspect_mask(vk::ImageAspectFlags::COLOR)
             .mip_level(level)
-            .layer_count(dst.layers)
+            .layer_count(image.layers)
     };
     let corner = |[w, h]: [u32; 2]| vk::Offset3D {
         x: w as i32,
         y: h as i32,
         z: 1,
     };
-    let raw = dst.raw;
+    let n = image.levels;
     // SAFETY: the caller's contract; each blit reads a level made a source and writes one
     // made a destination by the barrier before it.
     unsafe {
-        let to_write = barrier::image_levels(raw, prev, Access::TransferWrite, 1, n - 1);
-        barrier::record(device, cmd, &[], &[to_write]);
+        barrier::record(
+            device,
+            cmd,
+            &[],
+            &[
+                barrier::image_levels(raw, prev, Access::TransferRead, 0, 1),
+                barrier::image_levels(raw, rest, Access::TransferWrite, 1, n - 1),
+            ],
+        );
         for level in 1..n {
-            let (from, from_level) = if level == 1 {
-                (src, 0)
-            } else {
-                (dst, level - 1)
-            };
             let blit = vk::ImageBlit::default()
-                .src_subresource(layers(from_level))
-                .src_offsets([vk::Offset3D::default(), corner(from.level_size(from_level))])
+                .src_subresource(layers(level - 1))
+                .src_offsets([vk::Offset3D::default(), corner(image.level_size(level - 1))])
                 .dst_subresource(layers(level))
-                .dst_offsets([vk::Offset3D::default(), corner(dst.level_size(level))]);
+                .dst_offsets([vk::Offset3D::default(), corner(image.level_size(level))]);
             device.cmd_blit_image(
                 cmd,
-                from.raw,
+                raw,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 raw,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
@@ -578,8 +550,12 @@ unsafe fn record_mip_chain_from(
                 barrier::image_levels(raw, Access::TransferWrite, Access::TransferRead, level, 1);
             barrier::record(device, cmd, &[], &[done]);
         }
-        let last = barrier::image_levels(raw, Access::TransferRead, next, 1, n - 1);
-        barrier::record(device, cmd, &[], &[last]);
+        barrier::record(
+            device,
+            cmd,
+            &[],
+            &[barrier::image_levels(raw, Access::TransferRead, next, 0, n)],
+        );
     }
 }
 
