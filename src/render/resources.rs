@@ -231,7 +231,6 @@ impl PrefilterArrays {
         let layers = super::lod::layers(lod_levels, shells);
         let field = "volume.shells and the levels of detail";
         check_array_layers(ctx, field, "transmittance array layers", layers)?;
-        let plane = vol.width * vol.height;
         let alpha: Vec<f64> = vol.data.iter().map(|a| *a as f64).collect();
         // The magnified look's texel means (4 × 4 points a texel).
         let dims = [vol.width, vol.height, vol.shells];
@@ -250,40 +249,35 @@ impl PrefilterArrays {
                     .map(|j| super::lod::group_range(level, j, shells)),
             );
         }
-        let pair = |c: usize| -> Vec<f64> {
-            (0..layers as usize * plane)
-                .map(|v| {
-                    let (a, b) = spans[v / plane];
-                    t[[a, b][c] as usize * plane + v % plane]
-                })
-                .collect()
-        };
-        let (ta, tb) = (pair(0), pair(1));
-        let f16 = |v: f64| half::f16::from_f64(v).to_le_bytes();
-        let level0: Vec<u8> = ta
-            .iter()
-            .zip(&tb)
-            .flat_map(|(a, b)| [f16(*a), f16(*b)])
-            .flatten()
-            .collect();
         let (w, h) = (vol.width, vol.height);
         // The filter is linear and per layer, so the chain of the S + 1 transmittance planes
-        // serves every layer's pair (a layer's T_a and T_b are two of its planes).
-        let planes = vol.shells + 1;
-        let ct = crate::fur::prefilter::MipChain::new(w, h, planes, t);
-        let co = crate::fur::prefilter::MipChain::new(w, h, layers as usize, opacity.clone());
-        let mut bytes: Vec<u8> = opacity
+        // serves every layer's pair (a layer's T_a and T_b are two of its planes); level 0 is
+        // the planes themselves.
+        let ct = crate::fur::prefilter::MipChain::new(w, h, vol.shells + 1, t);
+        let co = crate::fur::prefilter::MipChain::new(w, h, layers as usize, opacity);
+        // Level `k`'s (T_a, T_b) per texel of every layer, in the arrays' layer order.
+        let spans = &spans;
+        let pairs = |k: usize| {
+            let (t, texels) = (&ct.levels[k].data, ct.levels[k].width * ct.levels[k].height);
+            (0..layers as usize * texels).map(move |i| {
+                let (a, b) = spans[i / texels];
+                let at = |plane: u32| t[plane as usize * texels + i % texels];
+                (at(a), at(b))
+            })
+        };
+        let f16 = |v: f64| half::f16::from_f64(v).to_le_bytes();
+        let level0: Vec<u8> = pairs(0)
+            .flat_map(|(a, b)| [f16(a), f16(b)])
+            .flatten()
+            .collect();
+        let mut bytes: Vec<u8> = co.levels[0]
+            .data
             .iter()
             .flat_map(|o| [f16(*o), f16(1.0), f16(*o), f16(1.0 - o)])
             .flatten()
             .collect();
         for k in 1..ct.levels.len() {
-            let (t, o) = (&ct.levels[k].data, &co.levels[k].data);
-            let texels = ct.levels[k].width * ct.levels[k].height;
-            for (i, o) in o.iter().enumerate() {
-                let (a, b) = spans[i / texels];
-                let at = |plane: u32| t[plane as usize * texels + i % texels];
-                let (ta, tb) = (at(a), at(b));
+            for ((ta, tb), o) in pairs(k).zip(&co.levels[k].data) {
                 let absorbed = (tb - ta).max(0.0);
                 bytes.extend([f16(absorbed), f16(tb), f16(*o), f16(0.0)].concat());
             }
