@@ -14,8 +14,9 @@
 // texel is (W, A, T_b, Y) twice. Into the lit array the drawn shell alone: A its alpha (its
 // density or its group's opacity, at its density-array layer), T_b = 1, W the light and
 // Y = 1 - A, so the shell's alpha A / T_b and light W / (A + Y) are the unfiltered ones. Into
-// `lit_global`, whose blits make the lit array's levels 1 and above: A = T_b - T_a and T_b
-// from its transmittance pair (`pairs0`), W = light A (the light it adds) and Y = 0. With
+// `lit_global`, from which a compute pass builds the lit array's levels 1 and above
+// (src/gpu/downsample.rs): A = T_b - T_a and T_b from its transmittance pair (`pairs0`),
+// W = light A (the light it adds) and Y = 0. With
 // SPECULAR, Y is the highlight's light times A instead and W = light A at level 0 too (the
 // light's weight is then A alone: level 0 the alpha-weighted filter of the light).
 #extension GL_EXT_control_flow_attributes : require

@@ -38,9 +38,8 @@
 // array is sampled with the derivatives taken at the top (textureGrad), so the level holds in
 // the loops below. With LEVEL_ZERO (constant 7: arrays without mips, or a frame in which no
 // pixel covers more than a texel, src/render/shells/pipelines.rs) every array is sampled at
-// level 0 (textureLod): on
-// llvmpipe a trilinear sampler's level selection costs a fifth of the frame even where it
-// picks level 0.
+// level 0 (textureLod): on llvmpipe a trilinear sampler's level selection costs a fifth of
+// the frame even where it picks level 0.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "shell_io.glsl"
@@ -64,12 +63,12 @@ layout(location = 0) out vec4 colour;
 
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;   // r: density per shell
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;  // the bake's texture array
-layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density (or S)
-                                                                   // ba (PREFILTER): W, W_spec
+layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density (or S);
+                                                                   // PREFILTER: W, A, T_b, Y
 layout(set = 0, binding = 4) uniform sampler2DArray tint_tex;      // rg: value, hue angle
 layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the hairs' mean tangent
-layout(set = 0, binding = 8) uniform sampler2DArray trans_tex;     // rg: T_a, T_b (PREFILTER)
-layout(set = 0, binding = 9) uniform sampler2DArray filtered_tex;  // premultiplied transfer
+layout(set = 0, binding = 8) uniform sampler2DArray trans_tex;     // PREFILTER: A, T_b, plain, Y
+layout(set = 0, binding = 9) uniform sampler2DArray filtered_tex;  // the weighted transfer copy
 layout(constant_id = 6) const bool PREFILTER = false;
 layout(constant_id = 7) const bool LEVEL_ZERO = false;
 // The drawn shells stand for groups of shells (a level of detail > 0): in texture mode their

@@ -177,19 +177,23 @@ impl ShellRenderer {
             self.create_pipelines(ctx, desc, LEVEL_ZERO, false, constants)?;
         }
         if texture {
-            self.lit_pipeline = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
-                name: "furprt lit",
-                spirv: if prefilter {
-                    shaders::LIT_PREFILTERED
-                } else {
-                    shaders::LIT
-                },
+            // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL; push: the level's group size and
+            // first combined-opacity layer (`lod.glsl`).
+            let constants = [layers, 0, spec, compressed, per_shell];
+            let relighting = |name, spirv| ComputePipelineDesc {
+                name,
+                spirv,
                 bindings: LIT_BINDINGS,
-                // The level's group size and first combined-opacity layer (`lod.glsl`).
                 push_constant_bytes: 8,
-                // LAYERS, (TINT), SPECULAR, COMPRESSED, PER_SHELL.
-                specialization: &[layers, 0, spec, compressed, per_shell],
-            })?);
+                specialization: &constants,
+            };
+            let spirv = if prefilter {
+                shaders::LIT_PREFILTERED
+            } else {
+                shaders::LIT
+            };
+            self.lit_pipeline =
+                Some(ctx.create_compute_pipeline(&relighting("furprt lit", spirv))?);
             if prefilter {
                 // The level-zero frames' relighting into the unfiltered lit array.
                 let image = ctx.create_image(&ImageDesc {
@@ -203,17 +207,11 @@ impl ShellRenderer {
                     aspect: vk::ImageAspectFlags::COLOR,
                     samples: vk::SampleCountFlags::TYPE_1,
                 })?;
-                let made = ctx.create_compute_pipeline(&ComputePipelineDesc {
-                    name: "furprt lit (level-zero frames)",
-                    spirv: shaders::LIT,
-                    bindings: LIT_BINDINGS,
-                    push_constant_bytes: 8,
-                    specialization: &[layers, 0, spec, compressed, per_shell],
-                });
-                match made {
+                let name = "furprt lit (level-zero frames)";
+                match ctx.create_compute_pipeline(&relighting(name, shaders::LIT)) {
                     Ok(p) => self.plain_lit = Some((image, p)),
                     Err(e) => {
-                        ctx.destroy_image(image)?;
+                        let _ = ctx.destroy_image(image);
                         return Err(e);
                     }
                 }
@@ -267,7 +265,12 @@ impl ShellRenderer {
             .range(vk::WHOLE_SIZE)];
         // The lit array and its pipeline exist only with texture mode.
         let lit = self.lit.as_ref().zip(self.lit_pipeline.as_ref());
-        let layouts: Vec<_> = (0..n)
+        // With mips, a second graphics set per slot for the level-zero pipelines, naming each
+        // array's level 0 alone (`pipelines.rs`): on llvmpipe sampling a one-level view costs
+        // less than level 0 of a chain, even at an explicit level. Then the lit sets, and
+        // prefiltered the level-zero frames' relighting sets.
+        let graphics = if mips { 2 * n } else { n } as usize;
+        let layouts: Vec<_> = (0..graphics)
             .map(|_| self.graphics_set_layout)
             .chain(lit.iter().flat_map(|(_, lp)| (0..n).map(|_| lp.set_layout)))
             .chain(
@@ -275,14 +278,6 @@ impl ShellRenderer {
                     .iter()
                     .flat_map(|(_, p)| (0..n).map(|_| p.set_layout)),
             )
-            .collect();
-        // With mips, a second graphics set per slot for the level-zero pipelines, naming each
-        // array's level 0 alone (`pipelines.rs`): on llvmpipe sampling a one-level view costs
-        // less than level 0 of a chain, even at an explicit level.
-        let graphics = if mips { 2 * n } else { n } as usize;
-        let layouts: Vec<_> = (0..graphics - n as usize)
-            .map(|_| self.graphics_set_layout)
-            .chain(layouts)
             .collect();
         let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
         self.graphics_sets = sets[..graphics].to_vec();

@@ -143,7 +143,7 @@ pub struct ShellRenderer {
     density: Option<Image>,
     /// With [`Filter::Prefiltered`]: the transmittance pairs ([`resources::PrefilterArrays`]),
     /// and in texture mode the relighting's second output, the prefiltered level 0 that the
-    /// lit array's levels 1 and above are blitted from.
+    /// lit array's levels 1 and above are built from (`lit_mips`).
     pre: Option<resources::PrefilterArrays>,
     lit_global: Option<Image>,
     /// With mips in texture mode: the lit array's per-frame mip rebuild, from `lit_global`
@@ -168,9 +168,8 @@ pub struct ShellRenderer {
     graphics_set_layout: vk::DescriptorSetLayout,
     graphics_layout: vk::PipelineLayout,
     skin_pipeline: vk::Pipeline,
-    /// The shells' and fins' pipelines of the renderer's filter, and with
-    /// [`Filter::Prefiltered`] the unfiltered ones of frames at a texel per pixel and below
-    /// ([`pipelines`]).
+    /// The shells' and fins' pipelines of the renderer's filter, and with mips the unfiltered
+    /// ones of frames at a texel per pixel and below ([`pipelines`]).
     pipelines: [pipelines::Pipelines; 2],
     /// Per frame slot the set [`ShellRenderer::record_prepare`] chose for the frame, which
     /// [`ShellRenderer::record_shells`] draws with (the lit array's mips are rebuilt only for
