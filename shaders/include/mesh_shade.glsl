@@ -15,6 +15,9 @@
 
 // Every array has one level (meshes are not filtered yet, docs/filtering.md) and is sampled at
 // an explicit level 0, which on llvmpipe costs less than letting the sampler choose it.
+vec4 level0(sampler2DArray t, vec3 p) {
+    return textureLod(t, p, 0.0);
+}
 
 // Specialization constants, so that the density is fetched only where it is read (llvmpipe
 // evaluates both sides of a select whose sides sample): LOD_ALPHA, the shells of a level of
@@ -63,16 +66,16 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     vec3 spec_l = spec_lm.xyz;
     vec2 tile_uv = uvs.xy;
 #if MODE == MODE_TEXTURE
-    vec2 lit = textureLod(lit_tex, vec3(uvs.zw, float(shell)), 0.0).rg;
+    vec2 lit = level0(lit_tex, vec3(uvs.zw, float(shell))).rg;
     // With SPECULAR the atlas's g is S, not the density. On a chart apart from UV0 the atlas
     // has fewer texels over the surface than the tile: its density would blur the hairs, so
     // the density is read at the tile's own resolution (the light varies slowly).
     bool own_density = lod_alpha || SPECULAR || ATLAS_APART;
-    float alpha = own_density ? textureLod(density_tex, vec3(tile_uv, float(alpha_layer)), 0.0).r : lit.g;
+    float alpha = own_density ? level0(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
     float radiance = lit.r;
     float spec_light = lit.g;
 #else
-    float alpha = textureLod(density_tex, vec3(tile_uv, float(alpha_layer)), 0.0).r;
+    float alpha = level0(density_tex, vec3(tile_uv, float(alpha_layer))).r;
 #endif
 #if MODE == MODE_FRAGMENT
     float y[SH_MAX_COEFFS];
@@ -90,7 +93,7 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     float light = 0.0;
     float shadowed = 0.0;
     [[unroll]] for (uint j = 0u; j < uint(LAYERS); ++j) {
-        vec4 t = textureLod(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j))), 0.0);
+        vec4 t = level0(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j))));
         light += dot(env[j], t);
         if (SPECULAR) {
             uint b = 4u * j;
@@ -104,8 +107,8 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     float spec_light = mesh.light.w;
 #endif
     vec3 chart = vec3(tile_uv / mesh.fur.yz, 0.0);
-    float len = textureLod(length_map, chart, 0.0).r;
-    alpha *= textureLod(density_map, chart, 0.0).r;
+    float len = level0(length_map, chart).r;
+    alpha *= level0(density_map, chart).r;
     if (MASK) {
         alpha *= spec_lm.w;  // the fur mask (mask.glsl)
     }
@@ -114,12 +117,12 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     }
     vec3 albedo = mesh.fur_colour.rgb;
     if (TINT) {
-        albedo = tint(textureLod(tint_tex, vec3(tile_uv, float(shell)), 0.0).rg, albedo);
+        albedo = tint(level0(tint_tex, vec3(tile_uv, float(shell))).rg, albedo);
     }
-    albedo *= textureLod(colour_map, chart, 0.0).rgb;
+    albedo *= level0(colour_map, chart).rgb;
     vec3 c = albedo * clamp(radiance, 0.0, F16_MAX);
     if (SPECULAR && alpha > 0.0 && dot(spec_l, spec_l) > 0.0 && dot(spec_v, spec_v) > 0.0) {
-        vec3 t = textureLod(tangent_tex, vec3(tile_uv, float(shell)), 0.0).xyz;
+        vec3 t = level0(tangent_tex, vec3(tile_uv, float(shell))).xyz;
         float lobe = strand(t, normalize(spec_l), normalize(spec_v), mesh.strand.x, mesh.specular.a);
         c += mesh.specular.rgb * (clamp(spec_light, 0.0, F16_MAX) * lobe);
     }
