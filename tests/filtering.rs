@@ -176,6 +176,54 @@ fn row(case: &str, filter: Filter, mode: Mode, (bias, abs): (f64, f64)) {
     );
 }
 
+/// Two frames' 8-bit RGB against each other: the mean absolute difference (of 255) and the
+/// fraction of channels more than 8 apart, as `common::golden` measures them.
+fn byte_difference(a: &[f32], b: &[f32]) -> (f64, f64) {
+    let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;
+    let diffs: Vec<i32> = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .flat_map(|(p, q)| (0..3).map(move |c| (byte(p[c]) - byte(q[c])).abs()))
+        .collect();
+    let n = diffs.len() as f64;
+    let mean = diffs.iter().sum::<i32>() as f64 / n;
+    let over = diffs.iter().filter(|d| **d > 8).count() as f64 / n;
+    (mean, over)
+}
+
+/// One patch renderer of the test's volume per filter of `filters`, building `modes`, with
+/// the hair tangents `tangents` where given.
+fn renderers(
+    ctx: &furprt::gpu::Context,
+    (vol, t): (&DensityVolume, &Transfer),
+    filters: &[Filter],
+    modes: &[Mode],
+    tangents: Option<&furprt::fur::TangentVolume>,
+) -> Vec<(Filter, Offscreen)> {
+    filters
+        .iter()
+        .map(|&filter| {
+            let options = OffscreenOptions {
+                filter,
+                tangents,
+                ..Default::default()
+            };
+            let size = [SIZE, SIZE];
+            let off = Offscreen::new_surface(
+                ctx,
+                vol,
+                t,
+                Storage::F32,
+                size,
+                modes,
+                Surface::Patch,
+                options,
+            );
+            (filter, off.unwrap())
+        })
+        .collect()
+}
+
 /// (mean bias, mean absolute difference), relative to the reference's mean.
 fn compare(frame: &[f32], reference: &[f64]) -> (f64, f64) {
     let n = reference.len() as f64;
@@ -210,27 +258,7 @@ fn frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot> {
     let vol = &truth.vol;
     let mut out = vec![];
     with_gpu(|ctx| {
-        let mut offs: Vec<(Filter, Offscreen)> = filters
-            .iter()
-            .map(|&filter| {
-                let options = OffscreenOptions {
-                    filter,
-                    ..Default::default()
-                };
-                let size = [SIZE, SIZE];
-                let off = Offscreen::new_surface(
-                    ctx,
-                    vol,
-                    &t,
-                    Storage::F32,
-                    size,
-                    modes,
-                    Surface::Patch,
-                    options,
-                );
-                (filter, off.unwrap())
-            })
-            .collect();
+        let mut offs = renderers(ctx, (vol, &t), filters, modes, None);
         for s in scenes {
             let sv = SceneView::from_scene(s);
             let want = truth.reference(&s.camera);
@@ -316,18 +344,10 @@ fn at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() 
     }
     let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
     let results = frames(&[Filter::None, Filter::Prefiltered], &modes, &scenes);
-    let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;
     for (k, (_, got)) in scales.iter().zip(&results) {
         for mode in modes {
             let of = |f: Filter| &got.iter().find(|g| g.0 == f && g.1 == mode).unwrap().2;
-            let (a, b) = (of(Filter::None), of(Filter::Prefiltered));
-            let diffs: Vec<i32> = a
-                .chunks_exact(4)
-                .zip(b.chunks_exact(4))
-                .flat_map(|(p, q)| (0..3).map(move |c| (byte(p[c]) - byte(q[c])).abs()))
-                .collect();
-            let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
-            let over = diffs.iter().filter(|d| **d > 8).count() as f64 / diffs.len() as f64;
+            let (mean, over) = byte_difference(of(Filter::None), of(Filter::Prefiltered));
             println!(
                 "{k} texels per pixel, {mode:?}: mean {mean:.3} of 255, {:.3} % over 8",
                 100.0 * over
@@ -525,44 +545,17 @@ fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
         shift: 0.1,
     };
     let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
-    let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;
     with_gpu(|ctx| {
-        let mut offs: Vec<Offscreen> = [Filter::None, Filter::Prefiltered]
-            .into_iter()
-            .map(|filter| {
-                let options = OffscreenOptions {
-                    filter,
-                    tangents: Some(&tangents),
-                    ..Default::default()
-                };
-                let size = [SIZE, SIZE];
-                Offscreen::new_surface(
-                    ctx,
-                    vol,
-                    &t,
-                    Storage::F32,
-                    size,
-                    &modes,
-                    Surface::Patch,
-                    options,
-                )
-                .unwrap()
-            })
-            .collect();
+        let filters = [Filter::None, Filter::Prefiltered];
+        let mut offs = renderers(ctx, (vol, &t), &filters, &modes, Some(&tangents));
         for (k, equal) in [(0.5, true), (0.9, false)] {
             let mut sv = SceneView::from_scene(&camera(base.clone(), vol, k, [0.0, 0.0]));
             sv.specular = Some(spec);
             for mode in modes {
                 let f = sv.frame(&[1.0], mode, SIZE, SIZE);
                 let [none, pre] =
-                    [0, 1].map(|i| offs[i].render(ctx, &f, true).unwrap().1.unwrap().rgba);
-                let diffs: Vec<i32> = none
-                    .chunks_exact(4)
-                    .zip(pre.chunks_exact(4))
-                    .flat_map(|(p, q)| (0..3).map(move |c| (byte(p[c]) - byte(q[c])).abs()))
-                    .collect();
-                let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
-                let over = diffs.iter().filter(|d| **d > 8).count() as f64 / diffs.len() as f64;
+                    [0, 1].map(|i| offs[i].1.render(ctx, &f, true).unwrap().1.unwrap().rgba);
+                let (mean, over) = byte_difference(&none, &pre);
                 println!("{k} texels per pixel, {mode:?}, the highlight: mean {mean:.3} of 255, bit for bit {}", none == pre);
                 if equal {
                     assert!(none == pre, "{k} {mode:?}: {mean} of 255, {over} over 8");
@@ -571,7 +564,7 @@ fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
                 }
             }
         }
-        for mut off in offs {
+        for (_, mut off) in offs {
             off.destroy(ctx).unwrap();
         }
     });
