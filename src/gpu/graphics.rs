@@ -410,6 +410,18 @@ impl Context {
     }
 }
 
+/// `viewport`, else the whole `extent` (depth 0 to 1): what [`set_viewport`] sets.
+pub fn viewport_or(viewport: Option<vk::Viewport>, extent: vk::Extent2D) -> vk::Viewport {
+    viewport.unwrap_or(vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    })
+}
+
 /// Sets the viewport (`viewport`, else the whole `extent`) and the scissor to match.
 ///
 /// # Safety
@@ -420,14 +432,7 @@ pub unsafe fn set_viewport(
     extent: vk::Extent2D,
     viewport: Option<vk::Viewport>,
 ) {
-    let vp = viewport.unwrap_or(vk::Viewport {
-        x: 0.0,
-        y: 0.0,
-        width: extent.width as f32,
-        height: extent.height as f32,
-        min_depth: 0.0,
-        max_depth: 1.0,
-    });
+    let vp = viewport_or(viewport, extent);
     let scissor = match viewport {
         None => vk::Rect2D {
             offset: vk::Offset2D::default(),

@@ -119,10 +119,9 @@ impl ShellRenderer {
                 allowed: format!("{k} coefficients, slot < {FRAMES_IN_FLIGHT}"),
             });
         }
-        let pixels = frame.viewport.map_or(
-            glam::Vec2::new(extent.width as f32, extent.height as f32),
-            |v| glam::Vec2::new(v.width, v.height.abs()),
-        );
+        // The viewport `record_shells` will set; its height is negative where flipped.
+        let vp = crate::gpu::graphics::viewport_or(frame.viewport, extent);
+        let pixels = glam::Vec2::new(vp.width, vp.height.abs());
         let set = self.frame_set(frame, pixels);
         self.slot_sets[frame.frame_slot] = set;
         let eye = crate::render::specular::eye_in(frame.view * frame.model);
