@@ -72,6 +72,12 @@ const SHADERS: &[Variant] = &[
     ),
     ("mesh_rotate", "mesh_rotate.comp", &[]),
     ("mesh_lit", "mesh_lit.comp", &[]),
+    // The prefiltered lit atlas: (W, weight, W_spec, 0) and its column (rgba16f).
+    (
+        "mesh_lit_prefiltered",
+        "mesh_lit.comp",
+        &[("PREFILTER", "1")],
+    ),
     ("mesh_skin", "mesh_skin.comp", &[]),
     // The example host engine's own geometry (examples/embed.rs; not used by the library).
     ("host_plane_vert", "host/plane.vert", &[]),

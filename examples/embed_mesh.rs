@@ -183,6 +183,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
         &MeshRendererDesc {
             volume: &vol,
             transfer_view: image.view,
+            transfer_format: image.format,
             bands: desc.bands,
             target: conventions.target(),
             // The host draws the lit atlas only (one fetch per fragment).
@@ -196,6 +197,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             maps: Default::default(),
             tint: None,
             tangents: None,
+            filter: furprt::scene::Filter::None,
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,

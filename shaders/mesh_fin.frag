@@ -9,6 +9,7 @@
 #extension GL_EXT_control_flow_attributes : require
 #define SHELL_IO_NO_PUSH
 #define SHELL_IO_NO_FRAME
+#define MESH_FIN
 #include "shell_io.glsl"
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"

@@ -16,10 +16,10 @@
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
 layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
-layout(std430, set = 0, binding = 14) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 15) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 16) readonly buffer Uvs { float uvs[]; };
-layout(std430, set = 0, binding = 17) readonly buffer AtlasUvs { float atlas_uvs[]; };
+layout(std430, set = 0, binding = 15) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 16) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 17) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 18) readonly buffer AtlasUvs { float atlas_uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(location = 5) out vec4 env[LAYERS];

@@ -12,6 +12,11 @@
 // direction of the interpolated rotated light's first band (sh/dominant.rs). At a level of
 // detail (lod.glsl; push constant lod_group = k > 1) only the drawn shells' light shells are
 // relit, the layers their fragments read.
+// With PREFILTER (build.rs; docs/filtering.md, "Meshes") the atlas is rgba16f (W, weight, W_S, 0):
+// level 0 the shell alone (L, 1, S, 0), and `column` the light the footprint's column adds
+// (L A, A, S A, 0) with A = T_b - T_a of the light shell (the tile's pairs at level 0), from
+// which a compute pass builds levels 1 and above. An uncovered texel is zero in both, so a
+// coarser texel's W / weight is the light of the chart texels it covers alone.
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
 #define SHELL_IO_NO_FRAME
@@ -40,7 +45,13 @@ layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Map { AtlasTexel atlas[]; };
+#ifdef PREFILTER
+layout(set = 0, binding = 5, rgba16f) uniform writeonly image2DArray lit_out;
+layout(set = 0, binding = 6) uniform sampler2DArray pairs_tex;   // (T_a, T_b) per layer, level 0
+layout(set = 0, binding = 7, rgba16f) uniform writeonly image2DArray column;
+#else
 layout(set = 0, binding = 5, rg16f) uniform writeonly image2DArray lit_out;
+#endif
 
 void main() {
     ivec3 size = imageSize(lit_out);
@@ -52,6 +63,9 @@ void main() {
     if (a.v.x == 0xffffffffu) {
         for (int s = 0; s < size.z; ++s) {
             imageStore(lit_out, ivec3(p, s), vec4(0.0));
+#ifdef PREFILTER
+            imageStore(column, ivec3(p, s), vec4(0.0));
+#endif
         }
         return;
     }
@@ -94,6 +108,16 @@ void main() {
                 shadowed += dot(vec4(y[b], y[b + 1u], y[b + 2u], y[b + 3u]), t);
             }
         }
+#ifdef PREFILTER
+        vec2 t = ALIGNED == 1u ? texelFetch(pairs_tex, ivec3(q, s), 0).rg
+                               : textureLod(pairs_tex, vec3(tile_uv, float(s)), 0.0).rg;
+        float absorbed = max(t.y - t.x, 0.0);
+        float l = clamp(light * INV_4PI, -F16_MAX, F16_MAX);
+        float sl = SPECULAR ? clamp(shadowed, -F16_MAX, F16_MAX) : 0.0;
+        imageStore(lit_out, ivec3(p, s), vec4(l, 1.0, sl, 0.0));
+        imageStore(column, ivec3(p, s), vec4(l * absorbed, absorbed, sl * absorbed, 0.0));
+        continue;
+#endif
         if (SPECULAR) {
             density = shadowed;
         } else if (ALIGNED == 1u) {

@@ -24,8 +24,8 @@ layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_d
 
 layout(location = 0) out vec4 uvs;          // xy: tile coordinates, zw: the atlas's
 layout(location = 1) flat out uint drawn;    // the drawn shell j (lod.glsl; at level 0, s)
-layout(location = 2) out vec4 spec_l;        // xyz: toward the dominant light, surface frame; w: the fur mask (mask.glsl)
-layout(location = 3) out vec3 spec_v;        // toward the eye (unnormalised), surface frame
+layout(location = 2) out vec4 spec_l;        // xyz: toward the dominant light, surface frame (without SPECULAR the world normal); w: the fur mask (mask.glsl)
+layout(location = 3) out vec3 spec_v;        // toward the eye (unnormalised), surface frame (without SPECULAR the world's)
 #if LAYERS > 0
 layout(location = 4) out vec4 env[LAYERS];
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
@@ -40,8 +40,10 @@ void main() {
     vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
     uvs = vec4(uv * mesh.fur.yz, atlas_uv);
     drawn = uint(gl_InstanceIndex);
-    spec_l = vec4(0.0, 0.0, 0.0, mask_at(uint(gl_VertexIndex)));
-    spec_v = vec3(0.0);
+    // Without the highlight, the normal and the view ray in the world (the prefiltered
+    // shells' lean, mesh_shade.glsl).
+    spec_l = vec4(N, mask_at(uint(gl_VertexIndex)));
+    spec_v = mesh.eye.xyz - p;
     if (SPECULAR) {
         uint to = mesh.frames.z + uint(gl_VertexIndex) * mesh.frames.w;
         vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);

@@ -569,3 +569,110 @@ fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
         }
     });
 }
+
+/// Each frame of `scenes` on the mesh of the patch's plane (`Mesh::patch_plane`, the patch's
+/// tile at UV × repeat; an even repeat, so the lit atlas is UV0 itself), drawn by the mesh
+/// renderer under every filter of `filters` in `modes`, with its reference: per scene, the
+/// reference and per (filter, mode) the frame.
+fn mesh_frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot> {
+    use furprt::mesh::Mesh;
+    use furprt::render::{MeshFrameDesc, MeshSurface};
+    let (_, truth, t) = setup();
+    let vol = &truth.vol;
+    let mut out = vec![];
+    with_gpu(|ctx| {
+        for s in scenes {
+            let mut s = s.clone();
+            s.render.repeat += s.render.repeat % 2.0;
+            let sv = SceneView::from_scene(&s);
+            let r = s.render.repeat as f32;
+            let plane = Mesh::patch_plane(sv.half_extent, 8, r).unwrap();
+            let want = truth.reference(&s.camera);
+            let mut got = vec![];
+            for &filter in filters {
+                let surface = Surface::Mesh(MeshSurface {
+                    mesh: &plane,
+                    uv_repeat: [r, r],
+                    fins: false,
+                    smooth_extrusion: true,
+                    maps: Default::default(),
+                });
+                let options = OffscreenOptions {
+                    filter,
+                    ..Default::default()
+                };
+                let size = [SIZE, SIZE];
+                let mut off = Offscreen::new_surface(
+                    ctx,
+                    vol,
+                    &t,
+                    Storage::F32,
+                    size,
+                    modes,
+                    surface,
+                    options,
+                )
+                .unwrap();
+                for &mode in modes {
+                    let frame = MeshFrameDesc {
+                        model: glam::Mat4::IDENTITY,
+                        view: sv.camera.view(),
+                        proj: sv.camera.proj(1.0),
+                        viewport: None,
+                        mesh: off.mesh_buffers().unwrap(),
+                        fur_height: s.fur_height() as f32,
+                        env: &[1.0],
+                        fur_colour: sv.fur_colour,
+                        skin_colour: sv.skin_colour,
+                        mode,
+                        lod: 0,
+                        fins: None,
+                        specular: None,
+                        frame_slot: 0,
+                    };
+                    let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
+                    got.push((filter, mode, f.rgba));
+                }
+                off.destroy(ctx).unwrap();
+            }
+            out.push((want, got));
+        }
+    });
+    out
+}
+
+/// The mesh renderer on the plane, top-down, against the same supersampled compositing as
+/// the patch: the prefiltered mesh shells within the patch's bounds at every scale, `none`
+/// the noise and `mip` the overstated cover.
+#[test]
+fn on_a_plane_mesh_prefiltered_frames_are_the_footprints_mean_at_every_scale() {
+    let (base, truth, _) = setup();
+    let scales = [0.5, 2.0, 4.0, 8.0];
+    let scenes: Vec<Scene> = scales
+        .iter()
+        .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
+        .collect();
+    let modes = [Mode::Texture, Mode::Fragment];
+    let results = mesh_frames(&Filter::ALL, &modes, &scenes);
+    println!("mesh: texels per pixel | filter | mode | mean bias | mean abs. difference");
+    let mut failed = vec![];
+    for (k, (want, got)) in scales.iter().zip(&results) {
+        for (filter, mode, frame) in got {
+            let (bias, abs) = compare(frame, want);
+            row(&format!("mesh {k}"), *filter, *mode, (bias, abs));
+            let ok = match filter {
+                _ if *k < 1.0 => bias.abs() < 0.015 && abs < 0.03,
+                Filter::Prefiltered => bias.abs() < 0.015 && abs < 0.03,
+                Filter::None if *k >= 4.0 => abs > 0.08,
+                Filter::Mip if *k >= 4.0 => bias > 0.05,
+                _ => true,
+            };
+            if !ok {
+                failed.push(format!(
+                    "mesh, {k} texels per pixel, {filter:?}, {mode:?}: bias {bias:+.4}, abs {abs:.4}"
+                ));
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
+}

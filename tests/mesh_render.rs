@@ -350,12 +350,19 @@ fn max_abs_diff(a: &Frame, b: &Frame) -> f32 {
 /// The `plane` mesh (identity frames, the patch's extent, UV·repeat = the patch's tiles:
 /// `Mesh::patch_plane`) draws the patch renderer's image in every mode, to f16 noise: the same
 /// shells at the same heights, the same tile coordinates, the same light (the lit atlas's
-/// texels are the lit array's, repeated). With an odd repeat (3, the default scene's) the
+/// texels are the lit array's, repeated), under `none` and under `prefiltered` alike (the
+/// patch's level-zero frame against the mesh's prefiltered shells, whose trilinear samples
+/// read level 0 at this magnified view). With an odd repeat (3, the default scene's) the
 /// square's own UVs start half a tile off the patch's tile origin: `Mesh::plane` then draws
 /// another image, which shows the comparison can fail.
 #[test]
 fn the_plane_mesh_draws_the_patch() {
-    for (repeat, patch_plane) in [(2.0, true), (3.0, true), (3.0, false)] {
+    let cases = [(2.0, true), (3.0, true), (3.0, false)];
+    let filters = [
+        furprt::render::Filter::None,
+        furprt::render::Filter::Prefiltered,
+    ];
+    for ((repeat, patch_plane), filter) in cases.into_iter().flat_map(|c| filters.map(|f| (c, f))) {
         let mut scene = small_scene();
         scene.render.repeat = repeat;
         let (vol, t) = baked(&scene);
@@ -372,9 +379,9 @@ fn the_plane_mesh_draws_the_patch() {
         };
         let modes = [Mode::Fragment, Mode::Texture, Mode::Floor];
         let (patch, mesh) = with_gpu(|ctx| {
-            // Unfiltered, as meshes draw for now (docs/filtering.md).
+            // Both renderers under the same filter.
             let options = furprt::render::OffscreenOptions {
-                filter: furprt::render::Filter::None,
+                filter,
                 ..Default::default()
             };
             let size = [W, H];
@@ -393,16 +400,10 @@ fn the_plane_mesh_draws_the_patch() {
                 })
                 .collect();
             off.destroy(ctx).unwrap();
-            let mut off = Offscreen::new_mesh(
-                ctx,
-                &vol,
-                &t,
-                scene.bake.storage,
-                [W, H],
-                &modes,
-                on(&plane, [r, r]),
-            )
-            .unwrap();
+            let surface = furprt::render::Surface::Mesh(on(&plane, [r, r]));
+            let mut off =
+                Offscreen::new_surface(ctx, &vol, &t, storage, size, &modes, surface, options)
+                    .unwrap();
             let mesh: Vec<Frame> = modes
                 .iter()
                 .map(|m| {
@@ -425,7 +426,7 @@ fn the_plane_mesh_draws_the_patch() {
             let (max, mean) = (max_abs_diff(p, m), mean_abs_diff(p, m));
             let which = if patch_plane { "patch_plane" } else { "plane" };
             eprintln!(
-                "repeat {repeat}, {which}, {mode:?}: against the patch, max {max:e}, mean {mean:e} of {scale}"
+                "repeat {repeat}, {which}, {filter:?}, {mode:?}: against the patch, max {max:e}, mean {mean:e} of {scale}"
             );
             assert!(scale > 0.05, "the image is lit");
             let same = mean < 1e-4 * scale && max < 2f32.powi(-8) * scale;

@@ -51,6 +51,7 @@ layout(push_constant) uniform MeshPush {
     uint lod_group;       // shells per drawn shell (lod.glsl; 1: every shell)
     uint lod_offset;      // the density-array layer of the level's first combined opacity
     float fin_fade;       // the fins' fade (mesh_fin.vert)
+    float pixel;          // the pixel's width across the ray per unit of clip w (mesh_shade.glsl)
 } pc;
 #endif
 

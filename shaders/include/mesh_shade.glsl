@@ -13,10 +13,47 @@
 
 #include "mask.glsl"
 
-// Every array has one level (meshes are not filtered yet, docs/filtering.md) and is sampled at
-// an explicit level 0, which on llvmpipe costs less than letting the sampler choose it.
-vec4 level0(sampler2DArray t, vec3 p) {
-    return textureLod(t, p, 0.0);
+// MIPS (constant 7): the arrays have mip chains (`mip` and `prefiltered`,
+// docs/filtering.md), sampled at the level the fragment's derivatives choose (textureGrad,
+// the derivatives taken once in mesh_shade, in uniform control flow); else every array has
+// one level, sampled at an explicit level 0, which on llvmpipe costs less than letting the
+// sampler choose it. PREFILTER (constant 6): the prefiltered shells, alpha A / T_b from the
+// tile's (A, T_b, plain, Y) array and, in texture mode, light W / weight from the atlas.
+layout(constant_id = 6) const bool PREFILTER = false;
+layout(constant_id = 7) const bool MIPS = false;
+layout(set = 0, binding = 14) uniform sampler2DArray trans_tex;  // PREFILTER: A, T_b, plain, Y
+
+vec2 tile_dx, tile_dy, atlas_dx, atlas_dy;
+
+// Layer p.z of tile array t at tile coordinates p.xy (d = 1), or of a map at UV0 (d = the
+// repeat).
+vec4 tile_fetch(sampler2DArray t, vec3 p, vec2 d) {
+    if (!MIPS) {
+        return textureLod(t, p, 0.0);
+    }
+    return textureGrad(t, p, tile_dx / d, tile_dy / d);
+}
+
+vec4 atlas_fetch(sampler2DArray t, vec3 p) {
+    if (!MIPS) {
+        return textureLod(t, p, 0.0);
+    }
+    return textureGrad(t, p, atlas_dx, atlas_dy);
+}
+
+// How far the shells' footprints slide apart over the fur's height H against the footprint
+// (docs/filtering.md, "At an angle" and "Meshes"): 1 / rho^2 = foot^2 / (H^2 sin^2 theta),
+// foot the pixel's width across the ray here (pc.pixel per unit of clip w: exact for
+// perspective and orthographic projections), theta the angle between the view ray v and the
+// normal n (with the highlight both in the surface frame, n = z; else both in the world). The
+// weight 1 - 1/rho^3 moves the alpha toward the plain filtered opacity, as on the patch.
+float mesh_lean(float alpha, float plain, vec3 n, vec3 v, float height) {
+    float vv = dot(v, v) * dot(n, n);
+    float vn = dot(v, n);
+    float foot = pc.pixel / gl_FragCoord.w;
+    float q2 = foot * foot * vv / max((vv - vn * vn) * (height * height), 1e-30);
+    float apart = max(1.0 - q2 * sqrt(q2), 0.0);
+    return mix(alpha, plain, apart);
 }
 
 // Specialization constants, so that the density is fetched only where it is read (llvmpipe
@@ -58,24 +95,59 @@ layout(set = 0, binding = 9) uniform sampler2DArray tangent_tex; // xyz: the hai
 #endif
 #endif
 
-// The shaded fur at tile coordinates `uvs.xy` (the lit atlas's at `uvs.zw`), lit as shell `shell`, with alpha from density
-// layer `alpha_layer` (with `lod_alpha`; else the shell's own density), then the maps: alpha
-// times the density map, compressed by the length map L (1 - (1 - alpha)^L; skipped at L = 1,
-// so white maps change no bit), colour times the colour map.
+// The shaded fur at tile coordinates `uvs.xy` (the lit atlas's at `uvs.zw`), lit as shell
+// `shell`, with alpha from density layer `alpha_layer` (with `lod_alpha`; else the shell's own
+// density; PREFILTER: the prefiltered alpha of that layer, a fin's its plain filtered
+// density), then the maps: alpha times the density map, compressed by the length map L
+// (1 - (1 - alpha)^L; skipped at L = 1, so white maps change no bit), colour times the colour
+// map.
 vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spec_lm, vec3 spec_v) {
     vec3 spec_l = spec_lm.xyz;
     vec2 tile_uv = uvs.xy;
-#if MODE == MODE_TEXTURE
-    vec2 lit = level0(lit_tex, vec3(uvs.zw, float(shell))).rg;
-    // With SPECULAR the atlas's g is S, not the density. On a chart apart from UV0 the atlas
-    // has fewer texels over the surface than the tile: its density would blur the hairs, so
-    // the density is read at the tile's own resolution (the light varies slowly).
-    bool own_density = lod_alpha || SPECULAR || ATLAS_APART;
-    float alpha = own_density ? level0(density_tex, vec3(tile_uv, float(alpha_layer))).r : lit.g;
-    float radiance = lit.r;
-    float spec_light = lit.g;
+    tile_dx = dFdx(uvs.xy);
+    tile_dy = dFdy(uvs.xy);
+    atlas_dx = dFdx(uvs.zw);
+    atlas_dy = dFdy(uvs.zw);
+    vec2 one = vec2(1.0);
+    vec3 chart = vec3(tile_uv / mesh.fur.yz, 0.0);
+    float len = tile_fetch(length_map, chart, mesh.fur.yz).r;
+    float alpha;
+    if (PREFILTER) {
+#ifdef MESH_FIN
+        // A fin is crossed sideways: its own plain filtered density.
+        alpha = tile_fetch(density_tex, vec3(tile_uv, float(alpha_layer)), one).r;
 #else
-    float alpha = level0(density_tex, vec3(tile_uv, float(alpha_layer))).r;
+        vec4 t = tile_fetch(trans_tex, vec3(tile_uv, float(alpha_layer)), one);
+        float a = t.y > 0.0 ? clamp(t.x / t.y, 0.0, 1.0) : 0.0;
+        // The view ray and the normal: the surface frame's with the highlight, else the
+        // world's (mesh_shell.vert).
+        vec3 n = SPECULAR ? vec3(0.0, 0.0, 1.0) : spec_l;
+        alpha = mesh_lean(a, t.z, n, spec_v, mesh.fur.x * len);
+#endif
+    }
+#if MODE == MODE_TEXTURE
+    float radiance, spec_light;
+    if (PREFILTER) {
+        // (W, weight, W_S, 0): mesh_lit.comp.
+        vec4 lit = atlas_fetch(lit_tex, vec3(uvs.zw, float(shell)));
+        float scale = lit.g > 0.0 ? 1.0 / lit.g : 0.0;
+        radiance = lit.r * scale;
+        spec_light = lit.b * scale;
+    } else {
+        vec2 lit = atlas_fetch(lit_tex, vec3(uvs.zw, float(shell))).rg;
+        // With SPECULAR the atlas's g is S, not the density. On a chart apart from UV0 the
+        // atlas has fewer texels over the surface than the tile: its density would blur the
+        // hairs, so the density is read at the tile's own resolution (the light varies
+        // slowly).
+        bool own_density = lod_alpha || SPECULAR || ATLAS_APART;
+        alpha = own_density ? tile_fetch(density_tex, vec3(tile_uv, float(alpha_layer)), one).r : lit.g;
+        radiance = lit.r;
+        spec_light = lit.g;
+    }
+#else
+    if (!PREFILTER) {
+        alpha = tile_fetch(density_tex, vec3(tile_uv, float(alpha_layer)), one).r;
+    }
 #endif
 #if MODE == MODE_FRAGMENT
     float y[SH_MAX_COEFFS];
@@ -93,22 +165,28 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     float light = 0.0;
     float shadowed = 0.0;
     [[unroll]] for (uint j = 0u; j < uint(LAYERS); ++j) {
-        vec4 t = level0(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j))));
+        vec4 t = tile_fetch(transfer_tex, vec3(tile_uv, float(transfer_layer(shell, uint(LAYERS), j))), one);
         light += dot(env[j], t);
         if (SPECULAR) {
             uint b = 4u * j;
             shadowed += dot(vec4(y[b], y[b + 1u], y[b + 2u], y[b + 3u]), t);
         }
     }
-    float radiance = light * INV_4PI;
-    float spec_light = mesh.light.w * shadowed;
+    // Prefiltered, the transfer is the renderer's copy, weighted above level 0 by the light the
+    // shell absorbs (src/render/filtered_transfer.rs): the light is W / (A + Y) of the light
+    // shell's pair, as on the patch (shell.frag).
+    float scale = 1.0;
+    if (PREFILTER) {
+        vec4 own = tile_fetch(trans_tex, vec3(tile_uv, float(shell)), one);
+        scale = own.x + own.w > 0.0 ? 1.0 / (own.x + own.w) : 0.0;
+    }
+    float radiance = light * (INV_4PI * scale);
+    float spec_light = mesh.light.w * shadowed * scale;
 #elif MODE == MODE_FLOOR
     float radiance = 1.0;
     float spec_light = mesh.light.w;
 #endif
-    vec3 chart = vec3(tile_uv / mesh.fur.yz, 0.0);
-    float len = level0(length_map, chart).r;
-    alpha *= level0(density_map, chart).r;
+    alpha *= tile_fetch(density_map, chart, mesh.fur.yz).r;
     if (MASK) {
         alpha *= spec_lm.w;  // the fur mask (mask.glsl)
     }
@@ -117,12 +195,12 @@ vec4 mesh_shade(vec4 uvs, uint shell, uint alpha_layer, bool lod_alpha, vec4 spe
     }
     vec3 albedo = mesh.fur_colour.rgb;
     if (TINT) {
-        albedo = tint(level0(tint_tex, vec3(tile_uv, float(shell))).rg, albedo);
+        albedo = tint(tile_fetch(tint_tex, vec3(tile_uv, float(shell)), one).rg, albedo);
     }
-    albedo *= level0(colour_map, chart).rgb;
+    albedo *= tile_fetch(colour_map, chart, mesh.fur.yz).rgb;
     vec3 c = albedo * clamp(radiance, 0.0, F16_MAX);
     if (SPECULAR && alpha > 0.0 && dot(spec_l, spec_l) > 0.0 && dot(spec_v, spec_v) > 0.0) {
-        vec3 t = level0(tangent_tex, vec3(tile_uv, float(shell))).xyz;
+        vec3 t = tile_fetch(tangent_tex, vec3(tile_uv, float(shell)), one).xyz;
         float lobe = strand(t, normalize(spec_l), normalize(spec_v), mesh.strand.x, mesh.specular.a);
         c += mesh.specular.rgb * (clamp(spec_light, 0.0, F16_MAX) * lobe);
     }

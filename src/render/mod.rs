@@ -13,6 +13,7 @@
 
 mod abi;
 pub mod camera;
+mod filtered_transfer;
 pub mod fins;
 pub mod lod;
 pub mod mesh;
@@ -96,8 +97,8 @@ pub struct OffscreenOptions<'a> {
     /// Per-shell band counts ([`ShellRendererDesc::shell_bands`]); a mesh draws the truncated
     /// transfer (`ShellBands::truncate`) in the plain layout.
     pub shell_bands: Option<&'a crate::transfer::ShellBands>,
-    /// How the arrays are filtered ([`ShellRendererDesc::filter`]; meshes draw
-    /// [`Filter::None`] for now, docs/filtering.md).
+    /// How the arrays are filtered ([`ShellRendererDesc::filter`], on the patch and on
+    /// meshes; docs/filtering.md).
     pub filter: Filter,
 }
 

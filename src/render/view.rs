@@ -194,6 +194,8 @@ pub struct MeshView {
     pub maps: MeshMaps,
     /// `[render.specular]`; `None`: off.
     pub specular: Option<super::Specular>,
+    /// How the shells are filtered (`render.filter`).
+    pub filter: crate::scene::Filter,
 }
 
 /// A mesh's maps, read from their files ([`super::SurfaceMaps`]).
@@ -368,6 +370,7 @@ impl MeshView {
                 .then_some(scene.render.fin_fade as f32),
             maps: MeshMaps::from_scene(scene, base_dir)?,
             specular: patch.specular,
+            filter: patch.filter,
         }))
     }
 
@@ -496,13 +499,12 @@ impl SurfaceView {
         }
     }
 
-    /// How a renderer of this view filters ([`super::ShellRendererDesc::filter`]): the
-    /// scene's on the patch; a mesh draws [`crate::scene::Filter::None`] for now
-    /// (docs/filtering.md).
+    /// How a renderer of this view filters ([`super::ShellRendererDesc::filter`]):
+    /// `render.filter` (docs/filtering.md).
     pub fn filter(&self) -> crate::scene::Filter {
         match self {
             SurfaceView::Patch(v) => v.filter,
-            SurfaceView::Mesh(_) => crate::scene::Filter::None,
+            SurfaceView::Mesh(m) => m.filter,
         }
     }
 

@@ -11,6 +11,10 @@
 //! * Two rings of dilation: an uncovered texel next to a covered one takes that triangle,
 //!   with barycentrics extrapolated to its centre, so bilinear reads along the chart's seams
 //!   blend light rather than black.
+//! * **Islands** for the atlas's mip chain ([`apart_levels`]): covered texels that touch (the
+//!   eight neighbours, across the atlas's border too: it wraps as the sampler does) are one
+//!   island, and a dilated texel belongs to its triangle's. Hard edges that split vertices but
+//!   not UVs leave one island; charts packed [`chart::PAD`] texels apart are two.
 
 use bytemuck::{Pod, Zeroable};
 use glam::DVec2;
@@ -38,6 +42,10 @@ pub(super) struct AtlasMap {
     pub(super) covered: usize,
     /// Texels clearly inside two or more triangles.
     pub(super) overlapping: usize,
+    /// Each texel's island (the rules), [`UNCOVERED`] where no triangle covers it, and
+    /// whether it is in the dilation rings.
+    pub(super) islands: Vec<u32>,
+    pub(super) dilated: Vec<bool>,
 }
 
 /// A texel's triangle, its barycentrics at the texel's centre (outside `[0, 1]` for a dilated
@@ -80,6 +88,7 @@ pub(super) fn build(chart: MeshChart<'_>, width: u32, height: u32) -> AtlasMap {
         }
     });
     let covered = owner.iter().filter(|o| o.is_some()).count();
+    let island_of_triangle = islands(&owner, [w, h], indices.len() / 3);
     // Two rings of dilation, each from the previous ring only (deterministic).
     for _ in 0..2 {
         let prev = owner.clone();
@@ -142,11 +151,129 @@ pub(super) fn build(chart: MeshChart<'_>, width: u32, height: u32) -> AtlasMap {
             }
         })
         .collect();
+    let islands = owner
+        .iter()
+        .map(|o| o.map_or(UNCOVERED, |c| island_of_triangle[c.t as usize]))
+        .collect();
+    // A dilated claim has `min` −1; a covered one at least about −1e-9.
+    let dilated = owner
+        .iter()
+        .map(|o| o.is_some_and(|c| c.min < -0.5))
+        .collect();
     AtlasMap {
         texels,
         covered,
         overlapping,
+        islands,
+        dilated,
     }
+}
+
+/// Each triangle's island (the rules): the least texel index of the island of the first
+/// texel it covers before dilation; [`UNCOVERED`] for a triangle that covers none.
+fn islands(owner: &[Option<Claim>], [w, h]: [usize; 2], triangles: usize) -> Vec<u32> {
+    // Union-find over the covered texels, each joined to its covered neighbours.
+    let mut parent: Vec<usize> = (0..owner.len()).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for y in 0..h {
+        for x in 0..w {
+            if owner[y * w + x].is_none() {
+                continue;
+            }
+            for (dx, dy) in [(1, 0), (0, 1), (1, 1), (w - 1, 1)] {
+                let n = ((y + dy) % h) * w + (x + dx) % w;
+                if owner[n].is_some() {
+                    let (a, b) = (find(&mut parent, y * w + x), find(&mut parent, n));
+                    // The smaller index is the root: the labels do not depend on the order.
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    parent[hi] = lo;
+                }
+            }
+        }
+    }
+    let mut of_triangle = vec![UNCOVERED; triangles];
+    for (i, o) in owner.iter().enumerate() {
+        if let Some(c) = o {
+            let t = &mut of_triangle[c.t as usize];
+            if *t == UNCOVERED {
+                *t = find(&mut parent, i) as u32;
+            }
+        }
+    }
+    of_triangle
+}
+
+/// How many levels of a mip chain of a `width × height` atlas keep its islands apart: level 0
+/// and every level `k` at which the texels that a chart's own fragments read hold no other
+/// island's light. `islands` gives each texel's island ([`UNCOVERED`] where none) and
+/// `dilated` marks the dilation rings (read by no fragment of their island). Level `k`'s
+/// texel `x` covers the texels `[⌊x r⌋, ⌈(x + 1) r⌉)` of level `k − 1`, `r` the ratio of
+/// their sizes (`gpu::downsample`'s spans). A fragment inside a texel that holds its
+/// island's own (undilated) texels reads, bilinearly, that texel and its eight neighbours
+/// (wrapping, as the sampler does): each must hold texels of that island alone, or none.
+/// At most the whole chain ([`crate::gpu::memory::full_levels`]).
+pub(super) fn apart_levels(islands: &[u32], dilated: &[bool], [width, height]: [u32; 2]) -> u32 {
+    const MIXED: u32 = u32::MAX - 1;
+    let merge = |a: u32, b: u32| match (a, b) {
+        (UNCOVERED, x) | (x, UNCOVERED) => x,
+        (a, b) if a == b => a,
+        _ => MIXED,
+    };
+    let full = crate::gpu::memory::full_levels(width, height);
+    let (mut w, mut h) = (width as usize, height as usize);
+    // Per texel: every island it holds (the light it carries), and the islands whose own
+    // fragments land in it.
+    let mut held = islands.to_vec();
+    let mut own: Vec<u32> = islands
+        .iter()
+        .zip(dilated)
+        .map(|(&i, &d)| if d { UNCOVERED } else { i })
+        .collect();
+    for k in 1..full {
+        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+        let span = |x: usize, n: usize, m: usize| x * n / m..((x + 1) * n).div_ceil(m).min(n);
+        let down = |level: &[u32]| {
+            let mut next = vec![UNCOVERED; nw * nh];
+            for y in 0..nh {
+                for x in 0..nw {
+                    let mut s = UNCOVERED;
+                    for sy in span(y, h, nh) {
+                        for sx in span(x, w, nw) {
+                            s = merge(s, level[sy * w + sx]);
+                        }
+                    }
+                    next[y * nw + x] = s;
+                }
+            }
+            next
+        };
+        let (next_held, next_own) = (down(&held), down(&own));
+        let mixed = (0..nh * nw).any(|t| {
+            let island = next_own[t];
+            if island == UNCOVERED {
+                return false;
+            }
+            let (x, y) = (t % nw, t / nw);
+            island == MIXED
+                || [nh - 1, 0, 1].iter().any(|dy| {
+                    [nw - 1, 0, 1].iter().any(|dx| {
+                        let n = next_held[((y + dy) % nh) * nw + (x + dx) % nw];
+                        n != UNCOVERED && n != island
+                    })
+                })
+        });
+        if mixed {
+            return k;
+        }
+        (w, h, held, own) = (nw, nh, next_held, next_own);
+    }
+    full
 }
 
 #[cfg(test)]
@@ -219,6 +346,38 @@ mod tests {
                 "texel {i}: {got} vs {expected}"
             );
         }
+    }
+
+    /// The mip levels that keep islands apart: a chart over the whole (wrapping) atlas keeps
+    /// every level; two charts [`chart::PAD`] texels apart, dilated toward each other, keep
+    /// level 1 (a chart's fragments read its own rings there) and not level 2, where a texel
+    /// beside each chart's edge holds both; charts 20 texels apart keep four levels.
+    #[test]
+    fn mip_levels_stop_where_two_islands_would_mix() {
+        let whole = [Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
+        let q = [0, 1, 3, 0, 3, 2];
+        let m = over(&whole, &q, 64, 16);
+        assert_eq!(apart_levels(&m.islands, &m.dilated, [64, 16]), 7);
+        // Two strips across the atlas, `gap` texels apart at both ends (it wraps).
+        let strips = |gap: f32| {
+            let (w, a) = (128.0, (128.0 - 2.0 * gap) / 2.0);
+            let x = [0.5 * gap, 0.5 * gap + a, 1.5 * gap + a, 1.5 * gap + 2.0 * a];
+            let uvs: Vec<Vec2> = [(x[0], x[1]), (x[2], x[3])]
+                .iter()
+                .flat_map(|&(l, r)| {
+                    [(l, 0.0), (r, 0.0), (l, 1.0), (r, 1.0)].map(|(u, v)| Vec2::new(u / w, v))
+                })
+                .collect();
+            let idx: Vec<u32> = [0u32, 4].iter().flat_map(|o| q.map(|i| i + o)).collect();
+            let m = over(&uvs, &idx, 128, 16);
+            assert_eq!(
+                m.islands.iter().filter(|i| **i == UNCOVERED).count() as f32,
+                16.0 * (2.0 * gap - 8.0).max(0.0)
+            );
+            apart_levels(&m.islands, &m.dilated, [128, 16])
+        };
+        assert_eq!(strips(chart::PAD as f32), 2);
+        assert_eq!(strips(20.0), 4);
     }
 
     /// A chart drawn twice over (a mirrored half) is counted; a half-covered chart is dilated

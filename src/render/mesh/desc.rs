@@ -78,6 +78,8 @@ pub struct MeshRendererDesc<'a> {
     pub volume: &'a DensityVolume,
     /// The bake's transfer texture array (view over all layers).
     pub transfer_view: vk::ImageView,
+    /// Its format (`RGBA16F` or `RGBA32F`): fragment mode's filtered copy's, with mips.
+    pub transfer_format: vk::Format,
     pub bands: usize,
     /// The host's attachments, as [`super::super::ShellRendererDesc::target`].
     pub target: crate::gpu::graphics::TargetDesc,
@@ -112,6 +114,9 @@ pub struct MeshRendererDesc<'a> {
     /// [`super::super::ShellRendererDesc::tangents`]; with them every frame's vertex shaders
     /// read the tangent stream as a storage buffer too.
     pub tangents: Option<&'a crate::fur::TangentVolume>,
+    /// How the shells are filtered, as [`super::super::ShellRendererDesc::filter`]
+    /// (docs/filtering.md, "Meshes").
+    pub filter: crate::scene::Filter,
 }
 
 /// A mesh's positions, normals and triangle list on the CPU (the fins' edge adjacency, the

@@ -2,6 +2,12 @@
 //! `width × height × shells` texels (light/4π, density) over the mesh's UV chart, relit once
 //! per frame by `mesh_lit.comp` from the rotated light, and sampled once per shell fragment.
 //! The map of which triangle covers which texel is `atlas.rs`'s, uploaded once.
+//!
+//! Filtered (docs/filtering.md, "Meshes"), the atlas has a mip chain, rebuilt each frame after
+//! the relight by `gpu::downsample`, as many levels as keep its islands apart
+//! ([`atlas::apart_levels`]). With `mip` the chain is the plain means of level 0. Prefiltered,
+//! the atlas is `RGBA16F` `(W, weight, W_S, 0)`: level 0 the shell alone, and the chain is built
+//! from a second output, the light the footprint's column adds (`mesh_lit.comp`).
 
 use ash::vk;
 
@@ -15,6 +21,21 @@ use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 use crate::mesh::chart::MAX_OVERLAP;
 
+/// `mesh_lit.comp`'s bindings; 6 and 7 (the pairs, the column) with PREFILTER only.
+const BINDINGS: [vk::DescriptorType; 8] = {
+    use vk::DescriptorType as T;
+    [
+        T::COMBINED_IMAGE_SAMPLER,
+        T::COMBINED_IMAGE_SAMPLER,
+        T::UNIFORM_BUFFER,
+        T::STORAGE_BUFFER,
+        T::STORAGE_BUFFER,
+        T::STORAGE_IMAGE,
+        T::COMBINED_IMAGE_SAMPLER,
+        T::STORAGE_IMAGE,
+    ]
+};
+
 /// What the lit atlas's pass reads, for its descriptor sets.
 pub(super) struct LitInputs<'a> {
     pub(super) density: vk::DescriptorImageInfo,
@@ -26,10 +47,19 @@ pub(super) struct LitInputs<'a> {
     pub(super) aligned: bool,
     /// `strand.glsl`'s SPECULAR: store the highlight's light instead of the density.
     pub(super) specular: bool,
+    /// The atlas's filter: mips with `mip` and `prefiltered`; with `prefiltered` the tile's
+    /// transmittance pairs at level 0 too (`resources::PrefilterArrays::level0`).
+    pub(super) filter: crate::scene::Filter,
+    pub(super) pairs: Option<vk::DescriptorImageInfo>,
 }
 
 pub(super) struct LitAtlas {
     image: Option<Image>,
+    /// Level 0 of `image`, for the relight's storage writes.
+    storage: vk::ImageView,
+    /// Prefiltered: the relight's second output, what levels 1 and above are built from.
+    column: Option<Image>,
+    mips: Option<crate::gpu::downsample::Downsample>,
     map: Option<Buffer>,
     sampler: vk::Sampler,
     pipeline: Option<ComputePipeline>,
@@ -65,8 +95,17 @@ impl LitAtlas {
                 ),
             });
         }
+        // The levels that keep the islands apart (a periodic chart: the whole chain).
+        let levels = if inputs.filter.mips() {
+            atlas::apart_levels(&map.islands, &map.dilated, size)
+        } else {
+            1
+        };
         let mut a = LitAtlas {
             image: None,
+            storage: vk::ImageView::null(),
+            column: None,
+            mips: None,
             map: None,
             sampler: vk::Sampler::null(),
             pipeline: None,
@@ -75,7 +114,7 @@ impl LitAtlas {
             size,
             shells,
         };
-        match a.create(ctx, &map.texels, bands, inputs) {
+        match a.create(ctx, &map.texels, (bands, levels), inputs) {
             Ok(()) => Ok(a),
             Err(e) => {
                 let _ = a.destroy(ctx);
@@ -88,46 +127,67 @@ impl LitAtlas {
         &mut self,
         ctx: &Context,
         texels: &[AtlasTexel],
-        bands: usize,
+        (bands, levels): (usize, u32),
         inputs: &LitInputs<'_>,
     ) -> Result<()> {
         let aligned = inputs.aligned;
+        let prefilter = inputs.filter == crate::scene::Filter::Prefiltered;
         let d = &ctx.device;
         self.map = Some(ctx.create_upload(
             "furprt lit atlas map",
             vk::BufferUsageFlags::STORAGE_BUFFER,
             bytemuck::cast_slice(texels),
         )?);
-        self.image = Some(ctx.create_image(&ImageDesc {
-            name: "furprt lit atlas",
+        let format = if prefilter {
+            vk::Format::R16G16B16A16_SFLOAT
+        } else {
+            vk::Format::R16G16_SFLOAT
+        };
+        let desc = |name, levels, usage| ImageDesc {
+            name,
             width: self.size[0],
             height: self.size[1],
             layers: self.shells,
-            levels: 1,
-            format: vk::Format::R16G16_SFLOAT,
-            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
+            levels,
+            format,
+            usage,
             aspect: vk::ImageAspectFlags::COLOR,
             samples: vk::SampleCountFlags::TYPE_1,
-        })?);
+        };
+        let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE;
+        let image =
+            self.image
+                .insert(ctx.create_image(&desc("furprt lit atlas", levels, usage))?);
+        self.storage = ctx.create_level_view(image, 0)?;
+        if prefilter {
+            let name = "furprt lit atlas, the column's light";
+            let usage = vk::ImageUsageFlags::STORAGE;
+            self.column = Some(ctx.create_image(&desc(name, 1, usage))?);
+        }
+        if levels > 1 {
+            let image = self.image.as_ref().ok_or_else(super::destroyed)?;
+            let src = self.column.as_ref().unwrap_or(image);
+            self.mips = Some(ctx.create_downsample("furprt lit atlas mips", src, image)?);
+        }
         // The atlas wraps as the tile does: right for periodic charts (the torus, the plane as
         // the patch draws it); a chart that touches its border elsewhere reads across it
         // within half a texel of it. Dilation fills the seams between islands.
-        self.sampler = ctx.create_linear_sampler(
-            "furprt lit atlas sampler (linear, repeat)",
+        // Trilinear for a chain; over one level the shells read level 0 explicitly
+        // (`mesh_shade.glsl`), the same texels as a bilinear sampler.
+        self.sampler = ctx.create_mip_sampler(
+            "furprt lit atlas sampler (trilinear, repeat)",
             vk::SamplerAddressMode::REPEAT,
         )?;
         use vk::DescriptorType as T;
+        let (spirv, bindings): (_, &[T]) = if prefilter {
+            (shaders::MESH_LIT_PREFILTERED, &BINDINGS)
+        } else {
+            (shaders::MESH_LIT, &BINDINGS[..6])
+        };
         let pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "furprt lit atlas relight",
-            spirv: shaders::MESH_LIT,
-            bindings: &[
-                T::COMBINED_IMAGE_SAMPLER,
-                T::COMBINED_IMAGE_SAMPLER,
-                T::UNIFORM_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_IMAGE,
-            ],
+            spirv,
+            bindings,
             // The level's group size (`lod.glsl`).
             push_constant_bytes: 4,
             specialization: &[bands as u32, u32::from(aligned), u32::from(inputs.specular)],
@@ -139,14 +199,14 @@ impl LitAtlas {
             "furprt lit atlas descriptors",
             n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 2 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 3 * n),
                 (T::UNIFORM_BUFFER, n),
                 (T::STORAGE_BUFFER, 2 * n),
-                (T::STORAGE_IMAGE, n),
+                (T::STORAGE_IMAGE, 2 * n),
             ],
         )?;
         self.sets = ctx.allocate_descriptor_sets(self.pool, &vec![set_layout; n as usize])?;
-        let (Some(image), Some(map)) = (&self.image, &self.map) else {
+        let Some(map) = &self.map else {
             return Ok(());
         };
         let i_density = [inputs.density];
@@ -157,15 +217,20 @@ impl LitAtlas {
         let i_map = [vk::DescriptorBufferInfo::default()
             .buffer(map.raw)
             .range(vk::WHOLE_SIZE)];
-        let i_out = [vk::DescriptorImageInfo::default()
-            .image_view(image.view)
-            .image_layout(vk::ImageLayout::GENERAL)];
+        let storage = |view| {
+            [vk::DescriptorImageInfo::default()
+                .image_view(view)
+                .image_layout(vk::ImageLayout::GENERAL)]
+        };
+        let i_out = storage(self.storage);
+        let i_column = self.column.as_ref().map(|c| storage(c.view));
+        let i_pairs = inputs.pairs.map(|p| [p]);
         for (set, (frame, bytes)) in self.sets.iter().zip(inputs.frames) {
             ctx.name(*set, "furprt lit atlas set");
             let i_frame = [vk::DescriptorBufferInfo::default()
                 .buffer(*frame)
                 .range(*bytes)];
-            let writes = [
+            let mut writes = vec![
                 write(*set, 0, T::COMBINED_IMAGE_SAMPLER).image_info(&i_density),
                 write(*set, 1, T::COMBINED_IMAGE_SAMPLER).image_info(&i_transfer),
                 write(*set, 2, T::UNIFORM_BUFFER).buffer_info(&i_frame),
@@ -173,6 +238,10 @@ impl LitAtlas {
                 write(*set, 4, T::STORAGE_BUFFER).buffer_info(&i_map),
                 write(*set, 5, T::STORAGE_IMAGE).image_info(&i_out),
             ];
+            if let (Some(p), Some(c)) = (&i_pairs, &i_column) {
+                writes.push(write(*set, 6, T::COMBINED_IMAGE_SAMPLER).image_info(p));
+                writes.push(write(*set, 7, T::STORAGE_IMAGE).image_info(c));
+            }
             // SAFETY: the sets are not in use; every info outlives the call.
             unsafe { d.update_descriptor_sets(&writes, &[]) };
         }
@@ -189,15 +258,22 @@ impl LitAtlas {
         })
     }
 
-    /// Moves the new atlas into `SHADER_READ_ONLY_OPTIMAL` (its contents are undefined until
-    /// the first relight).
+    /// Moves the new atlas into `SHADER_READ_ONLY_OPTIMAL` and its column into `GENERAL`
+    /// (their contents are undefined until the first relight).
     ///
     /// # Safety
     /// * `cmd` is a command buffer of `d` in the recording state, outside a render pass.
     pub(super) unsafe fn record_upload(&self, d: &ash::Device, cmd: vk::CommandBuffer) {
         if let Some(i) = &self.image {
-            let b = barrier::image(i.raw, Access::Nothing, Access::FragmentSampled);
-            unsafe { barrier::record(d, cmd, &[], &[b]) };
+            let mut b = vec![barrier::image(
+                i.raw,
+                Access::Nothing,
+                Access::FragmentSampled,
+            )];
+            if let Some(c) = &self.column {
+                b.push(barrier::image(c.raw, Access::Nothing, Access::ComputeRead));
+            }
+            unsafe { barrier::record(d, cmd, &[], &b) };
         }
     }
 
@@ -219,9 +295,17 @@ impl LitAtlas {
             return Err(super::destroyed());
         };
         let [w, h] = self.size;
+        let level0 = |prev, next| barrier::image_levels(image.raw, prev, next, 0, 1);
         unsafe {
-            let to_write = barrier::image(image.raw, Access::FragmentSampled, Access::ComputeWrite);
-            barrier::record(d, cmd, &[], &[to_write]);
+            let mut to_write = vec![level0(Access::FragmentSampled, Access::ComputeWrite)];
+            if let Some(c) = &self.column {
+                to_write.push(barrier::image(
+                    c.raw,
+                    Access::ComputeRead,
+                    Access::ComputeWrite,
+                ));
+            }
+            barrier::record(d, cmd, &[], &to_write);
             p.record_dispatch(
                 d,
                 cmd,
@@ -229,10 +313,37 @@ impl LitAtlas {
                 &crate::render::lod::group(lod).to_le_bytes(),
                 [w.div_ceil(8), h.div_ceil(8), 1],
             );
-            let to_read = barrier::image(image.raw, Access::ComputeWrite, Access::FragmentSampled);
-            barrier::record(d, cmd, &[], &[to_read]);
+            // Levels 1.. from the column, or without one from level 0 itself; the column ends
+            // in `ComputeRead`, for the next frame's barrier.
+            let from_level0 = self.column.is_none() && self.mips.is_some();
+            let mut ready = vec![];
+            if let Some(c) = &self.column {
+                ready.push(barrier::image(
+                    c.raw,
+                    Access::ComputeWrite,
+                    Access::ComputeRead,
+                ));
+            }
+            let after = if from_level0 {
+                Access::ComputeRead
+            } else {
+                Access::FragmentSampled
+            };
+            ready.push(level0(Access::ComputeWrite, after));
+            barrier::record(d, cmd, &[], &ready);
+            if let Some(m) = &self.mips {
+                let sampled = Access::FragmentSampled;
+                m.record(d, cmd, image, sampled, sampled);
+                if from_level0 {
+                    barrier::record(d, cmd, &[], &[level0(after, sampled)]);
+                }
+            }
         }
         Ok(())
+    }
+
+    pub(super) fn levels(&self) -> u32 {
+        self.image.as_ref().map_or(0, |i| i.levels)
     }
 
     pub(super) fn size(&self) -> [u32; 2] {
@@ -241,7 +352,11 @@ impl LitAtlas {
 
     pub(super) fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let mut result = Ok(());
-        if let Some(i) = self.image.take() {
+        if let Some(m) = self.mips.take() {
+            ctx.destroy_downsample(m);
+        }
+        ctx.destroy_view(std::mem::replace(&mut self.storage, vk::ImageView::null()));
+        for i in self.image.take().into_iter().chain(self.column.take()) {
             result = result.and(ctx.destroy_image(i));
         }
         if let Some(b) = self.map.take() {

@@ -28,6 +28,16 @@
 //!   `atlas_uvs`, which must not reuse space (`crate::mesh::chart` lays out such a chart for
 //!   any mesh); the tile stays at UV0 × repeat.
 //!
+//! # Filtering ([`MeshRendererDesc::filter`], docs/filtering.md "Meshes")
+//! With `mip` or `prefiltered` the tile's arrays (density, tint, tangents) have mip chains,
+//! fragment mode reads a filtered copy of the transfer (`super::filtered_transfer`), and the
+//! lit atlas has as many levels as keep its islands apart (`atlas::apart_levels`), rebuilt
+//! after each relight. Prefiltered, the alpha is the tile's `A / T_b` (the transmittance
+//! pairs, binding 14) leaning toward the plain filtered opacity at an angle, and the light is
+//! `W / weight`: the filtered copy over the light shell's `A + Y` in fragment mode, the
+//! `RGBA16F` atlas's `(W, weight, W_S, 0)` in texture mode. The fins keep their plain filtered
+//! density.
+//!
 //! # Recording contract (for embedding)
 //! * The host owns the vertex and index buffers ([`MeshBuffers`]). The position, normal, UV
 //!   and atlas UV streams are read as vertex attributes (`VERTEX_BUFFER` usage); the normal
@@ -93,6 +103,13 @@ use crate::transfer::layers_per_shell;
 
 pub struct MeshRenderer {
     density: Option<Image>,
+    /// Prefiltered: the tile's transmittance pairs (`mesh_shade.glsl`'s `trans_tex`, and
+    /// their level 0 for the lit atlas's relight).
+    pre: Option<resources::PrefilterArrays>,
+    /// Fragment mode with mips: the filtered copy of the transfer the shells read instead of
+    /// the bake's.
+    filtered: Option<super::filtered_transfer::FilteredTransfer>,
+    filter: crate::scene::Filter,
     staging: Option<Buffer>,
     /// `ceil(K/4)` vec4 of rotated light per vertex.
     local_light: Option<Buffer>,
@@ -148,6 +165,9 @@ impl MeshRenderer {
         let (l, vol) = (desc.layout, desc.volume);
         let mut r = MeshRenderer {
             density: None,
+            pre: None,
+            filtered: None,
+            filter: desc.filter,
             staging: None,
             local_light: None,
             frames: vec![],
@@ -193,15 +213,15 @@ impl MeshRenderer {
         checked: &Checked,
     ) -> Result<()> {
         let vol = desc.volume;
-        let (staging, density) = resources::density_array(
-            ctx,
-            vol,
-            desc.lod_levels,
-            false,
-            "furprt mesh density array",
-        )?;
+        let mips = desc.filter.mips();
+        let prefilter = desc.filter == crate::scene::Filter::Prefiltered;
+        let (staging, density) =
+            resources::density_array(ctx, vol, desc.lod_levels, mips, "furprt mesh density array")?;
         self.staging = Some(staging);
         self.density = Some(density);
+        if prefilter {
+            self.pre = Some(resources::PrefilterArrays::new(ctx, vol, desc.lod_levels)?);
+        }
         let fragment = self.modes[Mode::index(Mode::Fragment)];
         self.local_light = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt mesh rotated light",
@@ -243,17 +263,19 @@ impl MeshRenderer {
         self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
-            false,
+            mips,
             "furprt mesh tint array",
         )?);
         self.tangents = Some(resources::VoxelArray::tangents(
             ctx,
             desc.tangents,
-            false,
+            mips,
             "furprt mesh tangent array",
         )?);
-        // The extrusion normal's weld table, the host's normal stream (per frame), the mask.
+        // The extrusion normal's weld table, the host's normal stream (per frame), the mask;
+        // the prefiltered shells' pairs (the density where there are none).
         bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 3]);
+        bindings.push((T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT));
         self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
         if let Some(g) = desc.fins {
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
@@ -281,6 +303,8 @@ impl MeshRenderer {
             specular,
             masked: desc.fur_mask.is_some(),
             atlas_apart,
+            prefilter,
+            mips,
         };
         let layers = layers_per_shell(self.bands * self.bands);
         let shells = p.family(Family::Shells, layers, self.bands)?;
@@ -312,9 +336,9 @@ impl MeshRenderer {
             "furprt mesh descriptors",
             2 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 8 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 9 * n),
                 (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_BUFFER, 11 * n),
+                (T::STORAGE_BUFFER, 12 * n),
             ],
         )?;
         let layouts: Vec<_> = (0..n)
@@ -326,6 +350,25 @@ impl MeshRenderer {
             )
             .collect();
         let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
+        if mips && fragment {
+            let per = layers_per_shell(self.bands * self.bands) as u32;
+            let f = super::filtered_transfer::FilteredTransfer::new(
+                ctx,
+                &super::filtered_transfer::FilteredTransferDesc {
+                    field: "MeshRendererDesc::transfer_view (the filtered copy's format)",
+                    dims: [vol.width as u32, vol.height as u32, self.shells],
+                    layers: self.shells * per,
+                    per,
+                    table: None,
+                    levels: crate::gpu::memory::full_levels(vol.width as u32, vol.height as u32),
+                    sampler: self.sampler,
+                    transfer_view: desc.transfer_view,
+                    transfer_format: desc.transfer_format,
+                    pairs0: self.pre.as_ref().map(|p| p.level0.0.view),
+                },
+            )?;
+            self.filtered = Some(f);
+        }
         self.sets = sets[..FRAMES_IN_FLIGHT].to_vec();
         self.rotate_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
         let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
@@ -357,10 +400,17 @@ impl MeshRenderer {
                             .zip(self.uv_repeat)
                             .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
                     specular,
+                    filter: desc.filter,
+                    pairs: self.pre.as_ref().map(|p| tile(p.level0.0.view)),
                 },
             )?);
         }
-        self.write_sets(ctx, desc.transfer_view)
+        // Fragment mode's shells read the filtered copy where there is one.
+        let drawn = self
+            .filtered
+            .as_ref()
+            .map_or(desc.transfer_view, |f| f.image.view);
+        self.write_sets(ctx, drawn)
     }
 
     /// Refuses a frame this renderer cannot record (see [`MeshFrameDesc::check`]).
@@ -389,19 +439,22 @@ impl MeshRenderer {
             return Err(destroyed());
         };
         let d = &ctx.device;
+        // The lit atlas's pass samples them in compute, the shells in fragment shaders.
+        let sampled =
+            |i: &Image| barrier::image(i.raw, Access::TransferWrite, Access::ShaderSampled);
+        let mut images = vec![sampled(density)];
+        if let Some(p) = &self.pre {
+            images.extend([sampled(&p.pairs.0), sampled(&p.level0.0)]);
+        }
         unsafe {
-            crate::gpu::memory::record_buffer_to_image(d, cmd, staging, density);
-            barrier::record(
-                d,
-                cmd,
-                &[],
-                // The lit atlas's pass samples it in compute, the shells in fragment shaders.
-                &[barrier::image(
-                    density.raw,
-                    Access::TransferWrite,
-                    Access::ShaderSampled,
-                )],
-            );
+            crate::gpu::memory::record_levels_to_image(d, cmd, staging, density, 2);
+            if let Some(p) = &self.pre {
+                p.record_upload(d, cmd);
+            }
+            barrier::record(d, cmd, &[], &images);
+            if let Some(f) = &self.filtered {
+                f.record_upload(d, cmd);
+            }
             if let Some(a) = &self.atlas {
                 a.record_upload(d, cmd);
             }
@@ -512,9 +565,9 @@ impl MeshRenderer {
             ];
             if self.fins.is_some() {
                 writes.extend([
-                    write(g, 15, T::STORAGE_BUFFER).buffer_info(&p),
-                    write(g, 16, T::STORAGE_BUFFER).buffer_info(&uv),
-                    write(g, 17, T::STORAGE_BUFFER).buffer_info(&a),
+                    write(g, 16, T::STORAGE_BUFFER).buffer_info(&p),
+                    write(g, 17, T::STORAGE_BUFFER).buffer_info(&uv),
+                    write(g, 18, T::STORAGE_BUFFER).buffer_info(&a),
                 ]);
             }
             // SAFETY: the slot's set is not in use (the caller's contract).
@@ -583,6 +636,17 @@ impl MeshRenderer {
         self.fins.as_ref().map_or(0, |f| f.count)
     }
 
+    /// How the shells are filtered ([`MeshRendererDesc::filter`]).
+    pub fn filter(&self) -> crate::scene::Filter {
+        self.filter
+    }
+
+    /// The lit atlas's mip levels (0 without texture mode): as many as keep its islands
+    /// apart, with a filter that has mips (docs/filtering.md, "Meshes").
+    pub fn atlas_levels(&self) -> u32 {
+        self.atlas.as_ref().map_or(0, |a| a.levels())
+    }
+
     /// The lit atlas's size in texels (`[0, 0]` without texture mode).
     pub fn atlas_size(&self) -> [u32; 2] {
         self.atlas.as_ref().map_or([0, 0], |a| a.size())
@@ -607,6 +671,11 @@ impl MeshRenderer {
         let d = &ctx.device;
         let m = &frame.mesh;
         let vf = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        // The pixel's width across the ray per unit of clip w: 2 / (|P₁₁| × the viewport's
+        // height) for the projection P after the host's clip matrix.
+        let viewport = crate::gpu::graphics::viewport_or(frame.viewport, extent);
+        let p11 = (self.clip * frame.proj).y_axis.y.abs();
+        let pixel = 2.0 / (p11 * viewport.height.abs()).max(f32::MIN_POSITIVE);
         unsafe {
             set_viewport(d, cmd, extent, frame.viewport);
             d.cmd_bind_descriptor_sets(
@@ -665,6 +734,7 @@ impl MeshRenderer {
                     lod_group: group,
                     lod_offset,
                     fin_fade,
+                    pixel,
                 };
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
@@ -694,6 +764,12 @@ impl MeshRenderer {
         }
         if let Some(i) = self.density.take() {
             result = result.and(ctx.destroy_image(i));
+        }
+        if let Some(p) = self.pre.take() {
+            result = result.and(p.destroy(ctx));
+        }
+        if let Some(f) = self.filtered.take() {
+            result = result.and(f.destroy(ctx));
         }
         if let Some(p) = self.rotate.take() {
             ctx.destroy_compute_pipeline(p);

@@ -41,6 +41,9 @@ pub(super) struct Pipelines<'a> {
     pub(super) masked: bool,
     /// `mesh_shade.glsl`'s ATLAS_APART (specialization constant 5).
     pub(super) atlas_apart: bool,
+    /// `mesh_shade.glsl`'s PREFILTER and MIPS (constants 6 and 7).
+    pub(super) prefilter: bool,
+    pub(super) mips: bool,
 }
 
 impl Pipelines<'_> {
@@ -161,8 +164,8 @@ impl Pipelines<'_> {
             vert,
             frag,
             // `tint.glsl`'s TINT (constant 1), `strand.glsl`'s SPECULAR (2), `mask.glsl`'s
-            // MASK (3), `mesh_shade.glsl`'s LOD_ALPHA (4) and ATLAS_APART (5); constant 0 is
-            // unused by these shaders.
+            // MASK (3), `mesh_shade.glsl`'s LOD_ALPHA (4), ATLAS_APART (5), PREFILTER (6) and
+            // MIPS (7); constant 0 is unused by these shaders.
             specialization: &[
                 0,
                 self.tint as u32,
@@ -170,6 +173,8 @@ impl Pipelines<'_> {
                 self.masked as u32,
                 lod_alpha as u32,
                 self.atlas_apart as u32,
+                self.prefilter as u32,
+                self.mips as u32,
             ],
             vertex_bindings,
             vertex_attributes,

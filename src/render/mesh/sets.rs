@@ -32,6 +32,10 @@ impl MeshRenderer {
         let tile = |view| self.sampled(view);
         let i_lit = self.atlas.as_ref().and_then(|a| a.sampled()).map(|i| [i]);
         let (i_density, i_transfer) = ([tile(density.view)], [tile(transfer_view)]);
+        // Without the prefiltered shells no pipeline reads binding 14: the density then.
+        let i_pairs = [tile(
+            self.pre.as_ref().map_or(density.view, |p| p.pairs.0.view),
+        )];
         let i_light = [vk::DescriptorBufferInfo::default()
             .buffer(light.raw)
             .range(vk::WHOLE_SIZE)];
@@ -96,11 +100,12 @@ impl MeshRenderer {
             writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
             writes.push(write(g, 9, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tangents));
             // The tangent and normal streams (10, 12) are the host's, written per frame; so are
-            // the fins' streams (15 ..= 17) after their records.
+            // the fins' streams (16 ..= 18) after their records.
             writes.push(write(g, 11, T::STORAGE_BUFFER).buffer_info(&i_welds));
             writes.push(write(g, 13, T::STORAGE_BUFFER).buffer_info(&i_mask));
+            writes.push(write(g, 14, T::COMBINED_IMAGE_SAMPLER).image_info(&i_pairs));
             if let Some(i) = &i_fins {
-                writes.push(write(g, 14, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 15, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot) {

@@ -6,15 +6,14 @@
 
 use ash::vk;
 
-use super::{
-    resources, Filter, FilteredTransfer, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT,
-};
+use super::{resources, Filter, Mode, ShellRenderer, ShellRendererDesc, FRAMES_IN_FLIGHT};
 use crate::error::Result;
 use crate::gpu::graphics::GraphicsPipelineDesc;
 use crate::gpu::memory::ImageDesc;
 use crate::gpu::pipeline::ComputePipelineDesc;
 use crate::gpu::{shaders, Context};
 use crate::render::abi::{ShellPush, FRAME_BYTES};
+use crate::render::filtered_transfer::{FilteredTransfer, FilteredTransferDesc};
 
 use super::pipelines::{FILTERED, LEVEL_ZERO};
 
@@ -462,8 +461,7 @@ impl ShellRenderer {
         Ok(())
     }
 
-    /// Fragment mode's filtered copy of the transfer: the image (`levels` levels), its level-0
-    /// view, `transfer_filter.comp` and its set (written here).
+    /// Fragment mode's filtered copy of the transfer, with `levels` levels.
     fn filtered_transfer(
         &self,
         ctx: &Context,
@@ -471,125 +469,29 @@ impl ShellRenderer {
         levels: u32,
         per_shell: u32,
     ) -> Result<FilteredTransfer> {
-        use vk::DescriptorType as T;
         let [w, h, shells] = self.dims;
         let per = crate::transfer::layers_per_shell(desc.bands * desc.bands) as u32;
         let layers = match self.shell_rows.last() {
             Some([first, count]) => first + count,
             None => shells * per,
         };
-        let (spirv, format) = match desc.transfer_format {
-            vk::Format::R32G32B32A32_SFLOAT => {
-                (shaders::TRANSFER_FILTER_RGBA32F, desc.transfer_format)
-            }
-            vk::Format::R16G16B16A16_SFLOAT => {
-                (shaders::TRANSFER_FILTER_RGBA16F, desc.transfer_format)
-            }
-            other => {
-                return Err(crate::error::Error::Argument {
-                    field: "ShellRendererDesc::transfer_format",
-                    value: format!("{other:?}"),
-                    allowed: "R32G32B32A32_SFLOAT or R16G16B16A16_SFLOAT (the bake's)".into(),
-                })
-            }
-        };
-        resources::check_array_layers(
+        FilteredTransfer::new(
             ctx,
-            "volume.shells and bands",
-            "filtered transfer layers",
-            layers,
-        )?;
-        ctx.check_mip_format("ShellRendererDesc::filter (the filtered transfer)", format)?;
-        let image = ctx.create_image(&ImageDesc {
-            name: "furprt filtered transfer",
-            width: w,
-            height: h,
-            layers,
-            levels,
-            format,
-            usage: vk::ImageUsageFlags::SAMPLED
-                | vk::ImageUsageFlags::STORAGE
-                | vk::ImageUsageFlags::TRANSFER_SRC
-                | vk::ImageUsageFlags::TRANSFER_DST,
-            aspect: vk::ImageAspectFlags::COLOR,
-            samples: vk::SampleCountFlags::TYPE_1,
-        })?;
-        let storage = match ctx.create_level_view(&image, 0) {
-            Ok(v) => v,
-            Err(e) => {
-                let _ = ctx.destroy_image(image);
-                return Err(e);
-            }
-        };
-        let pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "furprt transfer filter",
-            spirv,
-            bindings: &[
-                T::COMBINED_IMAGE_SAMPLER,
-                T::COMBINED_IMAGE_SAMPLER,
-                T::STORAGE_IMAGE,
-                T::STORAGE_BUFFER,
-            ],
-            // The shells and the pass's weight (`transfer_filter.comp`).
-            push_constant_bytes: 8,
-            // LAYERS, PER_SHELL.
-            specialization: &[per, per_shell],
-        });
-        let pipeline = match pipeline {
-            Ok(p) => p,
-            Err(e) => {
-                ctx.destroy_view(storage);
-                let _ = ctx.destroy_image(image);
-                return Err(e);
-            }
-        };
-        let set = match ctx.allocate_descriptor_sets(self.pool, &[pipeline.set_layout]) {
-            Ok(s) => s[0],
-            Err(e) => {
-                ctx.destroy_view(storage);
-                ctx.destroy_compute_pipeline(pipeline);
-                let _ = ctx.destroy_image(image);
-                return Err(e);
-            }
-        };
-        ctx.name(set, "furprt transfer filter set");
-        let sampled = |view| {
-            [vk::DescriptorImageInfo::default()
-                .sampler(self.sampler)
-                .image_view(view)
-                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]
-        };
-        let i_transfer = sampled(desc.transfer_view);
-        let density_view = self
-            .density
-            .as_ref()
-            .map_or(vk::ImageView::null(), |d| d.view);
-        let i_pairs = sampled(self.pre.as_ref().map_or(density_view, |p| p.level0.0.view));
-        let i_out = [vk::DescriptorImageInfo::default()
-            .image_view(storage)
-            .image_layout(vk::ImageLayout::GENERAL)];
-        let table = self
-            .shell_table
-            .as_ref()
-            .map_or(vk::Buffer::null(), |b| b.raw);
-        let i_table = [vk::DescriptorBufferInfo::default()
-            .buffer(table)
-            .range(vk::WHOLE_SIZE)];
-        use crate::gpu::descriptors::write;
-        let writes = [
-            write(set, 0, T::COMBINED_IMAGE_SAMPLER).image_info(&i_transfer),
-            write(set, 1, T::COMBINED_IMAGE_SAMPLER).image_info(&i_pairs),
-            write(set, 2, T::STORAGE_IMAGE).image_info(&i_out),
-            write(set, 3, T::STORAGE_BUFFER).buffer_info(&i_table),
-        ];
-        // SAFETY: every write names a live object of this device and the set is unused.
-        unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
-        Ok(FilteredTransfer {
-            image,
-            storage,
-            pipeline,
-            set,
-        })
+            &FilteredTransferDesc {
+                field: "ShellRendererDesc::transfer_format",
+                dims: [w, h, shells],
+                layers,
+                per,
+                table: (per_shell == 1)
+                    .then(|| self.shell_table.as_ref().map(|b| b.raw))
+                    .flatten(),
+                levels,
+                sampler: self.sampler,
+                transfer_view: desc.transfer_view,
+                transfer_format: desc.transfer_format,
+                pairs0: self.pre.as_ref().map(|p| p.level0.0.view),
+            },
+        )
     }
 
     pub(super) fn graphics_pipeline(

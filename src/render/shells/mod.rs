@@ -157,7 +157,7 @@ pub struct ShellRenderer {
     lit_storage: vk::ImageView,
     /// Fragment mode with mips: the filtered copy of the transfer, its level-0 view, the pass
     /// that writes it and that pass's set.
-    filtered: Option<FilteredTransfer>,
+    filtered: Option<crate::render::filtered_transfer::FilteredTransfer>,
     filter: Filter,
     /// Timestamps around the lit array's mip rebuild ([`ShellRenderer::set_mip_timestamps`]).
     mip_queries: Option<(vk::QueryPool, u32)>,
@@ -206,14 +206,6 @@ pub struct ShellRenderer {
     /// With per-shell bands (not all at the renderer's bands): each shell's `(first layer,
     /// layers)`, else empty.
     shell_rows: Vec<[u32; 2]>,
-}
-
-/// Fragment mode's filtered copy of the transfer (see [`ShellRendererDesc::filter`]).
-struct FilteredTransfer {
-    image: Image,
-    storage: vk::ImageView,
-    pipeline: ComputePipeline,
-    set: vk::DescriptorSet,
 }
 
 /// A draw of [`ShellRenderer::record_shells`]: pipeline, `is_skin`, vertices, instances, first
@@ -568,9 +560,7 @@ impl ShellRenderer {
             ctx.destroy_view(v);
         }
         if let Some(f) = self.filtered.take() {
-            ctx.destroy_view(f.storage);
-            ctx.destroy_compute_pipeline(f.pipeline);
-            result = result.and(ctx.destroy_image(f.image));
+            result = result.and(f.destroy(ctx));
         }
         if let Some(p) = self.pre.take() {
             result = result.and(p.destroy(ctx));

@@ -4,7 +4,7 @@
 
 use ash::vk;
 
-use super::{destroyed, lod, Filter, FrameDesc, Mode, ShellRenderer, FRAMES_IN_FLIGHT};
+use super::{destroyed, lod, FrameDesc, Mode, ShellRenderer, FRAMES_IN_FLIGHT};
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::Context;
@@ -43,7 +43,7 @@ impl ShellRenderer {
                 Access::ShaderSampled,
             ));
         }
-        use crate::gpu::memory::{record_levels_to_image, record_mip_chain};
+        use crate::gpu::memory::record_levels_to_image;
         unsafe {
             record_levels_to_image(d, cmd, staging, density, 2);
             if let Some(p) = &self.pre {
@@ -54,37 +54,8 @@ impl ShellRenderer {
                 t.record_upload(d, cmd);
             }
             if let Some(f) = &self.filtered {
-                // Level 0 from the transfer (and the pairs, uploaded above), then its mips;
-                // prefiltered, level 0 is then rewritten with the plain copy, the unfiltered
-                // look.
-                let level0 = |prev, next| barrier::image_levels(f.image.raw, prev, next, 0, 1);
-                let groups = [
-                    self.dims[0].div_ceil(8),
-                    self.dims[1].div_ceil(8),
-                    self.dims[2],
-                ];
-                let pass = |weight: u32| {
-                    let push = [self.dims[2], weight];
-                    f.pipeline
-                        .record_dispatch(d, cmd, f.set, bytemuck::cast_slice(&push), groups);
-                };
-                let prefiltered = self.filter == Filter::Prefiltered;
-                barrier::record(
-                    d,
-                    cmd,
-                    &[],
-                    &[level0(Access::Nothing, Access::ComputeWrite)],
-                );
-                pass(prefiltered as u32);
-                let written = (Access::ComputeWrite, Access::Nothing);
-                record_mip_chain(d, cmd, &f.image, written, Access::FragmentSampled);
-                if prefiltered {
-                    let again = level0(Access::FragmentSampled, Access::ComputeWrite);
-                    barrier::record(d, cmd, &[], &[again]);
-                    pass(0);
-                    let done = level0(Access::ComputeWrite, Access::FragmentSampled);
-                    barrier::record(d, cmd, &[], &[done]);
-                }
+                // After the pairs' upload above.
+                f.record_upload(d, cmd);
             }
         }
         Ok(())
