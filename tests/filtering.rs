@@ -676,3 +676,36 @@ fn on_a_plane_mesh_prefiltered_frames_are_the_footprints_mean_at_every_scale() {
     }
     assert!(failed.is_empty(), "{failed:#?}");
 }
+
+/// The mesh renderer on the plane at 30°, 60° and 80° from the normal: its lean
+/// (`mesh_shade.glsl`, from the pixel's width and the angle to the interpolated normal)
+/// keeps the prefiltered frame as close to the truth as the unfiltered one or closer, bias
+/// within 1.5 %, as the patch's does.
+#[test]
+fn on_a_plane_mesh_oblique_views_keep_the_prefiltered_shells_closest() {
+    let (base, truth, _) = setup();
+    let cases: Vec<(f64, f64)> = [30.0, 60.0, 80.0]
+        .iter()
+        .flat_map(|&a| [(a, 2.0), (a, 4.0)])
+        .collect();
+    let scenes: Vec<Scene> = cases
+        .iter()
+        .map(|&(a, k)| camera(base.clone(), &truth.vol, k, [a, 0.0]))
+        .collect();
+    let modes = [Mode::Texture, Mode::Fragment];
+    let results = mesh_frames(&Filter::ALL, &modes, &scenes);
+    println!("mesh: angle | texels per pixel | filter | mode | mean bias | mean abs. difference");
+    for ((angle, k), (want, got)) in cases.iter().zip(&results) {
+        let mut by = std::collections::HashMap::new();
+        for (filter, mode, frame) in got {
+            let (bias, abs) = compare(frame, want);
+            row(&format!("mesh {angle}° | {k}"), *filter, *mode, (bias, abs));
+            by.insert((*filter, *mode), (bias, abs));
+        }
+        for mode in modes {
+            let (pre, none) = (by[&(Filter::Prefiltered, mode)], by[&(Filter::None, mode)]);
+            let at = format!("{angle}° at {k}, {mode:?}: prefiltered {pre:?}, none {none:?}");
+            assert!(pre.1 <= none.1 && pre.0.abs() < 0.015, "{at}");
+        }
+    }
+}
