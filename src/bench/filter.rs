@@ -89,3 +89,97 @@ pub fn filter_frames(
     destroyed?;
     Ok(out)
 }
+
+/// A mesh's frames under each filter at one view.
+#[derive(Clone, Debug)]
+pub struct MeshFilterView {
+    /// `scene` (the scene's camera) or `far` ([`FAR`] times as far).
+    pub name: &'static str,
+    /// Median GPU ms, per filter ([`Filter::ALL`]) and mode ([`Mode::ALL`]).
+    pub ms: [[f64; 3]; 3],
+    /// Median GPU ms of a texture-mode frame's work before its rendering (the rotation, the
+    /// lit atlas's relight and, with mips, its rebuild), per filter.
+    pub prepare_ms: [f64; 3],
+    /// The lit atlas's mip levels, per filter.
+    pub atlas_levels: [u32; 3],
+}
+
+/// [`filter_frames`] of `view`'s mesh (fins off, its levels of detail built): `none`, `mip`
+/// and `prefiltered` renderers, the filters and modes alternating frame by frame, at the
+/// scene's camera and [`FAR`] times as far.
+pub fn mesh_filter_frames(
+    ctx: &Context,
+    vol: &DensityVolume,
+    (transfer, storage): (&Transfer, Storage),
+    view: &crate::render::MeshView,
+    env: &[f64],
+    size: [u32; 2],
+    frames: u32,
+) -> Result<Vec<MeshFilterView>> {
+    let surface = crate::render::MeshSurface {
+        mesh: &view.mesh,
+        uv_repeat: view.uv_repeat,
+        fins: false,
+        smooth_extrusion: true,
+        maps: view.maps.surface(),
+    };
+    let mut offs = vec![];
+    let built = (|| -> Result<()> {
+        for filter in Filter::ALL {
+            let o = OffscreenOptions {
+                filter,
+                lod_levels: view.lod.rule.max_level(),
+                ..Default::default()
+            };
+            let s = Surface::Mesh(surface);
+            offs.push(Offscreen::new_surface(
+                ctx,
+                vol,
+                transfer,
+                storage,
+                size,
+                &Mode::ALL,
+                s,
+                o,
+            )?);
+        }
+        Ok(())
+    })();
+    let mut far = view.clone();
+    far.camera.position =
+        far.camera.target + (far.camera.position - far.camera.target) * FAR as f32;
+    let levels = |o: &Offscreen| {
+        o.surface()
+            .and_then(|s| s.mesh())
+            .map_or(0, |(r, _)| r.atlas_levels())
+    };
+    let timed = built.and_then(|()| {
+        let atlas_levels = [0, 1, 2].map(|f| levels(&offs[f]));
+        let mut out = vec![];
+        for (name, v) in [("scene", view), ("far", &far)] {
+            let mut prepare = vec![vec![]; 3];
+            let t = alternate(frames, 9, |c| {
+                let (f, m) = (c / 3, c % 3);
+                let buffers = offs[f].mesh_buffers()?;
+                let mut frame = v.frame(env, Mode::ALL[m], size, buffers, v.model);
+                frame.fins = None;
+                let ms = offs[f].render_mesh(ctx, &frame, false)?.0;
+                if Mode::ALL[m] == Mode::Texture {
+                    prepare[f].push(offs[f].last_prepare_ms());
+                }
+                Ok(ms)
+            })?;
+            out.push(MeshFilterView {
+                name,
+                ms: [0, 1, 2].map(|f| [t[3 * f], t[3 * f + 1], t[3 * f + 2]]),
+                prepare_ms: [0, 1, 2].map(|f| median(std::mem::take(&mut prepare[f]))),
+                atlas_levels,
+            });
+        }
+        Ok(out)
+    });
+    let destroyed = destroy_all(ctx, offs);
+    let out = timed?;
+    destroyed?;
+    Ok(out)
+}

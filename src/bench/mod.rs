@@ -9,7 +9,7 @@ mod character;
 pub mod filter;
 
 pub use character::{character_frames, CharacterBench};
-pub use filter::{filter_frames, FilterView};
+pub use filter::{filter_frames, mesh_filter_frames, FilterView, MeshFilterView};
 
 use crate::accuracy::median;
 use crate::bake::{gpu::bake_gpu, BakeDesc};

@@ -231,6 +231,25 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             )?)
         }
     };
+    let mesh_filter = match &mesh_view {
+        None => vec![],
+        Some(view) => {
+            eprintln!(
+                "bench: mesh, filters none, mip and prefiltered × 3 modes alternating, at the scene's camera and {}× as far, {frames} frames each at {w}×{h} ...",
+                bench::filter::FAR
+            );
+            let e = env.project(&Basis::new(transfer.bands), &desc.directions);
+            bench::mesh_filter_frames(
+                &ctx,
+                &vol,
+                (&transfer, scene.bake.storage),
+                view,
+                &e,
+                [w, h],
+                frames,
+            )?
+        }
+    };
     let character = match mesh_view.as_ref().filter(|v| v.skin.is_some()) {
         None => None,
         Some(view) => {
@@ -389,9 +408,11 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             start.validation.join("\n")
         );
     }
-    let mesh_json = mesh_bench
-        .as_ref()
-        .map(|m| mesh_json(m, opts.mesh.as_deref().unwrap_or("")));
+    let mesh_json = mesh_bench.as_ref().map(|m| {
+        let mut j = mesh_json(m, opts.mesh.as_deref().unwrap_or(""));
+        j["filter"] = mesh_filter_json(&mesh_filter);
+        j
+    });
     let scene_name = scene_path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| "<default>".into());
@@ -532,6 +553,18 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         }
         if let Some(m) = &mesh_bench {
             print_mesh(m);
+        }
+        for v in &mesh_filter {
+            for (f, row) in furprt::scene::Filter::ALL.iter().zip(&v.ms) {
+                println!(
+                    "mesh, {:<5} {:<11} fragment {:8.1} ms, texture {:8.1} ms, floor {:8.1} ms",
+                    v.name,
+                    format!("{f:?}").to_lowercase(),
+                    row[0],
+                    row[1],
+                    row[2]
+                );
+            }
         }
         if let Some(c) = &character {
             println!(
@@ -696,6 +729,41 @@ fn print_mesh(m: &bench::MeshBench) {
 
 /// `render.filter`: per view (`scene`, `far`) `frame_ms` per filter and mode, the prefiltered
 /// frame over the unfiltered one per mode, and the lit array's mip rebuild per filter.
+/// `render.mesh.filter`: per view the frame of each filter and mode, prefiltered over none,
+/// the texture-mode frame's pre-rendering work per filter and the lit atlas's levels.
+fn mesh_filter_json(views: &[bench::MeshFilterView]) -> serde_json::Value {
+    use furprt::scene::Filter;
+    let name = |d: &dyn std::fmt::Debug| format!("{d:?}").to_lowercase();
+    let per_mode = |row: &[f64; 3]| {
+        Mode::ALL
+            .iter()
+            .zip(row)
+            .map(|(m, ms)| (name(m), serde_json::json!(ms)))
+            .collect::<serde_json::Map<_, _>>()
+    };
+    let per_filter = |v: &[serde_json::Value; 3]| {
+        Filter::ALL
+            .iter()
+            .zip(v)
+            .map(|(f, x)| (name(f), x.clone()))
+            .collect::<serde_json::Map<_, _>>()
+    };
+    let mut out = serde_json::Map::new();
+    for v in views {
+        let over = [0, 1, 2].map(|m| v.ms[2][m] / v.ms[0][m]);
+        out.insert(
+            v.name.into(),
+            serde_json::json!({
+                "frame_ms": per_filter(&v.ms.map(|r| serde_json::Value::Object(per_mode(&r)))),
+                "prefiltered_over_none": per_mode(&over),
+                "texture_prepare_ms": per_filter(&v.prepare_ms.map(|x| serde_json::json!(x))),
+                "atlas_levels": per_filter(&v.atlas_levels.map(|x| serde_json::json!(x))),
+            }),
+        );
+    }
+    serde_json::Value::Object(out)
+}
+
 fn filter_json(views: &[bench::FilterView]) -> serde_json::Value {
     use furprt::scene::Filter;
     let name = |d: &dyn std::fmt::Debug| format!("{d:?}").to_lowercase();
