@@ -198,6 +198,9 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             tint: None,
             tangents: None,
             filter: furprt::scene::Filter::None,
+            // With mips, `MeshFootprint::new(positions, uvs, indices, repeat, tile)` lets
+            // magnified frames draw unfiltered (docs/filtering.md); no mips here.
+            footprint: None,
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,
@@ -260,14 +263,14 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
                     bake.record_bake(&ctx, cmd, Access::ShaderSampled)?;
                     renderer.record_upload(&ctx, cmd)?;
                 }
-                renderer.record_prepare(&ctx, cmd, &frame)?;
+                let extent = vk::Extent2D {
+                    width: WIDTH,
+                    height: HEIGHT,
+                };
+                renderer.record_prepare(&ctx, cmd, &frame, extent)?;
                 record_frame(device, cmd, &target, |cmd| {
                     let view_proj = frame.proj * frame.view;
                     draw_plane(device, cmd, plane, view_proj, [WIDTH, HEIGHT], 4.0);
-                    let extent = vk::Extent2D {
-                        width: WIDTH,
-                        height: HEIGHT,
-                    };
                     renderer
                         .record_draw(&ctx, cmd, extent, &frame)
                         .map_err(anyhow::Error::from)

@@ -630,7 +630,17 @@ fn mesh_frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot
                         specular: None,
                         frame_slot: 0,
                     };
-                    let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
+                    let mut f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
+                    // Whether the renderer drew its level-zero shells, in the frame's last
+                    // texel's alpha (the frames are opaque: the skin is).
+                    let zero = off
+                        .surface()
+                        .and_then(|s| s.mesh())
+                        .unwrap()
+                        .0
+                        .level_zero(0);
+                    let last = f.rgba.len() - 1;
+                    f.rgba[last] = if zero { 2.0 } else { 1.0 };
                     got.push((filter, mode, f.rgba));
                 }
                 off.destroy(ctx).unwrap();
@@ -706,6 +716,45 @@ fn on_a_plane_mesh_oblique_views_keep_the_prefiltered_shells_closest() {
             let (pre, none) = (by[&(Filter::Prefiltered, mode)], by[&(Filter::None, mode)]);
             let at = format!("{angle}° at {k}, {mode:?}: prefiltered {pre:?}, none {none:?}");
             assert!(pre.1 <= none.1 && pre.0.abs() < 0.015, "{at}");
+        }
+    }
+}
+
+/// On the plane mesh at a texel per pixel and below, the prefiltered frame is the unfiltered
+/// one: at 0.5 texels per pixel the mesh's bound (`MeshFootprint`) is under
+/// `LEVEL_ZERO_BOUND` and the level-zero shells draw the `none` frame bit for bit; at 0.9 and
+/// 1 the prefiltered shells draw, within the golden tolerance of it.
+#[test]
+fn on_a_plane_mesh_at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() {
+    let (base, truth, _) = setup();
+    let scales = [0.5, 0.9, 1.0];
+    let scenes: Vec<Scene> = scales
+        .iter()
+        .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
+        .collect();
+    let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
+    let results = mesh_frames(&[Filter::None, Filter::Prefiltered], &modes, &scenes);
+    for (k, (_, got)) in scales.iter().zip(&results) {
+        for mode in modes {
+            let of = |f: Filter| &got.iter().find(|g| g.0 == f && g.1 == mode).unwrap().2;
+            let (none, pre) = (of(Filter::None), of(Filter::Prefiltered));
+            let zero = pre[pre.len() - 1] == 2.0;
+            let rgb = |f: &[f32]| f[..f.len() - 4].to_vec();
+            let (mean, over) = byte_difference(&rgb(none), &rgb(pre));
+            let same = rgb(none) == rgb(pre);
+            println!(
+                "mesh, {k} texels per pixel, {mode:?}: level zero {zero}, bit for bit {same}, mean {mean:.3} of 255, {:.3} % over 8",
+                100.0 * over
+            );
+            assert_eq!(zero, *k == 0.5, "{k} {mode:?}");
+            assert!(
+                same || !zero,
+                "{k} {mode:?}: the level-zero frame is the none frame"
+            );
+            assert!(
+                common::golden::within_tolerance(mean, over),
+                "{k} {mode:?}: {mean} {over}"
+            );
         }
     }
 }

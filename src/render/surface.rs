@@ -176,6 +176,13 @@ impl SurfaceRenderer {
                         tint: b.tint,
                         tangents: b.tangents,
                         filter: b.filter,
+                        footprint: crate::render::mesh::MeshFootprint::new(
+                            &mesh.positions,
+                            &mesh.uvs,
+                            &mesh.indices,
+                            uv_repeat,
+                            [b.volume.width as u32, b.volume.height as u32],
+                        ),
                         fins: fins.then_some(geometry),
                         smooth_extrusion: smooth_extrusion.then_some(geometry),
                         fur_mask: (!mesh.fur_mask.is_empty()).then_some(&mesh.fur_mask[..]),
@@ -258,7 +265,9 @@ impl SurfaceRenderer {
                 (Technique::Patch(s), SurfaceFrame::Patch(f)) => {
                     s.record_prepare(ctx, cmd, f, extent)
                 }
-                (Technique::Mesh(m), SurfaceFrame::Mesh(f)) => m.0.record_prepare(ctx, cmd, f),
+                (Technique::Mesh(m), SurfaceFrame::Mesh(f)) => {
+                    m.0.record_prepare(ctx, cmd, f, extent)
+                }
                 _ => Err(wrong_surface("SurfaceRenderer::record_prepare")),
             }
         }

@@ -117,6 +117,10 @@ pub struct MeshRendererDesc<'a> {
     /// How the shells are filtered, as [`super::super::ShellRendererDesc::filter`]
     /// (docs/filtering.md, "Meshes").
     pub filter: crate::scene::Filter,
+    /// The bind pose's level-zero bound ([`super::MeshFootprint::new`]): with mips, a frame
+    /// in which no pixel covers more than a texel is drawn by the unfiltered shells, the
+    /// same image at their cost; `None`: every frame filtered.
+    pub footprint: Option<super::MeshFootprint>,
 }
 
 /// A mesh's positions, normals and triangle list on the CPU (the fins' edge adjacency, the

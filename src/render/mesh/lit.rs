@@ -69,32 +69,37 @@ pub(super) struct LitAtlas {
     shells: u32,
 }
 
+/// The atlas's map over `chart` at `size`, refusing a chart that reuses UV space.
+pub(super) fn map(chart: MeshChart<'_>, size: [u32; 2]) -> Result<atlas::AtlasMap> {
+    let map = atlas::build(chart, size[0], size[1]);
+    if map.overlapping as f64 > MAX_OVERLAP * map.covered.max(1) as f64 {
+        return Err(Error::Argument {
+            field: "MeshChart::atlas_uvs",
+            value: format!(
+                "{} of {} covered atlas texels covered twice",
+                map.overlapping, map.covered
+            ),
+            allowed: format!(
+                "a chart that reuses at most {} % of its space (texture mode lights each \
+                 atlas texel once; crate::mesh::chart::unique_chart lays one out)",
+                MAX_OVERLAP * 100.0
+            ),
+        });
+    }
+    Ok(map)
+}
+
 impl LitAtlas {
-    /// Maps the atlas over `chart`, refusing a chart that reuses UV space, and creates the
-    /// array, the map buffer and the relighting pass for `bands`.
+    /// Creates the array over `map` ([`map`]), its map buffer and the relighting pass for
+    /// `bands`.
     pub(super) fn new(
         ctx: &Context,
-        chart: MeshChart<'_>,
+        map: &atlas::AtlasMap,
         size: [u32; 2],
         shells: u32,
         bands: usize,
         inputs: &LitInputs<'_>,
     ) -> Result<LitAtlas> {
-        let map = atlas::build(chart, size[0], size[1]);
-        if map.overlapping as f64 > MAX_OVERLAP * map.covered.max(1) as f64 {
-            return Err(Error::Argument {
-                field: "MeshChart::atlas_uvs",
-                value: format!(
-                    "{} of {} covered atlas texels covered twice",
-                    map.overlapping, map.covered
-                ),
-                allowed: format!(
-                    "a chart that reuses at most {} % of its space (texture mode lights each \
-                     atlas texel once; crate::mesh::chart::unique_chart lays one out)",
-                    MAX_OVERLAP * 100.0
-                ),
-            });
-        }
         // The levels that keep the islands apart (a periodic chart: the whole chain).
         let levels = if inputs.filter.mips() {
             atlas::apart_levels(&map.islands, &map.dilated, size)

@@ -82,7 +82,11 @@ pub use self::desc::{
 use self::desc::{Built, Checked};
 use self::fins::FinRecords;
 mod extrude;
+mod footprint;
+mod level_zero;
 mod skinning;
+pub use self::footprint::MeshFootprint;
+use self::level_zero::LevelZero;
 use self::lit::{LitAtlas, LitInputs};
 use self::maps::MapImages;
 pub use self::maps::SurfaceMaps;
@@ -91,6 +95,7 @@ pub use self::skinning::{GpuSkin, SkinDesc, SkinTargets};
 pub use self::upload::MeshUpload;
 use super::lod;
 use super::resources::{self, FRAMES_IN_FLIGHT};
+use super::shells::pipelines::LEVEL_ZERO_BOUND;
 use super::shells::Mode;
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
@@ -110,6 +115,12 @@ pub struct MeshRenderer {
     /// the bake's.
     filtered: Option<super::filtered_transfer::FilteredTransfer>,
     filter: crate::scene::Filter,
+    /// With mips: the level-zero frames' resources (`level_zero.rs`).
+    zero: Option<LevelZero>,
+    /// The level-zero bound's mesh ([`MeshRendererDesc::footprint`]).
+    footprint: Option<MeshFootprint>,
+    /// Per frame slot, whether `record_prepare` chose the level-zero shells.
+    slot_zero: [bool; FRAMES_IN_FLIGHT],
     staging: Option<Buffer>,
     /// `ceil(K/4)` vec4 of rotated light per vertex.
     local_light: Option<Buffer>,
@@ -168,6 +179,9 @@ impl MeshRenderer {
             pre: None,
             filtered: None,
             filter: desc.filter,
+            zero: None,
+            footprint: desc.footprint,
+            slot_zero: [false; FRAMES_IN_FLIGHT],
             staging: None,
             local_light: None,
             frames: vec![],
@@ -313,9 +327,34 @@ impl MeshRenderer {
         if texture && self.lod_levels > 0 {
             self.texture_lod_pipeline = p.texture_lod(&shells)?;
         }
-        if self.fins.is_some() {
-            let fins = p.family(Family::Fins, layers, self.bands)?;
-            p.per_mode(&fins, &self.modes, &mut self.fin_pipelines)?;
+        let fins = match self.fins {
+            Some(_) => Some(p.family(Family::Fins, layers, self.bands)?),
+            None => None,
+        };
+        if let Some(f) = &fins {
+            p.per_mode(f, &self.modes, &mut self.fin_pipelines)?;
+        }
+        if mips {
+            // The level-zero frames' unfiltered shells (`level_zero.rs`).
+            let z = self.zero.insert(LevelZero::empty());
+            let images = [
+                self.density.as_ref(),
+                self.tint.as_ref().and_then(|t| t.image()),
+                self.tangents.as_ref().and_then(|t| t.image()),
+            ];
+            z.make_views(ctx, images)?;
+            let p = Pipelines {
+                prefilter: false,
+                mips: false,
+                ..p
+            };
+            p.per_mode(&shells, &self.modes, &mut z.shell_pipelines)?;
+            if texture && self.lod_levels > 0 {
+                z.texture_lod_pipeline = p.texture_lod(&shells)?;
+            }
+            if let Some(f) = &fins {
+                p.per_mode(f, &self.modes, &mut z.fin_pipelines)?;
+            }
         }
         if fragment || texture {
             self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
@@ -332,16 +371,18 @@ impl MeshRenderer {
             })?);
         }
         let n = FRAMES_IN_FLIGHT as u32;
+        // The shells' sets (twice with mips: the level-zero frames'), the rotation's.
         self.pool = ctx.create_descriptor_pool(
             "furprt mesh descriptors",
-            2 * n,
+            3 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 9 * n),
-                (T::UNIFORM_BUFFER, 2 * n),
-                (T::STORAGE_BUFFER, 12 * n),
+                (T::COMBINED_IMAGE_SAMPLER, 18 * n),
+                (T::UNIFORM_BUFFER, 3 * n),
+                (T::STORAGE_BUFFER, 21 * n),
             ],
         )?;
-        let layouts: Vec<_> = (0..n)
+        let shell_sets = if self.zero.is_some() { 2 * n } else { n };
+        let layouts: Vec<_> = (0..shell_sets)
             .map(|_| self.set_layout)
             .chain(
                 self.rotate
@@ -349,7 +390,12 @@ impl MeshRenderer {
                     .flat_map(|p| (0..n).map(|_| p.set_layout)),
             )
             .collect();
-        let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
+        let mut sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
+        self.rotate_sets = sets.split_off(shell_sets as usize);
+        if let Some(z) = &mut self.zero {
+            z.sets = sets.split_off(FRAMES_IN_FLIGHT);
+        }
+        self.sets = sets;
         if mips && fragment {
             let per = layers_per_shell(self.bands * self.bands) as u32;
             let f = super::filtered_transfer::FilteredTransfer::new(
@@ -369,48 +415,80 @@ impl MeshRenderer {
             )?;
             self.filtered = Some(f);
         }
-        self.sets = sets[..FRAMES_IN_FLIGHT].to_vec();
-        self.rotate_sets = sets[FRAMES_IN_FLIGHT..].to_vec();
         let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
             return Ok(());
         };
-        let tile = |view| self.sampled(view);
+        let (density, light, sampler) = (density.view, light.raw, self.sampler);
+        let tile = |view| {
+            vk::DescriptorImageInfo::default()
+                .sampler(sampler)
+                .image_view(view)
+                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+        };
         if let (true, Some(chart)) = (texture, desc.chart) {
             let frames: Vec<_> = self
                 .frames
                 .iter()
                 .map(|f| (f.raw, MESH_UNIFORM_BYTES))
                 .collect();
-            self.atlas = Some(LitAtlas::new(
-                ctx,
-                chart,
-                checked.atlas_size,
-                self.shells,
-                self.bands,
-                &LitInputs {
-                    density: tile(density.view),
-                    transfer: tile(desc.transfer_view),
-                    frames: &frames,
-                    local_light: light.raw,
-                    // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
-                    // a tile texel centre.
-                    aligned: !atlas_apart
-                        && [vol.width, vol.height]
-                            .iter()
-                            .zip(self.uv_repeat)
-                            .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
-                    specular,
-                    filter: desc.filter,
-                    pairs: self.pre.as_ref().map(|p| tile(p.level0.0.view)),
-                },
-            )?);
+            let size = checked.atlas_size;
+            let map = lit::map(chart, size)?;
+            let inputs = LitInputs {
+                density: tile(density),
+                transfer: tile(desc.transfer_view),
+                frames: &frames,
+                local_light: light,
+                // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
+                // a tile texel centre.
+                aligned: !atlas_apart
+                    && [vol.width, vol.height]
+                        .iter()
+                        .zip(self.uv_repeat)
+                        .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
+                specular,
+                filter: desc.filter,
+                pairs: self.pre.as_ref().map(|p| tile(p.level0.0.view)),
+            };
+            let (shells, bands) = (self.shells, self.bands);
+            // The level-zero frames' plain atlas, relit from level 0 of the density.
+            let plain = self.zero.as_ref().map(|z| LitInputs {
+                density: tile(z.view(0, density)),
+                filter: crate::scene::Filter::None,
+                pairs: None,
+                ..inputs
+            });
+            self.atlas = Some(LitAtlas::new(ctx, &map, size, shells, bands, &inputs)?);
+            if let (Some(plain), Some(z)) = (plain, &mut self.zero) {
+                z.atlas = Some(LitAtlas::new(ctx, &map, size, shells, bands, &plain)?);
+            }
         }
-        // Fragment mode's shells read the filtered copy where there is one.
-        let drawn = self
-            .filtered
-            .as_ref()
-            .map_or(desc.transfer_view, |f| f.image.view);
-        self.write_sets(ctx, drawn)
+        // Fragment mode's shells read the filtered copy where there is one; the level-zero
+        // frames read the bake's, and level 0 alone of every array.
+        let own = |a: &Option<resources::VoxelArray>| {
+            a.as_ref().map_or(vk::ImageView::null(), |t| t.view())
+        };
+        let images = sets::SetImages {
+            density,
+            transfer: self
+                .filtered
+                .as_ref()
+                .map_or(desc.transfer_view, |f| f.image.view),
+            lit: self.atlas.as_ref().and_then(|a| a.sampled()),
+            tint: own(&self.tint),
+            tangents: own(&self.tangents),
+        };
+        self.write_sets(ctx, &images, &self.sets, true);
+        if let Some(z) = &self.zero {
+            let zero = sets::SetImages {
+                density: z.view(0, density),
+                transfer: desc.transfer_view,
+                lit: z.atlas.as_ref().and_then(|a| a.sampled()),
+                tint: z.view(1, images.tint),
+                tangents: z.view(2, images.tangents),
+            };
+            self.write_sets(ctx, &zero, &z.sets, false);
+        }
+        Ok(())
     }
 
     /// Refuses a frame this renderer cannot record (see [`MeshFrameDesc::check`]).
@@ -455,7 +533,8 @@ impl MeshRenderer {
             if let Some(f) = &self.filtered {
                 f.record_upload(d, cmd);
             }
-            if let Some(a) = &self.atlas {
+            let plain = self.zero.as_ref().and_then(|z| z.atlas.as_ref());
+            for a in self.atlas.iter().chain(plain) {
                 a.record_upload(d, cmd);
             }
             if let Some(m) = &self.maps {
@@ -480,8 +559,18 @@ impl MeshRenderer {
         ctx: &Context,
         cmd: vk::CommandBuffer,
         frame: &MeshFrameDesc<'_>,
+        extent: vk::Extent2D,
     ) -> Result<()> {
         self.check_frame(frame)?;
+        // The level-zero shells where no pixel covers more than a texel along the normal
+        // (`footprint.rs`), with the viewport `record_draw` will set.
+        let vp = crate::gpu::graphics::viewport_or(frame.viewport, extent);
+        let pixels = glam::Vec2::new(vp.width, vp.height.abs());
+        let bound = self.footprint.map_or(f32::INFINITY, |f| {
+            f.texels_per_pixel(frame.model, frame.view, self.clip * frame.proj, pixels)
+        });
+        let zero = self.zero.is_some() && bound <= LEVEL_ZERO_BOUND;
+        self.slot_zero[frame.frame_slot] = zero;
         let linear = Mat3::from_mat4(frame.model);
         let det = linear.determinant();
         if !(det.is_finite() && det.abs() > 1e-30) {
@@ -549,7 +638,7 @@ impl MeshRenderer {
         // Every frame, fins or not, highlight or not: every binding of a set is written
         // (`Quirks`).
         {
-            let g = self.sets[frame.frame_slot];
+            let g = self.shell_set(frame.frame_slot);
             let info = |s: Stream| whole_buffer(s.buffer);
             let (p, n, uv, t, a) = (
                 info(m.position),
@@ -619,11 +708,31 @@ impl MeshRenderer {
                 &[],
             );
             if frame.mode == Mode::Texture {
-                let atlas = self.atlas.as_ref().ok_or_else(destroyed)?;
+                let plain = self
+                    .zero
+                    .as_ref()
+                    .filter(|_| zero)
+                    .and_then(|z| z.atlas.as_ref());
+                let atlas = plain.or(self.atlas.as_ref()).ok_or_else(destroyed)?;
                 atlas.record_relight(d, cmd, frame.frame_slot, frame.lod)?;
             }
         }
         Ok(())
+    }
+
+    /// The shells set of `slot`'s frame: the level-zero frames' where `record_prepare` chose
+    /// them.
+    fn shell_set(&self, slot: usize) -> vk::DescriptorSet {
+        match &self.zero {
+            Some(z) if self.slot_zero[slot] => z.sets[slot],
+            _ => self.sets[slot],
+        }
+    }
+
+    /// Whether the last [`MeshRenderer::record_prepare`] of `slot` chose the level-zero
+    /// shells (docs/filtering.md, "Meshes").
+    pub fn level_zero(&self, slot: usize) -> bool {
+        self.slot_zero.get(slot).copied().unwrap_or(false)
     }
 
     /// The vertices the extrusion's weld table covers (0: none).
@@ -683,7 +792,7 @@ impl MeshRenderer {
                 vk::PipelineBindPoint::GRAPHICS,
                 self.layout,
                 0,
-                &[self.sets[frame.frame_slot]],
+                &[self.shell_set(frame.frame_slot)],
                 &[],
             );
             d.cmd_bind_vertex_buffers(
@@ -718,14 +827,25 @@ impl MeshRenderer {
             // (pipeline, is_skin, fin fade, instances, indexed: the mesh's triangles; else the
             // fins' instanced quads, pulled from storage buffers)
             let mut draws = vec![(self.skin_pipeline, 1, 0.0, 1, true)];
+            // The level-zero frames' pipelines where `record_prepare` chose them.
+            let (shell_pipelines, texture_lod, fin_pipelines) = match &self.zero {
+                Some(z) if self.slot_zero[frame.frame_slot] => {
+                    (z.shell_pipelines, z.texture_lod_pipeline, z.fin_pipelines)
+                }
+                _ => (
+                    self.shell_pipelines,
+                    self.texture_lod_pipeline,
+                    self.fin_pipelines,
+                ),
+            };
             if let (Some(fade), Some(f)) = (frame.fins, &self.fins) {
                 if f.count > 0 {
-                    draws.push((self.fin_pipelines[mode], 0, fade, f.count, false));
+                    draws.push((fin_pipelines[mode], 0, fade, f.count, false));
                 }
             }
             let shell_pipeline = match (frame.mode, frame.lod) {
-                (Mode::Texture, 1..) => self.texture_lod_pipeline,
-                _ => self.shell_pipelines[mode],
+                (Mode::Texture, 1..) => texture_lod,
+                _ => shell_pipelines[mode],
             };
             draws.push((shell_pipeline, 0, 0.0, shells, true));
             for (pipeline, is_skin, fin_fade, instances, indexed) in draws {
@@ -770,6 +890,9 @@ impl MeshRenderer {
         }
         if let Some(f) = self.filtered.take() {
             result = result.and(f.destroy(ctx));
+        }
+        if let Some(mut z) = self.zero.take() {
+            result = result.and(z.destroy(ctx));
         }
         if let Some(p) = self.rotate.take() {
             ctx.destroy_compute_pipeline(p);

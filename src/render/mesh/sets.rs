@@ -7,10 +7,19 @@ use ash::vk;
 
 use super::abi::MESH_UNIFORM_BYTES;
 use super::MeshRenderer;
-use crate::error::Result;
 use crate::gpu::descriptors::{whole_buffer, write};
 use crate::gpu::Context;
-use crate::render::resources::FRAMES_IN_FLIGHT;
+
+/// The images a shells set names (bindings 0, 1, 4, 8 and 9): the renderer's own, or the
+/// level-zero frames' (`level_zero.rs`).
+pub(super) struct SetImages {
+    pub(super) density: vk::ImageView,
+    pub(super) transfer: vk::ImageView,
+    /// The lit atlas as sampled; `None` without texture mode.
+    pub(super) lit: Option<vk::DescriptorImageInfo>,
+    pub(super) tint: vk::ImageView,
+    pub(super) tangents: vk::ImageView,
+}
 
 impl MeshRenderer {
     /// `view` through the renderer's tile sampler, in shader reads.
@@ -21,20 +30,26 @@ impl MeshRenderer {
             .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
     }
 
-    /// Writes each frame slot's shell set and rotation set once the renderer's own resources
-    /// exist (`transfer_view`: the host's transfer array).
-    pub(super) fn write_sets(&self, ctx: &Context, transfer_view: vk::ImageView) -> Result<()> {
+    /// Writes each frame slot's shell set of `sets` naming `images` and, with `rotation`, its
+    /// rotation set, once the renderer's own resources exist.
+    pub(super) fn write_sets(
+        &self,
+        ctx: &Context,
+        images: &SetImages,
+        sets: &[vk::DescriptorSet],
+        rotation: bool,
+    ) {
         use vk::DescriptorType as T;
         let d = &ctx.device;
-        let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
-            return Ok(());
+        let Some(light) = &self.local_light else {
+            return;
         };
         let tile = |view| self.sampled(view);
-        let i_lit = self.atlas.as_ref().and_then(|a| a.sampled()).map(|i| [i]);
-        let (i_density, i_transfer) = ([tile(density.view)], [tile(transfer_view)]);
+        let i_lit = images.lit.map(|i| [i]);
+        let (i_density, i_transfer) = ([tile(images.density)], [tile(images.transfer)]);
         // Without the prefiltered shells no pipeline reads binding 14: the density then.
         let i_pairs = [tile(
-            self.pre.as_ref().map_or(density.view, |p| p.pairs.0.view),
+            self.pre.as_ref().map_or(images.density, |p| p.pairs.0.view),
         )];
         let i_light = [vk::DescriptorBufferInfo::default()
             .buffer(light.raw)
@@ -45,16 +60,7 @@ impl MeshRenderer {
             .flat_map(|m| m.views())
             .map(|v| [tile(v)])
             .collect();
-        let i_tint = [tile(
-            self.tint
-                .as_ref()
-                .map_or(vk::ImageView::null(), |t| t.view()),
-        )];
-        let i_tangents = [tile(
-            self.tangents
-                .as_ref()
-                .map_or(vk::ImageView::null(), |t| t.view()),
-        )];
+        let (i_tint, i_tangents) = ([tile(images.tint)], [tile(images.tangents)]);
         let i_welds = whole_buffer(
             self.welds
                 .as_ref()
@@ -71,11 +77,10 @@ impl MeshRenderer {
                 .buffer(f.buffer.raw)
                 .range(vk::WHOLE_SIZE)]
         });
-        for slot in 0..FRAMES_IN_FLIGHT {
+        for (slot, &g) in sets.iter().enumerate() {
             let i_frame = [vk::DescriptorBufferInfo::default()
                 .buffer(self.frames[slot].raw)
                 .range(MESH_UNIFORM_BYTES)];
-            let g = self.sets[slot];
             ctx.name(g, "furprt mesh shells set");
             let mut writes = vec![
                 write(g, 0, T::COMBINED_IMAGE_SAMPLER).image_info(&i_density),
@@ -108,7 +113,7 @@ impl MeshRenderer {
                 writes.push(write(g, 15, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
-            if let Some(&r) = self.rotate_sets.get(slot) {
+            if let Some(&r) = self.rotate_sets.get(slot).filter(|_| rotation) {
                 ctx.name(r, "furprt mesh rotation set");
                 writes.extend([
                     write(r, 2, T::UNIFORM_BUFFER).buffer_info(&i_frame),
@@ -118,6 +123,5 @@ impl MeshRenderer {
             // SAFETY: the sets are not in use; every info outlives the call.
             unsafe { d.update_descriptor_sets(&writes, &[]) };
         }
-        Ok(())
     }
 }
