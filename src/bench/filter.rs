@@ -102,6 +102,10 @@ pub struct MeshFilterView {
     pub prepare_ms: [f64; 3],
     /// The lit atlas's mip levels, per filter.
     pub atlas_levels: [u32; 3],
+    /// The prefiltered renderer's level-zero bound at this view (`MeshFootprint`), and
+    /// whether it drew its level-zero shells.
+    pub texels_per_pixel: f32,
+    pub level_zero: bool,
 }
 
 /// [`filter_frames`] of `view`'s mesh (fins off, its levels of detail built): `none`, `mip`
@@ -148,11 +152,10 @@ pub fn mesh_filter_frames(
     let mut far = view.clone();
     far.camera.position =
         far.camera.target + (far.camera.position - far.camera.target) * FAR as f32;
-    let levels = |o: &Offscreen| {
-        o.surface()
-            .and_then(|s| s.mesh())
-            .map_or(0, |(r, _)| r.atlas_levels())
-    };
+    fn mesh(o: &Offscreen) -> Option<&crate::render::mesh::MeshRenderer> {
+        o.surface().and_then(|s| s.mesh()).map(|(r, _)| r)
+    }
+    let levels = |o: &Offscreen| mesh(o).map_or(0, |r| r.atlas_levels());
     let timed = built.and_then(|()| {
         let atlas_levels = [0, 1, 2].map(|f| levels(&offs[f]));
         let mut out = vec![];
@@ -174,6 +177,8 @@ pub fn mesh_filter_frames(
                 ms: [0, 1, 2].map(|f| [t[3 * f], t[3 * f + 1], t[3 * f + 2]]),
                 prepare_ms: [0, 1, 2].map(|f| median(std::mem::take(&mut prepare[f]))),
                 atlas_levels,
+                texels_per_pixel: mesh(&offs[2]).map_or(f32::NAN, |r| r.texels_per_pixel(0)),
+                level_zero: mesh(&offs[2]).is_some_and(|r| r.level_zero(0)),
             });
         }
         Ok(out)

@@ -758,6 +758,8 @@ fn mesh_filter_json(views: &[bench::MeshFilterView]) -> serde_json::Value {
                 "prefiltered_over_none": per_mode(&over),
                 "texture_prepare_ms": per_filter(&v.prepare_ms.map(|x| serde_json::json!(x))),
                 "atlas_levels": per_filter(&v.atlas_levels.map(|x| serde_json::json!(x))),
+                "texels_per_pixel_bound": v.texels_per_pixel,
+                "level_zero": v.level_zero,
             }),
         );
     }

@@ -119,8 +119,10 @@ pub struct MeshRenderer {
     zero: Option<LevelZero>,
     /// The level-zero bound's mesh ([`MeshRendererDesc::footprint`]).
     footprint: Option<MeshFootprint>,
-    /// Per frame slot, whether `record_prepare` chose the level-zero shells.
+    /// Per frame slot, whether `record_prepare` chose the level-zero shells, and the bound it
+    /// read.
     slot_zero: [bool; FRAMES_IN_FLIGHT],
+    slot_bound: [f32; FRAMES_IN_FLIGHT],
     staging: Option<Buffer>,
     /// `ceil(K/4)` vec4 of rotated light per vertex.
     local_light: Option<Buffer>,
@@ -182,6 +184,7 @@ impl MeshRenderer {
             zero: None,
             footprint: desc.footprint,
             slot_zero: [false; FRAMES_IN_FLIGHT],
+            slot_bound: [f32::INFINITY; FRAMES_IN_FLIGHT],
             staging: None,
             local_light: None,
             frames: vec![],
@@ -571,6 +574,7 @@ impl MeshRenderer {
         });
         let zero = self.zero.is_some() && bound <= LEVEL_ZERO_BOUND;
         self.slot_zero[frame.frame_slot] = zero;
+        self.slot_bound[frame.frame_slot] = bound;
         let linear = Mat3::from_mat4(frame.model);
         let det = linear.determinant();
         if !(det.is_finite() && det.abs() > 1e-30) {
@@ -733,6 +737,12 @@ impl MeshRenderer {
     /// shells (docs/filtering.md, "Meshes").
     pub fn level_zero(&self, slot: usize) -> bool {
         self.slot_zero.get(slot).copied().unwrap_or(false)
+    }
+
+    /// The level-zero bound the last [`MeshRenderer::record_prepare`] of `slot` read
+    /// ([`MeshFootprint::texels_per_pixel`]; infinite without a footprint).
+    pub fn texels_per_pixel(&self, slot: usize) -> f32 {
+        self.slot_bound.get(slot).copied().unwrap_or(f32::INFINITY)
     }
 
     /// The vertices the extrusion's weld table covers (0: none).
