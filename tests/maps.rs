@@ -182,3 +182,66 @@ fn the_colour_map_multiplies_the_albedo() {
         assert!(worst < 1e-2, "{mode:?}: {worst}");
     }
 }
+
+/// A density map of alternating black and white texels, 192 a side over the plane, 4 texels
+/// to a pixel: filtered (its mip chain, `MeshRendererDesc::filter` with mips), every pixel
+/// reads the map's mean, so the frame is the frame of a uniform map of that mean (128 of
+/// 255, within its 0.4 %); unfiltered, a pixel reads one point of the pattern and the frame
+/// is far from it, which shows the test can fail. The mesh's bound counts the map's texels,
+/// so these frames are not drawn by the level-zero shells.
+#[test]
+fn a_minified_map_is_filtered_to_its_mean() {
+    use furprt::render::{Filter, OffscreenOptions};
+    let checker = GrayImage::from_fn(192, 192, |x, y| {
+        Luma([if (x + y) % 2 == 0 { 255 } else { 0 }])
+    });
+    let mean = GrayImage::from_pixel(192, 192, Luma([128]));
+    let (vol, t) = volume();
+    let mesh = Mesh::plane(10.0, 4).unwrap();
+    let shot_with = |map: &GrayImage, filter: Filter| {
+        let surface = Surface::Mesh(MeshSurface {
+            mesh: &mesh,
+            uv_repeat: [1.0, 1.0],
+            fins: false,
+            smooth_extrusion: true,
+            maps: SurfaceMaps {
+                density: Some(map),
+                ..Default::default()
+            },
+        });
+        let shot = MeshShot {
+            camera: Camera {
+                position: Vec3::new(0.0, -1e-3, 40.0),
+                target: Vec3::ZERO,
+                fov_deg: 20.0,
+            },
+            mode: Mode::Floor,
+            fur_height: 4.0,
+            colours: [FUR, SKIN],
+            fins: None,
+            lod: 0,
+        };
+        let options = OffscreenOptions {
+            filter,
+            ..Default::default()
+        };
+        common::shoot_mesh_with(&vol, &t, surface, SIZE, &shot, options)
+    };
+    let diff = |a: &Frame, b: &Frame| {
+        let d: f32 = a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).sum();
+        let m: f32 = b.rgba.iter().sum();
+        d / m
+    };
+    for filter in [Filter::Prefiltered, Filter::Mip, Filter::None] {
+        let d = diff(&shot_with(&checker, filter), &shot_with(&mean, filter));
+        println!(
+            "{filter:?}: the checker's frame against the mean's: {:.3} % of the mean",
+            100.0 * d
+        );
+        if filter == Filter::None {
+            assert!(d > 0.015, "{filter:?}: {d}");
+        } else {
+            assert!(d < 0.002, "{filter:?}: {d}");
+        }
+    }
+}

@@ -119,6 +119,43 @@ pub struct SurfaceRenderer {
     technique: Technique,
 }
 
+/// The mesh's level-zero bound ([`MeshFootprint`]) over every grid its shells sample: the
+/// tile, the maps given and, in texture mode, the lit atlas.
+fn footprint(
+    mesh: &crate::mesh::Mesh,
+    repeat: [f32; 2],
+    b: &ShellRendererDesc<'_>,
+    maps: &crate::render::mesh::SurfaceMaps<'_>,
+) -> Option<crate::render::mesh::MeshFootprint> {
+    let tile = [b.volume.width, b.volume.height];
+    let per_uv = |t: usize, r: f32| t as f64 * r as f64;
+    let mut grids: Vec<(&[glam::Vec2], [f64; 2])> = vec![(
+        &mesh.uvs,
+        [per_uv(tile[0], repeat[0]), per_uv(tile[1], repeat[1])],
+    )];
+    let sizes = [
+        maps.length.map(|m| m.dimensions()),
+        maps.density.map(|m| m.dimensions()),
+        maps.colour.map(|m| m.dimensions()),
+    ];
+    grids.extend(
+        sizes
+            .iter()
+            .flatten()
+            .map(|&(w, h)| (&mesh.uvs[..], [w as f64, h as f64])),
+    );
+    if b.modes.contains(&crate::render::Mode::Texture) {
+        let atlas = if mesh.atlas_uvs.is_empty() {
+            &mesh.uvs
+        } else {
+            &mesh.atlas_uvs
+        };
+        let [w, h] = crate::render::mesh::lit_atlas_size(tile, repeat);
+        grids.push((atlas, [w as f64, h as f64]));
+    }
+    crate::render::mesh::MeshFootprint::new(&mesh.positions, &mesh.indices, &grids)
+}
+
 fn wrong_surface(call: &'static str) -> Error {
     Error::Argument {
         field: call,
@@ -176,13 +213,7 @@ impl SurfaceRenderer {
                         tint: b.tint,
                         tangents: b.tangents,
                         filter: b.filter,
-                        footprint: crate::render::mesh::MeshFootprint::new(
-                            &mesh.positions,
-                            &mesh.uvs,
-                            &mesh.indices,
-                            uv_repeat,
-                            [b.volume.width as u32, b.volume.height as u32],
-                        ),
+                        footprint: footprint(mesh, uv_repeat, b, &maps),
                         fins: fins.then_some(geometry),
                         smooth_extrusion: smooth_extrusion.then_some(geometry),
                         fur_mask: (!mesh.fur_mask.is_empty()).then_some(&mesh.fur_mask[..]),

@@ -4,10 +4,12 @@
 //! the unfiltered shells, the same image at their cost.
 //!
 //! # The bound
-//! * **The mesh**, once: the smallest world length of a tile texel step over every triangle,
-//!   `σ_min` of the 3 × 2 Jacobian from tile-texel coordinates (`UV · repeat · tile size`) to
-//!   the mesh's positions (the square root of the smaller eigenvalue of `JᵀJ`), and a
-//!   bounding sphere. Triangles without UV or surface area are skipped (they cover nothing).
+//! * **The mesh**, once: the smallest world length of a texel step over every triangle and
+//!   every grid its shells sample (the tile at `UV · repeat · tile size`, each map at
+//!   `UV · map size`, the lit atlas at `atlas UV · atlas size`): `σ_min` of the 3 × 2 Jacobian
+//!   from texel coordinates to the mesh's positions (the square root of the smaller eigenvalue
+//!   of `JᵀJ`), and a bounding sphere. Triangles without UV or surface area are skipped (they
+//!   cover nothing).
 //! * **A frame**: a pixel's width across the ray is `2 w / (|P₁₁| × height)` at clip `w`
 //!   (perspective and orthographic alike), largest at the sphere's largest `w`; the model
 //!   scales lengths by at least `1 / ‖M⁻¹‖_F`. The bound is that width over the smallest
@@ -33,40 +35,18 @@ impl MeshFootprint {
     /// The radius's allowance for a pose (a limb's reach past the bind pose).
     pub const POSE_MARGIN: f32 = 1.5;
 
-    /// The bound of a mesh with these `positions`, `uvs` and triangle `indices`, its tile of
-    /// `tile` texels repeating `uv_repeat` times a unit of UV; `None` where no triangle has
-    /// area in both (nothing to bound).
+    /// The bound of a mesh with these `positions` and triangle `indices` over `grids`: per
+    /// grid its UVs (one per vertex) and texels per unit of UV along u and v (the tile:
+    /// `repeat × tile size`; a map: its size; the lit atlas: its size over its own UVs);
+    /// `None` where no triangle has area in position and in a grid (nothing to bound).
     pub fn new(
         positions: &[Vec3],
-        uvs: &[Vec2],
         indices: &[u32],
-        uv_repeat: [f32; 2],
-        tile: [u32; 2],
+        grids: &[(&[Vec2], [f64; 2])],
     ) -> Option<MeshFootprint> {
-        let scale = DVec2::new(
-            uv_repeat[0] as f64 * tile[0] as f64,
-            uv_repeat[1] as f64 * tile[1] as f64,
-        );
         let mut texel = f64::INFINITY;
-        for t in indices.chunks_exact(3) {
-            let p = [0, 1, 2].map(|k| positions[t[k] as usize].as_dvec3());
-            let q = [0, 1, 2].map(|k| uvs[t[k] as usize].as_dvec2() * scale);
-            let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
-            let (d1, d2) = (q[1] - q[0], q[2] - q[0]);
-            let det = d1.perp_dot(d2);
-            let area = e1.cross(e2).length();
-            let extent = e1.length().max(e2.length());
-            if det.abs() < 1e-12 || area <= 1e-9 * extent * extent {
-                continue;
-            }
-            // J = [e1 e2] [d1 d2]⁻¹: the world step of one texel along tile x and y.
-            let jx = (e1 * d2.y - e2 * d1.y) / det;
-            let jy = (e2 * d1.x - e1 * d2.x) / det;
-            let (a, b, c) = (jx.dot(jx), jx.dot(jy), jy.dot(jy));
-            // The smaller eigenvalue of [[a, b], [b, c]].
-            let half = 0.5 * (a + c);
-            let low = half - (0.25 * (a - c) * (a - c) + b * b).sqrt();
-            texel = texel.min(low.max(0.0).sqrt());
+        for &(uvs, [su, sv]) in grids {
+            texel = texel.min(smallest_texel(positions, uvs, indices, DVec2::new(su, sv)));
         }
         if !texel.is_finite() || positions.is_empty() {
             return None;
@@ -110,6 +90,33 @@ impl MeshFootprint {
     }
 }
 
+/// The smallest world length of a texel step of a grid of `scale` texels per unit of `uvs`,
+/// over every triangle with area (infinite where none has).
+fn smallest_texel(positions: &[Vec3], uvs: &[Vec2], indices: &[u32], scale: DVec2) -> f64 {
+    let mut texel = f64::INFINITY;
+    for t in indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| positions[t[k] as usize].as_dvec3());
+        let q = [0, 1, 2].map(|k| uvs[t[k] as usize].as_dvec2() * scale);
+        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+        let (d1, d2) = (q[1] - q[0], q[2] - q[0]);
+        let det = d1.perp_dot(d2);
+        let area = e1.cross(e2).length();
+        let extent = e1.length().max(e2.length());
+        if det.abs() < 1e-12 || area <= 1e-9 * extent * extent {
+            continue;
+        }
+        // J = [e1 e2] [d1 d2]⁻¹: the world step of one texel along tile x and y.
+        let jx = (e1 * d2.y - e2 * d1.y) / det;
+        let jy = (e2 * d1.x - e1 * d2.x) / det;
+        let (a, b, c) = (jx.dot(jx), jx.dot(jy), jy.dot(jy));
+        // The smaller eigenvalue of [[a, b], [b, c]].
+        let half = 0.5 * (a + c);
+        let low = half - (0.25 * (a - c) * (a - c) + b * b).sqrt();
+        texel = texel.min(low.max(0.0).sqrt());
+    }
+    texel
+}
+
 /// The largest eigenvalue of the symmetric `a` (the trigonometric closed form for 3 × 3).
 fn largest_eigenvalue(a: glam::DMat3) -> f64 {
     let m = |r: usize, c: usize| a.col(c)[r];
@@ -136,7 +143,7 @@ mod tests {
     #[test]
     fn the_smallest_texel_is_the_jacobians_smaller_singular_value() {
         let m = Mesh::patch_plane(2.0, 8, 4.0).unwrap();
-        let f = MeshFootprint::new(&m.positions, &m.uvs, &m.indices, [4.0, 4.0], [32, 32]).unwrap();
+        let f = MeshFootprint::new(&m.positions, &m.indices, &[(&m.uvs, [128.0, 128.0])]).unwrap();
         // 4 units across, 4 tiles of 32 texels.
         assert!((f.texel - 4.0 / 128.0).abs() < 1e-6, "{}", f.texel);
         let stretched: Vec<Vec3> = m
@@ -144,7 +151,7 @@ mod tests {
             .iter()
             .map(|p| *p * Vec3::new(3.0, 1.0, 1.0))
             .collect();
-        let g = MeshFootprint::new(&stretched, &m.uvs, &m.indices, [4.0, 4.0], [32, 32]).unwrap();
+        let g = MeshFootprint::new(&stretched, &m.indices, &[(&m.uvs, [128.0, 128.0])]).unwrap();
         assert!((g.texel - f.texel).abs() < 1e-6, "{} {}", g.texel, f.texel);
         // One triangle, its UVs sheared: brute force over 3600 directions.
         let p = [
@@ -153,7 +160,7 @@ mod tests {
             Vec3::new(0.3, 0.8, -0.2),
         ];
         let uv = [Vec2::ZERO, Vec2::new(0.5, 0.1), Vec2::new(0.2, 0.7)];
-        let h = MeshFootprint::new(&p, &uv, &[0, 1, 2], [1.0, 1.0], [1, 1]).unwrap();
+        let h = MeshFootprint::new(&p, &[0, 1, 2], &[(&uv, [1.0, 1.0])]).unwrap();
         let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
         let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
         let brute = (0..3600)
@@ -180,7 +187,7 @@ mod tests {
     #[test]
     fn the_bound_is_the_pixels_width_over_the_texel() {
         let m = Mesh::patch_plane(2.0, 8, 4.0).unwrap();
-        let f = MeshFootprint::new(&m.positions, &m.uvs, &m.indices, [4.0, 4.0], [32, 32]).unwrap();
+        let f = MeshFootprint::new(&m.positions, &m.indices, &[(&m.uvs, [128.0, 128.0])]).unwrap();
         let pixels = Vec2::splat(64.0);
         // 64 pixels over `span` world units: span / 64 / texel texels a pixel.
         for k in [0.5f32, 2.0] {

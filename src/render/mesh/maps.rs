@@ -19,7 +19,7 @@ use std::borrow::Cow;
 use ash::vk;
 
 use crate::error::Result;
-use crate::gpu::barrier::{self, Access};
+use crate::gpu::barrier::Access;
 use crate::gpu::memory::{Buffer, Image};
 use crate::gpu::Context;
 
@@ -40,10 +40,13 @@ pub(super) struct MapImages {
 }
 
 impl MapImages {
+    /// With `mips`, each map larger than a texel gets its whole mip chain, blitted at upload
+    /// (plain means; the colour map's in linear light, as sRGB blits filter).
     pub(super) fn new(
         ctx: &Context,
         maps: &SurfaceMaps<'_>,
         fur_mask: Option<&[f32]>,
+        mips: bool,
     ) -> Result<MapImages> {
         let mut out = MapImages {
             images: vec![],
@@ -77,15 +80,32 @@ impl MapImages {
                 ),
                 ("furprt mesh colour map", vk::Format::R8G8B8A8_SRGB, colour),
             ] {
-                let (staging, image) = super::super::resources::staged_array(
-                    ctx,
-                    name,
-                    ([w, h, 1], 1),
-                    format,
+                let levels = if mips && w * h > 1 {
+                    ctx.check_mip_format("MeshRendererDesc::maps (a filtered map)", format)?;
+                    crate::gpu::memory::full_levels(w, h)
+                } else {
+                    1
+                };
+                let staging = ctx.create_upload(
+                    &format!("{name} staging"),
+                    vk::BufferUsageFlags::TRANSFER_SRC,
                     &texels,
                 )?;
                 out.staging.push(staging);
-                out.images.push(image);
+                out.images
+                    .push(ctx.create_image(&crate::gpu::memory::ImageDesc {
+                        name,
+                        width: w,
+                        height: h,
+                        layers: 1,
+                        levels,
+                        format,
+                        usage: vk::ImageUsageFlags::SAMPLED
+                            | vk::ImageUsageFlags::TRANSFER_DST
+                            | vk::ImageUsageFlags::TRANSFER_SRC,
+                        aspect: vk::ImageAspectFlags::COLOR,
+                        samples: vk::SampleCountFlags::TYPE_1,
+                    })?);
             }
             out.mask = Some(ctx.create_upload(
                 "furprt mesh fur mask",
@@ -108,7 +128,8 @@ impl MapImages {
         self.images.iter().map(|i| i.view).collect()
     }
 
-    /// Records the copies from staging and the barriers to shader reads.
+    /// Records the copies from staging (level 0), the mip chains and the barriers to shader
+    /// reads.
     ///
     /// # Safety
     /// * `cmd` is recording, outside a rendering; the images and buffers outlive it.
@@ -117,13 +138,9 @@ impl MapImages {
         unsafe {
             for (s, i) in self.staging.iter().zip(&self.images) {
                 crate::gpu::memory::record_buffer_to_image(d, cmd, s, i);
+                let written = (Access::TransferWrite, Access::Nothing);
+                crate::gpu::memory::record_mip_chain(d, cmd, i, written, Access::AnyShaderSampled);
             }
-            let to_read: Vec<_> = self
-                .images
-                .iter()
-                .map(|i| barrier::image(i.raw, Access::TransferWrite, Access::AnyShaderSampled))
-                .collect();
-            barrier::record(d, cmd, &[], &to_read);
         }
     }
 

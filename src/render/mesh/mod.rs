@@ -276,7 +276,7 @@ impl MeshRenderer {
             (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
             (T::STORAGE_BUFFER, S::VERTEX),
         ];
-        self.maps = Some(MapImages::new(ctx, &desc.maps, desc.fur_mask)?);
+        self.maps = Some(MapImages::new(ctx, &desc.maps, desc.fur_mask, mips)?);
         self.tint = Some(resources::VoxelArray::tint(
             ctx,
             desc.tint,
