@@ -279,25 +279,24 @@ fn frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot> {
     out
 }
 
-/// Top-down frames of the patch against the supersampled compositing: `prefiltered` within
-/// 1.5 % bias and 3 % mean abs. difference at every scale; `none` shows the noise and `mip`
-/// the overstated cover (so the test can fail); magnified, every filter is the reference.
-#[test]
-fn prefiltered_frames_are_the_footprints_mean_at_every_scale() {
+/// The scene seen straight down at each of `scales` texels per pixel.
+fn top_down(scales: &[f64]) -> Vec<Scene> {
     let (base, truth, _) = setup();
-    let scales = [0.5, 2.0, 4.0, 8.0];
-    let scenes: Vec<Scene> = scales
+    scales
         .iter()
         .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
-        .collect();
-    let modes = [Mode::Texture, Mode::Fragment];
-    let results = frames(&Filter::ALL, &modes, &scenes);
-    println!("texels per pixel | filter | mode | mean bias | mean abs. difference (of the reference's mean)");
+        .collect()
+}
+
+/// Prints each top-down frame's row (`label` before its scale) and names each that misses:
+/// magnified, every filter within 1.5 % bias and 3 % difference (f16 noise); minified,
+/// `prefiltered` within them, `none` noisy and `mip` too bright at 4 texels per pixel and more.
+fn scale_failures(label: &str, scales: &[f64], results: &[Shot]) -> Vec<String> {
     let mut failed = vec![];
-    for (k, (want, got)) in scales.iter().zip(&results) {
+    for (k, (want, got)) in scales.iter().zip(results) {
         for (filter, mode, frame) in got {
             let (bias, abs) = compare(frame, want);
-            row(&format!("{k}"), *filter, *mode, (bias, abs));
+            row(&format!("{label}{k}"), *filter, *mode, (bias, abs));
             let ok = match filter {
                 // Magnified: the geometry and the compositing are the GPU's; f16 noise only.
                 _ if *k < 1.0 => bias.abs() < 0.015 && abs < 0.03,
@@ -310,11 +309,25 @@ fn prefiltered_frames_are_the_footprints_mean_at_every_scale() {
             };
             if !ok {
                 failed.push(format!(
-                    "{k} texels per pixel, {filter:?}, {mode:?}: bias {bias:+.4}, abs {abs:.4}"
+                    "{label}{k} texels per pixel, {filter:?}, {mode:?}: bias {bias:+.4}, abs {abs:.4}"
                 ));
             }
         }
     }
+    failed
+}
+
+/// Top-down frames of the patch against the supersampled compositing: `prefiltered` within
+/// 1.5 % bias and 3 % mean abs. difference at every scale; `none` shows the noise and `mip`
+/// the overstated cover (so the test can fail); magnified, every filter is the reference.
+#[test]
+fn prefiltered_frames_are_the_footprints_mean_at_every_scale() {
+    let scales = [0.5, 2.0, 4.0, 8.0];
+    let scenes = top_down(&scales);
+    let modes = [Mode::Texture, Mode::Fragment];
+    let results = frames(&Filter::ALL, &modes, &scenes);
+    println!("texels per pixel | filter | mode | mean bias | mean abs. difference (of the reference's mean)");
+    let failed = scale_failures("", &scales, &results);
     assert!(failed.is_empty(), "{failed:#?}");
 }
 
@@ -360,6 +373,48 @@ fn at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() 
     }
 }
 
+/// The oblique cases, (angle, texels per pixel) at 30°, 60° and 80° and 2 and 4 texels per
+/// pixel, and their scenes.
+fn oblique_scenes() -> (Vec<(f64, f64)>, Vec<Scene>) {
+    let (base, truth, _) = setup();
+    let cases: Vec<(f64, f64)> = [30.0, 60.0, 80.0]
+        .iter()
+        .flat_map(|&a| [(a, 2.0), (a, 4.0)])
+        .collect();
+    let scenes = cases
+        .iter()
+        .map(|&(a, k)| camera(base.clone(), &truth.vol, k, [a, 0.0]))
+        .collect();
+    (cases, scenes)
+}
+
+/// Prints each oblique frame's row (`label` before its angle) and asserts that the prefiltered
+/// frame is as close to the truth as the unfiltered one or closer, its bias within 1.5 %.
+fn check_oblique(label: &str, cases: &[(f64, f64)], modes: &[Mode], results: &[Shot]) {
+    for ((angle, k), (want, got)) in cases.iter().zip(results) {
+        let mut by = std::collections::HashMap::new();
+        for (filter, mode, frame) in got {
+            let (bias, abs) = compare(frame, want);
+            row(
+                &format!("{label}{angle}° | {k}"),
+                *filter,
+                *mode,
+                (bias, abs),
+            );
+            by.insert((*filter, *mode), (bias, abs));
+        }
+        for mode in modes {
+            let (pre, none) = (
+                by[&(Filter::Prefiltered, *mode)],
+                by[&(Filter::None, *mode)],
+            );
+            let at =
+                format!("{label}{angle}° at {k}, {mode:?}: prefiltered {pre:?}, none {none:?}");
+            assert!(pre.1 <= none.1 && pre.0.abs() < 0.015, "{at}");
+        }
+    }
+}
+
 /// At 30°, 60° and 80° from the normal each shell's footprint slides by its height times
 /// tan θ, so the prefiltered column is no longer exact: the residual, measured at 2 and 4
 /// texels per pixel across the image (the footprint stretches by 1 / cos θ along the tilt).
@@ -368,31 +423,11 @@ fn at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() 
 /// the unfiltered one or closer, and its bias within 1.5 %.
 #[test]
 fn oblique_views_keep_the_prefiltered_shells_closest() {
-    let (base, truth, _) = setup();
-    let cases: Vec<(f64, f64)> = [30.0, 60.0, 80.0]
-        .iter()
-        .flat_map(|&a| [(a, 2.0), (a, 4.0)])
-        .collect();
-    let scenes: Vec<Scene> = cases
-        .iter()
-        .map(|&(a, k)| camera(base.clone(), &truth.vol, k, [a, 0.0]))
-        .collect();
+    let (cases, scenes) = oblique_scenes();
     let modes = [Mode::Texture, Mode::Fragment];
     let results = frames(&Filter::ALL, &modes, &scenes);
     println!("angle | texels per pixel | filter | mode | mean bias | mean abs. difference");
-    for ((angle, k), (want, got)) in cases.iter().zip(&results) {
-        let mut by = std::collections::HashMap::new();
-        for (filter, mode, frame) in got {
-            let (bias, abs) = compare(frame, want);
-            row(&format!("{angle}° | {k}"), *filter, *mode, (bias, abs));
-            by.insert((*filter, *mode), (bias, abs));
-        }
-        for mode in modes {
-            let (pre, none) = (by[&(Filter::Prefiltered, mode)], by[&(Filter::None, mode)]);
-            let at = format!("{angle}° at {k}, {mode:?}: prefiltered {pre:?}, none {none:?}");
-            assert!(pre.1 <= none.1 && pre.0.abs() < 0.015, "{at}");
-        }
-    }
+    check_oblique("", &cases, &modes, &results);
 }
 
 /// An orbit of 16 frames at 4 texels per pixel, 20° off the normal: the mean change of a
@@ -656,34 +691,12 @@ fn mesh_frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot
 /// the noise and `mip` the overstated cover.
 #[test]
 fn on_a_plane_mesh_prefiltered_frames_are_the_footprints_mean_at_every_scale() {
-    let (base, truth, _) = setup();
     let scales = [0.5, 2.0, 4.0, 8.0];
-    let scenes: Vec<Scene> = scales
-        .iter()
-        .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
-        .collect();
+    let scenes = top_down(&scales);
     let modes = [Mode::Texture, Mode::Fragment];
     let results = mesh_frames(&Filter::ALL, &modes, &scenes);
     println!("mesh: texels per pixel | filter | mode | mean bias | mean abs. difference");
-    let mut failed = vec![];
-    for (k, (want, got)) in scales.iter().zip(&results) {
-        for (filter, mode, frame) in got {
-            let (bias, abs) = compare(frame, want);
-            row(&format!("mesh {k}"), *filter, *mode, (bias, abs));
-            let ok = match filter {
-                _ if *k < 1.0 => bias.abs() < 0.015 && abs < 0.03,
-                Filter::Prefiltered => bias.abs() < 0.015 && abs < 0.03,
-                Filter::None if *k >= 4.0 => abs > 0.08,
-                Filter::Mip if *k >= 4.0 => bias > 0.05,
-                _ => true,
-            };
-            if !ok {
-                failed.push(format!(
-                    "mesh, {k} texels per pixel, {filter:?}, {mode:?}: bias {bias:+.4}, abs {abs:.4}"
-                ));
-            }
-        }
-    }
+    let failed = scale_failures("mesh ", &scales, &results);
     assert!(failed.is_empty(), "{failed:#?}");
 }
 
@@ -693,31 +706,11 @@ fn on_a_plane_mesh_prefiltered_frames_are_the_footprints_mean_at_every_scale() {
 /// within 1.5 %, as the patch's does.
 #[test]
 fn on_a_plane_mesh_oblique_views_keep_the_prefiltered_shells_closest() {
-    let (base, truth, _) = setup();
-    let cases: Vec<(f64, f64)> = [30.0, 60.0, 80.0]
-        .iter()
-        .flat_map(|&a| [(a, 2.0), (a, 4.0)])
-        .collect();
-    let scenes: Vec<Scene> = cases
-        .iter()
-        .map(|&(a, k)| camera(base.clone(), &truth.vol, k, [a, 0.0]))
-        .collect();
+    let (cases, scenes) = oblique_scenes();
     let modes = [Mode::Texture, Mode::Fragment];
     let results = mesh_frames(&Filter::ALL, &modes, &scenes);
     println!("mesh: angle | texels per pixel | filter | mode | mean bias | mean abs. difference");
-    for ((angle, k), (want, got)) in cases.iter().zip(&results) {
-        let mut by = std::collections::HashMap::new();
-        for (filter, mode, frame) in got {
-            let (bias, abs) = compare(frame, want);
-            row(&format!("mesh {angle}° | {k}"), *filter, *mode, (bias, abs));
-            by.insert((*filter, *mode), (bias, abs));
-        }
-        for mode in modes {
-            let (pre, none) = (by[&(Filter::Prefiltered, mode)], by[&(Filter::None, mode)]);
-            let at = format!("{angle}° at {k}, {mode:?}: prefiltered {pre:?}, none {none:?}");
-            assert!(pre.1 <= none.1 && pre.0.abs() < 0.015, "{at}");
-        }
-    }
+    check_oblique("mesh ", &cases, &modes, &results);
 }
 
 /// On the plane mesh at a texel per pixel and below, the prefiltered frame is the unfiltered
@@ -726,12 +719,8 @@ fn on_a_plane_mesh_oblique_views_keep_the_prefiltered_shells_closest() {
 /// 1 the prefiltered shells draw, within the golden tolerance of it.
 #[test]
 fn on_a_plane_mesh_at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one() {
-    let (base, truth, _) = setup();
     let scales = [0.5, 0.9, 1.0];
-    let scenes: Vec<Scene> = scales
-        .iter()
-        .map(|&k| camera(base.clone(), &truth.vol, k, [0.0, 0.0]))
-        .collect();
+    let scenes = top_down(&scales);
     let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
     let results = mesh_frames(&[Filter::None, Filter::Prefiltered], &modes, &scenes);
     for (k, (_, got)) in scales.iter().zip(&results) {

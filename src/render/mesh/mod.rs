@@ -50,10 +50,12 @@
 //! * [`MeshRenderer::record_upload`] once, as [`super::ShellRenderer::record_upload`]; the
 //!   transfer array must be `SHADER_READ_ONLY_OPTIMAL` with its writes visible to compute and
 //!   fragment shaders (`GpuBake::record_finish(…, Access::ShaderSampled)`).
-//! * [`MeshRenderer::record_prepare`] per frame, outside any render pass: it writes the frame
-//!   slot's uniforms and descriptors from the host first (so the slot must not be in use by a
-//!   frame in flight), then records the rotation pass and a barrier making its output visible
-//!   to vertex shaders.
+//! * [`MeshRenderer::record_prepare`] per frame, outside any render pass, with the extent
+//!   `record_draw` will draw into: it chooses the frame's shells (the unfiltered ones where
+//!   [`MeshRendererDesc::footprint`] bounds every pixel to a texel, `level_zero.rs`), writes
+//!   the frame slot's uniforms and descriptors from the host first (so the slot must not be in
+//!   use by a frame in flight), then records the rotation pass and a barrier making its output
+//!   visible to vertex shaders (texture mode: the atlas's relight and, filtered, its mips).
 //! * [`MeshRenderer::record_draw`] inside the host's dynamic rendering (one colour and one
 //!   depth attachment of the formats given at creation). It sets viewport and scissor, binds
 //!   its pipelines, descriptor set, vertex and index buffers and leaves them bound; it
@@ -61,6 +63,7 @@
 
 mod abi;
 mod atlas;
+mod create;
 mod desc;
 pub mod fins;
 mod lit;
@@ -72,14 +75,13 @@ mod upload;
 
 use ash::vk;
 use glam::Mat3;
-use gpu_allocator::MemoryLocation;
 
-use self::abi::{MeshPush, MeshUniform, MESH_UNIFORM_BYTES};
+use self::abi::{MeshPush, MeshUniform};
+use self::desc::Built;
 pub use self::desc::{
     lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream,
     VertexLayout, MAX_ATLAS_SIDE, MAX_MESH_BANDS,
 };
-use self::desc::{Built, Checked};
 use self::fins::FinRecords;
 mod extrude;
 mod footprint;
@@ -87,10 +89,9 @@ mod level_zero;
 mod skinning;
 pub use self::footprint::MeshFootprint;
 use self::level_zero::LevelZero;
-use self::lit::{LitAtlas, LitInputs};
+use self::lit::LitAtlas;
 use self::maps::MapImages;
 pub use self::maps::SurfaceMaps;
-use self::pipelines::{Family, Pipelines};
 pub use self::skinning::{GpuSkin, SkinDesc, SkinTargets};
 pub use self::upload::MeshUpload;
 use super::lod;
@@ -101,10 +102,9 @@ use crate::error::{Error, Result};
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::{whole_buffer, write};
 use crate::gpu::graphics::set_viewport;
-use crate::gpu::memory::{Buffer, BufferDesc, Image};
-use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
-use crate::gpu::{shaders, Context};
-use crate::transfer::layers_per_shell;
+use crate::gpu::memory::{Buffer, Image};
+use crate::gpu::pipeline::ComputePipeline;
+use crate::gpu::Context;
 
 pub struct MeshRenderer {
     density: Option<Image>,
@@ -221,277 +221,6 @@ impl MeshRenderer {
                 Err(e)
             }
         }
-    }
-
-    fn create(
-        &mut self,
-        ctx: &Context,
-        desc: &MeshRendererDesc<'_>,
-        checked: &Checked,
-    ) -> Result<()> {
-        let vol = desc.volume;
-        let mips = desc.filter.mips();
-        let prefilter = desc.filter == crate::scene::Filter::Prefiltered;
-        let (staging, density) =
-            resources::density_array(ctx, vol, desc.lod_levels, mips, "furprt mesh density array")?;
-        self.staging = Some(staging);
-        self.density = Some(density);
-        if prefilter {
-            self.pre = Some(resources::PrefilterArrays::new(ctx, vol, desc.lod_levels)?);
-        }
-        let fragment = self.modes[Mode::index(Mode::Fragment)];
-        self.local_light = Some(ctx.create_buffer(&BufferDesc {
-            name: "furprt mesh rotated light",
-            size: checked.light_bytes,
-            usage: vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            location: MemoryLocation::GpuOnly,
-        })?);
-        let name = "furprt mesh frame uniforms";
-        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
-        resources::frame_buffers(ctx, (name, MESH_UNIFORM_BYTES), uniform, &mut self.frames)?;
-        // Kept in `self` at once, so `destroy` frees it. The trilinear sampler over one-level
-        // arrays, read at an explicit level 0 (`mesh_shade.glsl`): the same texels as a
-        // one-level sampler, which costs more on llvmpipe (docs/filtering.md, "Cost").
-        self.sampler = ctx.create_mip_sampler(
-            "furprt mesh tile sampler (trilinear, repeat)",
-            vk::SamplerAddressMode::REPEAT,
-        )?;
-
-        use vk::DescriptorType as T;
-        use vk::ShaderStageFlags as S;
-        let vf = S::VERTEX | S::FRAGMENT;
-        let mut bindings = vec![
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            (T::UNIFORM_BUFFER, vf),
-            (T::STORAGE_BUFFER, S::VERTEX),
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            // The maps: length (the vertex shaders scale the height by it), density, colour.
-            (T::COMBINED_IMAGE_SAMPLER, vf),
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            // The per-hair tint, the hair tangents, and the host's tangent stream (per frame;
-            // the vertex shaders read it with a highlight).
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            (T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT),
-            (T::STORAGE_BUFFER, S::VERTEX),
-        ];
-        self.maps = Some(MapImages::new(ctx, &desc.maps, desc.fur_mask, mips)?);
-        self.tint = Some(resources::VoxelArray::tint(
-            ctx,
-            desc.tint,
-            mips,
-            "furprt mesh tint array",
-        )?);
-        self.tangents = Some(resources::VoxelArray::tangents(
-            ctx,
-            desc.tangents,
-            mips,
-            "furprt mesh tangent array",
-        )?);
-        // The extrusion normal's weld table, the host's normal stream (per frame), the mask;
-        // the prefiltered shells' pairs (the density where there are none).
-        bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 3]);
-        bindings.push((T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT));
-        self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
-        if let Some(g) = desc.fins {
-            self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
-            // The edge records, then the host's position, UV and atlas UV streams (per frame).
-            bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 4]);
-        }
-        self.set_layout = ctx.create_set_layout("furprt mesh shells set layout", &bindings)?;
-        self.layout = ctx.create_pipeline_layout(
-            "furprt mesh shells layout",
-            &[self.set_layout],
-            std::mem::size_of::<MeshPush>() as u32,
-            vf,
-        )?;
-        let tint = self.tint.as_ref().is_some_and(|t| t.on);
-        let specular = self.tangents.as_ref().is_some_and(|t| t.on);
-        let texture = self.modes[Mode::index(Mode::Texture)];
-        // The lit atlas on a chart apart from UV0 (`crate::mesh::chart`): the fragments then
-        // read the density at the tile's own resolution, not the atlas's.
-        let atlas_apart = texture && desc.chart.is_some_and(|c| c.atlas_uvs != c.uvs);
-        let p = Pipelines {
-            ctx,
-            desc,
-            layout: self.layout,
-            tint,
-            specular,
-            masked: desc.fur_mask.is_some(),
-            atlas_apart,
-            prefilter,
-            mips,
-        };
-        let layers = layers_per_shell(self.bands * self.bands);
-        let shells = p.family(Family::Shells, layers, self.bands)?;
-        self.skin_pipeline = p.skin(shells.floor)?;
-        p.per_mode(&shells, &self.modes, &mut self.shell_pipelines)?;
-        if texture && self.lod_levels > 0 {
-            self.texture_lod_pipeline = p.texture_lod(&shells)?;
-        }
-        let fins = match self.fins {
-            Some(_) => Some(p.family(Family::Fins, layers, self.bands)?),
-            None => None,
-        };
-        if let Some(f) = &fins {
-            p.per_mode(f, &self.modes, &mut self.fin_pipelines)?;
-        }
-        if mips {
-            // The level-zero frames' unfiltered shells (`level_zero.rs`).
-            let z = self.zero.insert(LevelZero::empty());
-            let images = [
-                self.density.as_ref(),
-                self.tint.as_ref().and_then(|t| t.image()),
-                self.tangents.as_ref().and_then(|t| t.image()),
-            ];
-            z.make_views(ctx, images)?;
-            let p = Pipelines {
-                prefilter: false,
-                mips: false,
-                ..p
-            };
-            p.per_mode(&shells, &self.modes, &mut z.shell_pipelines)?;
-            if texture && self.lod_levels > 0 {
-                z.texture_lod_pipeline = p.texture_lod(&shells)?;
-            }
-            if let Some(f) = &fins {
-                p.per_mode(f, &self.modes, &mut z.fin_pipelines)?;
-            }
-        }
-        if fragment || texture {
-            self.rotate = Some(ctx.create_compute_pipeline(&ComputePipelineDesc {
-                name: "furprt mesh light rotation",
-                spirv: shaders::MESH_ROTATE,
-                bindings: &[
-                    T::STORAGE_BUFFER,
-                    T::STORAGE_BUFFER,
-                    T::UNIFORM_BUFFER,
-                    T::STORAGE_BUFFER,
-                ],
-                push_constant_bytes: 0,
-                specialization: &[self.bands as u32],
-            })?);
-        }
-        let n = FRAMES_IN_FLIGHT as u32;
-        // The shells' sets (twice with mips: the level-zero frames'), the rotation's.
-        self.pool = ctx.create_descriptor_pool(
-            "furprt mesh descriptors",
-            3 * n,
-            &[
-                (T::COMBINED_IMAGE_SAMPLER, 18 * n),
-                (T::UNIFORM_BUFFER, 3 * n),
-                (T::STORAGE_BUFFER, 21 * n),
-            ],
-        )?;
-        let shell_sets = if self.zero.is_some() { 2 * n } else { n };
-        let layouts: Vec<_> = (0..shell_sets)
-            .map(|_| self.set_layout)
-            .chain(
-                self.rotate
-                    .iter()
-                    .flat_map(|p| (0..n).map(|_| p.set_layout)),
-            )
-            .collect();
-        let mut sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
-        self.rotate_sets = sets.split_off(shell_sets as usize);
-        if let Some(z) = &mut self.zero {
-            z.sets = sets.split_off(FRAMES_IN_FLIGHT);
-        }
-        self.sets = sets;
-        if mips && fragment {
-            let per = layers_per_shell(self.bands * self.bands) as u32;
-            let f = super::filtered_transfer::FilteredTransfer::new(
-                ctx,
-                &super::filtered_transfer::FilteredTransferDesc {
-                    field: "MeshRendererDesc::transfer_view (the filtered copy's format)",
-                    dims: [vol.width as u32, vol.height as u32, self.shells],
-                    layers: self.shells * per,
-                    per,
-                    table: None,
-                    levels: crate::gpu::memory::full_levels(vol.width as u32, vol.height as u32),
-                    sampler: self.sampler,
-                    transfer_view: desc.transfer_view,
-                    transfer_format: desc.transfer_format,
-                    pairs0: self.pre.as_ref().map(|p| p.level0.0.view),
-                },
-            )?;
-            self.filtered = Some(f);
-        }
-        let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
-            return Ok(());
-        };
-        let (density, light, sampler) = (density.view, light.raw, self.sampler);
-        let tile = |view| {
-            vk::DescriptorImageInfo::default()
-                .sampler(sampler)
-                .image_view(view)
-                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-        };
-        if let (true, Some(chart)) = (texture, desc.chart) {
-            let frames: Vec<_> = self
-                .frames
-                .iter()
-                .map(|f| (f.raw, MESH_UNIFORM_BYTES))
-                .collect();
-            let size = checked.atlas_size;
-            let map = lit::map(chart, size)?;
-            let inputs = LitInputs {
-                density: tile(density),
-                transfer: tile(desc.transfer_view),
-                frames: &frames,
-                local_light: light,
-                // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
-                // a tile texel centre.
-                aligned: !atlas_apart
-                    && [vol.width, vol.height]
-                        .iter()
-                        .zip(self.uv_repeat)
-                        .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
-                specular,
-                filter: desc.filter,
-                pairs: self.pre.as_ref().map(|p| tile(p.level0.0.view)),
-            };
-            let (shells, bands) = (self.shells, self.bands);
-            // The level-zero frames' plain atlas, relit from level 0 of the density.
-            let plain = self.zero.as_ref().map(|z| LitInputs {
-                density: tile(z.view(0, density)),
-                filter: crate::scene::Filter::None,
-                pairs: None,
-                ..inputs
-            });
-            self.atlas = Some(LitAtlas::new(ctx, &map, size, shells, bands, &inputs)?);
-            if let (Some(plain), Some(z)) = (plain, &mut self.zero) {
-                z.atlas = Some(LitAtlas::new(ctx, &map, size, shells, bands, &plain)?);
-            }
-        }
-        // Fragment mode's shells read the filtered copy where there is one; the level-zero
-        // frames read the bake's, and level 0 alone of every array.
-        let own = |a: &Option<resources::VoxelArray>| {
-            a.as_ref().map_or(vk::ImageView::null(), |t| t.view())
-        };
-        let images = sets::SetImages {
-            density,
-            transfer: self
-                .filtered
-                .as_ref()
-                .map_or(desc.transfer_view, |f| f.image.view),
-            lit: self.atlas.as_ref().and_then(|a| a.sampled()),
-            tint: own(&self.tint),
-            tangents: own(&self.tangents),
-        };
-        self.write_sets(ctx, &images, &self.sets, true);
-        if let Some(z) = &self.zero {
-            let zero = sets::SetImages {
-                density: z.view(0, density),
-                transfer: desc.transfer_view,
-                lit: z.atlas.as_ref().and_then(|a| a.sampled()),
-                tint: z.view(1, images.tint),
-                tangents: z.view(2, images.tangents),
-            };
-            self.write_sets(ctx, &zero, &z.sets, false);
-        }
-        Ok(())
     }
 
     /// Refuses a frame this renderer cannot record (see [`MeshFrameDesc::check`]).
