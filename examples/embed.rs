@@ -68,6 +68,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             shell_bands: None,
             // Footprint-true filtering at any distance (docs/filtering.md).
             filter: furprt::render::Filter::Prefiltered,
+            filter_every_frame: false,
             transfer_format: image.format,
         },
     )?;

@@ -428,6 +428,7 @@ fn an_unsupported_target_is_refused_before_anything_is_allocated() {
                 fin_slices: None,
                 shell_bands: None,
                 filter: furprt::render::Filter::Prefiltered,
+                filter_every_frame: false,
                 transfer_format: vk::Format::R32G32B32A32_SFLOAT,
             };
             let refused = furprt::render::ShellRenderer::new(ctx, &desc);

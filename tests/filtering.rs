@@ -610,6 +610,17 @@ fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
 /// renderer under every filter of `filters` in `modes`, with its reference: per scene, the
 /// reference and per (filter, mode) the frame.
 fn mesh_frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot> {
+    mesh_frames_with(filters, modes, scenes, false)
+}
+
+/// [`mesh_frames`], with `every` every frame drawn by the filter's shells
+/// (`OffscreenOptions::filter_every_frame`).
+fn mesh_frames_with(
+    filters: &[Filter],
+    modes: &[Mode],
+    scenes: &[Scene],
+    every: bool,
+) -> Vec<Shot> {
     use furprt::mesh::Mesh;
     use furprt::render::{MeshFrameDesc, MeshSurface};
     let (_, truth, t) = setup();
@@ -634,6 +645,7 @@ fn mesh_frames(filters: &[Filter], modes: &[Mode], scenes: &[Scene]) -> Vec<Shot
                 });
                 let options = OffscreenOptions {
                     filter,
+                    filter_every_frame: every,
                     ..Default::default()
                 };
                 let size = [SIZE, SIZE];
@@ -723,6 +735,15 @@ fn on_a_plane_mesh_at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_u
     let scenes = top_down(&scales);
     let modes = [Mode::Texture, Mode::Fragment, Mode::Floor];
     let results = mesh_frames(&[Filter::None, Filter::Prefiltered], &modes, &scenes);
+    // Asked to, the renderer draws even the magnified frame with its prefiltered shells.
+    let forced = mesh_frames_with(&[Filter::Prefiltered], &modes, &scenes[..1], true);
+    for (_, _, f) in &forced[0].1 {
+        assert_eq!(
+            f[f.len() - 1],
+            1.0,
+            "filter_every_frame drew a level-zero frame"
+        );
+    }
     for (k, (_, got)) in scales.iter().zip(&results) {
         for mode in modes {
             let of = |f: Filter| &got.iter().find(|g| g.0 == f && g.1 == mode).unwrap().2;
@@ -746,4 +767,49 @@ fn on_a_plane_mesh_at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_u
             );
         }
     }
+}
+
+/// At 0.5 texels per pixel the patch's renderer draws its level-zero pipelines; asked to
+/// (`OffscreenOptions::filter_every_frame`), it draws the prefiltered ones, whose frame is the
+/// unfiltered one within the golden tolerance, in every mode.
+#[test]
+fn asked_to_the_patch_draws_a_magnified_frame_with_its_prefiltered_shells() {
+    let (_, truth, t) = setup();
+    let s = &top_down(&[0.5])[0];
+    let sv = SceneView::from_scene(s);
+    with_gpu(|ctx| {
+        for mode in Mode::ALL {
+            let mut got = vec![];
+            for every in [false, true] {
+                let options = OffscreenOptions {
+                    filter_every_frame: every,
+                    ..Default::default()
+                };
+                let size = [SIZE, SIZE];
+                let mut off = Offscreen::new_surface(
+                    ctx,
+                    &truth.vol,
+                    &t,
+                    Storage::F32,
+                    size,
+                    &[mode],
+                    Surface::Patch,
+                    options,
+                )
+                .unwrap();
+                let f = sv.frame(&[1.0], mode, SIZE, SIZE);
+                let frame = off.render(ctx, &f, true).unwrap().1.unwrap();
+                let zero = off.surface().and_then(|s| s.patch()).unwrap().level_zero(0);
+                assert_eq!(zero, !every, "{mode:?}, filter_every_frame {every}");
+                got.push(frame.rgba);
+                off.destroy(ctx).unwrap();
+            }
+            let (mean, over) = byte_difference(&got[0], &got[1]);
+            println!("{mode:?}: level zero against prefiltered at 0.5 texels per pixel: mean {mean:.3} of 255");
+            assert!(
+                common::golden::within_tolerance(mean, over),
+                "{mode:?}: {mean} {over}"
+            );
+        }
+    });
 }

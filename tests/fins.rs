@@ -55,6 +55,19 @@ fn shoot(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh) -> Frame {
 
 /// [`shoot`] at level of detail `lod`.
 fn shoot_at(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh, lod: u32) -> Frame {
+    shoot_with(camera, mode, fins, mesh, lod, false)
+}
+
+/// [`shoot_at`], with `filtered` the prefiltered shells even where the frame's pixels cover
+/// less than a texel (`OffscreenOptions::filter_every_frame`).
+fn shoot_with(
+    camera: &Camera,
+    mode: Mode,
+    fins: Option<f32>,
+    mesh: &Mesh,
+    lod: u32,
+    filtered: bool,
+) -> Frame {
     let (vol, t) = volume();
     let surface = Surface::Mesh(MeshSurface {
         mesh,
@@ -73,6 +86,7 @@ fn shoot_at(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh, lod: u3
     };
     let options = furprt::render::OffscreenOptions {
         lod_levels: lod,
+        filter_every_frame: filtered,
         ..Default::default()
     };
     common::shoot_mesh_with(&vol, &t, surface, SIZE, &shot, options)
@@ -81,11 +95,20 @@ fn shoot_at(camera: &Camera, mode: Mode, fins: Option<f32>, mesh: &Mesh, lod: u3
 /// Seen edge-on, every pixel row at height z shows three fins (the near and far edges, the
 /// diagonal) at opacity 1 (to 7e-6), each the voxels of shell s = floor(z / FUR · S): colour
 /// L_s / 4π (floor: 1) and alpha α_s, so the pixel is c (1 − (1 − α)³), to f16 (three blends
-/// and the stored density). Fragment mode, the lit atlas and the floor alike.
+/// and the stored density). Fragment mode, the lit atlas and the floor alike, drawn by the
+/// level-zero shells (this view's pixels cover less than a texel) and by the prefiltered ones.
 #[test]
 fn a_fin_draws_the_light_and_density_of_the_voxels_it_shows() {
     let plane = Mesh::plane(4.0, 1).unwrap();
     for mode in Mode::ALL {
+        let f = shoot_with(&edge_on(), mode, Some(0.3), &plane, 0, true);
+        let (rows, worst) = edge_on_rows(&f, mode, 3, 0);
+        eprintln!("{mode:?}, prefiltered shells: {rows} rows of fins, worst relative difference {worst:.1e}");
+        assert_eq!(rows, 48);
+        assert!(
+            worst < 4.0 * 2f64.powi(-10),
+            "{mode:?}, prefiltered: {worst}"
+        );
         let f = shoot(&edge_on(), mode, Some(0.3), &plane);
         let (rows, worst) = edge_on_rows(&f, mode, 3, 0);
         eprintln!("{mode:?}: {rows} rows of fins, worst relative difference {worst:.1e}");

@@ -369,6 +369,7 @@ fn shell_renderer_refuses_bad_slots_and_use_after_destroy() {
                 fin_slices: None,
                 shell_bands: None,
                 filter: furprt::render::Filter::Prefiltered,
+                filter_every_frame: false,
                 transfer_format: transfer.format,
             },
         )

@@ -100,6 +100,8 @@ pub struct OffscreenOptions<'a> {
     /// How the arrays are filtered ([`ShellRendererDesc::filter`], on the patch and on
     /// meshes; docs/filtering.md).
     pub filter: Filter,
+    /// [`ShellRendererDesc::filter_every_frame`] (on a mesh: no `MeshFootprint`).
+    pub filter_every_frame: bool,
 }
 
 /// The clip-space change from forward depth to reverse-Z: `z' = w − z`, so NDC depth
@@ -336,6 +338,7 @@ impl Offscreen {
                     shell_bands: drawn.shell_bands,
                     fin_slices: options.fin_slices,
                     filter: options.filter,
+                    filter_every_frame: options.filter_every_frame,
                     transfer_format,
                 },
                 surface,

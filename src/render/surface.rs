@@ -213,7 +213,11 @@ impl SurfaceRenderer {
                         tint: b.tint,
                         tangents: b.tangents,
                         filter: b.filter,
-                        footprint: footprint(mesh, uv_repeat, b, &maps),
+                        footprint: if b.filter_every_frame {
+                            None
+                        } else {
+                            footprint(mesh, uv_repeat, b, &maps)
+                        },
                         fins: fins.then_some(geometry),
                         smooth_extrusion: smooth_extrusion.then_some(geometry),
                         fur_mask: (!mesh.fur_mask.is_empty()).then_some(&mesh.fur_mask[..]),
@@ -254,6 +258,14 @@ impl SurfaceRenderer {
                 true
             }
             Technique::Mesh(_) => false,
+        }
+    }
+
+    /// The patch's renderer; `None` on a mesh.
+    pub fn patch(&self) -> Option<&ShellRenderer> {
+        match &self.technique {
+            Technique::Patch(p) => Some(p),
+            Technique::Mesh(_) => None,
         }
     }
 

@@ -172,7 +172,9 @@ impl ShellRenderer {
         let layers = crate::transfer::layers_per_shell(stored) as u32;
         let constants = [layers, on, spec, compressed, per_shell];
         self.create_pipelines(ctx, desc, FILTERED, prefilter, constants)?;
-        if mips {
+        // The level-zero frames' pipelines, arrays and sets.
+        let zero = mips && !desc.filter_every_frame;
+        if zero {
             self.create_pipelines(ctx, desc, LEVEL_ZERO, false, constants)?;
         }
         if texture {
@@ -193,7 +195,7 @@ impl ShellRenderer {
             };
             self.lit_pipeline =
                 Some(ctx.create_compute_pipeline(&relighting("furprt lit", spirv))?);
-            if prefilter {
+            if prefilter && zero {
                 // The level-zero frames' relighting into the unfiltered lit array.
                 let image = ctx.create_image(&ImageDesc {
                     name: "furprt lit array, level-zero frames",
@@ -268,7 +270,7 @@ impl ShellRenderer {
         // array's level 0 alone (`pipelines.rs`): on llvmpipe sampling a one-level view costs
         // less than level 0 of a chain, even at an explicit level. Then the lit sets, and
         // prefiltered the level-zero frames' relighting sets.
-        let graphics = if mips { 2 * n } else { n } as usize;
+        let graphics = if zero { 2 * n } else { n } as usize;
         let layouts: Vec<_> = (0..graphics)
             .map(|_| self.graphics_set_layout)
             .chain(lit.iter().flat_map(|(_, lp)| (0..n).map(|_| lp.set_layout)))
@@ -281,7 +283,7 @@ impl ShellRenderer {
         let sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
         self.graphics_sets = sets[..graphics].to_vec();
         self.lit_sets = sets[graphics..].to_vec();
-        if mips {
+        if zero {
             let level0 = |i: Option<&crate::gpu::memory::Image>| match i {
                 Some(i) => ctx.create_level_view(i, 0),
                 None => Ok(vk::ImageView::null()),

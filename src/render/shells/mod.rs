@@ -105,6 +105,11 @@ pub struct ShellRendererDesc<'a> {
     /// premultiplied for [`Filter::Prefiltered`]; not with `compressed`, whose ids cannot be
     /// filtered: its light stays bilinear at level 0).
     pub filter: Filter,
+    /// With mips, draw every frame with the filter's shells, also where no pixel covers more
+    /// than a texel (the unfiltered shells then draw the same image at their cost, "A texel
+    /// per pixel and below" in docs/filtering.md): to check or time the filtered shells at
+    /// any view. Nothing is built for those frames then.
+    pub filter_every_frame: bool,
     /// `transfer_view`'s format (`RGBA16F` or `RGBA32F`): the filtered copy's.
     pub transfer_format: vk::Format,
 }
@@ -393,6 +398,12 @@ impl ShellRenderer {
             tile_size: self.tile_size,
             slices,
         }
+    }
+
+    /// Whether the last [`ShellRenderer::record_prepare`] of `slot` chose the level-zero
+    /// pipelines ("A texel per pixel and below", docs/filtering.md).
+    pub fn level_zero(&self, slot: usize) -> bool {
+        self.slot_sets.get(slot) == Some(&pipelines::LEVEL_ZERO)
     }
 
     /// How the arrays are filtered ([`ShellRendererDesc::filter`]).

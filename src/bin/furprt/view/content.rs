@@ -141,6 +141,7 @@ fn build(
                     fin_slices: surface.fin_slices(),
                     shell_bands: drawn_shell_bands,
                     filter: surface.filter(),
+                    filter_every_frame: false,
                     transfer_format: array.format(),
                 },
                 surface: surf,
