@@ -294,16 +294,6 @@ impl MeshRenderer {
         extent: vk::Extent2D,
     ) -> Result<()> {
         self.check_frame(frame)?;
-        // The level-zero shells where no pixel covers more than a texel along the normal
-        // (`footprint.rs`), with the viewport `record_draw` will set.
-        let vp = crate::gpu::graphics::viewport_or(frame.viewport, extent);
-        let pixels = glam::Vec2::new(vp.width, vp.height.abs());
-        let bound = self.footprint.map_or(f32::INFINITY, |f| {
-            f.texels_per_pixel(frame.model, frame.view, self.clip * frame.proj, pixels)
-        });
-        let zero = self.zero.is_some() && bound <= LEVEL_ZERO_BOUND;
-        self.slot_zero[frame.frame_slot] = zero;
-        self.slot_bound[frame.frame_slot] = bound;
         let linear = Mat3::from_mat4(frame.model);
         let det = linear.determinant();
         if !(det.is_finite() && det.abs() > 1e-30) {
@@ -314,6 +304,16 @@ impl MeshRenderer {
             });
         }
         let normal = linear.inverse().transpose();
+        // The level-zero shells where no pixel covers more than a texel along the normal
+        // (`footprint.rs`), with the viewport `record_draw` will set.
+        let vp = crate::gpu::graphics::viewport_or(frame.viewport, extent);
+        let pixels = glam::Vec2::new(vp.width, vp.height.abs());
+        let bound = self.footprint.map_or(f32::INFINITY, |f| {
+            f.texels_per_pixel(frame.model, frame.view, self.clip * frame.proj, pixels)
+        });
+        let zero = self.zero.is_some() && bound <= LEVEL_ZERO_BOUND;
+        self.slot_zero[frame.frame_slot] = zero;
+        self.slot_bound[frame.frame_slot] = bound;
         let m = &frame.mesh;
         let l = self.vertex_layout;
         let mut u = MeshUniform {
