@@ -3,7 +3,8 @@
 // the textures (density_tex, transfer_tex, lit_tex), the MeshFrame block and, with LAYERS > 0,
 // the interpolated rotated light env[LAYERS].
 // * MODE_FRAGMENT: light = sum_j dot(env_j, transfer_j): LAYERS transfer fetches.
-// * MODE_TEXTURE: one fetch of the lit atlas (mesh_lit.comp) at the atlas UV: (light, density).
+// * MODE_TEXTURE: one fetch of the lit atlas (mesh_lit.comp) at the atlas UV: (light, density);
+//   prefiltered (W, weight, W_S, 0), the alpha from trans_tex.
 // * MODE_FLOOR: one density fetch and a constant colour (the raster floor).
 // With SPECULAR (strand.glsl), plus the strand highlight from the interpolated surface-frame
 // light and view directions: its light S = E / 4pi * sum_i Y_i(l) t_i (fragment: Y evaluated per
@@ -15,9 +16,9 @@
 
 // MIPS (constant 7): the arrays have mip chains (`mip` and `prefiltered`,
 // docs/filtering.md), sampled at the level the fragment's derivatives choose (textureGrad,
-// the derivatives taken once in mesh_shade, in uniform control flow); else every array has
-// one level, sampled at an explicit level 0, which on llvmpipe costs less than letting the
-// sampler choose it. PREFILTER (constant 6): the prefiltered shells, alpha A / T_b from the
+// the derivatives taken once in mesh_shade, in uniform control flow); else (no mips, or a
+// level-zero frame: src/render/mesh/level_zero.rs) every array is sampled at an explicit
+// level 0, which on llvmpipe costs less than letting the sampler choose it. PREFILTER (constant 6): the prefiltered shells, alpha A / T_b from the
 // tile's (A, T_b, plain, Y) array and, in texture mode, light W / weight from the atlas.
 layout(constant_id = 6) const bool PREFILTER = false;
 layout(constant_id = 7) const bool MIPS = false;
