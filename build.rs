@@ -72,11 +72,17 @@ const SHADERS: &[Variant] = &[
     ),
     ("mesh_rotate", "mesh_rotate.comp", &[]),
     ("mesh_lit", "mesh_lit.comp", &[]),
-    // The prefiltered lit atlas: (W, weight, W_spec, 0) and its column (rgba16f).
+    // The prefiltered lit atlas: (W, weight, W_spec, 0) and its column (rgba16f with the
+    // highlight, else rg16f).
     (
-        "mesh_lit_prefiltered",
+        "mesh_lit_prefiltered_rgba16f",
         "mesh_lit.comp",
-        &[("PREFILTER", "1")],
+        &[("PREFILTER", "1"), ("FORMAT", "rgba16f")],
+    ),
+    (
+        "mesh_lit_prefiltered_rg16f",
+        "mesh_lit.comp",
+        &[("PREFILTER", "1"), ("FORMAT", "rg16f")],
     ),
     ("mesh_skin", "mesh_skin.comp", &[]),
     // The example host engine's own geometry (examples/embed.rs; not used by the library).

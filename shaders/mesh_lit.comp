@@ -12,7 +12,8 @@
 // direction of the interpolated rotated light's first band (sh/dominant.rs). At a level of
 // detail (lod.glsl; push constant lod_group = k > 1) only the drawn shells' light shells are
 // relit, the layers their fragments read.
-// With PREFILTER (build.rs; docs/filtering.md, "Meshes") the atlas is rgba16f (W, weight, W_S, 0):
+// With PREFILTER (build.rs; docs/filtering.md, "Meshes") the atlas is (W, weight, W_S, 0), in
+// FORMAT (rgba16f with the highlight, else rg16f: (W, weight), W_S then unread):
 // level 0 the shell alone (L, 1, S, 0), and `column` the light the footprint's column adds
 // (L A, A, S A, 0) with A = T_b - T_a of the light shell (the tile's pairs at level 0), from
 // which a compute pass builds levels 1 and above. An uncovered texel is zero in both, so a
@@ -46,9 +47,9 @@ layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Map { AtlasTexel atlas[]; };
 #ifdef PREFILTER
-layout(set = 0, binding = 5, rgba16f) uniform writeonly image2DArray lit_out;
+layout(set = 0, binding = 5, FORMAT) uniform writeonly image2DArray lit_out;
 layout(set = 0, binding = 6) uniform sampler2DArray pairs_tex;   // (T_a, T_b) per layer, level 0
-layout(set = 0, binding = 7, rgba16f) uniform writeonly image2DArray column;
+layout(set = 0, binding = 7, FORMAT) uniform writeonly image2DArray column;
 #else
 layout(set = 0, binding = 5, rg16f) uniform writeonly image2DArray lit_out;
 #endif

@@ -53,9 +53,14 @@ pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_ro
 pub const MESH_SKIN: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_skin.spv"));
 /// `shaders/mesh_lit.comp`: the lit atlas, relit once per frame.
 pub const MESH_LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit.spv"));
-/// `shaders/mesh_lit.comp` with PREFILTER: the prefiltered atlas and its column.
-pub const MESH_LIT_PREFILTERED: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit_prefiltered.spv"));
+/// `shaders/mesh_lit.comp` with PREFILTER: the prefiltered atlas and its column, `rgba16f`
+/// (with the highlight's light) and `rg16f`.
+pub const MESH_LIT_PREFILTERED_RGBA16F: &[u8] = include_bytes!(concat!(
+    env!("OUT_DIR"),
+    "/mesh_lit_prefiltered_rgba16f.spv"
+));
+pub const MESH_LIT_PREFILTERED_RG16F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit_prefiltered_rg16f.spv"));
 /// `shaders/mesh_shell.frag` reading the lit atlas (one fetch per fragment).
 pub const MESH_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_texture.spv"));
 

@@ -6,7 +6,8 @@
 //! Filtered (docs/filtering.md, "Meshes"), the atlas has a mip chain, rebuilt each frame after
 //! the relight by `gpu::downsample`, as many levels as keep its islands apart
 //! ([`atlas::apart_levels`]). With `mip` the chain is the plain means of level 0. Prefiltered,
-//! the atlas is `RGBA16F` `(W, weight, W_S, 0)`: level 0 the shell alone, and the chain is built
+//! the atlas is `(W, weight, W_S, 0)` (`RGBA16F` with the highlight, else `RG16F`
+//! `(W, weight)`): level 0 the shell alone, and the chain is built
 //! from a second output, the light the footprint's column adds (`mesh_lit.comp`).
 
 use ash::vk;
@@ -143,7 +144,8 @@ impl LitAtlas {
             vk::BufferUsageFlags::STORAGE_BUFFER,
             bytemuck::cast_slice(texels),
         )?);
-        let format = if prefilter {
+        // Prefiltered `(W, weight, W_S, 0)`, the highlight's light only with one.
+        let format = if prefilter && inputs.specular {
             vk::Format::R16G16B16A16_SFLOAT
         } else {
             vk::Format::R16G16_SFLOAT
@@ -185,7 +187,12 @@ impl LitAtlas {
         )?;
         use vk::DescriptorType as T;
         let (spirv, bindings): (_, &[T]) = if prefilter {
-            (shaders::MESH_LIT_PREFILTERED, &BINDINGS)
+            let spirv = if inputs.specular {
+                shaders::MESH_LIT_PREFILTERED_RGBA16F
+            } else {
+                shaders::MESH_LIT_PREFILTERED_RG16F
+            };
+            (spirv, &BINDINGS)
         } else {
             (shaders::MESH_LIT, &BINDINGS[..6])
         };

@@ -35,7 +35,7 @@
 //! after each relight. Prefiltered, the alpha is the tile's `A / T_b` (the transmittance
 //! pairs, binding 14) leaning toward the plain filtered opacity at an angle, and the light is
 //! `W / weight`: the filtered copy over the light shell's `A + Y` in fragment mode, the
-//! `RGBA16F` atlas's `(W, weight, W_S, 0)` in texture mode. The fins keep their plain filtered
+//! atlas's `(W, weight, W_S, 0)` in texture mode (`RGBA16F` with the highlight, else `RG16F`). The fins keep their plain filtered
 //! density.
 //!
 //! # Recording contract (for embedding)
