@@ -181,3 +181,54 @@ impl Downsample {
         }
     }
 }
+
+/// Records `write`, a compute pass writing level 0 of `dst` and, where given, `source` (the
+/// image `mips` builds `dst`'s chain from; without one the chain starts from `dst`'s own
+/// level 0), then the rebuild of levels `1 ..` by `mips` (`None`: no rebuild, level 0 alone is
+/// read), with the barriers around both.
+///
+/// On entry level 0 of `dst` was last read as `sampled` and `source` is in
+/// `Access::ComputeRead`; on exit `dst` is readable as `sampled` (every level rebuilt) and
+/// `source` is in `Access::ComputeRead` again, for the next frame's call.
+///
+/// # Safety
+/// * `cmd` is a command buffer of `device` in the recording state, outside a render pass;
+///   the images are alive until it completes; `mips` was made for `dst` from `source` (or
+///   `dst`).
+/// * `write` records into `cmd` only writes of level 0 of `dst` and of `source`.
+pub unsafe fn record_level0_and_chain(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    (dst, source): (&Image, Option<&Image>),
+    mips: Option<&Downsample>,
+    sampled: Access,
+    write: impl FnOnce(),
+) {
+    let level0 = |prev, next| barrier::image_levels(dst.raw, prev, next, 0, 1);
+    let source_to = |prev, next| source.map(|s| barrier::image(s.raw, prev, next));
+    // The chain reads level 0 itself where there is no source.
+    let read_by_chain = source.is_none() && mips.is_some();
+    let after = if read_by_chain {
+        Access::ComputeRead
+    } else {
+        sampled
+    };
+    // SAFETY: the caller's contract; every write and read is ordered by the barrier before it.
+    unsafe {
+        let to_write: Vec<_> = std::iter::once(level0(sampled, Access::ComputeWrite))
+            .chain(source_to(Access::ComputeRead, Access::ComputeWrite))
+            .collect();
+        barrier::record(device, cmd, &[], &to_write);
+        write();
+        let ready: Vec<_> = std::iter::once(level0(Access::ComputeWrite, after))
+            .chain(source_to(Access::ComputeWrite, Access::ComputeRead))
+            .collect();
+        barrier::record(device, cmd, &[], &ready);
+        if let Some(m) = mips {
+            m.record(device, cmd, dst, sampled, sampled);
+            if read_by_chain {
+                barrier::record(device, cmd, &[], &[level0(after, sampled)]);
+            }
+        }
+    }
+}

@@ -306,16 +306,25 @@ impl PrefilterArrays {
         }
     }
 
-    /// Records both uploads; the barriers are the caller's (from `Access::TransferWrite`).
+    /// Records both uploads and the barriers to shader reads (compute and fragment).
     ///
     /// # Safety
     /// * `cmd` is recording, outside a rendering; the arrays outlive it.
     pub(super) unsafe fn record_upload(&self, d: &ash::Device, cmd: vk::CommandBuffer) {
+        use crate::gpu::barrier::{self, Access};
         use crate::gpu::memory::record_levels_to_image;
+        let sampled =
+            |i: &Image| barrier::image(i.raw, Access::TransferWrite, Access::ShaderSampled);
         // SAFETY: the caller's contract.
         unsafe {
             record_levels_to_image(d, cmd, &self.pairs.1, &self.pairs.0, 8);
             record_levels_to_image(d, cmd, &self.level0.1, &self.level0.0, 4);
+            barrier::record(
+                d,
+                cmd,
+                &[],
+                &[sampled(&self.pairs.0), sampled(&self.level0.0)],
+            );
         }
     }
 

@@ -222,13 +222,7 @@ impl MeshRenderer {
         let (Some(density), Some(light)) = (&self.density, &self.local_light) else {
             return Ok(());
         };
-        let (density, light, sampler) = (density.view, light.raw, self.sampler);
-        let tile = |view| {
-            vk::DescriptorImageInfo::default()
-                .sampler(sampler)
-                .image_view(view)
-                .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-        };
+        let (density, light) = (density.view, light.raw);
         if let (true, Some(chart)) = (texture, desc.chart) {
             let frames: Vec<_> = self
                 .frames
@@ -238,8 +232,8 @@ impl MeshRenderer {
             let size = checked.atlas_size;
             let map = lit::map(chart, size)?;
             let inputs = LitInputs {
-                density: tile(density),
-                transfer: tile(desc.transfer_view),
+                density: self.sampled(density),
+                transfer: self.sampled(desc.transfer_view),
                 frames: &frames,
                 local_light: light,
                 // Over UV0 itself with a whole tile × repeat, every atlas texel centre is
@@ -251,12 +245,12 @@ impl MeshRenderer {
                         .all(|(t, r)| (*t as f64 * r as f64).fract() == 0.0),
                 specular,
                 filter: desc.filter,
-                pairs: self.pre.as_ref().map(|p| tile(p.level0.0.view)),
+                pairs: self.pre.as_ref().map(|p| self.sampled(p.level0.0.view)),
             };
             let (shells, bands) = (self.shells, self.bands);
             // The level-zero frames' plain atlas, relit from level 0 of the density.
             let plain = self.zero.as_ref().map(|z| LitInputs {
-                density: tile(z.view(0, density)),
+                density: self.sampled(z.view(0, density)),
                 filter: crate::scene::Filter::None,
                 pairs: None,
                 ..inputs

@@ -79,8 +79,8 @@ impl MeshFootprint {
         let inv = glam::DMat3::from_mat4(model.as_dmat4()).inverse();
         let inv_norm = largest_eigenvalue(inv.transpose() * inv).max(0.0).sqrt();
         let shortest = self.texel / inv_norm as f32;
-        let width = |s: f32, n: f32| 2.0 / (s.abs() * n).max(f32::MIN_POSITIVE);
-        let pixel = width(clip_proj.x_axis.x, pixels.x).max(width(clip_proj.y_axis.y, pixels.y));
+        let pixel = pixel_width(clip_proj.x_axis.x, pixels.x)
+            .max(pixel_width(clip_proj.y_axis.y, pixels.y));
         let bound = pixel * w_max.max(0.0) / shortest;
         if bound.is_finite() {
             bound
@@ -88,6 +88,13 @@ impl MeshFootprint {
             f32::INFINITY
         }
     }
+}
+
+/// A pixel's width across the ray per unit of clip `w`, along an axis the projection scales
+/// by `scale` into a viewport of `pixels` pixels: `2 / (|scale| × pixels)` (perspective and
+/// orthographic alike).
+pub(super) fn pixel_width(scale: f32, pixels: f32) -> f32 {
+    2.0 / (scale.abs() * pixels.abs()).max(f32::MIN_POSITIVE)
 }
 
 /// The smallest world length of a texel step of a grid of `scale` texels per unit of `uvs`,

@@ -307,49 +307,24 @@ impl LitAtlas {
             return Err(super::destroyed());
         };
         let [w, h] = self.size;
-        let level0 = |prev, next| barrier::image_levels(image.raw, prev, next, 0, 1);
+        // SAFETY: the caller's contract; the pass writes level 0 and the column alone.
         unsafe {
-            let mut to_write = vec![level0(Access::FragmentSampled, Access::ComputeWrite)];
-            if let Some(c) = &self.column {
-                to_write.push(barrier::image(
-                    c.raw,
-                    Access::ComputeRead,
-                    Access::ComputeWrite,
-                ));
-            }
-            barrier::record(d, cmd, &[], &to_write);
-            p.record_dispatch(
+            crate::gpu::downsample::record_level0_and_chain(
                 d,
                 cmd,
-                self.sets[slot],
-                &crate::render::lod::group(lod).to_le_bytes(),
-                [w.div_ceil(8), h.div_ceil(8), 1],
+                (image, self.column.as_ref()),
+                self.mips.as_ref(),
+                Access::FragmentSampled,
+                || {
+                    p.record_dispatch(
+                        d,
+                        cmd,
+                        self.sets[slot],
+                        &crate::render::lod::group(lod).to_le_bytes(),
+                        [w.div_ceil(8), h.div_ceil(8), 1],
+                    )
+                },
             );
-            // Levels 1.. from the column, or without one from level 0 itself; the column ends
-            // in `ComputeRead`, for the next frame's barrier.
-            let from_level0 = self.column.is_none() && self.mips.is_some();
-            let mut ready = vec![];
-            if let Some(c) = &self.column {
-                ready.push(barrier::image(
-                    c.raw,
-                    Access::ComputeWrite,
-                    Access::ComputeRead,
-                ));
-            }
-            let after = if from_level0 {
-                Access::ComputeRead
-            } else {
-                Access::FragmentSampled
-            };
-            ready.push(level0(Access::ComputeWrite, after));
-            barrier::record(d, cmd, &[], &ready);
-            if let Some(m) = &self.mips {
-                let sampled = Access::FragmentSampled;
-                m.record(d, cmd, image, sampled, sampled);
-                if from_level0 {
-                    barrier::record(d, cmd, &[], &[level0(after, sampled)]);
-                }
-            }
         }
         Ok(())
     }

@@ -119,9 +119,8 @@ pub struct MeshRenderer {
     zero: Option<LevelZero>,
     /// The level-zero bound's mesh ([`MeshRendererDesc::footprint`]).
     footprint: Option<MeshFootprint>,
-    /// Per frame slot, whether `record_prepare` chose the level-zero shells, and the bound it
-    /// read.
-    slot_zero: [bool; FRAMES_IN_FLIGHT],
+    /// Per frame slot, the level-zero bound `record_prepare` read (its choice:
+    /// [`MeshRenderer::level_zero`]).
     slot_bound: [f32; FRAMES_IN_FLIGHT],
     staging: Option<Buffer>,
     /// `ceil(K/4)` vec4 of rotated light per vertex.
@@ -183,7 +182,6 @@ impl MeshRenderer {
             filter: desc.filter,
             zero: None,
             footprint: desc.footprint,
-            slot_zero: [false; FRAMES_IN_FLIGHT],
             slot_bound: [f32::INFINITY; FRAMES_IN_FLIGHT],
             staging: None,
             local_light: None,
@@ -252,10 +250,7 @@ impl MeshRenderer {
         // The lit atlas's pass samples them in compute, the shells in fragment shaders.
         let sampled =
             |i: &Image| barrier::image(i.raw, Access::TransferWrite, Access::ShaderSampled);
-        let mut images = vec![sampled(density)];
-        if let Some(p) = &self.pre {
-            images.extend([sampled(&p.pairs.0), sampled(&p.level0.0)]);
-        }
+        let images = [sampled(density)];
         unsafe {
             crate::gpu::memory::record_levels_to_image(d, cmd, staging, density, 2);
             if let Some(p) = &self.pre {
@@ -311,9 +306,8 @@ impl MeshRenderer {
         let bound = self.footprint.map_or(f32::INFINITY, |f| {
             f.texels_per_pixel(frame.model, frame.view, self.clip * frame.proj, pixels)
         });
-        let zero = self.zero.is_some() && bound <= LEVEL_ZERO_BOUND;
-        self.slot_zero[frame.frame_slot] = zero;
         self.slot_bound[frame.frame_slot] = bound;
+        let zero = self.level_zero(frame.frame_slot);
         let m = &frame.mesh;
         let l = self.vertex_layout;
         let mut u = MeshUniform {
@@ -457,7 +451,7 @@ impl MeshRenderer {
     /// them.
     fn shell_set(&self, slot: usize) -> vk::DescriptorSet {
         match &self.zero {
-            Some(z) if self.slot_zero[slot] => z.sets[slot],
+            Some(z) if self.level_zero(slot) => z.sets[slot],
             _ => self.sets[slot],
         }
     }
@@ -465,7 +459,7 @@ impl MeshRenderer {
     /// Whether the last [`MeshRenderer::record_prepare`] of `slot` chose the level-zero
     /// shells (docs/filtering.md, "Meshes").
     pub fn level_zero(&self, slot: usize) -> bool {
-        self.slot_zero.get(slot).copied().unwrap_or(false)
+        self.zero.is_some() && self.texels_per_pixel(slot) <= LEVEL_ZERO_BOUND
     }
 
     /// The level-zero bound the last [`MeshRenderer::record_prepare`] of `slot` read
@@ -519,11 +513,11 @@ impl MeshRenderer {
         let d = &ctx.device;
         let m = &frame.mesh;
         let vf = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        // The pixel's width across the ray per unit of clip w: 2 / (|P₁₁| × the viewport's
-        // height) for the projection P after the host's clip matrix.
+        // The pixel's width across the ray per unit of clip w, vertically, for the projection
+        // after the host's clip matrix (`mesh_shade.glsl`'s lean).
         let viewport = crate::gpu::graphics::viewport_or(frame.viewport, extent);
-        let p11 = (self.clip * frame.proj).y_axis.y.abs();
-        let pixel = 2.0 / (p11 * viewport.height.abs()).max(f32::MIN_POSITIVE);
+        let p11 = (self.clip * frame.proj).y_axis.y;
+        let pixel = footprint::pixel_width(p11, viewport.height);
         unsafe {
             set_viewport(d, cmd, extent, frame.viewport);
             d.cmd_bind_descriptor_sets(
@@ -568,7 +562,7 @@ impl MeshRenderer {
             let mut draws = vec![(self.skin_pipeline, 1, 0.0, 1, true)];
             // The level-zero frames' pipelines where `record_prepare` chose them.
             let (shell_pipelines, texture_lod, fin_pipelines) = match &self.zero {
-                Some(z) if self.slot_zero[frame.frame_slot] => {
+                Some(z) if self.level_zero(frame.frame_slot) => {
                     (z.shell_pipelines, z.texture_lod_pipeline, z.fin_pipelines)
                 }
                 _ => (

@@ -245,14 +245,14 @@ impl ShellRenderer {
         let n = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(
             "furprt shells descriptors",
-            // The graphics sets (twice with mips: `level_zero_views`), the lit sets (twice
-            // prefiltered: `plain_lit`), the filtered transfer's.
-            4 * n + 1,
+            // The graphics sets (twice with mips: `level_zero_views`) and the lit sets (twice
+            // prefiltered: `plain_lit`); the filtered transfer has its own pool.
+            4 * n,
             &[
-                (T::COMBINED_IMAGE_SAMPLER, 23 * n + 2),
+                (T::COMBINED_IMAGE_SAMPLER, 23 * n),
                 (T::UNIFORM_BUFFER, 4 * n),
-                (T::STORAGE_IMAGE, 4 * n + 1),
-                (T::STORAGE_BUFFER, 8 * n + 1),
+                (T::STORAGE_IMAGE, 4 * n),
+                (T::STORAGE_BUFFER, 8 * n),
             ],
         )?;
         if mips && desc.compressed.is_none() && self.modes[Mode::index(Mode::Fragment)] {

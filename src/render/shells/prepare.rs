@@ -23,15 +23,6 @@ impl ShellRenderer {
             Access::TransferWrite,
             Access::ShaderSampled,
         )];
-        if let Some(p) = &self.pre {
-            for i in [&p.pairs.0, &p.level0.0] {
-                images.push(barrier::image(
-                    i.raw,
-                    Access::TransferWrite,
-                    Access::ShaderSampled,
-                ));
-            }
-        }
         if let Some(g) = &self.lit_global {
             // Its last use each frame is the mip rebuild that reads it.
             images.push(barrier::image(g.raw, Access::Nothing, Access::ComputeRead));
@@ -129,90 +120,28 @@ impl ShellRenderer {
             h.div_ceil(8),
             lod::shells_at(frame.lod, shells),
         ];
-        if let (Some((plain, pp)), super::pipelines::LEVEL_ZERO) = (&self.plain_lit, set) {
-            // A level-zero frame of a prefiltered renderer: the unfiltered relighting alone,
-            // into its own lit array; the prefiltered arrays keep their state.
-            let to = |a, b| [barrier::image(plain.raw, a, b)];
-            let set = self.lit_sets[FRAMES_IN_FLIGHT + frame.frame_slot];
-            // SAFETY: the caller's contract; the barriers order the write after the previous
-            // frame's fragments and before this frame's.
-            unsafe {
-                barrier::record(
-                    d,
-                    cmd,
-                    &[],
-                    &to(Access::ShaderSampled, Access::ComputeWrite),
-                );
-                pp.record_dispatch(d, cmd, set, bytemuck::cast_slice(&push), groups);
-                stamp(0);
-                barrier::record(
-                    d,
-                    cmd,
-                    &[],
-                    &to(Access::ComputeWrite, Access::ShaderSampled),
-                );
-                stamp(1);
-            }
-            return Ok(());
-        }
-        unsafe {
-            let mut to_write = vec![barrier::image_levels(
-                lit.raw,
-                Access::ShaderSampled,
-                Access::ComputeWrite,
-                0,
-                1,
-            )];
-            if let Some(g) = &self.lit_global {
-                to_write.push(barrier::image(
-                    g.raw,
-                    Access::ComputeRead,
-                    Access::ComputeWrite,
-                ));
-            }
-            barrier::record(d, cmd, &[], &to_write);
-            lp.record_dispatch(
-                d,
-                cmd,
-                self.lit_sets[frame.frame_slot],
-                bytemuck::cast_slice(&push),
-                groups,
-            );
+        use crate::gpu::downsample::record_level0_and_chain;
+        let sampled = Access::ShaderSampled;
+        let dispatch = |p: &crate::gpu::pipeline::ComputePipeline, set| {
+            p.record_dispatch(d, cmd, set, bytemuck::cast_slice(&push), groups);
             stamp(0);
-            // Levels 1.. were last sampled by the previous frame's fragments; a level-zero
-            // frame reads level 0 alone and rebuilds none of them. The second output ends in
-            // `ComputeRead` either way, for the next frame's barrier.
-            let level_zero = set == super::pipelines::LEVEL_ZERO;
-            let mut ready = vec![];
-            if let Some(g) = &self.lit_global {
-                ready.push(barrier::image(
-                    g.raw,
-                    Access::ComputeWrite,
-                    Access::ComputeRead,
-                ));
-            }
-            let rebuild = self.lit_mips.as_ref().filter(|_| !level_zero);
-            // Without the second output the chain starts from level 0 itself.
-            let level0 = if self.lit_global.is_none() && rebuild.is_some() {
-                Access::ComputeRead
+        };
+        // SAFETY: the caller's contract; each pass writes level 0 of its lit array and the
+        // second output alone.
+        unsafe {
+            if let (Some((plain, pp)), super::pipelines::LEVEL_ZERO) = (&self.plain_lit, set) {
+                // A level-zero frame of a prefiltered renderer: the unfiltered relighting
+                // alone, into its own lit array; the prefiltered arrays keep their state.
+                let set = self.lit_sets[FRAMES_IN_FLIGHT + frame.frame_slot];
+                record_level0_and_chain(d, cmd, (plain, None), None, sampled, || dispatch(pp, set));
             } else {
-                Access::ShaderSampled
-            };
-            ready.push(barrier::image_levels(
-                lit.raw,
-                Access::ComputeWrite,
-                level0,
-                0,
-                1,
-            ));
-            barrier::record(d, cmd, &[], &ready);
-            if let Some(mips) = rebuild {
-                let sampled = Access::ShaderSampled;
-                mips.record(d, cmd, lit, sampled, sampled);
-                if level0 == Access::ComputeRead {
-                    let done = barrier::image_levels(lit.raw, level0, sampled, 0, 1);
-                    barrier::record(d, cmd, &[], &[done]);
-                }
+                // Levels 1.. were last sampled by the previous frame's fragments; a
+                // level-zero frame reads level 0 alone and rebuilds none of them.
+                let level_zero = set == super::pipelines::LEVEL_ZERO;
+                let rebuild = self.lit_mips.as_ref().filter(|_| !level_zero);
+                let set = self.lit_sets[frame.frame_slot];
+                let images = (lit, self.lit_global.as_ref());
+                record_level0_and_chain(d, cmd, images, rebuild, sampled, || dispatch(lp, set));
             }
             stamp(1);
         }
