@@ -15,6 +15,36 @@ use crate::transfer::Transfer;
 /// How far the far view's camera is from its target, in multiples of the scene's distance.
 pub const FAR: f64 = 8.0;
 
+/// `camera` [`FAR`] times as far from its target.
+fn far_camera(mut camera: crate::render::camera::Camera) -> crate::render::camera::Camera {
+    camera.position = camera.target + (camera.position - camera.target) * FAR as f32;
+    camera
+}
+
+/// Every (filter, mode) case of [`Filter::ALL`] × [`Mode::ALL`] alternating frame by frame
+/// (`super::alternate`): `frame(filter index, mode)` renders one, giving its GPU ms and a
+/// figure read after it. The median ms per filter and mode, and per filter the median of
+/// the figures of its texture-mode frames (warm-up frames included).
+fn filters_by_modes(
+    frames: u32,
+    mut frame: impl FnMut(usize, Mode) -> Result<(f64, f64)>,
+) -> Result<([[f64; 3]; 3], [f64; 3])> {
+    let mut texture = vec![vec![]; 3];
+    // Case 3f + m: filter f, mode m.
+    let t = alternate(frames, 9, |c| {
+        let (f, mode) = (c / 3, Mode::ALL[c % 3]);
+        let (ms, figure) = frame(f, mode)?;
+        if mode == Mode::Texture {
+            texture[f].push(figure);
+        }
+        Ok(ms)
+    })?;
+    Ok((
+        [0, 1, 2].map(|f| [t[3 * f], t[3 * f + 1], t[3 * f + 2]]),
+        [0, 1, 2].map(|f| median(std::mem::take(&mut texture[f]))),
+    ))
+}
+
 /// One view's frames under each filter.
 #[derive(Clone, Debug)]
 pub struct FilterView {
@@ -60,26 +90,19 @@ pub fn filter_frames(
         Ok(())
     })();
     let mut far = view.clone();
-    far.camera.position =
-        far.camera.target + (far.camera.position - far.camera.target) * FAR as f32;
+    far.camera = far_camera(far.camera);
     let timed = built.and_then(|()| {
         let mut out = vec![];
         for (name, v) in [("scene", view), ("far", &far)] {
-            let mut mips = vec![vec![]; 3];
-            // Case 3f + m: filter f of `Filter::ALL`, mode m of `Mode::ALL`.
-            let t = alternate(frames, 9, |c| {
-                let (f, m) = (c / 3, c % 3);
-                let frame = v.frame(env, Mode::ALL[m], size[0], size[1]);
+            let (ms, lit_mip_ms) = filters_by_modes(frames, |f, mode| {
+                let frame = v.frame(env, mode, size[0], size[1]);
                 let ms = offs[f].render(ctx, &frame, false)?.0;
-                if Mode::ALL[m] == Mode::Texture {
-                    mips[f].push(offs[f].last_mip_ms());
-                }
-                Ok(ms)
+                Ok((ms, offs[f].last_mip_ms()))
             })?;
             out.push(FilterView {
                 name,
-                ms: [0, 1, 2].map(|f| [t[3 * f], t[3 * f + 1], t[3 * f + 2]]),
-                lit_mip_ms: [0, 1, 2].map(|f| median(std::mem::take(&mut mips[f]))),
+                ms,
+                lit_mip_ms,
             });
         }
         Ok(out)
@@ -150,8 +173,7 @@ pub fn mesh_filter_frames(
         Ok(())
     })();
     let mut far = view.clone();
-    far.camera.position =
-        far.camera.target + (far.camera.position - far.camera.target) * FAR as f32;
+    far.camera = far_camera(far.camera);
     fn mesh(o: &Offscreen) -> Option<&crate::render::mesh::MeshRenderer> {
         o.surface().and_then(|s| s.mesh()).map(|(r, _)| r)
     }
@@ -160,22 +182,17 @@ pub fn mesh_filter_frames(
         let atlas_levels = [0, 1, 2].map(|f| levels(&offs[f]));
         let mut out = vec![];
         for (name, v) in [("scene", view), ("far", &far)] {
-            let mut prepare = vec![vec![]; 3];
-            let t = alternate(frames, 9, |c| {
-                let (f, m) = (c / 3, c % 3);
+            let (ms, prepare_ms) = filters_by_modes(frames, |f, mode| {
                 let buffers = offs[f].mesh_buffers()?;
-                let mut frame = v.frame(env, Mode::ALL[m], size, buffers, v.model);
+                let mut frame = v.frame(env, mode, size, buffers, v.model);
                 frame.fins = None;
                 let ms = offs[f].render_mesh(ctx, &frame, false)?.0;
-                if Mode::ALL[m] == Mode::Texture {
-                    prepare[f].push(offs[f].last_prepare_ms());
-                }
-                Ok(ms)
+                Ok((ms, offs[f].last_prepare_ms()))
             })?;
             out.push(MeshFilterView {
                 name,
-                ms: [0, 1, 2].map(|f| [t[3 * f], t[3 * f + 1], t[3 * f + 2]]),
-                prepare_ms: [0, 1, 2].map(|f| median(std::mem::take(&mut prepare[f]))),
+                ms,
+                prepare_ms,
                 atlas_levels,
                 texels_per_pixel: mesh(&offs[2]).map_or(f32::NAN, |r| r.texels_per_pixel(0)),
                 level_zero: mesh(&offs[2]).is_some_and(|r| r.level_zero(0)),

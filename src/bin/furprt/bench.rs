@@ -15,6 +15,9 @@ use furprt::render::{self, MeshView, Mode, Offscreen, SceneView};
 use furprt::scene::BakeMethod;
 use furprt::sh::Basis;
 
+mod json;
+
+use self::json::{character_json, filter_json, mesh_filter_json, mesh_json, ratio};
 use crate::args::GpuArgs;
 use crate::common::{context, fail_on_validation, load_scene, scene_dir};
 
@@ -634,75 +637,6 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
     Ok(())
 }
 
-/// The ratio the mesh bench's checks are stated in.
-fn ratio(a: f64, b: f64) -> f64 {
-    a / b
-}
-
-/// `render.mesh` of `furprt bench --json`: per band count the frame of each mode, the floor,
-/// the rotation pass alone and with the lit atlas, and the ratios of docs/meshes.md.
-fn mesh_json(m: &bench::MeshBench, mesh: &str) -> serde_json::Value {
-    let at = |b: usize| m.frame_ms.iter().find(|(n, _)| *n == b).map(|(_, t)| *t);
-    let (own_bands, own) = m.frame_ms[0];
-    let per_bands: serde_json::Map<String, serde_json::Value> = m
-        .frame_ms
-        .iter()
-        .map(|(b, [f, t, l])| {
-            (
-                b.to_string(),
-                serde_json::json!({"fragment": f, "texture": t, "floor": l}),
-            )
-        })
-        .collect();
-    let eight_over_two = |i: usize| at(8).zip(at(2)).map(|(e, t)| ratio(e[i], t[i]));
-    serde_json::json!({
-        "mesh": mesh,
-        "vertices": m.vertices,
-        "triangles": m.triangles,
-        "atlas": m.atlas,
-        "bands": own_bands,
-        "frame_ms": {"fragment": own[0], "texture": own[1], "floor": own[2]},
-        "frame_ms_by_bands": per_bands,
-        "rotation_ms": m.rotation_ms,
-        "rotation_and_atlas_ms": m.rotation_and_atlas_ms,
-        "edges": m.edges,
-        "fins_frame_ms": {
-            "fragment": m.fins_frame_ms[0],
-            "texture": m.fins_frame_ms[1],
-            "floor": m.fins_frame_ms[2],
-        },
-        "ratios": {
-            "fins_share_of_texture_frame": ratio(m.fins_frame_ms[1] - own[1], m.fins_frame_ms[1]),
-            "fins_share_of_fragment_frame": ratio(m.fins_frame_ms[0] - own[0], m.fins_frame_ms[0]),
-            "texture_over_floor": ratio(own[1], own[2]),
-            "fragment_over_floor": ratio(own[0], own[2]),
-            "texture_8_over_2_bands": eight_over_two(1),
-            "fragment_8_over_2_bands": eight_over_two(0),
-            "rotation_share_of_texture_frame": ratio(m.rotation_ms, own[1]),
-            "rotation_share_of_fragment_frame": ratio(m.rotation_ms, own[0]),
-        },
-    })
-}
-
-/// `render.character`: a skinned character's texture-mode frame and its passes, and the
-/// skinning pass's share of the frame (docs/characters.md's target: at most 0.05).
-fn character_json(c: &bench::CharacterBench) -> serde_json::Value {
-    serde_json::json!({
-        "vertices": c.vertices,
-        "joints": c.joints,
-        "mode": "texture",
-        "skin_ms": c.skin_ms,
-        "rotation_ms": c.rotation_ms,
-        "rotation_and_atlas_ms": c.rotation_and_atlas_ms,
-        "frame_ms": c.frame_ms,
-        "unskinned_frame_ms": c.unskinned_frame_ms,
-        "ratios": {
-            "skin_share_of_texture_frame": ratio(c.skin_ms, c.frame_ms),
-            "posed_over_still": ratio(c.frame_ms, c.unskinned_frame_ms),
-        },
-    })
-}
-
 fn print_mesh(m: &bench::MeshBench) {
     println!(
         "mesh                  {} vertices, {} triangles, lit atlas {}×{}",
@@ -725,78 +659,4 @@ fn print_mesh(m: &bench::MeshBench) {
         "mesh rotation pass    {:10.2} ms   (with the lit atlas {:.2} ms)",
         m.rotation_ms, m.rotation_and_atlas_ms
     );
-}
-
-/// `render.filter`: per view (`scene`, `far`) `frame_ms` per filter and mode, the prefiltered
-/// frame over the unfiltered one per mode, and the lit array's mip rebuild per filter.
-/// `render.mesh.filter`: per view the frame of each filter and mode, prefiltered over none,
-/// the texture-mode frame's pre-rendering work per filter and the lit atlas's levels.
-fn mesh_filter_json(views: &[bench::MeshFilterView]) -> serde_json::Value {
-    use furprt::scene::Filter;
-    let name = |d: &dyn std::fmt::Debug| format!("{d:?}").to_lowercase();
-    let per_mode = |row: &[f64; 3]| {
-        Mode::ALL
-            .iter()
-            .zip(row)
-            .map(|(m, ms)| (name(m), serde_json::json!(ms)))
-            .collect::<serde_json::Map<_, _>>()
-    };
-    let per_filter = |v: &[serde_json::Value; 3]| {
-        Filter::ALL
-            .iter()
-            .zip(v)
-            .map(|(f, x)| (name(f), x.clone()))
-            .collect::<serde_json::Map<_, _>>()
-    };
-    let mut out = serde_json::Map::new();
-    for v in views {
-        let over = [0, 1, 2].map(|m| v.ms[2][m] / v.ms[0][m]);
-        out.insert(
-            v.name.into(),
-            serde_json::json!({
-                "frame_ms": per_filter(&v.ms.map(|r| serde_json::Value::Object(per_mode(&r)))),
-                "prefiltered_over_none": per_mode(&over),
-                "texture_prepare_ms": per_filter(&v.prepare_ms.map(|x| serde_json::json!(x))),
-                "atlas_levels": per_filter(&v.atlas_levels.map(|x| serde_json::json!(x))),
-                "texels_per_pixel_bound": v.texels_per_pixel,
-                "level_zero": v.level_zero,
-            }),
-        );
-    }
-    serde_json::Value::Object(out)
-}
-
-fn filter_json(views: &[bench::FilterView]) -> serde_json::Value {
-    use furprt::scene::Filter;
-    let name = |d: &dyn std::fmt::Debug| format!("{d:?}").to_lowercase();
-    let mut out = serde_json::Map::new();
-    for v in views {
-        let per_mode = |row: &[f64; 3]| {
-            Mode::ALL
-                .iter()
-                .zip(row)
-                .map(|(m, ms)| (name(m), serde_json::json!(ms)))
-                .collect::<serde_json::Map<_, _>>()
-        };
-        let frame_ms: serde_json::Map<_, _> = Filter::ALL
-            .iter()
-            .zip(&v.ms)
-            .map(|(f, row)| (name(f), serde_json::Value::Object(per_mode(row))))
-            .collect();
-        let over = [0, 1, 2].map(|m| v.ms[2][m] / v.ms[0][m]);
-        let mips: serde_json::Map<_, _> = Filter::ALL
-            .iter()
-            .zip(v.lit_mip_ms)
-            .map(|(f, ms)| (name(f), serde_json::json!(ms)))
-            .collect();
-        out.insert(
-            v.name.into(),
-            serde_json::json!({
-                "frame_ms": frame_ms,
-                "prefiltered_over_none": per_mode(&over),
-                "lit_mip_ms": mips,
-            }),
-        );
-    }
-    serde_json::Value::Object(out)
 }
