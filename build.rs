@@ -26,8 +26,18 @@ const SHADERS: &[Variant] = &[
         &[("OUT_FORMAT", "rgba16f")],
     ),
     ("lit", "lit.comp", &[]),
-    // The prefiltered shells' relighting: (W, T_a, T_b, W_spec) into an rgba16f lit array.
-    ("lit_prefiltered", "lit.comp", &[("PREFILTER", "1")]),
+    // The prefiltered shells' relighting: (W, weight, W_spec, 0) into an rgba16f lit array
+    // with the highlight, (W, weight) into an rg16f one without.
+    (
+        "lit_prefiltered_rgba16f",
+        "lit.comp",
+        &[("PREFILTER", "1"), ("FORMAT", "rgba16f")],
+    ),
+    (
+        "lit_prefiltered_rg16f",
+        "lit.comp",
+        &[("PREFILTER", "1"), ("FORMAT", "rg16f")],
+    ),
     (
         "transfer_filter_rgba32f",
         "transfer_filter.comp",

@@ -10,15 +10,13 @@
 // weights, and the light is the same dot product against the cluster's projections
 // cluster_e (m.e, b_1.e, ...; the host writes them each frame), the id's slot counting 1.
 // With PER_SHELL (constant 4) each shell reads its own layers from the shell table.
-// With PREFILTER (a define: rgba16f arrays; docs/filtering.md, "The prefiltered shells") the
-// texel is (W, A, T_b, Y) twice. Into the lit array the drawn shell alone: A its alpha (its
-// density or its group's opacity, at its density-array layer), T_b = 1, W the light and
-// Y = 1 - A, so the shell's alpha A / T_b and light W / (A + Y) are the unfiltered ones. Into
+// With PREFILTER (build.rs; docs/filtering.md, "The prefiltered shells") the lit array is
+// (W, weight, W_S, 0), in FORMAT (rgba16f with SPECULAR, else rg16f: (W, weight)); the shells
+// take their alpha from the transmittance pairs. Into the lit array the drawn shell alone,
+// (L, 1, S, 0), so level 0's light W / weight is the unfiltered one, the highlight's too. Into
 // `lit_global`, from which a compute pass builds the lit array's levels 1 and above
-// (src/gpu/downsample.rs): A = T_b - T_a and T_b from its transmittance pair (`pairs0`),
-// W = light A (the light it adds) and Y = 0. With
-// SPECULAR, Y is the highlight's light times A instead and W = light A at level 0 too (the
-// light's weight is then A alone: level 0 the alpha-weighted filter of the light).
+// (src/gpu/downsample.rs), the light the column adds: (L A, A, S A, 0), A = T_b - T_a of the
+// drawn shell's transmittance pair (`pairs0`).
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_GOOGLE_include_directive : require
 #define SHELL_IO_NO_PUSH
@@ -33,9 +31,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;
 #ifdef PREFILTER
-layout(set = 0, binding = 2, rgba16f) uniform writeonly image2DArray lit_out;
+layout(set = 0, binding = 2, FORMAT) uniform writeonly image2DArray lit_out;
 layout(set = 0, binding = 6) uniform sampler2DArray pairs0;
-layout(set = 0, binding = 7, rgba16f) uniform writeonly image2DArray lit_global;
+layout(set = 0, binding = 7, FORMAT) uniform writeonly image2DArray lit_global;
 #else
 layout(set = 0, binding = 2, rg16f) uniform writeonly image2DArray lit_out;
 #endif
@@ -86,17 +84,13 @@ void main() {
         }
     }
 #ifdef PREFILTER
-    float alpha = texelFetch(density_tex, ivec3(p, int(ls.alpha_layer)), 0).r;
     vec2 t = texelFetch(pairs0, ivec3(p, int(ls.alpha_layer)), 0).rg;
     float absorbed = max(t.y - t.x, 0.0);
     vec2 lo = vec2(-F16_MAX), hi = vec2(F16_MAX);
     vec2 l = clamp(vec2(light, shadowed) * INV_4PI, lo, hi);
-    vec2 o = clamp(l * alpha, lo, hi);
-    vec4 own = SPECULAR ? vec4(o.x, alpha, 1.0, o.y) : vec4(l.x, alpha, 1.0, 1.0 - alpha);
     vec2 g = clamp(l * absorbed, lo, hi);
-    vec4 global = vec4(g.x, absorbed, t.y, SPECULAR ? g.y : 0.0);
-    imageStore(lit_out, ivec3(p, int(v.z)), own);
-    imageStore(lit_global, ivec3(p, int(v.z)), global);
+    imageStore(lit_out, ivec3(p, int(v.z)), vec4(l.x, 1.0, SPECULAR ? l.y : 0.0, 0.0));
+    imageStore(lit_global, ivec3(p, int(v.z)), vec4(g.x, absorbed, SPECULAR ? g.y : 0.0, 0.0));
 #else
     float g = SPECULAR ? clamp(shadowed * INV_4PI, -F16_MAX, F16_MAX)
                        : texelFetch(density_tex, ivec3(p, int(v.z)), 0).r;

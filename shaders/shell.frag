@@ -25,16 +25,17 @@
 // own density: a fin is crossed sideways, one voxel at a time), its alpha times the fin's
 // view-angle opacity.
 // With PREFILTER (constant 6; docs/filtering.md, "The prefiltered shells") a shell's alpha is
-// A / T_b and its light W / (A + Y), from one trilinear sample of arrays holding (A, T_b, ., Y)
-// (`trans_tex`, floor and fragment; the lit array's (W, A, T_b, Y), texture): level 0 the
-// shell alone (A its alpha, T_b = 1, Y = 1 - A: the unfiltered alpha and light), levels 1 and
-// above the footprint's column (A = T_b - T_a, the light it absorbs there, Y = 0) and the
-// light it adds W, so the blended column telescopes to the footprint's mean. Fragment mode's
-// W is the dot product with the renderer's copy of the transfer (`filtered_tex`: level 0
-// plain, above premultiplied by A). One path, no branch: llvmpipe runs both sides of every
-// branch. Where the shells' footprints slide apart at an angle the alpha leans toward the
-// plain filtered opacity (`lean`; texture mode samples the density's plain mips for it, a
-// second sample). A fin keeps its own filtered density for alpha. Every
+// A / T_b, from one trilinear sample of the transmittance pairs (A, T_b, plain, Y)
+// (`trans_tex`): level 0 the shell alone (A its alpha, T_b = 1, Y = 1 - A), levels 1 and
+// above the footprint's column (A = T_b - T_a, the light it absorbs there, Y = 0), so the
+// blended column telescopes to the footprint's mean. Its light is W over its weight: fragment
+// mode's W is the dot product with the renderer's copy of the transfer (`filtered_tex`: level
+// 0 plain, above premultiplied by A) over A + Y; texture mode's lit array holds
+// (W, weight, W_S, 0), level 0 the shell alone (L, 1, S, 0), above (L A, A, S A, 0), so level
+// 0's light, the highlight's too, is the unfiltered one. One path, no branch: llvmpipe runs
+// both sides of every branch. Where the shells' footprints slide apart at an angle the alpha
+// leans toward the plain filtered opacity (`lean`, the pairs' third channel). A fin keeps its
+// own filtered density for alpha. Every
 // array is sampled with the derivatives taken at the top (textureGrad), so the level holds in
 // the loops below. With LEVEL_ZERO (constant 7: arrays without mips, or a frame in which no
 // pixel covers more than a texel, src/render/shells/pipelines.rs) every array is sampled at
@@ -64,7 +65,7 @@ layout(location = 0) out vec4 colour;
 layout(set = 0, binding = 0) uniform sampler2DArray density_tex;   // r: density per shell
 layout(set = 0, binding = 1) uniform sampler2DArray transfer_tex;  // the bake's texture array
 layout(set = 0, binding = 2) uniform sampler2DArray lit_tex;       // rg: light, density (or S);
-                                                                   // PREFILTER: W, A, T_b, Y
+                                                                   // PREFILTER: W, weight, W_S, 0
 layout(set = 0, binding = 4) uniform sampler2DArray tint_tex;      // rg: value, hue angle
 layout(set = 0, binding = 5) uniform sampler2DArray tangent_tex;   // xyz: the hairs' mean tangent
 layout(set = 0, binding = 8) uniform sampler2DArray trans_tex;     // PREFILTER: A, T_b, plain, Y
@@ -235,17 +236,17 @@ void main() {
 #elif MODE == MODE_TEXTURE
     float radiance, alpha, spec_light;
     if (PREFILTER) {
-        // (W, A, T_b, Y), with SPECULAR (W, A, T_b, the highlight's W).
+        // (W, weight, W_S, 0): the light and the highlight's over their weight.
         vec4 lit = fetch(lit_tex, shell);
-        float scale = inv_weight(SPECULAR ? lit.g : lit.g + lit.a);
+        float scale = inv_weight(lit.g);
         radiance = lit.r * scale;
-        spec_light = SPECULAR ? lit.a * scale : 0.0;
-        // The plain filtered opacity, the fin's alpha and the lean's.
-        float plain = fetch(density_tex, alpha_layer).r;
+        spec_light = SPECULAR ? lit.b * scale : 0.0;
 #ifdef FIN
-        alpha = plain;
+        alpha = fetch(density_tex, alpha_layer).r;
 #else
-        alpha = lean(prefiltered_alpha(lit.gb), plain);
+        // (A, T_b, plain, Y): the alpha and the lean's plain filtered opacity.
+        vec4 t = fetch(trans_tex, alpha_layer);
+        alpha = lean(prefiltered_alpha(t.xy), t.z);
 #endif
     } else {
         vec2 lit = fetch(lit_tex, shell).rg;

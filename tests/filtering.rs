@@ -563,10 +563,10 @@ fn on_the_volume_the_prefiltered_shells_are_the_footprints_mean_and_plain_mips_a
 
 /// With the highlight, a prefiltered renderer's frame at 0.5 texels per pixel (under
 /// LEVEL_ZERO_BOUND) is drawn by its level-zero pipelines over its own unfiltered lit array:
-/// the unfiltered frame bit for bit. At 0.9 (above the bound) the prefiltered shader draws:
-/// not bit for bit in texture and fragment mode (so the first comparison can fail). In texture
-/// mode its lit array's level 0 is weighted by alpha there, so the bilinear light between
-/// texels is alpha-weighted: the difference is reported (docs/filtering.md).
+/// the unfiltered frame bit for bit. At 0.9 (above the bound, as
+/// `at_a_texel_per_pixel_and_below_the_prefiltered_frame_is_the_unfiltered_one` asserts) the
+/// prefiltered shader draws, the highlight's light from its lit array's level 0, which holds
+/// the shell's own light unweighted: within the golden tolerance of the unfiltered frame.
 #[test]
 fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
     use furprt::fur::TangentVolume;
@@ -584,6 +584,7 @@ fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
         let filters = [Filter::None, Filter::Prefiltered];
         let mut offs = renderers(ctx, (vol, &t), &filters, &modes, Some(&tangents));
         for (k, equal) in [(0.5, true), (0.9, false)] {
+            // `equal`: bit for bit; otherwise within the golden tolerance.
             let mut sv = SceneView::from_scene(&camera(base.clone(), vol, k, [0.0, 0.0]));
             sv.specular = Some(spec);
             for mode in modes {
@@ -594,9 +595,11 @@ fn with_the_highlight_a_level_zero_frame_is_the_unfiltered_one() {
                 println!("{k} texels per pixel, {mode:?}, the highlight: mean {mean:.3} of 255, bit for bit {}", none == pre);
                 if equal {
                     assert!(none == pre, "{k} {mode:?}: {mean} of 255, {over} over 8");
-                } else if mode != Mode::Floor {
-                    assert!(none != pre, "{k} {mode:?}");
                 }
+                assert!(
+                    common::golden::within_tolerance(mean, over),
+                    "{k} {mode:?}: {mean} of 255, {over} over 8"
+                );
             }
         }
         for (_, mut off) in offs {

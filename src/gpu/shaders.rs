@@ -15,8 +15,12 @@ pub const SWEEP_RGBA16F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sweep
 
 /// `shaders/lit.comp`: texture-space relighting, one voxel per invocation.
 pub const LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.spv"));
-/// `shaders/lit.comp` for the prefiltered shells (`PREFILTER`: an `rgba16f` lit array).
-pub const LIT_PREFILTERED: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_prefiltered.spv"));
+/// `shaders/lit.comp` for the prefiltered shells (`PREFILTER`): an `rgba16f` lit array (with
+/// the highlight's light) and an `rg16f` one.
+pub const LIT_PREFILTERED_RGBA16F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/lit_prefiltered_rgba16f.spv"));
+pub const LIT_PREFILTERED_RG16F: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/lit_prefiltered_rg16f.spv"));
 /// `shaders/transfer_filter.comp` writing an `rgba32f` filtered transfer (fragment mode's mip
 /// chain).
 pub const TRANSFER_FILTER_RGBA32F: &[u8] =

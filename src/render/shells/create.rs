@@ -68,9 +68,11 @@ impl ShellRenderer {
             1
         };
         let texture = self.modes[Mode::index(Mode::Texture)];
+        let spec_on = self.tangents.as_ref().is_some_and(|t| t.on);
         if texture {
-            // (light, density or S); prefiltered (W, A, T_b, Y or the highlight's W): lit.comp.
-            let format = if prefilter {
+            // (light, density or S); prefiltered (W, weight, W_S, 0) with the highlight, else
+            // (W, weight): lit.comp.
+            let format = if prefilter && spec_on {
                 vk::Format::R16G16B16A16_SFLOAT
             } else {
                 vk::Format::R16G16_SFLOAT
@@ -153,7 +155,7 @@ impl ShellRenderer {
         // 0); then whether a tint is drawn (`tint.glsl`'s TINT, 1) and a highlight
         // (`strand.glsl`'s SPECULAR, 2).
         let on = self.tint.as_ref().is_some_and(|t| t.on) as u32;
-        let spec = self.tangents.as_ref().is_some_and(|t| t.on) as u32;
+        let spec = spec_on as u32;
         let stored = desc
             .compressed
             .map_or(desc.bands * desc.bands, |c| c.values_per_voxel());
@@ -188,8 +190,10 @@ impl ShellRenderer {
                 push_constant_bytes: 8,
                 specialization: &constants,
             };
-            let spirv = if prefilter {
-                shaders::LIT_PREFILTERED
+            let spirv = if prefilter && spec_on {
+                shaders::LIT_PREFILTERED_RGBA16F
+            } else if prefilter {
+                shaders::LIT_PREFILTERED_RG16F
             } else {
                 shaders::LIT
             };
