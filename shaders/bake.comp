@@ -12,7 +12,7 @@
 // * The density and the SH table are read through r32f texel views: on llvmpipe a texel fetch
 //   is a plain gather, where a storage-buffer load is a masked scalar load per lane (about 15 %
 //   of the march's time; the same bits).
-// OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
+// OUT_FORMAT is rgba32f or rgba16f (set by tools/furprt-shaders).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "sh.glsl"

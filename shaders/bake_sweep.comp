@@ -45,7 +45,7 @@
 //   texel fetches are gathers without the per-lane branches (docs/sweep.md). Fetching a
 //   quad's values as vec4s (density always, rings where W is a multiple of 4) took off about a
 //   fifth more.
-// OUT_FORMAT is rgba32f or rgba16f (set by build.rs).
+// OUT_FORMAT is rgba32f or rgba16f (set by tools/furprt-shaders).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "transfer_layout.glsl"

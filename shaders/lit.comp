@@ -10,7 +10,7 @@
 // weights, and the light is the same dot product against the cluster's projections
 // cluster_e (m.e, b_1.e, ...; the host writes them each frame), the id's slot counting 1.
 // With PER_SHELL (constant 4) each shell reads its own layers from the shell table.
-// With PREFILTER (build.rs; docs/filtering.md, "The prefiltered shells") the lit array is
+// With PREFILTER (tools/furprt-shaders; docs/filtering.md, "The prefiltered shells") the lit array is
 // (W, weight, W_S, 0), in FORMAT (rgba16f with SPECULAR, else rg16f: (W, weight)); the shells
 // take their alpha from the transmittance pairs. Into the lit array the drawn shell alone,
 // (L, 1, S, 0), so level 0's light W / weight is the unfiltered one, the highlight's too. Into

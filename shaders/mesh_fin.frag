@@ -1,5 +1,5 @@
 #version 450
-// Fin fragments (MODE and LAYERS set by build.rs): the fur volume's vertical slice under the
+// Fin fragments (MODE and LAYERS set by tools/furprt-shaders): the fur volume's vertical slice under the
 // edge, shell s = floor(height * S), shaded like that shell's voxels (mesh_shade.glsl), its
 // alpha scaled by the fin's view-angle opacity (mesh_fin.vert). At a level of detail the fin
 // shows, over each group of shells, the group's light shell (lod.glsl: the shell the level

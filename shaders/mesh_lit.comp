@@ -12,7 +12,7 @@
 // direction of the interpolated rotated light's first band (sh/dominant.rs). At a level of
 // detail (lod.glsl; push constant lod_group = k > 1) only the drawn shells' light shells are
 // relit, the layers their fragments read.
-// With PREFILTER (build.rs; docs/filtering.md, "Meshes") the atlas is (W, weight, W_S, 0), in
+// With PREFILTER (tools/furprt-shaders; docs/filtering.md, "Meshes") the atlas is (W, weight, W_S, 0), in
 // FORMAT (rgba16f with the highlight, else rg16f: (W, weight), W_S then unread):
 // level 0 the shell alone (L, 1, S, 0), and `column` the light the footprint's column adds
 // (L A, A, S A, 0) with A = T_b - T_a of the light shell (the tile's pairs at level 0), from

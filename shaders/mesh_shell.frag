@@ -1,5 +1,5 @@
 #version 450
-// Mesh shell fragments (MODE and LAYERS set by build.rs), shaded by mesh_shade.glsl; with
+// Mesh shell fragments (MODE and LAYERS set by tools/furprt-shaders), shaded by mesh_shade.glsl; with
 // pc.is_skin = 1 (the floor variant), the opaque skin.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require

@@ -2,7 +2,7 @@
 // The skin (pc.is_skin = 1) or shell s = gl_InstanceIndex of a mesh: the vertex moved along its
 // world extrusion normal (extrude.glsl) to h (s + 1/2) / S (at a level of detail, drawn shell j to its group's middle
 // height: lod.glsl). Tile coordinates are UV * repeat; the lit atlas is read at atlas_uv. With LAYERS > 0 (set by
-// build.rs) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
+// tools/furprt-shaders) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
 // dot with the transfer: interpolated across the triangle like any attribute. With SPECULAR
 // (strand.glsl) the strand highlight's light and view directions in the vertex's surface frame
 // (surface_frame, from the host's tangent stream) are passed on too.

@@ -1,5 +1,5 @@
 #version 450
-// Shell fragments in one of three modes (MODE, set by build.rs):
+// Shell fragments in one of three modes (MODE, set by tools/furprt-shaders):
 // * MODE_FRAGMENT: the paper's reconstruction, light = sum_i e_i t_i over the shell's
 //   ceil(K/4) transfer layers (K-term dot product per fragment), alpha from the density. The
 //   layer count is a specialization constant (LAYERS), so the loop has a constant trip count

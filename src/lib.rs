@@ -89,6 +89,15 @@ pub mod transfer;
 pub use error::{Error, Result};
 pub use scene::Scene;
 
+/// furprt's version and the hash of the shader manifest it embeds
+/// (`gpu::shaders::MANIFEST_HASH`): `furprt --version` prints it, and a host can log it.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (shader manifest ",
+    env!("FURPRT_SHADER_MANIFEST"),
+    ")"
+);
+
 /// The README's Rust example compiles (`cargo test --doc`).
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

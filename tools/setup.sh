@@ -2,11 +2,12 @@
 # furprt's set-up on Debian 12, as root. Idempotent: it installs only what is missing and
 # does nothing on a machine that already has everything.
 #
-#   bash tools/setup.sh
+#   bash tools/setup.sh         # build, test and run furprt
+#   bash tools/setup.sh --dev   # also edit its shaders (`cargo run --release -p furprt-shaders`)
 #
 # System packages:
-# * a C/C++ toolchain, cmake, ninja, git and python3: the shaderc crate builds the shader
-#   compiler from source (Debian 12's libshaderc is underlinked and cannot be linked);
+# * gcc and libc6-dev: Rust's linker on Linux. No crate furprt builds compiles C or C++: its
+#   SPIR-V is committed (shaders/spv, docs/shaders.md);
 # * the Vulkan loader, Mesa's lavapipe (a CPU Vulkan 1.3 device) and the Khronos validation
 #   layers, which every GPU test runs under;
 # * Xvfb and xauth: the viewer's tests run `furprt view` on a virtual X server (and
@@ -18,11 +19,19 @@
 #   one (src/bin/furprt/view/libs.rs); tests/runtime_libs.rs fails when a library the binary
 #   maps at run time comes from a package this list does not bring in;
 # * curl and certificates for rustup.
+# With --dev, the shader generator's: g++, cmake, ninja, git and python3, with which the
+# shaderc crate builds the shader compiler from source (Debian 12's libshaderc is underlinked
+# and cannot be linked).
 set -euo pipefail
 
-packages=(ca-certificates curl build-essential pkg-config git cmake ninja-build python3
+packages=(ca-certificates curl gcc libc6-dev
   libvulkan1 mesa-vulkan-drivers vulkan-validationlayers xvfb xauth
   libx11-6 libxcursor1 libx11-xcb1 libxi6 libxcb1 libxkbcommon0 libxkbcommon-x11-0)
+case "${1:-}" in
+  "") ;;
+  --dev) packages+=(g++ make cmake ninja-build git python3) ;;
+  *) echo "setup: unknown argument '$1' (none, or --dev)" >&2; exit 1 ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do

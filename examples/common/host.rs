@@ -828,12 +828,18 @@ pub fn plane_pipeline(
     conventions: Conventions,
 ) -> Result<(vk::Pipeline, vk::PipelineLayout)> {
     let vert = ash::util::read_spv(&mut std::io::Cursor::new(
-        &include_bytes!(concat!(env!("OUT_DIR"), "/host_plane_vert.spv"))[..],
+        &include_bytes!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/shaders/spv/host_plane_vert.spv"
+        ))[..],
     ))?;
     let frag = ash::util::read_spv(&mut std::io::Cursor::new(
-        &include_bytes!(concat!(env!("OUT_DIR"), "/host_plane_frag.spv"))[..],
+        &include_bytes!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/shaders/spv/host_plane_frag.spv"
+        ))[..],
     ))?;
-    // SAFETY: valid SPIR-V from build.rs and valid create infos; modules are destroyed after
+    // SAFETY: valid SPIR-V from shaders/spv and valid create infos; modules are destroyed after
     // the pipeline is made.
     unsafe {
         let vm = device

@@ -1,4 +1,4 @@
-// The mesh shells' and fins' shading (MODE and LAYERS set by build.rs): colour = fur albedo *
+// The mesh shells' and fins' shading (MODE and LAYERS set by tools/furprt-shaders): colour = fur albedo *
 // light / (4 pi), alpha = density, as on the patch (shell.frag). The including shader declares
 // the textures (density_tex, transfer_tex, lit_tex), the MeshFrame block and, with LAYERS > 0,
 // the interpolated rotated light env[LAYERS].

@@ -10,7 +10,7 @@
 //! * [`pipeline`]: compute pipelines from embedded SPIR-V.
 //! * [`pipeline_cache`]: pipeline caches seeded only with data this device and driver wrote.
 //! * [`quirks`]: every driver workaround, each with its reason.
-//! * [`shaders`]: the SPIR-V build.rs compiled from `shaders/`.
+//! * [`shaders`]: the committed SPIR-V of `shaders/`, checked by build.rs.
 //!
 //! No function here panics on a `vk::Result`: every failure maps to [`crate::Error`].
 

@@ -1,82 +1,93 @@
-//! The SPIR-V that build.rs compiles from `shaders/` (never committed: it is rebuilt from its
-//! source on every change, so it cannot drift). Load with `ash::util::read_spv`, since
+//! The SPIR-V compiled from `shaders/`, committed in `shaders/spv/` and checked against its
+//! source by build.rs on every build (docs/shaders.md). Load with `ash::util::read_spv`, since
 //! `include_bytes!` data is not 4-byte aligned.
 
+/// The hash of `shaders/spv/manifest.tsv`, which names every variant's source hash and
+/// compiler: which SPIR-V this build embeds.
+pub const MANIFEST_HASH: &str = env!("FURPRT_SHADER_MANIFEST");
+
+/// The committed SPIR-V of variant `$name` (`shaders/spv/$name.spv`).
+macro_rules! spirv {
+    ($name:literal) => {
+        include_bytes!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/shaders/spv/",
+            $name,
+            ".spv"
+        ))
+    };
+}
+
 /// `shaders/sh_table.comp`: the weighted SH table, one row per direction.
-pub const SH_TABLE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sh_table.spv"));
+pub const SH_TABLE: &[u8] = spirv!("sh_table");
 /// `shaders/bake.comp` writing an `rgba32f` texture array.
-pub const BAKE_RGBA32F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/bake_rgba32f.spv"));
+pub const BAKE_RGBA32F: &[u8] = spirv!("bake_rgba32f");
 /// `shaders/bake.comp` writing an `rgba16f` texture array.
-pub const BAKE_RGBA16F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/bake_rgba16f.spv"));
+pub const BAKE_RGBA16F: &[u8] = spirv!("bake_rgba16f");
 /// `shaders/bake_sweep.comp` (the shell sweep) writing an `rgba32f` texture array.
-pub const SWEEP_RGBA32F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sweep_rgba32f.spv"));
+pub const SWEEP_RGBA32F: &[u8] = spirv!("sweep_rgba32f");
 /// `shaders/bake_sweep.comp` writing an `rgba16f` texture array.
-pub const SWEEP_RGBA16F: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/sweep_rgba16f.spv"));
+pub const SWEEP_RGBA16F: &[u8] = spirv!("sweep_rgba16f");
 
 /// `shaders/lit.comp`: texture-space relighting, one voxel per invocation.
-pub const LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.spv"));
+pub const LIT: &[u8] = spirv!("lit");
 /// `shaders/lit.comp` for the prefiltered shells (`PREFILTER`): an `rgba16f` lit array (with
 /// the highlight's light) and an `rg16f` one.
-pub const LIT_PREFILTERED_RGBA16F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/lit_prefiltered_rgba16f.spv"));
-pub const LIT_PREFILTERED_RG16F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/lit_prefiltered_rg16f.spv"));
+pub const LIT_PREFILTERED_RGBA16F: &[u8] = spirv!("lit_prefiltered_rgba16f");
+pub const LIT_PREFILTERED_RG16F: &[u8] = spirv!("lit_prefiltered_rg16f");
 /// `shaders/transfer_filter.comp` writing an `rgba32f` filtered transfer (fragment mode's mip
 /// chain).
-pub const TRANSFER_FILTER_RGBA32F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/transfer_filter_rgba32f.spv"));
+pub const TRANSFER_FILTER_RGBA32F: &[u8] = spirv!("transfer_filter_rgba32f");
 /// `shaders/transfer_filter.comp` writing an `rgba16f` filtered transfer.
-pub const TRANSFER_FILTER_RGBA16F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/transfer_filter_rgba16f.spv"));
+pub const TRANSFER_FILTER_RGBA16F: &[u8] = spirv!("transfer_filter_rgba16f");
 /// `shaders/downsample.comp` on `rgba16f` images: one mip level from the level below.
-pub const DOWNSAMPLE_RGBA16F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/downsample_rgba16f.spv"));
+pub const DOWNSAMPLE_RGBA16F: &[u8] = spirv!("downsample_rgba16f");
 /// `shaders/downsample.comp` on `rg16f` images.
-pub const DOWNSAMPLE_RG16F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/downsample_rg16f.spv"));
+pub const DOWNSAMPLE_RG16F: &[u8] = spirv!("downsample_rg16f");
 /// `shaders/shell.vert`: the instanced shell (and skin) quads.
-pub const SHELL_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_vert.spv"));
+pub const SHELL_VERT: &[u8] = spirv!("shell_vert");
 /// `shaders/shell.frag` in the paper's per-fragment mode.
-pub const SHELL_FRAGMENT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_fragment.spv"));
+pub const SHELL_FRAGMENT: &[u8] = spirv!("shell_fragment");
 /// `shaders/shell.frag` reading the lit texture (texture mode).
-pub const SHELL_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_texture.spv"));
+pub const SHELL_TEXTURE: &[u8] = spirv!("shell_texture");
 /// `shaders/shell.frag` with one density fetch and a constant colour (the raster floor).
-pub const SHELL_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_floor.spv"));
+pub const SHELL_FLOOR: &[u8] = spirv!("shell_floor");
 /// `shaders/shell_fin.vert`: the patch's fins (`render::fins`).
-pub const SHELL_FIN_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_vert.spv"));
+pub const SHELL_FIN_VERT: &[u8] = spirv!("shell_fin_vert");
 /// `shaders/shell.frag` on a fin (`FIN`), per mode.
-pub const SHELL_FIN_FRAGMENT: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_fragment.spv"));
-pub const SHELL_FIN_TEXTURE: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_texture.spv"));
-pub const SHELL_FIN_FLOOR: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shell_fin_floor.spv"));
+pub const SHELL_FIN_FRAGMENT: &[u8] = spirv!("shell_fin_fragment");
+pub const SHELL_FIN_TEXTURE: &[u8] = spirv!("shell_fin_texture");
+pub const SHELL_FIN_FLOOR: &[u8] = spirv!("shell_fin_floor");
 
 /// `shaders/mesh_rotate.comp`: the environment rotated into each mesh vertex's frame.
-pub const MESH_ROTATE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_rotate.spv"));
+pub const MESH_ROTATE: &[u8] = spirv!("mesh_rotate");
 /// `shaders/mesh_skin.comp`: linear blend skinning into the vertex streams.
-pub const MESH_SKIN: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_skin.spv"));
+pub const MESH_SKIN: &[u8] = spirv!("mesh_skin");
 /// `shaders/mesh_lit.comp`: the lit atlas, relit once per frame.
-pub const MESH_LIT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit.spv"));
+pub const MESH_LIT: &[u8] = spirv!("mesh_lit");
 /// `shaders/mesh_lit.comp` with PREFILTER: the prefiltered atlas and its column, `rgba16f`
 /// (with the highlight's light) and `rg16f`.
-pub const MESH_LIT_PREFILTERED_RGBA16F: &[u8] = include_bytes!(concat!(
-    env!("OUT_DIR"),
-    "/mesh_lit_prefiltered_rgba16f.spv"
-));
-pub const MESH_LIT_PREFILTERED_RG16F: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/mesh_lit_prefiltered_rg16f.spv"));
+pub const MESH_LIT_PREFILTERED_RGBA16F: &[u8] = spirv!("mesh_lit_prefiltered_rgba16f");
+pub const MESH_LIT_PREFILTERED_RG16F: &[u8] = spirv!("mesh_lit_prefiltered_rg16f");
 /// `shaders/mesh_shell.frag` reading the lit atlas (one fetch per fragment).
-pub const MESH_TEXTURE: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/mesh_texture.spv"));
+pub const MESH_TEXTURE: &[u8] = spirv!("mesh_texture");
 
 /// The vertex and fragment shader of a mesh pipeline family (`stem`: `mesh` for the shells,
-/// `mesh_fin` for the fins; build.rs names them) for `layers` vec4 of rotated light: 0 the floor
+/// `mesh_fin` for the fins; tools/furprt-shaders names them) for `layers` vec4 of rotated light: 0 the floor
 /// (and skin), else the per-fragment reconstruction; `None` for a count no band count 1..=8
 /// gives (`ceil(bands² / 4)`).
 macro_rules! mesh_family {
     ($layers:expr, $stem:literal) => {{
         macro_rules! spv {
             ($kind:literal, $l:literal) => {
-                include_bytes!(concat!(env!("OUT_DIR"), "/", $stem, $kind, $l, ".spv")) as &[u8]
+                include_bytes!(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/shaders/spv/",
+                    $stem,
+                    $kind,
+                    $l,
+                    ".spv"
+                )) as &[u8]
             };
         }
         macro_rules! pair {
@@ -106,8 +117,7 @@ pub fn mesh_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])> {
 }
 
 /// `shaders/mesh_fin.frag` reading the lit atlas.
-pub const MESH_FIN_TEXTURE: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/mesh_fin_texture.spv"));
+pub const MESH_FIN_TEXTURE: &[u8] = spirv!("mesh_fin_texture");
 
 /// `shaders/mesh_fin.vert` and `.frag` as [`mesh_shaders`] pairs the shells' (0: the floor).
 pub fn mesh_fin_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])> {

@@ -21,7 +21,7 @@ use crate::bench::BenchOpts;
 #[derive(Parser)]
 #[command(
     name = "furprt",
-    version,
+    version = furprt::VERSION,
     about = "Real-time fur with precomputed radiance transfer"
 )]
 struct Cli {

@@ -23,8 +23,14 @@ use super::content::{self, Content};
 use super::host::ViewHost;
 use super::swapchain::Swapchain;
 
-const TONEMAP_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/host_tonemap_vert.spv"));
-const TONEMAP_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/host_tonemap_frag.spv"));
+const TONEMAP_VERT: &[u8] = include_bytes!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/shaders/spv/host_tonemap_vert.spv"
+));
+const TONEMAP_FRAG: &[u8] = include_bytes!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/shaders/spv/host_tonemap_frag.spv"
+));
 
 /// A frame slot.
 struct Slot {
