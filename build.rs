@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 #[allow(dead_code)]
-#[path = "tools/furprt-shaders/src/manifest.rs"]
+#[path = "shaders/manifest.rs"]
 mod manifest;
 
 fn main() {
@@ -16,7 +16,7 @@ fn main() {
     let shader_dir = root.join("shaders");
     // A directory is scanned whole, so this covers every source, include and `.spv`.
     println!("cargo:rerun-if-changed=shaders");
-    println!("cargo:rerun-if-changed=tools/furprt-shaders/src/manifest.rs");
+    println!("cargo:rerun-if-changed=shaders/manifest.rs");
     let manifest_path = shader_dir.join("spv").join(manifest::FILE);
     let checked = manifest::check(&shader_dir).and_then(|_| {
         std::fs::read_to_string(&manifest_path)

@@ -1036,3 +1036,27 @@ fn bake_with_compression_writes_the_compressed_layout() {
     let err = read_bake(&paths[0]).unwrap_err().to_string();
     assert!(err.contains("read_compressed"), "{err}");
 }
+
+/// `furprt --version` names the version and the hash of the shader manifest the build embeds
+/// (docs/shaders.md), computed here from the committed manifest.
+#[test]
+fn version_names_the_shader_manifest() {
+    let out = furprt(&["--version"]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/shaders/spv/manifest.tsv"
+    ))
+    .unwrap()
+    .replace("\r\n", "\n");
+    let hash = text.bytes().fold(0xcbf29ce484222325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100000001b3)
+    });
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap().trim(),
+        format!(
+            "furprt {} (shader manifest {hash:016x})",
+            env!("CARGO_PKG_VERSION")
+        )
+    );
+}

@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 #[allow(dead_code)]
-#[path = "../tools/furprt-shaders/src/manifest.rs"]
+#[path = "../shaders/manifest.rs"]
 mod manifest;
 
 fn shader_dir() -> PathBuf {

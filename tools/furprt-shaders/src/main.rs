@@ -12,8 +12,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-// `parse` and `check` serve build.rs, which includes the same file.
+// The manifest's format and hash, shared with furprt's build.rs (`check`, `parse`).
 #[allow(dead_code)]
+#[path = "../../../shaders/manifest.rs"]
 mod manifest;
 use manifest::Entry;
 

@@ -1,7 +1,8 @@
 //! The manifest of furprt's committed SPIR-V (`shaders/spv/manifest.tsv`): one line per compiled
-//! variant, and the hash that ties each to its GLSL. Shared by the generator (this crate's
-//! `main.rs`, which writes it) and by furprt's `build.rs` (which checks it on every build, with
-//! no compiler), so both hash the same bytes. docs/shaders.md describes the format.
+//! variant, and the hash that ties each to its GLSL. Included by the generator
+//! (`tools/furprt-shaders`, which writes it), by furprt's `build.rs` (which checks it on every
+//! build, with no compiler) and by `tests/shaders.rs`, so all hash the same bytes.
+//! docs/shaders.md describes the format.
 //!
 //! Invariant: a variant's `source_hash` is FNV-1a 64 over its source, every file it includes
 //! (transitively, each once, in name order) and its definitions, with `\r\n` read as `\n` so a
