@@ -29,6 +29,7 @@ fn main() {
             println!("cargo:rustc-env=FURPRT_SHADER_MANIFEST={h:016x}");
         }
         Err(e) => {
+            // `cargo::error` (Cargo 1.84, the crate's rust-version) prints it as one error line.
             println!("cargo::error={e}");
             std::process::exit(1);
         }
