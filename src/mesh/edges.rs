@@ -30,7 +30,7 @@ impl Edge {
 
 /// For every vertex, the first vertex within `10⁻⁶ ×` the mesh's extent of it (itself if none
 /// comes before): a grid of cells that size, each vertex compared with the 27 cells around it.
-fn weld(positions: &[Vec3]) -> Vec<u32> {
+pub(crate) fn weld(positions: &[Vec3]) -> Vec<u32> {
     let (lo, hi) = positions
         .iter()
         .fold((Vec3::MAX, Vec3::MIN), |(l, h), p| (l.min(*p), h.max(*p)));

@@ -18,6 +18,7 @@
 
 pub mod anim;
 pub mod chart;
+pub mod clusters;
 pub mod creature;
 pub mod edges;
 pub mod frames;
