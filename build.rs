@@ -14,20 +14,14 @@ mod manifest;
 fn main() {
     let root = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_default());
     let shader_dir = root.join("shaders");
-    // A directory is scanned whole, so this covers every source, include and `.spv`.
+    // A directory is scanned whole, so this covers every source, include, `.spv` and the
+    // manifest code included above.
     println!("cargo:rerun-if-changed=shaders");
-    println!("cargo:rerun-if-changed=shaders/manifest.rs");
-    let manifest_path = shader_dir.join("spv").join(manifest::FILE);
-    let checked = manifest::check(&shader_dir).and_then(|_| {
-        std::fs::read_to_string(&manifest_path)
-            .map(|t| t.replace("\r\n", "\n"))
-            .map_err(|e| format!("{}: {e}", manifest_path.display()))
-    });
-    match checked {
-        Ok(text) => {
-            let h = manifest::fnv1a(manifest::FNV_OFFSET, text.as_bytes());
-            println!("cargo:rustc-env=FURPRT_SHADER_MANIFEST={h:016x}");
-        }
+    match manifest::check(&shader_dir) {
+        Ok(checked) => println!(
+            "cargo:rustc-env=FURPRT_SHADER_MANIFEST={:016x}",
+            checked.hash
+        ),
         Err(e) => {
             // `cargo::error` (Cargo 1.84, the crate's rust-version) prints it as one error line.
             println!("cargo::error={e}");

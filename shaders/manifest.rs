@@ -50,7 +50,7 @@ pub fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
 pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// A text file's bytes with `\r\n` read as `\n`.
-fn text(path: &Path) -> Result<String, String> {
+pub fn text(path: &Path) -> Result<String, String> {
     std::fs::read_to_string(path)
         .map(|s| s.replace("\r\n", "\n"))
         .map_err(|e| format!("{}: {e}", path.display()))
@@ -168,12 +168,20 @@ pub fn parse(text: &str) -> Result<Vec<Entry>, String> {
         .collect()
 }
 
+/// A checked manifest: its entries, and FNV-1a 64 of its text (which SPIR-V a build embeds).
+#[derive(Debug)]
+pub struct Checked {
+    pub entries: Vec<Entry>,
+    pub hash: u64,
+}
+
 /// Checks every entry of the manifest in `shader_dir/spv` against the sources and the SPIR-V
 /// files: `Err` names the first variant whose source changed since its SPIR-V was made, or
 /// whose SPIR-V is not the one made, with the command that regenerates them.
-pub fn check(shader_dir: &Path) -> Result<Vec<Entry>, String> {
+pub fn check(shader_dir: &Path) -> Result<Checked, String> {
     let spv_dir = shader_dir.join("spv");
-    let entries = parse(&text(&spv_dir.join(FILE))?)?;
+    let manifest = text(&spv_dir.join(FILE))?;
+    let entries = parse(&manifest)?;
     for e in &entries {
         let now = source_hash(shader_dir, &e.source, &e.defines)?;
         if now != e.source_hash {
@@ -192,5 +200,8 @@ pub fn check(shader_dir: &Path) -> Result<Vec<Entry>, String> {
             ));
         }
     }
-    Ok(entries)
+    Ok(Checked {
+        entries,
+        hash: fnv1a(FNV_OFFSET, manifest.as_bytes()),
+    })
 }

@@ -42,7 +42,7 @@ fn fnv(bytes: &[u8]) -> u64 {
 
 #[test]
 fn the_manifest_names_every_committed_and_embedded_variant() {
-    let entries = manifest::check(&shader_dir()).unwrap();
+    let entries = manifest::check(&shader_dir()).unwrap().entries;
     let named: BTreeSet<String> = entries.iter().map(|e| e.name.clone()).collect();
     assert_eq!(named.len(), entries.len(), "a variant named twice");
     let files: BTreeSet<String> = std::fs::read_dir(shader_dir().join("spv"))
@@ -140,7 +140,7 @@ fn a_changed_source_fails_the_guard_naming_the_shader_and_the_command() {
 /// through another include, as the text of the sources says (read here line by line).
 #[test]
 fn a_changed_include_fails_the_guard_for_the_shaders_that_include_it() {
-    let entries = manifest::check(&shader_dir()).unwrap();
+    let entries = manifest::check(&shader_dir()).unwrap().entries;
     let inc_dir = shader_dir().join("include");
     let direct = |text: &str| -> Vec<String> {
         text.lines()

@@ -117,8 +117,7 @@ impl Clusters {
             sum_c: Vec3::ZERO,
             sum_n: Vec3::ZERO,
         };
-        // Each grown cluster's triangles.
-        let mut groups: Vec<Vec<u32>> = vec![];
+        let mut clusters = vec![];
         let mut next_unassigned = 0;
         // Unassigned triangles that touch the last cluster: the next seed's candidates.
         let mut border: BTreeSet<u32> = BTreeSet::new();
@@ -181,15 +180,12 @@ impl Clusters {
                 st.take(t, &centroids, &crosses, &neighbours);
             }
             border = std::mem::take(&mut st.frontier);
-            groups.push(st.order[first..].to_vec());
+            clusters.push(bounds(mesh, &st.order[first..], first, &crosses, &unit));
         }
-        let mut order = Vec::with_capacity(tris);
-        let mut clusters = Vec::with_capacity(groups.len());
-        for g in &groups {
-            clusters.push(bounds(mesh, g, order.len(), &crosses, &unit));
-            order.extend_from_slice(g);
-        }
-        Ok(Clusters { order, clusters })
+        Ok(Clusters {
+            order: st.order,
+            clusters,
+        })
     }
 }
 

@@ -191,9 +191,7 @@ fn compile(
     defines: &[(String, String)],
 ) -> Result<Vec<u8>, String> {
     let path = shader_dir.join(file);
-    let source = std::fs::read_to_string(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .replace("\r\n", "\n");
+    let source = manifest::text(&path)?;
     let mut options =
         shaderc::CompileOptions::new().map_err(|e| format!("shaderc options: {e}"))?;
     options.set_target_env(
@@ -208,13 +206,10 @@ fn compile(
     }
     let inc = shader_dir.join("include");
     options.set_include_callback(move |requested, _kind, _from, _depth| {
-        let p = inc.join(requested);
-        std::fs::read_to_string(&p)
-            .map(|content| shaderc::ResolvedInclude {
-                resolved_name: format!("shaders/include/{requested}"),
-                content: content.replace("\r\n", "\n"),
-            })
-            .map_err(|e| format!("{}: {e}", p.display()))
+        manifest::text(&inc.join(requested)).map(|content| shaderc::ResolvedInclude {
+            resolved_name: format!("shaders/include/{requested}"),
+            content,
+        })
     });
     let kind = match path.extension().and_then(|e| e.to_str()) {
         Some("vert") => shaderc::ShaderKind::Vertex,
