@@ -24,7 +24,8 @@ use furprt::gpu::Deferred;
 use furprt::light::Environment;
 use furprt::mesh::Mesh;
 use furprt::render::mesh::{
-    MeshBuffers, MeshChart, MeshFrameDesc, MeshRenderer, MeshRendererDesc, Stream, VertexLayout,
+    MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshOrder, MeshRenderer, MeshRendererDesc,
+    SortedDesc, Stream, VertexLayout,
 };
 use furprt::render::shells::{Mode, FRAMES_IN_FLIGHT};
 use furprt::sh::Basis;
@@ -79,7 +80,12 @@ impl HostMesh {
         use vk::BufferUsageFlags as U;
         let n = m.vertex_count();
         let mut hm = HostMesh {
-            positions: buffer(n * 12, U::VERTEX_BUFFER, "host positions")?,
+            // Read as vertex attributes and by furprt's depth-slab pass (the sorted order).
+            positions: buffer(
+                n * 12,
+                U::VERTEX_BUFFER | U::STORAGE_BUFFER,
+                "host positions",
+            )?,
             // Read as vertex attributes and by furprt's rotation pass (storage).
             frames: buffer(n * 28, U::VERTEX_BUFFER | U::STORAGE_BUFFER, "host frames")?,
             uvs: buffer(n * 8, U::VERTEX_BUFFER, "host uvs")?,
@@ -201,6 +207,17 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             // With mips, `MeshFootprint::new(positions, uvs, indices, repeat, tile)` lets
             // magnified frames draw unfiltered (docs/filtering.md); no mips here.
             footprint: None,
+            // Depth slabs each frame from the host's current vertices (docs/meshes.md); the
+            // clusters are grown once from the rest mesh's triangles.
+            order: MeshOrder::Sorted(SortedDesc {
+                geometry: MeshGeometry {
+                    positions: &torus.positions,
+                    normals: &torus.normals,
+                    indices: &torus.indices,
+                },
+                max_triangles: furprt::mesh::clusters::DEFAULT_MAX_TRIANGLES,
+                slices: furprt::render::mesh::DEFAULT_SLICES,
+            }),
             layout: VertexLayout {
                 position_stride: 12,
                 normal_stride: FRAME_STRIDE,

@@ -1,5 +1,5 @@
 #version 450
-// Fin fragments (MODE and LAYERS set by tools/furprt-shaders): the fur volume's vertical slice under the
+// Fin fragments (MODE, LAYERS and EXACT set by tools/furprt-shaders): the fur volume's vertical slice under the
 // edge, shell s = floor(height * S), shaded like that shell's voxels (mesh_shade.glsl), its
 // alpha scaled by the fin's view-angle opacity (mesh_fin.vert). At a level of detail the fin
 // shows, over each group of shells, the group's light shell (lod.glsl: the shell the level
@@ -14,6 +14,10 @@
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
 #include "lod.glsl"
+#ifdef EXACT
+layout(early_fragment_tests) in;
+#include "oit.glsl"
+#endif
 
 layout(location = 0) in vec4 tile_uv;        // xy: tile coordinates, zw: the lit atlas's
 layout(location = 1) in float height;        // 0 at the skin, 1 at the fur's top
@@ -32,9 +36,16 @@ layout(set = 0, binding = 4) uniform sampler2DArray lit_tex;
 #include "mesh_shade.glsl"
 
 void main() {
+    if (outside_slab()) {
+        discard;
+    }
     uint shells = mesh.counts.y;
     uint s = min(uint(max(height, 0.0) * float(shells)), shells - 1u);
     uint light = lod_shell(s / pc.lod_group, pc.lod_group, pc.lod_offset, shells).light_shell;
     vec4 c = mesh_shade(tile_uv, light, light, false, spec_l, spec_v);
     colour = vec4(c.rgb, c.a * opacity);
+#ifdef EXACT
+    oit_store(colour);
+    colour = vec4(0.0);
+#endif
 }

@@ -7,6 +7,7 @@
 // opacity 0 is collapsed to a point (no fragments). With SPECULAR, the strand highlight's light
 // and view directions in the vertex's surface frame, as mesh_shell.vert passes them.
 #extension GL_GOOGLE_include_directive : require
+#define MESH_VERTEX_SHADER
 #include "mesh_io.glsl"
 #include "extrude.glsl"
 #include "strand.glsl"
@@ -75,4 +76,5 @@ void main() {
         spec_v = local * (mesh.eye.xyz - p);
     }
     gl_Position = opacity > 0.0 ? mesh.view_proj * vec4(p, 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
+    write_slab(p);
 }

@@ -1,5 +1,5 @@
 #version 450
-// Mesh shell fragments (MODE and LAYERS set by tools/furprt-shaders), shaded by mesh_shade.glsl; with
+// Mesh shell fragments (MODE, LAYERS and EXACT set by tools/furprt-shaders), shaded by mesh_shade.glsl; with
 // pc.is_skin = 1 (the floor variant), the opaque skin.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
@@ -9,6 +9,11 @@
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
 #include "lod.glsl"
+#ifdef EXACT
+// The exact order: the fragment goes to its pixel's list (include/oit.glsl), not the target.
+layout(early_fragment_tests) in;
+#include "oit.glsl"
+#endif
 
 layout(location = 0) in vec4 uvs;            // xy: tile coordinates, zw: the atlas's
 layout(location = 1) flat in uint drawn;     // the drawn shell j (lod.glsl; at level 0, s)
@@ -30,6 +35,13 @@ void main() {
         colour = vec4(mesh.skin_colour.rgb, 1.0);
         return;
     }
+    if (outside_slab()) {
+        discard;
+    }
     LodShell l = lod_shell(drawn, pc.lod_group, pc.lod_offset, mesh.counts.y);
     colour = mesh_shade(uvs, l.light_shell, l.alpha_layer, LOD_ALPHA, spec_l, spec_v);
+#ifdef EXACT
+    oit_store(colour);
+    colour = vec4(0.0);
+#endif
 }

@@ -7,6 +7,7 @@
 // (strand.glsl) the strand highlight's light and view directions in the vertex's surface frame
 // (surface_frame, from the host's tangent stream) are passed on too.
 #extension GL_GOOGLE_include_directive : require
+#define MESH_VERTEX_SHADER
 #include "mesh_io.glsl"
 #include "extrude.glsl"
 #include "lod.glsl"
@@ -57,4 +58,5 @@ void main() {
     }
 #endif
     gl_Position = mesh.view_proj * vec4(p, 1.0);
+    write_slab(p);
 }

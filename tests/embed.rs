@@ -32,6 +32,8 @@ fn borrowed(ctx: &Context) -> HostDesc {
         debug_utils: true,
         enabled_features: furprt::gpu::required_device_features(),
         sampler_anisotropy: ctx.sampler_anisotropy.is_some(),
+        fragment_stores_and_atomics: ctx.fragment_stores_and_atomics,
+        shader_clip_distance: ctx.shader_clip_distance,
         enabled_extensions: vec![],
         // The host's cache is the context's own: furprt uses it and does not destroy it.
         pipeline_cache: ctx.pipeline_cache(),

@@ -146,6 +146,8 @@ pub struct Host {
     pub queue: vk::Queue,
     pub family: u32,
     pub allocator: Arc<Mutex<Allocator>>,
+    /// `shaderClipDistance` was enabled.
+    pub clip_distance: bool,
 }
 
 impl Host {
@@ -203,9 +205,14 @@ impl Host {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(family)
             .queue_priorities(&priorities)];
+        // Clip distances, which furprt's sorted order needs (`HostDesc::shader_clip_distance`).
+        let offered = unsafe { instance.get_physical_device_features(pd) };
+        let clip_distance = offered.shader_clip_distance == vk::TRUE;
+        let core = vk::PhysicalDeviceFeatures::default().shader_clip_distance(clip_distance);
         let dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .enabled_extension_names(&ext_names)
+            .enabled_features(&core)
             .push_next(&mut f13);
         // SAFETY: `pd` supports Vulkan 1.3 (checked by furprt below before it uses anything).
         let device =
@@ -232,6 +239,7 @@ impl Host {
             queue,
             family,
             allocator,
+            clip_distance,
         })
     }
 
@@ -253,6 +261,8 @@ impl Host {
                 debug_utils: true,
                 enabled_features: furprt::gpu::required_device_features(),
                 sampler_anisotropy: false,
+                fragment_stores_and_atomics: false,
+                shader_clip_distance: self.clip_distance,
                 enabled_extensions: vec![],
                 pipeline_cache: vk::PipelineCache::null(),
             })

@@ -52,7 +52,51 @@ layout(push_constant) uniform MeshPush {
     uint lod_offset;      // the density-array layer of the level's first combined opacity
     float fin_fade;       // the fins' fade (mesh_fin.vert)
     float pixel;          // the pixel's width across the ray per unit of clip w (mesh_shade.glsl)
+    uint slice;           // the sorted order's depth slab of this draw (SLICED)
 } pc;
+
+// The sorted order's depth slabs (cluster_slice.comp). Every mesh vertex shader writes the
+// vertex's view depth and its draw's slab, and every mesh fragment shader with SLICED
+// (specialization constant 8) keeps a fragment only inside its draw's half-open slab
+// [near, far): a fragment of a primitive two slabs' draws rasterize is kept by exactly one,
+// since both interpolate the same depth. The clip distances, widened by a margin, only spare
+// the rasterizer the rest.
+#ifdef MESH_VERTEX_SHADER
+layout(location = 30) out float slab_depth;
+layout(location = 31) flat out vec2 slab;
+#ifdef SLICED
+// planes[0] = (forward, 0), planes[1] = (anchor, 0), planes[2 + k] = slab k's (near, far,
+// near - margin, far + margin), view depths measured from the anchor.
+layout(std430, set = 1, binding = 0) readonly buffer SlicePlanes { vec4 slice_planes[]; };
+out gl_PerVertex {
+    vec4 gl_Position;
+    float gl_ClipDistance[2];
+};
+#endif
+
+void write_slab(vec3 world) {
+#ifdef SLICED
+    float d = dot(world - slice_planes[1].xyz, slice_planes[0].xyz);
+    vec4 s = slice_planes[2u + pc.slice];
+    slab_depth = d;
+    slab = s.xy;
+    gl_ClipDistance[0] = d - s.z;
+    gl_ClipDistance[1] = s.w - d;
+#else
+    slab_depth = 0.0;
+    slab = vec2(-3.0e38, 3.0e38);
+#endif
+}
+#else
+layout(location = 30) in float slab_depth;
+layout(location = 31) flat in vec2 slab;
+layout(constant_id = 8) const bool SLICED = false;
+
+// Whether this fragment lies outside its draw's slab (and so belongs to another draw).
+bool outside_slab() {
+    return SLICED && (slab_depth < slab.x || slab_depth >= slab.y);
+}
+#endif
 #endif
 
 #endif

@@ -43,6 +43,12 @@ pub enum Access {
     DepthAttachment,
     /// Read by the host after the GPU is done.
     HostRead,
+    /// Read and written as storage buffers by fragment shaders (per-pixel lists).
+    FragmentStorage,
+    /// Read as indirect draw parameters.
+    IndirectRead,
+    /// Read as an index buffer.
+    IndexRead,
 }
 
 /// Stage, access mask and image layout of an [`Access`].
@@ -121,6 +127,13 @@ impl Access {
                 L::DEPTH_ATTACHMENT_OPTIMAL,
             ),
             Access::HostRead => (S::HOST, A::HOST_READ, L::GENERAL),
+            Access::FragmentStorage => (
+                S::FRAGMENT_SHADER,
+                A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
+                L::GENERAL,
+            ),
+            Access::IndirectRead => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, L::GENERAL),
+            Access::IndexRead => (S::INDEX_INPUT, A::INDEX_READ, L::GENERAL),
         };
         AccessInfo {
             stage,

@@ -100,6 +100,12 @@ pub struct HostDesc {
     /// The host enabled the core feature `samplerAnisotropy`: furprt's mip samplers then
     /// filter anisotropically ([`Context::sampler_anisotropy`]).
     pub sampler_anisotropy: bool,
+    /// The host enabled the core feature `fragmentStoresAndAtomics`: the exact order's
+    /// per-pixel lists need it (`MeshOrder::Exact`, docs/meshes.md).
+    pub fragment_stores_and_atomics: bool,
+    /// The host enabled the core feature `shaderClipDistance`: the sorted order's depth slabs
+    /// need it (`MeshOrder::Sorted`).
+    pub shader_clip_distance: bool,
     /// The host's pipeline cache, used for every pipeline furprt creates and never destroyed
     /// by it; null: none. It must be created without `EXTERNALLY_SYNCHRONIZED` (furprt's
     /// constructors may create two pipelines at once on two threads).
@@ -123,6 +129,10 @@ pub struct Context {
     /// 16) where `samplerAnisotropy` is enabled and the driver filters correctly
     /// ([`Quirks::no_anisotropy`]), else `None` (trilinear only).
     pub sampler_anisotropy: Option<f32>,
+    /// `fragmentStoresAndAtomics` is enabled ([`HostDesc::fragment_stores_and_atomics`]).
+    pub fragment_stores_and_atomics: bool,
+    /// `shaderClipDistance` is enabled ([`HostDesc::shader_clip_distance`]).
+    pub shader_clip_distance: bool,
     allocator: AllocatorSlot,
     /// Whether this context created (and so destroys) the instance and the device.
     owns_instance: bool,
@@ -339,7 +349,14 @@ impl Context {
         // SAFETY: the physical device is the instance's.
         let offered = unsafe { instance.get_physical_device_features(physical_device) };
         let aniso = offered.sampler_anisotropy == vk::TRUE;
-        let core = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(aniso);
+        // Fragment stores where offered: the exact order's lists.
+        let stores = offered.fragment_stores_and_atomics == vk::TRUE;
+        // Clip distances where offered: the sorted order's depth slabs.
+        let clip = offered.shader_clip_distance == vk::TRUE;
+        let core = vk::PhysicalDeviceFeatures::default()
+            .sampler_anisotropy(aniso)
+            .fragment_stores_and_atomics(stores)
+            .shader_clip_distance(clip);
         let dev_exts: Vec<*const i8> = required_device_extensions()
             .iter()
             .map(|c| c.as_ptr())
@@ -369,6 +386,8 @@ impl Context {
                 .map(|c| CString::from(*c))
                 .collect(),
             sampler_anisotropy: aniso,
+            fragment_stores_and_atomics: stores,
+            shader_clip_distance: clip,
             pipeline_cache: vk::PipelineCache::null(),
         };
         Context::assemble(
@@ -439,6 +458,8 @@ impl Context {
             allocator,
             pipeline_cache: host_cache,
             sampler_anisotropy,
+            fragment_stores_and_atomics,
+            shader_clip_distance,
             ..
         } = host;
         let fail = |e: Error, own: &Owned| {
@@ -535,6 +556,8 @@ impl Context {
             sampler_anisotropy: (sampler_anisotropy && !Quirks::of(driver_id).no_anisotropy)
                 .then_some(properties.limits.max_sampler_anisotropy.min(16.0))
                 .filter(|a| *a > 1.0),
+            fragment_stores_and_atomics,
+            shader_clip_distance,
             allocator,
             owns_instance: owned.instance_and_device,
             owns_device: owned.instance_and_device,

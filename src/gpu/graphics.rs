@@ -518,3 +518,30 @@ pub unsafe fn begin_rendering(
     // SAFETY: the caller's contract.
     unsafe { device.cmd_begin_rendering(cmd, &info) };
 }
+
+/// Begins dynamic rendering over `extent` into `colour` alone (`COLOR_ATTACHMENT_OPTIMAL`), its
+/// contents loaded and stored, without depth: a pass that blends over a finished frame.
+///
+/// # Safety
+/// * As for [`begin_rendering`].
+pub unsafe fn begin_rendering_over(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+    colour: vk::ImageView,
+) {
+    let colour_att = [vk::RenderingAttachmentInfo::default()
+        .image_view(colour)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::LOAD)
+        .store_op(vk::AttachmentStoreOp::STORE)];
+    let info = vk::RenderingInfo::default()
+        .render_area(vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        })
+        .layer_count(1)
+        .color_attachments(&colour_att);
+    // SAFETY: the caller's contract.
+    unsafe { device.cmd_begin_rendering(cmd, &info) };
+}

@@ -124,5 +124,96 @@ pub fn mesh_fin_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])>
     mesh_family!(layers, "mesh_fin")
 }
 
+/// The exact order's fragment shader of a family (`stem`: `mesh_exact` or `mesh_fin_exact`) for
+/// `layers` vec4 of rotated light (0: the floor), as `mesh_family!` picks the plain one.
+macro_rules! exact_fragment {
+    ($layers:expr, $stem:literal) => {{
+        macro_rules! spv {
+            ($kind:literal, $l:literal) => {
+                include_bytes!(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/shaders/spv/",
+                    $stem,
+                    $kind,
+                    $l,
+                    ".spv"
+                )) as &[u8]
+            };
+        }
+        Some(match $layers {
+            0 => spv!("_floor", ""),
+            1 => spv!("_fragment_l", "1"),
+            3 => spv!("_fragment_l", "3"),
+            4 => spv!("_fragment_l", "4"),
+            7 => spv!("_fragment_l", "7"),
+            9 => spv!("_fragment_l", "9"),
+            13 => spv!("_fragment_l", "13"),
+            16 => spv!("_fragment_l", "16"),
+            _ => return None,
+        })
+    }};
+}
+
+/// `shaders/mesh_shell.frag` with EXACT: the shells' fragments appended to the pixel's list
+/// (`include/oit.glsl`) for `layers` vec4 of rotated light (0: the floor).
+pub fn mesh_exact_fragment(layers: usize) -> Option<&'static [u8]> {
+    exact_fragment!(layers, "mesh_exact")
+}
+
+/// `shaders/mesh_fin.frag` with EXACT, as [`mesh_exact_fragment`].
+pub fn mesh_fin_exact_fragment(layers: usize) -> Option<&'static [u8]> {
+    exact_fragment!(layers, "mesh_fin_exact")
+}
+
+/// The lit atlas's exact fragment shaders: the shells', the fins'.
+pub const MESH_EXACT_TEXTURE: &[u8] = spirv!("mesh_exact_texture");
+pub const MESH_FIN_EXACT_TEXTURE: &[u8] = spirv!("mesh_fin_exact_texture");
+
+/// `shaders/cluster_slice.comp`: the sorted order's per-frame depth slabs.
+pub const CLUSTER_SLICE: &[u8] = spirv!("cluster_slice");
+
+/// The sorted order's vertex shader of a family (`stem`: `mesh_sliced` or `mesh_fin_sliced`)
+/// for `layers` vec4 of rotated light, as `mesh_family!` picks the plain one.
+macro_rules! sliced_vertex {
+    ($layers:expr, $stem:literal) => {{
+        macro_rules! spv {
+            ($l:literal) => {
+                include_bytes!(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/shaders/spv/",
+                    $stem,
+                    "_vert_l",
+                    $l,
+                    ".spv"
+                )) as &[u8]
+            };
+        }
+        Some(match $layers {
+            0 => spv!("0"),
+            1 => spv!("1"),
+            3 => spv!("3"),
+            4 => spv!("4"),
+            7 => spv!("7"),
+            9 => spv!("9"),
+            13 => spv!("13"),
+            16 => spv!("16"),
+            _ => return None,
+        })
+    }};
+}
+
+/// `shaders/mesh_shell.vert` with SLICED: each draw clipped to its depth slab.
+pub fn mesh_sliced_vertex(layers: usize) -> Option<&'static [u8]> {
+    sliced_vertex!(layers, "mesh_sliced")
+}
+
+/// `shaders/mesh_fin.vert` with SLICED.
+pub fn mesh_fin_sliced_vertex(layers: usize) -> Option<&'static [u8]> {
+    sliced_vertex!(layers, "mesh_fin_sliced")
+}
+/// `shaders/fullscreen.vert` and `oit_resolve.frag`: the exact order's resolve.
+pub const FULLSCREEN_VERT: &[u8] = spirv!("fullscreen_vert");
+pub const OIT_RESOLVE: &[u8] = spirv!("oit_resolve");
+
 /// The most SH bands the shaders support (`SH_MAX_BANDS` in `shaders/include/sh.glsl`).
 pub const MAX_BANDS: usize = 8;

@@ -52,6 +52,18 @@ const REACH: f32 = 2.5;
 /// for it, in cluster radii: gaps and corners are filled first, so growth leaves no slivers.
 const FILL_WEIGHT: f32 = 1.0;
 
+/// A triangle list: what clusters are grown over.
+struct Triangles<'a> {
+    positions: &'a [Vec3],
+    indices: &'a [u32],
+}
+
+impl Triangles<'_> {
+    fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+}
+
 /// One cluster: its triangles are `order[first..first + count]` of [`Clusters::order`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cluster {
@@ -77,6 +89,24 @@ pub struct Clusters {
 impl Clusters {
     /// Grows the clusters of `mesh` (module doc), each of at most `max_triangles` triangles.
     pub fn build(mesh: &Mesh, max_triangles: usize) -> Result<Clusters> {
+        Clusters::of_triangles(&mesh.positions, &mesh.indices, max_triangles)
+    }
+
+    /// [`Clusters::build`] over a triangle list: `indices` (three per triangle) into
+    /// `positions`.
+    pub fn of_triangles(
+        positions: &[Vec3],
+        indices: &[u32],
+        max_triangles: usize,
+    ) -> Result<Clusters> {
+        if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return Err(Error::Argument {
+                field: "Clusters::of_triangles indices",
+                value: format!("index {i}"),
+                allowed: format!("below the {} positions", positions.len()),
+            });
+        }
+        let mesh = &Triangles { positions, indices };
         if !MAX_TRIANGLES_RANGE.contains(&max_triangles) {
             return Err(Error::Argument {
                 field: "Clusters::build max_triangles",
@@ -216,7 +246,13 @@ impl State {
 }
 
 /// The cluster of triangles `members`, which start at `first` in the order.
-fn bounds(mesh: &Mesh, members: &[u32], first: usize, crosses: &[Vec3], unit: &[Vec3]) -> Cluster {
+fn bounds(
+    mesh: &Triangles<'_>,
+    members: &[u32],
+    first: usize,
+    crosses: &[Vec3],
+    unit: &[Vec3],
+) -> Cluster {
     let verts = || {
         members.iter().flat_map(|&t| {
             let t = t as usize;
@@ -249,8 +285,8 @@ fn bounds(mesh: &Mesh, members: &[u32], first: usize, crosses: &[Vec3], unit: &[
 
 /// For every triangle, the triangles that share an edge with it (vertices welded by
 /// position), in index order.
-fn face_neighbours(mesh: &Mesh) -> Vec<Vec<u32>> {
-    let welded = super::edges::weld(&mesh.positions);
+fn face_neighbours(mesh: &Triangles<'_>) -> Vec<Vec<u32>> {
+    let welded = super::edges::weld(mesh.positions);
     let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
     for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
         for k in 0..3 {

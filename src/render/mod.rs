@@ -102,6 +102,13 @@ pub struct OffscreenOptions<'a> {
     pub filter: Filter,
     /// [`ShellRendererDesc::filter_every_frame`] (on a mesh: no `MeshFootprint`).
     pub filter_every_frame: bool,
+    /// The order a mesh's shells and fins are drawn in ([`mesh::MeshOrder`]; the patch's is
+    /// always the shell order).
+    pub order: crate::scene::Order,
+    /// The exact order's list nodes per pixel on average (0: [`mesh::DEFAULT_EXACT_FRAGMENTS`]).
+    pub exact_fragments: u32,
+    /// The sorted order's depth slabs per frame (0: [`mesh::DEFAULT_SLICES`]).
+    pub order_slices: u32,
 }
 
 /// The clip-space change from forward depth to reverse-Z: `z' = w − z`, so NDC depth
@@ -342,6 +349,18 @@ impl Offscreen {
                     transfer_format,
                 },
                 surface,
+                order: options.order,
+                slices: match options.order_slices {
+                    0 => mesh::DEFAULT_SLICES,
+                    n => n,
+                },
+                exact: mesh::ExactDesc {
+                    max_pixels: self.width * self.height,
+                    fragments_per_pixel: match options.exact_fragments {
+                        0 => mesh::DEFAULT_EXACT_FRAGMENTS,
+                        n => n,
+                    },
+                },
             },
         )?);
         let queries = self.queries;
@@ -555,6 +574,24 @@ impl Offscreen {
                 let drawn = technique.record_draw(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
                 drawn?;
+                if let Some((m, _)) = technique.mesh().filter(|(m, _)| m.order() == "exact") {
+                    // The exact order's resolve over the finished frame (single-sampled).
+                    m.record_exact_barrier(ctx, cmd);
+                    barrier::record(
+                        d,
+                        cmd,
+                        &[],
+                        &[barrier::image(
+                            colour.raw,
+                            Access::ColourAttachment,
+                            Access::ColourAttachment,
+                        )],
+                    );
+                    crate::gpu::graphics::begin_rendering_over(d, cmd, extent, colour.view);
+                    m.record_resolve(ctx, cmd, extent, frame.viewport());
+                    d.cmd_end_rendering(cmd);
+                    m.record_exact_readback(ctx, cmd);
+                }
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 3);
                 if read {
                     barrier::record(
@@ -578,6 +615,9 @@ impl Offscreen {
             }
             Ok(())
         })?;
+        if let Some((counts, per_pixel)) = technique_counts(self.technique.as_ref())? {
+            counts.check(per_pixel)?;
+        }
         let mut stamps = [0u64; 6];
         // SAFETY: the six queries were written by the submission that just completed.
         unsafe {
@@ -633,6 +673,14 @@ impl Offscreen {
         unsafe { ctx.device.destroy_query_pool(self.queries, None) };
         self.queries = vk::QueryPool::null();
         result
+    }
+}
+
+/// The exact order's counters after a frame (`None`: another order or the patch).
+fn technique_counts(t: Option<&SurfaceRenderer>) -> Result<Option<(mesh::ExactCounts, u32)>> {
+    match t.and_then(SurfaceRenderer::mesh) {
+        Some((m, _)) => m.exact_counts(),
+        None => Ok(None),
     }
 }
 

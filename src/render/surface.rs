@@ -52,6 +52,12 @@ pub struct SurfaceRendererDesc<'a> {
     /// What either renderer is made from (the transfer view, e.g. [`TransferArray::view`]).
     pub base: ShellRendererDesc<'a>,
     pub surface: Surface<'a>,
+    /// A mesh's order (the patch's is always the shell order, exact there).
+    pub order: crate::scene::Order,
+    /// The exact order's lists (read with [`crate::scene::Order::Exact`] only).
+    pub exact: crate::render::mesh::ExactDesc,
+    /// The sorted order's depth slabs per frame ([`crate::render::mesh::SortedDesc::slices`]).
+    pub slices: u32,
 }
 
 /// A frame of either surface.
@@ -73,6 +79,14 @@ impl<'a> SurfaceFrame<'a> {
                 frame_slot: slot,
                 ..f.clone()
             }),
+        }
+    }
+
+    /// The frame's viewport (`None`: the whole extent).
+    pub fn viewport(&self) -> Option<vk::Viewport> {
+        match self {
+            SurfaceFrame::Patch(f) => f.viewport,
+            SurfaceFrame::Mesh(f) => f.viewport,
         }
     }
 
@@ -200,9 +214,20 @@ impl SurfaceRenderer {
                     normals: &mesh.normals,
                     indices: &mesh.indices,
                 };
+                use crate::render::mesh::{MeshOrder, SortedDesc};
+                let order = match desc.order {
+                    crate::scene::Order::Shell => MeshOrder::Shell,
+                    crate::scene::Order::Sorted => MeshOrder::Sorted(SortedDesc {
+                        geometry,
+                        max_triangles: crate::mesh::clusters::DEFAULT_MAX_TRIANGLES,
+                        slices: desc.slices,
+                    }),
+                    crate::scene::Order::Exact => MeshOrder::Exact(desc.exact),
+                };
                 let r = MeshRenderer::new(
                     ctx,
                     &MeshRendererDesc {
+                        order,
                         volume: b.volume,
                         transfer_view: b.transfer_view,
                         transfer_format: b.transfer_format,

@@ -196,6 +196,12 @@ pub struct MeshView {
     pub specular: Option<super::Specular>,
     /// How the shells are filtered (`render.filter`).
     pub filter: crate::scene::Filter,
+    /// The order its shells and fins are drawn in (`render.order`).
+    pub order: crate::scene::Order,
+    /// The exact order's list nodes per pixel (`render.exact_fragments`).
+    pub exact_fragments: u32,
+    /// The sorted order's depth slabs (`render.order_slices`).
+    pub order_slices: u32,
 }
 
 /// A mesh's maps, read from their files ([`super::SurfaceMaps`]).
@@ -371,6 +377,9 @@ impl MeshView {
             maps: MeshMaps::from_scene(scene, base_dir)?,
             specular: patch.specular,
             filter: patch.filter,
+            order: scene.render.order,
+            exact_fragments: scene.render.exact_fragments,
+            order_slices: scene.render.order_slices,
         }))
     }
 
@@ -476,6 +485,9 @@ impl SurfaceView {
             lod_levels: self.lod().rule.max_level(),
             fin_slices: self.fin_slices(),
             filter: self.filter(),
+            order: self.order(),
+            exact_fragments: self.exact_fragments(),
+            order_slices: self.order_slices(),
             ..options
         };
         super::Offscreen::new_surface(
@@ -505,6 +517,31 @@ impl SurfaceView {
         match self {
             SurfaceView::Patch(v) => v.filter,
             SurfaceView::Mesh(m) => m.filter,
+        }
+    }
+
+    /// The order a renderer of this view draws a mesh in (`render.order`; the patch's is the
+    /// shell order, exact there).
+    pub fn order(&self) -> crate::scene::Order {
+        match self {
+            SurfaceView::Patch(_) => crate::scene::Order::Shell,
+            SurfaceView::Mesh(m) => m.order,
+        }
+    }
+
+    /// The exact order's list nodes per pixel (`render.exact_fragments`; 0 on the patch).
+    pub fn exact_fragments(&self) -> u32 {
+        match self {
+            SurfaceView::Patch(_) => 0,
+            SurfaceView::Mesh(m) => m.exact_fragments,
+        }
+    }
+
+    /// The sorted order's depth slabs (`render.order_slices`; the default on the patch).
+    pub fn order_slices(&self) -> u32 {
+        match self {
+            SurfaceView::Patch(_) => super::mesh::DEFAULT_SLICES,
+            SurfaceView::Mesh(m) => m.order_slices,
         }
     }
 

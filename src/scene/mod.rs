@@ -125,6 +125,39 @@ impl Filter {
     }
 }
 
+/// The order a mesh's blended shells and fins are drawn in (`render.order`; docs/meshes.md,
+/// "Three orders"). The patch is always drawn in shell order, which is exact there.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Order {
+    /// Clusters sorted back to front each frame, each one's shells innermost first.
+    #[default]
+    Sorted,
+    /// The whole mesh's shells innermost first, in one draw.
+    Shell,
+    /// Per-pixel fragment lists sorted by depth: the yardstick (slow).
+    Exact,
+}
+
+impl Order {
+    pub const ALL: [Order; 3] = [Order::Shell, Order::Sorted, Order::Exact];
+
+    /// As scenes spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::Shell => "shell",
+            Order::Sorted => "sorted",
+            Order::Exact => "exact",
+        }
+    }
+}
+
+/// The exact order's list nodes per pixel on average, by default (`render.exact_fragments`).
+pub const DEFAULT_EXACT_FRAGMENTS: u32 = 32;
+
+/// The sorted order's depth slabs per frame, by default (`render.order_slices`).
+pub const DEFAULT_ORDER_SLICES: u32 = 8;
+
 /// Whether fins are drawn (`render.fins`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -348,6 +381,12 @@ pub struct RenderSettings {
     pub lod: LodDesc,
     /// How the shells are filtered where a pixel covers several texels.
     pub filter: Filter,
+    /// The order a mesh's shells and fins are drawn in.
+    pub order: Order,
+    /// The exact order's list nodes per pixel, on average.
+    pub exact_fragments: u32,
+    /// The sorted order's depth slabs per frame.
+    pub order_slices: u32,
     /// Fins on a mesh's edges and on the patch's grid lines (`auto`: on meshes only).
     pub fins: Fins,
     /// The patch's fins per tile and axis.
@@ -446,6 +485,9 @@ impl Default for RenderSettings {
             repeat: 3.0,
             lod: LodDesc::default(),
             filter: Filter::Prefiltered,
+            order: Order::Sorted,
+            exact_fragments: DEFAULT_EXACT_FRAGMENTS,
+            order_slices: DEFAULT_ORDER_SLICES,
             fins: Fins::Auto,
             fin_slices: 8,
             fin_fade: 0.3,

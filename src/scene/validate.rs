@@ -99,6 +99,8 @@ impl Scene {
         c.positive("render.repeat", r.repeat, 1e4)?;
         c.real("render.fin_fade", r.fin_fade, 0.0, 1.0)?;
         c.int("render.fin_slices", r.fin_slices as u64, 1, 4096)?;
+        c.int("render.exact_fragments", r.exact_fragments as u64, 1, 4096)?;
+        c.int("render.order_slices", r.order_slices as u64, 1, 32)?;
         if self.mesh.kind == super::MeshKind::Patch && r.fins.on(false) {
             // The patch's fin segments a side (`render::fins::PatchFins::segments`).
             let (w, h) = (

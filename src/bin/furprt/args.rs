@@ -60,6 +60,10 @@ pub struct ViewArgs {
     /// prefiltered; docs/filtering.md).
     #[arg(long, value_enum)]
     pub filter: Option<FilterArg>,
+    /// The order a mesh's shells and fins are drawn in (default: the scene's render.order,
+    /// sorted; exact is the slow yardstick; docs/meshes.md).
+    #[arg(long, value_enum)]
+    pub order: Option<OrderArg>,
     /// The strand highlight (default: the scene's render.specular.enabled).
     #[arg(long, value_enum)]
     pub specular: Option<OnOff>,
@@ -70,6 +74,13 @@ pub struct ViewArgs {
     /// Samples per pixel (1, 2, 4, 8: what the device has), resolved before the tone map.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub msaa: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OrderArg {
+    Shell,
+    Sorted,
+    Exact,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -112,6 +123,7 @@ impl ViewArgs {
             lod: None,
             fins: None,
             filter: None,
+            order: None,
             specular: None,
             reverse_z: false,
             msaa: 1,
@@ -159,6 +171,13 @@ impl ViewArgs {
                 FilterArg::Prefiltered => furprt::scene::Filter::Prefiltered,
                 FilterArg::Mip => furprt::scene::Filter::Mip,
                 FilterArg::None => furprt::scene::Filter::None,
+            };
+        }
+        if let Some(o) = self.order {
+            scene.render.order = match o {
+                OrderArg::Shell => furprt::scene::Order::Shell,
+                OrderArg::Sorted => furprt::scene::Order::Sorted,
+                OrderArg::Exact => furprt::scene::Order::Exact,
             };
         }
         if let Some(l) = self.lod {

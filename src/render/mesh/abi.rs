@@ -47,6 +47,8 @@ pub(super) struct MeshPush {
     pub(super) fin_fade: f32,
     /// The pixel's width across the ray per unit of clip `w` (`mesh_shade.glsl`'s lean).
     pub(super) pixel: f32,
+    /// The sorted order's depth slab of this draw (`cluster_slice.comp`; 0 otherwise).
+    pub(super) slice: u32,
 }
 
 pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as u64;
@@ -68,7 +70,8 @@ const _: () = {
     assert!(offset_of!(MeshUniform, specular) == 560);
     assert!(offset_of!(MeshUniform, strand) == 576);
     assert!(offset_of!(MeshUniform, atlas_stream) == 592);
-    assert!(size_of::<MeshPush>() == 20);
+    assert!(size_of::<MeshPush>() == 24);
+    assert!(offset_of!(MeshPush, slice) == 20);
     assert!(offset_of!(MeshPush, lod_group) == 4);
     assert!(offset_of!(MeshPush, lod_offset) == 8);
     assert!(offset_of!(MeshPush, fin_fade) == 12);

@@ -10,16 +10,20 @@ use gpu_allocator::MemoryLocation;
 
 use super::abi::{MeshPush, MESH_UNIFORM_BYTES};
 use super::desc::Checked;
+use super::exact::ExactLists;
 use super::fins::FinRecords;
 use super::level_zero::LevelZero;
 use super::lit::{self, LitAtlas, LitInputs};
 use super::maps::MapImages;
+use super::order::MeshOrder;
 use super::pipelines::{Family, Pipelines};
+use super::sorted::SortedClusters;
 use super::{extrude, sets, MeshRenderer, MeshRendererDesc, Mode};
 use crate::error::Result;
 use crate::gpu::memory::BufferDesc;
 use crate::gpu::pipeline::ComputePipelineDesc;
 use crate::gpu::{shaders, Context};
+use crate::mesh::clusters::Clusters;
 use crate::render::resources::{self, FRAMES_IN_FLIGHT};
 use crate::transfer::layers_per_shell;
 
@@ -31,6 +35,21 @@ impl MeshRenderer {
         checked: &Checked,
     ) -> Result<()> {
         let vol = desc.volume;
+        // The order's own resources first (docs/meshes.md, "Three orders").
+        let clusters = match desc.order {
+            MeshOrder::Sorted(s) => {
+                let g = s.geometry;
+                Some(Clusters::of_triangles(
+                    g.positions,
+                    g.indices,
+                    s.max_triangles,
+                )?)
+            }
+            _ => None,
+        };
+        if let MeshOrder::Exact(e) = desc.order {
+            self.exact = Some(ExactLists::new(ctx, e, &desc.target)?);
+        }
         let mips = desc.filter.mips();
         let prefilter = desc.filter == crate::scene::Filter::Prefiltered;
         let (staging, density) =
@@ -96,14 +115,32 @@ impl MeshRenderer {
         bindings.push((T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT));
         self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
         if let Some(g) = desc.fins {
+            if let MeshOrder::Sorted(s) = desc.order {
+                if s.geometry.indices != g.indices {
+                    return Err(crate::error::Error::Argument {
+                        field: "SortedDesc::geometry",
+                        value: "triangles other than MeshRendererDesc::fins'".into(),
+                        allowed: "the same mesh as the fins are built on".into(),
+                    });
+                }
+            }
             self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
             // The edge records, then the host's position, UV and atlas UV streams (per frame).
             bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 4]);
         }
+        if let (MeshOrder::Sorted(s), Some(c)) = (desc.order, &clusters) {
+            self.sorted = Some(SortedClusters::new(ctx, &s, c)?);
+        }
         self.set_layout = ctx.create_set_layout("furprt mesh shells set layout", &bindings)?;
+        // Set 1: the exact order's lists (`include/oit.glsl`), or the sorted order's slab
+        // planes (`mesh_io.glsl`'s SLICED).
+        let set_layouts: Vec<_> = std::iter::once(self.set_layout)
+            .chain(self.exact.as_ref().map(|e| e.set_layout))
+            .chain(self.sorted.as_ref().map(|s| s.set_layout))
+            .collect();
         self.layout = ctx.create_pipeline_layout(
             "furprt mesh shells layout",
-            &[self.set_layout],
+            &set_layouts,
             std::mem::size_of::<MeshPush>() as u32,
             vf,
         )?;
@@ -123,10 +160,15 @@ impl MeshRenderer {
             atlas_apart,
             prefilter,
             mips,
+            exact: self.exact.is_some(),
+            sliced: self.sorted.is_some(),
         };
+        if let Some(e) = &mut self.exact {
+            e.create_resolve(ctx, &desc.target, self.layout)?;
+        }
         let layers = layers_per_shell(self.bands * self.bands);
         let shells = p.family(Family::Shells, layers, self.bands)?;
-        self.skin_pipeline = p.skin(shells.floor)?;
+        self.skin_pipeline = p.skin(shells.skin)?;
         p.per_mode(&shells, &self.modes, &mut self.shell_pipelines)?;
         if texture && self.lod_levels > 0 {
             self.texture_lod_pipeline = p.texture_lod(&shells)?;

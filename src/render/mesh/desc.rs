@@ -121,6 +121,9 @@ pub struct MeshRendererDesc<'a> {
     /// in which no pixel covers more than a texel is drawn by the unfiltered shells, the
     /// same image at their cost; `None`: every frame filtered.
     pub footprint: Option<super::MeshFootprint>,
+    /// The order the shells and fins are drawn in ([`super::MeshOrder`]; docs/meshes.md,
+    /// "Three orders").
+    pub order: super::MeshOrder<'a>,
 }
 
 /// A mesh's positions, normals and triangle list on the CPU (the fins' edge adjacency, the

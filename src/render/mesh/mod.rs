@@ -65,12 +65,15 @@ mod abi;
 mod atlas;
 mod create;
 mod desc;
+mod exact;
 pub mod fins;
 mod lit;
 mod maps;
+mod order;
 mod pipelines;
 mod readback;
 mod sets;
+mod sorted;
 mod upload;
 
 use ash::vk;
@@ -82,7 +85,12 @@ pub use self::desc::{
     lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream,
     VertexLayout, MAX_ATLAS_SIDE, MAX_MESH_BANDS,
 };
+pub use self::exact::{ExactCounts, OIT_MAX};
 use self::fins::FinRecords;
+pub use self::order::{
+    ExactDesc, MeshOrder, SortedDesc, DEFAULT_EXACT_FRAGMENTS, DEFAULT_SLICES, EXACT_NODE_BYTES,
+};
+pub use self::sorted::{MAX_CLUSTERS, SLICES_RANGE};
 mod extrude;
 mod footprint;
 mod level_zero;
@@ -161,6 +169,10 @@ pub struct MeshRenderer {
     lod_levels: u32,
     /// Applied after the host's projection ([`crate::gpu::graphics::TargetDesc::clip`]).
     clip: glam::Mat4,
+    /// The sorted order's clusters (`sorted.rs`).
+    sorted: Option<sorted::SortedClusters>,
+    /// The exact order's lists (`exact.rs`).
+    exact: Option<exact::ExactLists>,
 }
 
 fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
@@ -211,6 +223,8 @@ impl MeshRenderer {
             bands: desc.bands,
             modes: Mode::ALL.map(|m| desc.modes.contains(&m)),
             lod_levels: desc.lod_levels,
+            sorted: None,
+            exact: None,
         };
         match r.create(ctx, desc, &checked) {
             Ok(()) => Ok(r),
@@ -388,6 +402,28 @@ impl MeshRenderer {
             }
             // SAFETY: the slot's set is not in use (the caller's contract).
             unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
+        }
+        // SAFETY: outside rendering (the caller's contract); the lists and clusters are alive.
+        unsafe {
+            if let Some(e) = &self.exact {
+                e.record_clear(ctx, cmd, extent)?;
+            }
+            if let Some(s) = &self.sorted {
+                // The view looks along −z of view space.
+                let forward = -frame.view.inverse().z_axis.truncate();
+                let shells = lod::shells_at(frame.lod, self.shells);
+                let placed = (frame.model, forward);
+                s.record_slice(
+                    ctx,
+                    cmd,
+                    frame.frame_slot,
+                    m,
+                    l.position_stride,
+                    placed,
+                    frame.fur_height,
+                    shells,
+                )?;
+            }
         }
         if frame.mode == Mode::Floor {
             return Ok(());
@@ -581,16 +617,57 @@ impl MeshRenderer {
                 _ => shell_pipelines[mode],
             };
             draws.push((shell_pipeline, 0, 0.0, shells, true));
-            for (pipeline, is_skin, fin_fade, instances, indexed) in draws {
+            let push = |pipeline, is_skin, fin_fade, slice| {
                 let push = MeshPush {
                     is_skin,
                     lod_group: group,
                     lod_offset,
                     fin_fade,
                     pixel,
+                    slice,
                 };
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 d.cmd_push_constants(cmd, self.layout, vf, 0, bytemuck::bytes_of(&push));
+            };
+            // Set 1: the exact order's lists, or the sorted order's slab planes.
+            let second = match (&self.exact, &self.sorted) {
+                (Some(e), _) => Some(e.set),
+                (_, Some(s)) => Some(s.planes_set),
+                _ => None,
+            };
+            if let Some(set) = second {
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.layout,
+                    1,
+                    &[set],
+                    &[],
+                );
+            }
+            if let Some(s) = &self.sorted {
+                // The skin as the host's triangles; then slab after slab, farthest first
+                // (`sorted.rs`), its fins and then its shells, clipped to the slab.
+                let (skin, rest) = draws.split_first().ok_or_else(destroyed)?;
+                push(skin.0, skin.1, skin.2, 0);
+                d.cmd_draw_indexed(cmd, m.index_count, 1, 0, 0, 0);
+                let slab_draws = s.draws.as_ref().ok_or_else(destroyed)?;
+                d.cmd_bind_index_buffer(cmd, s.index_buffer()?, 0, vk::IndexType::UINT32);
+                let fin = rest.iter().find(|t| !t.4).copied();
+                let shell = rest.iter().find(|t| t.4).copied().ok_or_else(destroyed)?;
+                for k in 0..s.slices {
+                    if let Some(f) = fin {
+                        push(f.0, f.1, f.2, k);
+                        d.cmd_draw(cmd, 4, f.3, 0, 0);
+                    }
+                    push(shell.0, shell.1, shell.2, k);
+                    let at = sorted::DRAW_BYTES * u64::from(k);
+                    d.cmd_draw_indexed_indirect(cmd, slab_draws.raw, at, 1, 0);
+                }
+                return Ok(());
+            }
+            for (pipeline, is_skin, fin_fade, instances, indexed) in draws {
+                push(pipeline, is_skin, fin_fade, 0);
                 if indexed {
                     d.cmd_draw_indexed(cmd, m.index_count, instances, 0, 0, 0);
                 } else {
@@ -602,10 +679,102 @@ impl MeshRenderer {
         Ok(())
     }
 
+    /// The order this renderer draws in (`shell`, `sorted` or `exact`; [`MeshOrder::name`]).
+    pub fn order(&self) -> &'static str {
+        match (&self.sorted, &self.exact) {
+            (Some(_), _) => "sorted",
+            (_, Some(_)) => "exact",
+            _ => "shell",
+        }
+    }
+
+    /// The sorted order's clusters (0 in the other orders).
+    pub fn cluster_count(&self) -> u32 {
+        self.sorted.as_ref().map_or(0, |s| s.count)
+    }
+
+    /// The sorted order's depth slabs per frame (0 in the other orders).
+    pub fn slice_count(&self) -> u32 {
+        self.sorted.as_ref().map_or(0, |s| s.slices)
+    }
+
+    /// The exact order only: makes the draws' list appends visible to the resolve. Recorded
+    /// after the rendering of [`MeshRenderer::record_draw`] ends and before the one of
+    /// [`MeshRenderer::record_resolve`] begins; nothing in the other orders.
+    ///
+    /// # Safety
+    /// * `cmd` is recording, outside a rendering, after `record_draw`'s rendering.
+    pub unsafe fn record_exact_barrier(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        if let Some(e) = &self.exact {
+            unsafe { e.record_barrier(ctx, cmd) };
+        }
+    }
+
+    /// The exact order only: composites every pixel's list over the colour target, inside a
+    /// dynamic rendering of the single-sampled colour attachment alone (loaded, stored; no
+    /// depth), after [`MeshRenderer::record_exact_barrier`]. It sets viewport and scissor and
+    /// binds its pipeline and set 1. Nothing in the other orders.
+    ///
+    /// # Safety
+    /// * `cmd` is inside such a rendering; this frame's `record_prepare` and `record_draw`
+    ///   were recorded before it in the same command buffer.
+    pub unsafe fn record_resolve(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+        viewport: Option<vk::Viewport>,
+    ) {
+        let Some(e) = &self.exact else {
+            return;
+        };
+        let d = &ctx.device;
+        unsafe {
+            set_viewport(d, cmd, extent, viewport);
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, e.resolve);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                1,
+                &[e.set],
+                &[],
+            );
+            d.cmd_draw(cmd, 3, 1, 0, 0);
+        }
+    }
+
+    /// The exact order only: makes the lists' counters visible to the host, after the
+    /// resolve's rendering (then [`MeshRenderer::exact_counts`] once the submission is done).
+    ///
+    /// # Safety
+    /// * `cmd` is recording, outside a rendering.
+    pub unsafe fn record_exact_readback(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        if let Some(e) = &self.exact {
+            unsafe { e.record_host_read(ctx, cmd) };
+        }
+    }
+
+    /// The exact order's counters after the last completed frame, and the fragments per pixel
+    /// it was built with; `None` in the other orders. [`ExactCounts::check`] refuses a frame
+    /// that lost fragments.
+    pub fn exact_counts(&self) -> Result<Option<(ExactCounts, u32)>> {
+        match &self.exact {
+            Some(e) => Ok(Some((e.counts()?, e.desc.fragments_per_pixel))),
+            None => Ok(None),
+        }
+    }
+
     /// Destroys everything this renderer created (once the GPU is done with it).
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let d = &ctx.device;
         let mut result = Ok(());
+        if let Some(mut s) = self.sorted.take() {
+            result = result.and(s.destroy(ctx));
+        }
+        if let Some(mut e) = self.exact.take() {
+            result = result.and(e.destroy(ctx));
+        }
         let fins = self.fins.take().map(|f| f.buffer);
         let welds = self.welds.take().map(|w| w.buffer);
         for b in [self.staging.take(), self.local_light.take(), fins, welds]

@@ -23,6 +23,8 @@ pub(super) enum Family {
 /// A family's (vertex, fragment) pairs: the floor, the lit atlas, per-fragment light.
 pub(super) struct Shaders {
     family: Family,
+    /// The opaque skin's (the plain floor pair in every order).
+    pub(super) skin: (&'static [u8], &'static [u8]),
     pub(super) floor: (&'static [u8], &'static [u8]),
     texture: (&'static [u8], &'static [u8]),
     fragment: (&'static [u8], &'static [u8]),
@@ -44,6 +46,12 @@ pub(super) struct Pipelines<'a> {
     /// `mesh_shade.glsl`'s PREFILTER and MIPS (constants 6 and 7).
     pub(super) prefilter: bool,
     pub(super) mips: bool,
+    /// The exact order: the shells' and fins' fragments go to the per-pixel lists
+    /// (`include/oit.glsl`); the skin stays the plain floor shader's.
+    pub(super) exact: bool,
+    /// The sorted order: the shells' and fins' vertex shaders clip each draw to its depth
+    /// slab (SLICED); the skin stays the plain floor shader's.
+    pub(super) sliced: bool,
 }
 
 impl Pipelines<'_> {
@@ -53,18 +61,55 @@ impl Pipelines<'_> {
             Family::Shells => (shaders::mesh_shaders, shaders::MESH_TEXTURE),
             Family::Fins => (shaders::mesh_fin_shaders, shaders::MESH_FIN_TEXTURE),
         };
+        let bad = || Error::Argument {
+            field: "bake.bands",
+            value: bands.to_string(),
+            allowed: format!("1 ..= {MAX_MESH_BANDS}"),
+        };
         let (Some(floor), Some(fragment)) = (pick(0), pick(layers)) else {
-            return Err(Error::Argument {
-                field: "bake.bands",
-                value: bands.to_string(),
-                allowed: format!("1 ..= {MAX_MESH_BANDS}"),
+            return Err(bad());
+        };
+        if self.sliced {
+            let vertex: fn(usize) -> Option<&'static [u8]> = match family {
+                Family::Shells => shaders::mesh_sliced_vertex,
+                Family::Fins => shaders::mesh_fin_sliced_vertex,
+            };
+            let (Some(v0), Some(v)) = (vertex(0), vertex(layers)) else {
+                return Err(bad());
+            };
+            return Ok(Shaders {
+                family,
+                skin: floor,
+                floor: (v0, floor.1),
+                texture: (v0, texture),
+                fragment: (v, fragment.1),
             });
+        }
+        if !self.exact {
+            return Ok(Shaders {
+                family,
+                skin: floor,
+                floor,
+                texture: (floor.0, texture),
+                fragment,
+            });
+        }
+        let (exact, exact_texture): (fn(usize) -> _, _) = match family {
+            Family::Shells => (shaders::mesh_exact_fragment, shaders::MESH_EXACT_TEXTURE),
+            Family::Fins => (
+                shaders::mesh_fin_exact_fragment,
+                shaders::MESH_FIN_EXACT_TEXTURE,
+            ),
+        };
+        let (Some(exact_floor), Some(exact_fragment)) = (exact(0), exact(layers)) else {
+            return Err(bad());
         };
         Ok(Shaders {
             family,
-            floor,
-            texture: (floor.0, texture),
-            fragment,
+            skin: floor,
+            floor: (floor.0, exact_floor),
+            texture: (floor.0, exact_texture),
+            fragment: (fragment.0, exact_fragment),
         })
     }
 
@@ -165,7 +210,7 @@ impl Pipelines<'_> {
             frag,
             // `tint.glsl`'s TINT (constant 1), `strand.glsl`'s SPECULAR (2), `mask.glsl`'s
             // MASK (3), `mesh_shade.glsl`'s LOD_ALPHA (4), ATLAS_APART (5), PREFILTER (6) and
-            // MIPS (7); constant 0 is unused by these shaders.
+            // MIPS (7), `mesh_io.glsl`'s SLICED (8); constant 0 is unused by these shaders.
             specialization: &[
                 0,
                 self.tint as u32,
@@ -175,6 +220,7 @@ impl Pipelines<'_> {
                 self.atlas_apart as u32,
                 self.prefilter as u32,
                 self.mips as u32,
+                self.sliced as u32,
             ],
             vertex_bindings,
             vertex_attributes,

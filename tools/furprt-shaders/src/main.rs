@@ -109,6 +109,11 @@ const SHADERS: &[Variant] = &[
         &[("PREFILTER", "1"), ("FORMAT", "rg16f")],
     ),
     ("mesh_skin", "mesh_skin.comp", &[]),
+    // The orders (docs/meshes.md, "Three orders"): the sorted order's cluster sort, the exact
+    // order's resolve.
+    ("cluster_slice", "cluster_slice.comp", &[]),
+    ("fullscreen_vert", "fullscreen.vert", &[]),
+    ("oit_resolve", "oit_resolve.frag", &[]),
     // The example host engine's own geometry (examples/embed.rs; not used by the library).
     ("host_plane_vert", "host/plane.vert", &[]),
     ("host_plane_frag", "host/plane.frag", &[]),
@@ -127,7 +132,10 @@ const MESH_LAYERS: [u32; 7] = [1, 3, 4, 7, 9, 13, 16];
 /// Every variant: [`SHADERS`], then the mesh shells' and the fins' (`stem` `mesh` and
 /// `mesh_fin`): the vertex shader without rotated light (`_vert_l0`), the floor and skin
 /// (`_floor`), the lit atlas (`_texture`), and per layer count the vertex shader passing it on
-/// (`_vert_lN`) and the per-fragment reconstruction (`_fragment_lN`).
+/// (`_vert_lN`) and the per-fragment reconstruction (`_fragment_lN`); and the exact order's
+/// fragment shaders, which append to the pixel's list instead (`_exact_floor`,
+/// `_exact_texture`, `_exact_fragment_lN`), and the sorted order's vertex shaders, which clip
+/// each draw to its depth slab (`_sliced_vert_lN`).
 fn variants() -> Vec<Owned> {
     let mut v: Vec<_> = SHADERS
         .iter()
@@ -145,17 +153,41 @@ fn variants() -> Vec<Owned> {
             d.extend(mode.map(|m| ("MODE", m.to_string())));
             d
         };
-        v.push((format!("{stem}_vert_l0"), vert, with(0, None)));
-        v.push((format!("{stem}_floor"), frag, with(0, Some("MODE_FLOOR"))));
-        v.push((
-            format!("{stem}_texture"),
-            frag,
-            with(0, Some("MODE_TEXTURE")),
-        ));
-        for l in MESH_LAYERS {
-            v.push((format!("{stem}_vert_l{l}"), vert, with(l, None)));
-            let mode = Some("MODE_FRAGMENT");
-            v.push((format!("{stem}_fragment_l{l}"), frag, with(l, mode)));
+        for sliced in [false, true] {
+            let tag = if sliced { "_sliced" } else { "" };
+            let with = |layers: u32| {
+                let mut d = with(layers, None);
+                if sliced {
+                    d.push(("SLICED", "1".to_string()));
+                }
+                d
+            };
+            v.push((format!("{stem}{tag}_vert_l0"), vert, with(0)));
+            for l in MESH_LAYERS {
+                v.push((format!("{stem}{tag}_vert_l{l}"), vert, with(l)));
+            }
+        }
+        for exact in [false, true] {
+            let (tag, extra) = if exact {
+                ("_exact", vec![("EXACT", "1".to_string())])
+            } else {
+                ("", vec![])
+            };
+            let with = |layers: u32, mode: &str| {
+                let mut d = with(layers, Some(mode));
+                d.extend(extra.iter().cloned());
+                d
+            };
+            v.push((format!("{stem}{tag}_floor"), frag, with(0, "MODE_FLOOR")));
+            v.push((
+                format!("{stem}{tag}_texture"),
+                frag,
+                with(0, "MODE_TEXTURE"),
+            ));
+            for l in MESH_LAYERS {
+                let name = format!("{stem}{tag}_fragment_l{l}");
+                v.push((name, frag, with(l, "MODE_FRAGMENT")));
+            }
         }
     }
     v

@@ -145,6 +145,17 @@ fn build(
                     transfer_format: array.format(),
                 },
                 surface: surf,
+                // The viewer's target is resized and multisampled: the exact order (a
+                // yardstick for `furprt render`) is drawn sorted here.
+                order: match surface.order() {
+                    furprt::scene::Order::Exact => furprt::scene::Order::Sorted,
+                    o => o,
+                },
+                exact: furprt::render::mesh::ExactDesc {
+                    max_pixels: 1,
+                    fragments_per_pixel: 1,
+                },
+                slices: surface.order_slices(),
             },
         )
     };

@@ -165,6 +165,10 @@ pub struct ViewHost {
     pipeline_cache: vk::PipelineCache,
     /// `samplerAnisotropy` was enabled on the device.
     anisotropy: bool,
+    /// `fragmentStoresAndAtomics` was enabled (the exact order).
+    fragment_stores: bool,
+    /// `shaderClipDistance` was enabled (the sorted order).
+    clip_distance: bool,
 }
 
 /// A device the viewer can use: Vulkan 1.3, the swapchain extension, and a queue family with
@@ -209,6 +213,8 @@ struct OpenDevice {
     allocator: Arc<Mutex<Allocator>>,
     name: String,
     anisotropy: bool,
+    fragment_stores: bool,
+    clip_distance: bool,
 }
 
 /// Picks the device (`gpu`: part of its name, else `FURPRT_DEVICE`, else the first usable
@@ -270,7 +276,12 @@ fn open_device(inst: &Instance, gpu: Option<&str>) -> Result<OpenDevice> {
     // SAFETY: a plain query on a device of this instance.
     let offered = unsafe { inst.instance.get_physical_device_features(pd) };
     let anisotropy = offered.sampler_anisotropy == vk::TRUE;
-    let core = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(anisotropy);
+    let fragment_stores = offered.fragment_stores_and_atomics == vk::TRUE;
+    let clip_distance = offered.shader_clip_distance == vk::TRUE;
+    let core = vk::PhysicalDeviceFeatures::default()
+        .sampler_anisotropy(anisotropy)
+        .fragment_stores_and_atomics(fragment_stores)
+        .shader_clip_distance(clip_distance);
     let info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queues)
         .enabled_extension_names(&ext_ptrs)
@@ -307,6 +318,8 @@ fn open_device(inst: &Instance, gpu: Option<&str>) -> Result<OpenDevice> {
         allocator,
         name: device_name,
         anisotropy,
+        fragment_stores,
+        clip_distance,
     })
 }
 
@@ -336,6 +349,8 @@ impl ViewHost {
                     device_name: d.name,
                     pipeline_cache,
                     anisotropy: d.anisotropy,
+                    fragment_stores: d.fragment_stores,
+                    clip_distance: d.clip_distance,
                 })
             }
             Err(e) => {
@@ -371,6 +386,8 @@ impl ViewHost {
                 debug_utils: self.inst.debug.is_some(),
                 enabled_features: furprt::gpu::required_device_features(),
                 sampler_anisotropy: self.anisotropy,
+                fragment_stores_and_atomics: self.fragment_stores,
+                shader_clip_distance: self.clip_distance,
                 enabled_extensions: vec![CString::from(ash::khr::swapchain::NAME)],
                 pipeline_cache: self.pipeline_cache,
             })
