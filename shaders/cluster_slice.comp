@@ -28,8 +28,8 @@ const uint NONE = 0xffffffffu;
 struct ClusterRecord {
     uint first_index;  // into the cluster-ordered indices
     uint index_count;
-    uint unused0;
-    uint unused1;
+    uint first_fin;    // into the fin records, grouped by cluster
+    uint fin_count;
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Positions { float positions[]; };
@@ -39,18 +39,25 @@ layout(std430, set = 0, binding = 3) buffer Sliced { uint sliced[]; };
 // VkDrawIndexedIndirectCommand per slab: index count, instance count, first index, vertex
 // offset, first instance.
 layout(std430, set = 0, binding = 4) buffer Draws { uint draws[]; };
-// planes[0] = (forward, 0), planes[1] = (anchor, 0); planes[2 + k] = slab k's (near, far,
+// planes[0] = (forward, 0), planes[1] = (anchor, the fin count's bits); planes[2 + k] = slab k's (near, far,
 // near - margin, far + margin): the fragments keep [near, far), the clip distances the margin
 // wider.
 layout(std430, set = 0, binding = 5) buffer Planes { vec4 planes[]; };
+// Per slab and cluster: the offset of its indices in `sliced` (k × n + c), then of its fins in
+// `sliced_fins` (slabs × n + k × n + c); NONE where it does not reach the slab.
 layout(std430, set = 0, binding = 6) buffer Offsets { uint offsets[]; };
+// Per slab, the fin records it draws (slab k's from k × the fin count), and its fin draw
+// (VkDrawIndirectCommand: 4 vertices, its fins as instances).
+layout(std430, set = 0, binding = 7) buffer SlicedFins { uint sliced_fins[]; };
+layout(std430, set = 0, binding = 8) buffer FinDraws { uint fin_draws[]; };
 
 layout(push_constant) uniform SlicePush {
     mat4 model;
     vec4 fur;       // x: the fur height (world units), the bounds' margin
     vec4 forward;   // xyz: the view direction (world, unit)
     uvec4 counts;   // x: clusters, y: slabs, z: shell instances, w: the pass
-    uvec4 stream;   // x, y: position offset and stride (floats); z: the mesh's index count
+    uvec4 stream;   // x, y: position offset and stride (floats); z: the mesh's index count;
+                    // w: its fin count
 } pc;
 
 shared float lo[MAX_CLUSTERS];
@@ -77,6 +84,10 @@ void main() {
             }
             for (uint i = t; i < r.index_count; i += 256u) {
                 sliced[o + i] = indices[r.first_index + i];
+            }
+            uint of = offsets[slabs * n + k * n + c];
+            for (uint i = t; i < r.fin_count; i += 256u) {
+                sliced_fins[of + i] = r.first_fin + i;
             }
         }
         return;
@@ -114,7 +125,7 @@ void main() {
         range_lo = l;
         range_hi = h;
         planes[0] = vec4(f, 0.0);
-        planes[1] = vec4(pc.model[3].xyz, 0.0);
+        planes[1] = vec4(pc.model[3].xyz, uintBitsToFloat(pc.stream.w));
     }
     barrier();
     if (t < slabs) {
@@ -123,18 +134,26 @@ void main() {
         // Slab 0 is the farthest; the outer planes are open, so nothing is lost at the ends.
         float far = k == 0u ? 3.0e38 : range_hi - float(k) * step;
         float near = k + 1u == slabs ? -3.0e38 : range_hi - float(k + 1u) * step;
-        float margin = step / 16.0;
+        float margin = step / 256.0;
         planes[2u + k] = vec4(near, far, near - margin, far + margin);
         uint base = k * pc.stream.z;
+        uint fin_base = k * pc.stream.w;
         uint count = 0u;
+        uint fins = 0u;
         for (uint c = 0u; c < n; c++) {
             if (hi[c] >= near && lo[c] <= far) {
                 offsets[k * n + c] = base + count;
+                offsets[slabs * n + k * n + c] = fin_base + fins;
                 count += clusters[c].index_count;
+                fins += clusters[c].fin_count;
             } else {
                 offsets[k * n + c] = NONE;
             }
         }
+        fin_draws[4u * k + 0u] = 4u;
+        fin_draws[4u * k + 1u] = fins;
+        fin_draws[4u * k + 2u] = 0u;
+        fin_draws[4u * k + 3u] = 0u;
         draws[5u * k + 0u] = count;
         draws[5u * k + 1u] = pc.counts.z;
         draws[5u * k + 2u] = base;

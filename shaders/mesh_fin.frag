@@ -14,8 +14,11 @@
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
 #include "lod.glsl"
-#ifdef EXACT
+// Depth tests before the shader, discard or not (the sorted order's slabs discard): the
+// shells and fins write no depth, the skin discards nothing, so the image is the same, and
+// fragments behind the skin are never shaded.
 layout(early_fragment_tests) in;
+#ifdef EXACT
 #include "oit.glsl"
 #endif
 

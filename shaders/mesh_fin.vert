@@ -39,7 +39,12 @@ vec3 world(uint v) {
 }
 
 void main() {
+#ifdef SLICED
+    // The slab's own fins (cluster_slice.comp), slab k's from k × the fin count.
+    uvec4 f = fins[slice_fins[pc.slice * floatBitsToUint(slice_planes[1].w) + uint(gl_InstanceIndex)]];
+#else
     uvec4 f = fins[gl_InstanceIndex];
+#endif
     // A strip of the corners (along, up): (0,0) (1,0) (0,1) (1,1), the triangles (0,1,2) and
     // (1,2,3) (the same diagonal as a list's (0,1,2) (2,1,3)).
     uint corner = uint(gl_VertexIndex);

@@ -9,9 +9,12 @@
 #include "mesh_io.glsl"
 #include "transfer_layout.glsl"
 #include "lod.glsl"
+// Depth tests before the shader, discard or not (the sorted order's slabs discard): the
+// shells and fins write no depth, the skin discards nothing, so the image is the same, and
+// fragments behind the skin are never shaded.
+layout(early_fragment_tests) in;
 #ifdef EXACT
 // The exact order: the fragment goes to its pixel's list (include/oit.glsl), not the target.
-layout(early_fragment_tests) in;
 #include "oit.glsl"
 #endif
 

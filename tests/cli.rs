@@ -678,7 +678,106 @@ fn bench_of_the_creature_reports_its_skinning_pass() {
     let share = c["ratios"]["skin_share_of_texture_frame"].as_f64().unwrap();
     let want = c["skin_ms"].as_f64().unwrap() / c["frame_ms"].as_f64().unwrap();
     assert!((share - want).abs() < 1e-9 * want, "{share} against {want}");
-    assert!(run("default")["render"]["character"].is_null());
+    // `render.order_frame_ms`: the three orders, the creature posed on the GPU each frame.
+    let o = &v["render"]["order_frame_ms"];
+    assert_eq!(o["skinned"], true);
+    assert!(o["clusters"].as_u64().unwrap() > 1 && o["slices"] == 4);
+    for k in ["shell", "sorted", "exact"] {
+        assert!(
+            o["frame_ms"][k].as_f64().unwrap() > 0.0,
+            "order_frame_ms.{k}"
+        );
+    }
+    let want = o["frame_ms"]["sorted"].as_f64().unwrap() / o["frame_ms"]["shell"].as_f64().unwrap();
+    let got = o["ratios"]["sorted_over_shell"].as_f64().unwrap();
+    assert!((got - want).abs() < 1e-9 * want, "{got} against {want}");
+    let d = run("default");
+    assert!(d["render"]["character"].is_null());
+    assert_eq!(d["render"]["order_frame_ms"]["skinned"], false);
+}
+
+/// `--order` draws a mesh in each order; the exact order refuses a frame its lists cannot hold
+/// and a scene refuses slabs out of range, each in one line with no output.
+#[test]
+fn render_draws_each_order_and_refuses_what_it_cannot_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let s = scene.to_str().unwrap();
+    let render = |extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "render",
+            s,
+            "-o",
+            out.to_str().unwrap(),
+            "--mesh",
+            "default",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--validate",
+        ];
+        args.extend_from_slice(extra);
+        furprt_env(&args, &cache)
+    };
+    for order in ["shell", "sorted", "exact"] {
+        let png = dir.path().join(format!("{order}.png"));
+        let out = render(&["--order", order], &png);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (64, 48));
+    }
+    // One list node per pixel cannot hold a torus's shells.
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let tight = dir.path().join("tight.toml");
+    std::fs::write(
+        &tight,
+        format!("{text}\n[render]\norder = \"exact\"\nexact_fragments = 1\n"),
+    )
+    .unwrap();
+    let png = dir.path().join("tight.png");
+    let out = furprt_env(
+        &[
+            "render",
+            tight.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+            "--mesh",
+            "default",
+            "--width",
+            "64",
+            "--height",
+            "48",
+        ],
+        &cache,
+    );
+    // The bake's progress line, then the error in one line.
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("furprt:")).collect();
+    assert_eq!(errors.len(), 1, "{err}");
+    assert!(errors[0].contains("render.exact_fragments"), "{err}");
+    assert!(!png.exists());
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, format!("{text}\n[render]\norder_slices = 0\n")).unwrap();
+    let out = furprt_env(
+        &[
+            "render",
+            bad.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+            "--mesh",
+            "default",
+        ],
+        &cache,
+    );
+    let line = one_line_error(out);
+    assert!(line.contains("render.order_slices"), "{line}");
+    assert!(!png.exists());
 }
 
 /// Hostile meshes on the command line: a directory, a missing file, a truncated .glb and a

@@ -205,6 +205,36 @@ fn dump(name: &str, frames: &[Frame]) {
     }
 }
 
+/// With `FURPRT_ORDER_PICTURE=file.png`, docs/meshes.md's picture of `frames` (shell, sorted,
+/// exact): the three above, shell's and sorted's differences from exact ×20 below.
+fn picture(frames: &[Frame]) {
+    let Some(path) = std::env::var_os("FURPRT_ORDER_PICTURE") else {
+        return;
+    };
+    let tone = |f: &Frame| furprt::render::tonemap(f, 3.0);
+    let diff = |f: &Frame| Frame {
+        rgba: f
+            .rgba
+            .iter()
+            .zip(&frames[2].rgba)
+            .map(|(a, b)| 20.0 * (a - b).abs())
+            .collect(),
+        ..f.clone()
+    };
+    let mut out = image::RgbImage::new(3 * SIZE, 2 * SIZE);
+    let panels = [
+        (0, 0, tone(&frames[0])),
+        (1, 0, tone(&frames[1])),
+        (2, 0, tone(&frames[2])),
+        (0, 1, tone(&diff(&frames[0]))),
+        (1, 1, tone(&diff(&frames[1]))),
+    ];
+    for (x, y, p) in panels {
+        image::imageops::replace(&mut out, &p, (x * SIZE) as i64, (y * SIZE) as i64);
+    }
+    out.save(path).unwrap();
+}
+
 /// Orders against exact, printed.
 fn differences(name: &str, shot: &Shot<'_>) -> (f64, f64) {
     let f = render(shot, &[Order::Shell, Order::Sorted, Order::Exact]);
@@ -228,6 +258,20 @@ fn differences(name: &str, shot: &Shot<'_>) -> (f64, f64) {
 #[test]
 fn two_tori_at_a_grazing_view() {
     let mesh = two_tori();
+    if std::env::var_os("FURPRT_ORDER_PICTURE").is_some() {
+        // The picture's wider view of the same crossing.
+        let wide = Shot {
+            mesh: &mesh,
+            camera: Camera {
+                position: Vec3::new(0.5, -9.0, 1.2),
+                target: Vec3::new(0.6, -1.6, 0.1),
+                fov_deg: 20.0,
+            },
+            fur_height: 0.3,
+            fins: None,
+        };
+        picture(&render(&wide, &[Order::Shell, Order::Sorted, Order::Exact]));
+    }
     for fins in [None, Some(0.3)] {
         let shot = Shot {
             mesh: &mesh,

@@ -65,9 +65,11 @@ layout(push_constant) uniform MeshPush {
 layout(location = 30) out float slab_depth;
 layout(location = 31) flat out vec2 slab;
 #ifdef SLICED
-// planes[0] = (forward, 0), planes[1] = (anchor, 0), planes[2 + k] = slab k's (near, far,
+// planes[0] = (forward, 0), planes[1] = (anchor, the fin count bits), planes[2 + k] = slab k's (near, far,
 // near - margin, far + margin), view depths measured from the anchor.
 layout(std430, set = 1, binding = 0) readonly buffer SlicePlanes { vec4 slice_planes[]; };
+// Per slab, the fin records its fin draw shows (slab k's from k × the fin count, planes[1].w).
+layout(std430, set = 1, binding = 1) readonly buffer SliceFins { uint slice_fins[]; };
 out gl_PerVertex {
     vec4 gl_Position;
     float gl_ClipDistance[2];

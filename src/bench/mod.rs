@@ -7,9 +7,11 @@ use std::time::Instant;
 
 mod character;
 pub mod filter;
+mod order;
 
 pub use character::{character_frames, CharacterBench};
 pub use filter::{filter_frames, mesh_filter_frames, FilterView, MeshFilterView};
+pub use order::{order_frames, OrderBench};
 
 use crate::accuracy::median;
 use crate::bake::{gpu::bake_gpu, BakeDesc};

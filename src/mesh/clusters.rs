@@ -1,6 +1,5 @@
-//! Spatially coherent clusters of a mesh's triangles (meshlets), the unit the shells can be
-//! ordered by: each frame the clusters can be drawn back to front, each one's shells innermost
-//! first (docs/meshes.md, "Where shell ordering is exact").
+//! Spatially coherent clusters of a mesh's triangles (meshlets), the unit the sorted order packs
+//! into each frame's depth slabs (`render::mesh`'s `sorted.rs`; docs/meshes.md, "Three orders").
 //!
 //! # How they are grown
 //! Triangles are joined across shared edges (vertices welded by position, as

@@ -574,7 +574,10 @@ impl Offscreen {
                 let drawn = technique.record_draw(ctx, cmd, extent, &frame);
                 d.cmd_end_rendering(cmd);
                 drawn?;
-                if let Some((m, _)) = technique.mesh().filter(|(m, _)| m.order() == "exact") {
+                if let Some((m, _)) = technique
+                    .mesh()
+                    .filter(|(m, _)| m.order() == crate::scene::Order::Exact)
+                {
                     // The exact order's resolve over the finished frame (single-sampled).
                     m.record_exact_barrier(ctx, cmd);
                     barrier::record(

@@ -156,7 +156,7 @@ impl Order {
 pub const DEFAULT_EXACT_FRAGMENTS: u32 = 32;
 
 /// The sorted order's depth slabs per frame, by default (`render.order_slices`).
-pub const DEFAULT_ORDER_SLICES: u32 = 8;
+pub const DEFAULT_ORDER_SLICES: u32 = 4;
 
 /// Whether fins are drawn (`render.fins`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

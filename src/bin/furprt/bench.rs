@@ -17,7 +17,7 @@ use furprt::sh::Basis;
 
 mod json;
 
-use self::json::{character_json, filter_json, mesh_filter_json, mesh_json, ratio};
+use self::json::{character_json, filter_json, mesh_filter_json, mesh_json, order_json, ratio};
 use crate::args::GpuArgs;
 use crate::common::{context, fail_on_validation, load_scene, scene_dir};
 
@@ -253,6 +253,22 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             )?
         }
     };
+    let order = match &mesh_view {
+        None => None,
+        Some(view) => {
+            eprintln!("bench: mesh, orders shell, sorted and exact alternating, texture mode, {frames} frames each at {w}×{h} ...");
+            let e = env.project(&Basis::new(transfer.bands), &desc.directions);
+            Some(bench::order_frames(
+                &ctx,
+                &vol,
+                (&transfer, scene.bake.storage),
+                view,
+                &e,
+                [w, h],
+                frames,
+            )?)
+        }
+    };
     let character = match mesh_view.as_ref().filter(|v| v.skin.is_some()) {
         None => None,
         Some(view) => {
@@ -468,6 +484,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             "filter": filter_json,
             "mesh": mesh_json,
             "character": character.as_ref().map(character_json),
+            "order_frame_ms": order.as_ref().map(order_json),
             "specular_frame_ms": specular,
             "patch_fins_frame_ms": fins_json,
             "shell_bands_frame_ms": shell_json,
@@ -568,6 +585,18 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                     row[2]
                 );
             }
+        }
+        if let Some(o) = &order {
+            println!(
+                "mesh, orders          shell {:.1} ms, sorted {:.1} ms ({:.2}×; {} clusters, {} slabs), exact {:.1} ms ({:.2}×)",
+                o.frame_ms[0],
+                o.frame_ms[1],
+                o.frame_ms[1] / o.frame_ms[0],
+                o.clusters,
+                o.slices,
+                o.frame_ms[2],
+                o.frame_ms[2] / o.frame_ms[0]
+            );
         }
         if let Some(c) = &character {
             println!(

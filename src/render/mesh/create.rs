@@ -114,6 +114,7 @@ impl MeshRenderer {
         bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 3]);
         bindings.push((T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT));
         self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
+        let mut fin_ranges = vec![];
         if let Some(g) = desc.fins {
             if let MeshOrder::Sorted(s) = desc.order {
                 if s.geometry.indices != g.indices {
@@ -124,12 +125,14 @@ impl MeshRenderer {
                     });
                 }
             }
-            self.fins = Some(FinRecords::new(ctx, g.positions, g.indices)?);
+            let (f, ranges) = FinRecords::new(ctx, g.positions, g.indices, clusters.as_ref())?;
+            self.fins = Some(f);
+            fin_ranges = ranges;
             // The edge records, then the host's position, UV and atlas UV streams (per frame).
             bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 4]);
         }
         if let (MeshOrder::Sorted(s), Some(c)) = (desc.order, &clusters) {
-            self.sorted = Some(SortedClusters::new(ctx, &s, c)?);
+            self.sorted = Some(SortedClusters::new(ctx, &s, c, &fin_ranges)?);
         }
         self.set_layout = ctx.create_set_layout("furprt mesh shells set layout", &bindings)?;
         // Set 1: the exact order's lists (`include/oit.glsl`), or the sorted order's slab

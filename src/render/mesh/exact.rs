@@ -47,7 +47,7 @@ impl ExactCounts {
             return Err(Error::Argument {
                 field: "render.exact_fragments",
                 value: format!(
-                    "{per_pixel} per pixel ({} nodes): the frame had {} fragments",
+                    "{per_pixel} per pixel ({} nodes) for a frame of {} fragments",
                     self.capacity, self.fragments
                 ),
                 allowed: format!(

@@ -38,12 +38,20 @@ pub(super) struct FinRecords {
 }
 
 impl FinRecords {
-    /// The edges of `indices` over `positions` ([`edges::edges`]) as a storage buffer.
-    pub(super) fn new(ctx: &Context, positions: &[Vec3], indices: &[u32]) -> Result<FinRecords> {
-        let records: Vec<[u32; 4]> = edges::edges(positions, indices)
-            .iter()
-            .map(Edge::record)
-            .collect();
+    /// The edges of `indices` over `positions` ([`edges::edges`]) as a storage buffer; with
+    /// `clusters` (the sorted order), grouped by the cluster of each edge's first face, with
+    /// each cluster's `(first, count)` of them (else no ranges).
+    pub(super) fn new(
+        ctx: &Context,
+        positions: &[Vec3],
+        indices: &[u32],
+        clusters: Option<&crate::mesh::clusters::Clusters>,
+    ) -> Result<(FinRecords, Vec<(u32, u32)>)> {
+        let edges = edges::edges(positions, indices);
+        let (records, ranges) = match clusters {
+            Some(c) => super::sorted::group_fins(&edges, indices, c),
+            None => (edges.iter().map(Edge::record).collect(), vec![]),
+        };
         // One record at least: a zero-sized buffer is invalid (an empty mesh draws no fins).
         let bytes: Vec<u8> = if records.is_empty() {
             vec![0; 16]
@@ -55,10 +63,11 @@ impl FinRecords {
             vk::BufferUsageFlags::STORAGE_BUFFER,
             &bytes,
         )?;
-        Ok(FinRecords {
+        let fins = FinRecords {
             buffer,
             count: records.len() as u32,
-        })
+        };
+        Ok((fins, ranges))
     }
 }
 

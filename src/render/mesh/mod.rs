@@ -8,10 +8,13 @@
 //!   `ceil(K/4)` vec4 per vertex. Since a rotation is orthogonal, `dot(Rᵀe, t) = dot(e, R t)`:
 //!   rotating the light once per vertex lights the tile's transfer as if every voxel's
 //!   transfer had been turned onto the surface.
-//! * **Skin** (opaque, depth writes, back faces culled), then **shells**: one instanced
-//!   indexed draw, shell `s` at `P + N·h·(s + ½)/S`, tile coordinates `UV·repeat`, depth
-//!   tested without writes, back faces culled, blended `src·α + dst·(1 − α)`, innermost
-//!   first. Where ordering is exact: docs/meshes.md.
+//! * **Skin** (opaque, depth writes, back faces culled), then **shells**: instanced indexed
+//!   draws, shell `s` at `P + N·h·(s + ½)/S`, tile coordinates `UV·repeat`, depth tested
+//!   without writes, back faces culled, blended `src·α + dst·(1 − α)`, innermost first, in
+//!   the renderer's [`MeshOrder`] (docs/meshes.md, "Three orders"): the whole mesh in one
+//!   draw (`shell`), one draw per view-depth slab of the posed clusters, farthest first
+//!   (`sorted`, `sorted.rs`), or into per-pixel lists a resolve pass composites (`exact`,
+//!   `exact.rs`).
 //!
 //! # Modes
 //! * [`Mode::Fragment`]: the vertex's rotated light is interpolated to the fragment and dotted
@@ -58,8 +61,19 @@
 //!   visible to vertex shaders (texture mode: the atlas's relight and, filtered, its mips).
 //! * [`MeshRenderer::record_draw`] inside the host's dynamic rendering (one colour and one
 //!   depth attachment of the formats given at creation). It sets viewport and scissor, binds
-//!   its pipelines, descriptor set, vertex and index buffers and leaves them bound; it
+//!   its pipelines, descriptor sets, vertex and index buffers and leaves them bound; it
 //!   touches no image layout.
+//! * **Sorted** ([`MeshOrder::Sorted`]): `record_prepare` also records the slab pass, which
+//!   reads the position stream as a storage buffer (`STORAGE_BUFFER` usage; the host's writes
+//!   visible to compute, as above), so the slabs follow the host's skinning. The host enables
+//!   `shaderClipDistance` ([`crate::gpu::HostDesc::shader_clip_distance`]).
+//! * **Exact** ([`MeshOrder::Exact`], single-sampled, `fragmentStoresAndAtomics`): after the
+//!   rendering of `record_draw` ends, [`MeshRenderer::record_exact_barrier`]; then, inside a
+//!   second dynamic rendering of the colour attachment alone (loaded and stored),
+//!   [`MeshRenderer::record_resolve`]; after it [`MeshRenderer::record_exact_readback`], and
+//!   once the submission completed [`MeshRenderer::exact_counts`] says whether the lists held
+//!   every fragment. The lists serve every frame slot: an exact frame's `record_prepare` is
+//!   ordered after the previous frame's resolve by its barrier.
 
 mod abi;
 mod atlas;
@@ -651,14 +665,17 @@ impl MeshRenderer {
                 let (skin, rest) = draws.split_first().ok_or_else(destroyed)?;
                 push(skin.0, skin.1, skin.2, 0);
                 d.cmd_draw_indexed(cmd, m.index_count, 1, 0, 0, 0);
-                let slab_draws = s.draws.as_ref().ok_or_else(destroyed)?;
+                let (Some(slab_draws), Some(fin_draws)) = (&s.draws, &s.fin_draws) else {
+                    return Err(destroyed());
+                };
                 d.cmd_bind_index_buffer(cmd, s.index_buffer()?, 0, vk::IndexType::UINT32);
                 let fin = rest.iter().find(|t| !t.4).copied();
                 let shell = rest.iter().find(|t| t.4).copied().ok_or_else(destroyed)?;
                 for k in 0..s.slices {
                     if let Some(f) = fin {
                         push(f.0, f.1, f.2, k);
-                        d.cmd_draw(cmd, 4, f.3, 0, 0);
+                        let at = sorted::FIN_DRAW_BYTES * u64::from(k);
+                        d.cmd_draw_indirect(cmd, fin_draws.raw, at, 1, 0);
                     }
                     push(shell.0, shell.1, shell.2, k);
                     let at = sorted::DRAW_BYTES * u64::from(k);
@@ -679,12 +696,12 @@ impl MeshRenderer {
         Ok(())
     }
 
-    /// The order this renderer draws in (`shell`, `sorted` or `exact`; [`MeshOrder::name`]).
-    pub fn order(&self) -> &'static str {
+    /// The order this renderer draws in ([`MeshOrder`]).
+    pub fn order(&self) -> crate::scene::Order {
         match (&self.sorted, &self.exact) {
-            (Some(_), _) => "sorted",
-            (_, Some(_)) => "exact",
-            _ => "shell",
+            (Some(_), _) => crate::scene::Order::Sorted,
+            (_, Some(_)) => crate::scene::Order::Exact,
+            _ => crate::scene::Order::Shell,
         }
     }
 

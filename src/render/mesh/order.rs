@@ -50,14 +50,3 @@ pub const DEFAULT_EXACT_FRAGMENTS: u32 = crate::scene::DEFAULT_EXACT_FRAGMENTS;
 
 /// Bytes of one list node (`uvec4`: depth, colour as four halves, next).
 pub const EXACT_NODE_BYTES: u64 = 16;
-
-impl MeshOrder<'_> {
-    /// The order's name as scenes spell it (`render.order`).
-    pub fn name(&self) -> &'static str {
-        match self {
-            MeshOrder::Shell => "shell",
-            MeshOrder::Sorted(_) => "sorted",
-            MeshOrder::Exact(_) => "exact",
-        }
-    }
-}

@@ -8,6 +8,8 @@
 //! region of `sliced` (`k ×` the mesh's index count), and `planes` holds the slabs the
 //! SLICED vertex shaders clip to (set 1 of the mesh pipeline layout).
 
+use std::collections::HashMap;
+
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
@@ -19,6 +21,7 @@ use crate::gpu::memory::{Buffer, BufferDesc};
 use crate::gpu::pipeline::{ComputePipeline, ComputePipelineDesc};
 use crate::gpu::{shaders, Context};
 use crate::mesh::clusters::Clusters;
+use crate::mesh::edges::Edge;
 use crate::render::resources::FRAMES_IN_FLIGHT;
 
 /// The most clusters the slab pass holds in shared memory (`MAX_CLUSTERS` in
@@ -41,14 +44,55 @@ struct SlicePush {
 }
 const _: () = assert!(std::mem::size_of::<SlicePush>() == 128);
 
-/// `VkDrawIndexedIndirectCommand`.
+/// `VkDrawIndexedIndirectCommand` and `VkDrawIndirectCommand`.
 pub(super) const DRAW_BYTES: u64 = 20;
+pub(super) const FIN_DRAW_BYTES: u64 = 16;
+
+/// The fin records of `edges` grouped by the cluster of each edge's first face (`a, b, c0`),
+/// and each cluster's `(first, count)` of them: a fin stands on its face's edge, so its fur
+/// lies within that cluster's depth range.
+pub(super) fn group_fins(
+    edges: &[Edge],
+    indices: &[u32],
+    clusters: &Clusters,
+) -> (Vec<[u32; 4]>, Vec<(u32, u32)>) {
+    let key = |mut t: [u32; 3]| {
+        t.sort_unstable();
+        t
+    };
+    let mut tri_cluster = vec![0u32; indices.len() / 3];
+    for (c, cl) in clusters.clusters.iter().enumerate() {
+        for &t in &clusters.order[cl.first as usize..(cl.first + cl.count) as usize] {
+            tri_cluster[t as usize] = c as u32;
+        }
+    }
+    let mut face: HashMap<[u32; 3], u32> = HashMap::new();
+    for (t, tri) in indices.chunks_exact(3).enumerate() {
+        face.entry(key([tri[0], tri[1], tri[2]]))
+            .or_insert(tri_cluster[t]);
+    }
+    let mut per: Vec<Vec<[u32; 4]>> = vec![vec![]; clusters.clusters.len()];
+    for e in edges {
+        let c = face.get(&key([e.a, e.b, e.c0])).copied().unwrap_or(0);
+        per[c as usize].push(e.record());
+    }
+    let mut ranges = Vec::with_capacity(per.len());
+    let mut records = Vec::with_capacity(edges.len());
+    for p in per {
+        ranges.push((records.len() as u32, p.len() as u32));
+        records.extend(p);
+    }
+    (records, ranges)
+}
 
 pub(super) struct SortedClusters {
     indices: Option<Buffer>,
     records: Option<Buffer>,
     sliced: Option<Buffer>,
     pub(super) draws: Option<Buffer>,
+    /// Per slab, the fin records it draws (`fin_count` each) and its fin draw.
+    sliced_fins: Option<Buffer>,
+    pub(super) fin_draws: Option<Buffer>,
     planes: Option<Buffer>,
     offsets: Option<Buffer>,
     pipeline: Option<ComputePipeline>,
@@ -60,16 +104,19 @@ pub(super) struct SortedClusters {
     /// Clusters, and the mesh's indices.
     pub(super) count: u32,
     index_count: u32,
+    fin_count: u32,
     /// Depth slabs per frame.
     pub(super) slices: u32,
 }
 
 impl SortedClusters {
-    /// Uploads `clusters` of `desc.geometry` and makes the per-frame buffers.
+    /// Uploads `clusters` of `desc.geometry` and makes the per-frame buffers; `fins`: each
+    /// cluster's range of the fin records ([`group_fins`]; empty without fins).
     pub(super) fn new(
         ctx: &Context,
         desc: &SortedDesc<'_>,
         clusters: &Clusters,
+        fins: &[(u32, u32)],
     ) -> Result<SortedClusters> {
         let n = clusters.clusters.len();
         if n > MAX_CLUSTERS {
@@ -101,6 +148,8 @@ impl SortedClusters {
             records: None,
             sliced: None,
             draws: None,
+            sliced_fins: None,
+            fin_draws: None,
             planes: None,
             offsets: None,
             pipeline: None,
@@ -110,6 +159,7 @@ impl SortedClusters {
             planes_set: vk::DescriptorSet::null(),
             count: n as u32,
             index_count: ind.len() as u32,
+            fin_count: fins.iter().map(|f| f.1).sum(),
             slices: desc.slices,
         };
         let ordered: Vec<u32> = clusters
@@ -120,7 +170,11 @@ impl SortedClusters {
         let records: Vec<[u32; 4]> = clusters
             .clusters
             .iter()
-            .map(|cl| [3 * cl.first, 3 * cl.count, 0, 0])
+            .enumerate()
+            .map(|(c, cl)| {
+                let (f0, fc) = fins.get(c).copied().unwrap_or((0, 0));
+                [3 * cl.first, 3 * cl.count, f0, fc]
+            })
             .collect();
         match s.create(ctx, &ordered, &records) {
             Ok(()) => Ok(s),
@@ -163,6 +217,16 @@ impl SortedClusters {
             DRAW_BYTES * k,
             U::STORAGE_BUFFER | U::INDIRECT_BUFFER,
         )?);
+        self.sliced_fins = Some(gpu(
+            "furprt mesh slab fins",
+            4 * k * self.fin_count.max(1) as u64,
+            U::STORAGE_BUFFER,
+        )?);
+        self.fin_draws = Some(gpu(
+            "furprt mesh slab fin draws",
+            FIN_DRAW_BYTES * k,
+            U::STORAGE_BUFFER | U::INDIRECT_BUFFER,
+        )?);
         // The forward direction, the anchor, then the slabs.
         self.planes = Some(gpu(
             "furprt mesh slab planes",
@@ -171,7 +235,7 @@ impl SortedClusters {
         )?);
         self.offsets = Some(gpu(
             "furprt mesh slab offsets",
-            4 * k * self.count as u64,
+            2 * 4 * k * self.count as u64,
             U::STORAGE_BUFFER,
         )?);
         use vk::DescriptorType as T;
@@ -180,32 +244,35 @@ impl SortedClusters {
             .insert(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt mesh depth slabs",
                 spirv: shaders::CLUSTER_SLICE,
-                bindings: &[T::STORAGE_BUFFER; 7],
+                bindings: &[T::STORAGE_BUFFER; 9],
                 push_constant_bytes: std::mem::size_of::<SlicePush>() as u32,
                 specialization: &[],
             })?);
         let layout = p.set_layout;
+        // The planes, and the slabs' fins (the fins' vertex shader reads its slab's list).
         self.set_layout = ctx.create_set_layout(
             "furprt mesh slab planes set layout",
-            &[(T::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX)],
+            &[(T::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX); 2],
         )?;
         let slots = FRAMES_IN_FLIGHT as u32;
         self.pool = ctx.create_descriptor_pool(
             "furprt mesh depth slab descriptors",
             slots + 1,
-            &[(T::STORAGE_BUFFER, 7 * slots + 1)],
+            &[(T::STORAGE_BUFFER, 9 * slots + 2)],
         )?;
         let mut layouts = vec![layout; FRAMES_IN_FLIGHT];
         layouts.push(self.set_layout);
         let mut sets = ctx.allocate_descriptor_sets(self.pool, &layouts)?;
         self.planes_set = sets.pop().unwrap_or_default();
         self.sets = sets;
-        let planes = crate::gpu::descriptors::whole_buffer(
-            self.planes.as_ref().map_or(vk::Buffer::null(), |b| b.raw),
-        );
+        let raw = |b: &Option<Buffer>| b.as_ref().map_or(vk::Buffer::null(), |b| b.raw);
+        let planes = crate::gpu::descriptors::whole_buffer(raw(&self.planes));
+        let fins = crate::gpu::descriptors::whole_buffer(raw(&self.sliced_fins));
         let w = [
             crate::gpu::descriptors::write(self.planes_set, 0, T::STORAGE_BUFFER)
                 .buffer_info(&planes),
+            crate::gpu::descriptors::write(self.planes_set, 1, T::STORAGE_BUFFER)
+                .buffer_info(&fins),
         ];
         // SAFETY: the set was just allocated and is in use by nothing.
         unsafe { ctx.device.update_descriptor_sets(&w, &[]) };
@@ -250,6 +317,9 @@ impl SortedClusters {
         ) else {
             return Err(super::destroyed());
         };
+        let (Some(fins), Some(fin_draws)) = (&self.sliced_fins, &self.fin_draws) else {
+            return Err(super::destroyed());
+        };
         let set = self.sets[slot];
         let Stream { buffer, offset } = mesh.position;
         use crate::gpu::descriptors::{whole_buffer, write};
@@ -262,6 +332,8 @@ impl SortedClusters {
             draws.raw,
             planes.raw,
             offsets.raw,
+            fins.raw,
+            fin_draws.raw,
         ]
         .map(whole_buffer);
         let writes: Vec<_> = infos
@@ -278,7 +350,7 @@ impl SortedClusters {
                 (offset / 4) as u32,
                 position_stride / 4,
                 self.index_count,
-                0,
+                self.fin_count,
             ],
         };
         let d = &ctx.device;
@@ -292,6 +364,8 @@ impl SortedClusters {
                 &[
                     barrier::buffer(draws.raw, Access::IndirectRead, Access::ComputeWrite),
                     barrier::buffer(sliced.raw, Access::IndexRead, Access::ComputeWrite),
+                    barrier::buffer(fin_draws.raw, Access::IndirectRead, Access::ComputeWrite),
+                    read(fins, Access::ComputeWrite),
                     read(planes, Access::ComputeWrite),
                     barrier::buffer(offsets.raw, Access::ComputeRead, Access::ComputeWrite),
                 ],
@@ -317,6 +391,8 @@ impl SortedClusters {
                 &[
                     barrier::buffer(draws.raw, Access::ComputeWrite, Access::IndirectRead),
                     barrier::buffer(sliced.raw, Access::ComputeWrite, Access::IndexRead),
+                    barrier::buffer(fin_draws.raw, Access::ComputeWrite, Access::IndirectRead),
+                    barrier::buffer(fins.raw, Access::ComputeWrite, Access::StorageRead),
                     barrier::buffer(planes.raw, Access::ComputeWrite, Access::StorageRead),
                 ],
                 &[],
@@ -332,6 +408,8 @@ impl SortedClusters {
             self.records.take(),
             self.sliced.take(),
             self.draws.take(),
+            self.sliced_fins.take(),
+            self.fin_draws.take(),
             self.planes.take(),
             self.offsets.take(),
         ]

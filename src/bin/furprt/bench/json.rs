@@ -74,6 +74,28 @@ pub(super) fn character_json(c: &bench::CharacterBench) -> serde_json::Value {
     })
 }
 
+pub(super) fn order_json(o: &bench::OrderBench) -> serde_json::Value {
+    let keyed = |v: &[f64; 3]| {
+        let mut m = Map::new();
+        for (order, x) in furprt::scene::Order::ALL.iter().zip(v) {
+            m.insert(order.name().into(), (*x).into());
+        }
+        Value::Object(m)
+    };
+    serde_json::json!({
+        "mode": "texture",
+        "skinned": o.skinned,
+        "clusters": o.clusters,
+        "slices": o.slices,
+        "frame_ms": keyed(&o.frame_ms),
+        "prepare_ms": keyed(&o.prepare_ms),
+        "ratios": {
+            "sorted_over_shell": ratio(o.frame_ms[1], o.frame_ms[0]),
+            "exact_over_shell": ratio(o.frame_ms[2], o.frame_ms[0]),
+        },
+    })
+}
+
 /// A lowercase name of an enum value (`Mode`, `Filter`), as the JSON keys are.
 fn name(d: &dyn std::fmt::Debug) -> String {
     format!("{d:?}").to_lowercase()
