@@ -703,11 +703,11 @@ fn render_draws_each_order_and_refuses_what_it_cannot_hold() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write_small(dir.path());
     let cache = dir.path().join("cache");
-    let s = scene.to_str().unwrap();
-    let render = |extra: &[&str], out: &Path| {
+    // `furprt render SCENE -o OUT --mesh default` at 64 × 48, with `extra`.
+    let render = |scene: &Path, out: &Path, extra: &[&str]| {
         let mut args = vec![
             "render",
-            s,
+            scene.to_str().unwrap(),
             "-o",
             out.to_str().unwrap(),
             "--mesh",
@@ -716,14 +716,13 @@ fn render_draws_each_order_and_refuses_what_it_cannot_hold() {
             "64",
             "--height",
             "48",
-            "--validate",
         ];
         args.extend_from_slice(extra);
         furprt_env(&args, &cache)
     };
     for order in ["shell", "sorted", "exact"] {
         let png = dir.path().join(format!("{order}.png"));
-        let out = render(&["--order", order], &png);
+        let out = render(&scene, &png, &["--order", order, "--validate"]);
         assert!(
             out.status.success(),
             "{}",
@@ -731,51 +730,24 @@ fn render_draws_each_order_and_refuses_what_it_cannot_hold() {
         );
         assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (64, 48));
     }
-    // One list node per pixel cannot hold a torus's shells.
     let text = std::fs::read_to_string(&scene).unwrap();
-    let tight = dir.path().join("tight.toml");
-    std::fs::write(
-        &tight,
-        format!("{text}\n[render]\norder = \"exact\"\nexact_fragments = 1\n"),
-    )
-    .unwrap();
+    let with = |name: &str, render_table: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, format!("{text}\n[render]\n{render_table}")).unwrap();
+        p
+    };
+    // One list node per pixel cannot hold a torus's shells: the bake's progress line, then the
+    // error in one line.
     let png = dir.path().join("tight.png");
-    let out = furprt_env(
-        &[
-            "render",
-            tight.to_str().unwrap(),
-            "-o",
-            png.to_str().unwrap(),
-            "--mesh",
-            "default",
-            "--width",
-            "64",
-            "--height",
-            "48",
-        ],
-        &cache,
-    );
-    // The bake's progress line, then the error in one line.
+    let tight = with("tight.toml", "order = \"exact\"\nexact_fragments = 1\n");
+    let out = render(&tight, &png, &[]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
     let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("furprt:")).collect();
     assert_eq!(errors.len(), 1, "{err}");
     assert!(errors[0].contains("render.exact_fragments"), "{err}");
     assert!(!png.exists());
-    let bad = dir.path().join("bad.toml");
-    std::fs::write(&bad, format!("{text}\n[render]\norder_slices = 0\n")).unwrap();
-    let out = furprt_env(
-        &[
-            "render",
-            bad.to_str().unwrap(),
-            "-o",
-            png.to_str().unwrap(),
-            "--mesh",
-            "default",
-        ],
-        &cache,
-    );
-    let line = one_line_error(out);
+    let line = one_line_error(render(&with("bad.toml", "order_slices = 0\n"), &png, &[]));
     assert!(line.contains("render.order_slices"), "{line}");
     assert!(!png.exists());
 }

@@ -64,57 +64,70 @@ struct Shot<'a> {
     fins: Option<f32>,
 }
 
+/// An Offscreen of `mesh` (with fins when `fins`) drawing `mode` in `order` at `size`², its
+/// slabs from `FURPRT_ORDER_SLICES` where set.
+#[allow(clippy::too_many_arguments)]
+fn offscreen(
+    ctx: &furprt::gpu::Context,
+    (vol, t): (&DensityVolume, &Transfer),
+    mesh: &Mesh,
+    uv_repeat: f32,
+    fins: bool,
+    order: Order,
+    mode: Mode,
+    size: u32,
+) -> Offscreen {
+    let surface = Surface::Mesh(MeshSurface {
+        mesh,
+        uv_repeat: [uv_repeat; 2],
+        fins,
+        smooth_extrusion: true,
+        maps: Default::default(),
+    });
+    let options = furprt::render::OffscreenOptions {
+        order,
+        order_slices: std::env::var("FURPRT_ORDER_SLICES")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0),
+        ..Default::default()
+    };
+    let (storage, size) = (Storage::F32, [size, size]);
+    Offscreen::new_surface(ctx, vol, t, storage, size, &[mode], surface, options).unwrap()
+}
+
+/// `shot` in `mode` over `off`'s mesh, identity model, light `[1]`, fur (1, 0.8, 0.6) over a
+/// skin of 0.1.
+fn frame_of<'a>(off: &Offscreen, shot: &Shot<'_>, mode: Mode) -> MeshFrameDesc<'a> {
+    MeshFrameDesc {
+        model: Mat4::IDENTITY,
+        view: shot.camera.view(),
+        proj: shot.camera.proj(1.0),
+        viewport: None,
+        mesh: off.mesh_buffers().unwrap(),
+        fur_height: shot.fur_height,
+        env: &[1.0],
+        fur_colour: [1.0, 0.8, 0.6],
+        skin_colour: [0.1; 3],
+        mode,
+        lod: 0,
+        fins: shot.fins,
+        specular: None,
+        frame_slot: 0,
+    }
+}
+
 /// `shot` in fragment mode in each of `orders`, from one Offscreen per order, validation on.
 fn render(shot: &Shot<'_>, orders: &[Order]) -> Vec<Frame> {
-    let slices = std::env::var("FURPRT_ORDER_SLICES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
     let (vol, t) = fur();
     with_gpu(|ctx| {
         orders
             .iter()
             .map(|&order| {
-                let surface = Surface::Mesh(MeshSurface {
-                    mesh: shot.mesh,
-                    uv_repeat: [2.0, 2.0],
-                    fins: shot.fins.is_some(),
-                    smooth_extrusion: true,
-                    maps: Default::default(),
-                });
-                let options = furprt::render::OffscreenOptions {
-                    order,
-                    order_slices: slices,
-                    ..Default::default()
-                };
-                let mode = [Mode::Fragment];
-                let mut off = Offscreen::new_surface(
-                    ctx,
-                    &vol,
-                    &t,
-                    Storage::F32,
-                    [SIZE, SIZE],
-                    &mode,
-                    surface,
-                    options,
-                )
-                .unwrap();
-                let frame = MeshFrameDesc {
-                    model: Mat4::IDENTITY,
-                    view: shot.camera.view(),
-                    proj: shot.camera.proj(1.0),
-                    viewport: None,
-                    mesh: off.mesh_buffers().unwrap(),
-                    fur_height: shot.fur_height,
-                    env: &[1.0],
-                    fur_colour: [1.0, 0.8, 0.6],
-                    skin_colour: [0.1; 3],
-                    mode: Mode::Fragment,
-                    lod: 0,
-                    fins: shot.fins,
-                    specular: None,
-                    frame_slot: 0,
-                };
+                let fins = shot.fins.is_some();
+                let mode = Mode::Fragment;
+                let mut off = offscreen(ctx, (&vol, &t), shot.mesh, 2.0, fins, order, mode, SIZE);
+                let frame = frame_of(&off, shot, mode);
                 let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
                 off.destroy(ctx).unwrap();
                 f
@@ -238,15 +251,21 @@ fn picture(frames: &[Frame]) {
 /// Orders against exact, printed.
 fn differences(name: &str, shot: &Shot<'_>) -> (f64, f64) {
     let f = render(shot, &[Order::Shell, Order::Sorted, Order::Exact]);
-    dump(name, &f);
-    let shell = relative_difference(&f[0], &f[2]);
-    let sorted = relative_difference(&f[1], &f[2]);
     let (off_shell, off_sorted) = (off_pixels(&f[0], &f[2]), off_pixels(&f[1], &f[2]));
     eprintln!(
         "{name}: pixels more than 2 % off exact: shell {:.2} %, sorted {:.2} %",
         100.0 * off_shell,
         100.0 * off_sorted
     );
+    report(name, &f)
+}
+
+/// `frames` (shell, sorted, exact) dumped, and shell's and sorted's relative differences from
+/// exact, printed.
+fn report(name: &str, frames: &[Frame]) -> (f64, f64) {
+    dump(name, frames);
+    let shell = relative_difference(&frames[0], &frames[2]);
+    let sorted = relative_difference(&frames[1], &frames[2]);
     eprintln!(
         "{name}: against exact, shell {:.3} %, sorted {:.3} %",
         100.0 * shell,
@@ -369,14 +388,7 @@ fn the_skinned_creature_legs_before_its_body() {
             })
             .collect()
     });
-    dump("creature", &frames);
-    let shell = relative_difference(&frames[0], &frames[2]);
-    let sorted = relative_difference(&frames[1], &frames[2]);
-    eprintln!(
-        "creature: against exact, shell {:.3} %, sorted {:.3} %",
-        100.0 * shell,
-        100.0 * sorted
-    );
+    let (shell, sorted) = report("creature", &frames);
     assert!(sorted <= 0.01, "sorted {sorted}");
     assert!(shell > sorted, "shell {shell}, sorted {sorted}");
 }
@@ -417,29 +429,8 @@ fn the_slabs_follow_the_posed_vertices() {
         [Order::Shell, Order::Sorted, Order::Exact]
             .iter()
             .map(|&order| {
-                let surface = Surface::Mesh(MeshSurface {
-                    mesh: &mesh,
-                    uv_repeat: [2.0, 2.0],
-                    fins: false,
-                    smooth_extrusion: true,
-                    maps: Default::default(),
-                });
-                let options = furprt::render::OffscreenOptions {
-                    order,
-                    ..Default::default()
-                };
-                let mode = [Mode::Fragment];
-                let mut off = Offscreen::new_surface(
-                    ctx,
-                    &vol,
-                    &t,
-                    Storage::F32,
-                    [SIZE, SIZE],
-                    &mode,
-                    surface,
-                    options,
-                )
-                .unwrap();
+                let mode = Mode::Fragment;
+                let mut off = offscreen(ctx, (&vol, &t), &mesh, 2.0, false, order, mode, SIZE);
                 let desc = SkinDesc {
                     bind: &mesh,
                     joints: &joints,
@@ -447,22 +438,13 @@ fn the_slabs_follow_the_posed_vertices() {
                     joint_count: 2,
                 };
                 let mut skin = GpuSkin::new(ctx, &desc).unwrap();
-                let frame = MeshFrameDesc {
-                    model: Mat4::IDENTITY,
-                    view: camera.view(),
-                    proj: camera.proj(1.0),
-                    viewport: None,
-                    mesh: off.mesh_buffers().unwrap(),
+                let shot = Shot {
+                    mesh: &mesh,
+                    camera,
                     fur_height: 0.3,
-                    env: &[1.0],
-                    fur_colour: [1.0, 0.8, 0.6],
-                    skin_colour: [0.1; 3],
-                    mode: Mode::Fragment,
-                    lod: 0,
                     fins: None,
-                    specular: None,
-                    frame_slot: 0,
                 };
+                let frame = frame_of(&off, &shot, mode);
                 let f = off
                     .render_posed(ctx, &frame, true, &mut skin, &pose)
                     .unwrap();
@@ -472,14 +454,7 @@ fn the_slabs_follow_the_posed_vertices() {
             })
             .collect()
     });
-    dump("posed", &frames);
-    let shell = relative_difference(&frames[0], &frames[2]);
-    let sorted = relative_difference(&frames[1], &frames[2]);
-    eprintln!(
-        "posed tori: against exact, shell {:.3} %, sorted {:.3} %",
-        100.0 * shell,
-        100.0 * sorted
-    );
+    let (shell, sorted) = report("posed tori", &frames);
     assert!(sorted <= 0.01, "sorted {sorted}");
     assert!(shell > 2.0 * sorted, "shell {shell}, sorted {sorted}");
 }
@@ -581,43 +556,18 @@ fn exact_composites_uniform_shells_to_the_closed_form() {
     let skin = 0.1f64;
     for mode in [Mode::Fragment, Mode::Texture, Mode::Floor] {
         let f = with_gpu(|ctx| {
-            let surface = Surface::Mesh(MeshSurface {
+            let exact = Order::Exact;
+            let mut off = offscreen(ctx, (&vol, &t), &plane, 1.0, false, exact, mode, 64);
+            let shot = Shot {
                 mesh: &plane,
-                uv_repeat: [1.0, 1.0],
-                fins: false,
-                smooth_extrusion: true,
-                maps: Default::default(),
-            });
-            let options = furprt::render::OffscreenOptions {
-                order: Order::Exact,
-                ..Default::default()
-            };
-            let mut off = Offscreen::new_surface(
-                ctx,
-                &vol,
-                &t,
-                Storage::F32,
-                [64, 64],
-                &[mode],
-                surface,
-                options,
-            )
-            .unwrap();
-            let frame = MeshFrameDesc {
-                model: Mat4::IDENTITY,
-                view: camera.view(),
-                proj: camera.proj(1.0),
-                viewport: None,
-                mesh: off.mesh_buffers().unwrap(),
+                camera,
                 fur_height: 1.0,
-                env: &[1.0],
+                fins: None,
+            };
+            let frame = MeshFrameDesc {
                 fur_colour: [1.0; 3],
                 skin_colour: [skin as f32; 3],
-                mode,
-                lod: 0,
-                fins: None,
-                specular: None,
-                frame_slot: 0,
+                ..frame_of(&off, &shot, mode)
             };
             let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
             off.destroy(ctx).unwrap();

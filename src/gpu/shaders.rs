@@ -72,41 +72,49 @@ pub const MESH_LIT_PREFILTERED_RG16F: &[u8] = spirv!("mesh_lit_prefiltered_rg16f
 /// `shaders/mesh_shell.frag` reading the lit atlas (one fetch per fragment).
 pub const MESH_TEXTURE: &[u8] = spirv!("mesh_texture");
 
-/// The vertex and fragment shader of a mesh pipeline family (`stem`: `mesh` for the shells,
-/// `mesh_fin` for the fins; tools/furprt-shaders names them) for `layers` vec4 of rotated light: 0 the floor
-/// (and skin), else the per-fragment reconstruction; `None` for a count no band count 1..=8
-/// gives (`ceil(bands² / 4)`).
-macro_rules! mesh_family {
-    ($layers:expr, $stem:literal) => {{
+/// One stage of a mesh pipeline family (`stem`: `mesh` for the shells, `mesh_fin` for the fins,
+/// `mesh_exact`, `mesh_fin_exact` and `mesh_sliced`, `mesh_fin_sliced` for the orders;
+/// tools/furprt-shaders names them) for `layers` vec4 of rotated light: `$zero` for 0 (the
+/// vertex shader without light, or the floor and skin), else `$kind` and the count; `None` for
+/// a count no band count 1..=8 gives (`ceil(bands² / 4)`).
+macro_rules! by_layers {
+    ($layers:expr, $stem:literal, $kind:literal, $zero:literal) => {{
         macro_rules! spv {
-            ($kind:literal, $l:literal) => {
+            ($name:expr) => {
                 include_bytes!(concat!(
                     env!("CARGO_MANIFEST_DIR"),
                     "/shaders/spv/",
                     $stem,
-                    $kind,
-                    $l,
+                    $name,
                     ".spv"
                 )) as &[u8]
             };
         }
-        macro_rules! pair {
-            ($l:literal) => {
-                (spv!("_vert_l", $l), spv!("_fragment_l", $l))
-            };
+        match $layers {
+            0 => Some(spv!($zero)),
+            1 => Some(spv!(concat!($kind, "1"))),
+            3 => Some(spv!(concat!($kind, "3"))),
+            4 => Some(spv!(concat!($kind, "4"))),
+            7 => Some(spv!(concat!($kind, "7"))),
+            9 => Some(spv!(concat!($kind, "9"))),
+            13 => Some(spv!(concat!($kind, "13"))),
+            16 => Some(spv!(concat!($kind, "16"))),
+            _ => None,
         }
-        Some(match $layers {
-            0 => (spv!("_vert_l", "0"), spv!("_floor", "")),
-            1 => pair!("1"),
-            3 => pair!("3"),
-            4 => pair!("4"),
-            7 => pair!("7"),
-            9 => pair!("9"),
-            13 => pair!("13"),
-            16 => pair!("16"),
-            _ => return None,
-        })
     }};
+}
+
+/// A family's vertex and fragment shader for `layers` ([`by_layers`]).
+macro_rules! mesh_family {
+    ($layers:expr, $stem:literal) => {
+        match (
+            by_layers!($layers, $stem, "_vert_l", "_vert_l0"),
+            by_layers!($layers, $stem, "_fragment_l", "_floor"),
+        ) {
+            (Some(v), Some(f)) => Some((v, f)),
+            _ => None,
+        }
+    };
 }
 
 /// `shaders/mesh_shell.vert` passing on `layers` vec4 of rotated light (0: none), and
@@ -124,45 +132,15 @@ pub fn mesh_fin_shaders(layers: usize) -> Option<(&'static [u8], &'static [u8])>
     mesh_family!(layers, "mesh_fin")
 }
 
-/// The exact order's fragment shader of a family (`stem`: `mesh_exact` or `mesh_fin_exact`) for
-/// `layers` vec4 of rotated light (0: the floor), as `mesh_family!` picks the plain one.
-macro_rules! exact_fragment {
-    ($layers:expr, $stem:literal) => {{
-        macro_rules! spv {
-            ($kind:literal, $l:literal) => {
-                include_bytes!(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/shaders/spv/",
-                    $stem,
-                    $kind,
-                    $l,
-                    ".spv"
-                )) as &[u8]
-            };
-        }
-        Some(match $layers {
-            0 => spv!("_floor", ""),
-            1 => spv!("_fragment_l", "1"),
-            3 => spv!("_fragment_l", "3"),
-            4 => spv!("_fragment_l", "4"),
-            7 => spv!("_fragment_l", "7"),
-            9 => spv!("_fragment_l", "9"),
-            13 => spv!("_fragment_l", "13"),
-            16 => spv!("_fragment_l", "16"),
-            _ => return None,
-        })
-    }};
-}
-
 /// `shaders/mesh_shell.frag` with EXACT: the shells' fragments appended to the pixel's list
 /// (`include/oit.glsl`) for `layers` vec4 of rotated light (0: the floor).
 pub fn mesh_exact_fragment(layers: usize) -> Option<&'static [u8]> {
-    exact_fragment!(layers, "mesh_exact")
+    by_layers!(layers, "mesh_exact", "_fragment_l", "_floor")
 }
 
 /// `shaders/mesh_fin.frag` with EXACT, as [`mesh_exact_fragment`].
 pub fn mesh_fin_exact_fragment(layers: usize) -> Option<&'static [u8]> {
-    exact_fragment!(layers, "mesh_fin_exact")
+    by_layers!(layers, "mesh_fin_exact", "_fragment_l", "_floor")
 }
 
 /// The lit atlas's exact fragment shaders: the shells', the fins'.
@@ -172,44 +150,14 @@ pub const MESH_FIN_EXACT_TEXTURE: &[u8] = spirv!("mesh_fin_exact_texture");
 /// `shaders/cluster_slice.comp`: the sorted order's per-frame depth slabs.
 pub const CLUSTER_SLICE: &[u8] = spirv!("cluster_slice");
 
-/// The sorted order's vertex shader of a family (`stem`: `mesh_sliced` or `mesh_fin_sliced`)
-/// for `layers` vec4 of rotated light, as `mesh_family!` picks the plain one.
-macro_rules! sliced_vertex {
-    ($layers:expr, $stem:literal) => {{
-        macro_rules! spv {
-            ($l:literal) => {
-                include_bytes!(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/shaders/spv/",
-                    $stem,
-                    "_vert_l",
-                    $l,
-                    ".spv"
-                )) as &[u8]
-            };
-        }
-        Some(match $layers {
-            0 => spv!("0"),
-            1 => spv!("1"),
-            3 => spv!("3"),
-            4 => spv!("4"),
-            7 => spv!("7"),
-            9 => spv!("9"),
-            13 => spv!("13"),
-            16 => spv!("16"),
-            _ => return None,
-        })
-    }};
-}
-
 /// `shaders/mesh_shell.vert` with SLICED: each draw clipped to its depth slab.
 pub fn mesh_sliced_vertex(layers: usize) -> Option<&'static [u8]> {
-    sliced_vertex!(layers, "mesh_sliced")
+    by_layers!(layers, "mesh_sliced", "_vert_l", "_vert_l0")
 }
 
 /// `shaders/mesh_fin.vert` with SLICED.
 pub fn mesh_fin_sliced_vertex(layers: usize) -> Option<&'static [u8]> {
-    sliced_vertex!(layers, "mesh_fin_sliced")
+    by_layers!(layers, "mesh_fin_sliced", "_vert_l", "_vert_l0")
 }
 /// `shaders/fullscreen.vert` and `oit_resolve.frag`: the exact order's resolve.
 pub const FULLSCREEN_VERT: &[u8] = spirv!("fullscreen_vert");
