@@ -5,6 +5,7 @@
 
 pub mod coverage;
 pub mod coverage_error;
+pub mod dynamics;
 pub mod extras;
 pub mod hairs;
 pub mod prefilter;
