@@ -147,6 +147,9 @@ pub fn mesh_fin_exact_fragment(layers: usize) -> Option<&'static [u8]> {
 pub const MESH_EXACT_TEXTURE: &[u8] = spirv!("mesh_exact_texture");
 pub const MESH_FIN_EXACT_TEXTURE: &[u8] = spirv!("mesh_fin_exact_texture");
 
+/// `shaders/dynamics.comp`: the fur tips' springs.
+pub const DYNAMICS: &[u8] = spirv!("dynamics");
+
 /// `shaders/cluster_slice.comp`: the sorted order's per-frame depth slabs.
 pub const CLUSTER_SLICE: &[u8] = spirv!("cluster_slice");
 

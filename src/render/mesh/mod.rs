@@ -79,6 +79,7 @@ mod abi;
 mod atlas;
 mod create;
 mod desc;
+mod dynamics;
 mod exact;
 pub mod fins;
 mod lit;
@@ -99,6 +100,7 @@ pub use self::desc::{
     lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream,
     VertexLayout, MAX_ATLAS_SIDE, MAX_MESH_BANDS,
 };
+pub use self::dynamics::{DynamicsFrame, GpuDynamics, GpuTip};
 pub use self::exact::{ExactCounts, OIT_MAX};
 use self::fins::FinRecords;
 pub use self::order::{

@@ -109,6 +109,8 @@ const SHADERS: &[Variant] = &[
         &[("PREFILTER", "1"), ("FORMAT", "rg16f")],
     ),
     ("mesh_skin", "mesh_skin.comp", &[]),
+    // The fur tips' springs (docs/dynamics.md).
+    ("dynamics", "dynamics.comp", &[]),
     // The orders (docs/meshes.md, "Three orders"): the sorted order's cluster sort, the exact
     // order's resolve.
     ("cluster_slice", "cluster_slice.comp", &[]),
