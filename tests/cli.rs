@@ -113,6 +113,16 @@ fn one_line_error(out: std::process::Output) -> String {
     err
 }
 
+/// A failed command's error, one line after any progress lines (`bake: …`).
+fn error_after_progress(out: std::process::Output) -> String {
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("furprt:")).collect();
+    assert_eq!(errors.len(), 1, "{err}");
+    assert_eq!(err.lines().last(), errors.first().copied(), "{err}");
+    errors[0].to_string()
+}
+
 #[test]
 fn errors_are_one_line_and_leave_no_output() {
     let dir = tempfile::tempdir().unwrap();
@@ -740,12 +750,15 @@ fn render_draws_each_order_and_refuses_what_it_cannot_hold() {
     // error in one line.
     let png = dir.path().join("tight.png");
     let tight = with("tight.toml", "order = \"exact\"\nexact_fragments = 1\n");
-    let out = render(&tight, &png, &[]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8(out.stderr).unwrap();
-    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("furprt:")).collect();
-    assert_eq!(errors.len(), 1, "{err}");
-    assert!(errors[0].contains("render.exact_fragments"), "{err}");
+    let line = error_after_progress(render(&tight, &png, &[]));
+    assert!(line.contains("render.exact_fragments"), "{line}");
+    assert!(!png.exists());
+    // The lists are per pixel: a multisampled target is refused, naming the setting.
+    let line = error_after_progress(render(&scene, &png, &["--order", "exact", "--msaa", "4"]));
+    assert!(
+        line.contains("render.order") && line.contains("--msaa 1"),
+        "{line}"
+    );
     assert!(!png.exists());
     let line = one_line_error(render(&with("bad.toml", "order_slices = 0\n"), &png, &[]));
     assert!(line.contains("render.order_slices"), "{line}");

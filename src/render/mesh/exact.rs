@@ -100,7 +100,8 @@ impl ExactLists {
             return Err(Error::Argument {
                 field: "render.order",
                 value: format!("exact with {} samples", target.samples.as_raw()),
-                allowed: "exact on a single-sampled target (render.samples = 1)".into(),
+                allowed: "exact on a single-sampled target (`--msaa 1`, `TargetDesc::samples` 1)"
+                    .into(),
             });
         }
         if desc.max_pixels == 0 || desc.fragments_per_pixel == 0 {
