@@ -241,7 +241,6 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 "bench: mesh, filters none, mip and prefiltered × 3 modes alternating, at the scene's camera and {}× as far, {frames} frames each at {w}×{h} ...",
                 bench::filter::FAR
             );
-            let e = env.project(&Basis::new(transfer.bands), &desc.directions);
             bench::mesh_filter_frames(
                 &ctx,
                 &vol,
@@ -257,7 +256,6 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
         None => None,
         Some(view) => {
             eprintln!("bench: mesh, orders shell, sorted and exact alternating, texture mode, {frames} frames each at {w}×{h} ...");
-            let e = env.project(&Basis::new(transfer.bands), &desc.directions);
             Some(bench::order_frames(
                 &ctx,
                 &vol,
