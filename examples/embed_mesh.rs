@@ -233,6 +233,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
                 atlas_uvs: &torus.uvs,
                 indices: &torus.indices,
             }),
+            dynamics: None,
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;
@@ -271,6 +272,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             fins: None,
             specular: None,
             frame_slot: frame_index as usize % FRAMES_IN_FLIGHT,
+            dynamics: None,
         };
         target.submit(host, &mut |cmd| {
             // SAFETY: `cmd` is the host's, recording, on the adopted queue's family; the

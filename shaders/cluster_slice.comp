@@ -6,7 +6,9 @@
 //   bounding box of the posed positions it indexes (so the bounds follow the host's skinning)
 //   taken to the world, widened by the fur height; the mesh's range cut into `slices` equal
 //   slabs, written to `planes` (slab k from the far end, its first and last open); and per slab
-//   the clusters whose range meets it, their index ranges packed into the slab's region of
+//   the clusters whose range, widened further by bent fur's reach, meets it (a wider reach
+//   only adds clusters whose fragments in the slab it discards, so it leaves the image of
+//   straight fur as it was), their index ranges packed into the slab's region of
 //   `sliced` (offsets) and one indexed draw of `instances` shells over them;
 // * pass 1 (a workgroup per cluster): the cluster's indices copied into each slab it meets.
 // Every slab's draw keeps only the fragments whose interpolated view depth lies in its
@@ -53,7 +55,8 @@ layout(std430, set = 0, binding = 8) buffer FinDraws { uint fin_draws[]; };
 
 layout(push_constant) uniform SlicePush {
     mat4 model;
-    vec4 fur;       // x: the fur height (world units), the bounds' margin
+    vec4 fur;       // x: the fur height (world units), the bounds' margin; y: bent fur's
+                    // further reach (the slabs' membership only)
     vec4 forward;   // xyz: the view direction (world, unit)
     uvec4 counts;   // x: clusters, y: slabs, z: shell instances, w: the pass
     uvec4 stream;   // x, y: position offset and stride (floats); z: the mesh's index count;
@@ -141,7 +144,7 @@ void main() {
         uint count = 0u;
         uint fins = 0u;
         for (uint c = 0u; c < n; c++) {
-            if (hi[c] >= near && lo[c] <= far) {
+            if (hi[c] + pc.fur.y >= near && lo[c] - pc.fur.y <= far) {
                 offsets[k * n + c] = base + count;
                 offsets[slabs * n + k * n + c] = fin_base + fins;
                 count += clusters[c].index_count;

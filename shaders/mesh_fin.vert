@@ -5,22 +5,25 @@
 // mesh.streams and mesh.frames), so a host's animated mesh moves its fins. The opacity comes
 // from the two faces' view angle (fin.glsl, twin of src/render/fins.rs); a fin of
 // opacity 0 is collapsed to a point (no fragments). With SPECULAR, the strand highlight's light
-// and view directions in the vertex's surface frame, as mesh_shell.vert passes them.
+// and view directions in the vertex's surface frame, as mesh_shell.vert passes them. With fur
+// that moves the top corners follow their tips' bend (bend.glsl) like the shells.
 #extension GL_GOOGLE_include_directive : require
 #define MESH_VERTEX_SHADER
 #include "mesh_io.glsl"
 #include "extrude.glsl"
 #include "strand.glsl"
 #include "fin.glsl"
+#define BEND_BINDING 15
+#include "bend.glsl"
 #define FURPRT_MASK_BUFFER
 #include "mask.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DArray length_map;  // maps.rs: scales the height
 layout(std430, set = 0, binding = 10) readonly buffer Tangents { float tangent_data[]; };
-layout(std430, set = 0, binding = 15) readonly buffer Fins { uvec4 fins[]; };
-layout(std430, set = 0, binding = 16) readonly buffer Positions { float positions[]; };
-layout(std430, set = 0, binding = 17) readonly buffer Uvs { float uvs[]; };
-layout(std430, set = 0, binding = 18) readonly buffer AtlasUvs { float atlas_uvs[]; };
+layout(std430, set = 0, binding = 16) readonly buffer Fins { uvec4 fins[]; };
+layout(std430, set = 0, binding = 17) readonly buffer Positions { float positions[]; };
+layout(std430, set = 0, binding = 18) readonly buffer Uvs { float uvs[]; };
+layout(std430, set = 0, binding = 19) readonly buffer AtlasUvs { float atlas_uvs[]; };
 #if LAYERS > 0
 layout(std430, set = 0, binding = 3) readonly buffer Local { vec4 local_env[]; };
 layout(location = 5) out vec4 env[LAYERS];
@@ -70,7 +73,11 @@ void main() {
         env[j] = local_env[v * uint(LAYERS) + j];
     }
 #endif
-    vec3 p = (v == f.x ? pa : pb) + N * (up * mesh.fur.x * len);
+    float h = up * mesh.fur.x * len;
+    vec3 p = (v == f.x ? pa : pb) + N * h;
+    if (mesh.bend.x == 1.0) {
+        p += bent(bend_offset(v, N), h);
+    }
     spec_l = vec4(0.0, 0.0, 0.0, mask_at(v));
     spec_v = vec3(0.0);
     if (SPECULAR) {

@@ -28,6 +28,8 @@ void main() {
     vec3 n = vec3(normal_data[no], normal_data[no + 1u], normal_data[no + 2u]);
     vec4 t = vec4(tangent_data[to], tangent_data[to + 1u], tangent_data[to + 2u], tangent_data[to + 3u]);
     // Local direction = F^T world with F = [T B N]: rotate the light by F^T.
+    // Bent fur keeps this frame: a shear leaves the shells' layers, and so the transfer's
+    // self-shadowing, as they were (docs/dynamics.md, "Light on bent fur").
     mat3 R = transpose(surface_frame(n, t));
     float c[SH_MAX_COEFFS];
     for (int i = 0; i < SH_MAX_COEFFS; ++i) {

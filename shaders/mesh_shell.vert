@@ -5,13 +5,16 @@
 // tools/furprt-shaders) the vertex's rotated light (mesh_rotate.comp) is passed on for the fragment to
 // dot with the transfer: interpolated across the triangle like any attribute. With SPECULAR
 // (strand.glsl) the strand highlight's light and view directions in the vertex's surface frame
-// (surface_frame, from the host's tangent stream) are passed on too.
+// (surface_frame, from the host's tangent stream) are passed on too. With fur that moves the
+// vertex is shifted by its tip's bend (bend.glsl).
 #extension GL_GOOGLE_include_directive : require
 #define MESH_VERTEX_SHADER
 #include "mesh_io.glsl"
 #include "extrude.glsl"
 #include "lod.glsl"
 #include "strand.glsl"
+#define BEND_BINDING 15
+#include "bend.glsl"
 #define FURPRT_MASK_BUFFER
 #include "mask.glsl"
 
@@ -39,6 +42,9 @@ void main() {
     float len = textureLod(length_map, vec3(uv, 0.0), 0.0).r;
     float h = pc.is_skin == 1u ? 0.0 : mesh.fur.x * len * l.height * mesh.fur.w;
     vec3 p = (mesh.model * vec4(position, 1.0)).xyz + N * h;
+    if (mesh.bend.x == 1.0) {
+        p += bent(bend_offset(uint(gl_VertexIndex), N), h);
+    }
     uvs = vec4(uv * mesh.fur.yz, atlas_uv);
     drawn = uint(gl_InstanceIndex);
     // Without the highlight, the normal and the view ray in the world (the prefiltered

@@ -701,9 +701,68 @@ fn bench_of_the_creature_reports_its_skinning_pass() {
     let want = o["frame_ms"]["sorted"].as_f64().unwrap() / o["frame_ms"]["shell"].as_f64().unwrap();
     let got = o["ratios"]["sorted_over_shell"].as_f64().unwrap();
     assert!((got - want).abs() < 1e-9 * want, "{got} against {want}");
+    // `render.dynamics_ms`: the tips' step timed inside frames with dynamics, alternating
+    // with frames without.
+    let m = &v["render"]["dynamics_ms"];
+    assert_eq!(m["skinned"], true);
+    assert_eq!(m["vertices"], c["vertices"]);
+    let pass = m["pass_ms"].as_f64().unwrap();
+    let off = m["frame_ms"]["off"].as_f64().unwrap();
+    assert!(pass > 0.0 && pass < m["frame_ms"]["on"].as_f64().unwrap());
+    let share = m["ratios"]["pass_share_of_texture_frame"].as_f64().unwrap();
+    assert!((share - pass / off).abs() < 1e-9 * share, "{share}");
     let d = run("default");
     assert!(d["render"]["character"].is_null());
     assert_eq!(d["render"]["order_frame_ms"]["skinned"], false);
+    assert_eq!(d["render"]["dynamics_ms"]["skinned"], false);
+    assert!(d["render"]["dynamics_ms"]["pass_ms"].as_f64().unwrap() > 0.0);
+}
+
+/// `--dynamics on` bends a mesh's fur (the image differs from `off`, the same size); the patch
+/// refuses it in one line with no output.
+#[test]
+fn dynamics_bend_a_mesh_s_fur_and_the_patch_refuses_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_small(dir.path());
+    let cache = dir.path().join("cache");
+    let render = |mesh: &str, dynamics: &str, out: &Path| {
+        let args = [
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--mesh",
+            mesh,
+            "--dynamics",
+            dynamics,
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--validate",
+        ];
+        furprt_env(&args, &cache)
+    };
+    let mut images = vec![];
+    for d in ["off", "on"] {
+        let png = dir.path().join(format!("{d}.png"));
+        let out = render("creature", d, &png);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        images.push(image::open(&png).unwrap().to_rgb8());
+    }
+    assert_eq!(images[0].dimensions(), (64, 48));
+    assert!(
+        images[0] != images[1],
+        "gravity did not bend the creature's fur"
+    );
+    let png = dir.path().join("patch.png");
+    let line = one_line_error(render("patch", "on", &png));
+    assert!(line.contains("mesh.dynamics.enabled"), "{line}");
+    assert!(!png.exists());
 }
 
 /// `--order` draws a mesh in each order; the exact order refuses a frame its lists cannot hold

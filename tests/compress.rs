@@ -174,6 +174,7 @@ fn a_mesh_draws_the_reconstruction_of_a_compressed_transfer() {
         fins: false,
         smooth_extrusion: true,
         maps: Default::default(),
+        dynamics: None,
     });
     let shot = common::MeshShot {
         camera: Camera {

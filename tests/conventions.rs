@@ -125,6 +125,7 @@ fn reverse_z_draws_what_forward_z_draws() {
             fins: false,
             smooth_extrusion: true,
             maps: Default::default(),
+            dynamics: None,
         })
     };
     let shot = MeshShot {
@@ -479,6 +480,7 @@ fn a_warm_pipeline_cache_creates_every_pipeline() {
                 fins: true,
                 smooth_extrusion: true,
                 maps: Default::default(),
+                dynamics: None,
             }),
             Default::default(),
         )

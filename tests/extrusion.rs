@@ -48,6 +48,7 @@ fn shoot_from(camera: Camera, smooth: bool) -> Frame {
         fins: false,
         smooth_extrusion: smooth,
         maps: Default::default(),
+        dynamics: None,
     });
     let shot = MeshShot {
         camera,

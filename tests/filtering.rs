@@ -645,6 +645,7 @@ fn mesh_frames_with(
                     fins: false,
                     smooth_extrusion: true,
                     maps: Default::default(),
+                    dynamics: None,
                 });
                 let options = OffscreenOptions {
                     filter,
@@ -679,6 +680,7 @@ fn mesh_frames_with(
                         fins: None,
                         specular: None,
                         frame_slot: 0,
+                        dynamics: None,
                     };
                     let mut f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
                     // Whether the renderer drew its level-zero shells, in the frame's last

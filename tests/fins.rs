@@ -75,6 +75,7 @@ fn shoot_with(
         fins: true,
         smooth_extrusion: true,
         maps: Default::default(),
+        dynamics: None,
     });
     let shot = MeshShot {
         camera: *camera,

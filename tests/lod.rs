@@ -218,6 +218,7 @@ fn texture_mode_relights_the_shells_a_level_reads() {
                     fins: false,
                     smooth_extrusion: true,
                     maps: Default::default(),
+                    dynamics: None,
                 })
             } else {
                 Surface::Patch
@@ -256,6 +257,7 @@ fn texture_mode_relights_the_shells_a_level_reads() {
                     fins: None,
                     specular: None,
                     frame_slot: 0,
+                    dynamics: None,
                 };
                 off.render_mesh(ctx, &f, true)
             } else {

@@ -48,6 +48,7 @@ fn shoot(maps: SurfaceMaps<'_>, mode: Mode, fur: [f32; 3], skin: [f32; 3]) -> Fr
         fins: false,
         smooth_extrusion: true,
         maps,
+        dynamics: None,
     });
     let shot = MeshShot {
         camera,
@@ -208,6 +209,7 @@ fn a_minified_map_is_filtered_to_its_mean() {
                 density: Some(map),
                 ..Default::default()
             },
+            dynamics: None,
         });
         let shot = MeshShot {
             camera: Camera {

@@ -110,6 +110,7 @@ fn on(mesh: &Mesh, uv_repeat: [f32; 2]) -> MeshSurface<'_> {
         fins: false,
         smooth_extrusion: true,
         maps: Default::default(),
+        dynamics: None,
     }
 }
 
@@ -157,6 +158,7 @@ fn shoot_in(
         fins: None,
         specular: None,
         frame_slot: 0,
+        dynamics: None,
     };
     off.render_mesh(ctx, &frame, true).unwrap().1.unwrap()
 }

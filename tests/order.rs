@@ -83,6 +83,7 @@ fn offscreen(
         fins,
         smooth_extrusion: true,
         maps: Default::default(),
+        dynamics: None,
     });
     let options = furprt::render::OffscreenOptions {
         order,
@@ -114,6 +115,7 @@ fn frame_of<'a>(off: &Offscreen, shot: &Shot<'_>, mode: Mode) -> MeshFrameDesc<'
         fins: shot.fins,
         specular: None,
         frame_slot: 0,
+        dynamics: None,
     }
 }
 

@@ -127,6 +127,7 @@ fn shoot(
                 fins: false,
                 smooth_extrusion: true,
                 maps: Default::default(),
+                dynamics: None,
             }),
         };
         let size = [SIZE, SIZE];
@@ -159,6 +160,7 @@ fn shoot(
                     fins: None,
                     specular: spec,
                     frame_slot: 0,
+                    dynamics: None,
                 };
                 off.render_mesh(ctx, &f, true)
             }

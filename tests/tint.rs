@@ -94,6 +94,7 @@ fn the_gpu_tint_is_the_rust_tint() {
             fins: false,
             smooth_extrusion: true,
             maps: Default::default(),
+            dynamics: None,
         });
         let shot = MeshShot {
             camera: Camera {

@@ -388,3 +388,49 @@ fn the_l_key_steps_through_the_levels_of_detail() {
     ok(&furprt(d.path(), Some(&x.display), &args), "view with L");
     matches_renders(d.path(), "lod.png", "--lod", &[("2", true), ("0", false)]);
 }
+
+/// D switches the fur's dynamics on: after it the viewer's torus hangs under the scene's
+/// sideways gravity as `furprt render --dynamics on` draws it, and not as straight fur.
+#[test]
+fn d_switches_fur_dynamics_on() {
+    let d = scene_dir(3);
+    let text = std::fs::read_to_string(d.path().join("scene.toml")).unwrap();
+    let pulled = format!("{text}[mesh.dynamics]\ngravity = [40.0, 0.0, -20.0]\n");
+    std::fs::write(d.path().join("scene.toml"), pulled).unwrap();
+    let x = Xvfb::start();
+    let args = [
+        "view",
+        "scene.toml",
+        "--mesh",
+        "default",
+        "--frames",
+        "5",
+        "--step",
+        "0.02",
+        "--keys",
+        "2:d",
+        "--screenshot",
+        "d.png",
+        "--validate",
+    ];
+    let err = ok(&furprt(d.path(), Some(&x.display), &args), "view with D");
+    assert!(err.contains("fur dynamics on"), "{err}");
+    let v = image::open(d.path().join("d.png")).unwrap().to_rgb8();
+    for (value, same) in [("on", true), ("off", false)] {
+        let args = [
+            "render",
+            "scene.toml",
+            "--mesh",
+            "default",
+            "--dynamics",
+            value,
+            "-o",
+            "r.png",
+        ];
+        ok(&furprt(d.path(), None, &args), "render");
+        let r = image::open(d.path().join("r.png")).unwrap().to_rgb8();
+        let (m, f, _) = difference(&v, &r);
+        eprintln!("d.png vs render --dynamics {value}: mean {m:.3}, {f:.4} over 8");
+        assert_eq!(within_tolerance(m, f), same, "--dynamics {value}: {m} {f}");
+    }
+}

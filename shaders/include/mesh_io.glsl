@@ -23,6 +23,8 @@ layout(set = 0, binding = 2) uniform MeshFrame {
     uvec4 atlas_stream;   // x, y: the lit atlas UVs' offset and stride (in floats; fins);
                           // z: 1 with a smoothed extrusion (extrude.glsl); w: unused (0;
                           // a chart apart from UV0 is mesh_shade.glsl's ATLAS_APART)
+    vec4 bend;            // fur that moves (bend.glsl): x: 1 bends by the tips' state, y: the
+                          // exponent p, z: the tangential offset's bound (world), w: unused
 } mesh;
 
 mat3 mesh_normal_matrix() {

@@ -46,6 +46,7 @@ pub fn character_frames(
         allowed: "a rigged mesh with mesh.animation (the creature, or a file)".into(),
     })?;
     let surface = MeshSurface {
+        dynamics: None,
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
         fins: false,

@@ -144,6 +144,7 @@ pub fn mesh_filter_frames(
     frames: u32,
 ) -> Result<Vec<MeshFilterView>> {
     let surface = crate::render::MeshSurface {
+        dynamics: None,
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
         fins: false,

@@ -6,10 +6,12 @@
 use std::time::Instant;
 
 mod character;
+mod dynamics;
 pub mod filter;
 mod order;
 
 pub use character::{character_frames, CharacterBench};
+pub use dynamics::{dynamics_frames, DynamicsBench};
 pub use filter::{filter_frames, mesh_filter_frames, FilterView, MeshFilterView};
 pub use order::{order_frames, OrderBench};
 
@@ -518,6 +520,7 @@ pub fn mesh_frames(
     let mut band_counts = vec![transfer.bands];
     band_counts.extend([2, 8].into_iter().filter(|b| *b != transfer.bands));
     let surface = MeshSurface {
+        dynamics: None,
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
         fins: true,

@@ -38,6 +38,7 @@ pub fn order_frames(
     frames: u32,
 ) -> Result<OrderBench> {
     let surface = MeshSurface {
+        dynamics: None,
         mesh: &view.mesh,
         uv_repeat: view.uv_repeat,
         fins: view.fins.is_some(),

@@ -7,7 +7,7 @@
 //! `x'' = −k x − c x' + f`, with stiffness `k` (1/s²) and damping `c` (1/s).
 //! - The force per unit mass is `f = g − a + w`: gravity `g`, minus the surface point's own
 //!   acceleration `a` (inertia: a surface accelerating along +x trails its fur toward −x), plus
-//!   the wind `w` (the caller's; its seeded turbulence is not built yet, docs/dynamics.md).
+//!   the wind `w` ([`Wind::at`]: a mean and three seeded travelling waves of turbulence).
 //! - Shell `s` at height `h_s` of `H` is displaced by `x · (h_s / H)^p` ([`bend`]), so roots
 //!   stay put and tips swing.
 //!
@@ -34,6 +34,117 @@
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+
+/// The waves a [`Wind`]'s turbulence sums.
+pub const WIND_WAVES: usize = 3;
+
+/// The wind: a mean force plus seeded turbulence, three travelling waves
+/// `|mean| · τ / 3 · d_i sin(k_i · p − ω_i t + φ_i)` with random unit directions `d_i` and
+/// `k̂_i`, `|k_i| = 2π / wavelength`, `ω_i = 2π / period · [0.5, 1.5)` and phases `φ_i`, all
+/// from `seed`. No mean, no turbulence; `τ` bounds the gust to `τ |mean|`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wind {
+    /// Per unit mass, world units / s².
+    pub mean: DVec3,
+    /// `τ`, `0 ..= 4`.
+    pub turbulence: f64,
+    /// The gusts' length across the world (world units) and their period (s).
+    pub wavelength: f64,
+    pub period: f64,
+    pub seed: u64,
+}
+
+/// One wave of a [`Wind`]'s turbulence: `amplitude sin(k · p − ω t + φ)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindWave {
+    pub k: DVec3,
+    pub omega: f64,
+    /// The wave's direction times its amplitude (world units / s²).
+    pub amplitude: DVec3,
+    pub phase: f64,
+}
+
+impl Wind {
+    /// No wind.
+    pub const CALM: Wind = Wind {
+        mean: DVec3::ZERO,
+        turbulence: 0.0,
+        wavelength: 1.0,
+        period: 1.0,
+        seed: 0,
+    };
+
+    /// Refuses a wind out of range, naming the field.
+    pub fn check(&self) -> Result<()> {
+        let bad = |field: &'static str, v: f64, allowed: &str| Error::Argument {
+            field,
+            value: v.to_string(),
+            allowed: allowed.into(),
+        };
+        if !self.mean.is_finite() || self.mean.length() > 1e6 {
+            let v = self.mean.length();
+            return Err(bad("mesh.dynamics.wind", v, "finite, |wind| ≤ 1e6"));
+        }
+        if !(0.0..=4.0).contains(&self.turbulence) {
+            let v = self.turbulence;
+            return Err(bad("mesh.dynamics.turbulence", v, "0 ..= 4"));
+        }
+        for (field, v) in [
+            ("mesh.dynamics.gust_length", self.wavelength),
+            ("mesh.dynamics.gust_period", self.period),
+        ] {
+            if !(v.is_finite() && v > 1e-6 && v <= 1e6) {
+                return Err(bad(field, v, "> 1e-6 and ≤ 1e6"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The turbulence's waves, the same for the same wind (the GPU pass is given these).
+    pub fn waves(&self) -> [WindWave; WIND_WAVES] {
+        let mut rng = crate::rng::Rng::new(self.seed, 0x77_1d);
+        let amp = self.mean.length() * self.turbulence / WIND_WAVES as f64;
+        let tau = std::f64::consts::TAU;
+        let unit = |rng: &mut crate::rng::Rng| {
+            // Uniform on the sphere (Archimedes).
+            let z = rng.range(-1.0, 1.0);
+            let a = rng.unit() * tau;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            DVec3::new(r * a.cos(), r * a.sin(), z)
+        };
+        std::array::from_fn(|_| {
+            let k = unit(&mut rng) * (tau / self.wavelength);
+            let d = unit(&mut rng);
+            let omega = tau / self.period * rng.range(0.5, 1.5);
+            let phase = rng.unit() * tau;
+            WindWave {
+                k,
+                omega,
+                amplitude: d * amp,
+                phase,
+            }
+        })
+    }
+
+    /// The wind at world point `p` at time `t` (s).
+    pub fn at(&self, p: DVec3, t: f64) -> DVec3 {
+        self.waves().iter().fold(self.mean, |w, wave| {
+            w + wave.amplitude * (wave.k.dot(p) - wave.omega * t + wave.phase).sin()
+        })
+    }
+}
+
+/// The tip's offset as the shells use it: its part along the extrusion normal `n` (unit)
+/// removed, so fur bends over the skin and never into it, and its length capped at `bound`.
+pub fn bend_offset(offset: DVec3, n: DVec3, bound: f64) -> DVec3 {
+    let t = offset - n * offset.dot(n);
+    let l = t.length();
+    if l > bound {
+        t * (bound / l)
+    } else {
+        t
+    }
+}
 
 /// The most substeps one frame takes; past it the substeps grow longer, still stable.
 pub const MAX_SUBSTEPS: u32 = 64;

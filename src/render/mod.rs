@@ -17,6 +17,7 @@ mod filtered_transfer;
 pub mod fins;
 pub mod lod;
 pub mod mesh;
+pub mod motion;
 mod resources;
 pub mod shells;
 pub mod specular;
@@ -52,6 +53,10 @@ use crate::transfer::Transfer;
 
 pub const COLOUR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// An [`Offscreen`] frame's timestamps: its start, after the skinning, after the preparation,
+/// its end; the renderer's mip rebuild (4, 5) and the fur tips' step (6, 7).
+const QUERIES: u32 = 8;
 
 /// A rendered frame: linear RGBA, row-major from the top row.
 #[derive(Clone, Debug, PartialEq)]
@@ -168,6 +173,10 @@ pub struct Offscreen {
     prepare_ms: f64,
     skin_ms: f64,
     mip_ms: f64,
+    /// The fur tips' step in the last frame (`render.dynamics_ms`).
+    dynamics_ms: f64,
+    /// Whether the mesh renderer writes the dynamics timestamps (6, 7).
+    dynamics_stamps: bool,
     /// The renderer writes timestamps 4 and 5 (around the lit array's mip rebuild).
     renderer_stamps: bool,
 }
@@ -242,6 +251,8 @@ impl Offscreen {
             prepare_ms: 0.0,
             skin_ms: 0.0,
             mip_ms: 0.0,
+            dynamics_ms: 0.0,
+            dynamics_stamps: false,
             renderer_stamps: false,
         };
         match o.create(ctx, vol, transfer, storage, modes, surface, options) {
@@ -323,7 +334,7 @@ impl Offscreen {
             ctx.device.create_query_pool(
                 &vk::QueryPoolCreateInfo::default()
                     .query_type(vk::QueryType::TIMESTAMP)
-                    .query_count(6),
+                    .query_count(QUERIES),
                 None,
             )
         }
@@ -366,6 +377,7 @@ impl Offscreen {
         let queries = self.queries;
         if let Some(t) = &mut self.technique {
             self.renderer_stamps = t.set_mip_timestamps(Some((queries, 4)));
+            self.dynamics_stamps = t.set_dynamics_timestamps(Some((queries, 6)));
         }
         let (Some(transfer), Some(technique)) = (&self.transfer, &self.technique) else {
             return Ok(());
@@ -413,6 +425,11 @@ impl Offscreen {
     /// mips, inside [`Offscreen::last_prepare_ms`]; about 0 otherwise).
     pub fn last_mip_ms(&self) -> f64 {
         self.mip_ms
+    }
+
+    /// GPU milliseconds of the last frame's fur tips' step (0 without fur dynamics).
+    pub fn last_dynamics_ms(&self) -> f64 {
+        self.dynamics_ms
     }
 
     /// GPU milliseconds of the last [`Offscreen::render_posed`]'s skinning pass (about 0
@@ -504,6 +521,7 @@ impl Offscreen {
         self.frame_index += 1;
         let queries = self.queries;
         let renderer_stamps = self.renderer_stamps;
+        let dynamics_stamps = self.dynamics_stamps;
         let (Some(colour), Some(depth), Some(readback), Some(technique)) = (
             &self.colour,
             &self.depth,
@@ -524,7 +542,7 @@ impl Offscreen {
             let d = &ctx.device;
             // SAFETY: a fresh command buffer; every object is alive until the wait ends.
             unsafe {
-                d.cmd_reset_query_pool(cmd, queries, 0, 6);
+                d.cmd_reset_query_pool(cmd, queries, 0, QUERIES);
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::NONE, queries, 0);
                 if let (Some((pass, joints)), Some(targets)) = (&mut skin, &targets) {
                     pass.record(ctx, cmd, joints, targets, frame.slot())?;
@@ -532,15 +550,9 @@ impl Offscreen {
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 1);
                 technique.record_prepare(ctx, cmd, &frame, extent)?;
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, 2);
-                if !renderer_stamps {
-                    for q in [4, 5] {
-                        d.cmd_write_timestamp2(
-                            cmd,
-                            vk::PipelineStageFlags2::ALL_COMMANDS,
-                            queries,
-                            q,
-                        );
-                    }
+                let own = [(!renderer_stamps, [4, 5]), (!dynamics_stamps, [6, 7])];
+                for q in own.into_iter().filter(|o| o.0).flat_map(|o| o.1) {
+                    d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, queries, q);
                 }
                 barrier::record(
                     d,
@@ -621,8 +633,8 @@ impl Offscreen {
         if let Some((counts, per_pixel)) = technique_counts(self.technique.as_ref())? {
             counts.check(per_pixel)?;
         }
-        let mut stamps = [0u64; 6];
-        // SAFETY: the six queries were written by the submission that just completed.
+        let mut stamps = [0u64; QUERIES as usize];
+        // SAFETY: every query was written by the submission that just completed.
         unsafe {
             ctx.device.get_query_pool_results(
                 queries,
@@ -637,6 +649,7 @@ impl Offscreen {
         self.skin_ms = stamps[1].wrapping_sub(stamps[0]) as f64 * period;
         self.prepare_ms = stamps[2].wrapping_sub(stamps[1]) as f64 * period;
         self.mip_ms = stamps[5].wrapping_sub(stamps[4]) as f64 * period;
+        self.dynamics_ms = stamps[7].wrapping_sub(stamps[6]) as f64 * period;
         let pixels = if read {
             let raw = readback.read()?;
             let rgba = raw

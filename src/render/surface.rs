@@ -44,6 +44,8 @@ pub struct MeshSurface<'a> {
     pub smooth_extrusion: bool,
     /// Length, density and colour maps over its UVs.
     pub maps: crate::render::mesh::SurfaceMaps<'a>,
+    /// Fur that moves (`MeshRendererDesc::dynamics`); `None`: straight fur.
+    pub dynamics: Option<crate::render::mesh::MeshDynamicsDesc>,
 }
 
 /// Creation parameters of a [`SurfaceRenderer`].
@@ -62,6 +64,8 @@ pub struct SurfaceRendererDesc<'a> {
 
 /// A frame of either surface.
 #[derive(Clone, Debug)]
+// One or two per frame, on the stack: boxing the mesh's would cost an allocation a frame.
+#[allow(clippy::large_enum_variant)]
 pub enum SurfaceFrame<'a> {
     Patch(FrameDesc<'a>),
     Mesh(MeshFrameDesc<'a>),
@@ -207,6 +211,7 @@ impl SurfaceRenderer {
                 fins,
                 smooth_extrusion,
                 maps,
+                dynamics,
             }) => {
                 let mut upload = MeshUpload::new(ctx, mesh)?;
                 let geometry = crate::render::mesh::MeshGeometry {
@@ -228,6 +233,7 @@ impl SurfaceRenderer {
                     ctx,
                     &MeshRendererDesc {
                         order,
+                        dynamics,
                         volume: b.volume,
                         transfer_view: b.transfer_view,
                         transfer_format: b.transfer_format,
@@ -291,6 +297,26 @@ impl SurfaceRenderer {
         match &self.technique {
             Technique::Patch(p) => Some(p),
             Technique::Mesh(_) => None,
+        }
+    }
+
+    /// A mesh's [`MeshRenderer::set_dynamics_timestamps`]; false (nothing set) on the patch,
+    /// whose fur does not move.
+    pub fn set_dynamics_timestamps(&mut self, queries: Option<(vk::QueryPool, u32)>) -> bool {
+        match &mut self.technique {
+            Technique::Mesh(m) => {
+                m.0.set_dynamics_timestamps(queries);
+                true
+            }
+            Technique::Patch(_) => false,
+        }
+    }
+
+    /// Restarts a mesh's fur tips ([`MeshRenderer::reset_dynamics`]; nothing on the patch).
+    pub fn reset_dynamics(&mut self) -> Result<()> {
+        match &mut self.technique {
+            Technique::Mesh(m) => m.0.reset_dynamics(),
+            Technique::Patch(_) => Ok(()),
         }
     }
 

@@ -202,6 +202,8 @@ pub struct MeshView {
     pub exact_fragments: u32,
     /// The sorted order's depth slabs (`render.order_slices`).
     pub order_slices: u32,
+    /// `[mesh.dynamics]` and its clock.
+    pub motion: super::motion::MotionView,
 }
 
 /// A mesh's maps, read from their files ([`super::SurfaceMaps`]).
@@ -354,9 +356,9 @@ impl MeshView {
             }
             camera = framing(&mesh, model, camera)?;
         }
+        let motion = super::motion::MotionView::from_scene(scene, &mesh)?;
         Ok(Some(MeshView {
             kind: m.kind,
-            mesh,
             atlas,
             skin,
             uv_repeat,
@@ -380,6 +382,8 @@ impl MeshView {
             order: scene.render.order,
             exact_fragments: scene.render.exact_fragments,
             order_slices: scene.render.order_slices,
+            motion,
+            mesh,
         }))
     }
 
@@ -408,6 +412,7 @@ impl MeshView {
             fins: self.fins,
             specular: self.specular,
             frame_slot: 0,
+            dynamics: self.motion.frame(),
         }
     }
 }
@@ -555,6 +560,7 @@ impl SurfaceView {
                 fins: m.fins.is_some(),
                 smooth_extrusion: true,
                 maps: m.maps.surface(),
+                dynamics: m.motion.build(),
             }),
         }
     }
@@ -564,6 +570,14 @@ impl SurfaceView {
         match self {
             SurfaceView::Patch(v) => &v.lod,
             SurfaceView::Mesh(m) => &m.lod,
+        }
+    }
+
+    /// A mesh's fur dynamics and clock (`None` on the patch); a viewer or an animation steps it.
+    pub fn motion_mut(&mut self) -> Option<&mut super::motion::MotionView> {
+        match self {
+            SurfaceView::Patch(_) => None,
+            SurfaceView::Mesh(m) => Some(&mut m.motion),
         }
     }
 

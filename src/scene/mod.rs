@@ -342,6 +342,54 @@ pub struct MeshSettings {
     pub length_map: String,
     pub density_map: String,
     pub colour_map: String,
+    /// `[mesh.dynamics]`: fur that moves (docs/dynamics.md).
+    pub dynamics: DynamicsSettings,
+}
+
+/// `[mesh.dynamics]`: the fur tips' springs, the bend law and the forces (docs/dynamics.md).
+/// World units are the mesh's (glTF's are metres), +Z up.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DynamicsSettings {
+    /// Off by default (`--dynamics on|off`, D in the viewer).
+    pub enabled: bool,
+    /// The spring's `k` (1/s²) and `c` (1/s).
+    pub stiffness: f64,
+    pub damping: f64,
+    /// The bend law's `p`: shell `s` moves by `x (h_s / H)^p`.
+    pub exponent: f64,
+    /// The tip's offset across the surface is capped at this fraction of the fur height.
+    pub max_bend: f64,
+    /// Per unit mass, world units / s².
+    pub gravity: [f64; 3],
+    pub wind: [f64; 3],
+    /// The wind's turbulence `τ` (gusts up to `τ |wind|`), its gusts' length (world units)
+    /// and period (s), seeded by the scene's seed.
+    pub turbulence: f64,
+    pub gust_length: f64,
+    pub gust_period: f64,
+    /// A vertex jumping farther than this in one frame restarts its tip (world units); not
+    /// given: a quarter of the mesh's bounding box diagonal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub teleport: Option<f64>,
+}
+
+impl Default for DynamicsSettings {
+    fn default() -> Self {
+        DynamicsSettings {
+            enabled: false,
+            stiffness: 600.0,
+            damping: 6.0,
+            exponent: 2.0,
+            max_bend: 1.0,
+            gravity: [0.0, 0.0, -9.81],
+            wind: [0.0; 3],
+            turbulence: 0.5,
+            gust_length: 1.0,
+            gust_period: 2.0,
+            teleport: None,
+        }
+    }
 }
 
 impl Default for MeshSettings {
@@ -362,6 +410,7 @@ impl Default for MeshSettings {
             length_map: String::new(),
             density_map: String::new(),
             colour_map: String::new(),
+            dynamics: DynamicsSettings::default(),
         }
     }
 }

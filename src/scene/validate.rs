@@ -151,6 +151,29 @@ impl Scene {
         }
         c.real("mesh.fur_height_rel", m.fur_height_rel, 0.0, 1.0)?;
         c.real("mesh.time", m.time, 0.0, 1e6)?;
+        let d = &m.dynamics;
+        c.real("mesh.dynamics.stiffness", d.stiffness, 1e-6, 1e8)?;
+        c.real("mesh.dynamics.damping", d.damping, 0.0, 1e6)?;
+        c.real("mesh.dynamics.exponent", d.exponent, 0.5, 8.0)?;
+        c.real("mesh.dynamics.max_bend", d.max_bend, 0.0, 4.0)?;
+        for (name, v) in [("gravity", d.gravity), ("wind", d.wind)] {
+            for (i, x) in v.iter().enumerate() {
+                c.real(&format!("mesh.dynamics.{name}[{i}]"), *x, -1e6, 1e6)?;
+            }
+        }
+        c.real("mesh.dynamics.turbulence", d.turbulence, 0.0, 4.0)?;
+        c.real("mesh.dynamics.gust_length", d.gust_length, 1e-6, 1e6)?;
+        c.real("mesh.dynamics.gust_period", d.gust_period, 1e-6, 1e6)?;
+        if let Some(t) = d.teleport {
+            c.real("mesh.dynamics.teleport", t, 1e-9, MAX_SIZE)?;
+        }
+        if d.enabled && m.kind == MeshKind::Patch {
+            return Err(c.field(
+                "mesh.dynamics.enabled",
+                "true",
+                "false unless mesh.kind names a mesh (the patch's fur does not move)".into(),
+            ));
+        }
         if !m.animation.is_empty() && !matches!(m.kind, MeshKind::File | MeshKind::Creature) {
             return Err(c.field(
                 "mesh.animation",

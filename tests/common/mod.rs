@@ -112,6 +112,7 @@ pub fn shoot_mesh_with(
             fins: shot.fins,
             specular: None,
             frame_slot: 0,
+            dynamics: None,
         };
         let f = off.render_mesh(ctx, &frame, true).unwrap().1.unwrap();
         off.destroy(ctx).unwrap();

@@ -67,6 +67,10 @@ pub struct ViewArgs {
     /// The strand highlight (default: the scene's render.specular.enabled).
     #[arg(long, value_enum)]
     pub specular: Option<OnOff>,
+    /// Fur that moves on a mesh: gravity, the surface's own motion and the wind (default:
+    /// the scene's mesh.dynamics.enabled, off; docs/dynamics.md).
+    #[arg(long, value_enum)]
+    pub dynamics: Option<OnOff>,
     /// Draw with reverse-Z (depth compare GREATER_OR_EQUAL, cleared to 0, a reverse-Z
     /// projection), as many engines do; the image is the same.
     #[arg(long)]
@@ -125,6 +129,7 @@ impl ViewArgs {
             filter: None,
             order: None,
             specular: None,
+            dynamics: None,
             reverse_z: false,
             msaa: 1,
         }
@@ -165,6 +170,9 @@ impl ViewArgs {
         }
         if let Some(s) = self.specular {
             scene.render.specular.enabled = s == OnOff::On;
+        }
+        if let Some(d) = self.dynamics {
+            scene.mesh.dynamics.enabled = d == OnOff::On;
         }
         if let Some(f) = self.filter {
             scene.render.filter = match f {

@@ -17,7 +17,9 @@ use furprt::sh::Basis;
 
 mod json;
 
-use self::json::{character_json, filter_json, mesh_filter_json, mesh_json, order_json, ratio};
+use self::json::{
+    character_json, dynamics_json, filter_json, mesh_filter_json, mesh_json, order_json, ratio,
+};
 use crate::args::GpuArgs;
 use crate::common::{context, fail_on_validation, load_scene, scene_dir};
 
@@ -267,6 +269,21 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             )?)
         }
     };
+    let dynamics = match &mesh_view {
+        None => None,
+        Some(view) => {
+            eprintln!("bench: mesh, fur dynamics off and on alternating, texture mode, {frames} frames each at {w}×{h} ...");
+            Some(bench::dynamics_frames(
+                &ctx,
+                &vol,
+                (&transfer, scene.bake.storage),
+                view,
+                &e,
+                [w, h],
+                frames,
+            )?)
+        }
+    };
     let character = match mesh_view.as_ref().filter(|v| v.skin.is_some()) {
         None => None,
         Some(view) => {
@@ -483,6 +500,7 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
             "mesh": mesh_json,
             "character": character.as_ref().map(character_json),
             "order_frame_ms": order.as_ref().map(order_json),
+            "dynamics_ms": dynamics.as_ref().map(dynamics_json),
             "specular_frame_ms": specular,
             "patch_fins_frame_ms": fins_json,
             "shell_bands_frame_ms": shell_json,
@@ -594,6 +612,17 @@ pub fn run(scene_path: Option<&Path>, opts: &BenchOpts, gpu: &GpuArgs) -> Result
                 o.slices,
                 o.frame_ms[2],
                 o.frame_ms[2] / o.frame_ms[0]
+            );
+        }
+        if let Some(d) = &dynamics {
+            println!(
+                "mesh, dynamics        pass {:.2} ms ({:.2} % of the texture frame, {} vertices), frame off {:.1} ms, on {:.1} ms ({:.2}×)",
+                d.pass_ms,
+                100.0 * d.pass_ms / d.frame_ms[0],
+                d.vertices,
+                d.frame_ms[0],
+                d.frame_ms[1],
+                d.frame_ms[1] / d.frame_ms[0]
             );
         }
         if let Some(c) = &character {

@@ -80,9 +80,14 @@ enum Command {
         /// frame i at i / FPS seconds.
         #[arg(long, value_name = "NAME|INDEX")]
         animation: Option<String>,
-        /// Frames per second of the animation's time (with --animation).
+        /// Frames per second of the animation's time (with --animation) and of the fur's
+        /// dynamics (--dynamics on).
         #[arg(long, default_value_t = 24.0)]
         fps: f64,
+        /// With --dynamics on: each frame shows the straight fur (left) beside the moving fur
+        /// (right), the same pose, twice the width.
+        #[arg(long)]
+        beside_straight: bool,
         #[command(flatten)]
         view: ViewArgs,
         #[command(flatten)]
@@ -171,9 +176,17 @@ fn run(cli: Cli) -> Result<()> {
             turn,
             animation,
             fps,
+            beside_straight,
             view,
             gpu,
-        } => render::animate(scene, output, frames, (turn, animation, fps), view, gpu),
+        } => render::animate(
+            scene,
+            output,
+            frames,
+            (turn, animation, fps, beside_straight),
+            view,
+            gpu,
+        ),
         Command::View(cmd) => view::run(cmd),
         Command::Bench { scene, opts, gpu } => bench::run(scene.as_deref(), &opts, &gpu),
         Command::Accuracy(args) => measure::accuracy(args),

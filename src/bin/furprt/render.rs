@@ -83,7 +83,7 @@ pub fn animate(
     scene: Option<PathBuf>,
     output: PathBuf,
     frames: u32,
-    (turn, animation, fps): (Option<Turn>, Option<String>, f64),
+    (turn, animation, fps, beside): (Option<Turn>, Option<String>, f64, bool),
     view: ViewArgs,
     gpu: GpuArgs,
 ) -> Result<()> {
@@ -95,7 +95,7 @@ pub fn animate(
         scene.mesh.time = 0.0;
     }
     let turn = turn.unwrap_or(if playing { Turn::None } else { Turn::Light });
-    if playing && !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
+    if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
         bail!("--fps = {fps} is out of range; allowed: finite, > 0 and <= 1000");
     }
     view.apply(&mut scene)?;
@@ -114,7 +114,15 @@ pub fn animate(
     }
     let (w, h) = (view.width.unwrap_or(480), view.height.unwrap_or(384));
     let mode = view.mode.map(Mode::from).unwrap_or(scene.render.mode);
-    let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+    let mut surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+    // Fur that moves steps by the frames' spacing (the animation's, else 1/fps of a turn).
+    let step = (1.0 / fps) as f32;
+    if let Some(m) = surface.motion_mut() {
+        (m.dt, m.dt_prev) = (step, step);
+    }
+    if beside && !surface.motion_mut().is_some_and(|m| m.on) {
+        bail!("--beside-straight needs fur that moves: --dynamics on (or mesh.dynamics.enabled) on a mesh");
+    }
     let skinned = match &surface {
         SurfaceView::Mesh(m) => m.skin.clone(),
         SurfaceView::Patch(_) => None,
@@ -162,6 +170,9 @@ pub fn animate(
     let mut images = vec![];
     let result = (|| -> Result<()> {
         for i in 0..frames {
+            if let (Some(m), true) = (surface.motion_mut(), i > 0) {
+                m.tick(step);
+            }
             if let (Some(pass), Some(s)) = (&mut skin, &skinned) {
                 let joints = s.joints((i as f64 / fps) as f32);
                 let targets = off.mesh_skin_targets()?;
@@ -184,9 +195,25 @@ pub fn animate(
                 Turn::Mesh => (still.clone(), 360.0 * i as f32 / frames as f32),
                 Turn::None => (still.clone(), 0.0),
             };
-            let (_, frame) = surface.render(&ctx, &mut off, &e, mode, [w, h], turn_deg)?;
-            let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
-            let img = render::tonemap(&frame, scene.render.exposure as f32);
+            let mut shot = |surface: &SurfaceView| -> Result<image::RgbImage> {
+                let (_, frame) = surface.render(&ctx, &mut off, &e, mode, [w, h], turn_deg)?;
+                let frame = frame.ok_or_else(|| anyhow::anyhow!("no pixels were read back"))?;
+                Ok(render::tonemap(&frame, scene.render.exposure as f32))
+            };
+            let img = if beside {
+                // The same pose: straight (the tips kept as they were), then moving.
+                let set = |s: &mut SurfaceView, on| s.motion_mut().map(|m| m.on = on);
+                set(&mut surface, false);
+                let straight = shot(&surface)?;
+                set(&mut surface, true);
+                let moving = shot(&surface)?;
+                let mut both = image::RgbImage::new(2 * w, h);
+                image::imageops::replace(&mut both, &straight, 0, 0);
+                image::imageops::replace(&mut both, &moving, i64::from(w), 0);
+                both
+            } else {
+                shot(&surface)?
+            };
             if is_gif {
                 images.push(img);
             } else {
@@ -219,8 +246,9 @@ pub fn animate(
             Ok(())
         })?;
     }
+    let width = if beside { 2 * w } else { w };
     eprintln!(
-        "animate: {frames} frames of {w}×{h}; wrote {}",
+        "animate: {frames} frames of {width}×{h}; wrote {}",
         output.display()
     );
     Ok(())

@@ -33,6 +33,9 @@ pub(super) struct MeshUniform {
     /// smoothed extrusion (`extrude.glsl`); unused (0: an atlas apart from UV0 is the
     /// ATLAS_APART specialization constant).
     pub(super) atlas_stream: [u32; 4],
+    /// Fur that moves (`bend.glsl`): 1 where the shells bend by the tips' state (else 0),
+    /// the bend law's exponent `p`, the tangential offset's bound (world units), unused.
+    pub(super) bend: [f32; 4],
 }
 
 /// `mesh_io.glsl`'s push-constant block `MeshPush`.
@@ -55,7 +58,7 @@ pub(super) const MESH_UNIFORM_BYTES: u64 = std::mem::size_of::<MeshUniform>() as
 
 const _: () = {
     use std::mem::{offset_of, size_of};
-    assert!(size_of::<MeshUniform>() == 608);
+    assert!(size_of::<MeshUniform>() == 624);
     assert!(offset_of!(MeshUniform, view_proj) == 64);
     assert!(offset_of!(MeshUniform, normal_cols) == 128);
     assert!(offset_of!(MeshUniform, e) == 176);
@@ -70,6 +73,7 @@ const _: () = {
     assert!(offset_of!(MeshUniform, specular) == 560);
     assert!(offset_of!(MeshUniform, strand) == 576);
     assert!(offset_of!(MeshUniform, atlas_stream) == 592);
+    assert!(offset_of!(MeshUniform, bend) == 608);
     assert!(size_of::<MeshPush>() == 24);
     assert!(offset_of!(MeshPush, slice) == 20);
     assert!(offset_of!(MeshPush, lod_group) == 4);

@@ -1,4 +1,4 @@
-//! What [`MeshRenderer::new`] creates, in order: the density and transmittance arrays, the
+//! What [`MeshRenderer::new`] creates, in order: the order's and the fur tips' own resources, the density and transmittance arrays, the
 //! rotated-light and uniform buffers, the sampler, the maps, tint and tangents, the set and
 //! pipeline layouts, every pipeline of the modes built (and with mips the level-zero frames'),
 //! the rotation pass, the descriptor sets, the filtered transfer, the lit atlases and the
@@ -18,7 +18,7 @@ use super::maps::MapImages;
 use super::order::MeshOrder;
 use super::pipelines::{Family, Pipelines};
 use super::sorted::SortedClusters;
-use super::{extrude, sets, MeshRenderer, MeshRendererDesc, Mode};
+use super::{extrude, sets, GpuDynamics, MeshRenderer, MeshRendererDesc, Mode};
 use crate::error::Result;
 use crate::gpu::memory::BufferDesc;
 use crate::gpu::pipeline::ComputePipelineDesc;
@@ -47,6 +47,11 @@ impl MeshRenderer {
             }
             _ => None,
         };
+        if let Some(b) = &desc.dynamics {
+            b.check()?;
+            let g = GpuDynamics::new(ctx, b.spring, b.teleport, desc.max_vertices)?;
+            self.dynamics = Some(g);
+        }
         if let MeshOrder::Exact(e) = desc.order {
             self.exact = Some(ExactLists::new(ctx, e, &desc.target)?);
         }
@@ -113,6 +118,8 @@ impl MeshRenderer {
         // the prefiltered shells' pairs (the density where there are none).
         bindings.extend([(T::STORAGE_BUFFER, S::VERTEX); 3]);
         bindings.push((T::COMBINED_IMAGE_SAMPLER, S::FRAGMENT));
+        // The fur tips' state (`bend.glsl`; the rotated light where the renderer has none).
+        bindings.push((T::STORAGE_BUFFER, S::VERTEX));
         self.welds = Some(extrude::Welds::new(ctx, desc.smooth_extrusion)?);
         let mut fin_ranges = vec![];
         if let Some(g) = desc.fins {
@@ -227,7 +234,7 @@ impl MeshRenderer {
             &[
                 (T::COMBINED_IMAGE_SAMPLER, 18 * n),
                 (T::UNIFORM_BUFFER, 3 * n),
-                (T::STORAGE_BUFFER, 21 * n),
+                (T::STORAGE_BUFFER, 22 * n),
             ],
         )?;
         let shell_sets = if self.zero.is_some() { 2 * n } else { n };

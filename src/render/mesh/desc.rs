@@ -124,6 +124,52 @@ pub struct MeshRendererDesc<'a> {
     /// The order the shells and fins are drawn in ([`super::MeshOrder`]; docs/meshes.md,
     /// "Three orders").
     pub order: super::MeshOrder<'a>,
+    /// Fur that moves ([`MeshDynamicsDesc`], docs/dynamics.md); `None`: straight fur, and
+    /// nothing is built for it.
+    pub dynamics: Option<MeshDynamicsDesc>,
+}
+
+/// How a mesh's fur moves (docs/dynamics.md): the tips' spring, the bend law and the bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshDynamicsDesc {
+    pub spring: crate::fur::dynamics::Spring,
+    /// The bend law's exponent `p`: shell `s` moves by `x (h_s / H)^p`.
+    pub exponent: f32,
+    /// The tip's tangential offset is capped at this fraction of the fur height.
+    pub max_bend: f32,
+    /// A vertex jumping farther than this in one frame restarts its tip (world units).
+    pub teleport: f32,
+}
+
+impl MeshDynamicsDesc {
+    /// Refuses a bend law or bound out of range, naming the field.
+    pub fn check(&self) -> Result<()> {
+        let bad = |field: &'static str, v: f32, allowed: &str| Error::Argument {
+            field,
+            value: v.to_string(),
+            allowed: allowed.into(),
+        };
+        if !(0.5..=8.0).contains(&self.exponent) {
+            return Err(bad("mesh.dynamics.exponent", self.exponent, "0.5 ..= 8"));
+        }
+        if !(0.0..=4.0).contains(&self.max_bend) {
+            return Err(bad(
+                "mesh.dynamics.max_bend",
+                self.max_bend,
+                "0 ..= 4 (of the fur height)",
+            ));
+        }
+        if !(self.teleport.is_finite() && self.teleport > 0.0) {
+            return Err(bad(
+                "mesh.dynamics.teleport",
+                self.teleport,
+                "finite, > 0 (world units)",
+            ));
+        }
+        // The spring was checked when made; a hand-built one is checked again.
+        crate::fur::dynamics::Spring::new(self.spring.stiffness, self.spring.damping)?;
+        Ok(())
+    }
 }
 
 /// A mesh's positions, normals and triangle list on the CPU (the fins' edge adjacency, the
@@ -162,6 +208,9 @@ pub struct MeshFrameDesc<'a> {
     pub specular: Option<super::super::Specular>,
     /// Which uniform slot this frame uses (`0..FRAMES_IN_FLIGHT`).
     pub frame_slot: usize,
+    /// Fur that moves: this frame's step of the tips, then the shells bent by them (needs
+    /// [`MeshRendererDesc::dynamics`]); `None`: straight fur, the tips kept as they were.
+    pub dynamics: Option<super::DynamicsFrame>,
 }
 
 /// What a renderer was built with, that its frames are checked against.
@@ -175,6 +224,7 @@ pub(super) struct Built {
     pub(super) weld_vertices: u32,
     pub(super) specular: bool,
     pub(super) layout: VertexLayout,
+    pub(super) dynamics: bool,
 }
 
 impl MeshFrameDesc<'_> {
@@ -236,6 +286,20 @@ impl MeshFrameDesc<'_> {
                     allowed: "a multiple of 4 below 16 GiB (the rotation pass reads floats)".into(),
                 });
             }
+        }
+        if frame.dynamics.is_some() && !built.dynamics {
+            return Err(Error::Argument {
+                field: "MeshFrameDesc::dynamics",
+                value: "a step".into(),
+                allowed: "None: the renderer was built without MeshRendererDesc::dynamics".into(),
+            });
+        }
+        if frame.dynamics.is_some() && frame.mesh.position.offset % 4 != 0 {
+            return Err(Error::Argument {
+                field: "MeshBuffers::position.offset",
+                value: frame.mesh.position.offset.to_string(),
+                allowed: "a multiple of 4 (the dynamics pass reads floats)".into(),
+            });
         }
         let fields = ("MeshFrameDesc::fins", "MeshRendererDesc::fins");
         super::super::resources::check_fins(fields, built.fins, frame.fins)?;

@@ -2,7 +2,7 @@
 //! [`crate::fur::dynamics`], docs/dynamics.md): one state per vertex (its tip's offset and
 //! velocity, its last two world positions), advanced once per frame from the posed position
 //! stream, so the surface's own acceleration (skinning, animation, a host's moving vertices)
-//! swings the fur. The shells do not read it yet.
+//! swings the fur. The shells and the rotation pass read it (`shaders/include/bend.glsl`).
 //!
 //! # Recording contract
 //! * [`GpuDynamics::record_step`] per frame, outside any render pass, after the frame's
@@ -10,6 +10,8 @@
 //!   read the state; `slot`'s descriptor set must not be in use by a frame in flight.
 //! * Entry: a barrier from the state's earlier reads and writes to its compute read and write.
 //! * Exit: a barrier from its compute writes to vertex and compute storage reads.
+//! * Host velocities ([`DynamicsFrame::velocities`]) need `STORAGE_BUFFER` usage, their
+//!   writes visible to compute shader storage reads, like the positions.
 //! * The position stream needs `STORAGE_BUFFER` usage; offsets and strides are multiples of 4.
 
 use ash::vk;
@@ -19,7 +21,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::Stream;
 use crate::error::{Error, Result};
-use crate::fur::dynamics::Spring;
+use crate::fur::dynamics::{Spring, Wind, WIND_WAVES};
 use crate::gpu::barrier::{self, Access};
 use crate::gpu::descriptors::{whole_buffer, write};
 use crate::gpu::memory::{Buffer, BufferDesc};
@@ -39,33 +41,94 @@ pub struct GpuTip {
 }
 const _: () = assert!(std::mem::size_of::<GpuTip>() == 64);
 
-/// `dynamics.comp`'s push constants.
+/// `dynamics.comp`'s uniform block (std140).
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct DynamicsPush {
+struct DynamicsUniform {
     model: [f32; 16],
     gravity: [f32; 4],
     wind: [f32; 4],
     spring: [f32; 4],
     counts: [u32; 4],
+    host: [u32; 4],
+    wave_k: [[f32; 4]; WIND_WAVES],
+    wave_a: [[f32; 4]; WIND_WAVES],
 }
-const _: () = assert!(std::mem::size_of::<DynamicsPush>() == 128);
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<DynamicsUniform>() == 240);
+    assert!(offset_of!(DynamicsUniform, host) == 128);
+    assert!(offset_of!(DynamicsUniform, wave_k) == 144);
+    assert!(offset_of!(DynamicsUniform, wave_a) == 192);
+};
 
-/// One frame's forcing and timing.
+/// One frame's timing and forcing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DynamicsFrame {
-    /// Mesh → world.
-    pub model: Mat4,
     /// This frame's and the previous frame's duration, seconds.
     pub dt: f32,
     pub dt_prev: f32,
+    /// The wind's clock, seconds.
+    pub time: f32,
     /// Per unit mass, world units / s².
     pub gravity: Vec3,
-    pub wind: Vec3,
+    pub wind: Wind,
+    /// The host's per-vertex velocities (mesh space, turned by the model's linear part; 3
+    /// floats at the stream's offset, `stride` bytes apart); `None`: furprt differences the
+    /// posed positions.
+    pub velocities: Option<(Stream, u32)>,
+}
+
+impl DynamicsFrame {
+    /// A frame of `dt` seconds after one of `dt_prev` at `time`, under `gravity` alone.
+    pub fn still(dt: f32, dt_prev: f32, time: f32, gravity: Vec3) -> DynamicsFrame {
+        DynamicsFrame {
+            dt,
+            dt_prev,
+            time,
+            gravity,
+            wind: Wind::CALM,
+            velocities: None,
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        let times = [self.dt, self.dt_prev, self.time];
+        if !(times.iter().all(|t| t.is_finite()) && self.dt >= 0.0 && self.dt_prev >= 0.0) {
+            return Err(Error::Argument {
+                field: "DynamicsFrame::dt",
+                value: format!(
+                    "{} (previous {}, time {})",
+                    self.dt, self.dt_prev, self.time
+                ),
+                allowed: "finite, ≥ 0 seconds".into(),
+            });
+        }
+        if !self.gravity.is_finite() || self.gravity.length() > 1e6 {
+            return Err(Error::Argument {
+                field: "mesh.dynamics.gravity",
+                value: format!("{:?}", self.gravity.to_array()),
+                allowed: "finite, |gravity| ≤ 1e6".into(),
+            });
+        }
+        self.wind.check()?;
+        if let Some((s, stride)) = self.velocities {
+            if s.offset % 4 != 0 || stride % 4 != 0 || stride < 12 {
+                return Err(Error::Argument {
+                    field: "DynamicsFrame::velocities",
+                    value: format!("offset {}, stride {stride}", s.offset),
+                    allowed: "multiples of 4, a stride of at least 12 bytes".into(),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 pub struct GpuDynamics {
     state: Option<Buffer>,
+    /// Per frame slot, the forcing (`DynamicsUniform`).
+    frames: Vec<Buffer>,
     pipeline: Option<ComputePipeline>,
     pool: vk::DescriptorPool,
     sets: Vec<vk::DescriptorSet>,
@@ -87,6 +150,7 @@ impl GpuDynamics {
         }
         let mut d = GpuDynamics {
             state: None,
+            frames: vec![],
             pipeline: None,
             pool: vk::DescriptorPool::null(),
             sets: vec![],
@@ -114,14 +178,23 @@ impl GpuDynamics {
         let written = state.write(0, &bytes);
         self.state = Some(state);
         written?;
+        let bytes = std::mem::size_of::<DynamicsUniform>() as u64;
+        let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let name = "furprt fur tip forcing";
+        crate::render::resources::frame_buffers(ctx, (name, bytes), usage, &mut self.frames)?;
         use vk::DescriptorType as T;
         let p = self
             .pipeline
             .insert(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "furprt fur tip springs",
                 spirv: shaders::DYNAMICS,
-                bindings: &[T::STORAGE_BUFFER; 2],
-                push_constant_bytes: std::mem::size_of::<DynamicsPush>() as u32,
+                bindings: &[
+                    T::STORAGE_BUFFER,
+                    T::STORAGE_BUFFER,
+                    T::STORAGE_BUFFER,
+                    T::UNIFORM_BUFFER,
+                ],
+                push_constant_bytes: 0,
                 specialization: &[],
             })?);
         let layout = p.set_layout;
@@ -129,55 +202,61 @@ impl GpuDynamics {
         self.pool = ctx.create_descriptor_pool(
             "furprt fur tip spring descriptors",
             slots,
-            &[(T::STORAGE_BUFFER, 2 * slots)],
+            &[(T::STORAGE_BUFFER, 3 * slots), (T::UNIFORM_BUFFER, slots)],
         )?;
         self.sets = ctx.allocate_descriptor_sets(self.pool, &[layout; FRAMES_IN_FLIGHT])?;
         Ok(())
     }
 
     /// Records one frame's step of every tip from the posed `positions` (`stride` bytes
-    /// apart; the recording contract).
+    /// apart) placed by `model` (the recording contract).
     ///
     /// # Safety
-    /// * `cmd` is recording, outside a render pass; `positions` is a live storage buffer of at
-    ///   least the vertices given at creation; `slot`'s set is not in use by a frame in flight.
+    /// * `cmd` is recording, outside a render pass; `positions` (and the frame's velocities)
+    ///   are live storage buffers of at least the vertices given at creation; `slot`'s set
+    ///   and uniforms are not in use by a frame in flight.
     pub unsafe fn record_step(
-        &self,
+        &mut self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
         slot: usize,
         (positions, stride): (Stream, u32),
+        model: Mat4,
         frame: &DynamicsFrame,
     ) -> Result<()> {
         let (Some(state), Some(p)) = (&self.state, &self.pipeline) else {
             return Err(super::destroyed());
         };
-        let set = *self.sets.get(slot).ok_or_else(|| Error::Argument {
-            field: "GpuDynamics::record_step slot",
-            value: slot.to_string(),
-            allowed: format!("0..{FRAMES_IN_FLIGHT}"),
-        })?;
-        if !(frame.dt.is_finite() && frame.dt >= 0.0 && frame.dt_prev.is_finite()) {
+        let (Some(&set), Some(uniform)) = (self.sets.get(slot), self.frames.get_mut(slot)) else {
             return Err(Error::Argument {
-                field: "DynamicsFrame::dt",
-                value: format!("{} (previous {})", frame.dt, frame.dt_prev),
-                allowed: "finite, ≥ 0 seconds".into(),
+                field: "GpuDynamics::record_step slot",
+                value: slot.to_string(),
+                allowed: format!("0..{FRAMES_IN_FLIGHT}"),
+            });
+        };
+        frame.check()?;
+        if !model.is_finite() {
+            return Err(Error::Argument {
+                field: "GpuDynamics::record_step model",
+                value: "a non-finite matrix".into(),
+                allowed: "a finite transform".into(),
             });
         }
-        let infos = [state.raw, positions.buffer].map(whole_buffer);
-        let writes = [
-            write(set, 0, vk::DescriptorType::STORAGE_BUFFER).buffer_info(&infos[0]),
-            write(set, 1, vk::DescriptorType::STORAGE_BUFFER).buffer_info(&infos[1]),
-        ];
-        let push = DynamicsPush {
-            model: frame.model.to_cols_array(),
+        let waves = frame.wind.waves();
+        let (host, velocities) = match frame.velocities {
+            Some((s, vs)) => ([1, (s.offset / 4) as u32, vs / 4, 0], s.buffer),
+            // Not read: the positions stand in (every binding is written, `Quirks`).
+            None => ([0; 4], positions.buffer),
+        };
+        let u = DynamicsUniform {
+            model: model.to_cols_array(),
             gravity: frame.gravity.extend(frame.dt).to_array(),
-            wind: frame.wind.extend(frame.dt_prev).to_array(),
+            wind: frame.wind.mean.as_vec3().extend(frame.dt_prev).to_array(),
             spring: [
                 self.spring.stiffness as f32,
                 self.spring.damping as f32,
                 self.teleport,
-                0.0,
+                frame.time,
             ],
             counts: [
                 self.vertices,
@@ -185,7 +264,19 @@ impl GpuDynamics {
                 (positions.offset / 4) as u32,
                 stride / 4,
             ],
+            host,
+            wave_k: waves.map(|w| w.k.as_vec3().extend(w.omega as f32).to_array()),
+            wave_a: waves.map(|w| w.amplitude.as_vec3().extend(w.phase as f32).to_array()),
         };
+        uniform.write(0, bytemuck::bytes_of(&u))?;
+        let infos = [state.raw, positions.buffer, velocities, uniform.raw].map(whole_buffer);
+        use vk::DescriptorType as T;
+        let writes = [
+            write(set, 0, T::STORAGE_BUFFER).buffer_info(&infos[0]),
+            write(set, 1, T::STORAGE_BUFFER).buffer_info(&infos[1]),
+            write(set, 2, T::STORAGE_BUFFER).buffer_info(&infos[2]),
+            write(set, 3, T::UNIFORM_BUFFER).buffer_info(&infos[3]),
+        ];
         let d = &ctx.device;
         unsafe {
             d.update_descriptor_sets(&writes, &[]);
@@ -200,7 +291,7 @@ impl GpuDynamics {
                 &[],
             );
             let groups = [self.vertices.div_ceil(64), 1, 1];
-            p.record_dispatch(d, cmd, set, bytemuck::bytes_of(&push), groups);
+            p.record_dispatch(d, cmd, set, &[], groups);
             barrier::record(
                 d,
                 cmd,
@@ -215,6 +306,28 @@ impl GpuDynamics {
         Ok(())
     }
 
+    /// The state buffer the shells and the rotation pass read (`bend.glsl`).
+    pub(super) fn state_buffer(&self) -> Result<vk::Buffer> {
+        self.state
+            .as_ref()
+            .map(|b| b.raw)
+            .ok_or_else(super::destroyed)
+    }
+
+    /// The vertices this state holds.
+    pub fn vertices(&self) -> u32 {
+        self.vertices
+    }
+
+    /// Restarts every tip: each takes its static deflection at its next step.
+    pub fn reset(&mut self) -> Result<()> {
+        let s = self.state.as_mut().ok_or_else(super::destroyed)?;
+        s.write(
+            0,
+            &vec![0u8; self.vertices as usize * std::mem::size_of::<GpuTip>()],
+        )
+    }
+
     /// Every tip's state after the last completed submission.
     pub fn read_state(&self) -> Result<Vec<GpuTip>> {
         let s = self.state.as_ref().ok_or_else(super::destroyed)?;
@@ -227,8 +340,8 @@ impl GpuDynamics {
     /// Destroys everything this pass created (once the GPU is done with it).
     pub fn destroy(&mut self, ctx: &Context) -> Result<()> {
         let mut result = Ok(());
-        if let Some(b) = self.state.take() {
-            result = ctx.destroy_buffer(b);
+        for b in self.state.take().into_iter().chain(self.frames.drain(..)) {
+            result = result.and(ctx.destroy_buffer(b));
         }
         if let Some(p) = self.pipeline.take() {
             ctx.destroy_compute_pipeline(p);

@@ -98,8 +98,8 @@ use glam::Mat3;
 use self::abi::{MeshPush, MeshUniform};
 use self::desc::Built;
 pub use self::desc::{
-    lit_atlas_size, MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshRendererDesc, Stream,
-    VertexLayout, MAX_ATLAS_SIDE, MAX_MESH_BANDS,
+    lit_atlas_size, MeshBuffers, MeshChart, MeshDynamicsDesc, MeshFrameDesc, MeshGeometry,
+    MeshRendererDesc, Stream, VertexLayout, MAX_ATLAS_SIDE, MAX_MESH_BANDS,
 };
 pub use self::dynamics::{DynamicsFrame, GpuDynamics, GpuTip};
 pub use self::exact::{ExactCounts, OIT_MAX};
@@ -190,6 +190,11 @@ pub struct MeshRenderer {
     sorted: Option<sorted::SortedClusters>,
     /// The exact order's lists (`exact.rs`).
     exact: Option<exact::ExactLists>,
+    /// Fur that moves: the tips' state and the bend law (`dynamics.rs`, `bend.glsl`).
+    dynamics: Option<GpuDynamics>,
+    bend: Option<MeshDynamicsDesc>,
+    /// Timestamps around the tips' step ([`MeshRenderer::set_dynamics_timestamps`]).
+    dynamics_queries: Option<(vk::QueryPool, u32)>,
 }
 
 fn rgba([r, g, b]: [f32; 3]) -> [f32; 4] {
@@ -242,6 +247,9 @@ impl MeshRenderer {
             lod_levels: desc.lod_levels,
             sorted: None,
             exact: None,
+            dynamics: None,
+            bend: desc.dynamics,
+            dynamics_queries: None,
         };
         match r.create(ctx, desc, &checked) {
             Ok(()) => Ok(r),
@@ -266,6 +274,7 @@ impl MeshRenderer {
             weld_vertices: self.weld_vertices(),
             specular: self.tangents.as_ref().is_some_and(|t| t.on),
             layout: self.vertex_layout,
+            dynamics: self.dynamics.is_some(),
         })
     }
 
@@ -383,7 +392,11 @@ impl MeshRenderer {
                 u32::from(self.weld_vertices() > 0),
                 0,
             ],
+            bend: [0.0; 4],
         };
+        if let (Some(b), Some(_)) = (&self.bend, &frame.dynamics) {
+            u.bend = [1.0, b.exponent, b.max_bend * frame.fur_height, 0.0];
+        }
         for (e, v) in u.e.iter_mut().zip(frame.env) {
             *e = *v as f32;
         }
@@ -412,16 +425,29 @@ impl MeshRenderer {
             ];
             if self.fins.is_some() {
                 writes.extend([
-                    write(g, 16, T::STORAGE_BUFFER).buffer_info(&p),
-                    write(g, 17, T::STORAGE_BUFFER).buffer_info(&uv),
-                    write(g, 18, T::STORAGE_BUFFER).buffer_info(&a),
+                    write(g, 17, T::STORAGE_BUFFER).buffer_info(&p),
+                    write(g, 18, T::STORAGE_BUFFER).buffer_info(&uv),
+                    write(g, 19, T::STORAGE_BUFFER).buffer_info(&a),
                 ]);
             }
             // SAFETY: the slot's set is not in use (the caller's contract).
             unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
         }
-        // SAFETY: outside rendering (the caller's contract); the lists and clusters are alive.
+        // SAFETY: outside rendering (the caller's contract); the state, lists and clusters are
+        // alive; the host's position stream is (the contract).
         unsafe {
+            let stamp = |q: u32| {
+                if let Some((pool, first)) = self.dynamics_queries {
+                    let all = vk::PipelineStageFlags2::ALL_COMMANDS;
+                    ctx.device.cmd_write_timestamp2(cmd, all, pool, first + q);
+                }
+            };
+            stamp(0);
+            if let (Some(g), Some(step)) = (&mut self.dynamics, &frame.dynamics) {
+                let positions = (m.position, l.position_stride);
+                g.record_step(ctx, cmd, frame.frame_slot, positions, frame.model, step)?;
+            }
+            stamp(1);
             if let Some(e) = &self.exact {
                 e.record_clear(ctx, cmd, extent)?;
             }
@@ -430,6 +456,8 @@ impl MeshRenderer {
                 let forward = -frame.view.inverse().z_axis.truncate();
                 let shells = lod::shells_at(frame.lod, self.shells);
                 let placed = (frame.model, forward);
+                // Bent fur reaches up to its bound farther across the surface.
+                let reach = (frame.fur_height, frame.fur_height * self.bend_reach(frame));
                 s.record_slice(
                     ctx,
                     cmd,
@@ -437,7 +465,7 @@ impl MeshRenderer {
                     m,
                     l.position_stride,
                     placed,
-                    frame.fur_height,
+                    reach,
                     shells,
                 )?;
             }
@@ -498,6 +526,36 @@ impl MeshRenderer {
             }
         }
         Ok(())
+    }
+
+    /// How far past the fur height bent fur may reach this frame, as a fraction of it.
+    fn bend_reach(&self, frame: &MeshFrameDesc<'_>) -> f32 {
+        match (&self.bend, &frame.dynamics) {
+            (Some(b), Some(_)) => b.max_bend,
+            _ => 0.0,
+        }
+    }
+
+    /// Makes [`MeshRenderer::record_prepare`] write timestamps `first` and `first + 1` of
+    /// `pool` around the fur tips' step (both at once where there is none); `None`: no
+    /// timestamps. The pool outlives the frames recorded with it, and the host resets the two
+    /// queries before each frame.
+    pub fn set_dynamics_timestamps(&mut self, queries: Option<(vk::QueryPool, u32)>) {
+        self.dynamics_queries = queries;
+    }
+
+    /// The fur tips' state after the last completed submission (empty without
+    /// [`MeshRendererDesc::dynamics`]).
+    pub fn tips(&self) -> Result<Vec<GpuTip>> {
+        self.dynamics
+            .as_ref()
+            .map_or(Ok(vec![]), |d| d.read_state())
+    }
+
+    /// Restarts every tip: each takes its static deflection at its next step (a host's cut or
+    /// teleport; no-op without [`MeshRendererDesc::dynamics`]).
+    pub fn reset_dynamics(&mut self) -> Result<()> {
+        self.dynamics.as_mut().map_or(Ok(()), |d| d.reset())
     }
 
     /// The shells set of `slot`'s frame: the level-zero frames' where `record_prepare` chose
@@ -708,6 +766,9 @@ impl MeshRenderer {
         }
         if let Some(mut e) = self.exact.take() {
             result = result.and(e.destroy(ctx));
+        }
+        if let Some(mut g) = self.dynamics.take() {
+            result = result.and(g.destroy(ctx));
         }
         let fins = self.fins.take().map(|f| f.buffer);
         let welds = self.welds.take().map(|w| w.buffer);

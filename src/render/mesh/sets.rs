@@ -1,7 +1,7 @@
 //! The mesh renderer's descriptor sets as created: every binding but the host's per-frame
 //! streams (those `record_prepare` writes each frame). The binding numbers are the shaders'
 //! (`shaders/mesh_shell.*`, `mesh_fin.*`, `include/mesh_shade.glsl`, `extrude.glsl`,
-//! `mask.glsl`).
+//! `mask.glsl`, `bend.glsl`).
 
 use ash::vk;
 
@@ -72,6 +72,13 @@ impl MeshRenderer {
                 .and_then(|m| m.mask.as_ref())
                 .map_or(vk::Buffer::null(), |b| b.raw),
         );
+        // Without dynamics nothing reads the tips (`bend.glsl`): the rotated light then.
+        let i_tips = whole_buffer(
+            self.dynamics
+                .as_ref()
+                .and_then(|d| d.state_buffer().ok())
+                .unwrap_or(light.raw),
+        );
         let i_fins = self.fins.as_ref().map(|f| {
             [vk::DescriptorBufferInfo::default()
                 .buffer(f.buffer.raw)
@@ -105,12 +112,13 @@ impl MeshRenderer {
             writes.push(write(g, 8, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tint));
             writes.push(write(g, 9, T::COMBINED_IMAGE_SAMPLER).image_info(&i_tangents));
             // The tangent and normal streams (10, 12) are the host's, written per frame; so are
-            // the fins' streams (16 ..= 18) after their records.
+            // the fins' streams (17 ..= 19) after their records.
             writes.push(write(g, 11, T::STORAGE_BUFFER).buffer_info(&i_welds));
             writes.push(write(g, 13, T::STORAGE_BUFFER).buffer_info(&i_mask));
             writes.push(write(g, 14, T::COMBINED_IMAGE_SAMPLER).image_info(&i_pairs));
+            writes.push(write(g, 15, T::STORAGE_BUFFER).buffer_info(&i_tips));
             if let Some(i) = &i_fins {
-                writes.push(write(g, 15, T::STORAGE_BUFFER).buffer_info(i));
+                writes.push(write(g, 16, T::STORAGE_BUFFER).buffer_info(i));
             }
             // The normal and tangent streams (bindings 0, 1) are the host's: written per frame.
             if let Some(&r) = self.rotate_sets.get(slot).filter(|_| rotation) {

@@ -288,8 +288,11 @@ impl SortedClusters {
     }
 
     /// Records the frame's slabs of the posed clusters placed by `model`, seen looking along
-    /// `forward` (world), their draws of `instances` shells each. Outside rendering; the host's
-    /// position writes are visible to compute shaders (the recording contract).
+    /// `forward` (world), their draws of `instances` shells each; `(fur_height, bend)`: the
+    /// fur's reach past the surface, which cuts the slabs, and bent fur's further reach across
+    /// it, which only adds clusters to slabs (so still fur keeps the slabs of no bend). Outside
+    /// rendering; the host's position writes are visible to compute shaders (the recording
+    /// contract).
     ///
     /// # Safety
     /// * `cmd` is recording, outside a rendering; `slot`'s set is not in use by a frame in
@@ -303,7 +306,7 @@ impl SortedClusters {
         mesh: &MeshBuffers,
         position_stride: u32,
         (model, forward): (glam::Mat4, glam::Vec3),
-        fur_height: f32,
+        (fur_height, bend): (f32, f32),
         instances: u32,
     ) -> Result<()> {
         let (Some(p), Some(ind), Some(rec), Some(sliced), Some(draws), Some(planes), Some(offsets)) = (
@@ -343,7 +346,7 @@ impl SortedClusters {
             .collect();
         let mut push = SlicePush {
             model: model.to_cols_array(),
-            fur: [fur_height.abs(), 0.0, 0.0, 0.0],
+            fur: [fur_height.abs(), bend.abs(), 0.0, 0.0],
             forward: forward.normalize_or_zero().extend(0.0).to_array(),
             counts: [self.count, self.slices, instances, 0],
             stream: [

@@ -96,6 +96,20 @@ pub(super) fn order_json(o: &bench::OrderBench) -> serde_json::Value {
     })
 }
 
+pub(super) fn dynamics_json(d: &bench::DynamicsBench) -> serde_json::Value {
+    serde_json::json!({
+        "mode": "texture",
+        "skinned": d.skinned,
+        "vertices": d.vertices,
+        "pass_ms": d.pass_ms,
+        "frame_ms": { "off": d.frame_ms[0], "on": d.frame_ms[1] },
+        "ratios": {
+            "pass_share_of_texture_frame": ratio(d.pass_ms, d.frame_ms[0]),
+            "on_over_off": ratio(d.frame_ms[1], d.frame_ms[0]),
+        },
+    })
+}
+
 /// A lowercase name of an enum value (`Mode`, `Filter`), as the JSON keys are.
 fn name(d: &dyn std::fmt::Debug) -> String {
     format!("{d:?}").to_lowercase()

@@ -215,6 +215,17 @@ fn build(
     }
 }
 
+/// `surface` with its fur dynamics built, so that D can switch them on (docs/dynamics.md).
+fn viewable(mut surface: SurfaceView) -> SurfaceView {
+    if let Some(m) = surface.motion_mut() {
+        m.built = true;
+    }
+    surface
+}
+
+/// The longest frame the fur's springs step by (s): a stalled frame is not a fling.
+const MAX_DYNAMICS_STEP: f64 = 0.1;
+
 impl Content {
     /// `scene` (read from `path`, or the default), baked (or from the cache) on `ctx`'s
     /// device.
@@ -227,7 +238,7 @@ impl Content {
         target: render::TargetDesc,
     ) -> Result<Content> {
         let dir = scene_dir(path);
-        let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+        let surface = viewable(SurfaceView::from_scene(&scene, dir.as_deref())?);
         let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
         let vol = DensityVolume::from_scene(&scene);
         let baked = transfer(ctx, &scene, &vol, no_cache)?;
@@ -382,7 +393,7 @@ impl Content {
         let mut scene = self.scene.clone();
         scene.mesh.kind = kinds[(i + 1) % kinds.len()];
         let dir = scene_dir(self.path.as_deref());
-        let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+        let surface = viewable(SurfaceView::from_scene(&scene, dir.as_deref())?);
         let gpu = build(
             ctx,
             self.target,
@@ -415,7 +426,7 @@ impl Content {
         let mut scene = load_scene(Some(&path))?;
         edit(&mut scene)?;
         let dir = scene_dir(Some(&path));
-        let surface = SurfaceView::from_scene(&scene, dir.as_deref())?;
+        let surface = viewable(SurfaceView::from_scene(&scene, dir.as_deref())?);
         let env = Environment::from_desc(&scene.environment, dir.as_deref())?;
         let same_bake = furprt::cache::key(&scene) == furprt::cache::key(&self.scene);
         let (vol, baked) = if same_bake {
@@ -452,6 +463,24 @@ impl Content {
         Ok(*self.surface.camera_mut())
     }
 
+    /// Switches the fur's dynamics on or off (D); switched on, every tip restarts in its
+    /// static deflection. The device must be idle.
+    pub fn toggle_dynamics(&mut self) -> Result<()> {
+        let Some(m) = self.surface.motion_mut() else {
+            bail!("the patch's fur does not move: dynamics need a mesh (G)");
+        };
+        m.on = !m.on;
+        let on = m.on;
+        if on {
+            self.gpu.renderer.reset_dynamics()?;
+        }
+        eprintln!(
+            "furprt view: fur dynamics {}",
+            if on { "on" } else { "off" }
+        );
+        Ok(())
+    }
+
     /// The exposure the tone map applies (`render.exposure`).
     pub fn exposure(&self) -> f32 {
         self.scene.render.exposure as f32
@@ -465,6 +494,9 @@ impl Content {
     /// Moves the animation's clock on by `dt` seconds, unless paused; past the animation's
     /// end it starts again (the last key's time itself is shown).
     pub fn advance(&mut self, dt: f64) {
+        if let Some(m) = self.surface.motion_mut() {
+            m.tick(dt.clamp(0.0, MAX_DYNAMICS_STEP) as f32);
+        }
         if self.paused || !self.animated() {
             return;
         }

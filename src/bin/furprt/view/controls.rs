@@ -17,6 +17,7 @@ Controls:
   L                    next level of detail (the scene's rule, then 0 to 3: S to S/8 shells)
   R                    reload the scene file (bakes again only if its bake inputs changed)
   C                    back to the scene's camera
+  D                    fur dynamics on or off (gravity, the mesh's motion, wind)
   Space                pause or play the animation (--animation, or the scene's mesh.animation)
   P                    screenshot (--screenshot FILE, else furprt-view-N.png)
   H                    this list
@@ -42,6 +43,8 @@ pub enum Action {
     ResetCamera,
     /// Pause or play the animation.
     Pause,
+    /// Fur dynamics on or off.
+    Dynamics,
     Screenshot,
     Help,
     Quit,
@@ -80,6 +83,7 @@ pub fn key_action(key: &Key) -> Option<Action> {
             "l" => Action::NextLod,
             "r" => Action::Reload,
             "c" => Action::ResetCamera,
+            "d" => Action::Dynamics,
             "p" => Action::Screenshot,
             "h" => Action::Help,
             "q" => Action::Quit,
@@ -159,6 +163,7 @@ mod tests {
             ("l", Action::NextLod),
             ("R", Action::Reload),
             ("p", Action::Screenshot),
+            ("d", Action::Dynamics),
             ("q", Action::Quit),
         ] {
             assert_eq!(key_action(&Key::Character(k.into())), Some(a), "{k}");

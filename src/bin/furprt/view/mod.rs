@@ -442,6 +442,7 @@ impl Viewer {
                 }
                 Ok(())
             }
+            Action::Dynamics => self.idle().and_then(|()| self.content.toggle_dynamics()),
             Action::Screenshot => {
                 self.shot = true;
                 Ok(())
