@@ -4,7 +4,9 @@
 //! the bake, the light's rotation into every vertex's frame, the lit atlas and the shells into
 //! its command buffer and its dynamic rendering (`MeshRenderer`). Between the two frames the
 //! host animates the mesh: it rewrites the positions and normals (a ripple along the tube)
-//! and turns the model. furprt reads the new vertices in the second frame.
+//! and turns the model. furprt reads the new vertices in the second frame. The fur moves
+//! (`MeshRendererDesc::dynamics`): it hangs under gravity, and the host feeds the ripple's
+//! velocities, which it knows, rather than let furprt difference the positions.
 //!
 //! `cargo run --release --example embed_mesh -- [OUT.png]` writes the second frame (default
 //! `embed_mesh.png`) and the first beside it (`OUT-frame0.png`), and exits 0 only if the
@@ -18,14 +20,15 @@ use anyhow::{Context as _, Result};
 use ash::vk;
 use furprt::bake::gpu::GpuBake;
 use furprt::bake::BakeDesc;
+use furprt::fur::dynamics::{Spring, Wind};
 use furprt::fur::DensityVolume;
 use furprt::gpu::barrier::Access;
 use furprt::gpu::Deferred;
 use furprt::light::Environment;
 use furprt::mesh::Mesh;
 use furprt::render::mesh::{
-    MeshBuffers, MeshChart, MeshFrameDesc, MeshGeometry, MeshOrder, MeshRenderer, MeshRendererDesc,
-    SortedDesc, Stream, VertexLayout,
+    DynamicsFrame, MeshBuffers, MeshChart, MeshDynamicsDesc, MeshFrameDesc, MeshGeometry,
+    MeshOrder, MeshRenderer, MeshRendererDesc, SortedDesc, Stream, VertexLayout,
 };
 use furprt::render::shells::{Mode, FRAMES_IN_FLIGHT};
 use furprt::sh::Basis;
@@ -39,6 +42,8 @@ const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
 /// The normal + tangent stream: `vec3` normal at 0, `vec4` tangent at 12.
 const FRAME_STRIDE: u32 = 28;
+/// The host's frame time, seconds.
+const DT: f32 = 1.0 / 30.0;
 
 fn main() -> Result<()> {
     host::run_example("embed_mesh", "embed_mesh.png", run)
@@ -47,6 +52,8 @@ fn main() -> Result<()> {
 /// The host's own copy of a mesh: one buffer per stream, host-visible so it can animate them.
 struct HostMesh {
     positions: HostBuffer,
+    /// Per vertex the velocity of its last rewrite (mesh space), for furprt's fur dynamics.
+    velocities: HostBuffer,
     frames: HostBuffer,
     uvs: HostBuffer,
     indices: HostBuffer,
@@ -86,6 +93,8 @@ impl HostMesh {
                 U::VERTEX_BUFFER | U::STORAGE_BUFFER,
                 "host positions",
             )?,
+            // Read by furprt's dynamics pass (storage).
+            velocities: buffer(n * 12, U::STORAGE_BUFFER, "host velocities")?,
             // Read as vertex attributes and by furprt's rotation pass (storage).
             frames: buffer(n * 28, U::VERTEX_BUFFER | U::STORAGE_BUFFER, "host frames")?,
             uvs: buffer(n * 8, U::VERTEX_BUFFER, "host uvs")?,
@@ -103,15 +112,24 @@ impl HostMesh {
             &mut hm.uvs,
             &bytes_of(m.uvs.iter().flat_map(|t| t.to_array())),
         )?;
-        hm.update(m)?;
+        hm.update(m, m)?;
         Ok(hm)
     }
 
-    /// Rewrites positions and frames (the host's animation).
-    fn update(&mut self, m: &Mesh) -> Result<()> {
+    /// Rewrites positions, frames and velocities (the host's animation from `was` to `m`).
+    fn update(&mut self, was: &Mesh, m: &Mesh) -> Result<()> {
         write(
             &mut self.positions,
             &bytes_of(m.positions.iter().flat_map(|p| p.to_array())),
+        )?;
+        let v = m
+            .positions
+            .iter()
+            .zip(&was.positions)
+            .map(|(p, q)| (*p - *q) / DT);
+        write(
+            &mut self.velocities,
+            &bytes_of(v.flat_map(|v| v.to_array())),
         )?;
         let frames = m
             .normals
@@ -140,7 +158,13 @@ impl HostMesh {
     }
 
     fn destroy(self, host: &Host) -> Result<()> {
-        for b in [self.positions, self.frames, self.uvs, self.indices] {
+        for b in [
+            self.positions,
+            self.velocities,
+            self.frames,
+            self.uvs,
+            self.indices,
+        ] {
             destroy_buffer(host, b)?;
         }
         Ok(())
@@ -233,7 +257,13 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
                 atlas_uvs: &torus.uvs,
                 indices: &torus.indices,
             }),
-            dynamics: None,
+            // Fur that moves: soft enough to hang under gravity (docs/dynamics.md).
+            dynamics: Some(MeshDynamicsDesc {
+                spring: Spring::new(300.0, 6.0)?,
+                exponent: 2.0,
+                max_bend: 1.0,
+                teleport: 1.0,
+            }),
         },
     )?;
     let env = Environment::from_desc(&scene.environment, None)?;
@@ -248,7 +278,7 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
     for frame_index in 0..2u64 {
         if frame_index == 1 {
             // The fence of frame 0 was waited on: the host may rewrite its vertices.
-            mesh.update(&rippled(&torus, 0.06))?;
+            mesh.update(&torus, &rippled(&torus, 0.06))?;
         }
         // The host places the torus on its plane and turns it 40° between the frames.
         let model = Mat4::from_translation(Vec3::new(0.0, 0.0, 0.45))
@@ -272,7 +302,20 @@ fn run(host: &Host, out: &str, conventions: host::Conventions) -> Result<()> {
             fins: None,
             specular: None,
             frame_slot: frame_index as usize % FRAMES_IN_FLIGHT,
-            dynamics: None,
+            dynamics: Some(DynamicsFrame {
+                dt: DT,
+                dt_prev: DT,
+                time: DT * frame_index as f32,
+                gravity: Vec3::new(0.0, 0.0, -9.81),
+                wind: Wind::CALM,
+                velocities: Some((
+                    Stream {
+                        buffer: mesh.velocities.buffer,
+                        offset: 0,
+                    },
+                    12,
+                )),
+            }),
         };
         target.submit(host, &mut |cmd| {
             // SAFETY: `cmd` is the host's, recording, on the adopted queue's family; the

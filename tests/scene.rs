@@ -239,3 +239,20 @@ fn loading_a_directory_or_missing_file_is_an_error() {
         .to_string();
     assert!(e.contains("missing.toml"), "{e}");
 }
+
+/// The scenes the docs' pictures name (`docs/*.toml`) parse and pass the range checks.
+#[test]
+fn every_docs_scene_parses() {
+    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/docs");
+    let mut n = 0;
+    for entry in std::fs::read_dir(docs).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let name = path.display().to_string();
+            furprt::Scene::from_toml(&text, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 3, "{n} scenes in docs/");
+}

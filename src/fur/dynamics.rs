@@ -252,7 +252,7 @@ pub fn surface_acceleration(p: [DVec3; 3], dt01: f64, dt12: f64) -> DVec3 {
 }
 
 /// Whether a surface point moved further than `bound` world units in one frame: a teleport,
-/// after which its tip restarts at rest.
+/// after which its tip restarts at rest in its static deflection (as on its first frame).
 pub fn teleported(before: DVec3, after: DVec3, bound: f64) -> bool {
     let moved = (after - before).length();
     moved.is_nan() || moved > bound

@@ -1,13 +1,16 @@
 //! The fur tips' springs on the GPU (`shaders/dynamics.comp`; the f64 reference is
 //! [`crate::fur::dynamics`], docs/dynamics.md): one state per vertex (its tip's offset and
-//! velocity, its last two world positions), advanced once per frame from the posed position
-//! stream, so the surface's own acceleration (skinning, animation, a host's moving vertices)
-//! swings the fur. The shells and the rotation pass read it (`shaders/include/bend.glsl`).
+//! velocity, its last two world positions or its last velocity), advanced once per frame from
+//! the posed position stream (or the host's velocities), so the surface's own acceleration
+//! (skinning, animation, a host's moving vertices) swings the fur; the wind's seeded
+//! turbulence is evaluated at each vertex. The shells' and fins' vertex shaders read it
+//! (`shaders/include/bend.glsl`).
 //!
 //! # Recording contract
 //! * [`GpuDynamics::record_step`] per frame, outside any render pass, after the frame's
 //!   position writes (visible to compute shader storage reads) and before the passes that
-//!   read the state; `slot`'s descriptor set must not be in use by a frame in flight.
+//!   read the state; `slot`'s descriptor set and uniforms must not be in use by a frame in
+//!   flight.
 //! * Entry: a barrier from the state's earlier reads and writes to its compute read and write.
 //! * Exit: a barrier from its compute writes to vertex and compute storage reads.
 //! * Host velocities ([`DynamicsFrame::velocities`]) need `STORAGE_BUFFER` usage, their

@@ -67,6 +67,13 @@
 //!   reads the position stream as a storage buffer (`STORAGE_BUFFER` usage; the host's writes
 //!   visible to compute, as above), so the slabs follow the host's skinning. The host enables
 //!   `shaderClipDistance` ([`crate::gpu::HostDesc::shader_clip_distance`]).
+//! * **Dynamics** ([`MeshRendererDesc::dynamics`], docs/dynamics.md): a frame with
+//!   [`MeshFrameDesc::dynamics`] makes `record_prepare` first step the fur tips
+//!   ([`GpuDynamics`]'s contract: it reads the position stream, and the host's velocities
+//!   where given, as storage buffers, their writes visible to compute) and the shells' and
+//!   fins' vertex shaders bend by them (`shaders/include/bend.glsl`); a frame without draws
+//!   straight fur and keeps the state. Still fur without forces draws the frame without
+//!   dynamics, bit for bit.
 //! * **Exact** ([`MeshOrder::Exact`], single-sampled, `fragmentStoresAndAtomics`): after the
 //!   rendering of `record_draw` ends, [`MeshRenderer::record_exact_barrier`]; then, inside a
 //!   second dynamic rendering of the colour attachment alone (loaded and stored),
