@@ -788,3 +788,70 @@ fn the_viewer_plays_an_animation_and_space_pauses_it() {
         );
     }
 }
+
+/// Fur that moves on a rigged file, skinned on the GPU: `animate --dynamics on
+/// --beside-straight` shows on the left exactly the straight fur `--dynamics off` draws, and
+/// on the right fur that hangs and swings with the bend, which differs from it.
+#[test]
+fn animate_beside_straight_shows_the_straight_and_the_moving_fur_of_a_rigged_file() {
+    let dir = cylinder_still_camera();
+    // Long, soft fur, so that its swing shows at 96 × 72.
+    let camera = "[camera]\nposition = [1.0, -4.0, 2.5]\ntarget = [1.0, 0.6, 0.0]\n";
+    let soft = format!("{camera}[mesh.dynamics]\nstiffness = 60.0\ndamping = 2.0\n");
+    let text = cylinder_scene(&soft, "frame_camera = false\nfur_height = 0.25\n");
+    std::fs::write(dir.path().join("soft.toml"), text).unwrap();
+    let run = |extra: &[&str], out: &str| {
+        let args = [
+            &[
+                "animate",
+                "soft.toml",
+                "-o",
+                out,
+                "--animation",
+                "bend",
+                "--frames",
+                "4",
+                "--fps",
+                "8",
+                "--width",
+                "96",
+                "--height",
+                "72",
+            ][..],
+            extra,
+        ]
+        .concat();
+        let o = furprt_in(dir.path(), &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&["--dynamics", "off"], "off");
+    run(&["--dynamics", "on", "--beside-straight"], "both");
+    let image = |p: String| image::open(dir.path().join(p)).unwrap().to_rgb8();
+    for k in 0..4 {
+        let both = image(format!("both/frame{k:04}.png"));
+        assert_eq!(both.dimensions(), (192, 72));
+        let left = image::imageops::crop_imm(&both, 0, 0, 96, 72).to_image();
+        let right = image::imageops::crop_imm(&both, 96, 0, 96, 72).to_image();
+        assert!(
+            left == image(format!("off/frame{k:04}.png")),
+            "frame {k}: the straight half"
+        );
+        let moved = left
+            .pixels()
+            .zip(right.pixels())
+            .filter(|(a, b)| a != b)
+            .count();
+        eprintln!("frame {k}: {moved} of {} pixels moved", 96 * 72);
+        assert!(moved > 96 * 72 / 100, "frame {k}: {moved}");
+    }
+    // Without fur that moves there is nothing to put beside it: one line, no output.
+    let o = furprt_in(
+        dir.path(),
+        &["animate", "cyl.toml", "-o", "x.gif", "--beside-straight"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("--dynamics on"), "{err}");
+    assert!(!dir.path().join("x.gif").exists());
+}
