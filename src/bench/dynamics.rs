@@ -3,12 +3,12 @@
 //! a skinned mesh posed on the GPU every frame (so the tips swing), the scene's forces; the
 //! tips' step timed by its own timestamps inside the dynamic frame.
 
+use super::posed::PosedMesh;
 use super::{alternate, WARM_UP};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
-use crate::render::mesh::{GpuSkin, SkinDesc};
-use crate::render::{MeshSurface, MeshView, Mode, Offscreen, OffscreenOptions, Surface};
+use crate::render::{MeshSurface, MeshView, Mode};
 use crate::scene::Storage;
 use crate::transfer::Transfer;
 
@@ -40,40 +40,20 @@ pub fn dynamics_frames(
     motion.built = true;
     motion.on = true;
     (motion.dt, motion.dt_prev) = (1.0 / FPS, 1.0 / FPS);
-    let mut offs: Vec<Offscreen> = vec![];
-    let mut skins: Vec<GpuSkin> = vec![];
+    let mut posed: Vec<PosedMesh> = vec![];
     let built = (|| -> Result<()> {
         for dynamics in [None, motion.build()] {
-            let surface = Surface::Mesh(MeshSurface {
+            let surface = MeshSurface {
                 mesh: &view.mesh,
                 uv_repeat: view.uv_repeat,
                 fins: view.fins.is_some(),
                 smooth_extrusion: true,
                 maps: view.maps.surface(),
                 dynamics,
-            });
-            let o = OffscreenOptions {
-                order: view.order,
-                order_slices: view.order_slices,
-                exact_fragments: view.exact_fragments,
-                lod_levels: view.lod.rule.max_level(),
-                ..Default::default()
             };
-            let modes = [Mode::Texture];
-            offs.push(Offscreen::new_surface(
-                ctx, vol, transfer, storage, size, &modes, surface, o,
-            )?);
-            if let Some(k) = &view.skin {
-                skins.push(GpuSkin::new(
-                    ctx,
-                    &SkinDesc {
-                        bind: &k.bind,
-                        joints: &k.rig.joints,
-                        weights: &k.rig.weights,
-                        joint_count: k.rig.palette.len(),
-                    },
-                )?);
-            }
+            let o = PosedMesh::options(view, view.order);
+            let inputs = (vol, transfer, storage);
+            posed.push(PosedMesh::new(ctx, inputs, view, (surface, o), size)?);
         }
         Ok(())
     })();
@@ -83,32 +63,22 @@ pub fn dynamics_frames(
         alternate(frames, 2, |case| {
             let round = calls / 2;
             calls += 1;
-            let off = &mut offs[case];
-            let mut f = view.frame(env, Mode::Texture, size, off.mesh_buffers()?, view.model);
+            let p = &mut posed[case];
+            let mut f = view.frame(env, Mode::Texture, size, p.off.mesh_buffers()?, view.model);
             f.dynamics = if case == 1 {
                 motion.time = round as f32 / FPS;
                 motion.frame()
             } else {
                 None
             };
-            let ms = match (&view.skin, skins.get_mut(case)) {
-                (Some(k), Some(skin)) => {
-                    let joints = k.joints(round as f32 / FPS);
-                    off.render_posed(ctx, &f, false, skin, &joints)?.0
-                }
-                _ => off.render_mesh(ctx, &f, false)?.0,
-            };
+            let ms = p.render(ctx, view, &f, round as f32 / FPS)?;
             if case == 1 && round >= WARM_UP {
-                pass.push(off.last_dynamics_ms());
+                pass.push(p.off.last_dynamics_ms());
             }
             Ok(ms)
         })
     });
-    let mut destroyed = Ok(());
-    for mut s in skins {
-        destroyed = destroyed.and(s.destroy(ctx));
-    }
-    destroyed = destroyed.and(super::destroy_all(ctx, offs));
+    let destroyed = PosedMesh::destroy_all(ctx, posed);
     let t = timed?;
     destroyed?;
     Ok(DynamicsBench {

@@ -9,6 +9,7 @@ mod character;
 mod dynamics;
 pub mod filter;
 mod order;
+mod posed;
 
 pub use character::{character_frames, CharacterBench};
 pub use dynamics::{dynamics_frames, DynamicsBench};

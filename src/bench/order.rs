@@ -3,12 +3,12 @@
 //! frame, fins as the scene has them; a skinned mesh is posed on the GPU every frame, as a host
 //! skins it, so the sorted order's slabs follow the pose.
 
+use super::posed::PosedMesh;
 use super::{alternate, WARM_UP};
 use crate::error::Result;
 use crate::fur::DensityVolume;
 use crate::gpu::Context;
-use crate::render::mesh::{GpuSkin, SkinDesc};
-use crate::render::{MeshSurface, MeshView, Mode, Offscreen, OffscreenOptions, Surface};
+use crate::render::{MeshSurface, MeshView, Mode};
 use crate::scene::{Order, Storage};
 use crate::transfer::Transfer;
 
@@ -45,33 +45,12 @@ pub fn order_frames(
         smooth_extrusion: true,
         maps: view.maps.surface(),
     };
-    let mut offs: Vec<Offscreen> = vec![];
-    let mut skins: Vec<GpuSkin> = vec![];
+    let mut posed: Vec<PosedMesh> = vec![];
     let built = (|| -> Result<()> {
         for order in Order::ALL {
-            let o = OffscreenOptions {
-                order,
-                order_slices: view.order_slices,
-                exact_fragments: view.exact_fragments,
-                lod_levels: view.lod.rule.max_level(),
-                ..Default::default()
-            };
-            let s = Surface::Mesh(surface);
-            let modes = [Mode::Texture];
-            offs.push(Offscreen::new_surface(
-                ctx, vol, transfer, storage, size, &modes, s, o,
-            )?);
-            if let Some(k) = &view.skin {
-                skins.push(GpuSkin::new(
-                    ctx,
-                    &SkinDesc {
-                        bind: &k.bind,
-                        joints: &k.rig.joints,
-                        weights: &k.rig.weights,
-                        joint_count: k.rig.palette.len(),
-                    },
-                )?);
-            }
+            let o = PosedMesh::options(view, order);
+            let inputs = (vol, transfer, storage);
+            posed.push(PosedMesh::new(ctx, inputs, view, (surface, o), size)?);
         }
         Ok(())
     })();
@@ -81,31 +60,21 @@ pub fn order_frames(
         alternate(frames, 3, |case| {
             let round = calls / 3;
             calls += 1;
-            let off = &mut offs[case];
-            let f = view.frame(env, Mode::Texture, size, off.mesh_buffers()?, view.model);
-            let ms = match (&view.skin, skins.get_mut(case)) {
-                (Some(k), Some(skin)) => {
-                    let joints = k.joints(round as f32 / 24.0);
-                    off.render_posed(ctx, &f, false, skin, &joints)?.0
-                }
-                _ => off.render_mesh(ctx, &f, false)?.0,
-            };
+            let p = &mut posed[case];
+            let f = view.frame(env, Mode::Texture, size, p.off.mesh_buffers()?, view.model);
+            let ms = p.render(ctx, view, &f, round as f32 / 24.0)?;
             if round >= WARM_UP {
-                prepare[case].push(off.last_prepare_ms());
+                prepare[case].push(p.off.last_prepare_ms());
             }
             Ok(ms)
         })
     });
-    let sorted = offs
+    let sorted = posed
         .get(1)
-        .and_then(|o| o.surface())
+        .and_then(|p| p.off.surface())
         .and_then(|s| s.mesh())
         .map(|(r, _)| (r.cluster_count(), r.slice_count()));
-    let mut destroyed = Ok(());
-    for mut s in skins {
-        destroyed = destroyed.and(s.destroy(ctx));
-    }
-    destroyed = destroyed.and(super::destroy_all(ctx, offs));
+    let destroyed = PosedMesh::destroy_all(ctx, posed);
     let t = timed?;
     destroyed?;
     let (clusters, slices) = sorted.unwrap_or((0, 0));
