@@ -27,6 +27,8 @@ pub mod pipeline;
 pub mod pipeline_cache;
 pub mod quirks;
 pub mod shaders;
+#[cfg(feature = "loaded")]
+mod standalone;
 
 pub use context::{check_host, Context, ContextDesc, HostDesc};
 pub use deferred::{Deferred, Destroy};
