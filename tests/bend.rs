@@ -336,3 +336,66 @@ fn bent_fur_keeps_the_straight_fur_s_rotated_light() {
         assert!(bits(&lights[0]) == bits(&lights[1]));
     });
 }
+
+/// A step for a renderer built without dynamics, and a bend law out of range, are refused
+/// naming the field; nothing is drawn.
+#[test]
+fn dynamics_a_renderer_lacks_are_refused() {
+    let vol = DensityVolume::filled(4, 4, 4, 1.0, 0.5, 0.5);
+    let t = Transfer::from_light(&vol, vec![1.0; vol.voxels()]);
+    let mesh = Mesh::plane(1.0, 2).unwrap();
+    with_gpu(|ctx| {
+        let new = |d| {
+            Offscreen::new_surface(
+                ctx,
+                &vol,
+                &t,
+                Storage::F32,
+                [16, 16],
+                &[Mode::Floor],
+                surface(&mesh, false, d),
+                Default::default(),
+            )
+        };
+        let mut off = new(None).unwrap();
+        let shot = Shot {
+            camera: Camera {
+                position: Vec3::new(0.0, -1e-3, 5.0),
+                target: Vec3::ZERO,
+                fov_deg: 40.0,
+            },
+            env: &[1.0],
+            fur_height: 0.2,
+            mode: Mode::Floor,
+            fins: None,
+            model: Mat4::IDENTITY,
+        };
+        let step = DynamicsFrame::still(0.016, 0.016, 0.0, Vec3::ZERO);
+        let e = off
+            .render_mesh(ctx, &frame(&off, &shot, Some(step)), false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("MeshFrameDesc::dynamics"), "{e}");
+        off.destroy(ctx).unwrap();
+        for (bad, field) in [
+            (
+                MeshDynamicsDesc {
+                    exponent: 0.0,
+                    ..dynamics(1.0, 2.0)
+                },
+                "mesh.dynamics.exponent",
+            ),
+            (dynamics(-1.0, 2.0), "mesh.dynamics.max_bend"),
+            (
+                MeshDynamicsDesc {
+                    teleport: f32::INFINITY,
+                    ..dynamics(1.0, 2.0)
+                },
+                "mesh.dynamics.teleport",
+            ),
+        ] {
+            let e = new(Some(bad)).err().unwrap().to_string();
+            assert!(e.contains(field), "{field}: {e}");
+        }
+    });
+}

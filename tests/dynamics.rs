@@ -258,3 +258,73 @@ fn host_velocities_drive_the_springs_as_the_f64_reference() {
     eprintln!("host velocities, a general turn: GPU against the f64 reference {worst:.2e}");
     assert!(worst < 1e-5, "{worst}");
 }
+
+/// Hostile frames are refused before anything is recorded, naming the field.
+#[test]
+fn bad_frames_are_refused_naming_the_field() {
+    with_gpu(|ctx| {
+        let spring = Spring::new(400.0, 2.0).unwrap();
+        let mut gpu = GpuDynamics::new(ctx, spring, 1.0, 2).unwrap();
+        let buffer = ctx
+            .create_upload(
+                "test positions",
+                ash::vk::BufferUsageFlags::STORAGE_BUFFER,
+                &[0u8; 24],
+            )
+            .unwrap();
+        let stream = Stream {
+            buffer: buffer.raw,
+            offset: 0,
+        };
+        let still = DynamicsFrame::still(0.016, 0.016, 0.0, Vec3::ZERO);
+        let windy = |turbulence| DynamicsFrame {
+            wind: Wind {
+                turbulence,
+                ..Wind::CALM
+            },
+            ..still
+        };
+        for (frame, field) in [
+            (
+                DynamicsFrame {
+                    dt: f32::NAN,
+                    ..still
+                },
+                "DynamicsFrame::dt",
+            ),
+            (
+                DynamicsFrame {
+                    dt_prev: -1.0,
+                    ..still
+                },
+                "DynamicsFrame::dt",
+            ),
+            (
+                DynamicsFrame {
+                    gravity: Vec3::new(0.0, f32::INFINITY, 0.0),
+                    ..still
+                },
+                "mesh.dynamics.gravity",
+            ),
+            (windy(5.0), "mesh.dynamics.turbulence"),
+            (
+                DynamicsFrame {
+                    velocities: Some((stream, 6)),
+                    ..still
+                },
+                "DynamicsFrame::velocities",
+            ),
+        ] {
+            let e = ctx
+                .submit_and_wait("test dynamics", |cmd| unsafe {
+                    gpu.record_step(ctx, cmd, 0, (stream, 12), Mat4::IDENTITY, &frame)
+                })
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(field), "{field}: {e}");
+        }
+        assert!(GpuDynamics::new(ctx, spring, f32::NAN, 2).is_err());
+        ctx.destroy_buffer(buffer).unwrap();
+        gpu.destroy(ctx).unwrap();
+    });
+}

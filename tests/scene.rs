@@ -256,3 +256,34 @@ fn every_docs_scene_parses() {
     }
     assert!(n >= 3, "{n} scenes in docs/");
 }
+
+/// `[mesh.dynamics]` values out of range, each one line naming the field; the patch refuses
+/// fur that moves.
+#[test]
+fn bad_dynamics_name_the_field() {
+    for (table, field) in [
+        ("stiffness = 0.0", "mesh.dynamics.stiffness"),
+        ("damping = -1.0", "mesh.dynamics.damping"),
+        ("exponent = 0.1", "mesh.dynamics.exponent"),
+        ("max_bend = 5.0", "mesh.dynamics.max_bend"),
+        ("gravity = [0.0, 0.0, nan]", "mesh.dynamics.gravity[2]"),
+        ("wind = [2e6, 0.0, 0.0]", "mesh.dynamics.wind[0]"),
+        ("turbulence = 9.0", "mesh.dynamics.turbulence"),
+        ("gust_length = 0.0", "mesh.dynamics.gust_length"),
+        ("teleport = 0.0", "mesh.dynamics.teleport"),
+    ] {
+        let e = err(&format!(
+            "[mesh]\nkind = \"torus\"\n[mesh.dynamics]\n{table}\n"
+        ));
+        assert!(e.contains(field), "{table}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+    let e = err("[mesh.dynamics]\nenabled = true\n");
+    assert!(e.contains("mesh.dynamics.enabled"), "{e}");
+    let s = Scene::from_toml(
+        "[mesh]\nkind = \"torus\"\n[mesh.dynamics]\nenabled = true\n",
+        "ok",
+    )
+    .unwrap();
+    assert!(s.mesh.dynamics.enabled);
+}
