@@ -322,7 +322,7 @@ fn bent_fur_keeps_the_straight_fur_s_rotated_light() {
             off.render_mesh(ctx, &frame(&off, &shot, step), false)
                 .unwrap();
             lights.push(off.rotated_light(ctx).unwrap());
-            let tips = off.surface().unwrap().mesh().unwrap().0.tips().unwrap();
+            let tips = off.surface().unwrap().mesh().unwrap().0.tips(ctx).unwrap();
             if d.is_some() {
                 // The fur did bend: every tip holds its static deflection f / k.
                 let want = force / K as f32;

@@ -128,7 +128,7 @@ fn the_gpu_springs_follow_the_f64_reference() {
                 let f = gravity.as_dvec3() + wind.at(p, t as f32 as f64);
                 r.step(&spring, (p, None), f, (dt as f64, dt_prev as f64), bound);
             }
-            let state = gpu.read_state().unwrap();
+            let state = gpu.read_state(ctx).unwrap();
             for (g, r) in state.iter().zip(&reference) {
                 let o = DVec3::new(g.offset[0] as f64, g.offset[1] as f64, g.offset[2] as f64);
                 let e = (o - r.tip.offset).length();
@@ -177,7 +177,7 @@ fn a_still_vertex_without_force_stays_exactly_at_rest_on_the_gpu() {
             })
             .unwrap();
         }
-        for tip in gpu.read_state().unwrap() {
+        for tip in gpu.read_state(ctx).unwrap() {
             assert_eq!(tip.offset, [0.0; 4]);
             assert_eq!(tip.velocity, [0.0; 4]);
         }
@@ -245,7 +245,7 @@ fn host_velocities_drive_the_springs_as_the_f64_reference() {
                 let f = DVec3::new(0.0, 0.0, -9.81);
                 r.step(&spring, (p, Some(v)), f, (dt as f64, dt_prev as f64), 100.0);
             }
-            for (g, r) in gpu.read_state().unwrap().iter().zip(&reference) {
+            for (g, r) in gpu.read_state(ctx).unwrap().iter().zip(&reference) {
                 let o = DVec3::new(g.offset[0] as f64, g.offset[1] as f64, g.offset[2] as f64);
                 worst = f64::max(worst, (o - r.tip.offset).length());
             }

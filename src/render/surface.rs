@@ -313,10 +313,9 @@ impl SurfaceRenderer {
     }
 
     /// Restarts a mesh's fur tips ([`MeshRenderer::reset_dynamics`]; nothing on the patch).
-    pub fn reset_dynamics(&mut self) -> Result<()> {
-        match &mut self.technique {
-            Technique::Mesh(m) => m.0.reset_dynamics(),
-            Technique::Patch(_) => Ok(()),
+    pub fn reset_dynamics(&mut self) {
+        if let Technique::Mesh(m) = &mut self.technique {
+            m.0.reset_dynamics();
         }
     }
 

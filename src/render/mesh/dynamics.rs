@@ -138,11 +138,13 @@ pub struct GpuDynamics {
     spring: Spring,
     /// A jump farther than this in one frame restarts a tip at rest (world units).
     teleport: f32,
+    /// The next step clears the state first (at creation and after [`GpuDynamics::reset`]).
+    pending_reset: bool,
     vertices: u32,
 }
 
 impl GpuDynamics {
-    /// State for `vertices` vertices at rest (host-visible, so tests can read it).
+    /// State for `vertices` vertices, in device memory, each restarting at its first step.
     pub fn new(ctx: &Context, spring: Spring, teleport: f32, vertices: u32) -> Result<GpuDynamics> {
         if vertices == 0 || !(teleport.is_finite() && teleport > 0.0) {
             return Err(Error::Argument {
@@ -160,6 +162,7 @@ impl GpuDynamics {
             spring,
             teleport,
             vertices,
+            pending_reset: true,
         };
         match d.create(ctx) {
             Ok(()) => Ok(d),
@@ -171,16 +174,14 @@ impl GpuDynamics {
     }
 
     fn create(&mut self, ctx: &Context) -> Result<()> {
-        let bytes = vec![0u8; self.vertices as usize * std::mem::size_of::<GpuTip>()];
-        let mut state = ctx.create_buffer(&BufferDesc {
+        // In device memory: the first step clears it (`pending_reset`).
+        use vk::BufferUsageFlags as U;
+        self.state = Some(ctx.create_buffer(&BufferDesc {
             name: "furprt fur tip states",
-            size: bytes.len() as u64,
-            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-            location: MemoryLocation::GpuToCpu,
-        })?;
-        let written = state.write(0, &bytes);
-        self.state = Some(state);
-        written?;
+            size: self.state_bytes(),
+            usage: U::STORAGE_BUFFER | U::TRANSFER_DST | U::TRANSFER_SRC,
+            location: MemoryLocation::GpuOnly,
+        })?);
         let bytes = std::mem::size_of::<DynamicsUniform>() as u64;
         let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let name = "furprt fur tip forcing";
@@ -281,16 +282,25 @@ impl GpuDynamics {
             write(set, 3, T::UNIFORM_BUFFER).buffer_info(&infos[3]),
         ];
         let d = &ctx.device;
+        let restart = std::mem::take(&mut self.pending_reset);
         unsafe {
             d.update_descriptor_sets(&writes, &[]);
+            if restart {
+                // Every tip unseen: each restarts in its static deflection below.
+                let to_fill = Access::StorageRead;
+                let fill = [barrier::buffer(state.raw, to_fill, Access::TransferWrite)];
+                barrier::record(d, cmd, &fill, &[]);
+                d.cmd_fill_buffer(cmd, state.raw, 0, vk::WHOLE_SIZE, 0);
+            }
+            let before = if restart {
+                Access::TransferWrite
+            } else {
+                Access::StorageRead
+            };
             barrier::record(
                 d,
                 cmd,
-                &[barrier::buffer(
-                    state.raw,
-                    Access::StorageRead,
-                    Access::ComputeReadWrite,
-                )],
+                &[barrier::buffer(state.raw, before, Access::ComputeReadWrite)],
                 &[],
             );
             let groups = [self.vertices.div_ceil(64), 1, 1];
@@ -322,22 +332,56 @@ impl GpuDynamics {
         self.vertices
     }
 
-    /// Restarts every tip: each takes its static deflection at its next step.
-    pub fn reset(&mut self) -> Result<()> {
-        let s = self.state.as_mut().ok_or_else(super::destroyed)?;
-        s.write(
-            0,
-            &vec![0u8; self.vertices as usize * std::mem::size_of::<GpuTip>()],
-        )
+    /// Restarts every tip: the next [`GpuDynamics::record_step`] clears the state first, so
+    /// each takes its static deflection. Touches nothing on the GPU now.
+    pub fn reset(&mut self) {
+        self.pending_reset = true;
     }
 
-    /// Every tip's state after the last completed submission.
-    pub fn read_state(&self) -> Result<Vec<GpuTip>> {
+    fn state_bytes(&self) -> u64 {
+        self.vertices as u64 * std::mem::size_of::<GpuTip>() as u64
+    }
+
+    /// Every tip's state after the last completed submission (copied out in a submission of
+    /// its own, waited for).
+    pub fn read_state(&self, ctx: &Context) -> Result<Vec<GpuTip>> {
         let s = self.state.as_ref().ok_or_else(super::destroyed)?;
-        let bytes = s.read()?;
-        Ok(bytemuck::pod_collect_to_vec(
-            &bytes[..self.vertices as usize * std::mem::size_of::<GpuTip>()],
-        ))
+        let size = self.state_bytes();
+        let readback = ctx.create_buffer(&BufferDesc {
+            name: "furprt fur tip states readback",
+            size,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })?;
+        let copied = ctx.submit_and_wait("furprt fur tip states readback", |cmd| {
+            let d = &ctx.device;
+            // SAFETY: a fresh command buffer; both buffers live until the wait ends.
+            unsafe {
+                let read = [barrier::buffer(
+                    s.raw,
+                    Access::StorageRead,
+                    Access::TransferRead,
+                )];
+                barrier::record(d, cmd, &read, &[]);
+                let whole = [vk::BufferCopy::default().size(size)];
+                d.cmd_copy_buffer(cmd, s.raw, readback.raw, &whole);
+                let host = [barrier::buffer(
+                    readback.raw,
+                    Access::TransferWrite,
+                    Access::HostRead,
+                )];
+                barrier::record(d, cmd, &host, &[]);
+            }
+            Ok(())
+        });
+        let tips: Result<Vec<GpuTip>> = copied.and_then(|()| {
+            let bytes = readback.read()?;
+            Ok(bytemuck::pod_collect_to_vec(&bytes[..size as usize]))
+        });
+        let freed = ctx.destroy_buffer(readback);
+        let tips = tips?;
+        freed?;
+        Ok(tips)
     }
 
     /// Destroys everything this pass created (once the GPU is done with it).

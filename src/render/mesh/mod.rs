@@ -487,18 +487,21 @@ impl MeshRenderer {
         self.dynamics_queries = queries;
     }
 
-    /// The fur tips' state after the last completed submission (empty without
-    /// [`MeshRendererDesc::dynamics`]).
-    pub fn tips(&self) -> Result<Vec<GpuTip>> {
+    /// The fur tips' state after the last completed submission, copied out in a submission
+    /// of its own (empty without [`MeshRendererDesc::dynamics`]).
+    pub fn tips(&self, ctx: &Context) -> Result<Vec<GpuTip>> {
         self.dynamics
             .as_ref()
-            .map_or(Ok(vec![]), |d| d.read_state())
+            .map_or(Ok(vec![]), |d| d.read_state(ctx))
     }
 
     /// Restarts every tip: each takes its static deflection at its next step (a host's cut or
-    /// teleport; no-op without [`MeshRendererDesc::dynamics`]).
-    pub fn reset_dynamics(&mut self) -> Result<()> {
-        self.dynamics.as_mut().map_or(Ok(()), |d| d.reset())
+    /// teleport; no-op without [`MeshRendererDesc::dynamics`]). Touches nothing on the GPU
+    /// now, so frames may be in flight.
+    pub fn reset_dynamics(&mut self) {
+        if let Some(d) = &mut self.dynamics {
+            d.reset();
+        }
     }
 
     /// The shells set of `slot`'s frame: the level-zero frames' where `record_prepare` chose

@@ -464,7 +464,7 @@ impl Content {
     }
 
     /// Switches the fur's dynamics on or off (D); switched on, every tip restarts in its
-    /// static deflection. The device must be idle.
+    /// static deflection at the next frame.
     pub fn toggle_dynamics(&mut self) -> Result<()> {
         let Some(m) = self.surface.motion_mut() else {
             bail!("the patch's fur does not move: dynamics need a mesh (G)");
@@ -472,7 +472,7 @@ impl Content {
         m.on = !m.on;
         let on = m.on;
         if on {
-            self.gpu.renderer.reset_dynamics()?;
+            self.gpu.renderer.reset_dynamics();
         }
         eprintln!(
             "furprt view: fur dynamics {}",
