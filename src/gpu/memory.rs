@@ -595,6 +595,47 @@ pub unsafe fn record_image_to_host(
     }
 }
 
+impl Context {
+    /// The first `size` bytes of `src`, a storage buffer whose shader writes were made
+    /// visible to storage reads (`Access::StorageRead`), copied to the host in a submission
+    /// of its own and waited for: for tests and tools. `src` needs `TRANSFER_SRC` usage.
+    pub fn read_storage_buffer(&self, name: &str, src: vk::Buffer, size: u64) -> Result<Vec<u8>> {
+        use super::barrier::{self, Access};
+        let readback = self.create_buffer(&BufferDesc {
+            name,
+            size: size.max(4),
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: MemoryLocation::GpuToCpu,
+        })?;
+        let copied = self.submit_and_wait(name, |cmd| {
+            let d = &self.device;
+            // SAFETY: a fresh command buffer; both buffers live until the wait ends.
+            unsafe {
+                let read = [barrier::buffer(
+                    src,
+                    Access::StorageRead,
+                    Access::TransferRead,
+                )];
+                barrier::record(d, cmd, &read, &[]);
+                let whole = [vk::BufferCopy::default().size(size.max(4))];
+                d.cmd_copy_buffer(cmd, src, readback.raw, &whole);
+                let host = [barrier::buffer(
+                    readback.raw,
+                    Access::TransferWrite,
+                    Access::HostRead,
+                )];
+                barrier::record(d, cmd, &host, &[]);
+            }
+            Ok(())
+        });
+        let bytes = copied.and_then(|()| Ok(readback.read()?[..size as usize].to_vec()));
+        let freed = self.destroy_buffer(readback);
+        let bytes = bytes?;
+        freed?;
+        Ok(bytes)
+    }
+}
+
 impl Buffer {
     /// Copies `bytes` into a host-visible buffer at `offset`.
     pub fn write(&mut self, offset: usize, bytes: &[u8]) -> Result<()> {

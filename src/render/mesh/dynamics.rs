@@ -346,42 +346,9 @@ impl GpuDynamics {
     /// its own, waited for).
     pub fn read_state(&self, ctx: &Context) -> Result<Vec<GpuTip>> {
         let s = self.state.as_ref().ok_or_else(super::destroyed)?;
-        let size = self.state_bytes();
-        let readback = ctx.create_buffer(&BufferDesc {
-            name: "furprt fur tip states readback",
-            size,
-            usage: vk::BufferUsageFlags::TRANSFER_DST,
-            location: MemoryLocation::GpuToCpu,
-        })?;
-        let copied = ctx.submit_and_wait("furprt fur tip states readback", |cmd| {
-            let d = &ctx.device;
-            // SAFETY: a fresh command buffer; both buffers live until the wait ends.
-            unsafe {
-                let read = [barrier::buffer(
-                    s.raw,
-                    Access::StorageRead,
-                    Access::TransferRead,
-                )];
-                barrier::record(d, cmd, &read, &[]);
-                let whole = [vk::BufferCopy::default().size(size)];
-                d.cmd_copy_buffer(cmd, s.raw, readback.raw, &whole);
-                let host = [barrier::buffer(
-                    readback.raw,
-                    Access::TransferWrite,
-                    Access::HostRead,
-                )];
-                barrier::record(d, cmd, &host, &[]);
-            }
-            Ok(())
-        });
-        let tips: Result<Vec<GpuTip>> = copied.and_then(|()| {
-            let bytes = readback.read()?;
-            Ok(bytemuck::pod_collect_to_vec(&bytes[..size as usize]))
-        });
-        let freed = ctx.destroy_buffer(readback);
-        let tips = tips?;
-        freed?;
-        Ok(tips)
+        let name = "furprt fur tip states readback";
+        let bytes = ctx.read_storage_buffer(name, s.raw, self.state_bytes())?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// Destroys everything this pass created (once the GPU is done with it).
