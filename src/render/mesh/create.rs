@@ -50,7 +50,7 @@ impl MeshRenderer {
         if let Some(b) = &desc.dynamics {
             b.check()?;
             let g = GpuDynamics::new(ctx, b.spring, b.teleport, desc.max_vertices)?;
-            self.dynamics = Some(g);
+            self.dynamics = Some((g, *b));
         }
         if let MeshOrder::Exact(e) = desc.order {
             self.exact = Some(ExactLists::new(ctx, e, &desc.target)?);

@@ -197,9 +197,9 @@ pub struct MeshRenderer {
     sorted: Option<sorted::SortedClusters>,
     /// The exact order's lists (`exact.rs`).
     exact: Option<exact::ExactLists>,
-    /// Fur that moves: the tips' state and the bend law (`dynamics.rs`, `bend.glsl`).
-    dynamics: Option<GpuDynamics>,
-    bend: Option<MeshDynamicsDesc>,
+    /// Fur that moves: the tips' state and the bend law it was built with (`dynamics.rs`,
+    /// `bend.glsl`).
+    dynamics: Option<(GpuDynamics, MeshDynamicsDesc)>,
     /// Timestamps around the tips' step ([`MeshRenderer::set_dynamics_timestamps`]).
     dynamics_queries: Option<(vk::QueryPool, u32)>,
 }
@@ -255,7 +255,6 @@ impl MeshRenderer {
             sorted: None,
             exact: None,
             dynamics: None,
-            bend: desc.dynamics,
             dynamics_queries: None,
         };
         match r.create(ctx, desc, &checked) {
@@ -386,7 +385,7 @@ impl MeshRenderer {
                 }
             };
             stamp(0);
-            if let (Some(g), Some(step)) = (&mut self.dynamics, &frame.dynamics) {
+            if let (Some((g, _)), Some(step)) = (&mut self.dynamics, &frame.dynamics) {
                 let positions = (m.position, l.position_stride);
                 g.record_step(ctx, cmd, frame.frame_slot, positions, frame.model, step)?;
             }
@@ -400,7 +399,8 @@ impl MeshRenderer {
                 let shells = lod::shells_at(frame.lod, self.shells);
                 let placed = (frame.model, forward);
                 // Bent fur reaches up to its bound farther across the surface.
-                let reach = (frame.fur_height, frame.fur_height * self.bend_reach(frame));
+                let bend = self.frame_bend(frame).map_or(0.0, |b| b.max_bend);
+                let reach = (frame.fur_height, frame.fur_height * bend);
                 s.record_slice(
                     ctx,
                     cmd,
@@ -471,12 +471,9 @@ impl MeshRenderer {
         Ok(())
     }
 
-    /// How far past the fur height bent fur may reach this frame, as a fraction of it.
-    fn bend_reach(&self, frame: &MeshFrameDesc<'_>) -> f32 {
-        match (&self.bend, &frame.dynamics) {
-            (Some(b), Some(_)) => b.max_bend,
-            _ => 0.0,
-        }
+    /// The bend law of a frame that steps the fur tips (`None`: the fur is straight).
+    fn frame_bend(&self, frame: &MeshFrameDesc<'_>) -> Option<&MeshDynamicsDesc> {
+        frame.dynamics.and(self.dynamics.as_ref()).map(|(_, b)| b)
     }
 
     /// Makes [`MeshRenderer::record_prepare`] write timestamps `first` and `first + 1` of
@@ -492,14 +489,14 @@ impl MeshRenderer {
     pub fn tips(&self, ctx: &Context) -> Result<Vec<GpuTip>> {
         self.dynamics
             .as_ref()
-            .map_or(Ok(vec![]), |d| d.read_state(ctx))
+            .map_or(Ok(vec![]), |(d, _)| d.read_state(ctx))
     }
 
     /// Restarts every tip: each takes its static deflection at its next step (a host's cut or
     /// teleport; no-op without [`MeshRendererDesc::dynamics`]). Touches nothing on the GPU
     /// now, so frames may be in flight.
     pub fn reset_dynamics(&mut self) {
-        if let Some(d) = &mut self.dynamics {
+        if let Some((d, _)) = &mut self.dynamics {
             d.reset();
         }
     }
@@ -713,7 +710,7 @@ impl MeshRenderer {
         if let Some(mut e) = self.exact.take() {
             result = result.and(e.destroy(ctx));
         }
-        if let Some(mut g) = self.dynamics.take() {
+        if let Some((mut g, _)) = self.dynamics.take() {
             result = result.and(g.destroy(ctx));
         }
         let fins = self.fins.take().map(|f| f.buffer);

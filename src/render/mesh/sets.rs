@@ -76,7 +76,7 @@ impl MeshRenderer {
         let i_tips = whole_buffer(
             self.dynamics
                 .as_ref()
-                .and_then(|d| d.state_buffer().ok())
+                .and_then(|(d, _)| d.state_buffer().ok())
                 .unwrap_or(light.raw),
         );
         let i_fins = self.fins.as_ref().map(|f| {

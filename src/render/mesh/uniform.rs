@@ -66,7 +66,7 @@ impl MeshRenderer {
             ],
             bend: [0.0; 4],
         };
-        if let (Some(b), Some(_)) = (&self.bend, &frame.dynamics) {
+        if let Some(b) = self.frame_bend(frame) {
             u.bend = [1.0, b.exponent, b.max_bend * frame.fur_height, 0.0];
         }
         for (e, v) in u.e.iter_mut().zip(frame.env) {
