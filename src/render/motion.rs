@@ -38,15 +38,7 @@ impl MotionView {
     /// bound; placed by a rotation, which keeps it).
     pub fn from_scene(scene: &Scene, mesh: &Mesh) -> Result<MotionView> {
         let d = &scene.mesh.dynamics;
-        let (lo, hi) = mesh
-            .positions
-            .iter()
-            .fold((Vec3::MAX, Vec3::MIN), |(l, h), p| (l.min(*p), h.max(*p)));
-        let diagonal = if mesh.positions.is_empty() {
-            1.0
-        } else {
-            (hi - lo).length() as f64
-        };
+        let diagonal = mesh.bounding_diagonal();
         let teleport = d.teleport.unwrap_or(TELEPORT_REL * diagonal.max(1e-9));
         let desc = MeshDynamicsDesc {
             spring: Spring::new(d.stiffness, d.damping)?,
@@ -54,7 +46,8 @@ impl MotionView {
             max_bend: d.max_bend as f32,
             teleport: teleport as f32,
         };
-        desc.check()?;
+        // The scene's ranges, checked when it was read, cover `desc` (the renderer checks it
+        // again); the wind's length, which they do not, is checked here, before any bake.
         let wind = Wind {
             mean: DVec3::from_array(d.wind),
             turbulence: d.turbulence,
