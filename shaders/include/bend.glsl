@@ -15,12 +15,9 @@ struct BendTip {
 };
 layout(std430, set = 0, binding = BEND_BINDING) readonly buffer BendState { BendTip bend_tips[]; };
 
-// The tangential, bounded offset of vertex v's tip at world normal N (unit); zero without
-// dynamics this frame.
+// The tangential, bounded offset of vertex v's tip at world normal N (unit); read only where
+// mesh.bend.x == 1 (the fur moves this frame: the callers' guard).
 vec3 bend_offset(uint v, vec3 N) {
-    if (mesh.bend.x != 1.0) {
-        return vec3(0.0);
-    }
     vec3 x = bend_tips[v].offset.xyz;
     vec3 t = x - N * dot(x, N);
     float l = length(t);

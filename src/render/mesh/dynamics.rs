@@ -231,12 +231,9 @@ impl GpuDynamics {
         let (Some(state), Some(p)) = (&self.state, &self.pipeline) else {
             return Err(super::destroyed());
         };
+        crate::render::resources::check_slot("GpuDynamics::record_step slot", slot)?;
         let (Some(&set), Some(uniform)) = (self.sets.get(slot), self.frames.get_mut(slot)) else {
-            return Err(Error::Argument {
-                field: "GpuDynamics::record_step slot",
-                value: slot.to_string(),
-                allowed: format!("0..{FRAMES_IN_FLIGHT}"),
-            });
+            return Err(super::destroyed());
         };
         frame.check()?;
         if !model.is_finite() {
